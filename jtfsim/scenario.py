@@ -242,6 +242,7 @@ class SineRef(Strict):
     frequency_hz: Positive = 0.5
     phase_rad: float = 0.0
     offset: float = 0.0
+    fade_in_s: NonNegative = Field(0.0, description="amplitude eased in over this time (raised cosine)")
 
 
 class RampRef(Strict):
@@ -299,6 +300,11 @@ class Stability(Strict):
     growth_threshold_per_s: Positive = Field(
         0.5, description="fitted envelope growth rate above which a run is called unstable"
     )
+    max_saturated_s: Positive = Field(
+        1.0,
+        description="a torque limit cycle: the command hits the limit in every 0.1 s block "
+        "for this long, and the run is declared diverged",
+    )
 
 
 class Scenario(Strict):
@@ -311,6 +317,11 @@ class Scenario(Strict):
     reference: Reference = SineRef(type="sine")
     disturbance: Disturbance = NoDisturbance(type="none")
     stability: Stability = Stability()
+    start_on_reference: bool = Field(
+        True,
+        description="joint starts at the reference's angle and rate (no start-up jolt); "
+        "false: starts at rest, hanging straight down",
+    )
 
     @model_validator(mode="after")
     def _bandwidth_below_nyquist(self) -> Scenario:

@@ -1,0 +1,121 @@
+"""Build the MuJoCo joint model from a scenario: edit models/joint.xml by name through MjSpec.
+
+Every value the scenario owns is written into the spec by element name; a missing
+name or an impossible value raises JtfsimError naming both numbers involved.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+
+from jtfsim.errors import JtfsimError
+from jtfsim.scenario import Scenario
+
+MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "joint.xml"
+
+# the whole-number tolerance for "delay / timestep" and "period / timestep"
+_WHOLE = 1e-9
+
+
+def _find(spec: mujoco.MjSpec, kind: str, name: str):
+    element = getattr(spec, kind)(name)
+    if element is None:
+        raise JtfsimError(f"{kind.capitalize()} '{name}' not found in spec {MODEL_PATH.name}")
+    return element
+
+
+def whole_steps(duration_s: float, timestep_s: float, what: str) -> int:
+    """Number of physics steps in `duration_s`, which must be a whole multiple of the timestep."""
+    ratio = duration_s / timestep_s
+    n = round(ratio)
+    if abs(ratio - n) > _WHOLE * max(1.0, ratio):
+        raise JtfsimError(
+            f"{what} = {duration_s:g} s is not a whole number of physics steps "
+            f"(timestep {timestep_s:g} s gives {ratio:.6g})"
+        )
+    return n
+
+
+def build_spec(scenario: Scenario, path: Path = MODEL_PATH) -> mujoco.MjSpec:
+    """The model spec with the scenario's plant and actuator written in by name."""
+    spec = mujoco.MjSpec.from_file(str(path))
+    plant, actuator = scenario.plant, scenario.actuator
+
+    rotor_body = _find(spec, "body", "rotor")
+    rotor_body.inertia = [plant.rotor.inertia] * 3
+    _find(spec, "joint", "rotor").damping[0] = plant.rotor.damping
+
+    sensor = _find(spec, "joint", "sensor")
+    sensor.stiffness[0] = plant.sensor.stiffness
+    sensor.damping[0] = plant.sensor.damping
+
+    payload = _find(spec, "body", "payload")
+    payload.mass = plant.link.mass
+    payload.inertia = [plant.link.payload_inertia] * 3
+    payload.pos = [0.0, 0.0, -plant.link.radius]  # theta_l = 0 hangs straight down
+
+    if not plant.gravity:
+        spec.option.gravity = [0.0, 0.0, 0.0]
+
+    motor = _find(spec, "actuator", "motor")
+    timestep = spec.option.timestep
+    buffer_s = motor.nsample * timestep
+    if actuator.delay_s > buffer_s * (1 + _WHOLE):
+        raise JtfsimError(
+            f"actuator.delay_s = {actuator.delay_s:g} s exceeds the actuator history buffer "
+            f"nsample x timestep = {motor.nsample} x {timestep:g} s = {buffer_s:g} s"
+        )
+    # a whole number of steps keeps the delay buffer exact (DESIGN.md §3)
+    whole_steps(actuator.delay_s, timestep, "actuator.delay_s")
+    motor.delay = actuator.delay_s
+    motor.dynprm[0] = actuator.time_constant_s
+    motor.ctrlrange = [-actuator.torque_limit, actuator.torque_limit]
+    motor.forcerange = [-actuator.torque_limit, actuator.torque_limit]
+    return spec
+
+
+@dataclass(frozen=True)
+class JointModel:
+    """A compiled model with the addresses the simulation reads and writes, found by name."""
+
+    model: mujoco.MjModel
+    xml: str
+    steps_per_tick: int
+    rotor_qpos: int
+    rotor_dof: int
+    link_qpos: int  # the sensor hinge: theta_l - theta
+    sensor_dof: int
+    motor: int
+    link_body: int
+    sensor_torque_adr: int
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+
+def build(scenario: Scenario, path: Path = MODEL_PATH) -> JointModel:
+    """Compile the scenario's model and check the control period against the physics step."""
+    spec = build_spec(scenario, path)
+    try:
+        model = spec.compile()
+    except ValueError as err:
+        raise JtfsimError(f"model: MuJoCo refused to compile ({str(err).splitlines()[0]})") from None
+    steps = whole_steps(scenario.control_period_s, model.opt.timestep, "control period 1/controller.rate_hz")
+    rotor = model.joint("rotor")
+    sensor = model.joint("sensor")
+    return JointModel(
+        model=model,
+        xml=spec.to_xml(),
+        steps_per_tick=steps,
+        rotor_qpos=int(rotor.qposadr[0]),
+        rotor_dof=int(rotor.dofadr[0]),
+        link_qpos=int(sensor.qposadr[0]),
+        sensor_dof=int(sensor.dofadr[0]),
+        motor=int(model.actuator("motor").id),
+        link_body=int(model.body("link").id),
+        sensor_torque_adr=int(model.sensor("sensor_torque").adr[0]) + 1,  # axis (y) component
+    )

@@ -1,0 +1,143 @@
+"""The composition root: run one scenario through the fixed-rate controller against MuJoCo."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from jtfsim import model as joint_model
+from jtfsim import signals, stability
+from jtfsim.controller import JointController, PidGains, Sampler
+from jtfsim.feedback import torque_filter
+from jtfsim.filters import DiscreteFilter
+from jtfsim.scenario import Scenario
+
+_SATURATION_BLOCK_S = 0.1
+
+# logged per tick, in this order (units: s, rad, rad, rad, N m, N m, N m, N m, N m)
+CHANNELS = ("t", "reference", "theta", "theta_link", "tau_s", "tau_s_measured", "u", "tau_d", "disturbance")
+
+
+@dataclass
+class RunResult:
+    """What one run produced: the resolved scenario, the compiled model, the time series and metrics."""
+
+    scenario: Scenario
+    model_xml: str
+    timeseries: dict[str, np.ndarray]
+    metrics: dict[str, float | bool | str] = field(default_factory=dict)
+
+
+def pid_gains(scenario: Scenario) -> PidGains:
+    """The discrete PID gains of a scenario."""
+    pid = scenario.controller.pid
+    return PidGains(pid.kp, pid.ki, pid.kd, pid.derivative_filter_hz, scenario.control_period_s)
+
+
+def make_controller(scenario: Scenario, q: DiscreteFilter | None = None) -> JointController:
+    """The scenario's controller, with Q designed (or taken from `q`)."""
+    q = torque_filter(scenario) if q is None else q
+    return JointController(pid_gains(scenario), q, scenario.actuator.torque_limit)
+
+
+def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunResult:
+    """Simulate `scenario` to its duration or to divergence; never raises for an unstable loop."""
+    jm = joint_model.build(scenario) if jm is None else jm
+    controller = make_controller(scenario, q)
+    m = jm.model
+    d = mujoco.MjData(m)
+    if scenario.start_on_reference:
+        start_angle = signals.reference(scenario.reference, np.zeros(1))[0]
+        d.qpos[jm.rotor_qpos] = start_angle
+        d.qvel[jm.rotor_dof] = signals.reference_rate(scenario.reference, 0.0)
+    mujoco.mj_forward(m, d)
+    # a consistent (all-zero) command history: the actuator has been idle before t = 0
+    history = m.actuator_history[jm.motor]
+    mujoco.mj_initCtrlHistory(m, d, jm.motor, None, np.zeros((history[0], 1)))
+
+    rate = scenario.controller.rate_hz
+    n_ticks = round(scenario.duration_s * rate)
+    t_ticks = np.arange(n_ticks) / rate
+    seeds = np.random.SeedSequence(scenario.seed).spawn(2)
+    ref = signals.reference(scenario.reference, t_ticks).tolist()
+    dist = signals.disturbance(
+        scenario.disturbance, t_ticks, rate, np.random.default_rng(seeds[0])
+    ).tolist()
+    sampler = Sampler(
+        n_ticks,
+        scenario.controller.sensor_noise_rms,
+        scenario.controller.encoder_resolution_rad,
+        np.random.default_rng(seeds[1]),
+    )
+
+    qpos, qfrc_passive, ctrl = d.qpos, d.qfrc_passive, d.ctrl
+    actuator_force, xfrc = d.actuator_force, d.xfrc_applied
+    ri, li, sdof, motor, link = jm.rotor_qpos, jm.link_qpos, jm.sensor_dof, jm.motor, jm.link_body
+    substeps = jm.steps_per_tick - 1
+    bound = scenario.stability.max_error_rad
+    limit = scenario.actuator.torque_limit
+    block = max(1, round(_SATURATION_BLOCK_S * rate))
+    blocks_to_limit_cycle = math.ceil(scenario.stability.max_saturated_s / _SATURATION_BLOCK_S)
+    saturated_in_block, saturated_blocks = False, 0
+    step1, step2, step = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_step
+    update, sample = controller.update, sampler.sample
+    log = []
+    reason = ""
+    for k in range(n_ticks):
+        # positions and velocities at the tick: the sensor hinge's spring-damper torque is
+        # the axis component of the MJCF torque sensor (tests check they agree), available
+        # here, before the command for this tick must be set
+        step1(m, d)
+        theta = qpos[ri]
+        tau_s = qfrc_passive[sdof]
+        theta_m, tau_m = sample(theta, tau_s)
+        u = update(ref[k], theta_m, tau_m)
+        ctrl[motor] = u
+        xfrc[link, 4] = dist[k]
+        step2(m, d)
+        log.append((k / rate, ref[k], theta, theta + qpos[li], tau_s, tau_m, u, actuator_force[motor], dist[k]))
+        if not math.isfinite(theta) or not math.isfinite(u):
+            reason = "non-finite state"
+            log.pop()
+            break
+        if abs(ref[k] - theta) > bound:
+            reason = f"tracking error beyond stability.max_error_rad = {bound:g} rad"
+            break
+        if u == limit or u == -limit:
+            saturated_in_block = True
+        if k % block == block - 1:
+            saturated_blocks = saturated_blocks + 1 if saturated_in_block else 0
+            saturated_in_block = False
+            if saturated_blocks >= blocks_to_limit_cycle:
+                reason = f"torque limit cycle for stability.max_saturated_s = {scenario.stability.max_saturated_s:g} s"
+                break
+        step(m, d, substeps)
+
+    series = np.array(log, dtype=float).reshape(-1, len(CHANNELS))
+    timeseries = {name: series[:, i].copy() for i, name in enumerate(CHANNELS)}
+    return RunResult(scenario, jm.xml, timeseries, run_metrics(scenario, timeseries, reason))
+
+
+def run_metrics(scenario: Scenario, ts: dict[str, np.ndarray], divergence: str) -> dict:
+    """Verdict and error metrics of a run."""
+    error = ts["reference"] - ts["theta"]
+    rate = scenario.controller.rate_hz
+    growth = stability.envelope_growth_rate(ts["t"], error, ts["u"], scenario.actuator.torque_limit, rate)
+    diverged = bool(divergence)
+    stable = not diverged and (growth is None or growth <= scenario.stability.growth_threshold_per_s)
+    n = error.size
+    return {
+        "stable": stable,
+        "diverged": diverged,
+        "verdict": "stable" if stable else "unstable",
+        "divergence": divergence,
+        "rms_error_rad": float(np.sqrt(np.mean(error**2))) if n else 0.0,
+        "max_abs_error_rad": float(np.max(np.abs(error))) if n else 0.0,
+        "growth_rate_per_s": growth,
+        "final_time_s": float(ts["t"][-1] + 1 / rate) if n else 0.0,
+        "saturated_fraction": float(np.mean(np.abs(ts["u"]) >= scenario.actuator.torque_limit)) if n else 0.0,
+        "rms_motor_torque": float(np.sqrt(np.mean(ts["tau_d"] ** 2))) if n else 0.0,
+    }
