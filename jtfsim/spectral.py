@@ -58,7 +58,9 @@ class FrequencyResponseEstimate:
     def band(self, f_min_hz: float = 0.0, f_max_hz: float = np.inf, coherence_min: float = 0.0) -> np.ndarray:
         """Boolean mask: within [f_min_hz, f_max_hz] and coherence strictly above coherence_min."""
         f = self.frequency_hz
-        return (f >= f_min_hz) & (f <= f_max_hz) & (self.coherence > coherence_min) & np.isfinite(self.response)
+        return (
+            (f >= f_min_hz) & (f <= f_max_hz) & (self.coherence > coherence_min) & np.isfinite(self.response)
+        )
 
     def to_csv_rows(self) -> list[tuple[float, float, float]]:
         """Rows ``(frequency_hz, magnitude_db, coherence)``, matching `CSV_COLUMNS`."""
@@ -141,7 +143,9 @@ def zoh_response(frequency_hz, dt: float) -> np.ndarray:
     return out
 
 
-def first_order_delay_response(frequency_hz, gain: float, time_constant_s: float, delay_s: float) -> np.ndarray:
+def first_order_delay_response(
+    frequency_hz, gain: float, time_constant_s: float, delay_s: float
+) -> np.ndarray:
     """``K e^{-sT}/(τ s + 1)`` at ``s = j 2π f``."""
     s = 2j * np.pi * np.asarray(frequency_hz, float)
     return gain * np.exp(-s * delay_s) / (time_constant_s * s + 1.0)
