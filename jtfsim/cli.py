@@ -39,7 +39,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     with results.staged_directory(out) as stage:
         results.write_run(stage, scen.to_dict(), result.model_xml, result.timeseries, result.metrics)
         verdict = result.metrics["verdict"]
-        plots.save(plots.tracking_error(result.timeseries, scen.name, f"({verdict})"), stage / "tracking_error.png")
+        plots.save(
+            plots.tracking_error(result.timeseries, scen.name, f"({verdict})"), stage / "tracking_error.png"
+        )
         plots.save(plots.torques(result.timeseries, scen.name), stage / "torques.png")
     m = result.metrics
     growth = m["growth_rate_per_s"]

@@ -6,8 +6,8 @@ u_k = PID(r_k - theta_k) + Q(z) tau_s,k, saturated at the torque limit (DESIGN.m
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -42,82 +42,74 @@ class PidGains:
         return DiscreteFilter.from_coefficients(p + i + d, den, self.dt)
 
 
-class Pid:
-    """Discrete PID: Tustin integral with clamping anti-windup, derivative on measurement."""
+class JointController:
+    """u = PID(r - theta) + Q tau_s, clipped to +-torque_limit.
 
-    __slots__ = ("kp", "_half_ki_dt", "_a", "_b", "_integral", "_derivative", "_last_error",
-                 "_last_y", "_started")
+    PID: Tustin integral with clamping anti-windup (the integrator holds while the
+    output is saturated and the error pushes further into the limit), derivative on
+    the measurement through a first-order filter. Kept in one method because it runs
+    once per tick inside the simulation loop, where each Python call costs.
+    """
 
-    def __init__(self, gains: PidGains):
+    __slots__ = ("kp", "limit", "_half_ki_dt", "_a", "_b", "_q", "_q_gain", "_integral", "_derivative",
+                 "_last_error", "_last_y", "_started")
+
+    def __init__(self, gains: PidGains, torque_filter: DiscreteFilter, torque_limit: float):
         self.kp = gains.kp
+        self.limit = torque_limit
         self._half_ki_dt = 0.5 * gains.ki * gains.dt
         self._a, self._b = gains._derivative_coefficients
+        # a constant Q (none, unity, gain) is a multiplication, not a filter call
+        self._q_gain = torque_filter.num[0] if torque_filter.order == 0 else None
+        self._q = SosRunner(torque_filter)
         self.reset()
 
     def reset(self) -> None:
+        self._q.reset()
         self._integral = 0.0
         self._derivative = 0.0
         self._last_error = 0.0
         self._last_y = 0.0
         self._started = False
 
-    def update(self, error: float, y: float) -> float:
-        """Tentative output for this tick; call `commit` once the saturation is known."""
-        if not self._started:  # no derivative kick on the first sample
-            self._last_y, self._last_error, self._started = y, error, True
-        self._derivative = self._a * self._derivative - self._b * (y - self._last_y)
-        self._last_y = y
-        return self.kp * error + self._integral + self._half_ki_dt * (error + self._last_error) + self._derivative
-
-    def commit(self, error: float, saturated_sign: int) -> None:
-        """Advance the integrator unless the output is saturated and error pushes further (clamping)."""
-        step = self._half_ki_dt * (error + self._last_error)
-        if saturated_sign == 0 or (step > 0) != (saturated_sign > 0):
-            self._integral += step
-        self._last_error = error
-
-
-class JointController:
-    """u = PID(r - theta) + Q tau_s, clipped to +-torque_limit."""
-
-    __slots__ = ("pid", "q", "limit", "_q_is_zero")
-
-    def __init__(self, gains: PidGains, torque_filter: DiscreteFilter, torque_limit: float):
-        self.pid = Pid(gains)
-        self.q = SosRunner(torque_filter)
-        self._q_is_zero = torque_filter.order == 0 and torque_filter.num[0] == 0.0
-        self.limit = torque_limit
-
-    def reset(self) -> None:
-        self.pid.reset()
-        self.q.reset()
+    @property
+    def integral(self) -> float:
+        return self._integral
 
     def update(self, reference: float, theta: float, tau_s: float) -> float:
-        """One control tick from measured rotor angle and sensor torque."""
+        """One control tick from the measured rotor angle and sensor torque."""
         error = reference - theta
-        u = self.pid.update(error, theta)
-        if not self._q_is_zero:
-            u += self.q.update(tau_s)
+        if not self._started:  # no derivative kick on the first sample
+            self._last_y, self._last_error, self._started = theta, error, True
+        self._derivative = derivative = self._a * self._derivative - self._b * (theta - self._last_y)
+        self._last_y = theta
+        step = self._half_ki_dt * (error + self._last_error)
+        self._last_error = error
+        u = self.kp * error + self._integral + step + derivative
+        u += tau_s * self._q_gain if self._q_gain is not None else self._q.update(tau_s)
         limit = self.limit
         if u > limit:
-            self.pid.commit(error, 1)
+            if step < 0:
+                self._integral += step
             return limit
         if u < -limit:
-            self.pid.commit(error, -1)
+            if step > 0:
+                self._integral += step
             return -limit
-        self.pid.commit(error, 0)
+        self._integral += step
         return u
 
 
 class Sampler:
     """What the controller reads at a tick: seeded sensor noise and encoder quantisation."""
 
-    __slots__ = ("_noise", "_quantum", "_k")
+    __slots__ = ("_noise", "_quantum", "_k", "active")
 
     def __init__(self, n_ticks: int, noise_rms: float, encoder_resolution: float, rng: np.random.Generator):
         self._noise = (rng.standard_normal(n_ticks) * noise_rms).tolist() if noise_rms > 0 else None
         self._quantum = encoder_resolution
         self._k = 0
+        self.active = noise_rms > 0 or encoder_resolution > 0  # False: sampling is the identity
 
     def sample(self, theta: float, tau_s: float) -> tuple[float, float]:
         """Measured (theta, tau_s) for the next tick."""

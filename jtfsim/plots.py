@@ -16,7 +16,9 @@ def tracking_error(timeseries: dict[str, np.ndarray], title: str = "", verdict: 
     fig, ax = plt.subplots(figsize=(7, 3.2), layout="constrained")
     t = timeseries["t"]
     ax.plot(t, 1e3 * (timeseries["reference"] - timeseries["theta"]), lw=0.8)
-    ax.set(xlabel="time [s]", ylabel="tracking error [mrad]", title=" ".join(x for x in (title, verdict) if x))
+    ax.set(
+        xlabel="time [s]", ylabel="tracking error [mrad]", title=" ".join(x for x in (title, verdict) if x)
+    )
     ax.grid(alpha=0.3)
     return fig
 

@@ -47,7 +47,9 @@ def write_timeseries(directory: Path, timeseries: dict[str, np.ndarray]) -> None
     np.savez(directory / "timeseries.npz", **timeseries)
     names = list(timeseries)
     table = np.column_stack([timeseries[n] for n in names]) if names else np.zeros((0, 0))
-    np.savetxt(directory / "timeseries.csv", table, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+    np.savetxt(
+        directory / "timeseries.csv", table, delimiter=",", header=",".join(names), comments="", fmt="%.10g"
+    )
 
 
 def write_run(directory: Path, scenario_dict: dict, model_xml: str, timeseries: dict, metrics: dict) -> None:

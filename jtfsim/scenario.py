@@ -8,10 +8,12 @@ range-checked, cross-field rules are checked at load. Every failure becomes one
 from __future__ import annotations
 
 import copy
+import functools
+import operator
 import hashlib
 import json
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import (
@@ -173,20 +175,22 @@ def _feedback_form(value: Any) -> str | None:
     if isinstance(value, str):
         return "Named"
     if isinstance(value, dict):
-        for key, form in (("gain", "Gain"), ("num", "TransferFunction"), ("den", "TransferFunction"),
-                          ("hinf", "Hinf")):
+        for key, form in (
+            ("gain", "Gain"),
+            ("num", "TransferFunction"),
+            ("den", "TransferFunction"),
+            ("hinf", "Hinf"),
+        ):
             if key in value:
                 return form
     return None  # pydantic then reports that no form matched
 
 
 TorqueFeedback = Annotated[
-    Union[
-        Annotated[Literal["none", "unity"], Tag("Named")],
-        Annotated[Gain, Tag("Gain")],
-        Annotated[TransferFunction, Tag("TransferFunction")],
-        Annotated[Hinf, Tag("Hinf")],
-    ],
+    Annotated[Literal["none", "unity"], Tag("Named")]
+    | Annotated[Gain, Tag("Gain")]
+    | Annotated[TransferFunction, Tag("TransferFunction")]
+    | Annotated[Hinf, Tag("Hinf")],
     Discriminator(
         _feedback_form,
         custom_error_type="torque_feedback_form",
@@ -225,9 +229,9 @@ def _by_type(*models: type[Strict]) -> Any:
             return type(value).__name__
         return names.get(value.get("type")) if isinstance(value, dict) else None
 
-    members = tuple(Annotated[m, Tag(m.__name__)] for m in models)
+    members = functools.reduce(operator.or_, (Annotated[m, Tag(m.__name__)] for m in models))
     return Annotated[
-        Union[members],
+        members,
         Discriminator(
             pick,
             custom_error_type="unknown_type",
@@ -259,9 +263,7 @@ class StepRef(Strict):
 
 class SumRef(Strict):
     type: Literal["sum"]
-    terms: list[_by_type(SineRef, RampRef, StepRef)] = Field(
-        min_length=1
-    )
+    terms: list[_by_type(SineRef, RampRef, StepRef)] = Field(min_length=1)
 
 
 Reference = _by_type(SineRef, RampRef, StepRef, SumRef)

@@ -14,7 +14,9 @@ def reference(ref: sc.Reference, t: np.ndarray) -> np.ndarray:
         envelope = 1.0
         if ref.fade_in_s > 0:
             envelope = 0.5 - 0.5 * np.cos(np.pi * np.clip(t / ref.fade_in_s, 0.0, 1.0))
-        return ref.offset + ref.amplitude * envelope * np.sin(2 * np.pi * ref.frequency_hz * t + ref.phase_rad)
+        return ref.offset + ref.amplitude * envelope * np.sin(
+            2 * np.pi * ref.frequency_hz * t + ref.phase_rad
+        )
     if isinstance(ref, sc.RampRef):
         return ref.rate * np.maximum(t - ref.start_s, 0.0)
     if isinstance(ref, sc.StepRef):

@@ -63,9 +63,7 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
     t_ticks = np.arange(n_ticks) / rate
     seeds = np.random.SeedSequence(scenario.seed).spawn(2)
     ref = signals.reference(scenario.reference, t_ticks).tolist()
-    dist = signals.disturbance(
-        scenario.disturbance, t_ticks, rate, np.random.default_rng(seeds[0])
-    ).tolist()
+    dist = signals.disturbance(scenario.disturbance, t_ticks, rate, np.random.default_rng(seeds[0])).tolist()
     sampler = Sampler(
         n_ticks,
         scenario.controller.sensor_noise_rms,
@@ -80,44 +78,63 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
     bound = scenario.stability.max_error_rad
     limit = scenario.actuator.torque_limit
     block = max(1, round(_SATURATION_BLOCK_S * rate))
-    blocks_to_limit_cycle = math.ceil(scenario.stability.max_saturated_s / _SATURATION_BLOCK_S)
-    saturated_in_block, saturated_blocks = False, 0
+    max_saturated_s = scenario.stability.max_saturated_s
+    blocks_to_limit_cycle = math.ceil(max_saturated_s / _SATURATION_BLOCK_S)
+    saturated_in_block, saturated_blocks, until_block_end = False, 0, block
     step1, step2, step = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_step
-    update, sample = controller.update, sampler.sample
+    update = controller.update
+    sample = sampler.sample if sampler.active else None
+    disturbed = any(dist)
     log = []
+    append = log.append
     reason = ""
+    # the hot loop: plain Python floats (.item) and no per-tick allocation beyond the log tuple
     for k in range(n_ticks):
         # positions and velocities at the tick: the sensor hinge's spring-damper torque is
         # the axis component of the MJCF torque sensor (tests check they agree), available
         # here, before the command for this tick must be set
         step1(m, d)
-        theta = qpos[ri]
-        tau_s = qfrc_passive[sdof]
-        theta_m, tau_m = sample(theta, tau_s)
+        theta = qpos.item(ri)
+        tau_s = qfrc_passive.item(sdof)
+        theta_m, tau_m = (theta, tau_s) if sample is None else sample(theta, tau_s)
         u = update(ref[k], theta_m, tau_m)
         ctrl[motor] = u
-        xfrc[link, 4] = dist[k]
+        if disturbed:
+            xfrc[link, 4] = dist[k]
         step2(m, d)
-        log.append((k / rate, ref[k], theta, theta + qpos[li], tau_s, tau_m, u, actuator_force[motor], dist[k]))
-        if not math.isfinite(theta) or not math.isfinite(u):
-            reason = "non-finite state"
-            log.pop()
-            break
-        if abs(ref[k] - theta) > bound:
-            reason = f"tracking error beyond stability.max_error_rad = {bound:g} rad"
+        append((theta, qpos.item(li), tau_s, tau_m, u, actuator_force.item(motor)))
+        if not abs(ref[k] - theta) <= bound:  # also catches NaN
+            if math.isfinite(theta) and math.isfinite(u):
+                reason = f"tracking error beyond stability.max_error_rad = {bound:g} rad"
+            else:
+                reason = "non-finite state"
+                log.pop()
             break
         if u == limit or u == -limit:
             saturated_in_block = True
-        if k % block == block - 1:
+        until_block_end -= 1
+        if not until_block_end:
+            until_block_end = block
             saturated_blocks = saturated_blocks + 1 if saturated_in_block else 0
             saturated_in_block = False
             if saturated_blocks >= blocks_to_limit_cycle:
-                reason = f"torque limit cycle for stability.max_saturated_s = {scenario.stability.max_saturated_s:g} s"
+                reason = f"torque limit cycle for stability.max_saturated_s = {max_saturated_s:g} s"
                 break
         step(m, d, substeps)
 
-    series = np.array(log, dtype=float).reshape(-1, len(CHANNELS))
-    timeseries = {name: series[:, i].copy() for i, name in enumerate(CHANNELS)}
+    n = len(log)
+    logged = np.array(log, dtype=float).reshape(n, 6)
+    timeseries = {
+        "t": t_ticks[:n].copy(),
+        "reference": np.asarray(ref[:n], dtype=float),
+        "theta": logged[:, 0].copy(),
+        "theta_link": logged[:, 0] + logged[:, 1],
+        "tau_s": logged[:, 2].copy(),
+        "tau_s_measured": logged[:, 3].copy(),
+        "u": logged[:, 4].copy(),
+        "tau_d": logged[:, 5].copy(),
+        "disturbance": np.asarray(dist[:n], dtype=float),
+    }
     return RunResult(scenario, jm.xml, timeseries, run_metrics(scenario, timeseries, reason))
 
 

@@ -7,47 +7,48 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from scipy import signal
 
-from jtfsim.controller import JointController, Pid, PidGains, Sampler
+from jtfsim.controller import JointController, PidGains, Sampler
 from jtfsim.filters import DiscreteFilter, SosRunner
 
 DT = 1e-3
 GAINS = PidGains(kp=789.6, ki=4961.0, kd=25.13, derivative_filter_hz=50.0, dt=DT)
 
 
+def pid_only(limit=float("inf")):
+    """The controller with Q = 0: just the PID."""
+    return JointController(GAINS, DiscreteFilter.gain(0.0, DT), torque_limit=limit)
+
+
 def test_pid_ticks_by_hand():
-    pid = Pid(GAINS)
+    pid = pid_only()
     alpha, w = 2 / DT, 2 * math.pi * 50.0
     a, b = (alpha - w) / (alpha + w), 25.13 * w * alpha / (alpha + w)
     # tick 0: e = 0.1, y = 0: P + half of the trapezoid (previous error taken equal), no derivative kick
-    u0 = pid.update(0.1, 0.0)
+    u0 = pid.update(0.1, 0.0, 0.0)
     assert u0 == pytest.approx(789.6 * 0.1 + 0.5 * 4961 * DT * (0.1 + 0.1))
-    pid.commit(0.1, 0)
     integral = 0.5 * 4961 * DT * 0.2
-    # tick 1: e = 0.05, y = 0.05: derivative on the measurement only
-    u1 = pid.update(0.05, 0.05)
+    # tick 1: r = 0.1, theta = 0.05 (e = 0.05): derivative on the measurement only
+    u1 = pid.update(0.1, 0.05, 0.0)
     d1 = a * 0.0 - b * 0.05
     assert u1 == pytest.approx(789.6 * 0.05 + integral + 0.5 * 4961 * DT * (0.05 + 0.1) + d1)
 
 
 def test_integrator_clamps_while_saturated():
-    ctl = JointController(GAINS, DiscreteFilter.gain(0.0, DT), torque_limit=10.0)
+    ctl = pid_only(limit=10.0)
     for _ in range(200):
         assert ctl.update(1.0, 0.0, 0.0) == 10.0  # kp * 1 alone exceeds the limit
-    assert ctl.pid._integral == 0.0  # clamping: error pushes further into the limit
+    assert ctl.integral == 0.0  # clamping: error pushes further into the limit
     # out of saturation the trapezoid integrates again: (e_k + e_k-1) dt ki / 2
     ctl.update(-0.001, 0.0, 0.0)
-    assert ctl.pid._integral == pytest.approx(0.5 * 4961 * DT * (1.0 - 0.001))
+    assert ctl.integral == pytest.approx(0.5 * 4961 * DT * (1.0 - 0.001))
 
 
 def test_pid_transfer_function_matches_the_runner():
     # C(z) is what linear analysis uses; with r = 0 it must equal the runner tick for tick
     # a leading zero sample starts the runner from rest, as lfilter assumes
     x = np.concatenate([[0.0], np.random.default_rng(0).standard_normal(300)])
-    pid = Pid(GAINS)
-    out = []
-    for y in x:
-        out.append(pid.update(-y, y))
-        pid.commit(-y, 0)
+    pid = pid_only()
+    out = [pid.update(0.0, y, 0.0) for y in x]
     c = GAINS.transfer_function()
     expected = signal.lfilter(c.num, c.den, -x)
     assert_allclose(out, expected, rtol=1e-9, atol=1e-9)
@@ -59,7 +60,9 @@ def test_positive_torque_feedback_sign():
     assert ctl.update(0.0, 0.0, 12.5) == pytest.approx(12.5)
 
 
-@pytest.mark.parametrize(("num", "den"), [([1.0], [1 / (2 * math.pi * 80), 1.0]), ([0.2, 1.0], [0.001, 0.05, 1.0])])
+@pytest.mark.parametrize(
+    ("num", "den"), [([1.0], [1 / (2 * math.pi * 80), 1.0]), ([0.2, 1.0], [0.001, 0.05, 1.0])]
+)
 def test_tustin_equals_continuous_at_warped_frequency(num, den):
     # bilinear transform identity: H_d(exp(j w dt)) = H_c(j (2/dt) tan(w dt / 2)), exact
     filt = DiscreteFilter.from_continuous(num, den, DT)

@@ -17,7 +17,9 @@ def test_defaults_are_design_md_values():
 
 
 def test_resolved_scenario_round_trips():
-    s = scenario.from_dict({"plant": {"link": {"load_inertia": 1.9}}, "controller": {"torque_feedback": {"gain": 0.8}}})
+    s = scenario.from_dict(
+        {"plant": {"link": {"load_inertia": 1.9}}, "controller": {"torque_feedback": {"gain": 0.8}}}
+    )
     again = scenario.from_dict(s.to_dict())
     assert again == s and again.digest() == s.digest()
 
@@ -43,11 +45,17 @@ def test_payload_placement(link, radius, inertia):
         ({"foo": 1}, r"^foo: unknown key"),
         ({"plant": {"rotor": {"inertai": 1}}}, r"^plant\.rotor\.inertai: unknown key"),
         ({"plant": {"rotor": {"inertia": -1}}}, r"^plant\.rotor\.inertia: .*greater than 0"),
-        ({"plant": {"link": {"load_inertia": 1e-4}}}, r"plant\.link: load_inertia = 0\.0001 .* below .* payload_inertia"),
+        (
+            {"plant": {"link": {"load_inertia": 1e-4}}},
+            r"plant\.link: load_inertia = 0\.0001 .* below .* payload_inertia",
+        ),
         ({"plant": {"link": {"load_inertia": 1, "payload_radius": 0.3}}}, r"not both"),
         ({"actuator": {"delay_s": "soon"}}, r"^actuator\.delay_s: .*valid number"),
         ({"controller": {"torque_feedback": "bogus"}}, r"^controller\.torque_feedback: .*'none' or 'unity'"),
-        ({"controller": {"torque_feedback": {"gian": 1}}}, r"^controller\.torque_feedback: expected none, unity"),
+        (
+            {"controller": {"torque_feedback": {"gian": 1}}},
+            r"^controller\.torque_feedback: expected none, unity",
+        ),
         ({"controller": {"torque_feedback": {"num": [1, 0, 0], "den": [1, 1]}}}, r"not proper"),
         ({"controller": {"pid": {"derivative_filter_hz": 600}}}, r"derivative_filter_hz = 600.* Nyquist"),
         ({"reference": {"type": "triangle"}}, r"^reference: type must be one of"),
@@ -64,11 +72,14 @@ def test_bad_input_names_the_field(data, message):
 
 
 def test_overrides_parse_yaml_values():
-    data = scenario.apply_overrides({"plant": {"link": {"load_inertia": 0.7}}}, [
-        "plant.link.load_inertia=1.9",
-        "controller.torque_feedback={gain: 0.5}",
-        "seed=11",
-    ])
+    data = scenario.apply_overrides(
+        {"plant": {"link": {"load_inertia": 0.7}}},
+        [
+            "plant.link.load_inertia=1.9",
+            "controller.torque_feedback={gain: 0.5}",
+            "seed=11",
+        ],
+    )
     s = scenario.from_dict(data)
     assert s.plant.link.load_inertia == 1.9
     assert s.controller.torque_feedback == scenario.Gain(gain=0.5)
