@@ -39,6 +39,7 @@ from pathlib import Path
 
 import control
 import numpy as np
+from scipy import linalg
 
 from jtfsim import linear
 from jtfsim.errors import JtfsimError
@@ -49,6 +50,7 @@ ALGORITHM_VERSION = "1"  # part of the cache key: bump when the design procedure
 LOAD_REGULARISATION_RAD_S = 2 * math.pi * 0.02
 MISMATCH_FRACTION_OF_NYQUIST = 0.2  # discrete-vs-continuous Q compared below this fraction
 REDUCTION_TOLERANCE = 0.01  # automatic order: smallest order within 1 % of the full-order norm
+FAST_POLE_FACTOR = 10.0  # Q's poles beyond 10 x the control rate [rad/s = 2 pi 10 rate_hz] are residualised
 STABILITY_MARGIN = 1e-9  # poles must satisfy Re(p) < -STABILITY_MARGIN * (1 + |p|)
 
 
@@ -348,7 +350,7 @@ def closed_loop_norm_grid(w1, h, w2, robust, q, frequency_hz) -> float:
 
 
 def model_matching(w1, h, w2=None, robust=None, order: int | None = None, timeout_s: float = 30.0,
-                   frequency_hz=None) -> Synthesis:
+                   frequency_hz=None, fastest_rad_s: float | None = None) -> Synthesis:
     """min over stable Q of ||[W1 (1 - H Q); W2 Q; robust Q]||_inf (eq. 5 / 14) with hinfsyn.
 
     `w1` is one system or a list of rows. Q is reduced by balanced residualisation (DC gain kept)
@@ -364,16 +366,46 @@ def model_matching(w1, h, w2=None, robust=None, order: int | None = None, timeou
     check_problem(p, w2 is not None or bool(robust))
     k, gam, rcond = hinfsyn_bounded(p, timeout_s)
     f = np.geomspace(1e-3, 1e5, 4000) if frequency_hz is None else np.asarray(frequency_hz, float)
-    q = reduce_filter(k, lambda cand: closed_loop_norm_grid(w1, h, w2, robust, cand, f), order)
+    q = reduce_filter(k, lambda cand: closed_loop_norm_grid(w1, h, w2, robust, cand, f), order, fastest_rad_s)
     return Synthesis(q, k, gam, rcond, p)
 
 
-def reduce_filter(k: control.StateSpace, norm_of, order: int | None) -> control.StateSpace:
-    """Drop spurious (cancelling / uncontrollable) states, then balanced residualisation."""
+def residualise_fast_poles(k: control.StateSpace, fastest_rad_s: float) -> control.StateSpace:
+    """Replace the modes with |pole| > fastest_rad_s by their static gain (singular perturbation).
+
+    Near-optimal hinfsyn controllers carry numerically spurious poles far beyond any frequency
+    of interest (|p| ~ 1e9 rad/s here); Tustin would map them onto z = -1.
+    """
+    a = np.atleast_2d(k.A)
+    if a.size == 0 or np.max(np.abs(np.linalg.eigvals(a))) <= fastest_rad_s:
+        return k
+    t, u, n_slow = linalg.schur(a, output="real", sort=lambda re, im: abs(complex(re, im)) <= fastest_rad_s)
+    b = u.T @ np.reshape(k.B, (k.nstates, k.ninputs))
+    c = np.reshape(k.C, (k.noutputs, k.nstates)) @ u
+    t11, t12, t22 = t[:n_slow, :n_slow], t[:n_slow, n_slow:], t[n_slow:, n_slow:]
+    # block-diagonalise: x1 = x1' + X x2 with T11 X - X T22 = -T12
+    x = linalg.solve_sylvester(t11, -t22, -t12)
+    b1 = b[:n_slow] - x @ b[n_slow:]
+    b2 = b[n_slow:]
+    c1 = c[:, :n_slow]
+    c2 = c[:, n_slow:] + c1 @ x
+    d = np.reshape(k.D, (k.noutputs, k.ninputs)) - c2 @ np.linalg.solve(t22, b2)
+    if n_slow == 0:
+        return control.ss(np.zeros((0, 0)), np.zeros((0, k.ninputs)), np.zeros((k.noutputs, 0)), d)
+    return control.ss(t11, b1, c1, d)
+
+
+def reduce_filter(k: control.StateSpace, norm_of, order: int | None,
+                  fastest_rad_s: float | None = None) -> control.StateSpace:
+    """Drop spurious states (cancellations, very fast poles), then balanced residualisation."""
     k = control.minreal(k, verbose=False) if k.nstates else k
     if k.nstates == 0:
         return k
     _check_stable(k, "Q from hinfsyn", "the synthesis returned an unstable Q; check the weights")
+    if fastest_rad_s is not None:
+        k = residualise_fast_poles(k, fastest_rad_s)
+        if k.nstates == 0:
+            return k
     full = norm_of(k)
     candidates = [order] if order is not None else range(1, k.nstates)
     for n in candidates:
@@ -463,7 +495,10 @@ def design_torque_filter(scenario: Scenario, cache_dir: str | Path | None = None
 
 def _design(scenario: Scenario, spec: HinfSpec) -> TorqueFilterDesign:
     weights = build_weights(scenario, spec)
-    syn = model_matching(weights.w1, weights.h, weights.w2, weights.robust, spec.order, spec.timeout_s)
+    # modes beyond FAST_POLE_FACTOR x the control rate play no part below Nyquist
+    fastest = 2 * math.pi * FAST_POLE_FACTOR * scenario.controller.rate_hz
+    syn = model_matching(weights.w1, weights.h, weights.w2, weights.robust, spec.order, spec.timeout_s,
+                         fastest_rad_s=fastest)
     return _finish(scenario, spec, weights, syn.q, syn.gamma, syn.q_full.nstates)
 
 

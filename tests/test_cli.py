@@ -1,0 +1,57 @@
+"""The real command line: every scenario file smoke-runs; bad input exits 2 with one line."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import ROOT, SCENARIOS
+
+RUN_FILES = sorted(p for p in SCENARIOS.glob("*.yaml") if not p.name.startswith("sweep"))
+METRIC_KEYS = {"stable", "diverged", "rms_error_rad", "max_abs_error_rad", "growth_rate_per_s", "final_time_s"}
+
+
+def jtfsim(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "jtfsim", *args], cwd=cwd, capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("path", RUN_FILES, ids=[p.stem for p in RUN_FILES])
+def test_every_scenario_smoke_runs(path, tmp_path):
+    out = tmp_path / "run"
+    proc = jtfsim("run", str(path), "--out", str(out), "--set", "duration_s=0.3")
+    assert proc.returncode == 0, proc.stderr
+    for name in ("scenario.yaml", "model.xml", "timeseries.npz", "timeseries.csv", "metrics.json",
+                 "tracking_error.png", "torques.png"):
+        assert (out / name).is_file(), name
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert METRIC_KEYS <= set(metrics)
+    assert metrics["final_time_s"] == pytest.approx(0.3)
+    # the resolved scenario re-runs to the same result
+    again = tmp_path / "again"
+    assert jtfsim("run", str(out / "scenario.yaml"), "--out", str(again)).returncode == 0
+    assert json.loads((again / "metrics.json").read_text()) == metrics
+
+
+@pytest.mark.parametrize(
+    ("override", "field"),
+    [
+        ("plant.link.colour=red", "plant.link.colour"),
+        ("plant.rotor.inertia=-0.2", "plant.rotor.inertia"),
+        ("actuator.delay_s=0.01", "actuator.delay_s"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(override, field, tmp_path):
+    out = tmp_path / "never"
+    proc = jtfsim("run", str(SCENARIOS / "dynamic_load_0.7_unity.yaml"), "--out", str(out), "--set", override)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and field in lines[0]
+    assert "Traceback" not in proc.stderr
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_schema_is_json():
+    proc = jtfsim("schema")
+    assert proc.returncode == 0
+    assert json.loads(proc.stdout)["title"] == "jtfsim scenario"

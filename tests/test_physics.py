@@ -1,0 +1,148 @@
+"""MuJoCo against analysis: actuator, sensor spring, torque sensor, gravity, closed loop."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+
+from jtfsim import model, scenario, simulate
+
+
+def quiet_plant(**link):
+    """No gravity, no damping: the bare two-mass system."""
+    return scenario.from_dict(
+        {
+            "plant": {
+                "rotor": {"damping": 0.0},
+                "sensor": {"damping": 0.0},
+                "link": link or {"load_inertia": 0.7},
+                "gravity": False,
+            },
+            "controller": {"torque_feedback": "none"},
+        }
+    )
+
+
+@pytest.mark.parametrize(("tau", "delay"), [(0.0015, 0.0005), (0.004, 0.0023), (0.001, 0.0)])
+def test_actuator_step_is_first_order_plus_delay(tau, delay):
+    s = scenario.from_dict({"actuator": {"time_constant_s": tau, "delay_s": delay}})
+    jm = model.build(s)
+    m, d = jm.model, mujoco.MjData(jm.model)
+    mujoco.mj_forward(m, d)
+    times, force = [], []
+    # the command steps to 1 at the first tick, set between mj_step1 and mj_step2 as in simulate.run
+    for _ in range(30):
+        mujoco.mj_step1(m, d)
+        d.ctrl[jm.motor] = 1.0
+        mujoco.mj_step2(m, d)
+        times.append(d.time - m.opt.timestep)  # actuator_force was computed at the step's start
+        force.append(d.actuator_force[jm.motor])
+        for _ in range(jm.steps_per_tick - 1):
+            mujoco.mj_step(m, d)
+            times.append(d.time - m.opt.timestep)
+            force.append(d.actuator_force[jm.motor])
+    t = np.array(times)
+    expected = np.where(t > delay + 1e-12, 1 - np.exp(-(t - delay) / tau), 0.0)
+    # DESIGN.md §3: filterexact + a whole-step delay is the exact sampled response (machine precision)
+    assert_allclose(force, expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("load_inertia", [0.05, 0.7, 1.9])
+def test_sensor_spring_frequency_matches_two_mass_formula(load_inertia):
+    s = quiet_plant(load_inertia=load_inertia)
+    jm = model.build(s)
+    m, d = jm.model, mujoco.MjData(jm.model)
+    d.qpos[jm.link_qpos] = 1e-4  # sensor deflected, everything at rest
+    n = 4000
+    q = np.empty(n)
+    for i in range(n):
+        mujoco.mj_step(m, d)
+        q[i] = d.qpos[jm.link_qpos]
+    # frequency from upward zero crossings, interpolated
+    idx = np.flatnonzero((q[:-1] < 0) & (q[1:] >= 0))
+    crossings = idx + q[idx] / (q[idx] - q[idx + 1])
+    measured = 2 * np.pi / (np.mean(np.diff(crossings)) * m.opt.timestep)
+    jr, jl, k = 0.2, s.plant.link.inertia, 2.0e5
+    expected = math.sqrt(k * (jr + jl) / (jr * jl))  # two masses on a spring: w^2 = k (1/J_r + 1/J_l)
+    # implicitfast at w h <= 0.25: frequency error (w h)^2 / 12 < 0.6 %
+    assert measured == pytest.approx(expected, rel=(expected * m.opt.timestep) ** 2 / 12 + 1e-3)
+
+
+def test_torque_sensor_is_the_spring_damper_torque_read_at_the_tick():
+    jm = model.build(scenario.from_dict({}))
+    m, d = jm.model, mujoco.MjData(jm.model)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        d.qpos[:] = rng.normal(0, 1e-3, m.nq)
+        d.qvel[:] = rng.normal(0, 1e-1, m.nv)
+        mujoco.mj_step1(m, d)  # what simulate.run reads: the passive torque at the tick
+        read = d.qfrc_passive[jm.sensor_dof]
+        mujoco.mj_forward(m, d)
+        sensor = d.sensordata[jm.sensor_torque_adr]
+        deflection = d.qpos[jm.link_qpos]
+        rate = d.qvel[jm.sensor_dof]
+        spring_damper = -(2.0e5 * deflection + 8.0 * rate)  # tau_s = k_s (theta - theta_l) + c_s (...)
+        assert sensor == pytest.approx(spring_damper, rel=1e-12, abs=1e-12)
+        assert read == pytest.approx(sensor, rel=1e-12, abs=1e-12)
+
+
+def test_static_gravity_torque_is_m_g_r():
+    s = scenario.from_dict(
+        {
+            "duration_s": 4.0,
+            "plant": {"link": {"load_inertia": 0.7}},
+            "controller": {"torque_feedback": "none"},
+            "reference": {"type": "step", "amplitude": 0.5},
+            "start_on_reference": False,
+        }
+    )
+    result = simulate.run(s)
+    ts = result.timeseries
+    link_angle = ts["theta_link"][-1]
+    weight_torque = 7.2 * 9.81 * s.plant.link.radius * math.sin(link_angle)
+    # at rest the sensor carries the payload's weight moment m g r sin(theta_l)
+    assert result.metrics["stable"]
+    assert ts["tau_s"][-1] == pytest.approx(weight_torque, rel=1e-4)
+    assert ts["theta"][-1] == pytest.approx(0.5, abs=1e-5)  # integral action removes the offset
+
+
+def test_unity_gain_growth_rate_at_1_9_matches_linear_theory():
+    s = scenario.load(model.MODEL_PATH.parent.parent / "scenarios" / "dynamic_load_1.9_unity.yaml")
+    metrics = simulate.run(s).metrics
+    assert not metrics["stable"]
+    # DESIGN.md §2: at 1.9 kg m^2 the unity-gain dominant pole grows at about 5.7 /s; issue 2 asks 25 %
+    assert metrics["growth_rate_per_s"] == pytest.approx(5.7, rel=0.25)
+
+
+def test_runs_are_deterministic_and_seeded():
+    data = {
+        "duration_s": 1.0,
+        "seed": 5,
+        "controller": {"torque_feedback": "unity", "sensor_noise_rms": 0.2, "encoder_resolution_rad": 1e-5},
+        "disturbance": {"type": "noise", "rms": 5.0, "bandwidth_hz": 100},
+    }
+    a = simulate.run(scenario.from_dict(data)).timeseries
+    b = simulate.run(scenario.from_dict(data)).timeseries
+    for name in a:
+        assert_array_equal(a[name], b[name])
+    c = simulate.run(scenario.from_dict({**data, "seed": 6})).timeseries
+    assert not np.array_equal(a["disturbance"], c["disturbance"])
+    assert np.sqrt(np.mean(a["disturbance"] ** 2)) == pytest.approx(5.0, rel=1e-9)  # the requested rms
+
+
+def test_divergence_ends_the_run_cleanly():
+    s = scenario.from_dict(
+        {
+            "duration_s": 5.0,
+            "plant": {"link": {"load_inertia": 1.9}},
+            "controller": {"torque_feedback": {"gain": 1.5}},
+            "actuator": {"torque_limit": 1000},
+            "stability": {"max_error_rad": 0.05},
+        }
+    )
+    result = simulate.run(s)
+    m = result.metrics
+    assert m["diverged"] and not m["stable"] and m["final_time_s"] < 5.0
+    assert all(np.all(np.isfinite(v)) for v in result.timeseries.values())
