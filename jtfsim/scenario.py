@@ -261,12 +261,20 @@ class StepRef(Strict):
     time_s: NonNegative = 0.0
 
 
+class NoiseRef(Strict):
+    """Seeded band-limited noise on the reference: excites every mode for identification (§5.2)."""
+
+    type: Literal["noise"]
+    rms: NonNegative = Field(0.002, description="rad")
+    bandwidth_hz: Positive = 200.0
+
+
 class SumRef(Strict):
     type: Literal["sum"]
-    terms: list[_by_type(SineRef, RampRef, StepRef)] = Field(min_length=1)
+    terms: list[_by_type(SineRef, RampRef, StepRef, NoiseRef)] = Field(min_length=1)
 
 
-Reference = _by_type(SineRef, RampRef, StepRef, SumRef)
+Reference = _by_type(SineRef, RampRef, StepRef, NoiseRef, SumRef)
 
 
 class NoDisturbance(Strict):
@@ -328,11 +336,14 @@ class Scenario(Strict):
     @model_validator(mode="after")
     def _bandwidth_below_nyquist(self) -> Scenario:
         nyquist = self.controller.rate_hz / 2
-        if isinstance(self.disturbance, NoiseDisturbance) and self.disturbance.bandwidth_hz >= nyquist:
-            raise ValueError(
-                f"disturbance.bandwidth_hz = {self.disturbance.bandwidth_hz} must be below the "
-                f"Nyquist frequency controller.rate_hz/2 = {nyquist}"
-            )
+        terms = self.reference.terms if isinstance(self.reference, SumRef) else [self.reference]
+        noises = [("disturbance", self.disturbance)] + [("reference", t) for t in terms]
+        for where, item in noises:
+            if isinstance(item, NoiseDisturbance | NoiseRef) and item.bandwidth_hz >= nyquist:
+                raise ValueError(
+                    f"{where}.bandwidth_hz = {item.bandwidth_hz} must be below the "
+                    f"Nyquist frequency controller.rate_hz/2 = {nyquist}"
+                )
         return self
 
     @property

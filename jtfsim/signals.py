@@ -8,8 +8,8 @@ from scipy import signal
 from jtfsim import scenario as sc
 
 
-def reference(ref: sc.Reference, t: np.ndarray) -> np.ndarray:
-    """Reference rotor angle [rad] at times t."""
+def reference(ref: sc.Reference, t: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Reference rotor angle [rad] at the control ticks t (noise terms draw from `rng`)."""
     if isinstance(ref, sc.SineRef):
         envelope = 1.0
         if ref.fade_in_s > 0:
@@ -21,14 +21,31 @@ def reference(ref: sc.Reference, t: np.ndarray) -> np.ndarray:
         return ref.rate * np.maximum(t - ref.start_s, 0.0)
     if isinstance(ref, sc.StepRef):
         return np.where(t >= ref.time_s, ref.amplitude, 0.0)
-    return sum((reference(term, t) for term in ref.terms), np.zeros_like(t))
+    if isinstance(ref, sc.NoiseRef):
+        rate_hz = 1.0 / (t[1] - t[0]) if t.size > 1 else 1.0
+        rng = np.random.default_rng(0) if rng is None else rng
+        return band_limited_noise(t.size, ref.rms, ref.bandwidth_hz, rate_hz, rng) if t.size > 1 else t * 0
+    return sum((reference(term, t, rng) for term in ref.terms), np.zeros_like(t))
 
 
 def reference_rate(ref: sc.Reference, t: float) -> float:
     """Reference rate [rad/s] at time t (central difference of `reference`)."""
+    if isinstance(ref, sc.NoiseRef | sc.SumRef) and _has_noise(ref):
+        ref = _without_noise(ref)  # the noise has no meaningful rate; start on the smooth part
     h = 1e-6
     ends = reference(ref, np.array([max(t - h, 0.0), t + h]))
     return float(ends[1] - ends[0]) / (t + h - max(t - h, 0.0))
+
+
+def _has_noise(ref: sc.Reference) -> bool:
+    terms = ref.terms if isinstance(ref, sc.SumRef) else [ref]
+    return any(isinstance(term, sc.NoiseRef) for term in terms)
+
+
+def _without_noise(ref: sc.Reference) -> sc.Reference:
+    terms = ref.terms if isinstance(ref, sc.SumRef) else [ref]
+    smooth = [term for term in terms if not isinstance(term, sc.NoiseRef)]
+    return sc.SumRef(type="sum", terms=smooth) if smooth else sc.StepRef(type="step", amplitude=0.0)
 
 
 def disturbance(dist: sc.Disturbance, t: np.ndarray, rate_hz: float, rng: np.random.Generator) -> np.ndarray:

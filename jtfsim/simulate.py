@@ -49,27 +49,26 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
     controller = make_controller(scenario, q)
     m = jm.model
     d = mujoco.MjData(m)
-    if scenario.start_on_reference:
-        start_angle = signals.reference(scenario.reference, np.zeros(1))[0]
-        d.qpos[jm.rotor_qpos] = start_angle
+    rate = scenario.controller.rate_hz
+    n_ticks = round(scenario.duration_s * rate)
+    t_ticks = np.arange(n_ticks) / rate
+    # independent seeded streams, so adding sensor noise does not change the disturbance
+    disturbance_rng, sensor_rng, reference_rng = map(
+        np.random.default_rng, np.random.SeedSequence(scenario.seed).spawn(3)
+    )
+    ref_array = signals.reference(scenario.reference, t_ticks, reference_rng)
+    ref = ref_array.tolist()
+    dist = signals.disturbance(scenario.disturbance, t_ticks, rate, disturbance_rng).tolist()
+    sampler = Sampler(
+        n_ticks, scenario.controller.sensor_noise_rms, scenario.controller.encoder_resolution_rad, sensor_rng
+    )
+    if scenario.start_on_reference and n_ticks:
+        d.qpos[jm.rotor_qpos] = ref[0]
         d.qvel[jm.rotor_dof] = signals.reference_rate(scenario.reference, 0.0)
     mujoco.mj_forward(m, d)
     # a consistent (all-zero) command history: the actuator has been idle before t = 0
     history = m.actuator_history[jm.motor]
     mujoco.mj_initCtrlHistory(m, d, jm.motor, None, np.zeros((history[0], 1)))
-
-    rate = scenario.controller.rate_hz
-    n_ticks = round(scenario.duration_s * rate)
-    t_ticks = np.arange(n_ticks) / rate
-    seeds = np.random.SeedSequence(scenario.seed).spawn(2)
-    ref = signals.reference(scenario.reference, t_ticks).tolist()
-    dist = signals.disturbance(scenario.disturbance, t_ticks, rate, np.random.default_rng(seeds[0])).tolist()
-    sampler = Sampler(
-        n_ticks,
-        scenario.controller.sensor_noise_rms,
-        scenario.controller.encoder_resolution_rad,
-        np.random.default_rng(seeds[1]),
-    )
 
     qpos, qfrc_passive, ctrl = d.qpos, d.qfrc_passive, d.ctrl
     actuator_force, xfrc = d.actuator_force, d.xfrc_applied
