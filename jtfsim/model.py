@@ -16,6 +16,9 @@ from jtfsim.scenario import Scenario
 
 MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "joint.xml"
 
+# fraction of a physics step subtracted from the buffer delay against time round-off
+_DELAY_GUARD = 1e-3
+
 # the whole-number tolerance for "delay / timestep" and "period / timestep"
 _WHOLE = 1e-9
 
@@ -70,7 +73,10 @@ def build_spec(scenario: Scenario, path: Path = MODEL_PATH) -> mujoco.MjSpec:
         )
     # a whole number of steps keeps the delay buffer exact (DESIGN.md §3)
     whole_steps(actuator.delay_s, timestep, "actuator.delay_s")
-    motor.delay = actuator.delay_s
+    # MuJoCo reads the delayed command from a time-stamped buffer (zero-order hold); with
+    # accumulated round-off in d.time a read at exactly t - delay lands on either side of a
+    # sample stamp (seen after ~8 s), so read a hair later: the same sample, every time
+    motor.delay = max(actuator.delay_s - _DELAY_GUARD * timestep, 0.0) if actuator.delay_s else 0.0
     motor.dynprm[0] = actuator.time_constant_s
     motor.ctrlrange = [-actuator.torque_limit, actuator.torque_limit]
     motor.forcerange = [-actuator.torque_limit, actuator.torque_limit]

@@ -30,7 +30,9 @@ def test_scenario_values_land_in_the_compiled_model():
     assert payload.inertia[1] + payload.mass[0] * payload.pos[2] ** 2 == pytest.approx(1.9, rel=1e-12)
     assert payload.pos[2] < 0  # hanging below the axis at theta_l = 0
     motor = m.actuator("motor")
-    assert motor.dynprm[0] == 0.002 and m.actuator_delay[motor.id] == 0.0008
+    assert motor.dynprm[0] == 0.002
+    # the buffer reads 1e-3 of a physics step early, against round-off in d.time
+    assert m.actuator_delay[motor.id] == pytest.approx(0.0008 - 1e-7, abs=1e-15)
     assert list(motor.ctrlrange) == [-90, 90] and list(motor.forcerange) == [-90, 90]
     assert list(m.opt.gravity) == [0, 0, 0]
     assert jm.steps_per_tick == 10  # 1 kHz control over the MJCF's 0.1 ms physics step

@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
+from scipy import signal
 
 from jtfsim import model, scenario, simulate
 
@@ -47,6 +48,19 @@ def test_actuator_step_is_first_order_plus_delay(tau, delay):
     expected = np.where(t > delay + 1e-12, 1 - np.exp(-(t - delay) / tau), 0.0)
     # DESIGN.md §3: filterexact + a whole-step delay is the exact sampled response (machine precision)
     assert_allclose(force, expected, atol=1e-12)
+
+
+def test_actuator_is_exact_over_a_long_closed_loop_run():
+    # regression: a delay read at exactly t - T slipped by one physics step after ~8 s of
+    # round-off in d.time; the logged u -> tau_d must stay the exact held-input response
+    s = scenario.load(model.MODEL_PATH.parent.parent / "scenarios" / "ramp_disturbance_none.yaml")
+    ts = simulate.run(s.model_copy(update={"duration_s": 12.0})).timeseries
+    tau, delay, dt = 0.0015, 0.0005, 0.001
+    a = math.exp(-dt / tau)
+    rest = math.exp(-(dt - delay) / tau)
+    # y_k = a y_(k-1) + (1 - rest) u_(k-1) + (rest - a) u_(k-2): ZOH-exact first order plus delay < dt
+    expected = signal.lfilter([0.0, 1.0 - rest, rest - a], [1.0, -a], ts["u"])
+    assert_allclose(ts["tau_d"], expected, atol=1e-10)
 
 
 @pytest.mark.parametrize("load_inertia", [0.05, 0.7, 1.9])
