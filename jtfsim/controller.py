@@ -76,6 +76,11 @@ class JointController:
     def integral(self) -> float:
         return self._integral
 
+    def preset(self, theta: float, integral: float, derivative: float) -> None:
+        """Start in a given state (a bumpless start on a moving reference), error zero."""
+        self._last_y, self._last_error, self._started = theta, 0.0, True
+        self._integral, self._derivative = integral, derivative
+
     def update(self, reference: float, theta: float, tau_s: float) -> float:
         """One control tick from the measured rotor angle and sensor torque."""
         error = reference - theta

@@ -63,8 +63,14 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
         n_ticks, scenario.controller.sensor_noise_rms, scenario.controller.encoder_resolution_rad, sensor_rng
     )
     if scenario.start_on_reference and n_ticks:
+        rate0 = signals.reference_rate(scenario.reference, 0.0)
         d.qpos[jm.rotor_qpos] = ref[0]
-        d.qvel[jm.rotor_dof] = signals.reference_rate(scenario.reference, 0.0)
+        d.qvel[jm.rotor_dof] = rate0
+        # the controller already tracking: the filtered derivative at its steady value -kd rate,
+        # the integrator holding what that and the rotor friction need (the joint as if it had
+        # been following the reference all along, as the paper's ramp experiment assumes)
+        kd = scenario.controller.pid.kd
+        controller.preset(ref[0], (kd + scenario.plant.rotor.damping) * rate0, -kd * rate0)
     mujoco.mj_forward(m, d)
     # a consistent (all-zero) command history: the actuator has been idle before t = 0
     history = m.actuator_history[jm.motor]

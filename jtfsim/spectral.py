@@ -164,15 +164,28 @@ def sampled_first_order_delay_response(
     ``G(z) = K z^{−n−1} (b0 + b1 z^{−1}) / (1 − a z^{−1})``. Continuous in ``T``
     (at θ → Δ the two forms for n and n + 1 coincide). Needs ``T ≥ 0``.
     """
+    num, den = sampled_first_order_delay_filter(gain, time_constant_s, delay_s, dt)
+    zinv = np.exp(-2j * np.pi * np.asarray(frequency_hz, float) * dt)
+    return np.polyval(num[::-1], zinv) / np.polyval(den[::-1], zinv)
+
+
+def sampled_first_order_delay_filter(
+    gain: float, time_constant_s: float, delay_s: float, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(b, a)`` in powers of ``z^{-1}`` (scipy.signal.lfilter layout) of that exact sampled model.
+
+    Used to reconstruct the actuator torque from the command with an identified
+    actuator, as the paper does (§5.2).
+    """
     if delay_s < 0:
         raise JtfsimError(f"spectral: sampled model needs delay_s >= 0, found {delay_s}")
-    zinv = np.exp(-2j * np.pi * np.asarray(frequency_hz, float) * dt)
     n = int(np.floor(delay_s / dt + 1e-12))
     theta = min(max(delay_s - n * dt, 0.0), dt)
     a = np.exp(-dt / time_constant_s)
     rest = np.exp(-(dt - theta) / time_constant_s)
-    b0, b1 = 1.0 - rest, rest - a
-    return gain * zinv ** (n + 1) * (b0 + b1 * zinv) / (1.0 - a * zinv)
+    b = np.zeros(n + 3)
+    b[n + 1], b[n + 2] = gain * (1.0 - rest), gain * (rest - a)
+    return b, np.array([1.0, -a])
 
 
 @dataclass(frozen=True, eq=False)
