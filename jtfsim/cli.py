@@ -55,6 +55,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from jtfsim import report, reproduce
+
+    rep = reproduce.reproduce(quick=args.quick, design_from_identified=args.design_from_identified)
+    out = Path(args.out)
+    with results.staged_directory(out) as stage:
+        report.write(rep, stage)
+    ramp = rep.summary["ramp"]
+    print(
+        f"H-inf attenuation {ramp['attenuation_db_5_30hz']['hinf']:.1f} dB (5-30 Hz), "
+        f"unity {ramp['attenuation_db_5_30hz']['unity']:.1f} dB; dynamic-load verdicts match Fig. 8: "
+        f"{rep.summary['dynamic_load']['verdicts_match_fig8']} -> {out / 'report.md'}"
+    )
+    return 0
+
+
 def _cmd_schema(args: argparse.Namespace) -> int:
     print(json.dumps(scenario.json_schema(), indent=2))
     return 0
@@ -68,6 +84,16 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_args(run)
     run.add_argument("--out", help="output directory (default runs/<scenario name>)")
     run.set_defaults(func=_cmd_run)
+
+    rep = sub.add_parser("reproduce", help="run the paper's experiments and write a report")
+    rep.add_argument("--out", default="runs/reproduce", help="output directory (default runs/reproduce)")
+    rep.add_argument("--quick", action="store_true", help="shorter runs (under a minute)")
+    rep.add_argument(
+        "--design-from-identified",
+        action="store_true",
+        help="design the H-inf disturbance filter from the identified actuator (the paper's workflow)",
+    )
+    rep.set_defaults(func=_cmd_reproduce)
 
     schema = sub.add_parser("schema", help="print the JSON Schema of scenario files")
     schema.set_defaults(func=_cmd_schema)

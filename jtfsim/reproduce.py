@@ -35,6 +35,7 @@ HIGH_BAND_HZ = (10.0, 50.0)  # "at higher frequencies there is little improvemen
 COHERENCE_MIN = 0.9
 AGREEMENT_DB = 2.0
 ACTUATOR_FIT_BAND_HZ = (1.0, 300.0)
+LAMBDA_FLAT_BAND_HZ = (5.0, 30.0)  # between the gravity pendulum mode and the sensor resonance
 
 # the paper's claims, for the report's comparison column (§5, Figs. 5, 6, 8)
 PAPER = {
@@ -164,7 +165,10 @@ def identify_load(durations: Durations, fit: spectral.FirstOrderDelayFit) -> dic
         # the paper cannot measure tau_d: it is rebuilt from u through the identified actuator
         b, a = spectral.sampled_first_order_delay_filter(fit.gain, fit.time_constant_s, fit.delay_s, 1 / rate)
         tau_d = signal.lfilter(b, a, ts["u"])
-        est = spectral.estimate_frequency_response(tau_d - ts["tau_s"], ts["tau_s"], rate)
+        # longer segments than for S_t: the sensor resonance is sharp (c_s small)
+        est = spectral.estimate_frequency_response(
+            tau_d - ts["tau_s"], ts["tau_s"], rate, segment_s=durations.identification_s / 5
+        )
         c.estimates["lambda"] = est
         c.models["lambda"] = linear.load_response(scen, est.frequency_hz)
         cases[load] = c
@@ -188,6 +192,11 @@ def reproduce(quick: bool = False, design_from_identified: bool = False) -> Repr
     return Reproduction(ramp, dynamic, loads, fit, summary)
 
 
+def _finite(x: float) -> float | None:
+    """JSON has no NaN: a comparison over no bins is reported as null."""
+    return float(x) if np.isfinite(x) else None
+
+
 def summarise(ramp, dynamic, loads, fit, quick: bool, design_from_identified: bool) -> dict:
     """Headline numbers, each computed from the runs above."""
     f = ramp["none"].estimates["st"].frequency_hz
@@ -198,9 +207,11 @@ def summarise(ramp, dynamic, loads, fit, quick: bool, design_from_identified: bo
     high = {case: _band_mean(db["none"] - db[case], f, HIGH_BAND_HZ) for case in ("unity", "hinf")}
     agreement = {}
     for case in CASES:
-        cmp = spectral.compare_magnitude_db(ramp[case].estimates["st"], ramp[case].models["st"], COHERENCE_MIN)
+        cmp = spectral.compare_magnitude_db(
+            ramp[case].estimates["st"], ramp[case].models["st"], COHERENCE_MIN
+        )
         agreement[case] = {
-            "max_abs_difference_db": cmp.max_abs_difference_db,
+            "max_abs_difference_db": _finite(cmp.max_abs_difference_db),
             "bins_compared": cmp.n_points,
             "within_2db": cmp.within(AGREEMENT_DB),
         }
@@ -224,8 +235,15 @@ def summarise(ramp, dynamic, loads, fit, quick: bool, design_from_identified: bo
     )
     lam = {}
     for load, c in loads.items():
-        cmp = spectral.compare_magnitude_db(c.estimates["lambda"], c.models["lambda"], COHERENCE_MIN, 1.0, 200.0)
-        lam[str(load)] = {"max_abs_difference_db": cmp.max_abs_difference_db, "bins_compared": cmp.n_points}
+        est, model = c.estimates["lambda"], c.models["lambda"]
+        cmp = spectral.compare_magnitude_db(est, model, COHERENCE_MIN, *LAMBDA_FLAT_BAND_HZ)
+        f = est.frequency_hz
+        lam[str(load)] = {
+            "max_abs_difference_db_flat_band": _finite(cmp.max_abs_difference_db),
+            "bins_compared": cmp.n_points,
+            "resonance_hz": float(f[np.argmax(np.abs(est.response))]),
+            "model_resonance_hz": float(f[np.argmax(np.abs(model))]),
+        }
     return {
         "quick": quick,
         "design_from_identified_actuator": design_from_identified,
