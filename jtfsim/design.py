@@ -47,7 +47,8 @@ from jtfsim.filters import DiscreteFilter
 from jtfsim.scenario import Gain, Hinf, HinfSpec, RollOff, Scenario, TransferFunction, Uncertainty
 
 ALGORITHM_VERSION = "1"  # part of the cache key: bump when the design procedure changes
-LOAD_REGULARISATION_RAD_S = 2 * math.pi * 0.02
+LOW_FREQUENCY_FLOOR_RAD_S = 2 * math.pi * 1.0  # weights are made flat below ~1 Hz (floor_dc)
+LOAD_ENVELOPE_DAMPING = 0.2
 MISMATCH_FRACTION_OF_NYQUIST = 0.2  # discrete-vs-continuous Q compared below this fraction
 REDUCTION_TOLERANCE = 0.01  # automatic order: smallest order within 1 % of the full-order norm
 FAST_POLE_FACTOR = 10.0  # Q's poles beyond 10 x the control rate [rad/s = 2 pi 10 rate_hz] are residualised
@@ -145,24 +146,35 @@ def load_weight_rows(scenario: Scenario, inertias, pade_order: int = 3) -> list[
     """Rows Lambda_i/lambda of the load-decoupling weight (Theorem 1), lambda = max_i ||Lambda_i||."""
     del pade_order  # Lambda has no delay
     rows = []
+    sensor = scenario.plant.sensor
     for j in inertias:
-        lam = linear.load_tf(scenario, j)
-        if scenario.plant.gravity:
-            lam = _regularise_free_rotor(lam)
-        rows.append(control.ss(lam))
+        # widen the lightly damped link resonance to the envelope damping ratio (see module doc)
+        damping = max(sensor.damping, 2 * LOAD_ENVELOPE_DAMPING * math.sqrt(sensor.stiffness * j))
+        widened = scenario.model_copy(update={"plant": scenario.plant.model_copy(
+            update={"sensor": sensor.model_copy(update={"damping": damping})})})
+        rows.append(control.ss(floor_dc(linear.load_tf(widened, j), LOW_FREQUENCY_FLOOR_RAD_S)))
     lam_max = max(_hinf_norm_grid(r) for r in rows)
     return [r * (1.0 / lam_max) for r in rows]
 
 
-def _regularise_free_rotor(lam: control.TransferFunction) -> control.TransferFunction:
-    """Move Lambda's pole at s = 0 (free rotor with gravity) to -LOAD_REGULARISATION_RAD_S."""
-    num, den = np.ravel(lam.num[0][0]), np.ravel(lam.den[0][0])
-    roots = np.roots(den)
-    near = np.argmin(np.abs(roots))
-    if abs(roots[near]) < 1e-9 * max(1.0, np.max(np.abs(roots))):
-        roots[near] = -LOAD_REGULARISATION_RAD_S
-        den = den[0] * np.real(np.poly(roots))
-    return control.tf(num, den)
+def floor_dc(sys, floor_rad_s: float) -> control.TransferFunction:
+    """Move poles and zeros at s = 0 to s = -floor_rad_s, keeping the gain above floor_rad_s.
+
+    A weight that vanishes at DC leaves Q(0) free and hinfsyn parks a pole of Q next to the
+    origin (a closed-loop mode decaying at ~0.05 /s); one that is infinite at DC is not in
+    RH-infinity. Either way the weight is made flat below floor_rad_s.
+    """
+    tf = control.tf(sys)
+    num, den = np.ravel(tf.num[0][0]).astype(float), np.ravel(tf.den[0][0]).astype(float)
+
+    def fix(poly):
+        roots = np.roots(poly) if poly.size > 1 else np.zeros(0)
+        tiny = np.abs(roots) < 1e-9 * max(1.0, float(np.max(np.abs(roots), initial=1.0)))
+        lead = poly[0]
+        # keep the high-frequency gain: replace factors s by (s + floor)
+        return lead * np.real(np.poly(np.where(tiny, -floor_rad_s, roots))) if roots.size else poly
+
+    return control.tf(fix(np.trim_zeros(num, "f")), fix(np.trim_zeros(den, "f")))
 
 
 def build_weights(scenario: Scenario, spec: HinfSpec) -> Weights:
@@ -175,7 +187,8 @@ def build_weights(scenario: Scenario, spec: HinfSpec) -> Weights:
         kind = "user"
         _check_stable(w1[0], "w1", "give w1 {num, den} a denominator with roots in the left half plane")
     elif spec.w1 == "disturbance":
-        s_d = control.ss(linear.sensitivity_tf(scenario, spec.pade_order, extra))
+        s_d = control.ss(floor_dc(linear.sensitivity_tf(scenario, spec.pade_order, extra),
+                                  LOW_FREQUENCY_FLOOR_RAD_S))
         _check_stable(s_d, "w1 = disturbance (S_d of the continuous PID loop)",
                       "the PID does not stabilise the rotor; retune controller.pid or give w1 {num, den}")
         w1 = [s_d * (1.0 / _hinf_norm_grid(s_d))]
