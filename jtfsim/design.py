@@ -21,9 +21,16 @@ Choices (documented in `design_summary` and the report):
 - w1 = "load": the worst case over `load_inertias` of Lambda = tau_s/tau_n (Theorem 1) as a
   stacked column W1 = [Lambda_1; ...; Lambda_n]/lambda: since chi is scalar,
   ||[W_a chi; W_b chi]|| = || sqrt(|W_a|^2 + |W_b|^2) chi ||, an exact rational envelope of
-  max_i |Lambda_i| (within sqrt(n)). With gravity Lambda has a free-rotor pole at s = 0 (a
-  constant net torque spins the rotor against the hanging link); that pole is moved to
-  s = -LOAD_REGULARISATION_RAD_S so W1 is in RH-infinity (changes |W1| only below ~0.1 Hz).
+  max_i |Lambda_i| (within sqrt(n)). Two adjustments make it a usable envelope: the link
+  resonance (damping ratio ~0.007 with the default sensor) is widened to
+  LOAD_ENVELOPE_DAMPING, so the envelope also covers inertias between the listed ones and Q
+  has no needle-sharp features that Tustin's frequency warping would misplace (a 2 Hz shift at
+  85 Hz destabilised the loop); and, with gravity, the free-rotor pole at s = 0 is moved to
+  -LOW_FREQUENCY_FLOOR_RAD_S so that W1 is in RH-infinity.
+- Both weights are flat below LOW_FREQUENCY_FLOOR_RAD_S (`floor_dc`): S_d vanishes at DC (PID
+  integrator), which leaves Q(0) free and hinfsyn then parks a pole of Q near the origin.
+- gamma is verified: the closed loop of the full-order Q is evaluated on a frequency grid and,
+  if it misses hinfsyn's claim, gamma is bisected with suboptimal SB10AD controllers.
 - W2: {num, den} or a biproper RollOff; the robust term is added as its own output rows.
 """
 
@@ -39,16 +46,16 @@ from pathlib import Path
 
 import control
 import numpy as np
-from scipy import linalg
+from scipy import linalg, signal
 
 from jtfsim import linear
 from jtfsim.errors import JtfsimError
 from jtfsim.filters import DiscreteFilter
-from jtfsim.scenario import Gain, Hinf, HinfSpec, RollOff, Scenario, TransferFunction, Uncertainty
+from jtfsim.scenario import Hinf, HinfSpec, RollOff, Scenario, TransferFunction, Uncertainty
 
 ALGORITHM_VERSION = "1"  # part of the cache key: bump when the design procedure changes
 LOW_FREQUENCY_FLOOR_RAD_S = 2 * math.pi * 1.0  # weights are made flat below ~1 Hz (floor_dc)
-LOAD_ENVELOPE_DAMPING = 0.2
+LOAD_ENVELOPE_DAMPING = 0.2  # envelope damping ratio of the link resonance in W1 = load
 MISMATCH_FRACTION_OF_NYQUIST = 0.2  # discrete-vs-continuous Q compared below this fraction
 REDUCTION_TOLERANCE = 0.01  # automatic order: smallest order within 1 % of the full-order norm
 FAST_POLE_FACTOR = 10.0  # Q's poles beyond 10 x the control rate [rad/s = 2 pi 10 rate_hz] are residualised
@@ -142,16 +149,22 @@ def _hinf_norm_grid(sys, f_hi: float = 1e5) -> float:
     return float(np.max(np.abs(_response(sys, f))))
 
 
-def load_weight_rows(scenario: Scenario, inertias, pade_order: int = 3) -> list[control.StateSpace]:
+def load_weight_rows(scenario: Scenario, inertias) -> list[control.StateSpace]:
     """Rows Lambda_i/lambda of the load-decoupling weight (Theorem 1), lambda = max_i ||Lambda_i||."""
-    del pade_order  # Lambda has no delay
     rows = []
     sensor = scenario.plant.sensor
     for j in inertias:
         # widen the lightly damped link resonance to the envelope damping ratio (see module doc)
         damping = max(sensor.damping, 2 * LOAD_ENVELOPE_DAMPING * math.sqrt(sensor.stiffness * j))
-        widened = scenario.model_copy(update={"plant": scenario.plant.model_copy(
-            update={"sensor": sensor.model_copy(update={"damping": damping})})})
+        # gravity only shapes Lambda below ~1 Hz (a notch at sqrt(m g r/J_l), a pole at s = 0);
+        # an envelope has no notch, so the weight uses the gravity-free Lambda, floored at DC
+        widened = scenario.model_copy(
+            update={
+                "plant": scenario.plant.model_copy(
+                    update={"sensor": sensor.model_copy(update={"damping": damping}), "gravity": False}
+                )
+            }
+        )
         rows.append(control.ss(floor_dc(linear.load_tf(widened, j), LOW_FREQUENCY_FLOOR_RAD_S)))
     lam_max = max(_hinf_norm_grid(r) for r in rows)
     return [r * (1.0 / lam_max) for r in rows]
@@ -187,14 +200,18 @@ def build_weights(scenario: Scenario, spec: HinfSpec) -> Weights:
         kind = "user"
         _check_stable(w1[0], "w1", "give w1 {num, den} a denominator with roots in the left half plane")
     elif spec.w1 == "disturbance":
-        s_d = control.ss(floor_dc(linear.sensitivity_tf(scenario, spec.pade_order, extra),
-                                  LOW_FREQUENCY_FLOOR_RAD_S))
-        _check_stable(s_d, "w1 = disturbance (S_d of the continuous PID loop)",
-                      "the PID does not stabilise the rotor; retune controller.pid or give w1 {num, den}")
+        s_d = control.ss(
+            floor_dc(linear.sensitivity_tf(scenario, spec.pade_order, extra), LOW_FREQUENCY_FLOOR_RAD_S)
+        )
+        _check_stable(
+            s_d,
+            "w1 = disturbance (S_d of the continuous PID loop)",
+            "the PID does not stabilise the rotor; retune controller.pid or give w1 {num, den}",
+        )
         w1 = [s_d * (1.0 / _hinf_norm_grid(s_d))]
         kind = "disturbance"
     else:
-        w1 = load_weight_rows(scenario, spec.load_inertias, spec.pade_order)
+        w1 = load_weight_rows(scenario, spec.load_inertias)
         kind = "load"
     if isinstance(spec.w2, TransferFunction):
         w2 = _tf(spec.w2.num, spec.w2.den)
@@ -208,8 +225,9 @@ def build_weights(scenario: Scenario, spec: HinfSpec) -> Weights:
         delta = uncertainty_weight(spec.robust)
         robust = [w * h * delta for w in w1]
     labels = [f"load {j} kg m^2" for j in spec.load_inertias] if kind == "load" else [kind]
-    return Weights(w1, w2, robust, h, scenario.actuator.delay_s + extra,
-                   scenario.actuator.time_constant_s, kind, labels)
+    return Weights(
+        w1, w2, robust, h, scenario.actuator.delay_s + extra, scenario.actuator.time_constant_s, kind, labels
+    )
 
 
 # --- generalised plant and checks ---------------------------------------------------------------------
@@ -230,7 +248,7 @@ def _blockdiag(blocks):
     out = np.zeros((rows, cols))
     i = j = 0
     for blk in blocks:
-        out[i:i + blk.shape[0], j:j + blk.shape[1]] = blk
+        out[i : i + blk.shape[0], j : j + blk.shape[1]] = blk
         i, j = i + blk.shape[0], j + blk.shape[1]
     return out
 
@@ -239,8 +257,12 @@ def generalized_plant(w1: list, h, w2=None, robust: list | None = None) -> contr
     """P from [w, v] to [z1 rows; z2; robust rows; y = w] (model matching, y = w)."""
     h = control.ss(h)
     # [-1, H] as one 1x2 system: e = H v - w
-    mh = control.ss(h.A, np.hstack([np.zeros((h.nstates, 1)), np.reshape(h.B, (h.nstates, 1))]),
-                    h.C, np.hstack([[[-1.0]], np.reshape(h.D, (1, 1))]))
+    mh = control.ss(
+        h.A,
+        np.hstack([np.zeros((h.nstates, 1)), np.reshape(h.B, (h.nstates, 1))]),
+        h.C,
+        np.hstack([[[-1.0]], np.reshape(h.D, (1, 1))]),
+    )
     rows = [control.ss(w) * mh for w in w1]
     zero_in = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[0.0, 1.0]])
     if w2 is not None:
@@ -261,19 +283,30 @@ def check_problem(p: control.StateSpace, has_second_block: bool) -> None:
     scale = max(1.0, float(np.max(np.abs(d))))
     if np.linalg.norm(d12) <= 1e-8 * scale:
         if has_second_block:
-            fix = ("make w2 biproper (nonzero at infinite frequency), e.g. a RollOff "
-                   "{low_gain, high_gain, crossover_hz}")
+            fix = (
+                "make w2 biproper (nonzero at infinite frequency), e.g. a RollOff "
+                "{low_gain, high_gain, crossover_hz}"
+            )
         else:
-            fix = ("the one-block problem (eq. 5) with a strictly proper actuator has no proper "
-                   "optimum: add w2 (e.g. the default RollOff) to get the two-block problem (eq. 14)")
-        raise JtfsimError(f"rank condition violated: D12 = 0 (Q has no direct path to the weighted "
-                          f"outputs at infinite frequency); {fix}")
+            fix = (
+                "the one-block problem (eq. 5) with a strictly proper actuator has no proper "
+                "optimum: add w2 (e.g. the default RollOff) to get the two-block problem (eq. 14)"
+            )
+        raise JtfsimError(
+            f"rank condition violated: D12 = 0 (Q has no direct path to the weighted "
+            f"outputs at infinite frequency); {fix}"
+        )
     if p.nstates:
-        _check_stable(p, "the generalised plant (weights and actuator)",
-                      "every weight must be stable: change w1/w2")
+        _check_stable(
+            p, "the generalised plant (weights and actuator)", "every weight must be stable: change w1/w2"
+        )
         # (A3): the v -> z subsystem must have no zeros on the imaginary axis
-        sub = control.ss(p.A, np.reshape(p.B, (p.nstates, p.ninputs))[:, 1:],
-                         np.reshape(p.C, (p.noutputs, p.nstates))[:nz], d12)
+        sub = control.ss(
+            p.A,
+            np.reshape(p.B, (p.nstates, p.ninputs))[:, 1:],
+            np.reshape(p.C, (p.noutputs, p.nstates))[:nz],
+            d12,
+        )
         zeros = np.atleast_1d(sub.zeros()) if sub.noutputs == 1 else _tall_zeros(sub)
         finite = zeros[np.isfinite(zeros)]
         axis = finite[np.abs(finite.real) <= 1e-7 * (1 + np.abs(finite))]
@@ -296,12 +329,70 @@ def _tall_zeros(sub: control.StateSpace) -> np.ndarray:
 # --- hinfsyn under a time bound ---------------------------------------------------------------------
 
 
+GAMMA_RTOL = 2e-3  # a controller counts as achieving gamma if its grid norm is <= gamma (1 + GAMMA_RTOL)
+_VERIFY_GRID_HZ = np.geomspace(1e-4, 1e6, 6000)
+
+
+def _grid_norm(cl: control.StateSpace) -> float:
+    """max over the verification grid of |column| of a one-input closed loop (its H-inf norm)."""
+    s = 2j * np.pi * _VERIFY_GRID_HZ
+    r = np.asarray(cl(s)).reshape(cl.noutputs, cl.ninputs, -1)
+    return float(np.max(np.linalg.norm(r[:, 0, :], axis=0)))
+
+
+def _verified_synthesis(a, b, c, d):
+    """control.hinfsyn, then check its claim; if the closed loop misses gamma, bisect on gamma.
+
+    SB10AD's gamma iteration can report a gamma its own controller does not reach when the
+    Riccati solutions are ill-conditioned near the optimum (seen with weights that vanish at
+    DC). Then suboptimal controllers (SB10AD job 4) are computed for gamma between the claim
+    and the norm actually reached, keeping the smallest gamma whose controller is stable and
+    verified on the frequency grid. Returns (K matrices, verified gamma, claimed gamma, rcond).
+    """
+    from slycot import sb10ad
+
+    plant = control.ss(a, b, c, d)
+    k, cl, claimed, rcond = control.hinfsyn(plant, 1, 1)
+    norm = _grid_norm(cl)
+    if not np.all(np.linalg.eigvals(np.atleast_2d(cl.A)).real < 0):
+        raise RuntimeError("hinfsyn returned a closed loop that is not stable")
+    best = (k, max(norm, claimed))
+    if norm <= claimed * (1 + GAMMA_RTOL):
+        return best[0], float(claimed), float(claimed), rcond
+    lo, hi = claimed, norm
+    n, m, p_ = plant.nstates, plant.ninputs, plant.noutputs
+    for _ in range(30):
+        if hi <= lo * (1 + GAMMA_RTOL):
+            break
+        gam = math.sqrt(lo * hi)
+        try:
+            out = sb10ad(n, m, p_, 1, 1, gam, a, b, c, d, job=4)
+        except Exception:  # noqa: BLE001 - no admissible controller at this gamma
+            lo = gam
+            continue
+        cl_g = control.ss(out[5], out[6], out[7], out[8])
+        stable = np.all(np.linalg.eigvals(np.atleast_2d(out[5])).real < 0)
+        norm_g = _grid_norm(cl_g)
+        if stable and norm_g <= gam * (1 + GAMMA_RTOL):
+            hi = gam
+            best = (control.ss(out[1], out[2], out[3], out[4]), gam)
+            rcond = out[9]
+        else:
+            lo = gam
+    return best[0], float(best[1]), float(claimed), rcond
+
+
 def _hinfsyn_worker(conn, a, b, c, d):
     try:
-        plant = control.ss(a, b, c, d)
-        k, _, gam, rcond = control.hinfsyn(plant, 1, 1)
-        conn.send(("ok", (np.asarray(k.A), np.asarray(k.B), np.asarray(k.C), np.asarray(k.D)),
-                   float(gam), np.asarray(rcond).tolist()))
+        k, gam, claimed, rcond = _verified_synthesis(a, b, c, d)
+        conn.send(
+            (
+                "ok",
+                (np.asarray(k.A), np.asarray(k.B), np.asarray(k.C), np.asarray(k.D)),
+                (gam, claimed),
+                np.asarray(rcond).tolist(),
+            )
+        )
     except Exception as err:  # noqa: BLE001 - reported to the parent as text
         conn.send(("error", f"{type(err).__name__}: {err}", traceback.format_exc(limit=1), None))
     finally:
@@ -309,32 +400,43 @@ def _hinfsyn_worker(conn, a, b, c, d):
 
 
 def hinfsyn_bounded(p: control.StateSpace, timeout_s: float):
-    """control.hinfsyn(P, 1, 1) in a child process; JtfsimError if it fails or exceeds timeout_s."""
+    """control.hinfsyn(P, 1, 1), verified, in a child process; JtfsimError on failure or timeout.
+
+    Returns (K, gamma, gamma claimed by hinfsyn, rcond); gamma is verified on a frequency grid.
+    """
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
     ctx = multiprocessing.get_context(method)
     parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_hinfsyn_worker, args=(child, np.asarray(p.A), np.asarray(p.B),
-                                                      np.asarray(p.C), np.asarray(p.D)), daemon=True)
+    proc = ctx.Process(
+        target=_hinfsyn_worker,
+        args=(child, np.asarray(p.A), np.asarray(p.B), np.asarray(p.C), np.asarray(p.D)),
+        daemon=True,
+    )
     proc.start()
     child.close()
     try:
         if not parent.poll(timeout_s):
-            raise JtfsimError(f"hinfsyn did not finish within timeout_s = {timeout_s} s; the problem is "
-                              "probably infeasible or badly scaled: relax w1 or w2, or raise timeout_s")
+            raise JtfsimError(
+                f"hinfsyn did not finish within timeout_s = {timeout_s} s; the problem is "
+                "probably infeasible or badly scaled: relax w1 or w2, or raise timeout_s"
+            )
         try:
             status, payload, gam, rcond = parent.recv()
         except EOFError:
-            raise JtfsimError("hinfsyn crashed (child process exited without a result); "
-                              "check the weights w1/w2") from None
+            raise JtfsimError(
+                "hinfsyn crashed (child process exited without a result); check the weights w1/w2"
+            ) from None
     finally:
         if proc.is_alive():
             proc.terminate()
         proc.join(1.0)
         parent.close()
     if status != "ok":
-        raise JtfsimError(f"hinfsyn failed ({payload}); the weights w1/w2 make the problem infeasible "
-                          "or ill-posed: lower the high-frequency gain of w1 or raise w2")
-    return control.ss(*payload), gam, rcond
+        raise JtfsimError(
+            f"hinfsyn failed ({payload}); the weights w1/w2 make the problem infeasible "
+            "or ill-posed: lower the high-frequency gain of w1 or raise w2"
+        )
+    return control.ss(*payload), gam[0], gam[1], rcond
 
 
 # --- synthesis and post-processing ---------------------------------------------------------------------
@@ -346,7 +448,8 @@ class Synthesis:
 
     q: control.StateSpace  # reduced Q
     q_full: control.StateSpace  # as returned by hinfsyn
-    gamma: float
+    gamma: float  # verified: the full-order Q reaches it on the frequency grid
+    gamma_claimed: float  # as reported by hinfsyn
     rcond: list[float]
     plant: control.StateSpace
 
@@ -362,8 +465,16 @@ def closed_loop_norm_grid(w1, h, w2, robust, q, frequency_hz) -> float:
     return float(np.max(_rss(rows)))
 
 
-def model_matching(w1, h, w2=None, robust=None, order: int | None = None, timeout_s: float = 30.0,
-                   frequency_hz=None, fastest_rad_s: float | None = None) -> Synthesis:
+def model_matching(
+    w1,
+    h,
+    w2=None,
+    robust=None,
+    order: int | None = None,
+    timeout_s: float = 30.0,
+    frequency_hz=None,
+    fastest_rad_s: float | None = None,
+) -> Synthesis:
     """min over stable Q of ||[W1 (1 - H Q); W2 Q; robust Q]||_inf (eq. 5 / 14) with hinfsyn.
 
     `w1` is one system or a list of rows. Q is reduced by balanced residualisation (DC gain kept)
@@ -377,10 +488,10 @@ def model_matching(w1, h, w2=None, robust=None, order: int | None = None, timeou
     _check_stable(control.ss(h), "the actuator H", "the actuator model must be stable")
     p = generalized_plant(w1, h, w2, robust)
     check_problem(p, w2 is not None or bool(robust))
-    k, gam, rcond = hinfsyn_bounded(p, timeout_s)
+    k, gam, claimed, rcond = hinfsyn_bounded(p, timeout_s)
     f = np.geomspace(1e-3, 1e5, 4000) if frequency_hz is None else np.asarray(frequency_hz, float)
     q = reduce_filter(k, lambda cand: closed_loop_norm_grid(w1, h, w2, robust, cand, f), order, fastest_rad_s)
-    return Synthesis(q, k, gam, rcond, p)
+    return Synthesis(q, k, gam, claimed, rcond, p)
 
 
 def residualise_fast_poles(k: control.StateSpace, fastest_rad_s: float) -> control.StateSpace:
@@ -408,8 +519,9 @@ def residualise_fast_poles(k: control.StateSpace, fastest_rad_s: float) -> contr
     return control.ss(t11, b1, c1, d)
 
 
-def reduce_filter(k: control.StateSpace, norm_of, order: int | None,
-                  fastest_rad_s: float | None = None) -> control.StateSpace:
+def reduce_filter(
+    k: control.StateSpace, norm_of, order: int | None, fastest_rad_s: float | None = None
+) -> control.StateSpace:
     """Drop spurious states (cancellations, very fast poles), then balanced residualisation."""
     k = control.minreal(k, verbose=False) if k.nstates else k
     if k.nstates == 0:
@@ -479,8 +591,8 @@ def design_key(scenario: Scenario) -> str:
         "rate_hz": scenario.controller.rate_hz,
         "pid": scenario.controller.pid.model_dump(mode="json"),
     }
-    if not (spec.w1 == "load" or scenario.plant.gravity):
-        data["plant"].pop("link")  # the disturbance design does not depend on the load
+    if spec.w1 != "load":
+        data["plant"].pop("link")  # only the load-decoupling weight depends on the link
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:20]
 
 
@@ -510,18 +622,19 @@ def _design(scenario: Scenario, spec: HinfSpec) -> TorqueFilterDesign:
     weights = build_weights(scenario, spec)
     # modes beyond FAST_POLE_FACTOR x the control rate play no part below Nyquist
     fastest = 2 * math.pi * FAST_POLE_FACTOR * scenario.controller.rate_hz
-    syn = model_matching(weights.w1, weights.h, weights.w2, weights.robust, spec.order, spec.timeout_s,
-                         fastest_rad_s=fastest)
-    return _finish(scenario, spec, weights, syn.q, syn.gamma, syn.q_full.nstates)
-
-
-def _finish(scenario, spec, weights, q, gamma, full_order) -> TorqueFilterDesign:
-    tf = control.tf(q)
+    syn = model_matching(
+        weights.w1, weights.h, weights.w2, weights.robust, spec.order, spec.timeout_s, fastest_rad_s=fastest
+    )
+    tf = control.tf(syn.q)
     num = np.ravel(tf.num[0][0]).astype(float)
     den = np.ravel(tf.den[0][0]).astype(float)
-    num, den = num / den[0], den / den[0]
+    return _finish(scenario, spec, weights, num / den[0], den / den[0], syn.gamma, syn.q_full.nstates)
+
+
+def _finish(scenario, spec, weights, num, den, gamma, full_order) -> TorqueFilterDesign:
+    num, den = np.asarray(num, float), np.asarray(den, float)
     dt = scenario.control_period_s
-    qd = DiscreteFilter.from_continuous(num, den, dt)
+    qd = tustin(num, den, dt)
     f = np.geomspace(1e-3, 1e5, 8000)
     qc = np.polyval(num, 2j * np.pi * f) / np.polyval(den, 2j * np.pi * f)
     achieved = float(np.max(weights.objective(qc, f, exact=True)))
@@ -533,11 +646,34 @@ def _finish(scenario, spec, weights, q, gamma, full_order) -> TorqueFilterDesign
     poles = np.roots(den) if den.size > 1 else np.zeros(0)
     stable = bool(np.all(poles.real < 0)) and qd.is_stable()
     return TorqueFilterDesign(
-        q_num=tuple(num.tolist()), q_den=tuple(den.tolist()), q_discrete=qd, gamma=float(gamma),
-        achieved_norm=achieved, achieved_norm_pade=achieved_pade, stable=stable, mismatch=mismatch,
-        mismatch_below_hz=MISMATCH_FRACTION_OF_NYQUIST * nyq, order=len(den) - 1,
-        full_order=int(full_order), weights=weights, spec=spec.model_dump(mode="json"),
+        q_num=tuple(num.tolist()),
+        q_den=tuple(den.tolist()),
+        q_discrete=qd,
+        gamma=float(gamma),
+        achieved_norm=achieved,
+        achieved_norm_pade=achieved_pade,
+        stable=stable,
+        mismatch=mismatch,
+        mismatch_below_hz=MISMATCH_FRACTION_OF_NYQUIST * nyq,
+        order=len(den) - 1,
+        full_order=int(full_order),
+        weights=weights,
+        spec=spec.model_dump(mode="json"),
     )
+
+
+def tustin(num, den, dt: float) -> DiscreteFilter:
+    """Tustin (bilinear) map of num(s)/den(s) through poles and zeros (better conditioned than
+    the state-space route for order ~8 filters with coefficients spanning 20 decades)."""
+    num = np.trim_zeros(np.asarray(num, float), "f")
+    den = np.trim_zeros(np.asarray(den, float), "f")
+    if den.size == 1:
+        return DiscreteFilter.gain(float(num[0] / den[0]) if num.size == 1 else 0.0, dt)
+    zeros = np.roots(num) if num.size > 1 else np.zeros(0)
+    poles = np.roots(den)
+    gain = num[0] / den[0]
+    zd, pd, kd = signal.bilinear_zpk(zeros, poles, gain, 1.0 / dt)
+    return DiscreteFilter.from_coefficients(np.real(kd * np.poly(zd)), np.real(np.poly(pd)), dt)
 
 
 def _read_disk_cache(cache_dir, key, scenario, spec) -> TorqueFilterDesign | None:
@@ -547,37 +683,20 @@ def _read_disk_cache(cache_dir, key, scenario, spec) -> TorqueFilterDesign | Non
     except (OSError, ValueError):
         return None
     weights = build_weights(scenario, spec)
-    q = control.ss(control.tf(data["q_continuous"]["num"], data["q_continuous"]["den"]))
-    return _finish(scenario, spec, weights, q, data["gamma"], data["full_order"])
+    q = data["q_continuous"]
+    return _finish(scenario, spec, weights, q["num"], q["den"], data["gamma"], data["full_order"])
 
 
 def _write_disk_cache(cache_dir, key, design: TorqueFilterDesign) -> None:
     path = Path(cache_dir)
     path.mkdir(parents=True, exist_ok=True)
     tmp = path / f".hinf-{key}.json.tmp"
-    tmp.write_text(json.dumps({"q_continuous": design.q_continuous, "gamma": design.gamma,
-                               "full_order": design.full_order}))
+    tmp.write_text(
+        json.dumps(
+            {"q_continuous": design.q_continuous, "gamma": design.gamma, "full_order": design.full_order}
+        )
+    )
     tmp.replace(path / f"hinf-{key}.json")
-
-
-def torque_filter(scenario: Scenario, cache_dir: str | Path | None = None) -> DiscreteFilter:
-    """The discrete Q(z) of any controller.torque_feedback form (none, unity, gain, {num, den}, hinf)."""
-    feedback = scenario.controller.torque_feedback
-    dt = scenario.control_period_s
-    if feedback == "none":
-        return DiscreteFilter.gain(0.0, dt)
-    if feedback == "unity":
-        return DiscreteFilter.gain(1.0, dt)
-    if isinstance(feedback, Gain):
-        return DiscreteFilter.gain(feedback.gain, dt)
-    if isinstance(feedback, TransferFunction):
-        return DiscreteFilter.from_continuous(feedback.num, feedback.den, dt)
-    if isinstance(feedback, Hinf):
-        design = design_torque_filter(scenario, cache_dir)
-        if not design.stable:
-            raise JtfsimError("controller.torque_feedback.hinf: the designed Q is unstable; change w1/w2")
-        return design.q_discrete
-    raise JtfsimError(f"controller.torque_feedback: unsupported form {feedback!r}")
 
 
 # --- exports -----------------------------------------------------------------------------------------
@@ -616,8 +735,11 @@ def _complex_list(values) -> list[dict]:
 def sos_json(design: TorqueFilterDesign) -> dict:
     """Second-order sections of Q(z) (scipy layout b0 b1 b2 a0 a1 a2 per row) as plain data."""
     qd = design.q_discrete
-    return {"dt": qd.dt, "form": "sos, b0 b1 b2 1 a1 a2 per section, cascade, direct form II transposed",
-            "sections": qd.sos().tolist()}
+    return {
+        "dt": qd.dt,
+        "form": "sos, b0 b1 b2 1 a1 a2 per section, cascade, direct form II transposed",
+        "sections": qd.sos().tolist(),
+    }
 
 
 def c_header(design: TorqueFilterDesign, name: str = "jtf_q") -> str:

@@ -40,6 +40,8 @@ class DiscreteFilter:
                 f"torque_feedback: numerator degree {num.size - 1} exceeds denominator degree "
                 f"{den.size - 1} (not proper)"
             )
+        if den.size == 1:  # a static gain: the bilinear map would add a cancelling pole at z = 1
+            return cls.gain(num[0] / den[0], dt)
         numd, dend, _ = signal.cont2discrete((num, den), dt, method="bilinear")
         return cls.from_coefficients(np.ravel(numd), np.ravel(dend), dt)
 

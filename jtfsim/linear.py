@@ -26,8 +26,8 @@ import control
 import numpy as np
 from scipy import linalg, optimize, signal
 
-from jtfsim.controller import PidGains
 from jtfsim.errors import JtfsimError
+from jtfsim.feedback import pid_gains
 from jtfsim.filters import DiscreteFilter
 from jtfsim.scenario import Scenario
 
@@ -77,12 +77,6 @@ def joint_parameters(scenario: Scenario, load_inertia: float | None = None) -> J
     )
 
 
-def pid_gains(scenario: Scenario) -> PidGains:
-    """PID gains of the scenario at its control period (the controller the simulation runs)."""
-    pid = scenario.controller.pid
-    return PidGains(pid.kp, pid.ki, pid.kd, pid.derivative_filter_hz, scenario.control_period_s)
-
-
 def pid_filter(scenario: Scenario) -> DiscreteFilter:
     """The exact discrete PID C(z) from error to output that the simulation runs."""
     return pid_gains(scenario).transfer_function()
@@ -113,7 +107,9 @@ def pade_delay(delay_s: float, order: int) -> control.TransferFunction:
     return control.tf(num, den)
 
 
-def actuator_tf(scenario: Scenario, pade_order: int = 3, extra_delay_s: float = 0.0) -> control.TransferFunction:
+def actuator_tf(
+    scenario: Scenario, pade_order: int = 3, extra_delay_s: float = 0.0
+) -> control.TransferFunction:
     """H(s) = e^{-s(T + extra)}/(tau_a s + 1) with the delay replaced by a Padé approximant."""
     lag = control.tf([1.0], [scenario.actuator.time_constant_s, 1.0])
     return lag * pade_delay(scenario.actuator.delay_s + extra_delay_s, pade_order)
@@ -181,8 +177,9 @@ class SensitivityResponse:
     torque: np.ndarray  # S_t = S_d chi
 
 
-def sensitivities(scenario: Scenario, frequency_hz, torque_filter: DiscreteFilter | None = None,
-                  sampled: bool = True) -> SensitivityResponse:
+def sensitivities(
+    scenario: Scenario, frequency_hz, torque_filter: DiscreteFilter | None = None, sampled: bool = True
+) -> SensitivityResponse:
     """S_d, chi and S_t of the sampled controller with the exact delay, on a frequency grid.
 
     C and Q are evaluated at z = e^{jw dt}; with ``sampled`` the zero-order hold enters as its
@@ -207,23 +204,27 @@ def sensitivities(scenario: Scenario, frequency_hz, torque_filter: DiscreteFilte
 def _continuous_plant(p: JointParameters, rigid_rotor_only: bool = False):
     """(A, B, C) of the plant, input u into the actuator lag, outputs [theta, tau_s]."""
     if rigid_rotor_only:  # x = [theta, omega, tau_d]: the paper's C H M loop
-        a = np.array([
-            [0.0, 1.0, 0.0],
-            [0.0, -p.rotor_damping / p.rotor_inertia, 1.0 / p.rotor_inertia],
-            [0.0, 0.0, -1.0 / p.time_constant],
-        ])
+        a = np.array(
+            [
+                [0.0, 1.0, 0.0],
+                [0.0, -p.rotor_damping / p.rotor_inertia, 1.0 / p.rotor_inertia],
+                [0.0, 0.0, -1.0 / p.time_constant],
+            ]
+        )
         b = np.array([[0.0], [0.0], [1.0 / p.time_constant]])
         c = np.array([[1.0, 0.0, 0.0]])
         return a, b, c
     jr, jl, k, cs = p.rotor_inertia, p.load_inertia, p.sensor_stiffness, p.sensor_damping
     # x = [theta, omega, theta_l, omega_l, tau_d]
-    a = np.array([
-        [0.0, 1.0, 0.0, 0.0, 0.0],
-        [-k / jr, -(cs + p.rotor_damping) / jr, k / jr, cs / jr, 1.0 / jr],
-        [0.0, 0.0, 0.0, 1.0, 0.0],
-        [k / jl, cs / jl, -(k + p.gravity_stiffness) / jl, -cs / jl, 0.0],
-        [0.0, 0.0, 0.0, 0.0, -1.0 / p.time_constant],
-    ])
+    a = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0, 0.0],
+            [-k / jr, -(cs + p.rotor_damping) / jr, k / jr, cs / jr, 1.0 / jr],
+            [0.0, 0.0, 0.0, 1.0, 0.0],
+            [k / jl, cs / jl, -(k + p.gravity_stiffness) / jl, -cs / jl, 0.0],
+            [0.0, 0.0, 0.0, 0.0, -1.0 / p.time_constant],
+        ]
+    )
     b = np.array([[0.0], [0.0], [0.0], [0.0], [1.0 / p.time_constant]])
     c = np.array([[1.0, 0.0, 0.0, 0.0, 0.0], [k, cs, -k, -cs, 0.0]])
     return a, b, c
@@ -265,8 +266,12 @@ def _filter_ss(filt: DiscreteFilter):
     return a, b, c, d
 
 
-def closed_loop_matrix(p: JointParameters, pid: DiscreteFilter, torque_filter: DiscreteFilter | None,
-                       rigid_rotor_only: bool = False) -> np.ndarray:
+def closed_loop_matrix(
+    p: JointParameters,
+    pid: DiscreteFilter,
+    torque_filter: DiscreteFilter | None,
+    rigid_rotor_only: bool = False,
+) -> np.ndarray:
     """State matrix of the sampled loop [plant x; past inputs; PID state; Q state] (r = 0)."""
     phi, g_old, g_new, c_p, d = sampled_plant(p, rigid_rotor_only)
     n = phi.shape[0]
@@ -283,7 +288,7 @@ def closed_loop_matrix(p: JointParameters, pid: DiscreteFilter, torque_filter: D
     kc = np.hstack([c_c, c_q])
     total = n + nu + nc + nq
     big = np.zeros((total, total))
-    ix, iu, ic = slice(0, n), slice(n, n + nu), slice(n + nu, total)
+    ix, ic = slice(0, n), slice(n + nu, total)
 
     def u_row():  # row vector giving u_k in terms of the whole state
         row = np.zeros((1, total))
@@ -301,11 +306,10 @@ def closed_loop_matrix(p: JointParameters, pid: DiscreteFilter, torque_filter: D
     for i in range(1, nu):
         big[n + i, n + i - 1] = 1.0
     # controller states driven by theta (PID, through -1) and tau_s (Q)
-    big[n + nu:n + nu + nc, ix] = -b_c @ theta
-    big[n + nu:n + nu + nc, n + nu:n + nu + nc] = a_c
-    big[n + nu + nc:, ix] = b_q @ tau_s
-    big[n + nu + nc:, n + nu + nc:] = a_q
-    del iu
+    big[n + nu : n + nu + nc, ix] = -b_c @ theta
+    big[n + nu : n + nu + nc, n + nu : n + nu + nc] = a_c
+    big[n + nu + nc :, ix] = b_q @ tau_s
+    big[n + nu + nc :, n + nu + nc :] = a_q
     return big
 
 
@@ -333,8 +337,9 @@ class ClosedLoop:
         }
 
 
-def closed_loop(scenario: Scenario, torque_filter: DiscreteFilter | None = None,
-                load_inertia: float | None = None) -> ClosedLoop:
+def closed_loop(
+    scenario: Scenario, torque_filter: DiscreteFilter | None = None, load_inertia: float | None = None
+) -> ClosedLoop:
     """Sampled closed loop of PID + Q + the full plant (exact delay), at the scenario's or a given load.
 
     The dominant pole is the one of largest |z| (ties: the oscillatory one). No pole is excluded:
@@ -344,9 +349,7 @@ def closed_loop(scenario: Scenario, torque_filter: DiscreteFilter | None = None,
     """
     p = joint_parameters(scenario, load_inertia)
     if torque_filter is not None and abs(torque_filter.dt - p.dt) > 1e-12 * p.dt:
-        raise JtfsimError(
-            f"torque filter dt = {torque_filter.dt} s differs from the control period {p.dt} s"
-        )
+        raise JtfsimError(f"torque filter dt = {torque_filter.dt} s differs from the control period {p.dt} s")
     big = closed_loop_matrix(p, pid_filter(scenario), torque_filter)
     poles = np.linalg.eigvals(big)
     return _summarise(poles, p)
@@ -398,7 +401,7 @@ def _sampled_siso(p: JointParameters, rigid_rotor_only: bool, torque_filter: Dis
     # u_k = v_k + d_q tau_s x + c_q xi
     u_state = np.zeros((1, total))
     u_state[:, :n] = d_q @ tau_s
-    u_state[:, n + nu:] = c_q
+    u_state[:, n + nu :] = c_q
     a = np.zeros((total, total))
     b = np.zeros((total, 1))
     a[:n, :n] = phi
@@ -412,15 +415,20 @@ def _sampled_siso(p: JointParameters, rigid_rotor_only: bool, torque_filter: Dis
     b[n] = 1.0
     for i in range(1, nu):
         a[n + i, n + i - 1] = 1.0
-    a[n + nu:, :n] = b_q @ tau_s
-    a[n + nu:, n + nu:] = a_q
+    a[n + nu :, :n] = b_q @ tau_s
+    a[n + nu :, n + nu :] = a_q
     c = np.zeros((1, total))
     c[:, :n] = c_p[0:1]
     return a, b, c
 
 
-def loop_response(scenario: Scenario, frequency_hz, torque_filter: DiscreteFilter | None = None,
-                  load_inertia: float | None = None, rigid_rotor_only: bool = True) -> np.ndarray:
+def loop_response(
+    scenario: Scenario,
+    frequency_hz,
+    torque_filter: DiscreteFilter | None = None,
+    load_inertia: float | None = None,
+    rigid_rotor_only: bool = True,
+) -> np.ndarray:
     """L(e^{jw dt}) = C(z) P(z), P the exact sampled plant from the PID output to theta."""
     p = joint_parameters(scenario, load_inertia)
     a, b, c = _sampled_siso(p, rigid_rotor_only, torque_filter)
@@ -431,8 +439,12 @@ def loop_response(scenario: Scenario, frequency_hz, torque_filter: DiscreteFilte
     return np.polyval(pid.num, z) / np.polyval(pid.den, z) * plant.reshape(np.shape(z))
 
 
-def pid_margins(scenario: Scenario, torque_filter: DiscreteFilter | None = None,
-                load_inertia: float | None = None, rigid_rotor_only: bool = True) -> Margins:
+def pid_margins(
+    scenario: Scenario,
+    torque_filter: DiscreteFilter | None = None,
+    load_inertia: float | None = None,
+    rigid_rotor_only: bool = True,
+) -> Margins:
     """Gain and phase margins of the PID loop.
 
     Default: the paper's loop C H M (sampled PID, ZOH, exact delay, actuator lag, rigid rotor).
@@ -465,7 +477,8 @@ def pid_margins(scenario: Scenario, torque_filter: DiscreteFilter | None = None,
         value = loop(np.array([root]))[0]
         if value.real < 0 and abs(value) < 1.0 and 1.0 / abs(value) < gm:
             gm, fp = 1.0 / abs(value), root
-    return Margins(gm, 20 * math.log10(gm) if math.isfinite(gm) else math.inf, float(pm), float(fc), float(fp))
+    gm_db = 20 * math.log10(gm) if math.isfinite(gm) else math.inf
+    return Margins(float(gm), float(gm_db), float(pm), float(fc), float(fp))
 
 
 # --- stability boundaries in load inertia --------------------------------------------------------
@@ -480,8 +493,14 @@ class Transition:
     dominant_frequency_hz: float  # of the pole crossing the unit circle
 
 
-def critical_load_inertias(scenario: Scenario, torque_filter: DiscreteFilter | None, lo: float = 0.05,
-                           hi: float = 5.0, n: int = 60, rtol: float = 1e-5) -> list[Transition]:
+def critical_load_inertias(
+    scenario: Scenario,
+    torque_filter: DiscreteFilter | None,
+    lo: float = 0.05,
+    hi: float = 5.0,
+    n: int = 60,
+    rtol: float = 1e-5,
+) -> list[Transition]:
     """Every stability transition of the sampled loop for load inertias in [lo, hi] (log grid).
 
     The grid has ``n`` points; each sign change of max|z| - 1 is refined by bisection to ``rtol``.
@@ -511,9 +530,11 @@ def critical_load_inertias(scenario: Scenario, torque_filter: DiscreteFilter | N
             else:
                 right = mid
         j = math.sqrt(left * right)
-        out.append(Transition(
-            load_inertia=float(j),
-            becomes="unstable" if va < 0 else "stable",
-            dominant_frequency_hz=closed_loop(scenario, torque_filter, j).dominant_frequency_hz,
-        ))
+        out.append(
+            Transition(
+                load_inertia=float(j),
+                becomes="unstable" if va < 0 else "stable",
+                dominant_frequency_hz=closed_loop(scenario, torque_filter, j).dominant_frequency_hz,
+            )
+        )
     return out

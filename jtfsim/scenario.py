@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import copy
 import functools
-import operator
 import hashlib
 import json
+import operator
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -138,19 +138,24 @@ def _degree(coefficients: list[float]) -> int:
 
 
 class RollOff(Strict):
-    """Biproper W2 = gain_low (s/w_c + 1) / (s/(w_c*gain_high/gain_low) + 1)-style roll-off."""
+    """Biproper W2 = low_gain (s/w_c + 1)/(s/(w_c high_gain/low_gain) + 1), w_c = 2 pi crossover_hz.
 
-    low_gain: Positive = Field(0.01, description="|W2| at low frequency")
-    high_gain: Positive = Field(1.0, description="|W2| at high frequency")
-    crossover_hz: Positive = Field(200.0, description="frequency where |W2| starts to rise")
+    Defaults (a small, nearly flat W2: low 0.005, high 0.0075, 400 Hz) keep the sampled loop
+    stable for load inertias 0.02-10 kg m^2 with the default disturbance design and about
+    0.06-11 kg m^2 with the default load design (see jtfsim.design).
+    """
+
+    low_gain: Positive = Field(0.005, description="|W2| at low frequency")
+    high_gain: Positive = Field(0.0075, description="|W2| at high frequency")
+    crossover_hz: Positive = Field(400.0, description="frequency where |W2| starts to rise")
 
 
 class Uncertainty(Strict):
-    """First-order multiplicative bound Delta_H(s) = (low + s/w) / (1 + s/(w*high/...)) (§4)."""
+    """First-order multiplicative bound Delta_H(s) = (s/w + low)/(s/(w high) + 1), w = 2 pi crossover_hz (§4)."""
 
     low: Positive = Field(0.05, description="|Delta_H| at low frequency")
     high: Positive = Field(2.0, description="|Delta_H| at high frequency")
-    crossover_hz: Positive = Field(100.0, description="frequency where |Delta_H| reaches 1")
+    crossover_hz: Positive = Field(100.0, description="frequency where |Delta_H| reaches about 1")
 
 
 class HinfSpec(Strict):

@@ -10,8 +10,8 @@ import numpy as np
 
 from jtfsim import model as joint_model
 from jtfsim import signals, stability
-from jtfsim.controller import JointController, PidGains, Sampler
-from jtfsim.feedback import torque_filter
+from jtfsim.controller import JointController, Sampler
+from jtfsim.feedback import pid_gains, torque_filter
 from jtfsim.filters import DiscreteFilter
 from jtfsim.scenario import Scenario
 
@@ -29,12 +29,6 @@ class RunResult:
     model_xml: str
     timeseries: dict[str, np.ndarray]
     metrics: dict[str, float | bool | str] = field(default_factory=dict)
-
-
-def pid_gains(scenario: Scenario) -> PidGains:
-    """The discrete PID gains of a scenario."""
-    pid = scenario.controller.pid
-    return PidGains(pid.kp, pid.ki, pid.kd, pid.derivative_filter_hz, scenario.control_period_s)
 
 
 def make_controller(scenario: Scenario, q: DiscreteFilter | None = None) -> JointController:

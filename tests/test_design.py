@@ -1,0 +1,229 @@
+"""H-infinity synthesis of the torque filter: known answers, checks, defaults, exports."""
+
+import json
+import math
+
+import control
+import numpy as np
+import pytest
+from scipy import linalg, signal
+
+from jtfsim import design, feedback, linear
+from jtfsim.errors import JtfsimError
+from jtfsim.filters import DiscreteFilter
+from jtfsim.scenario import from_dict
+
+TOL = 0.01  # achieved norm within 1 % of the optimum
+
+
+def _w1(a=1.0, b=10.0):
+    """Minimum-phase biproper W1 = (s + b)/(s + a)."""
+    return control.tf([1.0, b], [1.0, a])
+
+
+GRID_HZ = np.geomspace(1e-4, 1e5, 20000)
+
+
+def _achieved(w1, h, q):
+    s = 2j * np.pi * GRID_HZ
+    return float(np.max(np.abs(w1(s) * (1 - h(s) * q(s)))))
+
+
+def test_one_block_single_rhp_zero_known_optimum():
+    # Model matching min ||W1 (1 - H Q)||_inf with H = first-order Padé of a delay, an all-pass
+    # with one right-half-plane zero z = 2/T. Interpolation F(z) = W1(z) for F = W1 (1 - H Q);
+    # by the maximum-modulus principle the optimum is the constant F = W1(z), i.e.
+    # gamma_opt = |W1(z)| and Q* = (c - 1)(s + z)/(s + b), c = W1(z) (one-point Nevanlinna-Pick:
+    # Doyle, Francis & Tannenbaum, "Feedback Control Theory", 1992, §9.1 / model matching §6).
+    delay, a, b = 0.2, 1.0, 10.0
+    z = 2 / delay
+    h = control.tf(*control.pade(delay, 1))
+    w1 = _w1(a, b)
+    gamma_opt = (z + b) / (z + a)
+    syn = design.model_matching(w1, h, timeout_s=30)
+    achieved = _achieved(w1, h, syn.q)
+    assert gamma_opt * (1 - 1e-6) <= achieved <= gamma_opt * (1 + TOL)
+    assert syn.gamma == pytest.approx(gamma_opt, rel=TOL)
+    assert np.all(np.real(syn.q.poles()) < 0)
+    c = gamma_opt
+    q_star = control.tf([c - 1, (c - 1) * z], [1.0, b])
+    f = np.array([0.01, 0.1, 1.0, 10.0])
+    assert np.allclose(syn.q(2j * np.pi * f), q_star(2j * np.pi * f), rtol=0.02)
+
+
+def test_one_block_two_rhp_zeros_against_pick_matrix():
+    # Independent computation: with H = second-order Padé (all-pass, RHP zeros z1, z2) the
+    # optimum is the Nevanlinna-Pick value: the least gamma with
+    # [(gamma^2 - w_i conj(w_j))/(z_i + conj(z_j))] >= 0, w_i = W1(z_i) (Pick 1916; Doyle,
+    # Francis & Tannenbaum 1992, §9.2), i.e. the largest eigenvalue of (W P0 W^H, P0).
+    delay = 0.3
+    num, den = control.pade(delay, 2)
+    h = control.tf(num, den)
+    w1 = _w1(1.0, 10.0)
+    zeros = np.roots(num)
+    assert np.all(zeros.real > 0)
+    p0 = 1.0 / (zeros[:, None] + zeros.conj()[None, :])
+    w = np.diag([complex(w1(zi)) for zi in zeros])
+    gamma_pick = math.sqrt(float(np.max(linalg.eigvalsh(w @ p0 @ w.conj().T, p0))))
+    syn = design.model_matching(w1, h, timeout_s=30)
+    achieved = _achieved(w1, h, syn.q)
+    assert gamma_pick * (1 - 1e-6) <= achieved <= gamma_pick * (1 + TOL)
+
+
+def test_two_block_gamma_bounds_and_stability():
+    # two-block (eq. 14) with a strictly proper actuator: gamma from hinfsyn is verified on the grid
+    h = control.tf(*control.pade(0.001, 3)) * control.tf([1], [0.0015, 1])
+    w1 = control.tf([1], [0.01, 1])
+    w2 = control.tf([0.05 / 1000, 0.05], [0.05 / 3000, 1])
+    syn = design.model_matching(w1, h, w2, timeout_s=30)
+    f = np.geomspace(1e-3, 1e5, 20000)
+    achieved = design.closed_loop_norm_grid([control.ss(w1)], h, w2, [], syn.q_full, f)
+    assert achieved <= syn.gamma * (1 + 2e-3)
+    reduced = design.closed_loop_norm_grid([control.ss(w1)], h, w2, [], syn.q, f)
+    assert syn.gamma * (1 - 1e-3) <= reduced <= syn.gamma * (1 + design.REDUCTION_TOLERANCE + 1e-3)
+    assert np.all(np.real(syn.q.poles()) < 0)
+
+
+def test_hinfsyn_claim_is_checked():
+    # a weight that vanishes at DC makes SB10AD claim gamma ≈ 0.46 with a controller reaching 0.98;
+    # the verified gamma is what the returned Q actually achieves
+    scenario = from_dict(
+        {
+            "controller": {
+                "torque_feedback": {
+                    "hinf": {"w1": {"num": [1], "den": [0.01, 1]}, "w2": {"num": [1, 0], "den": [1, 1]}}
+                }
+            }
+        }
+    )
+    d = design.design_torque_filter(scenario)
+    assert d.achieved_norm_pade <= d.gamma * (1 + design.REDUCTION_TOLERANCE + 1e-3)
+    assert d.stable
+
+
+@pytest.mark.parametrize(
+    ("hinf", "match"),
+    [
+        ({"w2": None}, "D12 = 0.*add w2"),
+        ({"w1": {"num": [1], "den": [1, -1]}}, "w1 must be stable"),
+        ({"w2": {"num": [1, 1], "den": [1, -2]}}, "w2 must be stable"),
+    ],
+)
+def test_bad_weights_are_rejected_before_hinfsyn(hinf, match):
+    scenario = from_dict({"controller": {"torque_feedback": {"hinf": hinf}}})
+    with pytest.raises(JtfsimError, match=match):
+        design.design_torque_filter(scenario)
+
+
+def test_imaginary_axis_zero_is_rejected():
+    # (A3): W1 H with zeros at s = ±j and no second block loses rank on the imaginary axis
+    h = control.tf(*control.pade(0.2, 1))
+    w1 = control.tf([1.0, 0.0, 1.0], [1.0, 2.0, 1.0])
+    with pytest.raises(JtfsimError, match="imaginary axis"):
+        design.model_matching(w1, h, timeout_s=30)
+
+
+def test_time_bound_is_enforced():
+    scenario = from_dict({"controller": {"torque_feedback": {"hinf": {"timeout_s": 1e-4}}}})
+    with pytest.raises(JtfsimError, match="timeout_s"):
+        design.design_torque_filter(scenario)
+
+
+@pytest.fixture(scope="module")
+def disturbance():
+    scenario = from_dict({"controller": {"torque_feedback": {"hinf": {}}}})
+    return scenario, design.design_torque_filter(scenario)
+
+
+@pytest.fixture(scope="module")
+def load():
+    scenario = from_dict({"controller": {"torque_feedback": {"hinf": {"w1": "load"}}}})
+    return scenario, design.design_torque_filter(scenario)
+
+
+def test_default_disturbance_design_checks(disturbance):
+    _, d = disturbance
+    assert d.stable and d.q_discrete.is_stable()
+    assert d.achieved_norm_pade <= d.gamma * (1 + design.REDUCTION_TOLERANCE + 1e-3)
+    assert d.achieved_norm == pytest.approx(d.achieved_norm_pade, rel=0.02)  # exact delay vs Padé
+    assert d.mismatch < 0.05
+
+
+def test_default_disturbance_design_reproduces_design_claim(disturbance):
+    # DESIGN.md §2: a two-block design (W1 = S_d/||S_d||, small biproper W2) stays stable beyond
+    # 3 kg m² and lowers |S_t| about 24 dB below no JTF at 20 Hz. Measured here: stable over the
+    # whole range 0.02-10 kg m²; 22.4 dB with the hold's lag included (unity: 10.2 dB).
+    scenario, d = disturbance
+    assert linear.critical_load_inertias(scenario, d.q_discrete, 0.02, 10.0, 25) == []
+    for j in (0.05, 0.7, 1.9, 3.0, 5.0):
+        assert linear.closed_loop(scenario, d.q_discrete, j).stable
+    none = linear.sensitivities(scenario, [20.0], None).torque
+    hinf = linear.sensitivities(scenario, [20.0], d.q_discrete).torque
+    assert 20 * np.log10(abs(hinf / none))[0] < -21.0
+
+
+def test_default_load_design_is_stable_at_paper_loads(load):
+    # paper §5.2 / DESIGN.md §4: the load-decoupling design must hold 0.7 and 1.9 kg m²
+    scenario, d = load
+    assert d.stable
+    for j in (0.7, 1.9):
+        assert linear.closed_loop(scenario, d.q_discrete, j).stable
+    # better low-frequency decoupling than no feedback (|chi| < 1)
+    chi = linear.sensitivities(scenario, [0.5, 5.0], d.q_discrete).chi
+    assert np.all(np.abs(chi) < 0.5)
+
+
+def test_torque_filter_maps_every_form(disturbance):
+    dt = 0.001
+    cases = {
+        "none": DiscreteFilter.gain(0.0, dt),
+        "unity": DiscreteFilter.gain(1.0, dt),
+        "gain": DiscreteFilter.gain(0.8, dt),
+        "static": DiscreteFilter.gain(2.0, dt),
+        "tf": DiscreteFilter.from_continuous([1.0], [0.001, 1.0], dt),
+    }
+    forms = {
+        "none": "none",
+        "unity": "unity",
+        "gain": {"gain": 0.8},
+        "static": {"num": [4.0], "den": [2.0]},
+        "tf": {"num": [1.0], "den": [0.001, 1.0]},
+    }
+    for key, form in forms.items():
+        scenario = from_dict({"controller": {"torque_feedback": form}})
+        assert feedback.torque_filter(scenario) == cases[key]
+    scenario, d = disturbance
+    assert feedback.torque_filter(scenario) == d.q_discrete
+
+
+def test_cache_by_inputs(disturbance, tmp_path):
+    scenario, d = disturbance
+    assert design.design_torque_filter(from_dict(scenario.to_dict())) is d
+    # the disturbance design does not depend on the load; a different PID changes the key
+    assert design.design_key(
+        from_dict({**scenario.to_dict(), "plant": {"link": {"load_inertia": 1.9}}})
+    ) == design.design_key(scenario)
+    other = scenario.to_dict()
+    other["controller"]["pid"]["kp"] = 700.0
+    assert design.design_key(from_dict(other)) != design.design_key(scenario)
+    # disk cache round trip
+    design._MEMORY_CACHE.pop(design.design_key(scenario))
+    first = design.design_torque_filter(scenario, cache_dir=tmp_path)
+    design._MEMORY_CACHE.pop(design.design_key(scenario))
+    again = design.design_torque_filter(scenario, cache_dir=tmp_path)
+    assert again.q_discrete == first.q_discrete and again.gamma == first.gamma
+
+
+def test_exports(disturbance):
+    _, d = disturbance
+    summary = design.design_summary(d)
+    text = json.dumps(summary)
+    for key in ("gamma", "achieved_norm", "stable", "q_continuous", "q_discrete", "poles", "zeros"):
+        assert key in summary
+    assert json.loads(text)["q_discrete"]["dt"] == 0.001
+    sos = np.array(design.sos_json(d)["sections"])
+    x = np.random.default_rng(0).standard_normal(200)
+    assert np.allclose(signal.sosfilt(sos, x), signal.lfilter(d.q_discrete.num, d.q_discrete.den, x))
+    header = design.c_header(d, "jtf-q")
+    assert "#ifndef JTF_Q_H" in header and "jtf_q_sos" in header
+    assert f"{sos[0, 0]:.17g}" in header
