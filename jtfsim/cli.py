@@ -71,6 +71,75 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _hinf_design(scen: scenario.Scenario):
+    from jtfsim import design
+
+    if not isinstance(scen.controller.torque_feedback, scenario.Hinf):
+        raise JtfsimError(
+            f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
+            f"found {scen.controller.torque_feedback!r}"
+        )
+    return design, design.design_torque_filter(scen)
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    from jtfsim import designplots
+
+    scen = scenario.load(args.scenario, args.overrides)
+    design, result = _hinf_design(scen)
+    summary = design.design_summary(result)
+    if args.out:
+        with results.staged_directory(args.out) as stage:
+            results.write_yaml(stage / "scenario.yaml", scen.to_dict())
+            results.write_json(stage / "design.json", summary)
+            results.write_json(stage / "q_sos.json", design.sos_json(result))
+            (stage / "q_filter.h").write_text(design.c_header(result, "jtf_q"))
+            for name, fig in designplots.design_figures(scen, result).items():
+                plots.save(fig, stage / f"{name}.png")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(
+            f"{scen.name}: Q of order {summary['order']} ({'stable' if summary['stable'] else 'UNSTABLE'}), "
+            f"gamma {summary['gamma']:.4g}, achieved norm {summary['achieved_norm']:.4g} (exact delay), "
+            f"Tustin mismatch {100 * summary['mismatch']:.2g} % below {summary['mismatch_below_hz']:g} Hz"
+            + (f" -> {args.out}" if args.out else "")
+        )
+    return 0
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from jtfsim import analysis
+
+    scen = scenario.load(args.scenario, args.overrides)
+    lo, hi = args.inertia_range
+    if not 0 < lo < hi:
+        raise JtfsimError(f"--inertia-range {lo} {hi}: need 0 < LO < HI")
+    report = analysis.analyze(scen, torque_filter(scen), (lo, hi), args.grid_points)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    m = report["pid_margins"]
+    print(
+        f"{scen.name} at {report['load_inertia']:.4g} kg m^2: {'stable' if report['stable'] else 'UNSTABLE'}, "
+        f"max |z| {report['max_pole_magnitude']:.6f}, dominant {report['dominant_frequency_hz']:.2f} Hz "
+        f"growing {report['growth_rate_per_s']:+.3g} /s"
+    )
+    print(
+        f"PID loop (C H M): gain margin {m['gain_margin_db']:.3g} dB, phase margin {m['phase_margin_deg']:.3g} deg "
+        f"at {m['crossover_hz']:.3g} Hz"
+    )
+    transitions = report["critical_load_inertia"] or [{"load_inertia": None}]
+    for t in transitions:
+        if t["load_inertia"] is None:
+            print(f"no stability transition for load inertia in [{lo:g}, {hi:g}] kg m^2")
+        else:
+            print(
+                f"becomes {t['becomes']} at {t['load_inertia']:.4g} kg m^2 ({t['dominant_frequency_hz']:.2f} Hz mode)"
+            )
+    return 0
+
+
 def _cmd_schema(args: argparse.Namespace) -> int:
     print(json.dumps(scenario.json_schema(), indent=2))
     return 0
@@ -84,6 +153,26 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_args(run)
     run.add_argument("--out", help="output directory (default runs/<scenario name>)")
     run.set_defaults(func=_cmd_run)
+
+    des = sub.add_parser("design", help="synthesise the H-inf torque feedback filter of a scenario")
+    _add_scenario_args(des)
+    des.add_argument("--json", action="store_true", help="print the design as one JSON object")
+    des.add_argument("--out", help="write design.json, q_sos.json, q_filter.h and plots here")
+    des.set_defaults(func=_cmd_design)
+
+    ana = sub.add_parser("analyze", help="linear analysis of the scenario's sampled loop")
+    _add_scenario_args(ana)
+    ana.add_argument("--json", action="store_true", help="print one JSON object")
+    ana.add_argument(
+        "--inertia-range",
+        nargs=2,
+        type=float,
+        default=(0.05, 5.0),
+        metavar=("LO", "HI"),
+        help="load inertias searched for stability transitions [kg m^2] (default 0.05 5.0)",
+    )
+    ana.add_argument("--grid-points", type=int, default=60, help="log-spaced grid before bisection")
+    ana.set_defaults(func=_cmd_analyze)
 
     rep = sub.add_parser("reproduce", help="run the paper's experiments and write a report")
     rep.add_argument("--out", default="runs/reproduce", help="output directory (default runs/reproduce)")

@@ -54,7 +54,7 @@ class Durations:
 
 
 FULL = Durations(ramp_s=20.0, dynamic_s=6.0, identification_s=20.0)
-QUICK = Durations(ramp_s=6.0, dynamic_s=4.0, identification_s=6.0)
+QUICK = Durations(ramp_s=6.0, dynamic_s=6.0, identification_s=6.0)  # dynamic runs are cheap
 
 
 @dataclass

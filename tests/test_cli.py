@@ -5,11 +5,17 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import ROOT, SCENARIOS
 
 RUN_FILES = sorted(p for p in SCENARIOS.glob("*.yaml") if not p.name.startswith("sweep"))
-METRIC_KEYS = {"stable", "diverged", "rms_error_rad", "max_abs_error_rad", "growth_rate_per_s", "final_time_s"}
+METRIC_KEYS = {
+    "stable",
+    "diverged",
+    "rms_error_rad",
+    "max_abs_error_rad",
+    "growth_rate_per_s",
+    "final_time_s",
+}
 
 
 def jtfsim(*args, cwd=ROOT):
@@ -21,8 +27,15 @@ def test_every_scenario_smoke_runs(path, tmp_path):
     out = tmp_path / "run"
     proc = jtfsim("run", str(path), "--out", str(out), "--set", "duration_s=0.3")
     assert proc.returncode == 0, proc.stderr
-    for name in ("scenario.yaml", "model.xml", "timeseries.npz", "timeseries.csv", "metrics.json",
-                 "tracking_error.png", "torques.png"):
+    for name in (
+        "scenario.yaml",
+        "model.xml",
+        "timeseries.npz",
+        "timeseries.csv",
+        "metrics.json",
+        "tracking_error.png",
+        "torques.png",
+    ):
         assert (out / name).is_file(), name
     metrics = json.loads((out / "metrics.json").read_text())
     assert METRIC_KEYS <= set(metrics)
@@ -55,3 +68,49 @@ def test_schema_is_json():
     proc = jtfsim("schema")
     assert proc.returncode == 0
     assert json.loads(proc.stdout)["title"] == "jtfsim scenario"
+
+
+def test_analyze_json_reports_the_unity_boundary():
+    proc = jtfsim("analyze", str(SCENARIOS / "dynamic_load_0.7_unity.yaml"), "--json")
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout)
+    assert report["stable"] and report["max_pole_magnitude"] < 1
+    (transition,) = report["critical_load_inertia"]
+    # DESIGN.md §2: unity-gain critical load inertia about 1.04 kg m^2; issue 3 asks 3 %
+    assert transition["becomes"] == "unstable"
+    assert transition["load_inertia"] == pytest.approx(1.04, rel=0.03)
+
+
+def test_design_json_and_exports(tmp_path):
+    out = tmp_path / "design"
+    proc = jtfsim("design", str(SCENARIOS / "ramp_disturbance_hinf.yaml"), "--json", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    for key in ("gamma", "achieved_norm", "stable", "q_continuous", "q_discrete"):
+        assert key in summary
+    assert summary["stable"]
+    assert summary["gamma"] <= summary["achieved_norm"] * (1 + 1e-6)
+    assert set(summary["q_discrete"]) >= {"num", "den", "dt"}
+    sections = json.loads((out / "q_sos.json").read_text())["sections"]
+    assert len(sections) >= 1 and all(len(row) == 6 for row in sections)
+    assert "#define JTF_Q_NSECTIONS" in (out / "q_filter.h").read_text()
+    assert (out / "sensitivity.png").is_file() and (out / "weights.png").is_file()
+
+
+@pytest.mark.parametrize(
+    ("override", "cause"),
+    [
+        ("controller.torque_feedback={hinf: {w2: null}}", "rank condition violated: D12 = 0"),
+        ("controller.torque_feedback={hinf: {w1: {num: [1], den: [1, -1]}}}", "w1"),
+        ("controller.torque_feedback=unity", "needs {hinf"),
+    ],
+)
+def test_design_refuses_bad_problems(override, cause, tmp_path):
+    out = tmp_path / "never"
+    proc = jtfsim(
+        "design", str(SCENARIOS / "ramp_disturbance_hinf.yaml"), "--set", override, "--out", str(out)
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and cause in lines[0]
+    assert not out.exists()

@@ -1,0 +1,48 @@
+"""The linear analysis `jtfsim analyze` reports: stability at the scenario's load, margins, boundaries."""
+
+from __future__ import annotations
+
+import math
+
+from jtfsim import linear
+from jtfsim.filters import DiscreteFilter
+from jtfsim.scenario import Scenario
+
+DEFAULT_RANGE = (0.05, 5.0)  # kg m^2: the paper's loads sit well inside
+
+
+def _number(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None  # JSON has no inf / NaN
+
+
+def analyze(
+    scenario: Scenario, q: DiscreteFilter, inertia_range=DEFAULT_RANGE, grid_points: int = 60
+) -> dict:
+    """Sampled closed-loop stability, PID-loop margins and every stability transition in load inertia."""
+    loop = linear.closed_loop(scenario, q)
+    margins = linear.pid_margins(scenario)
+    transitions = linear.critical_load_inertias(scenario, q, *inertia_range, n=grid_points)
+    return {
+        "load_inertia": scenario.plant.link.inertia,
+        "stable": loop.stable,
+        "max_pole_magnitude": loop.max_pole_magnitude,
+        "dominant_frequency_hz": loop.dominant_frequency_hz,
+        "growth_rate_per_s": loop.growth_rate_per_s,
+        "pid_margins": {
+            "gain_margin": _number(margins.gain_margin),
+            "gain_margin_db": _number(margins.gain_margin_db),
+            "phase_margin_deg": _number(margins.phase_margin_deg),
+            "crossover_hz": _number(margins.crossover_hz),
+            "phase_crossover_hz": _number(margins.phase_crossover_hz),
+        },
+        "critical_load_inertia": [
+            {
+                "load_inertia": t.load_inertia,
+                "becomes": t.becomes,
+                "dominant_frequency_hz": t.dominant_frequency_hz,
+            }
+            for t in transitions
+        ],
+        "inertia_range": list(inertia_range),
+        "grid_points": grid_points,
+    }
