@@ -130,6 +130,18 @@ def test_unity_gain_growth_rate_at_1_9_matches_linear_theory():
     assert metrics["growth_rate_per_s"] == pytest.approx(5.7, rel=0.25)
 
 
+def test_simulated_growth_rate_matches_the_sampled_linear_loop():
+    from jtfsim import linear
+    from jtfsim.feedback import torque_filter
+
+    s = scenario.load(model.MODEL_PATH.parent.parent / "scenarios" / "dynamic_load_1.9_unity.yaml")
+    simulated = simulate.run(s).metrics["growth_rate_per_s"]
+    predicted = linear.closed_loop(s, torque_filter(s)).growth_rate_per_s
+    # the same loop two ways: MuJoCo's envelope fit against the dominant pole ln|z|/dt of the
+    # exact sampled linear model; 10 % covers the envelope estimator (0.1 s windows)
+    assert simulated == pytest.approx(predicted, rel=0.10)
+
+
 def test_runs_are_deterministic_and_seeded():
     data = {
         "duration_s": 1.0,
