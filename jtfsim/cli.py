@@ -140,6 +140,20 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from jtfsim import sweep, sweepplots
+
+    out = Path(args.out) if args.out else Path("runs") / Path(args.sweep).stem
+    result = sweep.run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler)
+    for name, fig in sweepplots.figures(result.rows, result.boundaries).items():
+        plots.save(fig, out / f"{name}.png")
+    print(
+        f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed) "
+        f"-> {result.table_path}, {result.boundaries_path}"
+    )
+    return 0
+
+
 def _cmd_schema(args: argparse.Namespace) -> int:
     print(json.dumps(scenario.json_schema(), indent=2))
     return 0
@@ -183,6 +197,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="design the H-inf disturbance filter from the identified actuator (the paper's workflow)",
     )
     rep.set_defaults(func=_cmd_reproduce)
+
+    swp = sub.add_parser("sweep", help="run a grid / Monte Carlo sweep of scenarios (resumable)")
+    swp.add_argument("sweep", help="sweep YAML file (base: scenario, grid: {key.path: [values]})")
+    swp.add_argument("--out", help="output directory (default runs/<sweep file name>)")
+    swp.add_argument("--workers", type=int, help="threads (batch engine) or Dask workers")
+    swp.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
+    swp.set_defaults(func=_cmd_sweep)
 
     schema = sub.add_parser("schema", help="print the JSON Schema of scenario files")
     schema.set_defaults(func=_cmd_schema)

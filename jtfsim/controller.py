@@ -51,8 +51,20 @@ class JointController:
     once per tick inside the simulation loop, where each Python call costs.
     """
 
-    __slots__ = ("kp", "limit", "_half_ki_dt", "_a", "_b", "_q", "_q_gain", "_integral", "_derivative",
-                 "_last_error", "_last_y", "_started")
+    __slots__ = (
+        "kp",
+        "limit",
+        "_half_ki_dt",
+        "_a",
+        "_b",
+        "_q",
+        "_q_gain",
+        "_integral",
+        "_derivative",
+        "_last_error",
+        "_last_y",
+        "_started",
+    )
 
     def __init__(self, gains: PidGains, torque_filter: DiscreteFilter, torque_limit: float):
         self.kp = gains.kp
@@ -110,11 +122,12 @@ class Sampler:
 
     __slots__ = ("_noise", "_quantum", "_k", "active")
 
-    def __init__(self, n_ticks: int, noise_rms: float, encoder_resolution: float, rng: np.random.Generator):
-        self._noise = (rng.standard_normal(n_ticks) * noise_rms).tolist() if noise_rms > 0 else None
+    def __init__(self, noise: np.ndarray | None, encoder_resolution: float):
+        """`noise`: the sensor noise of each tick [N m] (None: none); 0 resolution: an ideal encoder."""
+        self._noise = None if noise is None else noise.tolist()
         self._quantum = encoder_resolution
         self._k = 0
-        self.active = noise_rms > 0 or encoder_resolution > 0  # False: sampling is the identity
+        self.active = noise is not None or encoder_resolution > 0  # False: sampling is the identity
 
     def sample(self, theta: float, tau_s: float) -> tuple[float, float]:
         """Measured (theta, tau_s) for the next tick."""

@@ -15,8 +15,6 @@ from jtfsim.feedback import pid_gains, torque_filter
 from jtfsim.filters import DiscreteFilter
 from jtfsim.scenario import Scenario
 
-_SATURATION_BLOCK_S = 0.1
-
 # logged per tick, in this order (units: s, rad, rad, rad, N m, N m, N m, N m, N m)
 CHANNELS = ("t", "reference", "theta", "theta_link", "tau_s", "tau_s_measured", "u", "tau_d", "disturbance")
 
@@ -37,12 +35,19 @@ def make_controller(scenario: Scenario, q: DiscreteFilter | None = None) -> Join
     return JointController(pid_gains(scenario), q, scenario.actuator.torque_limit)
 
 
-def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunResult:
-    """Simulate `scenario` to its duration or to divergence; never raises for an unstable loop."""
-    jm = joint_model.build(scenario) if jm is None else jm
-    controller = make_controller(scenario, q)
+@dataclass
+class Start:
+    """What a run fixes before its first tick (shared with the batch engine, bit for bit)."""
+
+    reference: np.ndarray  # per tick [rad]
+    disturbance: np.ndarray  # per tick [N m]
+    sensor_noise: np.ndarray | None  # per tick [N m]; None: no noise
+    preset: tuple[float, float, float] | None  # JointController.preset(theta, integral, derivative)
+
+
+def prepare(scenario: Scenario, jm, d: mujoco.MjData) -> Start:
+    """Put `d` (fresh or reset) in the initial state and draw the run's seeded signals."""
     m = jm.model
-    d = mujoco.MjData(m)
     rate = scenario.controller.rate_hz
     n_ticks = round(scenario.duration_s * rate)
     t_ticks = np.arange(n_ticks) / rate
@@ -50,12 +55,11 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
     disturbance_rng, sensor_rng, reference_rng = map(
         np.random.default_rng, np.random.SeedSequence(scenario.seed).spawn(3)
     )
-    ref_array = signals.reference(scenario.reference, t_ticks, reference_rng)
-    ref = ref_array.tolist()
-    dist = signals.disturbance(scenario.disturbance, t_ticks, rate, disturbance_rng).tolist()
-    sampler = Sampler(
-        n_ticks, scenario.controller.sensor_noise_rms, scenario.controller.encoder_resolution_rad, sensor_rng
-    )
+    ref = signals.reference(scenario.reference, t_ticks, reference_rng)
+    dist = signals.disturbance(scenario.disturbance, t_ticks, rate, disturbance_rng)
+    rms = scenario.controller.sensor_noise_rms
+    noise = sensor_rng.standard_normal(n_ticks) * rms if rms > 0 else None
+    preset = None
     if scenario.start_on_reference and n_ticks:
         rate0 = signals.reference_rate(scenario.reference, 0.0)
         d.qpos[jm.rotor_qpos] = ref[0]
@@ -64,11 +68,27 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
         # the integrator holding what that and the rotor friction need (the joint as if it had
         # been following the reference all along, as the paper's ramp experiment assumes)
         kd = scenario.controller.pid.kd
-        controller.preset(ref[0], (kd + scenario.plant.rotor.damping) * rate0, -kd * rate0)
+        preset = (float(ref[0]), (kd + scenario.plant.rotor.damping) * rate0, -kd * rate0)
     mujoco.mj_forward(m, d)
     # a consistent (all-zero) command history: the actuator has been idle before t = 0
     history = m.actuator_history[jm.motor]
     mujoco.mj_initCtrlHistory(m, d, jm.motor, None, np.zeros((history[0], 1)))
+    return Start(ref, dist, noise, preset)
+
+
+def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunResult:
+    """Simulate `scenario` to its duration or to divergence; never raises for an unstable loop."""
+    jm = joint_model.build(scenario) if jm is None else jm
+    controller = make_controller(scenario, q)
+    m = jm.model
+    d = mujoco.MjData(m)
+    start = prepare(scenario, jm, d)
+    if start.preset is not None:
+        controller.preset(*start.preset)
+    sampler = Sampler(start.sensor_noise, scenario.controller.encoder_resolution_rad)
+    rate = scenario.controller.rate_hz
+    ref, dist = start.reference.tolist(), start.disturbance.tolist()
+    n_ticks = len(ref)
 
     qpos, qfrc_passive, ctrl = d.qpos, d.qfrc_passive, d.ctrl
     actuator_force, xfrc = d.actuator_force, d.xfrc_applied
@@ -76,9 +96,8 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
     substeps = jm.steps_per_tick - 1
     bound = scenario.stability.max_error_rad
     limit = scenario.actuator.torque_limit
-    block = max(1, round(_SATURATION_BLOCK_S * rate))
-    max_saturated_s = scenario.stability.max_saturated_s
-    blocks_to_limit_cycle = math.ceil(max_saturated_s / _SATURATION_BLOCK_S)
+    block = max(1, round(stability.SATURATION_BLOCK_S * rate))
+    blocks_to_limit_cycle = stability.blocks_to_limit_cycle(scenario.stability.max_saturated_s)
     saturated_in_block, saturated_blocks, until_block_end = False, 0, block
     step1, step2, step = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_step
     update = controller.update
@@ -94,6 +113,7 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
         # here, before the command for this tick must be set
         step1(m, d)
         theta = qpos.item(ri)
+        deflection = qpos.item(li)
         tau_s = qfrc_passive.item(sdof)
         theta_m, tau_m = (theta, tau_s) if sample is None else sample(theta, tau_s)
         u = update(ref[k], theta_m, tau_m)
@@ -101,12 +121,12 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
         if disturbed:
             xfrc[link, 4] = dist[k]
         step2(m, d)
-        append((theta, qpos.item(li), tau_s, tau_m, u, actuator_force.item(motor)))
+        append((theta, deflection, tau_s, tau_m, u, actuator_force.item(motor)))
         if not abs(ref[k] - theta) <= bound:  # also catches NaN
             if math.isfinite(theta) and math.isfinite(u):
-                reason = f"tracking error beyond stability.max_error_rad = {bound:g} rad"
+                reason = stability.error_bound_reason(bound)
             else:
-                reason = "non-finite state"
+                reason = stability.NON_FINITE
                 log.pop()
             break
         if u == limit or u == -limit:
@@ -117,14 +137,14 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
             saturated_blocks = saturated_blocks + 1 if saturated_in_block else 0
             saturated_in_block = False
             if saturated_blocks >= blocks_to_limit_cycle:
-                reason = f"torque limit cycle for stability.max_saturated_s = {max_saturated_s:g} s"
+                reason = stability.limit_cycle_reason(scenario.stability.max_saturated_s)
                 break
         step(m, d, substeps)
 
     n = len(log)
     logged = np.array(log, dtype=float).reshape(n, 6)
     timeseries = {
-        "t": t_ticks[:n].copy(),
+        "t": np.arange(n) / rate,
         "reference": np.asarray(ref[:n], dtype=float),
         "theta": logged[:, 0].copy(),
         "theta_link": logged[:, 0] + logged[:, 1],

@@ -2,13 +2,41 @@
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 from scipy import signal
+
+SATURATION_BLOCK_S = 0.1  # the limit-cycle test looks at the command in blocks of this length
+NON_FINITE = "non-finite state"
+
+
+def error_bound_reason(max_error_rad: float) -> str:
+    """Why a run ended whose tracking error left the bound."""
+    return f"tracking error beyond stability.max_error_rad = {max_error_rad:g} rad"
+
+
+def limit_cycle_reason(max_saturated_s: float) -> str:
+    """Why a run ended whose command sat on the torque limit in every block."""
+    return f"torque limit cycle for stability.max_saturated_s = {max_saturated_s:g} s"
+
+
+def blocks_to_limit_cycle(max_saturated_s: float) -> int:
+    """Consecutive saturated blocks that make a limit cycle."""
+    return math.ceil(max_saturated_s / SATURATION_BLOCK_S)
+
 
 # the oscillatory modes of interest (10-20 Hz) sit far above any reference used here (<= 1 Hz)
 _HIGHPASS_HZ = 3.0
 _WINDOW_S = 0.1  # >= one period of the slowest mode of interest
 _SKIP_S = 0.2  # start-up transient left out of the fit
+
+
+@functools.lru_cache(maxsize=8)
+def _highpass(rate_hz: float) -> np.ndarray:
+    # designed once per rate: sweeps call the fit for every case
+    return signal.butter(2, _HIGHPASS_HZ, btype="highpass", fs=rate_hz, output="sos")
 
 
 def envelope_growth_rate(
@@ -29,7 +57,7 @@ def envelope_growth_rate(
         skip = 0
     if end < 3 * per_window:
         return None
-    sos = signal.butter(2, _HIGHPASS_HZ, btype="highpass", fs=rate_hz, output="sos")
+    sos = _highpass(rate_hz)
     oscillation = signal.sosfilt(sos, error[:end] - error[0])
     n_windows = (end - skip) // per_window
     segment = np.abs(oscillation[skip : skip + n_windows * per_window]).reshape(n_windows, per_window)

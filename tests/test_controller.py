@@ -94,8 +94,9 @@ def test_sos_runner_equals_scipy():
 
 
 def test_sampler_is_seeded_and_quantises():
-    a = Sampler(5, 0.5, 0.01, np.random.default_rng(3))
-    b = Sampler(5, 0.5, 0.01, np.random.default_rng(3))
+    noise = np.random.default_rng(3).standard_normal(5) * 0.5
+    a = Sampler(noise, 0.01)
+    b = Sampler(noise.copy(), 0.01)
     sa = [a.sample(0.01234, 1.0) for _ in range(5)]
     sb = [b.sample(0.01234, 1.0) for _ in range(5)]
     assert_array_equal(sa, sb)

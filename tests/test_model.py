@@ -47,9 +47,15 @@ def test_compiled_xml_recompiles_to_the_same_model():
 @pytest.mark.parametrize(
     ("sections", "message"),
     [
-        ({"actuator": {"delay_s": 0.02}}, r"actuator\.delay_s = 0\.02 s exceeds .* 50 x 0\.0001 s = 0\.005 s"),
+        (
+            {"actuator": {"delay_s": 0.02}},
+            r"actuator\.delay_s = 0\.02 s exceeds .* 50 x 0\.0001 s = 0\.005 s",
+        ),
         ({"actuator": {"delay_s": 0.00055}}, r"actuator\.delay_s = 0\.00055 s is not a whole number .* 5\.5"),
-        ({"controller": {"rate_hz": 3000}}, r"control period 1/controller.rate_hz = 0.000333333 s is not a whole number .*timestep 0\.0001 s"),
+        (
+            {"controller": {"rate_hz": 3000}},
+            r"control period 1/controller.rate_hz = 0.000333333 s is not a whole number .*timestep 0\.0001 s",
+        ),
     ],
 )
 def test_impossible_values_are_refused(sections, message):

@@ -77,8 +77,15 @@ def test_cli_reproduce_writes_report_and_csvs(tmp_path):
         text=True,
     )
     assert proc.returncode == 0, proc.stderr
-    for name in ("report.md", "summary.json", "fig3_identification.png", "fig4_uncertainty_lambda.png",
-                 "fig5_ramp_errors.png", "fig6_sensitivity.png", "fig8_dynamic_errors.png"):
+    for name in (
+        "report.md",
+        "summary.json",
+        "fig3_identification.png",
+        "fig4_uncertainty_lambda.png",
+        "fig5_ramp_errors.png",
+        "fig6_sensitivity.png",
+        "fig8_dynamic_errors.png",
+    ):
         assert (out / name).is_file(), name
     for case in ("none", "unity", "hinf"):
         with open(out / f"st_{case}.csv") as fh:

@@ -1,0 +1,310 @@
+"""Sweep files, executors, resumption, failures, boundaries and plots."""
+
+import json
+import math
+import shutil
+
+import pytest
+import yaml
+from conftest import SCENARIOS
+from matplotlib.figure import Figure
+
+from jtfsim import sweep, sweepplots
+from jtfsim.errors import JtfsimError
+
+BASE_NAME = "dynamic_load_0.7_unity.yaml"
+
+
+@pytest.fixture
+def write_sweep(tmp_path):
+    """Write a sweep file next to a copy of the base scenario; return its path."""
+    shutil.copy(SCENARIOS / BASE_NAME, tmp_path / BASE_NAME)
+
+    def write(spec, name="sweep.yaml"):
+        path = tmp_path / name
+        path.write_text(yaml.safe_dump({"base": BASE_NAME, **spec}, sort_keys=False))
+        return path
+
+    return write
+
+
+SMALL = {
+    "set": {"duration_s": 0.6},
+    "grid": {"plant.link.load_inertia": [0.5, 1.5], "controller.torque_feedback": ["none", "unity"]},
+    "boundaries": {"enabled": False},
+}
+
+
+def test_example_sweep_file_loads():
+    spec, base = sweep.load_sweep(SCENARIOS / "sweep_unity_inertia.yaml")
+    cases = sweep.expand(spec, base)
+    assert len(cases) == 7 * 2
+    assert cases[0].values == {"plant.link.load_inertia": 0.1, "controller.torque_feedback": "none"}
+    assert spec.boundaries.axis == "plant.link.load_inertia"
+
+
+@pytest.mark.parametrize(
+    ("spec", "match"),
+    [
+        ({"grid": {"plant.link.load_inertia": [1.0]}, "extra": 1}, r"extra: unknown key"),
+        ({}, r"give a grid or monte_carlo"),
+        ({"grid": {"plant.link.load_inertia": []}}, r"grid.plant.link.load_inertia: empty list"),
+        (
+            {"grid": {"plant.link.load_inertia": [0.7, 0.7]}},
+            r"grid.plant.link.load_inertia: value 0.7 appears twice",
+        ),
+        ({"grid": {"actuator.delay_s": {"start": 0, "stop": 1e-3, "num": 1}}}, r"grid.actuator.delay_s.*num"),
+        ({"grid": {"plant.link.load_inertia": 0.7}}, r"grid.plant.link.load_inertia"),
+        ({"monte_carlo": {"samples": 3}}, r"monte_carlo: .*at least one range"),
+        (
+            {"monte_carlo": {"samples": 3, "uniform": {"actuator.delay_s": [2, 1]}}},
+            r"uniform.actuator.delay_s",
+        ),
+        ({"grid": {"plant.link.load_inertias": [1.0]}}, r"plant.link.load_inertias: unknown key"),
+        (
+            {"grid": {"plant.link.load_inertia": [1.0]}, "boundaries": {"set": {"duration": 1}}},
+            r"boundaries.set",
+        ),
+        ({"grid": {"plant.link.load_inertia": [1.0]}, "set": {"duration_s": -1}}, r"duration_s"),
+        ({"grid": {"plant.link.load_inertia": [-1.0]}}, r"no case is a valid scenario"),
+    ],
+)
+def test_bad_sweep_files(write_sweep, spec, match):
+    with pytest.raises(JtfsimError, match=match):
+        spec_, base = sweep.load_sweep(write_sweep(spec))
+        sweep.expand(spec_, base)
+
+
+def test_missing_base(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("base: nowhere.yaml\ngrid: {plant.link.load_inertia: [1.0]}\n")
+    with pytest.raises(JtfsimError, match=r"base: no scenario file 'nowhere.yaml'"):
+        sweep.run_sweep(path, tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()  # nothing written for a bad sweep file
+
+
+def test_expansion_order_ranges_and_monte_carlo(write_sweep):
+    spec, base = sweep.load_sweep(
+        write_sweep(
+            {
+                "grid": {
+                    "actuator.delay_s": {"start": 0.0003, "stop": 0.0005, "num": 3},
+                    "controller.torque_feedback": ["none", {"gain": 0.5}],
+                },
+                "monte_carlo": {
+                    "samples": 2,
+                    "seed": 4,
+                    "loguniform": {"plant.sensor.stiffness": [1e5, 3e5]},
+                },
+            }
+        )
+    )
+    cases = sweep.expand(spec, base)
+    assert len(cases) == 3 * 2 * 2
+    assert [c.values["actuator.delay_s"] for c in cases[::4]] == pytest.approx([0.0003, 0.0004, 0.0005])
+    assert cases[2].values["controller.torque_feedback"] == {"gain": 0.5}
+    # the same seeded draws at every grid point, inside the range
+    draws = [c.values["plant.sensor.stiffness"] for c in cases]
+    assert draws[:2] == draws[2:4] == draws[10:12]
+    assert all(1e5 <= x <= 3e5 for x in draws) and draws[0] != draws[1]
+    assert cases[3].scenario.controller.torque_feedback.gain == 0.5
+    assert len({c.key for c in cases}) == len(cases)
+
+
+def test_executors_give_the_same_table(write_sweep, tmp_path):
+    path = write_sweep(SMALL)
+    batched = sweep.run_sweep(path, tmp_path / "batch", workers=2, progress=False)
+    serial = sweep.run_sweep(path, tmp_path / "serial", progress=False, executor="serial")
+    assert batched.table_path.read_bytes() == serial.table_path.read_bytes()
+    assert batched.computed == 4 and batched.failed == 0
+    header = batched.table_path.read_text().splitlines()[0].split(",")
+    for column in (
+        "plant.link.load_inertia",
+        "controller.torque_feedback",
+        "stable",
+        "rms_error_rad",
+        "max_abs_error_rad",
+        "growth_rate_per_s",
+        "error",
+    ):
+        assert column in header
+    rows, _ = sweep.read_results(batched.out_dir)
+    assert [r["controller.torque_feedback"] for r in rows] == ["none", "unity", "none", "unity"]
+
+
+def test_dask_executor_on_a_local_cluster(write_sweep, tmp_path):
+    from dask.distributed import LocalCluster
+
+    path = write_sweep({**SMALL, "set": {"duration_s": 0.3}})
+    expected = sweep.run_sweep(path, tmp_path / "batch", progress=False)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        got = sweep.run_sweep(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
+    assert got.table_path.read_bytes() == expected.table_path.read_bytes()
+    assert got.computed == 4
+
+
+def test_unreachable_scheduler(write_sweep, tmp_path, monkeypatch):
+    monkeypatch.setattr(sweep.DaskRunner, "connect_timeout", "0.5s")
+    with pytest.raises(JtfsimError, match=r"--scheduler tcp://127.0.0.1:9: cannot connect"):
+        sweep.run_sweep(write_sweep(SMALL), tmp_path / "out", scheduler="tcp://127.0.0.1:9", progress=False)
+    assert not (tmp_path / "out").exists()
+
+
+def test_interrupted_sweep_resumes_to_the_same_table(write_sweep, tmp_path, monkeypatch):
+    path = write_sweep(SMALL)
+    clean = sweep.run_sweep(path, tmp_path / "clean", progress=False)
+
+    real = sweep.CaseLog.append
+    calls = []
+
+    def append_then_interrupt(self, record):
+        real(self, record)
+        calls.append(record["key"])
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep.CaseLog, "append", append_then_interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run_sweep(path, tmp_path / "resumed", progress=False)
+    monkeypatch.setattr(sweep.CaseLog, "append", real)
+    log = tmp_path / "resumed" / sweep.LOG_NAME
+    done = len(log.read_text().splitlines())  # the other pipeline may finish one more first
+    assert 2 <= done < 4
+    assert not (tmp_path / "resumed" / sweep.TABLE_NAME).exists()
+    # a kill in mid-write leaves a torn last line; it is dropped and that case run again
+    with open(log, "a") as f:
+        f.write('{"key": "torn", "metr')
+    resumed = sweep.run_sweep(path, tmp_path / "resumed", progress=False)
+    assert resumed.computed == 4 - done and resumed.reused == done
+    assert resumed.table_path.read_bytes() == clean.table_path.read_bytes()
+    again = sweep.run_sweep(path, tmp_path / "resumed", progress=False)
+    assert again.computed == 0
+    assert again.table_path.read_bytes() == clean.table_path.read_bytes()
+
+
+def test_failing_cases_are_recorded_and_the_sweep_goes_on(write_sweep, tmp_path):
+    spec = {
+        "set": {"duration_s": 0.3},
+        # 1e-4 kg m^2 is below the payload's own inertia (invalid scenario); a 10 ms delay
+        # exceeds the actuator's history buffer (the model cannot be built)
+        "grid": {"plant.link.load_inertia": [1e-4, 0.7], "actuator.delay_s": [0.0005, 0.01]},
+        "boundaries": {"enabled": False},
+    }
+    result = sweep.run_sweep(write_sweep(spec), tmp_path / "out", progress=False)
+    errors = [r["error"] for r in result.rows]
+    assert "below the payload's own inertia" in errors[0] and "below the payload's own inertia" in errors[1]
+    assert errors[2] == ""
+    assert "history buffer" in errors[3]
+    assert result.rows[2]["stable"] is not None and result.rows[3]["stable"] is None
+    assert result.failed == 3
+
+
+def test_unity_boundary_within_three_percent_of_linear_theory(write_sweep, tmp_path):
+    # linear theory (DESIGN.md §2, linear.critical_load_inertias): ~1.04 kg m^2 for unity gain
+    spec = {
+        "grid": {"plant.link.load_inertia": [0.7, 1.9], "controller.torque_feedback": ["unity"]},
+        "set": {"duration_s": 1.0},
+        "boundaries": {"tolerance": 0.01},
+    }
+    result = sweep.run_sweep(write_sweep(spec), tmp_path / "out", workers=2, progress=False)
+    (group,) = result.boundaries["groups"]
+    assert group["torque_feedback"] == "unity"
+    (transition,) = group["transitions"]
+    assert transition["becomes"] == "unstable"
+    lo, hi = transition["bracket"]
+    assert hi / lo - 1 <= 0.01
+    assert abs(transition["relative_difference"]) < 0.03
+    assert transition["linear"] == pytest.approx(1.04, rel=0.01)
+    assert json.loads(result.boundaries_path.read_text()) == result.boundaries
+
+
+class FakeLoop:
+    """Verdict by a rule on the load inertia, to test transition finding without physics."""
+
+    def __init__(self, stable):
+        self.stable = stable
+        self.runs = 0
+
+    def __call__(self, items, done):
+        for key, data in items:
+            self.runs += 1
+            x = data["plant"]["link"]["load_inertia"]
+            done(key, sweep._record(key, {"stable": self.stable(x), "growth_rate_per_s": 0.0}))
+
+
+def test_every_transition_on_the_grid_is_refined(write_sweep, tmp_path):
+    # stable on [0.3, 1.0) and above 2.5: three transitions, all found
+    spec, base = sweep.load_sweep(
+        write_sweep(
+            {
+                "grid": {"plant.link.load_inertia": [0.1, 0.5, 1.5, 2.0, 3.0]},
+                "boundaries": {"tolerance": 1e-3},
+            }
+        )
+    )
+    cases = sweep.expand(spec, base)
+    fake = FakeLoop(lambda x: 0.3 <= x < 1.0 or x >= 2.5)
+    log = sweep.CaseLog(tmp_path / "log.jsonl")
+    session = sweep._Session(log, fake, progress=False)
+    session.run([(c.key, c.data) for c in cases])
+    spec = spec.model_copy(update={"boundaries": spec.boundaries.model_copy(update={"linear": False})})
+    found = sweep.boundaries(spec, cases, log, session)
+    transitions = found["groups"][0]["transitions"]
+    assert [t["becomes"] for t in transitions] == ["stable", "unstable", "stable"]
+    for t, exact in zip(transitions, [0.3, 1.0, 2.5], strict=True):
+        lo, hi = t["bracket"]
+        assert lo <= exact <= hi and hi / lo - 1 <= 1e-3
+        assert math.isclose(t["simulation"], exact, rel_tol=1e-3)
+    log.close()
+
+
+def test_plots_return_figures(write_sweep, tmp_path):
+    spec = {**SMALL, "boundaries": {"enabled": True, "detect": "table", "linear": False}}
+    result = sweep.run_sweep(write_sweep(spec), tmp_path / "out", progress=False)
+    for rows in (result.rows, sweepplots.load(result.out_dir)[0]):
+        figures = sweepplots.figures(rows, result.boundaries)
+        assert set(figures) == {"stability_map", "error_vs_inertia"}
+        assert all(isinstance(f, Figure) for f in figures.values())
+
+
+@pytest.mark.slow
+def test_killed_sweep_resumes_to_the_same_table(write_sweep, tmp_path):
+    """SIGKILL a sweep in a subprocess mid-way; the same command finishes the same table."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    spec = {
+        **SMALL,
+        "set": {"duration_s": 1.5},
+        "grid": {**SMALL["grid"], "plant.link.load_inertia": [0.3, 0.5, 0.9, 1.5]},
+    }
+    path = write_sweep(spec)
+    clean = sweep.run_sweep(path, tmp_path / "clean", progress=False, executor="serial")
+    out = tmp_path / "killed"
+    code = f"from jtfsim.sweep import run_sweep; run_sweep({str(path)!r}, {str(out)!r}, progress=False, executor='serial')"
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    log = out / sweep.LOG_NAME
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if log.exists() and len(log.read_text().splitlines()) >= 3:
+            os.kill(proc.pid, signal.SIGKILL)
+            break
+        time.sleep(0.02)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL, "the sweep finished before it could be killed"
+    done = len(log.read_text().splitlines())
+    assert 3 <= done < 8
+    resumed = sweep.run_sweep(path, out, progress=False)
+    assert resumed.computed == 8 - done
+    assert resumed.table_path.read_bytes() == clean.table_path.read_bytes()
+
+
+@pytest.mark.slow
+def test_local_cluster_in_processes(write_sweep, tmp_path):
+    path = write_sweep({**SMALL, "set": {"duration_s": 0.3}})
+    expected = sweep.run_sweep(path, tmp_path / "batch", progress=False)
+    got = sweep.run_sweep(path, tmp_path / "dask", scheduler="local", workers=2, progress=False)
+    assert got.table_path.read_bytes() == expected.table_path.read_bytes()
