@@ -92,29 +92,29 @@ class SosRunner:
     per-call overhead would cost more than the arithmetic.
     """
 
-    __slots__ = ("_gain", "_sections", "_state")
+    __slots__ = ("_gain", "_sections")
 
     def __init__(self, filt: DiscreteFilter):
-        sos = filt.sos()
         if filt.order == 0:
-            self._gain = float(filt.num[0])
-            self._sections = ()
+            self._gain, rows = float(filt.num[0]), []
         else:
-            self._gain = 1.0
-            self._sections = tuple(tuple(float(c) for c in row) for row in sos)
-        self._state = [0.0] * (2 * len(self._sections))
+            self._gain, rows = 1.0, filt.sos()
+        # one list per section: b0 b1 b2 a1 a2, then the two states
+        self._sections = [
+            [float(b0), float(b1), float(b2), float(a1), float(a2), 0.0, 0.0]
+            for b0, b1, b2, _, a1, a2 in rows
+        ]
 
     def reset(self) -> None:
-        self._state = [0.0] * len(self._state)
+        for section in self._sections:
+            section[5] = section[6] = 0.0
 
     def update(self, x: float) -> float:
         """Feed one sample, return one output sample."""
-        state = self._state
-        y = x * self._gain
-        for i, (b0, b1, b2, _, a1, a2) in enumerate(self._sections):
-            j = 2 * i
-            out = b0 * y + state[j]
-            state[j] = b1 * y - a1 * out + state[j + 1]
-            state[j + 1] = b2 * y - a2 * out
-            y = out
-        return y
+        x *= self._gain
+        for s in self._sections:
+            out = s[0] * x + s[5]
+            s[5] = s[1] * x - s[3] * out + s[6]
+            s[6] = s[2] * x - s[4] * out
+            x = out
+        return x

@@ -90,38 +90,38 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
     ref, dist = start.reference.tolist(), start.disturbance.tolist()
     n_ticks = len(ref)
 
-    qpos, qfrc_passive, ctrl = d.qpos, d.qfrc_passive, d.ctrl
-    actuator_force, xfrc = d.actuator_force, d.xfrc_applied
+    qpos, qvel, act, ctrl, xfrc = d.qpos, d.qvel, d.act, d.ctrl, d.xfrc_applied
     ri, li, sdof, motor, link = jm.rotor_qpos, jm.link_qpos, jm.sensor_dof, jm.motor, jm.link_body
-    substeps = jm.steps_per_tick - 1
+    # the sensor hinge's spring-damper torque, exactly as MuJoCo forms qfrc_passive: the
+    # axis component of the MJCF torque sensor (tests check both)
+    stiffness = float(m.jnt_stiffness[m.dof_jntid[sdof]])
+    damping = float(m.dof_damping[sdof])
+    # tau_d = gain x actuator state (filterexact, gain 1, no bias): the actuator_force of the
+    # tick's own forward pass, read here without one
+    act_adr = int(m.actuator_actadr[motor])
+    steps = jm.steps_per_tick
     bound = scenario.stability.max_error_rad
     limit = scenario.actuator.torque_limit
     block = max(1, round(stability.SATURATION_BLOCK_S * rate))
     blocks_to_limit_cycle = stability.blocks_to_limit_cycle(scenario.stability.max_saturated_s)
     saturated_in_block, saturated_blocks, until_block_end = False, 0, block
-    step1, step2, step = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_step
+    step = mujoco.mj_step
     update = controller.update
     sample = sampler.sample if sampler.active else None
     disturbed = any(dist)
     log = []
     append = log.append
     reason = ""
-    # the hot loop: plain Python floats (.item) and no per-tick allocation beyond the log tuple
+    # the hot loop: one MuJoCo call per tick, plain Python floats (.item), no allocation but
+    # the log tuple. The state read here is the state at the tick: the controller samples
+    # and applies at the same instant, held for the whole control period.
     for k in range(n_ticks):
-        # positions and velocities at the tick: the sensor hinge's spring-damper torque is
-        # the axis component of the MJCF torque sensor (tests check they agree), available
-        # here, before the command for this tick must be set
-        step1(m, d)
         theta = qpos.item(ri)
         deflection = qpos.item(li)
-        tau_s = qfrc_passive.item(sdof)
+        tau_s = -stiffness * deflection - damping * qvel.item(sdof)
         theta_m, tau_m = (theta, tau_s) if sample is None else sample(theta, tau_s)
         u = update(ref[k], theta_m, tau_m)
-        ctrl[motor] = u
-        if disturbed:
-            xfrc[link, 4] = dist[k]
-        step2(m, d)
-        append((theta, deflection, tau_s, tau_m, u, actuator_force.item(motor)))
+        append((theta, deflection, tau_s, tau_m, u, act.item(act_adr)))
         if not abs(ref[k] - theta) <= bound:  # also catches NaN
             if math.isfinite(theta) and math.isfinite(u):
                 reason = stability.error_bound_reason(bound)
@@ -129,6 +129,10 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
                 reason = stability.NON_FINITE
                 log.pop()
             break
+        ctrl[motor] = u
+        if disturbed:
+            xfrc[link, 4] = dist[k]
+        step(m, d, steps)
         if u == limit or u == -limit:
             saturated_in_block = True
         until_block_end -= 1
@@ -139,7 +143,6 @@ def run(scenario: Scenario, *, q: DiscreteFilter | None = None, jm=None) -> RunR
             if saturated_blocks >= blocks_to_limit_cycle:
                 reason = stability.limit_cycle_reason(scenario.stability.max_saturated_s)
                 break
-        step(m, d, substeps)
 
     n = len(log)
     logged = np.array(log, dtype=float).reshape(n, 6)

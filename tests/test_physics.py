@@ -84,22 +84,26 @@ def test_sensor_spring_frequency_matches_two_mass_formula(load_inertia):
     assert measured == pytest.approx(expected, rel=(expected * m.opt.timestep) ** 2 / 12 + 1e-3)
 
 
-def test_torque_sensor_is_the_spring_damper_torque_read_at_the_tick():
+def test_what_the_loop_reads_equals_the_mjcf_sensors():
     jm = model.build(scenario.from_dict({}))
     m, d = jm.model, mujoco.MjData(jm.model)
+    k = m.jnt_stiffness[m.dof_jntid[jm.sensor_dof]]
+    c = m.dof_damping[jm.sensor_dof]
     rng = np.random.default_rng(0)
     for _ in range(5):
         d.qpos[:] = rng.normal(0, 1e-3, m.nq)
         d.qvel[:] = rng.normal(0, 1e-1, m.nv)
-        mujoco.mj_step1(m, d)  # what simulate.run reads: the passive torque at the tick
-        read = d.qfrc_passive[jm.sensor_dof]
+        d.act[:] = rng.normal(0, 10, m.na)
+        # what simulate.run reads at a tick, from the state alone
+        read_tau_s = -k * d.qpos[jm.link_qpos] - c * d.qvel[jm.sensor_dof]
+        read_tau_d = d.act[m.actuator_actadr[jm.motor]]
         mujoco.mj_forward(m, d)
         sensor = d.sensordata[jm.sensor_torque_adr]
-        deflection = d.qpos[jm.link_qpos]
-        rate = d.qvel[jm.sensor_dof]
-        spring_damper = -(2.0e5 * deflection + 8.0 * rate)  # tau_s = k_s (theta - theta_l) + c_s (...)
+        spring_damper = -(2.0e5 * d.qpos[jm.link_qpos] + 8.0 * d.qvel[jm.sensor_dof])  # DESIGN.md §1
         assert sensor == pytest.approx(spring_damper, rel=1e-12, abs=1e-12)
-        assert read == pytest.approx(sensor, rel=1e-12, abs=1e-12)
+        assert read_tau_s == d.qfrc_passive[jm.sensor_dof]  # bit for bit, as MuJoCo forms it
+        assert read_tau_s == pytest.approx(sensor, rel=1e-12, abs=1e-12)
+        assert read_tau_d == d.actuator_force[jm.motor] == d.sensordata[m.sensor("motor_torque").adr[0]]
 
 
 def test_static_gravity_torque_is_m_g_r():
