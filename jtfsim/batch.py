@@ -2,16 +2,15 @@
 
 Bit-identical to running each scenario alone with `simulate.run` (tests compare the time
 series with `assert_array_equal`): the same initial state, the same per-tick order
-(sample at the tick, controller, command, one physics step, log, the remaining physics
-steps), the same divergence tests and the same float operations in the same order, one
+(sample at the tick, controller, log, divergence tests, command, the control period's
+physics steps), the same divergence tests and the same float operations in the same order, one
 array lane per scenario.
 
-How the tick maps onto `Batch` (a persistent batch, one MjData per simulation):
-
-- `step(nstep=1)` is `mj_step2` of the reference loop: it continues from the position and
-  velocity stages of the tick, so `actuator_force` afterwards is the force of this tick;
-- `step(nstep=steps_per_tick - 1, stage=mjSTAGE_VEL)` is the rest of the tick plus
-  `mj_step1` of the next one, so `qfrc_passive` afterwards is the sensor torque at the tick.
+How the tick maps onto `Batch` (a persistent batch, one MjData per simulation): as in
+`simulate.run`, the sensor torque (-k q - c q', MuJoCo's own qfrc_passive bit for bit) and
+the actuator output (the actuator state) are read from the state at the tick, then one
+`step(nstep=steps_per_tick)` runs the whole control period. Only state fields are bound,
+so nothing is copied out of the batch per call.
 
 Each scenario may compile to its own model (payload radius, delay, stiffness...): the few
 model fields that differ are expanded per simulation (`Batch.expand`; `Batch.set_models`
@@ -441,10 +440,16 @@ class _LockstepRun:
         # refreshed in place after every call
         qpos, ctrl, xfrc = batch.bind("qpos"), batch.bind("ctrl"), batch.bind("xfrc_applied")
         rotor_angle, link_angle = qpos[:, jm.rotor_qpos], qpos[:, jm.link_qpos]
-        sensor_torque = batch.bind("qfrc_passive")[:, jm.sensor_dof]
-        motor_force = batch.bind("actuator_force")[:, jm.motor]
+        sensor_rate = batch.bind("qvel")[:, jm.sensor_dof]
+        # simulate.run's reads from the state at the tick: tau_s = -k q - c q' per lane, and
+        # tau_d = the actuator state (only state fields: nothing is copied out per call)
+        neg_stiffness = -np.array(
+            [float(m.model.jnt_stiffness[m.model.dof_jntid[m.sensor_dof]]) for m in self.models]
+        )
+        damping = np.array([float(m.model.dof_damping[m.sensor_dof]) for m in self.models])
+        motor_state = batch.bind("act")[:, int(jm.model.actuator_actadr[jm.motor])]
         command, link_torque = ctrl[:, jm.motor], xfrc[:, jm.link_body, 4]
-        substeps = jm.steps_per_tick - 1
+        steps = jm.steps_per_tick
         log_theta, log_link, log_tau, log_u, log_tau_d = (
             self.log[name] for name in ("theta", "theta_link", "tau_s", "u", "tau_d")
         )
@@ -463,20 +468,15 @@ class _LockstepRun:
         ended = np.zeros(n, bool)
         any_ended = False
         ids = None  # every simulation
-        step, forward, call = batch.step, batch.forward, self._call
-
-        # the position and velocity stages at t = 0: mj_step1 of the first tick
-        if call(forward, ids, stage=_VEL):
-            ended |= self.failed
-            any_ended, ids = True, np.flatnonzero(~ended).astype(np.int32)
+        step, call = batch.step, self._call
         with np.errstate(all="ignore"):  # lanes that ended compute on stale values, unused
             for k in range(ref.shape[0]):
-                # after mj_step1: sample at the tick
+                # sample at the tick, from the state
                 theta = log_theta[k]
                 theta[:] = rotor_angle
                 np.add(theta, link_angle, out=log_link[k])
                 tau_s = log_tau[k]
-                tau_s[:] = sensor_torque
+                np.subtract(neg_stiffness * link_angle, damping * sensor_rate, out=tau_s)
                 theta_m, tau_m = theta, tau_s
                 if any_quantised:
                     rounded = quantum * np.rint(theta / quantum)
@@ -486,14 +486,7 @@ class _LockstepRun:
                 ref_k = ref[k]
                 u = update(ref_k, theta_m, tau_m)
                 log_u[k] = u
-                command[:] = u
-                if push_disturbance:
-                    link_torque[:] = dist[k]
-                # mj_step2
-                if call(step, ids, nstep=1):
-                    ended |= self.failed
-                    any_ended = True
-                log_tau_d[k] = motor_force
+                log_tau_d[k] = motor_state
                 # divergence: one vector test; the lanes it flags are sorted out one by one
                 ok = np.abs(ref_k - theta) <= bound  # also catches NaN
                 check = not (ok | ended).all() if any_ended else not ok.all()
@@ -513,12 +506,11 @@ class _LockstepRun:
                         if ended.all():
                             break
                         any_ended, ids = True, np.flatnonzero(~ended).astype(np.int32)
-                # the rest of the tick, then mj_step1 of the next one
-                if (
-                    call(step, ids, nstep=substeps, stage=_VEL)
-                    if substeps
-                    else call(forward, ids, stage=_VEL)
-                ):
+                command[:] = u
+                if push_disturbance:
+                    link_torque[:] = dist[k]
+                # the whole control period: one call
+                if call(step, ids, nstep=steps):
                     ended |= self.failed
                     if ended.all():
                         break

@@ -165,11 +165,13 @@ def test_interrupted_sweep_resumes_to_the_same_table(write_sweep, tmp_path, monk
 
     monkeypatch.setattr(sweep.CaseLog, "append", append_then_interrupt)
     with pytest.raises(KeyboardInterrupt):
-        sweep.run_sweep(path, tmp_path / "resumed", progress=False)
+        # one thread, one pipeline: the interrupt lands after exactly two cases (with two
+        # pipelines the other may finish its cases at the same moment)
+        sweep.run_sweep(path, tmp_path / "resumed", workers=1, progress=False)
     monkeypatch.setattr(sweep.CaseLog, "append", real)
     log = tmp_path / "resumed" / sweep.LOG_NAME
-    done = len(log.read_text().splitlines())  # the other pipeline may finish one more first
-    assert 2 <= done < 4
+    done = len(log.read_text().splitlines())
+    assert done == 2
     assert not (tmp_path / "resumed" / sweep.TABLE_NAME).exists()
     # a kill in mid-write leaves a torn last line; it is dropped and that case run again
     with open(log, "a") as f:
