@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from jtfsim import design, linear, plots, reproduceplots, results
+from jtfsim import design, plots, reproduceplots, results
 from jtfsim.reproduce import CASES, COHERENCE_MIN, Reproduction
 from jtfsim.scenario import Uncertainty
 
@@ -37,10 +37,7 @@ def _all_cases(rep: Reproduction):
 def _figures(rep: Reproduction) -> dict:
     none = rep.ramp["none"]
     actuator = none.estimates["actuator"]
-    f = actuator.frequency_hz
-    nominal = linear.actuator_response(none.scenario, f) * linear.zoh_response(
-        f, none.scenario.control_period_s
-    )
+    nominal = none.models["actuator"]  # the true actuator, sampled as the log is
     verdicts = {key: c.result.metrics["verdict"] for key, c in rep.dynamic.items()}
     # the paper's Fig. 4 (left): a conservative first-order bound over the estimated modelling error
     bound = design.uncertainty_weight(Uncertainty())
@@ -48,13 +45,19 @@ def _figures(rep: Reproduction) -> dict:
     bound_mag = np.abs(np.asarray(bound(2j * np.pi * bound_f))).ravel()
     return {
         "fig3_identification": reproduceplots.fig3_identification(
-            none.estimates["st"], none.models["st"], actuator, none.models["actuator"], rep.actuator_fit
+            none.estimates["st"],
+            none.models["st"],
+            actuator,
+            none.models["actuator"],
+            rep.actuator_fit,
+            COHERENCE_MIN,
         ),
         "fig4_uncertainty_lambda": reproduceplots.fig4_uncertainty_and_load(
             actuator,
             nominal,
             bound_f,
             bound_mag,
+            COHERENCE_MIN,
             {load: (c.estimates["lambda"], c.models["lambda"]) for load, c in rep.identification.items()},
         ),
         "fig5_ramp_errors": reproduceplots.fig5_ramp_errors(

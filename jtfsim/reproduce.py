@@ -127,11 +127,17 @@ def identify_actuator(case: Case) -> spectral.FirstOrderDelayFit:
     rate = case.scenario.controller.rate_hz
     est = spectral.estimate_frequency_response(ts["u"], ts["tau_d"], rate)
     case.estimates["actuator"] = est
-    case.models["actuator"] = linear.actuator_response(case.scenario, est.frequency_hz) * linear.zoh_response(
-        est.frequency_hz, 1 / rate
-    )
+    case.models["actuator"] = true_actuator_response(case.scenario, est.frequency_hz)
     return spectral.fit_first_order_delay(
         est, *ACTUATOR_FIT_BAND_HZ, coherence_min=COHERENCE_MIN, zoh_dt=1 / rate
+    )
+
+
+def true_actuator_response(scen: Scenario, frequency_hz) -> np.ndarray:
+    """The simulated hardware's u_k -> tau_d(t_k): exact for a command held over each tick."""
+    act, dt = scen.actuator, scen.control_period_s
+    return spectral.sampled_first_order_delay_response(
+        frequency_hz, 1.0, act.time_constant_s, act.delay_s, dt
     )
 
 
@@ -190,6 +196,18 @@ def reproduce(quick: bool = False, design_from_identified: bool = False) -> Repr
     loads = identify_load(durations, fit)
     summary = summarise(ramp, dynamic, loads, fit, quick, design_from_identified)
     return Reproduction(ramp, dynamic, loads, fit, summary)
+
+
+def derivative_lag_rms(scen: Scenario) -> float:
+    """RMS tracking error the PID's derivative-on-measurement alone causes on a sine reference.
+
+    With D on the measurement the command carries -kd * theta', which the P and I terms
+    must cancel with an error of kd w A / |kp + ki/(j w)|: a floor that no torque feedback
+    removes (it does not come from the load). Steady state, sine amplitude A at w.
+    """
+    ref, pid = scen.reference, scen.controller.pid
+    w = 2 * np.pi * ref.frequency_hz
+    return float(pid.kd * w * ref.amplitude / abs(pid.kp + pid.ki / (1j * w)) / np.sqrt(2))
 
 
 def _finite(x: float) -> float | None:
@@ -266,7 +284,11 @@ def summarise(ramp, dynamic, loads, fit, quick: bool, design_from_identified: bo
             "delay_error": fit.delay_s / true_delay - 1 if true_delay else float(fit.delay_s),
             "fit_band_hz": list(ACTUATOR_FIT_BAND_HZ),
         },
-        "dynamic_load": {"cases": verdicts, "verdicts_match_fig8": bool(verdicts_match)},
+        "dynamic_load": {
+            "cases": verdicts,
+            "verdicts_match_fig8": bool(verdicts_match),
+            "pid_derivative_lag_rms_rad": derivative_lag_rms(dynamic[(LOADS[0], "none")].scenario),
+        },
         "lambda_identification": lam,
         "paper": PAPER,
     }

@@ -29,18 +29,25 @@ def _freq_axes(ax, ylabel: str) -> None:
     ax.grid(alpha=0.3, which="both")
 
 
-def fig3_identification(st, st_model, actuator, actuator_model, actuator_fit) -> Figure:
-    """Fig. 3: empirical S_t (no JTF) and H over their parametric models."""
+def _coherent_db(estimate, coherence_min: float) -> np.ndarray:
+    """|estimate| in dB where coherence exceeds the threshold, NaN (not drawn) elsewhere."""
+    return np.where(estimate.coherence > coherence_min, estimate.magnitude_db, np.nan)
+
+
+def fig3_identification(st, st_model, actuator, actuator_model, actuator_fit, coherence_min: float) -> Figure:
+    """Fig. 3: empirical S_t (no JTF) and H over their parametric models (estimates where coherent)."""
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
     f = st.frequency_hz
     left.plot(f, _db(st_model), "k", lw=1.2, label="model S_t (sampled loop)")
-    left.plot(f, st.magnitude_db, "--", color="tab:red", lw=1, label="estimate (Welch H1)")
+    left.plot(f, _coherent_db(st, coherence_min), "--", color="tab:red", lw=1, label="estimate (Welch H1)")
     _freq_axes(left, "|S_t| [dB rad/(N m)]")
     left.set_title("disturbance sensitivity, no JTF")
     left.legend(fontsize="small")
     fa = actuator.frequency_hz
-    right.plot(fa, _db(actuator_model), "k", lw=1.2, label="true actuator (with hold)")
-    right.plot(fa, actuator.magnitude_db, "--", color="tab:green", lw=1, label="estimate u → τ_d")
+    right.plot(fa, _db(actuator_model), "k", lw=1.2, label="true actuator (held command, sampled)")
+    right.plot(
+        fa, _coherent_db(actuator, coherence_min), "--", color="tab:green", lw=1, label="estimate u → τ_d"
+    )
     right.plot(
         fa,
         _db(actuator_fit.sampled_response(fa)),
@@ -55,10 +62,12 @@ def fig3_identification(st, st_model, actuator, actuator_model, actuator_fit) ->
     return fig
 
 
-def fig4_uncertainty_and_load(actuator, nominal, bound_f, bound_mag, loads: dict) -> Figure:
+def fig4_uncertainty_and_load(
+    actuator, nominal, bound_f, bound_mag, coherence_min: float, loads: dict
+) -> Figure:
     """Fig. 4: uncertainty |H_est/H − 1| with its bound (left); |Λ| per load (right)."""
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
-    keep = actuator.frequency_hz <= bound_f[-1]  # near Nyquist the estimate is aliasing, not error
+    keep = (actuator.frequency_hz <= bound_f[-1]) & (actuator.coherence > coherence_min)
     f = actuator.frequency_hz[keep]
     with np.errstate(divide="ignore", invalid="ignore"):
         left.plot(
@@ -108,8 +117,14 @@ def fig6_sensitivity(estimates: dict, models: dict, coherence_min: float) -> Fig
     for case, est in estimates.items():
         f = est.frequency_hz
         ax.plot(f, _db(models[case]), color=COLOURS[case], lw=1.3, label=f"{LABELS[case]}: model")
-        shown = np.where(est.coherence > coherence_min, est.magnitude_db, np.nan)
-        ax.plot(f, shown, "--", color=COLOURS[case], lw=0.9, label=f"{LABELS[case]}: estimate")
+        ax.plot(
+            f,
+            _coherent_db(est, coherence_min),
+            "--",
+            color=COLOURS[case],
+            lw=0.9,
+            label=f"{LABELS[case]}: estimate",
+        )
     _freq_axes(ax, "|S_t| = |θ / τ_s| [dB rad/(N m)]")
     ax.set_title(f"disturbance sensitivity (estimates shown where coherence > {coherence_min})")
     ax.legend(fontsize="small", ncol=2)

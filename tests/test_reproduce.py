@@ -11,7 +11,7 @@ import sys
 import pytest
 from conftest import ROOT
 
-from jtfsim import reproduce
+from jtfsim import reproduce, simulate
 
 
 @pytest.fixture(scope="module")
@@ -102,3 +102,18 @@ def test_full_reproduction_meets_the_paper():
     assert summary["ramp"]["hinf_at_least_25db"]  # paper: 25 dB
     assert summary["ramp"]["unity_improves_less_above_10hz"]
     assert all(a["within_2db"] for a in summary["ramp"]["st_model_agreement"].values())
+
+
+@pytest.mark.parametrize("w1", ["disturbance", "load"])
+def test_default_hinf_designs_beat_no_feedback_in_simulation(w1):
+    # issue 3: the default H-inf designs are stable in MuJoCo at 0.7 and 1.9 kg m^2 and give a
+    # smaller RMS tracking error than no torque feedback at both (6 s, the scenario files' length)
+    for load in (0.7, 1.9):
+        none = reproduce.load_case(f"dynamic_load_{load}_none", 6.0)
+        hinf = reproduce.load_case(
+            f"dynamic_load_{load}_none", 6.0, **{"controller.torque_feedback": {"hinf": {"w1": w1}}}
+        )
+        base = simulate.run(none).metrics
+        got = simulate.run(hinf).metrics
+        assert got["stable"] and not got["diverged"], (w1, load)
+        assert got["rms_error_rad"] < base["rms_error_rad"], (w1, load)
