@@ -128,6 +128,13 @@ def markdown(summary: dict, figures: list[str]) -> str:
         lines.append(
             f"| {key} | {verdict} | {1e3 * c['rms_error_rad']:.2f} mrad | {growth} | {c['final_time_s']:g} s |"
         )
+    lag = dyn["pid_derivative_lag_rms_rad"]
+    lines += [
+        "",
+        f"The PID differentiates the measurement, so on this sine it lags by about {1e3 * lag:.1f} mrad RMS "
+        "whatever the load and whatever Q (kd ω A / |kp + ki/(jω)|, steady state): most of every RMS "
+        "error above. Torque feedback acts on the part the load adds, and on stability.",
+    ]
     lines += [
         "",
         "## Λ identification (Fig. 4, right)",
