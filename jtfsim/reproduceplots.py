@@ -23,10 +23,14 @@ def _db(x) -> np.ndarray:
         return 20 * np.log10(np.abs(x))
 
 
-def _freq_axes(ax, ylabel: str) -> None:
+def _freq_axes(ax, ylabel: str, title: str = "") -> None:
+    """Log-frequency axes with a grid; with a title, also the legend (a finished panel)."""
     ax.set_xscale("log")
     ax.set(xlabel="frequency [Hz]", ylabel=ylabel)
     ax.grid(alpha=0.3, which="both")
+    if title:
+        ax.set_title(title)
+        ax.legend(fontsize="small")
 
 
 def _coherent_db(estimate, coherence_min: float) -> np.ndarray:
@@ -40,9 +44,7 @@ def fig3_identification(st, st_model, actuator, actuator_model, actuator_fit, co
     f = st.frequency_hz
     left.plot(f, _db(st_model), "k", lw=1.2, label="model S_t (sampled loop)")
     left.plot(f, _coherent_db(st, coherence_min), "--", color="tab:red", lw=1, label="estimate (Welch H1)")
-    _freq_axes(left, "|S_t| [dB rad/(N m)]")
-    left.set_title("disturbance sensitivity, no JTF")
-    left.legend(fontsize="small")
+    _freq_axes(left, "|S_t| [dB rad/(N m)]", "disturbance sensitivity, no JTF")
     fa = actuator.frequency_hz
     right.plot(fa, _db(actuator_model), "k", lw=1.2, label="true actuator (held command, sampled)")
     right.plot(
@@ -56,9 +58,7 @@ def fig3_identification(st, st_model, actuator, actuator_model, actuator_fit, co
         lw=1.5,
         label=f"fit τ={1e3 * actuator_fit.time_constant_s:.3f} ms, T={1e3 * actuator_fit.delay_s:.3f} ms",
     )
-    _freq_axes(right, "|H| [dB]")
-    right.set_title("actuator")
-    right.legend(fontsize="small")
+    _freq_axes(right, "|H| [dB]", "actuator")
     return fig
 
 
@@ -79,22 +79,18 @@ def fig4_uncertainty_and_load(
             label="|H_est / H − 1| (estimate)",
         )
     left.plot(bound_f, _db(bound_mag), "k", lw=1.2, label="first-order bound |Δ_H| (default)")
-    _freq_axes(left, "[dB]")
-    left.set_title("actuator uncertainty")
-    left.legend(fontsize="small")
+    _freq_axes(left, "[dB]", "actuator uncertainty")
     for (load, (estimate, model)), colour in zip(loads.items(), ("tab:blue", "tab:red"), strict=False):
         right.plot(estimate.frequency_hz, _db(model), color=colour, lw=1.2, label=f"model {load} kg m²")
         right.plot(
             estimate.frequency_hz,
-            estimate.magnitude_db,
+            _coherent_db(estimate, coherence_min),
             "--",
             color=colour,
             lw=0.9,
             label=f"estimate {load} kg m²",
         )
-    _freq_axes(right, "|Λ| = |τ_s / τ_n| [dB]")
-    right.set_title("rotor-load transfer function")
-    right.legend(fontsize="small")
+    _freq_axes(right, "|Λ| = |τ_s / τ_n| [dB]", "rotor-load transfer function")
     return fig
 
 
