@@ -5,6 +5,7 @@ import math
 import control
 import numpy as np
 import pytest
+from numpy.testing import assert_allclose
 
 from jtfsim import feedback, linear
 from jtfsim.controller import PidGains
@@ -156,3 +157,45 @@ def test_closed_loop_matrix_matches_python_control_feedback():
 def test_critical_inertia_rejects_bad_range():
     with pytest.raises(JtfsimError, match="0 < lo < hi"):
         linear.critical_load_inertias(DEFAULT, UNITY, 2.0, 1.0)
+
+
+@pytest.mark.parametrize("load_inertia", [0.7, 1.9])
+def test_plant_matches_mujocos_own_linearisation(load_inertia):
+    import mujoco
+
+    from jtfsim import model
+
+    s = from_dict({"plant": {"link": {"load_inertia": load_inertia}}})
+    # mjd_transitionFD refuses actuators with a history buffer: linearise a copy without the
+    # delay, and add the delay back analytically (the same e^{-jwT} on both sides)
+    spec = model.build_spec(
+        from_dict({**s.to_dict(), "actuator": {**s.to_dict()["actuator"], "delay_s": 0.0}})
+    )
+    spec.actuator("motor").nsample = 0
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)  # hanging at rest: the point linear.py linearises about
+    n = 2 * m.nv + m.na
+    a_fd, b_fd = np.zeros((n, n)), np.zeros((n, m.nu))
+    mujoco.mjd_transitionFD(m, d, 1e-7, True, a_fd, b_fd, None, None)
+    h = m.opt.timestep
+    # MuJoCo's z = [q_rotor, q_sensor, v_rotor, v_sensor, act] -> x = [theta, omega, theta_l, omega_l, tau_d]
+    t = np.array([[1, 0, 0, 0, 0], [0, 0, 1, 0, 0], [1, 1, 0, 0, 0], [0, 0, 1, 1, 0], [0, 0, 0, 0, 1.0]])
+    a_d, b_d = t @ a_fd @ np.linalg.inv(t), t @ b_fd
+    a, b, c = linear._continuous_plant(linear.joint_parameters(s))
+
+    # poles: ln(eig)/h of the one-step map against the continuous model (implicitfast at
+    # w h <= 0.25 is first-order in h: 0.2 % here, for the sensor mode at w h ~ 0.1)
+    fd_poles = np.sort_complex(np.log(np.linalg.eigvals(a_d).astype(complex)) / h)
+    assert_allclose(fd_poles, np.sort_complex(np.linalg.eigvals(a)), rtol=2e-3)
+
+    delay = s.actuator.delay_s
+    for f in (1.0, 5.0, 20.0, 50.0, 100.0):
+        w = 2 * np.pi * f
+        z = np.exp(1j * w * h)
+        # u -> [theta, tau_s]; MuJoCo applies a step's force from its start: half a step of lag
+        mujoco_side = (c @ np.linalg.solve(z * np.eye(5) - a_d, b_d)).ravel() * np.exp(
+            -1j * w * (delay - h / 2)
+        )
+        model_side = (c @ np.linalg.solve(1j * w * np.eye(5) - a, b)).ravel() * np.exp(-1j * w * delay)
+        assert_allclose(mujoco_side, model_side, rtol=5e-3)
