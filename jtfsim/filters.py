@@ -85,6 +85,16 @@ class DiscreteFilter:
         return signal.sosfilt(self.sos(), np.asarray(x, float))
 
 
+def zoh_response(frequency_hz, dt: float) -> np.ndarray:
+    """Continuous response of a zero-order hold of period ``dt``: ``(1 − e^{−sΔ})/(sΔ)``, 1 at 0 Hz."""
+    s = 2j * np.pi * np.asarray(frequency_hz, float)
+    sd = s * dt
+    out = np.ones_like(sd)
+    nz = sd != 0
+    out[nz] = (1.0 - np.exp(-sd[nz])) / sd[nz]
+    return out
+
+
 class SosRunner:
     """Scalar, allocation-free runner of a DiscreteFilter (transposed direct form II per section).
 

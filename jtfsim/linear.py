@@ -28,7 +28,7 @@ from scipy import linalg, optimize, signal
 
 from jtfsim.errors import JtfsimError
 from jtfsim.feedback import pid_gains
-from jtfsim.filters import DiscreteFilter
+from jtfsim.filters import DiscreteFilter, zoh_response
 from jtfsim.scenario import Scenario
 
 GRAVITY = 9.81  # m/s^2, the value the MJCF model uses for the hanging link
@@ -127,13 +127,6 @@ def rotor_response(scenario: Scenario, frequency_hz) -> np.ndarray:
     s = 2j * np.pi * np.asarray(frequency_hz, float)
     rotor = scenario.plant.rotor
     return 1.0 / (rotor.inertia * s**2 + rotor.damping * s)
-
-
-def zoh_response(frequency_hz, dt: float) -> np.ndarray:
-    """Baseband response (1 - e^{-jw dt})/(jw dt) of sample-and-hold (aliasing ignored)."""
-    w = 2 * np.pi * np.asarray(frequency_hz, float)
-    x = w * dt / 2
-    return np.sinc(x / np.pi) * np.exp(-1j * x)
 
 
 def load_tf(scenario: Scenario, load_inertia: float | None = None) -> control.TransferFunction:

@@ -29,9 +29,7 @@ def write(rep: Reproduction, directory: Path) -> None:
 def _all_cases(rep: Reproduction):
     yield from rep.ramp.values()
     yield from rep.dynamic.values()
-    for load, c in rep.identification.items():
-        c.scenario = c.scenario.model_copy(update={"name": f"lambda-identification-{load}"})
-        yield c
+    yield from rep.identification.values()
 
 
 def _figures(rep: Reproduction) -> dict:

@@ -77,13 +77,11 @@ class Reproduction:
     summary: dict
 
 
-def load_case(name: str, duration_s: float, **overrides) -> Scenario:
+def load_case(stem: str, duration_s: float, **overrides) -> Scenario:
     """A scenario file of scenarios/ with its duration (and any dotted overrides) replaced."""
-    data = scenario.read_yaml(SCENARIO_DIR / f"{name}.yaml")
-    data = scenario.apply_overrides(data, [f"duration_s={duration_s}"])
-    for key, value in overrides.items():
-        scenario.set_path(data, key, value)
-    return scenario.from_dict(data)
+    return scenario.with_values(
+        scenario.read_yaml(SCENARIO_DIR / f"{stem}.yaml"), {"duration_s": duration_s, **overrides}
+    )
 
 
 def _run(scen: Scenario, q: DiscreteFilter | None = None) -> Case:
@@ -96,29 +94,21 @@ def _band_mean(estimate_db: np.ndarray, f: np.ndarray, band: tuple[float, float]
     return float(np.mean(estimate_db[mask]))
 
 
-def ramp_experiment(durations: Durations, actuator: dict | None = None) -> dict[str, Case]:
-    """Experiment 1: the three ramp cases with S_t estimated from the logs and modelled."""
-    cases = {}
-    for case in CASES:
-        overrides = {f"actuator.{k}": v for k, v in (actuator or {}).items()} if case == "hinf" else {}
-        scen = load_case(f"ramp_disturbance_{case}", durations.ramp_s)
-        q = torque_filter(_with(scen, overrides)) if overrides else None
-        c = _run(scen, q)
-        ts = c.result.timeseries
-        rate = scen.controller.rate_hz
-        # S_t = theta / tau_s (eq. 8); the ramp part is removed with the reference
-        est = spectral.estimate_frequency_response(ts["tau_s"], ts["theta"] - ts["reference"], rate)
-        c.estimates["st"] = est
-        c.models["st"] = linear.sensitivities(scen, est.frequency_hz, c.q).torque
-        cases[case] = c
-    return cases
-
-
-def _with(scen: Scenario, overrides: dict) -> Scenario:
-    data = scen.to_dict()
-    for key, value in overrides.items():
-        scenario.set_path(data, key, value)
-    return scenario.from_dict(data)
+def ramp_case(case: str, durations: Durations, actuator: dict | None = None) -> Case:
+    """One ramp case with S_t estimated from its log and modelled; `actuator` values design Q."""
+    scen = load_case(f"ramp_disturbance_{case}", durations.ramp_s)
+    design_scenario = (
+        scenario.with_values(scen, {f"actuator.{k}": v for k, v in actuator.items()}) if actuator else scen
+    )
+    c = _run(scen, torque_filter(design_scenario))
+    ts = c.result.timeseries
+    # S_t = theta / tau_s (eq. 8); the ramp part is removed with the reference
+    est = spectral.estimate_frequency_response(
+        ts["tau_s"], ts["theta"] - ts["reference"], scen.controller.rate_hz
+    )
+    c.estimates["st"] = est
+    c.models["st"] = linear.sensitivities(scen, est.frequency_hz, c.q).torque
+    return c
 
 
 def identify_actuator(case: Case) -> spectral.FirstOrderDelayFit:
@@ -157,6 +147,7 @@ def identify_load(durations: Durations, fit: spectral.FirstOrderDelayFit) -> dic
         scen = load_case(
             f"dynamic_load_{load}_none",
             durations.identification_s,
+            name=f"lambda-identification-{load}",
             reference={
                 "type": "sum",
                 "terms": [
@@ -184,14 +175,14 @@ def identify_load(durations: Durations, fit: spectral.FirstOrderDelayFit) -> dic
 def reproduce(quick: bool = False, design_from_identified: bool = False) -> Reproduction:
     """Run every experiment and compute the summary numbers."""
     durations = QUICK if quick else FULL
-    identification_run = _run(load_case("ramp_disturbance_none", durations.ramp_s))
-    fit = identify_actuator(identification_run)
+    # the no-JTF ramp run is also the actuator identification run (Fig. 3)
+    ramp = {"none": ramp_case("none", durations)}
+    fit = identify_actuator(ramp["none"])
     identified = (
         {"time_constant_s": fit.time_constant_s, "delay_s": fit.delay_s} if design_from_identified else None
     )
-    ramp = ramp_experiment(durations, identified)
-    ramp["none"].estimates["actuator"] = identification_run.estimates["actuator"]
-    ramp["none"].models["actuator"] = identification_run.models["actuator"]
+    ramp["unity"] = ramp_case("unity", durations)
+    ramp["hinf"] = ramp_case("hinf", durations, identified)
     dynamic = dynamic_experiment(durations)
     loads = identify_load(durations, fit)
     summary = summarise(ramp, dynamic, loads, fit, quick, design_from_identified)

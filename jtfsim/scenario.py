@@ -435,6 +435,14 @@ def set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
     node[parts[-1]] = value
 
 
+def with_values(base: Scenario | dict[str, Any], values: dict[str, Any]) -> Scenario:
+    """A scenario (or plain scenario data) with dotted-key values set, validated."""
+    data = copy.deepcopy(base) if isinstance(base, dict) else base.to_dict()
+    for key, value in values.items():
+        set_path(data, key, value)
+    return from_dict(data)
+
+
 def load(path: str | Path, overrides: list[str] | None = None) -> Scenario:
     """Load, override and validate a scenario file."""
     return from_dict(apply_overrides(read_yaml(path), overrides or []))

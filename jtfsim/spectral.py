@@ -25,6 +25,7 @@ import numpy as np
 from scipy import optimize, signal
 
 from jtfsim.errors import JtfsimError
+from jtfsim.filters import zoh_response
 
 # 1 s segments give 1 Hz resolution, enough to resolve the 5–30 Hz band of the
 # paper's Fig. 6 and the load resonances of Fig. 4; a 4 s log at 50 % overlap
@@ -131,16 +132,6 @@ def estimate_frequency_response(
         sample_rate_hz=float(fs),
         n_segments=int(n_segments),
     )
-
-
-def zoh_response(frequency_hz, dt: float) -> np.ndarray:
-    """Continuous response of a zero-order hold of period ``dt``: ``(1 − e^{−sΔ})/(sΔ)``, 1 at 0 Hz."""
-    s = 2j * np.pi * np.asarray(frequency_hz, float)
-    sd = s * dt
-    out = np.ones_like(sd)
-    nz = sd != 0
-    out[nz] = (1.0 - np.exp(-sd[nz])) / sd[nz]
-    return out
 
 
 def first_order_delay_response(
