@@ -15,13 +15,14 @@ from pathlib import Path
 
 import mujoco
 
-from jtfsim import model, scenario, simulate
-from jtfsim.feedback import torque_filter
+from jtfsim import scenario, setup
+from jtfsim.plant import mjcf
+from jtfsim.sim import single
 
 DEFAULT = Path(__file__).resolve().parent.parent / "scenarios" / "dynamic_load_0.7_unity.yaml"
 
 
-def bare_steps(jm: model.JointModel, n_steps: int) -> float:
+def bare_steps(jm: mjcf.JointModel, n_steps: int) -> float:
     """Seconds for n_steps of plain mj_step, no controller."""
     d = mujoco.MjData(jm.model)
     start = time.perf_counter()
@@ -29,12 +30,12 @@ def bare_steps(jm: model.JointModel, n_steps: int) -> float:
     return time.perf_counter() - start
 
 
-def controlled_run(scen: scenario.Scenario, jm: model.JointModel, q) -> tuple[float, int]:
-    """Seconds for one simulate.run and the physics steps it took."""
+def controlled_run(compiled: setup.Setup) -> tuple[float, int]:
+    """Seconds for one single-engine run of a compiled scenario and the physics steps it took."""
     start = time.perf_counter()
-    result = simulate.run(scen, q=q, jm=jm)
+    result = single.run(compiled)
     elapsed = time.perf_counter() - start
-    return elapsed, result.timeseries["t"].size * jm.steps_per_tick
+    return elapsed, result.timeseries["t"].size * compiled.joint.steps_per_tick
 
 
 def main() -> None:
@@ -43,17 +44,16 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     scen = scenario.load(args.scenario)
-    jm = model.build(scen)
-    q = torque_filter(scen)
+    compiled = setup.compile(scen)
     best_run, best_bare, steps = float("inf"), float("inf"), 0
     for _ in range(args.repeats):
-        elapsed, steps = controlled_run(scen, jm, q)
+        elapsed, steps = controlled_run(compiled)
         best_run = min(best_run, elapsed)
-        best_bare = min(best_bare, bare_steps(jm, steps))
+        best_bare = min(best_bare, bare_steps(compiled.joint, steps))
     print(f"scenario            {scen.name}")
     print(f"physics steps       {steps}")
     print(f"bare mj_step        {steps / best_bare / 1e6:.3f} M steps/s")
-    print(f"simulate.run        {steps / best_run / 1e6:.3f} M steps/s")
+    print(f"single run          {steps / best_run / 1e6:.3f} M steps/s")
     print(f"ratio               {best_bare / best_run:.3f}")
 
 

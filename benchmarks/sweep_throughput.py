@@ -4,8 +4,8 @@
 
 Prints physics steps per second and the ratios the sweep issue asks for:
 
-- single run (simulate.run, scalar controller) / bare mj_step(m, d, n) on one core (>= 0.8);
-- 64-case sweep on `--threads` cores: serial loop of simulate.run / batch engine (>= 1.7x);
+- single run (jtfsim.sim.single.run, scalar controller) / bare mj_step(m, d, n) on one core (>= 0.8);
+- 64-case sweep on `--threads` cores: serial loop of single runs / batch engine (>= 1.7x);
 - batch engine / bare Batch stepping (the same 64 models, one Batch call per control tick,
   no controller) (>= 0.85); a single Batch call for the whole run is shown as an upper bound.
 
@@ -32,9 +32,11 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from jtfsim import batch, simulate, sweep  # noqa: E402
-from jtfsim import model as joint_model  # noqa: E402
 from jtfsim import scenario as sc  # noqa: E402
+from jtfsim import setup  # noqa: E402
+from jtfsim.plant import mjcf as joint_model  # noqa: E402
+from jtfsim.sim import lockstep, single  # noqa: E402
+from jtfsim.sweep import run_sweep  # noqa: E402
 
 BASE = ROOT / "scenarios" / "dynamic_load_0.7_unity.yaml"
 _VEL = mujoco.mjtStage.mjSTAGE_VEL.value
@@ -69,7 +71,7 @@ def bare_mj_step(jm: joint_model.JointModel, n_steps: int) -> float:
 def bare_batch(models: list[joint_model.JointModel], n_ticks: int, threads: int, per_tick: bool) -> float:
     """The 64 models stepped with no controller: one call per tick, or one for the whole run."""
     b = mujoco.batch.Batch(models[0].model, len(models), nthread=threads, persistent=True)
-    batch._per_simulation_models(b, models)
+    lockstep._per_simulation_models(b, models)
     b.forward(stage=_VEL)
     steps = models[0].steps_per_tick
 
@@ -114,9 +116,9 @@ def main(argv: list[str] | None = None) -> int:
     n_ticks = round(args.duration * scenarios[0].controller.rate_hz)
     steps_per_run = n_ticks * models[0].steps_per_tick
     total_steps = steps_per_run * len(scenarios)
-    single = scenarios[1]  # 0.1 kg m^2, unity gain
-    probe = simulate.run(single)
-    assert probe.metrics["final_time_s"] == args.duration, "the benchmark cases must all run full length"
+    one = scenarios[1]  # 0.1 kg m^2, unity gain
+    probe = single.run(setup.compile(one))
+    assert probe.metrics.final_time_s == args.duration, "the benchmark cases must all run full length"
 
     times: dict[str, list[float]] = {
         k: []
@@ -134,14 +136,19 @@ def main(argv: list[str] | None = None) -> int:
         path = sweep_file(Path(tmp), args.duration)
         for r in range(args.repeats):
             times["mj_step"].append(bare_mj_step(models[1], steps_per_run))
-            times["single run"].append(timed(lambda: simulate.run(single)))
-            times["serial loop"].append(timed(lambda: [simulate.run(s) for s in scenarios]))
+            # every engine is timed from the scenario: compile (model, Q, start) and run
+            times["single run"].append(timed(lambda: single.run(setup.compile(one))))
+            times["serial loop"].append(timed(lambda: [single.run(setup.compile(s)) for s in scenarios]))
             times["batch engine"].append(
-                timed(lambda: batch.run_batch(scenarios, nthread=args.threads, keep_timeseries=False))
+                timed(
+                    lambda: lockstep.run_batch(
+                        [setup.compile(s) for s in scenarios], nthread=args.threads, keep_timeseries=False
+                    )
+                )
             )
             out = Path(tmp) / f"out{r}"
             times["run_sweep"].append(
-                timed(lambda out=out: sweep.run_sweep(path, out, workers=args.threads, progress=False))
+                timed(lambda out=out: run_sweep(path, out, workers=args.threads, progress=False))
             )
             times["bare Batch"].append(bare_batch(models, n_ticks, args.threads, per_tick=True))
             times["bare Batch 1 call"].append(bare_batch(models, n_ticks, args.threads, per_tick=False))

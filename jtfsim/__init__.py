@@ -1,3 +1,5 @@
 """jtfsim: a MuJoCo testbed for direct-drive joints with H-infinity positive joint torque feedback."""
 
-__version__ = "0.1.0"
+from jtfsim.version import __version__
+
+__all__ = ["__version__"]

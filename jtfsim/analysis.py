@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
-from jtfsim import linear
-from jtfsim.filters import DiscreteFilter
+from jtfsim.controller import DiscreteFilter
+from jtfsim.plant import sampled
 from jtfsim.scenario import Scenario
 
 DEFAULT_RANGE = (0.05, 5.0)  # kg m^2: the paper's loads sit well inside
@@ -16,12 +17,12 @@ def _number(x: float) -> float | None:
 
 
 def analyze(
-    scenario: Scenario, q: DiscreteFilter, inertia_range=DEFAULT_RANGE, grid_points: int = 60
-) -> dict:
+    scenario: Scenario, torque_filter: DiscreteFilter, inertia_range=DEFAULT_RANGE, grid_points: int = 60
+) -> dict[str, Any]:
     """Sampled closed-loop stability, PID-loop margins and every stability transition in load inertia."""
-    loop = linear.closed_loop(scenario, q)
-    margins = linear.pid_margins(scenario)
-    transitions = linear.critical_load_inertias(scenario, q, *inertia_range, n=grid_points)
+    loop = sampled.closed_loop(scenario, torque_filter)
+    margins = sampled.pid_margins(scenario)
+    transitions = sampled.critical_load_inertias(scenario, torque_filter, *inertia_range, n=grid_points)
     return {
         "load_inertia": scenario.plant.link.inertia,
         "stable": loop.stable,

@@ -10,9 +10,10 @@ import json
 import sys
 from pathlib import Path
 
-from jtfsim import model, plots, results, scenario, simulate
+from jtfsim import plots, results, scenario, setup
 from jtfsim.errors import JtfsimError
-from jtfsim.feedback import torque_filter
+from jtfsim.plots import runs as run_plots
+from jtfsim.sim import single
 
 EXIT_BAD_INPUT = 2
 
@@ -32,31 +33,30 @@ def _add_scenario_args(parser: argparse.ArgumentParser) -> None:
 def _cmd_run(args: argparse.Namespace) -> int:
     scen = scenario.load(args.scenario, args.overrides)
     # everything that can reject the input happens before the output directory exists
-    jm = model.build(scen)
-    q = torque_filter(scen)
+    compiled = setup.compile(scen)
     out = Path(args.out) if args.out else Path("runs") / scen.name
-    result = simulate.run(scen, q=q, jm=jm)
-    with results.staged_directory(out) as stage:
-        results.write_run(stage, scen.to_dict(), result.model_xml, result.timeseries, result.metrics)
-        verdict = result.metrics["verdict"]
-        plots.save(
-            plots.tracking_error(result.timeseries, scen.name, f"({verdict})"), stage / "tracking_error.png"
-        )
-        plots.save(plots.torques(result.timeseries, scen.name), stage / "torques.png")
+    result = single.run(compiled)
     m = result.metrics
-    growth = m["growth_rate_per_s"]
+    with results.staged_directory(out) as stage:
+        results.write_run(stage, result)
+        plots.save(
+            run_plots.tracking_error(result.timeseries, scen.name, f"({m.verdict})"),
+            stage / "tracking_error.png",
+        )
+        plots.save(run_plots.torques(result.timeseries, scen.name), stage / "torques.png")
+    growth = m.growth_rate_per_s
     print(
-        f"{scen.name}: {m['verdict']}"
-        + (f" ({m['divergence']})" if m["divergence"] else "")
-        + f", rms error {m['rms_error_rad']:.3g} rad, growth "
+        f"{scen.name}: {m.verdict}"
+        + (f" ({m.divergence})" if m.divergence else "")
+        + f", rms error {m.rms_error_rad:.3g} rad, growth "
         + ("n/a" if growth is None else f"{growth:+.3g} /s")
-        + f", {m['final_time_s']:g} s -> {out}"
+        + f", {m.final_time_s:g} s -> {out}"
     )
     return 0
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from jtfsim import report, reproduce
+    from jtfsim.experiments import report, reproduce
 
     rep = reproduce.reproduce(quick=args.quick, design_from_identified=args.design_from_identified)
     out = Path(args.out)
@@ -71,30 +71,25 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def _hinf_design(scen: scenario.Scenario):
-    from jtfsim import design
+def _cmd_design(args: argparse.Namespace) -> int:
+    from jtfsim.hinf import export
+    from jtfsim.plots import design as design_plots
 
+    scen = scenario.load(args.scenario, args.overrides)
     if not isinstance(scen.controller.torque_feedback, scenario.Hinf):
         raise JtfsimError(
             f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
             f"found {scen.controller.torque_feedback!r}"
         )
-    return design, design.design_torque_filter(scen)
-
-
-def _cmd_design(args: argparse.Namespace) -> int:
-    from jtfsim import designplots
-
-    scen = scenario.load(args.scenario, args.overrides)
-    design, result = _hinf_design(scen)
-    summary = design.design_summary(result)
+    result = setup.compile(scen).design
+    summary = export.design_summary(result)
     if args.out:
         with results.staged_directory(args.out) as stage:
             results.write_yaml(stage / "scenario.yaml", scen.to_dict())
             results.write_json(stage / "design.json", summary)
-            results.write_json(stage / "q_sos.json", design.sos_json(result))
-            (stage / "q_filter.h").write_text(design.c_header(result, "jtf_q"))
-            for name, fig in designplots.design_figures(scen, result).items():
+            results.write_json(stage / "q_sos.json", export.sos_json(result))
+            (stage / "q_filter.h").write_text(export.c_header(result, "jtf_q"))
+            for name, fig in design_plots.design_figures(scen, result).items():
                 plots.save(fig, stage / f"{name}.png")
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -115,7 +110,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     lo, hi = args.inertia_range
     if not 0 < lo < hi:
         raise JtfsimError(f"--inertia-range {lo} {hi}: need 0 < LO < HI")
-    report = analysis.analyze(scen, torque_filter(scen), (lo, hi), args.grid_points)
+    report = analysis.analyze(scen, setup.compile(scen).torque_filter, (lo, hi), args.grid_points)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -141,11 +136,12 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from jtfsim import sweep, sweepplots
+    from jtfsim.plots import sweep as sweep_plots
+    from jtfsim.sweep import run_sweep
 
     out = Path(args.out) if args.out else Path("runs") / Path(args.sweep).stem
-    result = sweep.run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler)
-    for name, fig in sweepplots.figures(result.rows, result.boundaries).items():
+    result = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler)
+    for name, fig in sweep_plots.figures(result.rows, result.boundaries.to_json()).items():
         plots.save(fig, out / f"{name}.png")
     print(
         f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed) "

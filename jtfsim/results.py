@@ -7,6 +7,7 @@ sibling directory that is renamed into place at the end.
 from __future__ import annotations
 
 import contextlib
+import csv
 import json
 import shutil
 import tempfile
@@ -16,6 +17,8 @@ from typing import Any
 
 import numpy as np
 import yaml
+
+from jtfsim.sim.result import RunResult
 
 
 @contextlib.contextmanager
@@ -52,19 +55,17 @@ def write_timeseries(directory: Path, timeseries: dict[str, np.ndarray]) -> None
     )
 
 
-def write_run(directory: Path, scenario_dict: dict, model_xml: str, timeseries: dict, metrics: dict) -> None:
-    """The files of one run inside `directory`."""
-    write_yaml(directory / "scenario.yaml", scenario_dict)
-    (directory / "model.xml").write_text(model_xml)
-    write_timeseries(directory, timeseries)
-    write_json(directory / "metrics.json", metrics)
+def write_run(directory: Path, result: RunResult) -> None:
+    """The data files of one run inside `directory`: resolved scenario, model, time series, metrics."""
+    write_yaml(directory / "scenario.yaml", result.scenario.to_dict())
+    (directory / "model.xml").write_text(result.model_xml)
+    write_timeseries(directory, result.timeseries)
+    write_json(directory / "metrics.json", result.metrics.to_json())
 
 
-def read_timeseries(directory: str | Path) -> dict[str, np.ndarray]:
-    """Time series of a run directory."""
-    with np.load(Path(directory) / "timeseries.npz", allow_pickle=False) as data:
-        return {name: data[name] for name in data.files}
-
-
-def read_metrics(directory: str | Path) -> dict[str, Any]:
-    return json.loads((Path(directory) / "metrics.json").read_text())
+def read_sweep(directory: str | Path) -> tuple[list[dict[str, str]], dict[str, Any]]:
+    """sweep.csv rows (as text) and boundaries.json of a sweep directory."""
+    out = Path(directory)
+    with open(out / "sweep.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    return rows, json.loads((out / "boundaries.json").read_text())

@@ -5,10 +5,11 @@ import pytest
 from conftest import SCENARIOS
 from numpy.testing import assert_array_equal
 
-from jtfsim import batch, scenario, simulate
-from jtfsim.controller import JointController, PidGains
-from jtfsim.filters import DiscreteFilter
-from jtfsim.simulate import CHANNELS
+from jtfsim import scenario, setup
+from jtfsim.controller import DiscreteFilter, JointController, PidGains, VectorController
+from jtfsim.sim import lockstep, single
+from jtfsim.sim.monitor import CHANNELS
+from jtfsim.sim.result import CaseFailure
 
 BASE = scenario.read_yaml(SCENARIOS / "dynamic_load_0.7_unity.yaml")
 
@@ -55,21 +56,25 @@ def assert_same_run(reference, got):
     assert got.metrics == reference.metrics
 
 
+def compiled(scenarios):
+    return [setup.compile(s) for s in scenarios]
+
+
 @pytest.fixture(scope="module")
 def reference_runs():
-    return [simulate.run(s) for s in CASES]
+    return [single.run(s) for s in compiled(CASES)]
 
 
 @pytest.mark.parametrize("nthread", [1, 2])
 def test_batch_is_bit_identical_to_single_runs(reference_runs, nthread):
     ended = []
-    results = batch.run_batch(CASES, nthread=nthread, on_result=lambda i, r: ended.append(i))
+    results = lockstep.run_batch(compiled(CASES), nthread=nthread, on_result=lambda i, r: ended.append(i))
     for reference, got in zip(reference_runs, results, strict=True):
         assert_same_run(reference, got)
     assert sorted(ended) == list(range(len(CASES)))
     # the diverging runs really ended early, and are reported before the full-length ones
-    assert results[-2].metrics["divergence"].startswith("torque limit cycle")
-    assert results[-1].metrics["divergence"].startswith("tracking error beyond")
+    assert results[-2].metrics.divergence.startswith("torque limit cycle")
+    assert results[-1].metrics.divergence.startswith("tracking error beyond")
     assert len(results[-1].timeseries["t"]) < 2000
 
 
@@ -77,15 +82,15 @@ def test_one_physics_step_per_tick_and_mixed_rates():
     # 10 kHz control: steps_per_tick = 1, a lockstep group of its own beside a 1 kHz one
     fast = case(duration_s=0.2, controller__rate_hz=10000.0)
     slow = case(duration_s=0.2)
-    results = batch.run_batch([fast, slow], nthread=2)
-    for s, got in zip([fast, slow], results, strict=True):
-        assert_same_run(simulate.run(s), got)
+    results = lockstep.run_batch(compiled([fast, slow]), nthread=2)
+    for s, got in zip(compiled([fast, slow]), results, strict=True):
+        assert_same_run(single.run(s), got)
 
 
 def test_timeseries_can_be_dropped():
-    (result,) = batch.run_batch([CASES[1]], keep_timeseries=False)
+    (result,) = lockstep.run_batch(compiled([CASES[1]]), keep_timeseries=False)
     assert result.timeseries == {}
-    assert result.metrics == simulate.run(CASES[1]).metrics
+    assert result.metrics == single.run(setup.compile(CASES[1])).metrics
 
 
 def test_vector_controller_matches_scalar_lanes():
@@ -99,7 +104,7 @@ def test_vector_controller_matches_scalar_lanes():
         DiscreteFilter.from_continuous([1.0e-6, 0.003, 1.0], [4.0e-6, 0.004, 1.0], dt),
     ]
     limits = [150.0, 20.0, 150.0, 5.0]  # the small limits saturate: anti-windup in both directions
-    vector = batch.VectorController(gains, filters, limits)
+    vector = VectorController(gains, filters, limits)
     scalars = [JointController(g, f, lim) for g, f, lim in zip(gains, filters, limits, strict=True)]
     vector.preset(1, 0.01, 0.3, -0.2)
     scalars[1].preset(0.01, 0.3, -0.2)
@@ -133,7 +138,7 @@ def test_a_lane_mujoco_raises_for_fails_alone(reference_runs, monkeypatch):
             super().step(ids, nstep, stage)
 
     monkeypatch.setattr(mujoco.batch, "Batch", Flaky)
-    results = batch.run_batch(CASES[:3], nthread=1)
-    assert isinstance(results[1], batch.CaseFailure) and results[1].error.startswith("MuJoCo")
+    results = lockstep.run_batch(compiled(CASES[:3]), nthread=1)
+    assert isinstance(results[1], CaseFailure) and results[1].error.startswith("MuJoCo")
     for i in (0, 2):
         assert_same_run(reference_runs[i], results[i])

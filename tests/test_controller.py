@@ -7,8 +7,8 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from scipy import signal
 
-from jtfsim.controller import JointController, PidGains, Sampler
-from jtfsim.filters import DiscreteFilter, SosRunner
+from jtfsim.controller import DiscreteFilter, JointController, PidGains, SosRunner
+from jtfsim.sim.sensing import Sampler
 
 DT = 1e-3
 GAINS = PidGains(kp=789.6, ki=4961.0, kd=25.13, derivative_filter_hz=50.0, dt=DT)

@@ -8,10 +8,19 @@ import numpy as np
 import pytest
 from scipy import linalg, signal
 
-from jtfsim import design, feedback, linear
+from jtfsim import setup
+from jtfsim.controller import DiscreteFilter
 from jtfsim.errors import JtfsimError
-from jtfsim.filters import DiscreteFilter
+from jtfsim.hinf import export, reduction, synthesis
+from jtfsim.hinf.cache import DesignCache, design_key
+from jtfsim.plant import sampled, transfer
 from jtfsim.scenario import from_dict
+
+
+def design_q(scenario, cache=None):
+    """The scenario's H-infinity design through the one public path (a private cache by default)."""
+    return setup.hinf_design(scenario, DesignCache(None) if cache is None else cache)
+
 
 TOL = 0.01  # achieved norm within 1 % of the optimum
 
@@ -40,7 +49,7 @@ def test_one_block_single_rhp_zero_known_optimum():
     h = control.tf(*control.pade(delay, 1))
     w1 = _w1(a, b)
     gamma_opt = (z + b) / (z + a)
-    syn = design.model_matching(w1, h, timeout_s=30)
+    syn = synthesis.model_matching(w1, h, timeout_s=30)
     achieved = _achieved(w1, h, syn.q)
     assert gamma_opt * (1 - 1e-6) <= achieved <= gamma_opt * (1 + TOL)
     assert syn.gamma == pytest.approx(gamma_opt, rel=TOL)
@@ -65,7 +74,7 @@ def test_one_block_two_rhp_zeros_against_pick_matrix():
     p0 = 1.0 / (zeros[:, None] + zeros.conj()[None, :])
     w = np.diag([complex(w1(zi)) for zi in zeros])
     gamma_pick = math.sqrt(float(np.max(linalg.eigvalsh(w @ p0 @ w.conj().T, p0))))
-    syn = design.model_matching(w1, h, timeout_s=30)
+    syn = synthesis.model_matching(w1, h, timeout_s=30)
     achieved = _achieved(w1, h, syn.q)
     assert gamma_pick * (1 - 1e-6) <= achieved <= gamma_pick * (1 + TOL)
 
@@ -75,12 +84,12 @@ def test_two_block_gamma_bounds_and_stability():
     h = control.tf(*control.pade(0.001, 3)) * control.tf([1], [0.0015, 1])
     w1 = control.tf([1], [0.01, 1])
     w2 = control.tf([0.05 / 1000, 0.05], [0.05 / 3000, 1])
-    syn = design.model_matching(w1, h, w2, timeout_s=30)
+    syn = synthesis.model_matching(w1, h, w2, timeout_s=30)
     f = np.geomspace(1e-3, 1e5, 20000)
-    achieved = design.closed_loop_norm_grid([control.ss(w1)], h, w2, [], syn.q_full, f)
+    achieved = synthesis.closed_loop_norm_grid([control.ss(w1)], h, w2, [], syn.q_full, f)
     assert achieved <= syn.gamma * (1 + 2e-3)
-    reduced = design.closed_loop_norm_grid([control.ss(w1)], h, w2, [], syn.q, f)
-    assert syn.gamma * (1 - 1e-3) <= reduced <= syn.gamma * (1 + design.REDUCTION_TOLERANCE + 1e-3)
+    reduced = synthesis.closed_loop_norm_grid([control.ss(w1)], h, w2, [], syn.q, f)
+    assert syn.gamma * (1 - 1e-3) <= reduced <= syn.gamma * (1 + reduction.REDUCTION_TOLERANCE + 1e-3)
     assert np.all(np.real(syn.q.poles()) < 0)
 
 
@@ -96,8 +105,8 @@ def test_hinfsyn_claim_is_checked():
             }
         }
     )
-    d = design.design_torque_filter(scenario)
-    assert d.achieved_norm_pade <= d.gamma * (1 + design.REDUCTION_TOLERANCE + 1e-3)
+    d = design_q(scenario)
+    assert d.achieved_norm_pade <= d.gamma * (1 + reduction.REDUCTION_TOLERANCE + 1e-3)
     assert d.stable
 
 
@@ -112,7 +121,7 @@ def test_hinfsyn_claim_is_checked():
 def test_bad_weights_are_rejected_before_hinfsyn(hinf, match):
     scenario = from_dict({"controller": {"torque_feedback": {"hinf": hinf}}})
     with pytest.raises(JtfsimError, match=match):
-        design.design_torque_filter(scenario)
+        design_q(scenario)
 
 
 def test_imaginary_axis_zero_is_rejected():
@@ -120,31 +129,31 @@ def test_imaginary_axis_zero_is_rejected():
     h = control.tf(*control.pade(0.2, 1))
     w1 = control.tf([1.0, 0.0, 1.0], [1.0, 2.0, 1.0])
     with pytest.raises(JtfsimError, match="imaginary axis"):
-        design.model_matching(w1, h, timeout_s=30)
+        synthesis.model_matching(w1, h, timeout_s=30)
 
 
 def test_time_bound_is_enforced():
     scenario = from_dict({"controller": {"torque_feedback": {"hinf": {"timeout_s": 1e-4}}}})
     with pytest.raises(JtfsimError, match="timeout_s"):
-        design.design_torque_filter(scenario)
+        design_q(scenario)
 
 
 @pytest.fixture(scope="module")
 def disturbance():
     scenario = from_dict({"controller": {"torque_feedback": {"hinf": {}}}})
-    return scenario, design.design_torque_filter(scenario)
+    return scenario, design_q(scenario)
 
 
 @pytest.fixture(scope="module")
 def load():
     scenario = from_dict({"controller": {"torque_feedback": {"hinf": {"w1": "load"}}}})
-    return scenario, design.design_torque_filter(scenario)
+    return scenario, design_q(scenario)
 
 
 def test_default_disturbance_design_checks(disturbance):
     _, d = disturbance
     assert d.stable and d.q_discrete.is_stable()
-    assert d.achieved_norm_pade <= d.gamma * (1 + design.REDUCTION_TOLERANCE + 1e-3)
+    assert d.achieved_norm_pade <= d.gamma * (1 + reduction.REDUCTION_TOLERANCE + 1e-3)
     assert d.achieved_norm == pytest.approx(d.achieved_norm_pade, rel=0.02)  # exact delay vs Padé
     assert d.mismatch < 0.05
 
@@ -154,11 +163,11 @@ def test_default_disturbance_design_reproduces_design_claim(disturbance):
     # 3 kg m² and lowers |S_t| about 24 dB below no JTF at 20 Hz. Measured here: stable over the
     # whole range 0.02-10 kg m²; 22.4 dB with the hold's lag included (unity: 10.2 dB).
     scenario, d = disturbance
-    assert linear.critical_load_inertias(scenario, d.q_discrete, 0.02, 10.0, 25) == []
+    assert sampled.critical_load_inertias(scenario, d.q_discrete, 0.02, 10.0, 25) == []
     for j in (0.05, 0.7, 1.9, 3.0, 5.0):
-        assert linear.closed_loop(scenario, d.q_discrete, j).stable
-    none = linear.sensitivities(scenario, [20.0], None).torque
-    hinf = linear.sensitivities(scenario, [20.0], d.q_discrete).torque
+        assert sampled.closed_loop(scenario, d.q_discrete, j).stable
+    none = transfer.sensitivities(scenario, [20.0], None).torque
+    hinf = transfer.sensitivities(scenario, [20.0], d.q_discrete).torque
     assert 20 * np.log10(abs(hinf / none))[0] < -21.0
 
 
@@ -167,9 +176,9 @@ def test_default_load_design_is_stable_at_paper_loads(load):
     scenario, d = load
     assert d.stable
     for j in (0.7, 1.9):
-        assert linear.closed_loop(scenario, d.q_discrete, j).stable
+        assert sampled.closed_loop(scenario, d.q_discrete, j).stable
     # better low-frequency decoupling than no feedback (|chi| < 1)
-    chi = linear.sensitivities(scenario, [0.5, 5.0], d.q_discrete).chi
+    chi = transfer.sensitivities(scenario, [0.5, 5.0], d.q_discrete).chi
     assert np.all(np.abs(chi) < 0.5)
 
 
@@ -191,39 +200,44 @@ def test_torque_filter_maps_every_form(disturbance):
     }
     for key, form in forms.items():
         scenario = from_dict({"controller": {"torque_feedback": form}})
-        assert feedback.torque_filter(scenario) == cases[key]
+        assert setup.torque_filter(scenario)[0] == cases[key]
     scenario, d = disturbance
-    assert feedback.torque_filter(scenario) == d.q_discrete
+    assert setup.torque_filter(scenario)[0] == d.q_discrete
 
 
 def test_cache_by_inputs(disturbance, tmp_path):
     scenario, d = disturbance
-    assert design.design_torque_filter(from_dict(scenario.to_dict())) is d
     # the disturbance design does not depend on the load; a different PID changes the key
-    assert design.design_key(
+    assert design_key(
         from_dict({**scenario.to_dict(), "plant": {"link": {"load_inertia": 1.9}}})
-    ) == design.design_key(scenario)
+    ) == design_key(scenario)
     other = scenario.to_dict()
     other["controller"]["pid"]["kp"] = 700.0
-    assert design.design_key(from_dict(other)) != design.design_key(scenario)
-    # disk cache round trip
-    design._MEMORY_CACHE.pop(design.design_key(scenario))
-    first = design.design_torque_filter(scenario, cache_dir=tmp_path)
-    design._MEMORY_CACHE.pop(design.design_key(scenario))
-    again = design.design_torque_filter(scenario, cache_dir=tmp_path)
+    assert design_key(from_dict(other)) != design_key(scenario)
+    # memory layer: the same object; disk layer: the same design in a new process's cache
+    cache = DesignCache(tmp_path)
+    first = design_q(scenario, cache)
+    assert design_q(from_dict(scenario.to_dict()), cache) is first and cache.computed == 1
+    again = design_q(scenario, DesignCache(tmp_path))
     assert again.q_discrete == first.q_discrete and again.gamma == first.gamma
+    assert again.to_json() == first.to_json()
+    # a damaged entry is ignored and rebuilt
+    (entry,) = tmp_path.glob("hinf-*.json")
+    entry.write_text("{not json")
+    rebuilt = DesignCache(tmp_path)
+    assert design_q(scenario, rebuilt).q_discrete == first.q_discrete and rebuilt.computed == 1
 
 
 def test_exports(disturbance):
     _, d = disturbance
-    summary = design.design_summary(d)
+    summary = export.design_summary(d)
     text = json.dumps(summary)
     for key in ("gamma", "achieved_norm", "stable", "q_continuous", "q_discrete", "poles", "zeros"):
         assert key in summary
     assert json.loads(text)["q_discrete"]["dt"] == 0.001
-    sos = np.array(design.sos_json(d)["sections"])
+    sos = np.array(export.sos_json(d)["sections"])
     x = np.random.default_rng(0).standard_normal(200)
     assert np.allclose(signal.sosfilt(sos, x), signal.lfilter(d.q_discrete.num, d.q_discrete.den, x))
-    header = design.c_header(d, "jtf-q")
+    header = export.c_header(d, "jtf-q")
     assert "#ifndef JTF_Q_H" in header and "jtf_q_sos" in header
     assert f"{sos[0, 0]:.17g}" in header

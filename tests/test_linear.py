@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from jtfsim import feedback, linear
-from jtfsim.controller import PidGains
+from jtfsim.controller import DiscreteFilter, PidGains
 from jtfsim.errors import JtfsimError
-from jtfsim.filters import DiscreteFilter
+from jtfsim.plant import parameters, sampled, transfer
 from jtfsim.scenario import from_dict
 
 DEFAULT = from_dict({})
@@ -19,7 +18,7 @@ UNITY = DiscreteFilter.gain(1.0, DEFAULT.control_period_s)
 
 def test_unity_gain_critical_inertia_matches_design_notes():
     # DESIGN.md §2: "unity gain: critical load inertia ≈ 1.04 kg m²" (acceptance: within 3 %)
-    transitions = linear.critical_load_inertias(DEFAULT, UNITY, 0.05, 6.0, 25)
+    transitions = sampled.critical_load_inertias(DEFAULT, UNITY, 0.05, 6.0, 25)
     assert [t.becomes for t in transitions] == ["unstable"]
     assert transitions[0].load_inertia == pytest.approx(1.04, rel=0.03)
 
@@ -32,7 +31,7 @@ def test_unity_gain_critical_inertia_matches_design_notes():
     ],
 )
 def test_unity_gain_dominant_pole(inertia, growth, frequency):
-    loop = linear.closed_loop(DEFAULT, UNITY, inertia)
+    loop = sampled.closed_loop(DEFAULT, UNITY, inertia)
     assert loop.growth_rate_per_s == pytest.approx(growth, abs=0.3)
     assert loop.dominant_frequency_hz == pytest.approx(frequency, abs=0.3)
     assert loop.stable == (growth < 0)
@@ -42,41 +41,58 @@ def test_no_feedback_boundary():
     # DESIGN.md §2: "no JTF: stable up to ≈ 3.6 kg m²". Reproduced without gravity (3.62 here);
     # with the hanging link's gravity stiffness m g r the boundary moves out to ≈ 3.86 (measured here).
     no_gravity = from_dict({"plant": {"gravity": False}})
-    (edge,) = linear.critical_load_inertias(no_gravity, None, 0.05, 6.0, 20)
+    (edge,) = sampled.critical_load_inertias(no_gravity, None, 0.05, 6.0, 20)
     assert edge.load_inertia == pytest.approx(3.6, rel=0.03)
-    (edge,) = linear.critical_load_inertias(DEFAULT, None, 0.05, 6.0, 20)
+    (edge,) = sampled.critical_load_inertias(DEFAULT, None, 0.05, 6.0, 20)
     assert edge.becomes == "unstable"
     assert 3.6 < edge.load_inertia < 4.0
 
 
-def test_margins_agree_with_python_control():
-    # independent path: python-control's stability_margins on the same sampled loop
-    mine = linear.pid_margins(DEFAULT)
-    p = linear.joint_parameters(DEFAULT)
-    a, b, c = linear._sampled_siso(p, True, None)
-    plant = control.ss(a, b, c, 0, DEFAULT.control_period_s)
-    pid = linear.pid_filter(DEFAULT)
-    gm, pm, _, _, wc, _ = control.stability_margins(
-        control.tf(pid.num, pid.den, pid.dt) * plant, method="frd"
+def test_margins_agree_with_a_direct_frequency_sweep():
+    # independent of python-control's margin code: L(e^{jw dt}) = C(z) P(z) evaluated point by
+    # point with numpy on a dense grid, crossovers located by linear interpolation
+    mine = sampled.pid_margins(DEFAULT)
+    plant = sampled.rotor_plant(parameters.joint_parameters(DEFAULT))
+    a, b, c = (np.asarray(m) for m in (plant.A, plant.B, plant.C))
+    pid = PidGains.from_scenario(DEFAULT).transfer_function()
+    f = np.linspace(1.0, 499.0, 100_001)
+    z = np.exp(2j * np.pi * f * DEFAULT.control_period_s)
+    resolvent = np.linalg.solve(
+        z[:, None, None] * np.eye(a.shape[0]) - a, np.broadcast_to(b, (f.size, *b.shape))
     )
-    assert mine.gain_margin == pytest.approx(gm, rel=1e-3)
-    assert mine.phase_margin_deg == pytest.approx(pm, abs=0.05)
-    assert mine.crossover_hz == pytest.approx(wc / (2 * math.pi), rel=1e-3)
+    loop = pid.frequency_response(f) * (c @ resolvent)[:, 0, 0]
+    i = np.flatnonzero(np.diff(np.sign(np.abs(loop) - 1)))[0]
+    crossover = np.interp(1.0, np.abs(loop[[i + 1, i]]), f[[i + 1, i]])
+    phase = np.interp(crossover, f[i : i + 2], np.unwrap(np.angle(loop[i : i + 2], deg=True), period=360))
+    assert mine.crossover_hz == pytest.approx(crossover, rel=1e-4)
+    assert mine.phase_margin_deg == pytest.approx(180.0 + phase, abs=0.01)
+    # -180 deg crossings below unit gain: the gain margin is the smallest factor that closes one
+    crossings = np.flatnonzero(
+        (np.diff(np.sign(loop.imag)) != 0) & (loop.real[:-1] < 0) & (np.abs(loop[:-1]) < 1)
+    )
+    gains = [np.interp(0.0, *sorted_pair(loop.imag[j : j + 2], np.abs(loop[j : j + 2]))) for j in crossings]
+    assert mine.gain_margin == pytest.approx(1.0 / max(gains), rel=1e-4)
+
+
+def sorted_pair(x, y):
+    """Two samples ordered by x, as np.interp needs."""
+    order = np.argsort(x)
+    return x[order], y[order]
 
 
 def test_sampled_plant_matches_fine_step_simulation():
     # exact ZOH + fractional delay against brute force: piecewise-constant delayed input,
     # integrated with matrix exponentials over 1/100 of a period
-    p = linear.joint_parameters(DEFAULT, 0.7)
-    a, b, _ = linear._continuous_plant(p)
-    phi, g_old, g_new, _, d = linear.sampled_plant(p)
+    p = parameters.joint_parameters(DEFAULT, 0.7)
+    a, b, _ = sampled.continuous_plant(p)
+    phi, g_old, g_new, _, d = sampled.sampled_plant(p)
     assert d == 0
     rng = np.random.default_rng(1)
     u = rng.standard_normal(12)
     x_exact = np.zeros(5)
     x_fine = np.zeros(5)
     sub = 100
-    e_sub, g_sub = linear._hold_integrals(a, b, p.dt / sub)
+    e_sub, g_sub = sampled._hold_integrals(a, b, p.dt / sub)
     for k in range(1, len(u)):
         x_exact = phi @ x_exact + g_old[:, 0] * u[k - 1] + g_new[:, 0] * u[k]
         for i in range(sub):
@@ -88,7 +104,7 @@ def test_sampled_plant_matches_fine_step_simulation():
 def test_sampled_plant_whole_period_delay():
     # a delay of exactly one period: x_{k+1} depends on u_{k-1} only
     scenario = from_dict({"actuator": {"delay_s": 0.001}})
-    _, g_old, g_new, _, d = linear.sampled_plant(linear.joint_parameters(scenario))
+    _, g_old, g_new, _, d = sampled.sampled_plant(parameters.joint_parameters(scenario))
     assert d == 1
     assert np.allclose(g_old, 0) and not np.allclose(g_new, 0)
 
@@ -98,38 +114,38 @@ def test_load_transfer_function_limits():
     # sqrt(k_s/J_l) (rigid coupling), peaking at that resonance
     scenario = from_dict({"plant": {"gravity": False}})
     j = 1.9
-    assert abs(linear.load_response(scenario, [5.0], j)[0]) == pytest.approx(j / 0.2, rel=0.05)
+    assert abs(transfer.load_response(scenario, [5.0], j)[0]) == pytest.approx(j / 0.2, rel=0.05)
     f = np.linspace(40, 65, 5001)
-    peak = f[np.argmax(np.abs(linear.load_response(scenario, f, j)))]
+    peak = f[np.argmax(np.abs(transfer.load_response(scenario, f, j)))]
     assert peak == pytest.approx(math.sqrt(2.0e5 / j) / (2 * math.pi), rel=2e-3)
-    tf = linear.load_tf(scenario, j)
-    assert np.allclose(tf(2j * np.pi * f[:50]), linear.load_response(scenario, f[:50], j), rtol=1e-8)
+    tf = transfer.load_tf(scenario, j)
+    assert np.allclose(tf(2j * np.pi * f[:50]), transfer.load_response(scenario, f[:50], j), rtol=1e-8)
 
 
 def test_sensitivity_of_unity_feedback_at_20_hz():
     # DESIGN.md §2: unity gain lowers |S_t| by "about 12 dB" at 20 Hz: 12.1 dB with C(z), Q(z) and the
     # exact delay (no hold); the zero-order hold's half-period lag reduces it to 10.2 dB
-    none = linear.sensitivities(DEFAULT, [20.0], None, sampled=False).torque
-    unity = linear.sensitivities(DEFAULT, [20.0], UNITY, sampled=False).torque
+    none = transfer.sensitivities(DEFAULT, [20.0], None, sampled=False).torque
+    unity = transfer.sensitivities(DEFAULT, [20.0], UNITY, sampled=False).torque
     assert 20 * np.log10(abs(unity / none))[0] == pytest.approx(-12.1, abs=0.3)
-    none = linear.sensitivities(DEFAULT, [20.0], None).torque
-    unity = linear.sensitivities(DEFAULT, [20.0], UNITY).torque
+    none = transfer.sensitivities(DEFAULT, [20.0], None).torque
+    unity = transfer.sensitivities(DEFAULT, [20.0], UNITY).torque
     assert 20 * np.log10(abs(unity / none))[0] == pytest.approx(-10.2, abs=0.3)
 
 
 def test_continuous_sensitivity_is_stable_and_close_to_sampled_at_low_frequency():
-    s_d = linear.sensitivity_tf(DEFAULT, 3, DEFAULT.control_period_s / 2)
+    s_d = transfer.sensitivity_tf(DEFAULT, 3, DEFAULT.control_period_s / 2)
     assert np.all(np.real(s_d.poles()) < 0)
     f = np.array([1.0, 5.0])
-    sampled = linear.sensitivities(DEFAULT, f, None).disturbance
+    sampled = transfer.sensitivities(DEFAULT, f, None).disturbance
     assert np.allclose(s_d(2j * np.pi * f), sampled, rtol=0.05)
 
 
 def test_pid_helpers_are_the_controller():
-    assert feedback.pid_gains(DEFAULT) == PidGains(789.6, 4961.0, 25.13, 50.0, 0.001)
-    c = linear.pid_filter(DEFAULT)
+    assert PidGains.from_scenario(DEFAULT) == PidGains(789.6, 4961.0, 25.13, 50.0, 0.001)
+    c = PidGains.from_scenario(DEFAULT).transfer_function()
     # Tustin image of the continuous PID
-    cont = linear.pid_continuous(DEFAULT)
+    cont = transfer.pid_continuous(DEFAULT)
     f = np.array([0.5, 5.0, 20.0])
     warped = 2 / c.dt * np.tan(np.pi * f * c.dt)
     assert np.allclose(c.frequency_response(f), cont(1j * warped), rtol=1e-9)
@@ -137,33 +153,33 @@ def test_pid_helpers_are_the_controller():
 
 def test_closed_loop_matrix_matches_python_control_feedback():
     # the hand-built sampled loop against python-control's interconnection of the same parts
-    p = linear.joint_parameters(DEFAULT, 0.7)
-    phi, g_old, g_new, c_p, _ = linear.sampled_plant(p)
+    p = parameters.joint_parameters(DEFAULT, 0.7)
+    phi, g_old, g_new, c_p, _ = sampled.sampled_plant(p)
     n = phi.shape[0]
     a = np.block([[phi, g_old], [np.zeros((1, n)), np.zeros((1, 1))]])
     b = np.vstack([g_new, [[1.0]]])
     plant = control.ss(a, b, np.hstack([c_p, np.zeros((2, 1))]), 0, p.dt)
     q = DiscreteFilter.from_continuous([0.003, 1.0], [0.001, 1.0], p.dt)
-    pid = linear.pid_filter(DEFAULT)
+    pid = PidGains.from_scenario(DEFAULT).transfer_function()
     ctrl = control.ss(
         control.tf([[(-np.array(pid.num)).tolist(), list(q.num)]], [[list(pid.den), list(q.den)]], p.dt)
     )
     loop = control.feedback(plant, ctrl, sign=1)
     expected = np.sort_complex(np.linalg.eigvals(loop.A))
-    mine = linear.closed_loop(DEFAULT, q, 0.7).poles
+    mine = sampled.closed_loop(DEFAULT, q, 0.7).poles
     assert np.allclose(np.sort(np.abs(mine))[-6:], np.sort(np.abs(expected))[-6:], rtol=1e-8)
 
 
 def test_critical_inertia_rejects_bad_range():
     with pytest.raises(JtfsimError, match="0 < lo < hi"):
-        linear.critical_load_inertias(DEFAULT, UNITY, 2.0, 1.0)
+        sampled.critical_load_inertias(DEFAULT, UNITY, 2.0, 1.0)
 
 
 @pytest.mark.parametrize("load_inertia", [0.7, 1.9])
 def test_plant_matches_mujocos_own_linearisation(load_inertia):
     import mujoco
 
-    from jtfsim import model
+    from jtfsim.plant import mjcf as model
 
     s = from_dict({"plant": {"link": {"load_inertia": load_inertia}}})
     # mjd_transitionFD refuses actuators with a history buffer: linearise a copy without the
@@ -174,7 +190,7 @@ def test_plant_matches_mujocos_own_linearisation(load_inertia):
     spec.actuator("motor").nsample = 0
     m = spec.compile()
     d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)  # hanging at rest: the point linear.py linearises about
+    mujoco.mj_forward(m, d)  # hanging at rest: the point the linear model linearises about
     n = 2 * m.nv + m.na
     a_fd, b_fd = np.zeros((n, n)), np.zeros((n, m.nu))
     mujoco.mjd_transitionFD(m, d, 1e-7, True, a_fd, b_fd, None, None)
@@ -182,7 +198,7 @@ def test_plant_matches_mujocos_own_linearisation(load_inertia):
     # MuJoCo's z = [q_rotor, q_sensor, v_rotor, v_sensor, act] -> x = [theta, omega, theta_l, omega_l, tau_d]
     t = np.array([[1, 0, 0, 0, 0], [0, 0, 1, 0, 0], [1, 1, 0, 0, 0], [0, 0, 1, 1, 0], [0, 0, 0, 0, 1.0]])
     a_d, b_d = t @ a_fd @ np.linalg.inv(t), t @ b_fd
-    a, b, c = linear._continuous_plant(linear.joint_parameters(s))
+    a, b, c = sampled.continuous_plant(parameters.joint_parameters(s))
 
     # poles: ln(eig)/h of the one-step map against the continuous model (implicitfast at
     # w h <= 0.25 is first-order in h: 0.2 % here, for the sensor mode at w h ~ 0.1)

@@ -3,8 +3,9 @@
 import mujoco
 import pytest
 
-from jtfsim import model, scenario
+from jtfsim import resources, scenario
 from jtfsim.errors import JtfsimError
+from jtfsim.plant import mjcf as model
 
 
 def build(**sections):
@@ -64,7 +65,7 @@ def test_impossible_values_are_refused(sections, message):
 
 
 def test_missing_element_is_named(tmp_path):
-    xml = model.MODEL_PATH.read_text().replace('name="payload"', 'name="weight"')
+    xml = resources.model_file().read_text().replace('name="payload"', 'name="weight"')
     path = tmp_path / "joint.xml"
     path.write_text(xml)
     with pytest.raises(JtfsimError, match=r"Body 'payload' not found in spec"):

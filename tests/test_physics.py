@@ -5,10 +5,12 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from conftest import SCENARIOS, simulate
 from numpy.testing import assert_allclose, assert_array_equal
 from scipy import signal
 
-from jtfsim import model, scenario, simulate
+from jtfsim import scenario
+from jtfsim.plant import mjcf as model
 
 
 def quiet_plant(**link):
@@ -53,8 +55,8 @@ def test_actuator_step_is_first_order_plus_delay(tau, delay):
 def test_actuator_is_exact_over_a_long_closed_loop_run():
     # regression: a delay read at exactly t - T slipped by one physics step after ~8 s of
     # round-off in d.time; the logged u -> tau_d must stay the exact held-input response
-    s = scenario.load(model.MODEL_PATH.parent.parent / "scenarios" / "ramp_disturbance_none.yaml")
-    ts = simulate.run(s.model_copy(update={"duration_s": 12.0})).timeseries
+    s = scenario.load(SCENARIOS / "ramp_disturbance_none.yaml").with_values({"duration_s": 12.0})
+    ts = simulate(s).timeseries
     tau, delay, dt = 0.0015, 0.0005, 0.001
     a = math.exp(-dt / tau)
     rest = math.exp(-(dt - delay) / tau)
@@ -116,31 +118,31 @@ def test_static_gravity_torque_is_m_g_r():
             "start_on_reference": False,
         }
     )
-    result = simulate.run(s)
+    result = simulate(s)
     ts = result.timeseries
     link_angle = ts["theta_link"][-1]
     weight_torque = 7.2 * 9.81 * s.plant.link.radius * math.sin(link_angle)
     # at rest the sensor carries the payload's weight moment m g r sin(theta_l)
-    assert result.metrics["stable"]
+    assert result.metrics.stable
     assert ts["tau_s"][-1] == pytest.approx(weight_torque, rel=1e-4)
     assert ts["theta"][-1] == pytest.approx(0.5, abs=1e-5)  # integral action removes the offset
 
 
 def test_unity_gain_growth_rate_at_1_9_matches_linear_theory():
-    s = scenario.load(model.MODEL_PATH.parent.parent / "scenarios" / "dynamic_load_1.9_unity.yaml")
-    metrics = simulate.run(s).metrics
-    assert not metrics["stable"]
+    s = scenario.load(SCENARIOS / "dynamic_load_1.9_unity.yaml")
+    metrics = simulate(s).metrics
+    assert not metrics.stable
     # DESIGN.md §2: at 1.9 kg m^2 the unity-gain dominant pole grows at about 5.7 /s; issue 2 asks 25 %
-    assert metrics["growth_rate_per_s"] == pytest.approx(5.7, rel=0.25)
+    assert metrics.growth_rate_per_s == pytest.approx(5.7, rel=0.25)
 
 
 def test_simulated_growth_rate_matches_the_sampled_linear_loop():
-    from jtfsim import linear
-    from jtfsim.feedback import torque_filter
+    from jtfsim import setup
+    from jtfsim.plant import sampled
 
-    s = scenario.load(model.MODEL_PATH.parent.parent / "scenarios" / "dynamic_load_1.9_unity.yaml")
-    simulated = simulate.run(s).metrics["growth_rate_per_s"]
-    predicted = linear.closed_loop(s, torque_filter(s)).growth_rate_per_s
+    s = scenario.load(SCENARIOS / "dynamic_load_1.9_unity.yaml")
+    simulated = simulate(s).metrics.growth_rate_per_s
+    predicted = sampled.closed_loop(s, setup.compile(s).torque_filter).growth_rate_per_s
     # the same loop two ways: MuJoCo's envelope fit against the dominant pole ln|z|/dt of the
     # exact sampled linear model; 10 % covers the envelope estimator (0.1 s windows)
     assert simulated == pytest.approx(predicted, rel=0.10)
@@ -153,11 +155,11 @@ def test_runs_are_deterministic_and_seeded():
         "controller": {"torque_feedback": "unity", "sensor_noise_rms": 0.2, "encoder_resolution_rad": 1e-5},
         "disturbance": {"type": "noise", "rms": 5.0, "bandwidth_hz": 100},
     }
-    a = simulate.run(scenario.from_dict(data)).timeseries
-    b = simulate.run(scenario.from_dict(data)).timeseries
+    a = simulate(scenario.from_dict(data)).timeseries
+    b = simulate(scenario.from_dict(data)).timeseries
     for name in a:
         assert_array_equal(a[name], b[name])
-    c = simulate.run(scenario.from_dict({**data, "seed": 6})).timeseries
+    c = simulate(scenario.from_dict({**data, "seed": 6})).timeseries
     assert not np.array_equal(a["disturbance"], c["disturbance"])
     assert np.sqrt(np.mean(a["disturbance"] ** 2)) == pytest.approx(5.0, rel=1e-9)  # the requested rms
 
@@ -172,7 +174,7 @@ def test_divergence_ends_the_run_cleanly():
             "stability": {"max_error_rad": 0.05},
         }
     )
-    result = simulate.run(s)
+    result = simulate(s)
     m = result.metrics
-    assert m["diverged"] and not m["stable"] and m["final_time_s"] < 5.0
+    assert m.diverged and not m.stable and m.final_time_s < 5.0
     assert all(np.all(np.isfinite(v)) for v in result.timeseries.values())

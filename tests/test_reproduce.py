@@ -9,9 +9,9 @@ import subprocess
 import sys
 
 import pytest
-from conftest import ROOT
+from conftest import ROOT, simulate
 
-from jtfsim import reproduce, simulate
+from jtfsim.experiments import reproduce
 
 
 @pytest.fixture(scope="module")
@@ -113,7 +113,7 @@ def test_default_hinf_designs_beat_no_feedback_in_simulation(w1):
         hinf = reproduce.load_case(
             f"dynamic_load_{load}_none", 6.0, **{"controller.torque_feedback": {"hinf": {"w1": w1}}}
         )
-        base = simulate.run(none).metrics
-        got = simulate.run(hinf).metrics
-        assert got["stable"] and not got["diverged"], (w1, load)
-        assert got["rms_error_rad"] < base["rms_error_rad"], (w1, load)
+        base = simulate(none).metrics
+        got = simulate(hinf).metrics
+        assert got.stable and not got.diverged, (w1, load)
+        assert got.rms_error_rad < base.rms_error_rad, (w1, load)

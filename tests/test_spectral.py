@@ -6,15 +6,14 @@ from numpy.testing import assert_allclose, assert_array_equal
 from scipy import linalg, signal
 
 from jtfsim.errors import JtfsimError
-from jtfsim.spectral import (
+from jtfsim.experiments.spectral import (
     CSV_COLUMNS,
     compare_magnitude_db,
     estimate_frequency_response,
-    first_order_delay_response,
     fit_first_order_delay,
-    sampled_first_order_delay_response,
-    zoh_response,
 )
+from jtfsim.plant.actuator import first_order_delay_response, zoh_response
+from jtfsim.plant.actuator import sampled_response as sampled_first_order_delay_response
 
 FS = 1000.0  # the control tick of the testbed, 1 kHz
 DT = 1.0 / FS

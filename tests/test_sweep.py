@@ -9,8 +9,17 @@ import yaml
 from conftest import SCENARIOS
 from matplotlib.figure import Figure
 
-from jtfsim import sweep, sweepplots
+from jtfsim import results
 from jtfsim.errors import JtfsimError
+from jtfsim.plots import sweep as sweepplots
+from jtfsim.sim.result import RunMetrics
+from jtfsim.sweep import load_sweep, run_sweep
+from jtfsim.sweep.boundaries import boundaries
+from jtfsim.sweep.cases import expand
+from jtfsim.sweep.executors import DaskRunner
+from jtfsim.sweep.log import CaseLog, CaseRecord
+from jtfsim.sweep.runner import LOG_NAME, TABLE_NAME
+from jtfsim.sweep.session import Session
 
 BASE_NAME = "dynamic_load_0.7_unity.yaml"
 
@@ -36,8 +45,8 @@ SMALL = {
 
 
 def test_example_sweep_file_loads():
-    spec, base = sweep.load_sweep(SCENARIOS / "sweep_unity_inertia.yaml")
-    cases = sweep.expand(spec, base)
+    spec, base = load_sweep(SCENARIOS / "sweep_unity_inertia.yaml")
+    cases = expand(spec, base)
     assert len(cases) == 7 * 2
     assert cases[0].values == {"plant.link.load_inertia": 0.1, "controller.torque_feedback": "none"}
     assert spec.boundaries.axis == "plant.link.load_inertia"
@@ -71,20 +80,20 @@ def test_example_sweep_file_loads():
 )
 def test_bad_sweep_files(write_sweep, spec, match):
     with pytest.raises(JtfsimError, match=match):
-        spec_, base = sweep.load_sweep(write_sweep(spec))
-        sweep.expand(spec_, base)
+        spec_, base = load_sweep(write_sweep(spec))
+        expand(spec_, base)
 
 
 def test_missing_base(tmp_path):
     path = tmp_path / "s.yaml"
     path.write_text("base: nowhere.yaml\ngrid: {plant.link.load_inertia: [1.0]}\n")
     with pytest.raises(JtfsimError, match=r"base: no scenario file 'nowhere.yaml'"):
-        sweep.run_sweep(path, tmp_path / "out", progress=False)
+        run_sweep(path, tmp_path / "out", progress=False)
     assert not (tmp_path / "out").exists()  # nothing written for a bad sweep file
 
 
 def test_expansion_order_ranges_and_monte_carlo(write_sweep):
-    spec, base = sweep.load_sweep(
+    spec, base = load_sweep(
         write_sweep(
             {
                 "grid": {
@@ -99,7 +108,7 @@ def test_expansion_order_ranges_and_monte_carlo(write_sweep):
             }
         )
     )
-    cases = sweep.expand(spec, base)
+    cases = expand(spec, base)
     assert len(cases) == 3 * 2 * 2
     assert [c.values["actuator.delay_s"] for c in cases[::4]] == pytest.approx([0.0003, 0.0004, 0.0005])
     assert cases[2].values["controller.torque_feedback"] == {"gain": 0.5}
@@ -113,8 +122,8 @@ def test_expansion_order_ranges_and_monte_carlo(write_sweep):
 
 def test_executors_give_the_same_table(write_sweep, tmp_path):
     path = write_sweep(SMALL)
-    batched = sweep.run_sweep(path, tmp_path / "batch", workers=2, progress=False)
-    serial = sweep.run_sweep(path, tmp_path / "serial", progress=False, executor="serial")
+    batched = run_sweep(path, tmp_path / "batch", workers=2, progress=False)
+    serial = run_sweep(path, tmp_path / "serial", progress=False, executor="serial")
     assert batched.table_path.read_bytes() == serial.table_path.read_bytes()
     assert batched.computed == 4 and batched.failed == 0
     header = batched.table_path.read_text().splitlines()[0].split(",")
@@ -128,7 +137,7 @@ def test_executors_give_the_same_table(write_sweep, tmp_path):
         "error",
     ):
         assert column in header
-    rows, _ = sweep.read_results(batched.out_dir)
+    rows, _ = results.read_sweep(batched.out_dir)
     assert [r["controller.torque_feedback"] for r in rows] == ["none", "unity", "none", "unity"]
 
 
@@ -136,50 +145,50 @@ def test_dask_executor_on_a_local_cluster(write_sweep, tmp_path):
     from dask.distributed import LocalCluster
 
     path = write_sweep({**SMALL, "set": {"duration_s": 0.3}})
-    expected = sweep.run_sweep(path, tmp_path / "batch", progress=False)
+    expected = run_sweep(path, tmp_path / "batch", progress=False)
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
-        got = sweep.run_sweep(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
+        got = run_sweep(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
     assert got.table_path.read_bytes() == expected.table_path.read_bytes()
     assert got.computed == 4
 
 
 def test_unreachable_scheduler(write_sweep, tmp_path, monkeypatch):
-    monkeypatch.setattr(sweep.DaskRunner, "connect_timeout", "0.5s")
+    monkeypatch.setattr(DaskRunner, "connect_timeout", "0.5s")
     with pytest.raises(JtfsimError, match=r"--scheduler tcp://127.0.0.1:9: cannot connect"):
-        sweep.run_sweep(write_sweep(SMALL), tmp_path / "out", scheduler="tcp://127.0.0.1:9", progress=False)
+        run_sweep(write_sweep(SMALL), tmp_path / "out", scheduler="tcp://127.0.0.1:9", progress=False)
     assert not (tmp_path / "out").exists()
 
 
 def test_interrupted_sweep_resumes_to_the_same_table(write_sweep, tmp_path, monkeypatch):
     path = write_sweep(SMALL)
-    clean = sweep.run_sweep(path, tmp_path / "clean", progress=False)
+    clean = run_sweep(path, tmp_path / "clean", progress=False)
 
-    real = sweep.CaseLog.append
+    real = CaseLog.append
     calls = []
 
     def append_then_interrupt(self, record):
         real(self, record)
-        calls.append(record["key"])
+        calls.append(record.key)
         if len(calls) == 2:
             raise KeyboardInterrupt
 
-    monkeypatch.setattr(sweep.CaseLog, "append", append_then_interrupt)
+    monkeypatch.setattr(CaseLog, "append", append_then_interrupt)
     with pytest.raises(KeyboardInterrupt):
         # one thread, one pipeline: the interrupt lands after exactly two cases (with two
         # pipelines the other may finish its cases at the same moment)
-        sweep.run_sweep(path, tmp_path / "resumed", workers=1, progress=False)
-    monkeypatch.setattr(sweep.CaseLog, "append", real)
-    log = tmp_path / "resumed" / sweep.LOG_NAME
+        run_sweep(path, tmp_path / "resumed", workers=1, progress=False)
+    monkeypatch.setattr(CaseLog, "append", real)
+    log = tmp_path / "resumed" / LOG_NAME
     done = len(log.read_text().splitlines())
     assert done == 2
-    assert not (tmp_path / "resumed" / sweep.TABLE_NAME).exists()
+    assert not (tmp_path / "resumed" / TABLE_NAME).exists()
     # a kill in mid-write leaves a torn last line; it is dropped and that case run again
     with open(log, "a") as f:
         f.write('{"key": "torn", "metr')
-    resumed = sweep.run_sweep(path, tmp_path / "resumed", progress=False)
+    resumed = run_sweep(path, tmp_path / "resumed", progress=False)
     assert resumed.computed == 4 - done and resumed.reused == done
     assert resumed.table_path.read_bytes() == clean.table_path.read_bytes()
-    again = sweep.run_sweep(path, tmp_path / "resumed", progress=False)
+    again = run_sweep(path, tmp_path / "resumed", progress=False)
     assert again.computed == 0
     assert again.table_path.read_bytes() == clean.table_path.read_bytes()
 
@@ -192,7 +201,7 @@ def test_failing_cases_are_recorded_and_the_sweep_goes_on(write_sweep, tmp_path)
         "grid": {"plant.link.load_inertia": [1e-4, 0.7], "actuator.delay_s": [0.0005, 0.01]},
         "boundaries": {"enabled": False},
     }
-    result = sweep.run_sweep(write_sweep(spec), tmp_path / "out", progress=False)
+    result = run_sweep(write_sweep(spec), tmp_path / "out", progress=False)
     errors = [r["error"] for r in result.rows]
     assert "below the payload's own inertia" in errors[0] and "below the payload's own inertia" in errors[1]
     assert errors[2] == ""
@@ -208,8 +217,8 @@ def test_unity_boundary_within_three_percent_of_linear_theory(write_sweep, tmp_p
         "set": {"duration_s": 1.0},
         "boundaries": {"tolerance": 0.01},
     }
-    result = sweep.run_sweep(write_sweep(spec), tmp_path / "out", workers=2, progress=False)
-    (group,) = result.boundaries["groups"]
+    result = run_sweep(write_sweep(spec), tmp_path / "out", workers=2, progress=False)
+    (group,) = result.boundaries.to_json()["groups"]
     assert group["torque_feedback"] == "unity"
     (transition,) = group["transitions"]
     assert transition["becomes"] == "unstable"
@@ -217,7 +226,7 @@ def test_unity_boundary_within_three_percent_of_linear_theory(write_sweep, tmp_p
     assert hi / lo - 1 <= 0.01
     assert abs(transition["relative_difference"]) < 0.03
     assert transition["linear"] == pytest.approx(1.04, rel=0.01)
-    assert json.loads(result.boundaries_path.read_text()) == result.boundaries
+    assert json.loads(result.boundaries_path.read_text()) == result.boundaries.to_json()
 
 
 class FakeLoop:
@@ -228,15 +237,16 @@ class FakeLoop:
         self.runs = 0
 
     def __call__(self, items, done):
-        for key, data in items:
+        for key, scenario in items:
             self.runs += 1
-            x = data["plant"]["link"]["load_inertia"]
-            done(key, sweep._record(key, {"stable": self.stable(x), "growth_rate_per_s": 0.0}))
+            x = scenario.plant.link.load_inertia
+            metrics = RunMetrics(self.stable(x), False, "", "", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            done(key, CaseRecord(key, metrics))
 
 
 def test_every_transition_on_the_grid_is_refined(write_sweep, tmp_path):
     # stable on [0.3, 1.0) and above 2.5: three transitions, all found
-    spec, base = sweep.load_sweep(
+    spec, base = load_sweep(
         write_sweep(
             {
                 "grid": {"plant.link.load_inertia": [0.1, 0.5, 1.5, 2.0, 3.0]},
@@ -244,13 +254,13 @@ def test_every_transition_on_the_grid_is_refined(write_sweep, tmp_path):
             }
         )
     )
-    cases = sweep.expand(spec, base)
+    cases = expand(spec, base)
     fake = FakeLoop(lambda x: 0.3 <= x < 1.0 or x >= 2.5)
-    log = sweep.CaseLog(tmp_path / "log.jsonl")
-    session = sweep._Session(log, fake, progress=False)
-    session.run([(c.key, c.data) for c in cases])
+    log = CaseLog(tmp_path / "log.jsonl")
+    session = Session(log, fake, progress=False)
+    session.run([c.item for c in cases])
     spec = spec.model_copy(update={"boundaries": spec.boundaries.model_copy(update={"linear": False})})
-    found = sweep.boundaries(spec, cases, log, session)
+    found = boundaries(spec, cases, log, session).to_json()
     transitions = found["groups"][0]["transitions"]
     assert [t["becomes"] for t in transitions] == ["stable", "unstable", "stable"]
     for t, exact in zip(transitions, [0.3, 1.0, 2.5], strict=True):
@@ -262,9 +272,9 @@ def test_every_transition_on_the_grid_is_refined(write_sweep, tmp_path):
 
 def test_plots_return_figures(write_sweep, tmp_path):
     spec = {**SMALL, "boundaries": {"enabled": True, "detect": "table", "linear": False}}
-    result = sweep.run_sweep(write_sweep(spec), tmp_path / "out", progress=False)
-    for rows in (result.rows, sweepplots.load(result.out_dir)[0]):
-        figures = sweepplots.figures(rows, result.boundaries)
+    result = run_sweep(write_sweep(spec), tmp_path / "out", progress=False)
+    for rows in (result.rows, results.read_sweep(result.out_dir)[0]):
+        figures = sweepplots.figures(rows, result.boundaries.to_json())
         assert set(figures) == {"stability_map", "error_vs_inertia"}
         assert all(isinstance(f, Figure) for f in figures.values())
 
@@ -284,11 +294,11 @@ def test_killed_sweep_resumes_to_the_same_table(write_sweep, tmp_path):
         "grid": {**SMALL["grid"], "plant.link.load_inertia": [0.3, 0.5, 0.9, 1.5]},
     }
     path = write_sweep(spec)
-    clean = sweep.run_sweep(path, tmp_path / "clean", progress=False, executor="serial")
+    clean = run_sweep(path, tmp_path / "clean", progress=False, executor="serial")
     out = tmp_path / "killed"
     code = f"from jtfsim.sweep import run_sweep; run_sweep({str(path)!r}, {str(out)!r}, progress=False, executor='serial')"
     proc = subprocess.Popen([sys.executable, "-c", code])
-    log = out / sweep.LOG_NAME
+    log = out / LOG_NAME
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
         if log.exists() and len(log.read_text().splitlines()) >= 3:
@@ -299,7 +309,7 @@ def test_killed_sweep_resumes_to_the_same_table(write_sweep, tmp_path):
     assert proc.returncode == -signal.SIGKILL, "the sweep finished before it could be killed"
     done = len(log.read_text().splitlines())
     assert 3 <= done < 8
-    resumed = sweep.run_sweep(path, out, progress=False)
+    resumed = run_sweep(path, out, progress=False)
     assert resumed.computed == 8 - done
     assert resumed.table_path.read_bytes() == clean.table_path.read_bytes()
 
@@ -307,6 +317,6 @@ def test_killed_sweep_resumes_to_the_same_table(write_sweep, tmp_path):
 @pytest.mark.slow
 def test_local_cluster_in_processes(write_sweep, tmp_path):
     path = write_sweep({**SMALL, "set": {"duration_s": 0.3}})
-    expected = sweep.run_sweep(path, tmp_path / "batch", progress=False)
-    got = sweep.run_sweep(path, tmp_path / "dask", scheduler="local", workers=2, progress=False)
+    expected = run_sweep(path, tmp_path / "batch", progress=False)
+    got = run_sweep(path, tmp_path / "dask", scheduler="local", workers=2, progress=False)
     assert got.table_path.read_bytes() == expected.table_path.read_bytes()

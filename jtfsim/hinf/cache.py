@@ -1,0 +1,120 @@
+"""Designs by the hash of their inputs: in memory for this process, on disk shared by processes.
+
+The disk layer lives in the user's cache directory (platformdirs), or `JTFSIM_CACHE_DIR`;
+entries are JSON written to a temporary file and renamed into place, so several processes
+(sweep workers, Dask) may write the same key at once and a reader sees a whole entry or
+none. An entry that does not parse is ignored and rebuilt. Importing this module costs no
+python-control: a cache hit needs no synthesis code at all.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import platformdirs
+
+from jtfsim.errors import JtfsimError
+from jtfsim.hinf.result import TorqueFilterDesign
+from jtfsim.scenario import Hinf, HinfSpec, Scenario
+from jtfsim.version import __version__
+
+ALGORITHM_VERSION = "2"  # part of every key: bump when the design procedure changes
+CACHE_DIR_VARIABLE = "JTFSIM_CACHE_DIR"
+
+
+def hinf_spec(scenario: Scenario) -> HinfSpec:
+    """The scenario's H-infinity spec, or JtfsimError if its torque feedback is not {hinf: ...}."""
+    feedback = scenario.controller.torque_feedback
+    if not isinstance(feedback, Hinf):
+        raise JtfsimError(f"controller.torque_feedback: expected {{hinf: {{...}}}}, found {feedback!r}")
+    return feedback.hinf
+
+
+def design_key(scenario: Scenario) -> str:
+    """Hash of everything the design depends on (spec, plant, actuator, PID, rate) and the version."""
+    spec = hinf_spec(scenario)
+    data = {
+        "jtfsim": __version__,
+        "algorithm": ALGORITHM_VERSION,
+        "spec": spec.model_dump(mode="json"),
+        "plant": scenario.plant.model_dump(mode="json"),
+        "actuator": scenario.actuator.model_dump(mode="json"),
+        "rate_hz": scenario.controller.rate_hz,
+        "pid": scenario.controller.pid.model_dump(mode="json"),
+    }
+    if spec.w1 != "load":
+        data["plant"].pop("link")  # only the load-decoupling weight depends on the link
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:24]
+
+
+def user_cache_directory() -> Path:
+    """`JTFSIM_CACHE_DIR` if set, else the platform's user cache directory for jtfsim."""
+    override = os.environ.get(CACHE_DIR_VARIABLE)
+    if override:
+        return Path(override)
+    return Path(platformdirs.user_cache_dir("jtfsim")) / "designs"
+
+
+class DesignCache:
+    """Designs in memory, and (with a directory) as one JSON file per key on disk."""
+
+    def __init__(self, directory: str | Path | None):
+        self.directory = None if directory is None else Path(directory)
+        self._memory: dict[str, TorqueFilterDesign] = {}
+        self.computed = 0  # designs put by this process (cache misses)
+
+    def _path(self, key: str) -> Path:
+        return self.directory / f"hinf-{key}.json"
+
+    def get(self, key: str) -> TorqueFilterDesign | None:
+        """The design stored under `key`, or None (a damaged disk entry counts as none)."""
+        if key in self._memory:
+            return self._memory[key]
+        if self.directory is None:
+            return None
+        try:
+            design = TorqueFilterDesign.from_json(json.loads(self._path(key).read_text()))
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            return None
+        self._memory[key] = design
+        return design
+
+    def put(self, key: str, design: TorqueFilterDesign) -> None:
+        """Store a design; a disk that cannot be written leaves it in memory only."""
+        self._memory[key] = design
+        self.computed += 1
+        if self.directory is None:
+            return
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".hinf-{key}.", suffix=".tmp", dir=self.directory)
+            with os.fdopen(fd, "w") as handle:
+                json.dump(design.to_json(), handle)
+            os.replace(tmp, self._path(key))
+        except OSError:
+            pass  # a cache is an optimisation: a read-only or full disk only costs a redesign
+
+    def clear(self) -> None:
+        """Forget what this process holds in memory (disk entries stay)."""
+        self._memory.clear()
+
+
+_default: DesignCache | None = None
+
+
+def default_cache() -> DesignCache:
+    """The process's shared cache, on disk in `user_cache_directory()` unless `set_default_cache` changed it."""
+    global _default
+    if _default is None:
+        _default = DesignCache(user_cache_directory())
+    return _default
+
+
+def set_default_cache(cache: DesignCache | None) -> None:
+    """Replace the process's default cache (None: rebuild it from the environment on next use)."""
+    global _default
+    _default = cache

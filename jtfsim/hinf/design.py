@@ -1,0 +1,72 @@
+"""The public design: the H-infinity Q of a scenario, reduced, discretised and verified (paper §2-4).
+
+Generalised plant and checks in problem.py, weights in weights.py, the bounded and verified
+`hinfsyn` call in synthesis.py, reduction in reduction.py. Here: put them together for a
+scenario, discretise Q by Tustin, and verify what can be verified (stability, the achieved
+norm with the exact delay on a dense grid, the discrete-vs-continuous mismatch). Callers
+normally go through `jtfsim.setup.hinf_design`, which serves designs from the cache.
+"""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+
+from jtfsim.controller import DiscreteFilter
+from jtfsim.hinf.cache import hinf_spec
+from jtfsim.hinf.result import TorqueFilterDesign
+from jtfsim.hinf.synthesis import model_matching
+from jtfsim.hinf.weights import build_weights
+from jtfsim.scenario import Scenario
+
+MISMATCH_FRACTION_OF_NYQUIST = 0.2  # discrete-vs-continuous Q compared below this fraction
+FAST_POLE_FACTOR = 10.0  # Q's poles beyond 10 x the control rate [rad/s = 2 pi 10 rate_hz] are residualised
+
+
+def synthesise(scenario: Scenario) -> TorqueFilterDesign:
+    """Design the H-infinity Q of the scenario's ``torque_feedback: {hinf: ...}`` (no cache)."""
+    spec = hinf_spec(scenario)
+    weights = build_weights(scenario, spec)
+    # modes beyond FAST_POLE_FACTOR x the control rate play no part below Nyquist
+    fastest = 2 * math.pi * FAST_POLE_FACTOR * scenario.controller.rate_hz
+    syn = model_matching(
+        weights.w1, weights.h, weights.w2, weights.robust, spec.order, spec.timeout_s, fastest_rad_s=fastest
+    )
+    tf = control.tf(syn.q)
+    num = np.ravel(tf.num[0][0]).astype(float)
+    den = np.ravel(tf.den[0][0]).astype(float)
+    return _finish(scenario, spec, weights, num / den[0], den / den[0], syn.gamma, syn.q_full.nstates)
+
+
+def _finish(scenario, spec, weights, num, den, gamma, full_order) -> TorqueFilterDesign:
+    num, den = np.asarray(num, float), np.asarray(den, float)
+    dt = scenario.control_period_s
+    qd = DiscreteFilter.from_continuous(num, den, dt)
+    f = np.geomspace(1e-3, 1e5, 8000)
+    qc = np.polyval(num, 2j * np.pi * f) / np.polyval(den, 2j * np.pi * f)
+    achieved = float(np.max(weights.objective(qc, f, exact=True)))
+    achieved_pade = float(np.max(weights.objective(qc, f, exact=False)))
+    nyq = 0.5 / dt
+    fm = np.geomspace(1e-2, MISMATCH_FRACTION_OF_NYQUIST * nyq, 2000)
+    qcm = np.polyval(num, 2j * np.pi * fm) / np.polyval(den, 2j * np.pi * fm)
+    mismatch = float(np.max(np.abs(qd.frequency_response(fm) - qcm) / np.maximum(np.abs(qcm), 1e-300)))
+    poles = np.roots(den) if den.size > 1 else np.zeros(0)
+    stable = bool(np.all(poles.real < 0)) and qd.is_stable()
+    return TorqueFilterDesign(
+        q_num=tuple(num.tolist()),
+        q_den=tuple(den.tolist()),
+        q_discrete=qd,
+        gamma=float(gamma),
+        achieved_norm=achieved,
+        achieved_norm_pade=achieved_pade,
+        stable=stable,
+        mismatch=mismatch,
+        mismatch_below_hz=MISMATCH_FRACTION_OF_NYQUIST * nyq,
+        order=len(den) - 1,
+        full_order=int(full_order),
+        w1_kind=weights.w1_kind,
+        h_delay_s=weights.delay_s,
+        spec=spec.model_dump(mode="json"),
+    )

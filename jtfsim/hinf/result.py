@@ -1,0 +1,75 @@
+"""A designed torque-feedback filter Q and its checks, as plain data (JSON round trip, no python-control)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from jtfsim.controller import DiscreteFilter
+
+
+@dataclass(frozen=True, eq=False)
+class TorqueFilterDesign:
+    """An H-infinity torque feedback filter: Q(s), its Tustin image Q(z), and what was verified."""
+
+    q_num: tuple[float, ...]  # continuous Q(s), highest power first
+    q_den: tuple[float, ...]
+    q_discrete: DiscreteFilter  # Tustin at the control rate
+    gamma: float  # verified optimum of the synthesis problem (Padé H)
+    achieved_norm: float  # of the reduced continuous Q with the exact delay, dense grid
+    achieved_norm_pade: float  # same Q, Padé H (what gamma bounds)
+    stable: bool
+    mismatch: float  # max relative |Q_d - Q_c|/|Q_c| below mismatch_below_hz
+    mismatch_below_hz: float
+    order: int
+    full_order: int
+    w1_kind: str  # "disturbance", "load" or "user"
+    h_delay_s: float  # delay of the synthesis actuator (actuator delay + half a control period)
+    spec: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def q_continuous(self) -> dict[str, list[float]]:
+        """{num, den} of the continuous filter."""
+        return {"num": list(self.q_num), "den": list(self.q_den)}
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain data that `from_json` turns back into the same design."""
+        qd = self.q_discrete
+        return {
+            "q_continuous": self.q_continuous,
+            "q_discrete": {"num": list(qd.num), "den": list(qd.den), "dt": qd.dt},
+            "gamma": self.gamma,
+            "achieved_norm": self.achieved_norm,
+            "achieved_norm_pade": self.achieved_norm_pade,
+            "stable": self.stable,
+            "mismatch": self.mismatch,
+            "mismatch_below_hz": self.mismatch_below_hz,
+            "order": self.order,
+            "full_order": self.full_order,
+            "w1_kind": self.w1_kind,
+            "h_delay_s": self.h_delay_s,
+            "spec": self.spec,
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> TorqueFilterDesign:
+        """The design `to_json` wrote (KeyError/TypeError/ValueError if `data` is not one)."""
+        qd = data["q_discrete"]
+        return cls(
+            q_num=tuple(float(x) for x in data["q_continuous"]["num"]),
+            q_den=tuple(float(x) for x in data["q_continuous"]["den"]),
+            q_discrete=DiscreteFilter(
+                tuple(float(x) for x in qd["num"]), tuple(float(x) for x in qd["den"]), float(qd["dt"])
+            ),
+            gamma=float(data["gamma"]),
+            achieved_norm=float(data["achieved_norm"]),
+            achieved_norm_pade=float(data["achieved_norm_pade"]),
+            stable=bool(data["stable"]),
+            mismatch=float(data["mismatch"]),
+            mismatch_below_hz=float(data["mismatch_below_hz"]),
+            order=int(data["order"]),
+            full_order=int(data["full_order"]),
+            w1_kind=str(data["w1_kind"]),
+            h_delay_s=float(data["h_delay_s"]),
+            spec=dict(data["spec"]),
+        )

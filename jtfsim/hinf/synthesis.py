@@ -1,0 +1,181 @@
+"""H-infinity synthesis by python-control's `hinfsyn` (SLICOT SB10AD), verified and time-bounded.
+
+SB10AD runs in a child process so that `timeout_s` always applies (SLICOT cannot be
+interrupted from Python), and its claimed gamma is checked on a frequency grid: if the
+returned controller misses it, gamma is bisected with suboptimal SB10AD controllers.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import traceback
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from slycot import sb10ad
+
+from jtfsim.errors import JtfsimError
+from jtfsim.hinf.problem import check_problem, check_stable, generalized_plant
+from jtfsim.hinf.reduction import reduce_filter
+from jtfsim.hinf.weights import response, rss
+
+GAMMA_RTOL = 2e-3  # a controller counts as achieving gamma if its grid norm is <= gamma (1 + GAMMA_RTOL)
+_VERIFY_GRID_HZ = np.geomspace(1e-4, 1e6, 6000)
+
+
+def _grid_norm(cl: control.StateSpace) -> float:
+    """max over the verification grid of |column| of a one-input closed loop (its H-inf norm)."""
+    s = 2j * np.pi * _VERIFY_GRID_HZ
+    r = np.asarray(cl(s)).reshape(cl.noutputs, cl.ninputs, -1)
+    return float(np.max(np.linalg.norm(r[:, 0, :], axis=0)))
+
+
+def _verified_synthesis(a, b, c, d):
+    """control.hinfsyn, then check its claim; if the closed loop misses gamma, bisect on gamma.
+
+    SB10AD's gamma iteration can report a gamma its own controller does not reach when the
+    Riccati solutions are ill-conditioned near the optimum (seen with weights that vanish at
+    DC). Then suboptimal controllers (SB10AD job 4) are computed for gamma between the claim
+    and the norm actually reached, keeping the smallest gamma whose controller is stable and
+    verified on the frequency grid. Returns (K matrices, verified gamma, claimed gamma, rcond).
+    """
+    plant = control.ss(a, b, c, d)
+    k, cl, claimed, rcond = control.hinfsyn(plant, 1, 1)
+    norm = _grid_norm(cl)
+    if not np.all(np.linalg.eigvals(np.atleast_2d(cl.A)).real < 0):
+        raise RuntimeError("hinfsyn returned a closed loop that is not stable")
+    best = (k, max(norm, claimed))
+    if norm <= claimed * (1 + GAMMA_RTOL):
+        return best[0], float(claimed), float(claimed), rcond
+    lo, hi = claimed, norm
+    n, m, p_ = plant.nstates, plant.ninputs, plant.noutputs
+    for _ in range(30):
+        if hi <= lo * (1 + GAMMA_RTOL):
+            break
+        gam = math.sqrt(lo * hi)
+        try:
+            out = sb10ad(n, m, p_, 1, 1, gam, a, b, c, d, job=4)
+        except Exception:  # noqa: BLE001 - no admissible controller at this gamma
+            lo = gam
+            continue
+        cl_g = control.ss(out[5], out[6], out[7], out[8])
+        stable = np.all(np.linalg.eigvals(np.atleast_2d(out[5])).real < 0)
+        norm_g = _grid_norm(cl_g)
+        if stable and norm_g <= gam * (1 + GAMMA_RTOL):
+            hi = gam
+            best = (control.ss(out[1], out[2], out[3], out[4]), gam)
+            rcond = out[9]
+        else:
+            lo = gam
+    return best[0], float(best[1]), float(claimed), rcond
+
+
+def _hinfsyn_worker(conn, a, b, c, d):
+    try:
+        k, gam, claimed, rcond = _verified_synthesis(a, b, c, d)
+        conn.send(
+            (
+                "ok",
+                (np.asarray(k.A), np.asarray(k.B), np.asarray(k.C), np.asarray(k.D)),
+                (gam, claimed),
+                np.asarray(rcond).tolist(),
+            )
+        )
+    except Exception as err:  # noqa: BLE001 - reported to the parent as text
+        conn.send(("error", f"{type(err).__name__}: {err}", traceback.format_exc(limit=1), None))
+    finally:
+        conn.close()
+
+
+def hinfsyn_bounded(p: control.StateSpace, timeout_s: float):
+    """control.hinfsyn(P, 1, 1), verified, in a child process; JtfsimError on failure or timeout.
+
+    Returns (K, gamma, gamma claimed by hinfsyn, rcond); gamma is verified on a frequency grid.
+    """
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    ctx = multiprocessing.get_context(method)
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(
+        target=_hinfsyn_worker,
+        args=(child, np.asarray(p.A), np.asarray(p.B), np.asarray(p.C), np.asarray(p.D)),
+        daemon=True,
+    )
+    proc.start()
+    child.close()
+    try:
+        if not parent.poll(timeout_s):
+            raise JtfsimError(
+                f"hinfsyn did not finish within timeout_s = {timeout_s} s; the problem is "
+                "probably infeasible or badly scaled: relax w1 or w2, or raise timeout_s"
+            )
+        try:
+            status, payload, gam, rcond = parent.recv()
+        except EOFError:
+            raise JtfsimError(
+                "hinfsyn crashed (child process exited without a result); check the weights w1/w2"
+            ) from None
+    finally:
+        if proc.is_alive():
+            proc.terminate()
+        proc.join(1.0)
+        parent.close()
+    if status != "ok":
+        raise JtfsimError(
+            f"hinfsyn failed ({payload}); the weights w1/w2 make the problem infeasible "
+            "or ill-posed: lower the high-frequency gain of w1 or raise w2"
+        )
+    return control.ss(*payload), gam[0], gam[1], rcond
+
+
+@dataclass(eq=False)
+class Synthesis:
+    """Result of one model-matching synthesis (continuous)."""
+
+    q: control.StateSpace  # reduced Q
+    q_full: control.StateSpace  # as returned by hinfsyn
+    gamma: float  # verified: the full-order Q reaches it on the frequency grid
+    gamma_claimed: float  # as reported by hinfsyn
+    rcond: list[float]
+    plant: control.StateSpace
+
+
+def closed_loop_norm_grid(w1, h, w2, robust, q, frequency_hz) -> float:
+    """max over the grid of the stacked objective with the rational H (for checks and reduction)."""
+    f = np.asarray(frequency_hz, float)
+    qr, hr = response(q, f), response(h, f)
+    rows = [response(w, f) * (hr * qr - 1) for w in w1]
+    if w2 is not None:
+        rows.append(response(w2, f) * qr)
+    rows += [response(r, f) * qr for r in robust or []]
+    return float(np.max(rss(rows)))
+
+
+def model_matching(
+    w1,
+    h,
+    w2=None,
+    robust=None,
+    order: int | None = None,
+    timeout_s: float = 30.0,
+    frequency_hz=None,
+    fastest_rad_s: float | None = None,
+) -> Synthesis:
+    """min over stable Q of ||[W1 (1 - H Q); W2 Q; robust Q]||_inf (eq. 5 / 14) with hinfsyn.
+
+    `w1` is one system or a list of rows. Q is reduced by balanced residualisation (DC gain kept)
+    to `order`, or to the smallest order whose grid norm is within REDUCTION_TOLERANCE of the
+    full-order one.
+    """
+    w1 = list(w1) if isinstance(w1, list | tuple) else [w1]
+    w1 = [control.ss(w) for w in w1]
+    for i, w in enumerate(w1):
+        check_stable(w, "w1" if len(w1) == 1 else f"w1 row {i}", "change w1 to a stable weight")
+    check_stable(control.ss(h), "the actuator H", "the actuator model must be stable")
+    p = generalized_plant(w1, h, w2, robust)
+    check_problem(p, w2 is not None or bool(robust))
+    k, gam, claimed, rcond = hinfsyn_bounded(p, timeout_s)
+    f = np.geomspace(1e-3, 1e5, 4000) if frequency_hz is None else np.asarray(frequency_hz, float)
+    q = reduce_filter(k, lambda cand: closed_loop_norm_grid(w1, h, w2, robust, cand, f), order, fastest_rad_s)
+    return Synthesis(q, k, gam, claimed, rcond, p)

@@ -1,0 +1,129 @@
+"""Build the MuJoCo joint model from a scenario: edit the shipped MJCF by name through MjSpec.
+
+Every value the scenario owns is written into the spec by element name; a missing
+name or an impossible value raises JtfsimError naming both numbers involved.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+
+from jtfsim import resources
+from jtfsim.errors import JtfsimError
+from jtfsim.scenario import Scenario
+
+# fraction of a physics step subtracted from the buffer delay against time round-off
+_DELAY_GUARD = 1e-3
+
+# the whole-number tolerance for "delay / timestep" and "period / timestep"
+_WHOLE = 1e-9
+
+
+def _find(spec: mujoco.MjSpec, kind: str, name: str):
+    element = getattr(spec, kind)(name)
+    if element is None:
+        raise JtfsimError(f"{kind.capitalize()} '{name}' not found in spec {spec.modelname!r}")
+    return element
+
+
+def whole_steps(duration_s: float, timestep_s: float, what: str) -> int:
+    """Number of physics steps in `duration_s`, which must be a whole multiple of the timestep."""
+    ratio = duration_s / timestep_s
+    n = round(ratio)
+    if abs(ratio - n) > _WHOLE * max(1.0, ratio):
+        raise JtfsimError(
+            f"{what} = {duration_s:g} s is not a whole number of physics steps "
+            f"(timestep {timestep_s:g} s gives {ratio:.6g})"
+        )
+    return n
+
+
+def build_spec(scenario: Scenario, path: str | Path | None = None) -> mujoco.MjSpec:
+    """The model spec (the shipped MJCF, or the one at `path`) with the scenario's values written in by name."""
+    if path is None:
+        spec = mujoco.MjSpec.from_string(resources.model_file().read_text())
+    else:
+        spec = mujoco.MjSpec.from_file(str(path))
+    plant, actuator = scenario.plant, scenario.actuator
+
+    rotor_body = _find(spec, "body", "rotor")
+    rotor_body.inertia = [plant.rotor.inertia] * 3
+    _find(spec, "joint", "rotor").damping[0] = plant.rotor.damping
+
+    sensor = _find(spec, "joint", "sensor")
+    sensor.stiffness[0] = plant.sensor.stiffness
+    sensor.damping[0] = plant.sensor.damping
+
+    payload = _find(spec, "body", "payload")
+    payload.mass = plant.link.mass
+    payload.inertia = [plant.link.payload_inertia] * 3
+    payload.pos = [0.0, 0.0, -plant.link.radius]  # theta_l = 0 hangs straight down
+
+    if not plant.gravity:
+        spec.option.gravity = [0.0, 0.0, 0.0]
+
+    motor = _find(spec, "actuator", "motor")
+    timestep = spec.option.timestep
+    buffer_s = motor.nsample * timestep
+    if actuator.delay_s > buffer_s * (1 + _WHOLE):
+        raise JtfsimError(
+            f"actuator.delay_s = {actuator.delay_s:g} s exceeds the actuator history buffer "
+            f"nsample x timestep = {motor.nsample} x {timestep:g} s = {buffer_s:g} s"
+        )
+    # a whole number of steps keeps the delay buffer exact (docs/model.md)
+    whole_steps(actuator.delay_s, timestep, "actuator.delay_s")
+    # MuJoCo reads the delayed command from a time-stamped buffer (zero-order hold); with
+    # round-off accumulated in d.time a read at exactly t - delay can land on either side of
+    # a sample stamp, so read a hair later: the same sample, every time
+    motor.delay = max(actuator.delay_s - _DELAY_GUARD * timestep, 0.0) if actuator.delay_s else 0.0
+    motor.dynprm[0] = actuator.time_constant_s
+    motor.ctrlrange = [-actuator.torque_limit, actuator.torque_limit]
+    motor.forcerange = [-actuator.torque_limit, actuator.torque_limit]
+    return spec
+
+
+@dataclass(frozen=True)
+class JointModel:
+    """A compiled model with the addresses the simulation reads and writes, found by name."""
+
+    model: mujoco.MjModel
+    xml: str
+    steps_per_tick: int
+    rotor_qpos: int
+    rotor_dof: int
+    link_qpos: int  # the sensor hinge: theta_l - theta
+    sensor_dof: int
+    motor: int
+    link_body: int
+    sensor_torque_adr: int
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+
+def build(scenario: Scenario, path: str | Path | None = None) -> JointModel:
+    """Compile the scenario's model and check the control period against the physics step."""
+    spec = build_spec(scenario, path)
+    try:
+        model = spec.compile()
+    except ValueError as err:
+        raise JtfsimError(f"model: MuJoCo refused to compile ({str(err).splitlines()[0]})") from None
+    steps = whole_steps(scenario.control_period_s, model.opt.timestep, "control period 1/controller.rate_hz")
+    rotor = model.joint("rotor")
+    sensor = model.joint("sensor")
+    return JointModel(
+        model=model,
+        xml=spec.to_xml(),
+        steps_per_tick=steps,
+        rotor_qpos=int(rotor.qposadr[0]),
+        rotor_dof=int(rotor.dofadr[0]),
+        link_qpos=int(sensor.qposadr[0]),
+        sensor_dof=int(sensor.dofadr[0]),
+        motor=int(model.actuator("motor").id),
+        link_body=int(model.body("link").id),
+        sensor_torque_adr=int(model.sensor("sensor_torque").adr[0]) + 1,  # axis (y) component
+    )

@@ -1,0 +1,52 @@
+"""The resolved physical parameters of the joint, as the linear model uses them (SI units)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from jtfsim.errors import JtfsimError
+from jtfsim.scenario import Scenario
+
+GRAVITY = 9.81  # m/s^2, the value models/joint.xml uses for the hanging link
+
+
+@dataclass(frozen=True)
+class JointParameters:
+    """Rotor, sensor, link, actuator and control period of one scenario (SI units)."""
+
+    rotor_inertia: float
+    rotor_damping: float
+    sensor_stiffness: float
+    sensor_damping: float
+    load_inertia: float
+    gravity_stiffness: float  # m g r_c of the hanging payload, 0 without gravity
+    time_constant: float
+    delay: float
+    dt: float
+
+
+def joint_parameters(scenario: Scenario, load_inertia: float | None = None) -> JointParameters:
+    """Physical parameters of the scenario, optionally with the load inertia replaced.
+
+    A replaced load inertia moves the payload along the link (parallel-axis theorem), so the
+    gravity stiffness m g r follows it.
+    """
+    plant, link = scenario.plant, scenario.plant.link
+    if load_inertia is None:
+        inertia, radius = link.inertia, link.radius
+    else:
+        inertia = float(load_inertia)
+        if not inertia > 0:
+            raise JtfsimError(f"load_inertia = {inertia} kg m^2 must be positive")
+        radius = link.radius_for_inertia(inertia)
+    return JointParameters(
+        rotor_inertia=plant.rotor.inertia,
+        rotor_damping=plant.rotor.damping,
+        sensor_stiffness=plant.sensor.stiffness,
+        sensor_damping=plant.sensor.damping,
+        load_inertia=inertia,
+        gravity_stiffness=link.mass * GRAVITY * radius if plant.gravity else 0.0,
+        time_constant=scenario.actuator.time_constant_s,
+        delay=scenario.actuator.delay_s,
+        dt=scenario.control_period_s,
+    )

@@ -1,0 +1,22 @@
+"""Dotted key paths into plain scenario data: the one way to vary a scenario by name."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from jtfsim.errors import JtfsimError
+
+
+def set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
+    """Set `value` at a dotted key path (``plant.link.load_inertia``), creating mappings on the way."""
+    parts = dotted.split(".")
+    node = data
+    for part in parts[:-1]:
+        child = node.get(part)
+        if not isinstance(child, dict):
+            child = {} if child is None or isinstance(child, str) else child
+            if not isinstance(child, dict):
+                raise JtfsimError(f"{dotted}: {part} is not a mapping")
+            node[part] = child
+        node = child
+    node[parts[-1]] = value

@@ -1,0 +1,115 @@
+"""The scenario: the whole file as one validated, frozen model, and its one-line errors.
+
+`Scenario.model_validate` is pydantic's; `from_dict` and `Scenario.with_values` wrap it so
+that every failure is a `JtfsimError` naming the field, the value and the rule.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from typing import Annotated, Any
+
+from pydantic import Field, ValidationError, model_validator
+
+from jtfsim.errors import JtfsimError
+from jtfsim.scenario.paths import set_path
+from jtfsim.scenario.sections import (
+    Actuator,
+    Controller,
+    Disturbance,
+    NoDisturbance,
+    NoiseDisturbance,
+    NoiseRef,
+    Plant,
+    Positive,
+    Reference,
+    SineRef,
+    Stability,
+    Strict,
+    SumRef,
+)
+
+
+class Scenario(Strict):
+    name: str = "scenario"
+    duration_s: Positive = 6.0
+    seed: Annotated[int, Field(ge=0)] = 0
+    plant: Plant = Plant()
+    actuator: Actuator = Actuator()
+    controller: Controller = Controller()
+    reference: Reference = SineRef(type="sine")
+    disturbance: Disturbance = NoDisturbance(type="none")
+    stability: Stability = Stability()
+    start_on_reference: bool = Field(
+        True,
+        description="joint starts at the reference's angle and rate (no start-up jolt); "
+        "false: starts at rest, hanging straight down",
+    )
+
+    @model_validator(mode="after")
+    def _bandwidth_below_nyquist(self) -> Scenario:
+        nyquist = self.controller.rate_hz / 2
+        terms = self.reference.terms if isinstance(self.reference, SumRef) else [self.reference]
+        noises = [("disturbance", self.disturbance)] + [("reference", t) for t in terms]
+        for where, item in noises:
+            if isinstance(item, NoiseDisturbance | NoiseRef) and item.bandwidth_hz >= nyquist:
+                raise ValueError(
+                    f"{where}.bandwidth_hz = {item.bandwidth_hz} must be below the "
+                    f"Nyquist frequency controller.rate_hz/2 = {nyquist}"
+                )
+        return self
+
+    @property
+    def control_period_s(self) -> float:
+        return 1.0 / self.controller.rate_hz
+
+    def to_dict(self) -> dict[str, Any]:
+        """Fully resolved scenario as plain data (every default written out)."""
+        return self.model_dump(mode="json")
+
+    def digest(self) -> str:
+        """Stable hash of the resolved scenario, for caches and file names."""
+        text = json.dumps(self.to_dict(), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def with_values(self, values: dict[str, Any]) -> Scenario:
+        """This scenario with dotted-key values set (``{"plant.link.load_inertia": 1.9}``), validated."""
+        return with_values(self, values)
+
+
+def describe_validation_error(err: ValidationError) -> str:
+    """The first error of a pydantic validation as one line: ``field: rule (found value)``."""
+    first = err.errors()[0]
+    location = ".".join(str(p) for p in first["loc"] if not _is_union_tag(p))
+    kind = first["type"]
+    value = first.get("input")
+    if kind == "extra_forbidden":
+        return f"{location}: unknown key (allowed keys are listed by `jtfsim schema`)"
+    message = first["msg"].removeprefix("Value error, ")
+    shown = "" if isinstance(value, dict) else f" (found {value!r})"
+    return f"{location or 'scenario'}: {message}{shown}"
+
+
+def _is_union_tag(part: Any) -> bool:
+    # pydantic inserts union member names ("Gain", "function-after[...]") into locations
+    return isinstance(part, str) and (part[:1].isupper() or "[" in part)
+
+
+def from_dict(data: dict[str, Any]) -> Scenario:
+    """Validate plain data into a Scenario, or raise a one-line JtfsimError."""
+    if not isinstance(data, dict):
+        raise JtfsimError(f"scenario: expected a mapping at the top level, found {type(data).__name__}")
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as err:
+        raise JtfsimError(describe_validation_error(err)) from None
+
+
+def with_values(base: Scenario | dict[str, Any], values: dict[str, Any]) -> Scenario:
+    """A scenario (or plain scenario data) with dotted-key values set, validated."""
+    data = copy.deepcopy(base) if isinstance(base, dict) else base.to_dict()
+    for key, value in values.items():
+        set_path(data, key, value)
+    return from_dict(data)

@@ -1,0 +1,364 @@
+"""The sections of a scenario file, as strict pydantic models (key names in docs/model.md).
+
+Unknown keys are errors, numbers are range-checked, cross-field rules within a
+section are checked here; rules across sections are the `Scenario`'s (schema.py).
+"""
+
+from __future__ import annotations
+
+import functools
+import operator
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
+
+__all__ = [
+    "Actuator",
+    "Controller",
+    "DEFAULT_LOAD_INERTIA",
+    "Disturbance",
+    "Gain",
+    "Hinf",
+    "HinfSpec",
+    "Link",
+    "NoDisturbance",
+    "NoiseDisturbance",
+    "NoiseRef",
+    "NominalActuator",
+    "NonNegative",
+    "Pid",
+    "Plant",
+    "Positive",
+    "RampRef",
+    "Reference",
+    "RollOff",
+    "Rotor",
+    "Sensor",
+    "SineDisturbance",
+    "SineRef",
+    "Stability",
+    "StepDisturbance",
+    "StepRef",
+    "Strict",
+    "SumRef",
+    "TorqueFeedback",
+    "TransferFunction",
+    "Uncertainty",
+]
+
+DEFAULT_LOAD_INERTIA = 0.7  # kg m^2: the paper's lighter load
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+
+
+class Strict(BaseModel):
+    """Base for every scenario section: unknown keys are errors, no silent coercion of strings."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# --- plant -------------------------------------------------------------------------------
+
+
+class Rotor(Strict):
+    inertia: Positive = Field(0.2, description="rotor inertia J_r about the axis [kg m^2]")
+    damping: NonNegative = Field(0.5, description="viscous friction b [N m s/rad]")
+
+
+class Sensor(Strict):
+    stiffness: Positive = Field(2.0e5, description="torque-sensor stiffness k_s [N m/rad]")
+    damping: NonNegative = Field(8.0, description="torque-sensor damping c_s [N m s/rad]")
+
+
+class Link(Strict):
+    mass: Positive = Field(7.2, description="payload mass [kg]")
+    payload_inertia: Positive = Field(
+        1.0e-3, description="payload's own inertia about its centre of mass [kg m^2]"
+    )
+    load_inertia: Positive | None = Field(
+        None,
+        description="link inertia about the joint axis [kg m^2]; or give payload_radius "
+        "(neither: 0.7 kg m^2, written out in the resolved scenario)",
+    )
+    payload_radius: NonNegative | None = Field(
+        None, description="distance of the payload from the axis [m]; or give load_inertia"
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_placement(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data.get("load_inertia") is None and data.get("payload_radius") is None:
+            return {**data, "load_inertia": DEFAULT_LOAD_INERTIA}
+        return data
+
+    @model_validator(mode="after")
+    def _one_placement(self) -> Link:
+        if self.load_inertia is not None and self.payload_radius is not None:
+            raise ValueError("give load_inertia or payload_radius, not both")
+        if self.load_inertia is not None and self.load_inertia < self.payload_inertia:
+            raise ValueError(
+                f"load_inertia = {self.load_inertia} kg m^2 is below the payload's own inertia "
+                f"payload_inertia = {self.payload_inertia} kg m^2"
+            )
+        return self
+
+    def radius_for_inertia(self, inertia: float) -> float:
+        """Payload radius [m] that gives `inertia` about the axis (parallel-axis theorem)."""
+        return (max(inertia - self.payload_inertia, 0.0) / self.mass) ** 0.5
+
+    @property
+    def radius(self) -> float:
+        """Payload radius [m]: as given, or the one that gives `load_inertia`."""
+        if self.payload_radius is not None:
+            return self.payload_radius
+        return self.radius_for_inertia(self.load_inertia)
+
+    @property
+    def inertia(self) -> float:
+        """Link inertia about the joint axis [kg m^2] (parallel-axis theorem)."""
+        return self.payload_inertia + self.mass * self.radius**2
+
+
+class Plant(Strict):
+    rotor: Rotor = Rotor()
+    sensor: Sensor = Sensor()
+    link: Link = Link()
+    gravity: bool = Field(True, description="gravity acts on the payload (axis horizontal)")
+
+
+class Actuator(Strict):
+    time_constant_s: Positive = Field(0.0015, description="first-order lag tau_a [s]")
+    delay_s: NonNegative = Field(0.0005, description="pure delay T [s]")
+    torque_limit: Positive = Field(150.0, description="symmetric torque limit [N m]")
+
+
+# --- controller ----------------------------------------------------------------------------
+
+
+class Pid(Strict):
+    kp: NonNegative = 789.6
+    ki: NonNegative = 4961.0
+    kd: NonNegative = 25.13
+    derivative_filter_hz: Positive = Field(50.0, description="first-order derivative filter pole")
+
+
+class Gain(Strict):
+    gain: float = Field(description="constant positive torque feedback gain")
+
+
+class TransferFunction(Strict):
+    num: list[float] = Field(min_length=1, description="continuous numerator, highest power first")
+    den: list[float] = Field(min_length=1, description="continuous denominator, highest power first")
+
+    @model_validator(mode="after")
+    def _proper(self) -> TransferFunction:
+        if all(c == 0 for c in self.den):
+            raise ValueError("den must not be all zeros")
+        if _degree(self.num) > _degree(self.den):
+            raise ValueError(
+                f"num has degree {_degree(self.num)} > den degree {_degree(self.den)}: not proper"
+            )
+        return self
+
+
+def _degree(coefficients: list[float]) -> int:
+    stripped = list(coefficients)
+    while len(stripped) > 1 and stripped[0] == 0:
+        stripped.pop(0)
+    return len(stripped) - 1
+
+
+class RollOff(Strict):
+    """Biproper W2 = low_gain (s/w_c + 1)/(s/(w_c high_gain/low_gain) + 1), w_c = 2 pi crossover_hz.
+
+    Defaults (a small, nearly flat W2: low 0.005, high 0.0075, 400 Hz) keep the sampled loop
+    stable for load inertias 0.02-10 kg m^2 with the default disturbance design and about
+    0.06-11 kg m^2 with the default load design (see docs/model.md).
+    """
+
+    low_gain: Positive = Field(0.005, description="|W2| at low frequency")
+    high_gain: Positive = Field(0.0075, description="|W2| at high frequency")
+    crossover_hz: Positive = Field(400.0, description="frequency where |W2| starts to rise")
+
+
+class Uncertainty(Strict):
+    """First-order multiplicative bound Delta_H(s) = (s/w + low)/(s/(w high) + 1), w = 2 pi crossover_hz (§4)."""
+
+    low: Positive = Field(0.05, description="|Delta_H| at low frequency")
+    high: Positive = Field(2.0, description="|Delta_H| at high frequency")
+    crossover_hz: Positive = Field(100.0, description="frequency where |Delta_H| reaches about 1")
+
+
+class NominalActuator(Strict):
+    """The actuator model a design assumes, e.g. one identified from logs (§5.1)."""
+
+    time_constant_s: Positive = Field(description="first-order lag tau_a [s]")
+    delay_s: NonNegative = Field(description="pure delay T [s]")
+
+
+class HinfSpec(Strict):
+    w1: Literal["disturbance", "load"] | TransferFunction = "disturbance"
+    w2: TransferFunction | RollOff | None = RollOff()
+    robust: Uncertainty | None = Field(None, description="add W1*H*Delta_H to the second block")
+    load_inertias: list[Positive] = Field(
+        [0.7, 1.9], min_length=1, description="load inertias whose Lambda envelope makes W1=load"
+    )
+    pade_order: Annotated[int, Field(ge=1, le=10)] = 3
+    order: Annotated[int, Field(ge=1)] | None = Field(None, description="reduce Q to this order")
+    timeout_s: Positive = Field(30.0, description="time bound for hinfsyn")
+    nominal_actuator: NominalActuator | None = Field(
+        None, description="actuator model the design assumes; null: the scenario's actuator"
+    )
+
+
+class Hinf(Strict):
+    hinf: HinfSpec = HinfSpec()
+
+
+def _feedback_form(value: Any) -> str | None:
+    if isinstance(value, BaseModel):
+        return type(value).__name__
+    if isinstance(value, str):
+        return "Named"
+    if isinstance(value, dict):
+        for key, form in (
+            ("gain", "Gain"),
+            ("num", "TransferFunction"),
+            ("den", "TransferFunction"),
+            ("hinf", "Hinf"),
+        ):
+            if key in value:
+                return form
+    return None  # pydantic then reports that no form matched
+
+
+TorqueFeedback = Annotated[
+    Annotated[Literal["none", "unity"], Tag("Named")]
+    | Annotated[Gain, Tag("Gain")]
+    | Annotated[TransferFunction, Tag("TransferFunction")]
+    | Annotated[Hinf, Tag("Hinf")],
+    Discriminator(
+        _feedback_form,
+        custom_error_type="torque_feedback_form",
+        custom_error_message="expected none, unity, {gain: g}, {num: [...], den: [...]} or {hinf: {...}}",
+    ),
+]
+
+
+class Controller(Strict):
+    rate_hz: Positive = Field(1000.0, description="control rate")
+    pid: Pid = Pid()
+    torque_feedback: TorqueFeedback = "none"
+    sensor_noise_rms: NonNegative = Field(0.0, description="torque-sensor noise added at sampling [N m]")
+    encoder_resolution_rad: NonNegative = Field(0.0, description="encoder quantum; 0 = ideal")
+
+    @model_validator(mode="after")
+    def _below_nyquist(self) -> Controller:
+        nyquist = self.rate_hz / 2
+        if self.pid.derivative_filter_hz >= nyquist:
+            raise ValueError(
+                f"pid.derivative_filter_hz = {self.pid.derivative_filter_hz} must be below the "
+                f"Nyquist frequency rate_hz/2 = {nyquist}"
+            )
+        return self
+
+
+# --- reference and disturbance -----------------------------------------------------------
+
+
+def _by_type(*models: type[Strict]) -> Any:
+    """Union of models told apart by their `type` key; tags are class names (dropped from errors)."""
+    names = {m.model_fields["type"].annotation.__args__[0]: m.__name__ for m in models}
+
+    def pick(value: Any) -> str | None:
+        if isinstance(value, BaseModel):
+            return type(value).__name__
+        return names.get(value.get("type")) if isinstance(value, dict) else None
+
+    members = functools.reduce(operator.or_, (Annotated[m, Tag(m.__name__)] for m in models))
+    return Annotated[
+        members,
+        Discriminator(
+            pick,
+            custom_error_type="unknown_type",
+            custom_error_message=f"type must be one of {sorted(names)}",
+        ),
+    ]
+
+
+class SineRef(Strict):
+    type: Literal["sine"]
+    amplitude: float = 0.3
+    frequency_hz: Positive = 0.5
+    phase_rad: float = 0.0
+    offset: float = 0.0
+    fade_in_s: NonNegative = Field(0.0, description="amplitude eased in over this time (raised cosine)")
+
+
+class RampRef(Strict):
+    type: Literal["ramp"]
+    rate: float = Field(1.0, description="rad/s")
+    start_s: NonNegative = 0.0
+
+
+class StepRef(Strict):
+    type: Literal["step"]
+    amplitude: float = 0.1
+    time_s: NonNegative = 0.0
+
+
+class NoiseRef(Strict):
+    """Seeded band-limited noise on the reference: excites every mode for identification (§5.2)."""
+
+    type: Literal["noise"]
+    rms: NonNegative = Field(0.002, description="rad")
+    bandwidth_hz: Positive = 200.0
+
+
+class SumRef(Strict):
+    type: Literal["sum"]
+    terms: list[_by_type(SineRef, RampRef, StepRef, NoiseRef)] = Field(min_length=1)
+
+
+Reference = _by_type(SineRef, RampRef, StepRef, NoiseRef, SumRef)
+
+
+class NoDisturbance(Strict):
+    type: Literal["none"]
+
+
+class NoiseDisturbance(Strict):
+    type: Literal["noise"]
+    rms: NonNegative = Field(5.0, description="N m")
+    bandwidth_hz: Positive = 100.0
+    start_s: NonNegative = 0.0
+
+
+class SineDisturbance(Strict):
+    type: Literal["sine"]
+    amplitude: float = 1.0
+    frequency_hz: Positive = 5.0
+
+
+class StepDisturbance(Strict):
+    type: Literal["step"]
+    amplitude: float = 1.0
+    time_s: NonNegative = 0.0
+
+
+Disturbance = _by_type(NoDisturbance, NoiseDisturbance, SineDisturbance, StepDisturbance)
+
+
+class Stability(Strict):
+    max_error_rad: Positive = Field(
+        0.5, description="tracking-error envelope beyond which the run is declared diverged"
+    )
+    growth_threshold_per_s: Positive = Field(
+        0.5, description="fitted envelope growth rate above which a run is called unstable"
+    )
+    max_saturated_s: Positive = Field(
+        1.0,
+        description="a torque limit cycle: the command hits the limit in every 0.1 s block "
+        "for this long, and the run is declared diverged",
+    )

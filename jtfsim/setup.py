@@ -1,0 +1,128 @@
+"""Compile a scenario into everything a run needs: the one way to build a run.
+
+`compile(scenario)` builds the MuJoCo model (checking the physics step against the delay
+and the control period), the PID gains, the discrete torque filter Q (designing the
+H-infinity one if asked, through the design cache), the run's seeded signals and its start
+state. Both simulation engines, the linear analysis and the sweeps take a `Setup`; nothing
+downstream builds one in another way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from jtfsim.controller import DiscreteFilter, PidGains
+from jtfsim.errors import JtfsimError
+from jtfsim.hinf.cache import DesignCache, default_cache, design_key
+from jtfsim.hinf.result import TorqueFilterDesign
+from jtfsim.plant.mjcf import JointModel, build
+from jtfsim.scenario import Gain, Hinf, Scenario, TransferFunction, signals
+
+_INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+@dataclass(frozen=True, eq=False)
+class Start:
+    """What a run fixes before its first tick (both engines start from it, bit for bit)."""
+
+    state: np.ndarray  # the MuJoCo integration state (mjSTATE_INTEGRATION) at t = 0
+    reference: np.ndarray  # per tick [rad]
+    disturbance: np.ndarray  # per tick [N m]
+    sensor_noise: np.ndarray | None  # per tick [N m]; None: no noise
+    preset: tuple[float, float, float] | None  # JointController.preset(theta, integral, derivative)
+
+
+@dataclass(frozen=True, eq=False)
+class Setup:
+    """A compiled scenario: model, controller parts, signals and start state."""
+
+    scenario: Scenario
+    joint: JointModel
+    pid: PidGains
+    torque_filter: DiscreteFilter
+    design: TorqueFilterDesign | None  # the H-infinity design behind torque_filter, if any
+    start: Start
+
+
+def compile(scenario: Scenario, *, cache: DesignCache | None = None) -> Setup:  # noqa: A001 - the verb
+    """Everything a run of `scenario` needs; JtfsimError for anything that cannot be built.
+
+    `cache`: where H-infinity designs are looked up and stored (None: the default cache).
+    """
+    joint = build(scenario)
+    q, design = torque_filter(scenario, cache)
+    return Setup(scenario, joint, PidGains.from_scenario(scenario), q, design, start(scenario, joint))
+
+
+def torque_filter(
+    scenario: Scenario, cache: DesignCache | None = None
+) -> tuple[DiscreteFilter, TorqueFilterDesign | None]:
+    """Q(z) of the scenario (none 0, unity 1, a gain, a Tustin {num, den}, or the H-infinity design)."""
+    spec, dt = scenario.controller.torque_feedback, scenario.control_period_s
+    if spec == "none":
+        return DiscreteFilter.gain(0.0, dt), None
+    if spec == "unity":
+        return DiscreteFilter.gain(1.0, dt), None
+    if isinstance(spec, Gain):
+        return DiscreteFilter.gain(spec.gain, dt), None
+    if isinstance(spec, TransferFunction):
+        return DiscreteFilter.from_continuous(spec.num, spec.den, dt), None
+    assert isinstance(spec, Hinf)
+    design = hinf_design(scenario, cache)
+    if not design.stable:
+        raise JtfsimError("controller.torque_feedback.hinf: the designed Q is unstable; change w1/w2")
+    return design.q_discrete, design
+
+
+def hinf_design(scenario: Scenario, cache: DesignCache | None = None) -> TorqueFilterDesign:
+    """The scenario's H-infinity design, from the cache or synthesised (and then cached)."""
+    cache = default_cache() if cache is None else cache
+    found = cache.get(design_key(scenario))
+    if found is not None:
+        return found
+    # synthesis pulls in python-control and slycot (about a second to import): only on a miss
+    from jtfsim.hinf.design import synthesise
+
+    design = synthesise(scenario)
+    cache.put(design_key(scenario), design)
+    return design
+
+
+def start(scenario: Scenario, joint: JointModel) -> Start:
+    """The initial state and the run's seeded signals.
+
+    With `start_on_reference` the joint starts at the reference's angle and rate, and the
+    controller as if it had been tracking all along: the filtered derivative at its steady
+    value -kd rate, the integrator holding what that and the rotor friction need (the paper's
+    ramp experiment assumes the joint already follows the ramp).
+    """
+    m = joint.model
+    rate = scenario.controller.rate_hz
+    n_ticks = round(scenario.duration_s * rate)
+    t_ticks = np.arange(n_ticks) / rate
+    # independent seeded streams, so adding sensor noise does not change the disturbance
+    disturbance_rng, sensor_rng, reference_rng = map(
+        np.random.default_rng, np.random.SeedSequence(scenario.seed).spawn(3)
+    )
+    reference = signals.reference(scenario.reference, t_ticks, reference_rng)
+    disturbance = signals.disturbance(scenario.disturbance, t_ticks, rate, disturbance_rng)
+    rms = scenario.controller.sensor_noise_rms
+    noise = sensor_rng.standard_normal(n_ticks) * rms if rms > 0 else None
+    d = mujoco.MjData(m)
+    preset = None
+    if scenario.start_on_reference and n_ticks:
+        rate0 = signals.reference_rate(scenario.reference, 0.0)
+        d.qpos[joint.rotor_qpos] = reference[0]
+        d.qvel[joint.rotor_dof] = rate0
+        kd = scenario.controller.pid.kd
+        preset = (float(reference[0]), (kd + scenario.plant.rotor.damping) * rate0, -kd * rate0)
+    mujoco.mj_forward(m, d)
+    # a consistent (all-zero) command history: the actuator has been idle before t = 0
+    history = m.actuator_history[joint.motor]
+    mujoco.mj_initCtrlHistory(m, d, joint.motor, None, np.zeros((history[0], 1)))
+    state = np.empty(mujoco.mj_stateSize(m, _INTEGRATION))
+    mujoco.mj_getState(m, d, state, _INTEGRATION)
+    return Start(state, reference, disturbance, noise, preset)

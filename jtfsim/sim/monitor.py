@@ -1,0 +1,98 @@
+"""The run policy both engines follow: when a run ends, what it logs, and what verdict it earns.
+
+A run ends early, cleanly, when the tracking error leaves `stability.max_error_rad`, when
+the state stops being finite (that tick is not logged), or when the command sits on the
+torque limit in every `SATURATION_BLOCK_S` block for `stability.max_saturated_s` (the limit
+cycle a saturating amplifier turns an unstable loop into). The engines run the per-tick
+tests inline, on their own arithmetic (scalar or lanes), and hand every ending to the
+`Monitor`, which owns the rules, the time-series layout and the metrics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from jtfsim.scenario import Scenario
+from jtfsim.sim.growth import envelope_growth_rate
+from jtfsim.sim.result import RunMetrics
+
+# logged per tick, in this order (units: s, rad, rad, rad, N m, N m, N m, N m, N m)
+CHANNELS = ("t", "reference", "theta", "theta_link", "tau_s", "tau_s_measured", "u", "tau_d", "disturbance")
+
+SATURATION_BLOCK_S = 0.1  # the limit-cycle test looks at the command in blocks of this length
+NON_FINITE = "non-finite state"
+
+
+@dataclass(frozen=True)
+class Ending:
+    """How a run ended: why (empty: it ran its full duration) and how many ticks it logged."""
+
+    reason: str
+    ticks: int
+
+
+@dataclass(frozen=True)
+class Monitor:
+    """The divergence rules and verdict thresholds of one scenario."""
+
+    max_error_rad: float
+    max_saturated_s: float
+    growth_threshold_per_s: float
+    torque_limit: float
+    rate_hz: float
+    block_ticks: int  # ticks per saturation block
+    blocks_to_limit_cycle: int  # consecutive saturated blocks that make a limit cycle
+
+    @classmethod
+    def for_scenario(cls, scenario: Scenario) -> Monitor:
+        rate = scenario.controller.rate_hz
+        rules = scenario.stability
+        return cls(
+            max_error_rad=rules.max_error_rad,
+            max_saturated_s=rules.max_saturated_s,
+            growth_threshold_per_s=rules.growth_threshold_per_s,
+            torque_limit=scenario.actuator.torque_limit,
+            rate_hz=rate,
+            block_ticks=max(1, round(SATURATION_BLOCK_S * rate)),
+            blocks_to_limit_cycle=math.ceil(rules.max_saturated_s / SATURATION_BLOCK_S),
+        )
+
+    def error_exit(self, k: int, theta: float, u: float) -> Ending:
+        """Tick k failed the error test (|r - theta| not within the bound, NaN included)."""
+        if math.isfinite(theta) and math.isfinite(u):
+            return Ending(
+                f"tracking error beyond stability.max_error_rad = {self.max_error_rad:g} rad", k + 1
+            )
+        return Ending(NON_FINITE, k)  # a non-finite tick is not logged
+
+    def limit_cycle_exit(self, k: int) -> Ending:
+        """The block ending at tick k completed a torque limit cycle."""
+        return Ending(f"torque limit cycle for stability.max_saturated_s = {self.max_saturated_s:g} s", k + 1)
+
+    def timeseries(self, ticks: int, **channels: np.ndarray) -> dict[str, np.ndarray]:
+        """The logged channels of a run, in CHANNELS order, as fresh float arrays of `ticks` samples."""
+        columns = {"t": np.arange(ticks) / self.rate_hz, **channels}
+        return {name: np.array(columns[name][:ticks], dtype=float) for name in CHANNELS}
+
+    def metrics(self, ts: dict[str, np.ndarray], ending: Ending) -> RunMetrics:
+        """Verdict and error metrics of a run's time series."""
+        error = ts["reference"] - ts["theta"]
+        growth = envelope_growth_rate(ts["t"], error, ts["u"], self.torque_limit, self.rate_hz)
+        diverged = bool(ending.reason)
+        stable = not diverged and (growth is None or growth <= self.growth_threshold_per_s)
+        n = error.size
+        return RunMetrics(
+            stable=stable,
+            diverged=diverged,
+            verdict="stable" if stable else "unstable",
+            divergence=ending.reason,
+            rms_error_rad=float(np.sqrt(np.mean(error**2))) if n else 0.0,
+            max_abs_error_rad=float(np.max(np.abs(error))) if n else 0.0,
+            growth_rate_per_s=growth,
+            final_time_s=float(ts["t"][-1] + 1 / self.rate_hz) if n else 0.0,
+            saturated_fraction=float(np.mean(np.abs(ts["u"]) >= self.torque_limit)) if n else 0.0,
+            rms_motor_torque=float(np.sqrt(np.mean(ts["tau_d"] ** 2))) if n else 0.0,
+        )

@@ -1,0 +1,95 @@
+"""The single-run engine: one compiled scenario through the fixed-rate controller against MuJoCo."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from jtfsim.controller import JointController
+from jtfsim.setup import Setup
+from jtfsim.sim.monitor import Ending, Monitor
+from jtfsim.sim.result import RunResult
+from jtfsim.sim.sensing import Sampler, SensorTorque
+
+_INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def run(setup: Setup) -> RunResult:
+    """Simulate a compiled scenario to its duration or to divergence; never raises for an unstable loop."""
+    scenario, joint, start = setup.scenario, setup.joint, setup.start
+    controller = JointController(setup.pid, setup.torque_filter, scenario.actuator.torque_limit)
+    if start.preset is not None:
+        controller.preset(*start.preset)
+    monitor = Monitor.for_scenario(scenario)
+    m = joint.model
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, start.state, _INTEGRATION)
+    sampler = Sampler(start.sensor_noise, scenario.controller.encoder_resolution_rad)
+    ref, dist = start.reference.tolist(), start.disturbance.tolist()
+    n_ticks = len(ref)
+
+    qpos, qvel, act, ctrl, xfrc = d.qpos, d.qvel, d.act, d.ctrl, d.xfrc_applied
+    ri, li, sdof, motor, link = (
+        joint.rotor_qpos,
+        joint.link_qpos,
+        joint.sensor_dof,
+        joint.motor,
+        joint.link_body,
+    )
+    sensor = SensorTorque.of(joint)
+    neg_stiffness, damping = sensor.neg_stiffness, sensor.damping
+    # tau_d = gain x actuator state (filterexact, gain 1, no bias): the actuator_force of the
+    # tick's own forward pass, read here without one
+    act_adr = int(m.actuator_actadr[motor])
+    steps = joint.steps_per_tick
+    bound, limit = monitor.max_error_rad, monitor.torque_limit
+    block, blocks_to_limit_cycle = monitor.block_ticks, monitor.blocks_to_limit_cycle
+    saturated_in_block, saturated_blocks, until_block_end = False, 0, block
+    step = mujoco.mj_step
+    update = controller.update
+    sample = sampler.sample if sampler.active else None
+    disturbed = any(dist)
+    log = []
+    append = log.append
+    ending = Ending("", n_ticks)
+    # the hot loop: one MuJoCo call per tick, plain Python floats (.item), no allocation but
+    # the log tuple. The state read here is the state at the tick: the controller samples
+    # and applies at the same instant, held for the whole control period.
+    for k in range(n_ticks):
+        theta = qpos.item(ri)
+        deflection = qpos.item(li)
+        tau_s = neg_stiffness * deflection - damping * qvel.item(sdof)
+        theta_m, tau_m = (theta, tau_s) if sample is None else sample(theta, tau_s)
+        u = update(ref[k], theta_m, tau_m)
+        append((theta, deflection, tau_s, tau_m, u, act.item(act_adr)))
+        if not abs(ref[k] - theta) <= bound:  # also catches NaN
+            ending = monitor.error_exit(k, theta, u)
+            break
+        ctrl[motor] = u
+        if disturbed:
+            xfrc[link, 4] = dist[k]
+        step(m, d, steps)
+        if u == limit or u == -limit:
+            saturated_in_block = True
+        until_block_end -= 1
+        if not until_block_end:
+            until_block_end = block
+            saturated_blocks = saturated_blocks + 1 if saturated_in_block else 0
+            saturated_in_block = False
+            if saturated_blocks >= blocks_to_limit_cycle:
+                ending = monitor.limit_cycle_exit(k)
+                break
+
+    logged = np.array(log[: ending.ticks], dtype=float).reshape(-1, 6)
+    timeseries = monitor.timeseries(
+        ending.ticks,
+        reference=start.reference,
+        theta=logged[:, 0],
+        theta_link=logged[:, 0] + logged[:, 1],
+        tau_s=logged[:, 2],
+        tau_s_measured=logged[:, 3],
+        u=logged[:, 4],
+        tau_d=logged[:, 5],
+        disturbance=start.disturbance,
+    )
+    return RunResult(scenario, joint.xml, timeseries, monitor.metrics(timeseries, ending))

@@ -1,0 +1,147 @@
+"""Executors: run a list of cases and report each record as it ends.
+
+``serial`` (the single-run engine per case, the reference path), ``batch`` (the lockstep
+engine on threads; the default) and ``dask`` (chunks of cases as tasks on a Dask cluster: a
+LocalCluster or an existing scheduler's address). All give the same records, bit for bit.
+An executor is called as ``executor(items, done)``; ``done(key, record)`` is called once per
+item, a failing case with its error, and the others go on.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import math
+from collections.abc import Callable, Sequence
+
+from jtfsim import setup
+from jtfsim.errors import JtfsimError
+from jtfsim.sim import lockstep, single
+from jtfsim.sim.result import CaseFailure
+from jtfsim.sweep.cases import Item
+from jtfsim.sweep.log import CaseRecord
+
+Done = Callable[[str, CaseRecord], None]
+Executor = Callable[[Sequence[Item], Done], None]
+EXECUTORS = ("serial", "batch", "dask")
+
+
+def error_text(err: BaseException) -> str:
+    """One line for a failed case: the message of bad input, the type and message of anything else."""
+    text = str(err).splitlines()[0] if str(err) else ""
+    return text if isinstance(err, JtfsimError) else f"{type(err).__name__}: {text}"
+
+
+def run_serial(items: Sequence[Item], done: Done) -> None:
+    """The reference path: the single-run engine per case, one after another."""
+    for key, scenario in items:
+        try:
+            metrics = single.run(setup.compile(scenario)).metrics
+        except Exception as err:  # a failing case is recorded and the sweep goes on
+            done(key, CaseRecord(key, error=error_text(err)))
+            continue
+        done(key, CaseRecord(key, metrics))
+
+
+def run_batched(items: Sequence[Item], done: Done, nthread: int | None = None, batch_size: int = 128) -> None:
+    """Chunks of cases stepped in lockstep, each reported as it ends."""
+
+    def compiled(item: Item) -> setup.Setup | str:
+        try:
+            return setup.compile(item[1])
+        except Exception as err:  # cannot be built (or its filter cannot be designed)
+            return error_text(err)
+
+    threads = lockstep.default_threads() if nthread is None else nthread
+    for start in range(0, len(items), batch_size):
+        chunk = list(items[start : start + batch_size])
+        if threads > 1 and len(chunk) > 1:  # model compilation frees the GIL
+            with concurrent.futures.ThreadPoolExecutor(threads) as pool:
+                setups = list(pool.map(compiled, chunk))
+        else:
+            setups = [compiled(item) for item in chunk]
+        ready: list[tuple[str, setup.Setup]] = []
+        for (key, _), built in zip(chunk, setups, strict=True):
+            if isinstance(built, str):
+                done(key, CaseRecord(key, error=built))
+            else:
+                ready.append((key, built))
+        if not ready:
+            continue
+        reported: set[int] = set()
+
+        def report(i: int, result, ready=ready, reported=reported) -> None:
+            reported.add(i)
+            key = ready[i][0]
+            if isinstance(result, CaseFailure):
+                done(key, CaseRecord(key, error=result.error))
+            else:
+                done(key, CaseRecord(key, result.metrics))
+
+        try:
+            lockstep.run_batch(
+                [s for _, s in ready], nthread=nthread, keep_timeseries=False, on_result=report
+            )
+        except Exception:
+            # something in the batch broke: isolate the cases it left, one by one
+            run_serial([(k, s.scenario) for i, (k, s) in enumerate(ready) if i not in reported], done)
+
+
+def run_chunk(items: list[Item], nthread: int = 1) -> list[CaseRecord]:
+    """A Dask task: run a chunk of cases with the lockstep engine, return their records."""
+    records: list[CaseRecord] = []
+    run_batched(
+        items, lambda key, record: records.append(record), nthread=nthread, batch_size=len(items) or 1
+    )
+    return records
+
+
+class DaskRunner:
+    """Chunks of cases as tasks on a Dask cluster: a LocalCluster ('local') or a scheduler address."""
+
+    connect_timeout = "10s"
+
+    def __init__(self, scheduler: str, workers: int | None = None, chunk_size: int = 32):
+        from dask.distributed import Client, LocalCluster  # Dask only for --scheduler
+
+        self.chunk_size = chunk_size
+        self._cluster = None
+        if scheduler == "local":
+            self._cluster = LocalCluster(
+                n_workers=workers or lockstep.default_threads(),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+            )
+            self.client = Client(self._cluster)
+        else:
+            try:
+                self.client = Client(scheduler, timeout=self.connect_timeout)
+            except (OSError, TimeoutError, ValueError) as err:
+                raise JtfsimError(f"--scheduler {scheduler}: cannot connect ({err})") from None
+
+    def __call__(self, items: Sequence[Item], done: Done) -> None:
+        from dask.distributed import as_completed
+
+        items = list(items)
+        if not items:
+            return
+        n_workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+        # several chunks per worker, for balance, but big enough to amortise the lockstep tick
+        size = max(1, min(self.chunk_size, math.ceil(len(items) / (2 * n_workers))))
+        chunks = [items[i : i + size] for i in range(0, len(items), size)]
+        futures = [
+            self.client.submit(run_chunk, chunk, key=f"jtfsim-cases-{chunk[0][0]}-{len(chunk)}", pure=False)
+            for chunk in chunks
+        ]
+        try:
+            for future in as_completed(futures):
+                for record in future.result():
+                    done(record.key, record)
+        except BaseException:
+            self.client.cancel(futures)
+            raise
+
+    def close(self) -> None:
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()

@@ -1,0 +1,145 @@
+"""Run (or resume) a sweep: expand the cases, run what the log lacks, write the table and boundaries.
+
+Outputs in the sweep directory:
+
+- ``cases.jsonl``: the append-only log, one line per finished run, keyed by the hash of
+  its resolved scenario; a rerun skips every key already there (resumable, Ctrl-C or kill);
+- ``sweep.csv``: one row per case, in grid order (swept values, stable, rms_error_rad,
+  max_abs_error_rad, growth_rate_per_s, divergence, error);
+- ``boundaries.json``: per torque-feedback type (and any other swept values), every
+  stability transition between neighbouring grid points, refined by bisection in
+  simulation, beside the linear prediction;
+- ``sweep.yaml`` and ``base_scenario.yaml``: the sweep as run and its resolved base.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from jtfsim import scenario as sc
+from jtfsim.errors import JtfsimError
+from jtfsim.sweep.boundaries import BoundaryReport, boundaries
+from jtfsim.sweep.cases import expand
+from jtfsim.sweep.executors import EXECUTORS, DaskRunner, run_batched, run_serial
+from jtfsim.sweep.log import CaseLog, CaseRecord, exclusive
+from jtfsim.sweep.session import Session
+from jtfsim.sweep.spec import SweepFile, load_sweep
+from jtfsim.sweep.table import csv_text, table
+
+LOG_NAME, TABLE_NAME, BOUNDARIES_NAME = "cases.jsonl", "sweep.csv", "boundaries.json"
+
+
+@dataclass
+class SweepResult:
+    """What a sweep produced: the table (one row per case) and the stability boundaries."""
+
+    out_dir: Path
+    columns: list[str]
+    rows: list[dict[str, Any]]
+    boundaries: BoundaryReport
+    computed: int = 0  # runs made by this call (cases and bisection)
+    reused: int = 0  # cases found finished in the log
+    failed: int = 0  # cases recorded with an error
+    swept: list[str] = field(default_factory=list)
+
+    @property
+    def table_path(self) -> Path:
+        return self.out_dir / TABLE_NAME
+
+    @property
+    def boundaries_path(self) -> Path:
+        return self.out_dir / BOUNDARIES_NAME
+
+
+def run_sweep(
+    sweep_path: str | Path,
+    out_dir: str | Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    *,
+    executor: str | None = None,
+    batch_size: int = 128,
+) -> SweepResult:
+    """Run (or resume) a sweep into `out_dir`: sweep.csv, boundaries.json and the case log.
+
+    executor: 'serial', 'batch' (default; `workers` threads) or 'dask' (default when
+    `scheduler` is given: 'local' starts a LocalCluster of `workers` processes, anything
+    else is an existing scheduler's address). Bad sweep files raise JtfsimError before
+    anything is written. Interrupted, it leaves every finished case in the log; the same
+    call again computes only the rest and ends with the same table.
+    """
+    spec, base = load_sweep(sweep_path)
+    try:
+        cases = expand(spec, base)
+    except JtfsimError as err:
+        raise JtfsimError(f"{sweep_path}: {err}") from None
+    executor = executor or ("dask" if scheduler else "batch")
+    if executor not in EXECUTORS:
+        raise JtfsimError(f"executor {executor!r}: expected one of {', '.join(EXECUTORS)}")
+    if executor == "dask" and not scheduler:
+        raise JtfsimError("executor dask: give a scheduler address or 'local'")
+    if workers is not None and workers < 1:
+        raise JtfsimError(f"--workers {workers}: need at least 1")
+    dask_runner = None
+    if executor == "serial":
+        runner = run_serial
+    elif executor == "batch":
+
+        def runner(items, done):
+            return run_batched(items, done, nthread=workers, batch_size=batch_size)
+
+    else:  # connect first: an unreachable scheduler is bad input, and nothing is written
+        runner = dask_runner = DaskRunner(scheduler, workers)
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with exclusive(out):
+            _write_text(
+                out / "sweep.yaml", yaml.safe_dump(_resolved_sweep(spec, sweep_path), sort_keys=False)
+            )
+            _write_text(
+                out / "base_scenario.yaml", yaml.safe_dump(sc.from_dict(base).to_dict(), sort_keys=False)
+            )
+            log = CaseLog(out / LOG_NAME)
+            try:
+                reused = sum(1 for key in {c.key for c in cases} if key in log)
+                session = Session(log, runner, progress)
+                for case in cases:  # invalid scenarios are failed cases, recorded without running
+                    if case.invalid and case.key not in log:
+                        log.append(CaseRecord(case.key, error=case.invalid))
+                session.run([c.item for c in cases if not c.invalid], "cases")
+                columns, rows = table(spec, cases, log)
+                _write_text(out / TABLE_NAME, csv_text(columns, rows))
+                found = (
+                    boundaries(spec, cases, log, session)
+                    if spec.boundaries.enabled
+                    else BoundaryReport(False)
+                )
+                _write_text(out / BOUNDARIES_NAME, json.dumps(found.to_json(), indent=2) + "\n")
+            finally:
+                log.close()
+    finally:
+        if dask_runner is not None:
+            dask_runner.close()
+    failed = sum(1 for r in rows if r["error"])
+    return SweepResult(out, columns, rows, found, session.computed, reused, failed, spec.swept_keys())
+
+
+def _resolved_sweep(spec: SweepFile, path: str | Path) -> dict[str, Any]:
+    data = spec.model_dump(mode="json")
+    data["base"] = str((Path(path).parent / spec.base).resolve())
+    return data
+
+
+def _write_text(path: Path, text: str) -> None:
+    """Write a file whole or not at all (a temporary sibling renamed into place)."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)

@@ -1,0 +1,52 @@
+"""sweep.csv: one row per case, in grid order, with the swept values and the run's metrics."""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Sequence
+from typing import Any
+
+from jtfsim.sweep.cases import Case
+from jtfsim.sweep.log import CaseLog
+from jtfsim.sweep.spec import SweepFile, canonical
+
+TABLE_METRICS = ("stable", "rms_error_rad", "max_abs_error_rad", "growth_rate_per_s", "divergence", "error")
+
+
+def table(spec: SweepFile, cases: Sequence[Case], log: CaseLog) -> tuple[list[str], list[dict[str, Any]]]:
+    """One row per case, in grid order: case, key, swept values, verdict and error metrics."""
+    swept = spec.swept_keys()
+    columns = ["case", "key", *swept, *TABLE_METRICS]
+    rows = []
+    for case in cases:
+        record = log.get(case.key)
+        metrics = record.metrics.to_json() if record is not None and record.metrics is not None else {}
+        row = {"case": case.index, "key": case.key, **{k: case.values[k] for k in swept}}
+        for name in TABLE_METRICS[:-1]:
+            row[name] = metrics.get(name)
+        row["error"] = "not run" if record is None else record.error or ""
+        rows.append(row)
+    return columns, rows
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)  # shortest text that reads back to the same float
+    if isinstance(value, dict | list):
+        return canonical(value)
+    return str(value)
+
+
+def csv_text(columns: list[str], rows: list[dict[str, Any]]) -> str:
+    """The table as CSV text (floats written to read back exactly)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(columns)
+    for row in rows:
+        writer.writerow([_cell(row[c]) for c in columns])
+    return buffer.getvalue()
