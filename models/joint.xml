@@ -2,7 +2,7 @@
      Hollerbach). Rotor hinge on a horizontal axis (y); the link hangs from the
      rotor through the compliant sensor hinge; the 7.2 kg payload sits at an
      adjustable radius below the axis. jtfsim edits this model by name
-     (jtfsim/model.py); the values here are the DESIGN.md defaults. -->
+     (jtfsim/plant/mjcf.py); the values here are the defaults of docs/model.md §2. -->
 <mujoco model="jtf_joint">
   <compiler angle="radian" autolimits="true"/>
   <!-- physics step: omega_max * h <= 0.25 for the default sensor stiffness -->

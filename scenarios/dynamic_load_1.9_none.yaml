@@ -1,5 +1,5 @@
 # Paper §5.2, Fig. 8: 7.2 kg link under gravity, sinusoidal reference, load inertia 1.9 kg m^2,
-# torque feedback: none. Values not given here are the DESIGN.md defaults.
+# torque feedback: none. Values not given here are the defaults (docs/model.md §2).
 name: dynamic-load-1.9-none
 duration_s: 6.0
 seed: 7

@@ -1,7 +1,7 @@
-# Inertia sweep (DESIGN.md §4.3): load inertia x torque-feedback type on the dynamic-load
-# scenario. Linear theory (DESIGN.md §2): unity gain loses stability near 1.04 kg m^2,
+# Inertia sweep (docs/model.md §6): load inertia x torque-feedback type on the dynamic-load
+# scenario. Linear theory (docs/model.md §3): unity gain loses stability near 1.04 kg m^2,
 # no JTF near 3.9 kg m^2; the grid brackets both, and each transition is refined by
-# bisection in simulation (boundaries.set, defaults in jtfsim/sweep.py BISECTION_SET).
+# bisection in simulation (boundaries.set, defaults in jtfsim/sweep/spec.py BISECTION_SET).
 # Run: jtfsim sweep scenarios/sweep_unity_inertia.yaml --out runs/sweep_unity_inertia
 base: dynamic_load_0.7_unity.yaml
 grid:

@@ -43,7 +43,7 @@ CASES = [
         plant__gravity=False,
     ),
     case(duration_s=0.8, start_on_reference=False, reference={"type": "ramp", "rate": 1.0}),
-    # unity gain at 1.9 kg m^2 is unstable (DESIGN.md §2): ends on the torque limit cycle
+    # unity gain at 1.9 kg m^2 is unstable (docs/model.md §3): ends on the torque limit cycle
     case(duration_s=2.0, plant__link__load_inertia=1.9, stability__max_saturated_s=0.2),
     # and on the error bound
     case(duration_s=2.0, plant__link__load_inertia=1.9, stability__max_error_rad=0.02),

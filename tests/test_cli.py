@@ -76,7 +76,7 @@ def test_analyze_json_reports_the_unity_boundary():
     report = json.loads(proc.stdout)
     assert report["stable"] and report["max_pole_magnitude"] < 1
     (transition,) = report["critical_load_inertia"]
-    # DESIGN.md §2: unity-gain critical load inertia about 1.04 kg m^2; issue 3 asks 3 %
+    # docs/model.md §3: unity-gain critical load inertia about 1.04 kg m^2, within 3 %
     assert transition["becomes"] == "unstable"
     assert transition["load_inertia"] == pytest.approx(1.04, rel=0.03)
 

@@ -159,7 +159,7 @@ def test_default_disturbance_design_checks(disturbance):
 
 
 def test_default_disturbance_design_reproduces_design_claim(disturbance):
-    # DESIGN.md §2: a two-block design (W1 = S_d/||S_d||, small biproper W2) stays stable beyond
+    # docs/model.md §3: a two-block design (W1 = S_d/||S_d||, small biproper W2) stays stable beyond
     # 3 kg m² and lowers |S_t| about 24 dB below no JTF at 20 Hz. Measured here: stable over the
     # whole range 0.02-10 kg m²; 22.4 dB with the hold's lag included (unity: 10.2 dB).
     scenario, d = disturbance
@@ -172,7 +172,7 @@ def test_default_disturbance_design_reproduces_design_claim(disturbance):
 
 
 def test_default_load_design_is_stable_at_paper_loads(load):
-    # paper §5.2 / DESIGN.md §4: the load-decoupling design must hold 0.7 and 1.9 kg m²
+    # paper §5.2 / docs/model.md §6: the load-decoupling design must hold 0.7 and 1.9 kg m²
     scenario, d = load
     assert d.stable
     for j in (0.7, 1.9):

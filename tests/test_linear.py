@@ -1,4 +1,4 @@
-"""Linear model of the joint: reference numbers of DESIGN.md §2 and independent cross-checks."""
+"""Linear model of the joint: the reference points of docs/model.md §3 and independent cross-checks."""
 
 import math
 
@@ -17,7 +17,7 @@ UNITY = DiscreteFilter.gain(1.0, DEFAULT.control_period_s)
 
 
 def test_unity_gain_critical_inertia_matches_design_notes():
-    # DESIGN.md §2: "unity gain: critical load inertia ≈ 1.04 kg m²" (acceptance: within 3 %)
+    # docs/model.md §3: unity gain critical load inertia about 1.04 kg m² (within 3 %)
     transitions = sampled.critical_load_inertias(DEFAULT, UNITY, 0.05, 6.0, 25)
     assert [t.becomes for t in transitions] == ["unstable"]
     assert transitions[0].load_inertia == pytest.approx(1.04, rel=0.03)
@@ -26,8 +26,8 @@ def test_unity_gain_critical_inertia_matches_design_notes():
 @pytest.mark.parametrize(
     ("inertia", "growth", "frequency"),
     [
-        (0.7, -5.7, 15.6),  # DESIGN.md §2: "At 0.7 the dominant pole decays at about 5.7 /s (≈ 15.6 Hz)"
-        (1.9, 5.7, 10.8),  # DESIGN.md §2: "at 1.9 it grows at about 5.7 /s (≈ 10.8 Hz)"
+        (0.7, -5.7, 15.6),  # docs/model.md §3: at 0.7 decays at about 5.7 /s (about 15.6 Hz)
+        (1.9, 5.7, 10.8),  # docs/model.md §3: at 1.9 grows at about 5.7 /s (about 10.8 Hz)
     ],
 )
 def test_unity_gain_dominant_pole(inertia, growth, frequency):
@@ -38,7 +38,7 @@ def test_unity_gain_dominant_pole(inertia, growth, frequency):
 
 
 def test_no_feedback_boundary():
-    # DESIGN.md §2: "no JTF: stable up to ≈ 3.6 kg m²". Reproduced without gravity (3.62 here);
+    # docs/model.md §3: no JTF stable up to about 3.6 kg m² without gravity;
     # with the hanging link's gravity stiffness m g r the boundary moves out to ≈ 3.86 (measured here).
     no_gravity = from_dict({"plant": {"gravity": False}})
     (edge,) = sampled.critical_load_inertias(no_gravity, None, 0.05, 6.0, 20)
@@ -123,7 +123,7 @@ def test_load_transfer_function_limits():
 
 
 def test_sensitivity_of_unity_feedback_at_20_hz():
-    # DESIGN.md §2: unity gain lowers |S_t| by "about 12 dB" at 20 Hz: 12.1 dB with C(z), Q(z) and the
+    # docs/model.md §3: unity gain lowers |S_t| by about 12 dB at 20 Hz: 12.1 dB with C(z), Q(z) and the
     # exact delay (no hold); the zero-order hold's half-period lag reduces it to 10.2 dB
     none = transfer.sensitivities(DEFAULT, [20.0], None, sampled=False).torque
     unity = transfer.sensitivities(DEFAULT, [20.0], UNITY, sampled=False).torque

@@ -48,7 +48,7 @@ def test_actuator_step_is_first_order_plus_delay(tau, delay):
             force.append(d.actuator_force[jm.motor])
     t = np.array(times)
     expected = np.where(t > delay + 1e-12, 1 - np.exp(-(t - delay) / tau), 0.0)
-    # DESIGN.md §3: filterexact + a whole-step delay is the exact sampled response (machine precision)
+    # docs/model.md §4: filterexact + a whole-step delay is the exact sampled response (machine precision)
     assert_allclose(force, expected, atol=1e-12)
 
 
@@ -101,7 +101,7 @@ def test_what_the_loop_reads_equals_the_mjcf_sensors():
         read_tau_d = d.act[m.actuator_actadr[jm.motor]]
         mujoco.mj_forward(m, d)
         sensor = d.sensordata[jm.sensor_torque_adr]
-        spring_damper = -(2.0e5 * d.qpos[jm.link_qpos] + 8.0 * d.qvel[jm.sensor_dof])  # DESIGN.md §1
+        spring_damper = -(2.0e5 * d.qpos[jm.link_qpos] + 8.0 * d.qvel[jm.sensor_dof])  # docs/model.md §1
         assert sensor == pytest.approx(spring_damper, rel=1e-12, abs=1e-12)
         assert read_tau_s == d.qfrc_passive[jm.sensor_dof]  # bit for bit, as MuJoCo forms it
         assert read_tau_s == pytest.approx(sensor, rel=1e-12, abs=1e-12)
@@ -132,7 +132,7 @@ def test_unity_gain_growth_rate_at_1_9_matches_linear_theory():
     s = scenario.load(SCENARIOS / "dynamic_load_1.9_unity.yaml")
     metrics = simulate(s).metrics
     assert not metrics.stable
-    # DESIGN.md §2: at 1.9 kg m^2 the unity-gain dominant pole grows at about 5.7 /s; issue 2 asks 25 %
+    # docs/model.md §3: at 1.9 kg m^2 the unity-gain dominant pole grows at about 5.7 /s (within 25 %)
     assert metrics.growth_rate_per_s == pytest.approx(5.7, rel=0.25)
 
 

@@ -1,4 +1,4 @@
-"""The paper's experiments in simulation (issue 4): verdicts, S_t agreement, identification.
+"""The paper's experiments in simulation: verdicts, S_t agreement, identification.
 
 One quick reproduction per test session (about 30 s); every expected value is the paper's
 claim or the simulated hardware's own parameter, cited beside each assertion.
@@ -32,7 +32,7 @@ def test_dynamic_load_verdicts_match_fig8(quick):
 @pytest.mark.parametrize("case", ["none", "unity", "hinf"])
 def test_empirical_sensitivity_agrees_with_model(quick, case):
     agreement = quick["ramp"]["st_model_agreement"][case]
-    # issue 4: within 2 dB wherever coherence exceeds 0.9, over a real number of bins
+    # within 2 dB wherever coherence exceeds 0.9, over a real number of bins
     assert agreement["bins_compared"] > 100
     assert agreement["max_abs_difference_db"] <= 2.0
 
@@ -54,7 +54,7 @@ def test_hinf_attenuation_reaches_the_paper(quick):
 
 def test_actuator_identified_within_5_percent(quick):
     ident = quick["actuator_identification"]
-    # issue 4: the identified time constant and delay within 5 % of the simulated hardware's
+    # the identified time constant and delay within 5 % of the simulated hardware's
     assert abs(ident["time_constant_error"]) <= 0.05
     assert abs(ident["delay_error"]) <= 0.05
 
@@ -106,7 +106,7 @@ def test_full_reproduction_meets_the_paper():
 
 @pytest.mark.parametrize("w1", ["disturbance", "load"])
 def test_default_hinf_designs_beat_no_feedback_in_simulation(w1):
-    # issue 3: the default H-inf designs are stable in MuJoCo at 0.7 and 1.9 kg m^2 and give a
+    # the default H-inf designs are stable in MuJoCo at 0.7 and 1.9 kg m^2 and give a
     # smaller RMS tracking error than no torque feedback at both (6 s, the scenario files' length)
     for load in (0.7, 1.9):
         none = reproduce.load_case(f"dynamic_load_{load}_none", 6.0)

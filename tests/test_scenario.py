@@ -8,7 +8,7 @@ from jtfsim.errors import JtfsimError
 
 def test_defaults_are_design_md_values():
     s = scenario.from_dict({})
-    # DESIGN.md §2 default table
+    # docs/model.md §2 default table
     assert s.plant.rotor.inertia == 0.2 and s.plant.rotor.damping == 0.5
     assert s.plant.sensor.stiffness == 2.0e5 and s.plant.sensor.damping == 8.0
     assert s.actuator.time_constant_s == 0.0015 and s.actuator.delay_s == 0.0005
@@ -27,7 +27,7 @@ def test_resolved_scenario_round_trips():
 @pytest.mark.parametrize(
     ("link", "radius", "inertia"),
     [
-        # DESIGN.md §2: 0.7 / 1.9 kg m^2 <-> payload radius about 0.312 / 0.514 m
+        # docs/model.md §2: 0.7 / 1.9 kg m^2 <-> payload radius about 0.312 / 0.514 m
         ({"load_inertia": 0.7}, 0.312, 0.7),
         ({"load_inertia": 1.9}, 0.514, 1.9),
         ({"payload_radius": 0.514}, 0.514, 1.9),

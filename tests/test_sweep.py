@@ -211,7 +211,7 @@ def test_failing_cases_are_recorded_and_the_sweep_goes_on(write_sweep, tmp_path)
 
 
 def test_unity_boundary_within_three_percent_of_linear_theory(write_sweep, tmp_path):
-    # linear theory (DESIGN.md §2, linear.critical_load_inertias): ~1.04 kg m^2 for unity gain
+    # linear theory (docs/model.md §3, plant.sampled.critical_load_inertias): ~1.04 kg m^2 for unity gain
     spec = {
         "grid": {"plant.link.load_inertia": [0.7, 1.9], "controller.torque_feedback": ["unity"]},
         "set": {"duration_s": 1.0},
