@@ -42,7 +42,10 @@ def imported_modules(path: Path) -> list[tuple[str, bool]]:
             names = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             # `from jtfsim.x import y` imports jtfsim.x.y if that is a module, else jtfsim.x
-            names = [f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in MODULES else node.module for a in node.names]
+            names = [
+                f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in MODULES else node.module
+                for a in node.names
+            ]
         else:
             continue
         out += [(n, id(node) in inside) for n in names if n.split(".")[0] == "jtfsim" and n in MODULES]
@@ -51,7 +54,8 @@ def imported_modules(path: Path) -> list[tuple[str, bool]]:
 
 def graph(include_function_level: bool) -> dict[str, set[str]]:
     return {
-        name: {m for m, in_function in imported_modules(path) if include_function_level or not in_function} - {name}
+        name: {m for m, in_function in imported_modules(path) if include_function_level or not in_function}
+        - {name}
         for name, path in MODULES.items()
     }
 
@@ -110,7 +114,9 @@ def test_dependencies_point_one_way():
 
 
 def test_nothing_imports_the_cli():
-    importers = [name for name, targets in graph(True).items() if "jtfsim.cli" in targets and name != "jtfsim.__main__"]
+    importers = [
+        name for name, targets in graph(True).items() if "jtfsim.cli" in targets and name != "jtfsim.__main__"
+    ]
     assert importers == []
 
 
@@ -127,11 +133,22 @@ def test_every_package_states_its_job(name):
 def test_the_repository_references_only_files_it_contains():
     import re
 
-    texts = [p for p in ROOT.rglob("*") if p.suffix in {".py", ".md", ".yaml", ".xml", ".toml"} and ".git" not in p.parts]
+    texts = [
+        p
+        for p in ROOT.rglob("*")
+        if p.suffix in {".py", ".md", ".yaml", ".xml", ".toml"} and ".git" not in p.parts
+    ]
     missing = []
     for path in texts:
-        for ref in re.findall(r"(?<![\w/.])((?:docs|jtfsim|models|scenarios|benchmarks|examples)/[\w./-]+\.(?:md|py|xml|yaml))", path.read_text(errors="ignore")):
+        for ref in re.findall(
+            r"(?<![\w/.])((?:docs|jtfsim|models|scenarios|benchmarks|examples)/[\w./-]+\.(?:md|py|xml|yaml))",
+            path.read_text(errors="ignore"),
+        ):
             if not (ROOT / ref).exists():
                 missing.append(f"{path.relative_to(ROOT)}: {ref}")
     assert missing == []
-    assert not any(re.search(r"DESIGN\.md|STYLE\.md|\.\./shared", p.read_text(errors="ignore")) for p in texts if p.name != "test_architecture.py")
+    assert not any(
+        re.search(r"DESIGN\.md|STYLE\.md|\.\./shared", p.read_text(errors="ignore"))
+        for p in texts
+        if p.name != "test_architecture.py"
+    )

@@ -16,7 +16,7 @@ def residualise_fast_poles(k: control.StateSpace, fastest_rad_s: float) -> contr
     """Replace the modes with |pole| > fastest_rad_s by their static gain (singular perturbation).
 
     Near-optimal hinfsyn controllers carry numerically spurious poles far beyond any frequency
-    of interest (|p| ~ 1e9 rad/s here); Tustin would map them onto z = -1.
+    of interest; Tustin would map them onto z = -1.
     """
     a = np.atleast_2d(k.A)
     if a.size == 0 or np.max(np.abs(np.linalg.eigvals(a))) <= fastest_rad_s:

@@ -36,8 +36,8 @@ def _verified_synthesis(a, b, c, d):
     """control.hinfsyn, then check its claim; if the closed loop misses gamma, bisect on gamma.
 
     SB10AD's gamma iteration can report a gamma its own controller does not reach when the
-    Riccati solutions are ill-conditioned near the optimum (seen with weights that vanish at
-    DC). Then suboptimal controllers (SB10AD job 4) are computed for gamma between the claim
+    Riccati solutions are ill-conditioned near the optimum (weights that vanish at DC are
+    prone to it). Then suboptimal controllers (SB10AD job 4) are computed for gamma between the claim
     and the norm actually reached, keeping the smallest gamma whose controller is stable and
     verified on the frequency grid. Returns (K matrices, verified gamma, claimed gamma, rcond).
     """

@@ -9,7 +9,7 @@
   stacked column W1 = [Lambda_1; ...; Lambda_n]/lambda: since chi is scalar,
   ||[W_a chi; W_b chi]|| = || sqrt(|W_a|^2 + |W_b|^2) chi ||, an exact rational envelope of
   max_i |Lambda_i| (within sqrt(n)). Two adjustments make it a usable envelope: the link
-  resonance (damping ratio ~0.007 with the default sensor) is widened to
+  resonance (very lightly damped with the default sensor) is widened to
   LOAD_ENVELOPE_DAMPING, so the envelope also covers inertias between the listed ones and Q
   has no needle-sharp features that Tustin's frequency warping would misplace; and, with
   gravity, the free-rotor pole at s = 0 is moved to -LOW_FREQUENCY_FLOOR_RAD_S so that W1 is
@@ -133,7 +133,7 @@ def floor_dc(sys, floor_rad_s: float) -> control.TransferFunction:
     """Move poles and zeros at s = 0 to s = -floor_rad_s, keeping the gain above floor_rad_s.
 
     A weight that vanishes at DC leaves Q(0) free and hinfsyn parks a pole of Q next to the
-    origin (a closed-loop mode decaying at ~0.05 /s); one that is infinite at DC is not in
+    origin (a very slow closed-loop mode); one that is infinite at DC is not in
     RH-infinity. Either way the weight is made flat below floor_rad_s.
     """
     tf = control.tf(sys)

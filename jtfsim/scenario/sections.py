@@ -172,9 +172,8 @@ def _degree(coefficients: list[float]) -> int:
 class RollOff(Strict):
     """Biproper W2 = low_gain (s/w_c + 1)/(s/(w_c high_gain/low_gain) + 1), w_c = 2 pi crossover_hz.
 
-    Defaults (a small, nearly flat W2: low 0.005, high 0.0075, 400 Hz) keep the sampled loop
-    stable for load inertias 0.02-10 kg m^2 with the default disturbance design and about
-    0.06-11 kg m^2 with the default load design (see docs/model.md).
+    The defaults are a small, nearly flat W2: a light penalty on |Q| that keeps both default
+    designs stable well beyond the paper's loads (`jtfsim analyze` reports the range).
     """
 
     low_gain: Positive = Field(0.005, description="|W2| at low frequency")

@@ -51,10 +51,9 @@ AXIS = "plant.link.load_inertia"
 # would see) excites the oscillatory mode once; afterwards the error is that mode alone,
 # decaying or growing from a few mrad with nothing else left above round-off. Ten seconds
 # give a five-second fit window (the later half) and a low threshold keeps the verdict's
-# bias small: near the unity-gain boundary the growth rate rises by about 12 /s per
-# kg m^2 (the sampled linear loop at 1.02 and 1.06 kg m^2), so 0.02 /s is 0.002 kg m^2 (0.2 %).
-# Without JTF the critical 2.3 Hz mode's rate rises only ~0.6 /s per kg m^2 near 3.86 kg m^2,
-# and the same threshold places that boundary about 1 % high.
+# bias small: the boundary found is where the growth rate crosses the threshold, which lies
+# above the true one by threshold / (d growth / d inertia), small where the critical mode's
+# rate rises steeply with the inertia and larger where it rises slowly.
 BISECTION_SET: dict[str, Any] = {
     "duration_s": 10.0,
     "reference": {"type": "step", "amplitude": 0.01, "time_s": 0.1},
