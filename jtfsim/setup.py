@@ -32,7 +32,9 @@ class Start:
     reference: np.ndarray  # per tick [rad]
     disturbance: np.ndarray  # per tick [N m]
     sensor_noise: np.ndarray | None  # per tick [N m]; None: no noise
-    preset: tuple[float, float, float] | None  # JointController.preset(theta, integral, derivative)
+    preset: (
+        tuple[float, float, float, float] | None
+    )  # JointController.preset(reference, theta, integral, derivative)
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,9 +97,10 @@ def start(scenario: Scenario, joint: JointModel) -> Start:
     """The initial state and the run's seeded signals.
 
     With `start_on_reference` the joint starts at the reference's angle and rate, and the
-    controller as if it had been tracking all along: the filtered derivative at its steady
-    value -kd rate, the integrator holding what that and the rotor friction need (the paper's
-    ramp experiment assumes the joint already follows the ramp).
+    controller as if it had been tracking all along: the filtered derivative of c r - y at its
+    steady value kd (c - 1) rate, the integrator holding what that, the proportional term's
+    kp (b - 1) r and the rotor friction need (the paper's ramp experiment assumes the joint
+    already follows the ramp).
     """
     m = joint.model
     rate = scenario.controller.rate_hz
@@ -117,8 +120,11 @@ def start(scenario: Scenario, joint: JointModel) -> Start:
         rate0 = signals.reference_rate(scenario.reference, 0.0)
         d.qpos[joint.rotor_qpos] = reference[0]
         d.qvel[joint.rotor_dof] = rate0
-        kd = scenario.controller.pid.kd
-        preset = (float(reference[0]), (kd + scenario.plant.rotor.damping) * rate0, -kd * rate0)
+        pid = scenario.controller.pid
+        r0, weight = float(reference[0]), pid.setpoint_weight
+        derivative = pid.kd * (weight.d - 1.0) * rate0
+        integral = scenario.plant.rotor.damping * rate0 - derivative - pid.kp * (weight.p - 1.0) * r0
+        preset = (r0, r0, integral, derivative)
     mujoco.mj_forward(m, d)
     # a consistent (all-zero) command history: the actuator has been idle before t = 0
     history = m.actuator_history[joint.motor]

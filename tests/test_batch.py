@@ -43,10 +43,12 @@ CASES = [
         plant__gravity=False,
     ),
     case(duration_s=0.8, start_on_reference=False, reference={"type": "ramp", "rate": 1.0}),
+    # setpoint weights: proportional on 0.5 r - y, derivative on the measurement only
+    case(duration_s=0.8, controller__pid__setpoint_weight={"p": 0.5, "d": 0.0}),
     # unity gain at 1.9 kg m^2 is unstable (docs/model.md §3): ends on the torque limit cycle
     case(duration_s=2.0, plant__link__load_inertia=1.9, stability__max_saturated_s=0.2),
     # and on the error bound
-    case(duration_s=2.0, plant__link__load_inertia=1.9, stability__max_error_rad=0.02),
+    case(duration_s=2.0, plant__link__load_inertia=1.9, stability__max_error_rad=0.005),
 ]
 
 
@@ -96,7 +98,7 @@ def test_timeseries_can_be_dropped():
 def test_vector_controller_matches_scalar_lanes():
     dt = 1e-3
     rng = np.random.default_rng(3)
-    gains = [PidGains(789.6, 4961.0, 25.13, 50.0, dt), PidGains(400.0, 1000.0, 10.0, 80.0, dt)] * 2
+    gains = [PidGains(789.6, 4961.0, 25.13, 50.0, dt), PidGains(400.0, 1000.0, 10.0, 80.0, dt, 0.5, 0.0)] * 2
     filters = [
         DiscreteFilter.gain(0.0, dt),
         DiscreteFilter.gain(1.0, dt),
@@ -106,8 +108,8 @@ def test_vector_controller_matches_scalar_lanes():
     limits = [150.0, 20.0, 150.0, 5.0]  # the small limits saturate: anti-windup in both directions
     vector = VectorController(gains, filters, limits)
     scalars = [JointController(g, f, lim) for g, f, lim in zip(gains, filters, limits, strict=True)]
-    vector.preset(1, 0.01, 0.3, -0.2)
-    scalars[1].preset(0.01, 0.3, -0.2)
+    vector.preset(1, 0.02, 0.01, 0.3, -0.2)
+    scalars[1].preset(0.02, 0.01, 0.3, -0.2)
     for _ in range(400):
         r, theta, tau = rng.normal(0.0, 0.05, (3, 4))
         tau *= 200

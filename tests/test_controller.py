@@ -102,3 +102,32 @@ def test_sampler_is_seeded_and_quantises():
     assert_array_equal(sa, sb)
     assert all(theta == pytest.approx(0.01) for theta, _ in sa)
     assert len({tau for _, tau in sa}) == 5
+
+
+@pytest.mark.parametrize(("p_weight", "d_weight"), [(1.0, 1.0), (1.0, 0.0), (0.5, 0.3)])
+def test_setpoint_weights_by_hand(p_weight, d_weight):
+    # u = kp (b r - y) + ki integral(r - y) + kd D(c r - y): two ticks of a moving reference
+    gains = PidGains(789.6, 4961.0, 25.13, 50.0, DT, p_weight, d_weight)
+    pid = JointController(gains, DiscreteFilter.gain(0.0, DT), torque_limit=float("inf"))
+    a, g = gains.derivative_coefficients
+    half = 0.5 * 4961 * DT
+    u0 = pid.update(0.1, 0.0, 0.0)  # no derivative kick on the first sample
+    assert u0 == pytest.approx(789.6 * p_weight * 0.1 + half * 0.2)
+    u1 = pid.update(0.3, 0.05, 0.0)
+    derivative = g * ((d_weight * 0.3 - 0.05) - (d_weight * 0.1 - 0.0))
+    integral = half * 0.2 + half * (0.25 + 0.1)
+    assert u1 == pytest.approx(789.6 * (p_weight * 0.3 - 0.05) + integral + derivative)
+
+
+def test_setpoint_weights_leave_the_feedback_path_alone():
+    # C(z) (from -y) does not depend on b and c; C_r(z) (from r) does: kp b + I(z) + c D(z)
+    plain = PidGains(789.6, 4961.0, 25.13, 50.0, DT)
+    weighted = PidGains(789.6, 4961.0, 25.13, 50.0, DT, 0.5, 0.0)
+    assert weighted.transfer_function() == plain.transfer_function()
+    assert plain.reference_transfer_function() == plain.transfer_function()
+    # the runner's response to r with y = 0 is C_r(z)
+    r = np.concatenate([[0.0], np.random.default_rng(2).standard_normal(200)])
+    pid = JointController(weighted, DiscreteFilter.gain(0.0, DT), torque_limit=float("inf"))
+    out = [pid.update(x, 0.0, 0.0) for x in r]
+    c_r = weighted.reference_transfer_function()
+    assert_allclose(out, signal.lfilter(c_r.num, c_r.den, r), rtol=1e-9, atol=1e-9)

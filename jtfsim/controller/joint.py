@@ -20,32 +20,36 @@ from jtfsim.controller.pid import PidGains
 class JointController:
     """u = PID(r - theta) + Q tau_s, clipped to +-torque_limit.
 
-    PID: Tustin integral with clamping anti-windup (the integrator holds while the
-    output is saturated and the error pushes further into the limit), derivative on
-    the measurement through a first-order filter. Kept in one method because it runs
-    once per tick inside the simulation loop, where each Python call costs.
+    PID (pid.py): proportional on b r - y, Tustin integral of r - y with clamping
+    anti-windup (the integrator holds while the output is saturated and the error pushes
+    further into the limit), derivative of c r - y through a first-order filter. Kept in
+    one method because it runs once per tick inside the simulation loop, where each
+    Python call costs.
     """
 
     __slots__ = (
         "kp",
         "limit",
+        "_p_weight",
+        "_d_weight",
         "_half_ki_dt",
         "_a",
-        "_b",
+        "_g",
         "_q",
         "_q_gain",
         "_integral",
         "_derivative",
         "_last_error",
-        "_last_y",
+        "_last_v",
         "_started",
     )
 
     def __init__(self, gains: PidGains, torque_filter: DiscreteFilter, torque_limit: float):
         self.kp = gains.kp
         self.limit = torque_limit
+        self._p_weight, self._d_weight = gains.p_weight, gains.d_weight
         self._half_ki_dt = 0.5 * gains.ki * gains.dt
-        self._a, self._b = gains.derivative_coefficients
+        self._a, self._g = gains.derivative_coefficients
         # a constant Q (none, unity, gain) is a multiplication, not a filter call
         self._q_gain = torque_filter.num[0] if torque_filter.order == 0 else None
         self._q = SosRunner(torque_filter)
@@ -56,28 +60,33 @@ class JointController:
         self._integral = 0.0
         self._derivative = 0.0
         self._last_error = 0.0
-        self._last_y = 0.0
+        self._last_v = 0.0
         self._started = False
 
     @property
     def integral(self) -> float:
         return self._integral
 
-    def preset(self, theta: float, integral: float, derivative: float) -> None:
-        """Start in a given state (a bumpless start on a moving reference), error zero."""
-        self._last_y, self._last_error, self._started = theta, 0.0, True
+    def preset(self, reference: float, theta: float, integral: float, derivative: float) -> None:
+        """Start in a given state (a bumpless start on a moving reference)."""
+        self._last_v, self._last_error, self._started = (
+            self._d_weight * reference - theta,
+            reference - theta,
+            True,
+        )
         self._integral, self._derivative = integral, derivative
 
     def update(self, reference: float, theta: float, tau_s: float) -> float:
         """One control tick from the measured rotor angle and sensor torque."""
         error = reference - theta
+        v = self._d_weight * reference - theta  # what the derivative acts on
         if not self._started:  # no derivative kick on the first sample
-            self._last_y, self._last_error, self._started = theta, error, True
-        self._derivative = derivative = self._a * self._derivative - self._b * (theta - self._last_y)
-        self._last_y = theta
+            self._last_v, self._last_error, self._started = v, error, True
+        self._derivative = derivative = self._a * self._derivative + self._g * (v - self._last_v)
+        self._last_v = v
         step = self._half_ki_dt * (error + self._last_error)
         self._last_error = error
-        u = self.kp * error + self._integral + step + derivative
+        u = self.kp * (self._p_weight * reference - theta) + self._integral + step + derivative
         u += tau_s * self._q_gain if self._q_gain is not None else self._q.update(tau_s)
         limit = self.limit
         if u > limit:
@@ -104,11 +113,13 @@ class VectorController:
         if not n == len(filters) == len(limits):
             raise ValueError(f"{n} gains, {len(filters)} filters and {len(limits)} limits: need one each")
         self.kp = np.array([g.kp for g in gains], float)
+        self._p_weight = np.array([g.p_weight for g in gains], float)
+        self._d_weight = np.array([g.d_weight for g in gains], float)
         self.limit = np.array(limits, float)
         self._negative_limit = -self.limit
         self._half_ki_dt = np.array([0.5 * g.ki * g.dt for g in gains], float)
         coefficients = np.array([g.derivative_coefficients for g in gains], float).reshape(n, 2)
-        self._a, self._b = coefficients[:, 0].copy(), coefficients[:, 1].copy()
+        self._a, self._g = coefficients[:, 0].copy(), coefficients[:, 1].copy()
         # constant Q (none, unity, gain): one multiplication, as in the scalar controller
         constant = np.array([f.order == 0 for f in filters], bool)
         self._q_gain = np.array([f.num[0] if f.order == 0 else 1.0 for f in filters], float)
@@ -129,7 +140,7 @@ class VectorController:
         self._integral = np.zeros(n)
         self._derivative = np.zeros(n)
         self._last_error = np.zeros(n)
-        self._last_y = np.zeros(n)
+        self._last_v = np.zeros(n)
         self._state = [
             (np.zeros(self._sos_lanes.size), np.zeros(self._sos_lanes.size)) for _ in self._sections
         ]
@@ -137,9 +148,10 @@ class VectorController:
         self.at_limit = np.zeros(n, bool)  # lanes whose last output reached +-limit
         self._any_fresh = True
 
-    def preset(self, lane: int, theta: float, integral: float, derivative: float) -> None:
-        """Start lane `lane` in a given state, error zero (`JointController.preset`)."""
-        self._last_y[lane], self._last_error[lane] = theta, 0.0
+    def preset(self, lane: int, reference: float, theta: float, integral: float, derivative: float) -> None:
+        """Start lane `lane` in a given state (`JointController.preset`)."""
+        self._last_v[lane] = self._d_weight[lane] * reference - theta
+        self._last_error[lane] = reference - theta
         self._integral[lane], self._derivative[lane] = integral, derivative
         self._fresh[lane] = False
         self._any_fresh = bool(self._fresh.any())
@@ -151,15 +163,16 @@ class VectorController:
     def update(self, reference: np.ndarray, theta: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
         """One control tick for every lane: u = PID(r - theta) + Q tau_s, clipped."""
         error = reference - theta
+        v = self._d_weight * reference - theta  # what the derivative acts on
         if self._any_fresh:  # no derivative kick on the first sample
-            self._last_y = np.where(self._fresh, theta, self._last_y)
+            self._last_v = np.where(self._fresh, v, self._last_v)
             self._last_error = np.where(self._fresh, error, self._last_error)
             self._fresh[:], self._any_fresh = False, False
-        self._derivative = derivative = self._a * self._derivative - self._b * (theta - self._last_y)
-        self._last_y = theta.copy()
+        self._derivative = derivative = self._a * self._derivative + self._g * (v - self._last_v)
+        self._last_v = v
         step = self._half_ki_dt * (error + self._last_error)
         self._last_error = error
-        u = self.kp * error + self._integral + step + derivative
+        u = self.kp * (self._p_weight * reference - theta) + self._integral + step + derivative
         q = tau_s * self._q_gain
         if self._sections:
             y = q if self._all_sos else q[self._sos_lanes]

@@ -34,6 +34,7 @@ __all__ = [
     "RollOff",
     "Rotor",
     "Sensor",
+    "SetpointWeight",
     "SineDisturbance",
     "SineRef",
     "Stability",
@@ -136,11 +137,23 @@ class Actuator(Strict):
 # --- controller ----------------------------------------------------------------------------
 
 
+class SetpointWeight(Strict):
+    """Two-degree-of-freedom PID setpoint weights (Åström-Hägglund; MATLAB's pid2)."""
+
+    p: NonNegative = Field(1.0, description="b: the proportional term acts on b r - y")
+    d: NonNegative = Field(
+        1.0, description="c: the derivative acts on c r - y (1: on the error; 0: on the measurement only)"
+    )
+
+
 class Pid(Strict):
+    """u = kp (b r - y) + ki integral(r - y) + kd D(c r - y), D a first-order filtered derivative."""
+
     kp: NonNegative = 789.6
     ki: NonNegative = 4961.0
     kd: NonNegative = 25.13
     derivative_filter_hz: Positive = Field(50.0, description="first-order derivative filter pole")
+    setpoint_weight: SetpointWeight = SetpointWeight()
 
 
 class Gain(Strict):
