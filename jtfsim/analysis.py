@@ -21,6 +21,7 @@ def analyze(
 ) -> dict[str, Any]:
     """Sampled closed-loop stability, PID-loop margins and every stability transition in load inertia."""
     loop = sampled.closed_loop(scenario, torque_filter)
+    warnings = sampled.step_warnings(scenario, loop)
     margins = sampled.pid_margins(scenario)
     transitions = sampled.critical_load_inertias(scenario, torque_filter, *inertia_range, n=grid_points)
     return {
@@ -29,6 +30,12 @@ def analyze(
         "max_pole_magnitude": loop.max_pole_magnitude,
         "dominant_frequency_hz": loop.dominant_frequency_hz,
         "growth_rate_per_s": loop.growth_rate_per_s,
+        # the same units as a run's metrics.json dominant_mode, for comparison with the simulation
+        "dominant_mode": {
+            "frequency_hz": loop.dominant_frequency_hz,
+            "growth_rate_per_s": loop.growth_rate_per_s,
+        },
+        "warnings": [w.message() for w in warnings],
         "pid_margins": {
             "gain_margin": _number(margins.gain_margin),
             "gain_margin_db": _number(margins.gain_margin_db),

@@ -111,6 +111,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     if not 0 < lo < hi:
         raise JtfsimError(f"--inertia-range {lo} {hi}: need 0 < LO < HI")
     report = analysis.analyze(scen, setup.compile(scen).torque_filter, (lo, hi), args.grid_points)
+    for warning in report["warnings"]:
+        print(f"warning: {warning}", file=sys.stderr)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0

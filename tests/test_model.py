@@ -55,13 +55,24 @@ def test_compiled_xml_recompiles_to_the_same_model():
         ({"actuator": {"delay_s": 0.00055}}, r"actuator\.delay_s = 0\.00055 s is not a whole number .* 5\.5"),
         (
             {"controller": {"rate_hz": 3000}},
-            r"control period 1/controller.rate_hz = 0.000333333 s is not a whole number .*timestep 0\.0001 s",
+            r"control period 1/controller.rate_hz = 0.000333333 s is not a whole number .*timestep_s = 0\.0001 s",
         ),
     ],
 )
-def test_impossible_values_are_refused(sections, message):
+def test_impossible_values_are_refused_at_load(sections, message):
+    # refused when the scenario is built, before any model: every command applies the same rules
     with pytest.raises(JtfsimError, match=message):
-        build(**sections)
+        scenario.from_dict(sections)
+
+
+def test_the_physics_step_is_a_scenario_setting():
+    # docs/model.md §4: the history buffer spans 5 ms at any step; period and delay in whole steps
+    jm = build(simulation={"timestep_s": 2.0e-5}, actuator={"delay_s": 0.001})
+    assert jm.model.opt.timestep == 2.0e-5
+    assert jm.steps_per_tick == 50  # 1 ms control period / 20 us
+    assert jm.model.actuator_history[jm.motor][0] == 250  # 5 ms / 20 us
+    with pytest.raises(JtfsimError, match=r"actuator\.delay_s = 0\.00101 s is not a whole number"):
+        scenario.from_dict({"simulation": {"timestep_s": 2.0e-5}, "actuator": {"delay_s": 0.00101}})
 
 
 def test_missing_element_is_named(tmp_path):

@@ -240,7 +240,8 @@ class FakeLoop:
         for key, scenario in items:
             self.runs += 1
             x = scenario.plant.link.load_inertia
-            metrics = RunMetrics(self.stable(x), False, "", "", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            stable = self.stable(x)
+            metrics = RunMetrics(stable, False, str(stable), "", 0.0, 0.0, 0.0, None, "", 0.0, 0.0, 0.0)
             done(key, CaseRecord(key, metrics))
 
 

@@ -14,12 +14,10 @@ import mujoco
 from jtfsim import resources
 from jtfsim.errors import JtfsimError
 from jtfsim.scenario import Scenario
+from jtfsim.scenario.timing import history_samples, whole_steps
 
 # fraction of a physics step subtracted from the buffer delay against time round-off
 _DELAY_GUARD = 1e-3
-
-# the whole-number tolerance for "delay / timestep" and "period / timestep"
-_WHOLE = 1e-9
 
 
 def _find(spec: mujoco.MjSpec, kind: str, name: str):
@@ -27,18 +25,6 @@ def _find(spec: mujoco.MjSpec, kind: str, name: str):
     if element is None:
         raise JtfsimError(f"{kind.capitalize()} '{name}' not found in spec {spec.modelname!r}")
     return element
-
-
-def whole_steps(duration_s: float, timestep_s: float, what: str) -> int:
-    """Number of physics steps in `duration_s`, which must be a whole multiple of the timestep."""
-    ratio = duration_s / timestep_s
-    n = round(ratio)
-    if abs(ratio - n) > _WHOLE * max(1.0, ratio):
-        raise JtfsimError(
-            f"{what} = {duration_s:g} s is not a whole number of physics steps "
-            f"(timestep {timestep_s:g} s gives {ratio:.6g})"
-        )
-    return n
 
 
 def build_spec(scenario: Scenario, path: str | Path | None = None) -> mujoco.MjSpec:
@@ -65,16 +51,11 @@ def build_spec(scenario: Scenario, path: str | Path | None = None) -> mujoco.MjS
     if not plant.gravity:
         spec.option.gravity = [0.0, 0.0, 0.0]
 
+    # the scenario checked that the control period and the delay nest in the step (timing.py)
+    timestep = scenario.simulation.timestep_s
+    spec.option.timestep = timestep
     motor = _find(spec, "actuator", "motor")
-    timestep = spec.option.timestep
-    buffer_s = motor.nsample * timestep
-    if actuator.delay_s > buffer_s * (1 + _WHOLE):
-        raise JtfsimError(
-            f"actuator.delay_s = {actuator.delay_s:g} s exceeds the actuator history buffer "
-            f"nsample x timestep = {motor.nsample} x {timestep:g} s = {buffer_s:g} s"
-        )
-    # a whole number of steps keeps the delay buffer exact (docs/model.md)
-    whole_steps(actuator.delay_s, timestep, "actuator.delay_s")
+    motor.nsample = history_samples(timestep)
     # MuJoCo reads the delayed command from a time-stamped buffer (zero-order hold); with
     # round-off accumulated in d.time a read at exactly t - delay can land on either side of
     # a sample stamp, so read a hair later: the same sample, every time

@@ -290,3 +290,77 @@ def critical_load_inertias(
             )
         )
     return out
+
+
+# --- is the physics step fine enough for the loop's modes? ----------------------------------------
+
+# MuJoCo's implicitfast step shifts a mode's growth rate by about INTEGRATION_SHIFT * w (w h)^2
+# (w the mode's natural frequency, h the physics step), measured on a 290 Hz mode by
+# scripts/timestep_convergence.py; docs/model.md §4 records the study
+INTEGRATION_SHIFT = 0.015
+SHIFT_FRACTION = 0.1  # a shift above this fraction of the mode's own growth (or decay) rate is flagged
+SHIFT_FLOOR_PER_S = 0.01  # ... or above this, for modes that neither grow nor decay
+
+
+@dataclass(frozen=True)
+class StepWarning:
+    """A closed-loop mode the physics step integrates too coarsely, and a step that fixes it."""
+
+    frequency_hz: float
+    growth_rate_per_s: float
+    omega_h: float
+    predicted_shift_per_s: float
+    suggested_timestep_s: float | None  # None: no step divides both the control period and the delay
+
+    def message(self) -> str:
+        """One line naming the mode and the fix."""
+        fix = (
+            f"set simulation.timestep_s = {self.suggested_timestep_s:g}"
+            if self.suggested_timestep_s
+            else "use a smaller simulation.timestep_s"
+        )
+        return (
+            f"the {self.frequency_hz:.1f} Hz closed-loop mode (growth {self.growth_rate_per_s:+.3g} /s) has "
+            f"omega h = {self.omega_h:.3f}: the physics step may shift its growth by about "
+            f"{self.predicted_shift_per_s:.2g} /s; {fix}"
+        )
+
+
+def _allowed_shift(growth_per_s: float) -> float:
+    return max(SHIFT_FRACTION * abs(growth_per_s), SHIFT_FLOOR_PER_S)
+
+
+def step_warnings(scenario: Scenario, loop: ClosedLoop) -> list[StepWarning]:
+    """The loop's oscillatory modes whose growth rate the scenario's physics step may distort.
+
+    Modes are read from the sampled loop's poles, s = ln(z)/dt, so only modes below the
+    control rate's Nyquist frequency are seen (faster ones alias).
+    """
+    h, dt = scenario.simulation.timestep_s, loop.dt
+    z = loop.poles[(np.abs(loop.poles) > 1e-12) & (loop.poles.imag > 0)]
+    out = []
+    for s in np.log(z.astype(complex)) / dt:
+        omega = abs(s)
+        shift = INTEGRATION_SHIFT * omega * (omega * h) ** 2
+        if shift > _allowed_shift(s.real):
+            out.append(
+                StepWarning(
+                    float(s.imag / (2 * math.pi)),
+                    float(s.real),
+                    float(omega * h),
+                    float(shift),
+                    _step_for(scenario, omega, _allowed_shift(s.real)),
+                )
+            )
+    return sorted(out, key=lambda w: -w.frequency_hz)
+
+
+def _step_for(scenario: Scenario, omega: float, allowed: float) -> float | None:
+    """The largest physics step that divides the control period and the delay and meets `allowed`."""
+    h_max = math.sqrt(allowed / (INTEGRATION_SHIFT * omega**3))
+    period, delay = scenario.control_period_s, scenario.actuator.delay_s
+    for n in range(max(1, math.ceil(period / h_max)), 100_000):
+        h = period / n
+        if abs(delay / h - round(delay / h)) <= 1e-9 * max(1.0, delay / h):
+            return h
+    return None

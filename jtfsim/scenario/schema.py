@@ -25,11 +25,13 @@ from jtfsim.scenario.sections import (
     Plant,
     Positive,
     Reference,
+    Simulation,
     SineRef,
     Stability,
     Strict,
     SumRef,
 )
+from jtfsim.scenario.timing import check_time_grid
 
 
 class Scenario(Strict):
@@ -42,6 +44,7 @@ class Scenario(Strict):
     reference: Reference = SineRef(type="sine")
     disturbance: Disturbance = NoDisturbance(type="none")
     stability: Stability = Stability()
+    simulation: Simulation = Simulation()
     start_on_reference: bool = Field(
         True,
         description="joint starts at the reference's angle and rate (no start-up jolt); "
@@ -59,6 +62,11 @@ class Scenario(Strict):
                     f"{where}.bandwidth_hz = {item.bandwidth_hz} must be below the "
                     f"Nyquist frequency controller.rate_hz/2 = {nyquist}"
                 )
+        return self
+
+    @model_validator(mode="after")
+    def _time_grid_nests(self) -> Scenario:
+        check_time_grid(self.simulation.timestep_s, self.control_period_s, self.actuator.delay_s)
         return self
 
     @property
@@ -89,7 +97,9 @@ def describe_validation_error(err: ValidationError) -> str:
         return f"{location}: unknown key (allowed keys are listed by `jtfsim schema`)"
     message = first["msg"].removeprefix("Value error, ")
     shown = "" if isinstance(value, dict) else f" (found {value!r})"
-    return f"{location or 'scenario'}: {message}{shown}"
+    if not location:  # a rule across sections: its message names the fields
+        return message
+    return f"{location}: {message}{shown}"
 
 
 def _is_union_tag(part: Any) -> bool:

@@ -12,6 +12,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
+from jtfsim.scenario.timing import DEFAULT_TIMESTEP_S
+
 __all__ = [
     "Actuator",
     "Controller",
@@ -35,6 +37,7 @@ __all__ = [
     "Rotor",
     "Sensor",
     "SetpointWeight",
+    "Simulation",
     "SineDisturbance",
     "SineRef",
     "Stability",
@@ -360,6 +363,16 @@ class StepDisturbance(Strict):
 
 
 Disturbance = _by_type(NoDisturbance, NoiseDisturbance, SineDisturbance, StepDisturbance)
+
+
+class Simulation(Strict):
+    """How the plant is integrated (the control period is the controller's)."""
+
+    timestep_s: Positive = Field(
+        DEFAULT_TIMESTEP_S,
+        description="MuJoCo physics step [s]; the control period and the actuator delay must be whole "
+        "multiples of it. Smaller steps resolve fast lightly damped modes (jtfsim analyze warns)",
+    )
 
 
 class Stability(Strict):

@@ -1,52 +1,155 @@
-"""The growth rate of a logged run's oscillatory error envelope: the measured side of a stability verdict."""
+"""How fast a logged run's oscillation grows: the measured side of a stability verdict.
+
+Two estimates from the same stretch of the log, the longest one where the command stays
+off the torque limit (saturation caps growth, so it hides the loop's own dynamics):
+
+- `envelope_growth_rate`: the slope of log(envelope) of the high-passed tracking error;
+- `dominant_mode`: the signal poles of the high-passed error and sensor torque by a
+  subspace (matrix-pencil / ESPRIT) fit, and the one that dominates the end of the stretch;
+  it also gives the mode's frequency, and works on stretches too short for an envelope.
+"""
 
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 from scipy import signal
 
-# the oscillatory modes of interest (10-20 Hz) sit far above any reference used here (<= 1 Hz)
+from jtfsim.sim.result import DominantMode
+
+# the oscillatory modes of interest sit above this; every reference used here is slower
 _HIGHPASS_HZ = 3.0
-_WINDOW_S = 0.1  # >= one period of the slowest mode of interest
-_SKIP_S = 0.2  # start-up transient left out of the fit
+_WINDOW_S = 0.1  # envelope windows: >= one period of the slowest mode of interest
+_SKIP_S = 0.2  # transient left out of the fit where the stretch allows
+MIN_ENVELOPE_WINDOWS = 3  # fewer windows: no envelope fit (growth None)
+
+# dominant-mode fit: the last MODE_SPAN_S of the stretch, MODE_LAGS rows of the Hankel matrix
+MODE_SPAN_S = 1.0
+MODE_LAGS = 60
+MODE_MAX_ORDER = 16
+MODE_RANK_TOLERANCE = 1e-6  # singular values below this fraction of the largest are round-off
 
 
 @functools.lru_cache(maxsize=8)
 def _highpass(rate_hz: float) -> np.ndarray:
-    # designed once per rate: sweeps call the fit for every case
+    # designed once per rate: sweeps evaluate every case
     return signal.butter(2, _HIGHPASS_HZ, btype="highpass", fs=rate_hz, output="sos")
+
+
+def unsaturated_stretch(u: np.ndarray, torque_limit: float) -> slice:
+    """The longest run of ticks whose command is off the torque limit (the earliest of equals)."""
+    free = np.abs(u) < torque_limit * (1 - 1e-9)
+    if free.size == 0:
+        return slice(0, 0)
+    edges = np.flatnonzero(np.diff(np.concatenate([[False], free, [False]]).astype(np.int8)))
+    starts, ends = edges[0::2], edges[1::2]
+    if starts.size == 0:
+        return slice(0, 0)
+    best = int(np.argmax(ends - starts))
+    return slice(int(starts[best]), int(ends[best]))
+
+
+def _oscillation(x: np.ndarray, rate_hz: float) -> np.ndarray:
+    """`x` high-passed from its first sample (the reference-tracking part stripped)."""
+    return signal.sosfilt(_highpass(rate_hz), x - x[0])
 
 
 def envelope_growth_rate(
     t: np.ndarray, error: np.ndarray, u: np.ndarray, torque_limit: float, rate_hz: float
 ) -> float | None:
-    """Exponential growth rate [1/s] of the oscillatory error envelope, fitted before saturation.
+    """Exponential growth rate [1/s] of the oscillatory error envelope on the longest unsaturated stretch.
 
-    The error is high-passed to strip the reference-tracking part, split into windows
-    of 0.1 s, and log(max |e|) per window over the later half is fitted by a straight line. The fit stops
-    at the first tick where u reaches the torque limit, since saturation caps the growth.
-    None when fewer than three windows precede saturation: there is nothing to fit.
+    The error is high-passed, split into windows of 0.1 s, and log(max |e|) per window over
+    the later half is fitted by a straight line. None when the stretch holds fewer than three
+    windows, or the signal is not finite or identically zero: there is nothing to fit.
     """
-    saturated = np.flatnonzero(np.abs(u) >= torque_limit * (1 - 1e-9))
-    end = saturated[0] if saturated.size else t.size
+    stretch = unsaturated_stretch(u, torque_limit)
+    start, end = stretch.start, stretch.stop
     per_window = max(1, round(_WINDOW_S * rate_hz))
-    skip = round(_SKIP_S * rate_hz)
-    if end - skip < 3 * per_window:
-        skip = 0
-    if end < 3 * per_window:
+    n = end - start
+    if n < MIN_ENVELOPE_WINDOWS * per_window:
         return None
-    sos = _highpass(rate_hz)
-    oscillation = signal.sosfilt(sos, error[:end] - error[0])
-    n_windows = (end - skip) // per_window
-    segment = np.abs(oscillation[skip : skip + n_windows * per_window]).reshape(n_windows, per_window)
-    peak = segment.max(axis=1)
-    if not np.all(np.isfinite(peak)) or peak.max() <= 0:
-        return 0.0
+    skip = round(_SKIP_S * rate_hz)
+    if n - skip < MIN_ENVELOPE_WINDOWS * per_window:
+        skip = 0
+    oscillation = _oscillation(error[start:end], rate_hz)
+    n_windows = (n - skip) // per_window
+    span = slice(skip, skip + n_windows * per_window)
+    peak = np.abs(oscillation[span]).reshape(n_windows, per_window).max(axis=1)
+    if not np.all(np.isfinite(peak)) or not peak.max() > 0:
+        return None
     floor = peak.max() * 1e-12  # keeps log finite for a signal that decays to round-off
-    centres = t[skip : skip + n_windows * per_window].reshape(n_windows, per_window).mean(axis=1)
-    # the later half: faster modes excited at start-up have died out by then
+    centres = t[start:end][span].reshape(n_windows, per_window).mean(axis=1)
+    # the later half: faster modes excited at the start of the stretch have died out by then
     half = slice(n_windows // 2 if n_windows >= 6 else 0, None)
-    slope = np.polyfit(centres[half], np.log(np.maximum(peak[half], floor)), 1)[0]
-    return float(slope)
+    return float(np.polyfit(centres[half], np.log(np.maximum(peak[half], floor)), 1)[0])
+
+
+def _signal_order(singular: np.ndarray) -> int:
+    """The signal subspace's dimension: where the singular values drop most, among those above noise."""
+    above = singular > singular[0] * MODE_RANK_TOLERANCE
+    n = int(np.count_nonzero(above))
+    if n <= 1:
+        return n
+    drops = np.log(singular[: n - 1] / singular[1:n])
+    # a drop into the noise floor, if there is one, counts too
+    if n < singular.size:
+        drops = np.append(drops, np.log(singular[n - 1] / max(singular[n], singular[0] * 1e-300)))
+    return int(np.argmax(drops)) + 1
+
+
+def dominant_mode(
+    channels: list[np.ndarray], u: np.ndarray, torque_limit: float, rate_hz: float
+) -> DominantMode | None:
+    """The fastest-growing mode carrying the logged channels (e.g. error and sensor torque), or None.
+
+    On the last `MODE_SPAN_S` of the longest unsaturated stretch, each channel is high-passed
+    and scaled to unit RMS; the left singular vectors of their stacked Hankel matrices span
+    the signal's modes, whose poles the shift invariance of that subspace gives (ESPRIT); the
+    subspace's dimension is where the singular values drop most.
+    Each pole's amplitude comes from a least-squares fit of the channels; the dominant mode is
+    the one with the largest amplitude at the end of the stretch: in an unstable run the
+    growing mode, in a settled stable one the slowest-decaying or forced motion. None when the
+    stretch is too short or the signal is empty.
+    """
+    stretch = unsaturated_stretch(u, torque_limit)
+    n = stretch.stop - stretch.start
+    lags = min(MODE_LAGS, n // 3)
+    if lags < 8:
+        return None
+    skip = round(_SKIP_S * rate_hz) if n - round(_SKIP_S * rate_hz) >= 3 * MODE_LAGS else 0
+    span = min(n - skip, round(MODE_SPAN_S * rate_hz))
+    rows = []
+    for x in channels:
+        y = _oscillation(np.asarray(x[stretch], float), rate_hz)[n - span :]
+        rms = float(np.sqrt(np.mean(y**2))) if y.size else 0.0
+        if math.isfinite(rms) and rms > 0:
+            rows.append(y / rms)
+    if not rows:
+        return None
+    data = np.vstack(rows)
+    hankel = np.hstack([sliding_window_view(y, lags).T for y in data])  # lags x (channels * windows)
+    power, vectors = np.linalg.eigh(hankel @ hankel.T)  # ascending: squared singular values
+    singular = np.sqrt(np.maximum(power[::-1], 0.0))
+    order = _signal_order(singular[: MODE_MAX_ORDER + 1])
+    if order < 1:
+        return None
+    basis = vectors[:, -order:]
+    shift = np.linalg.lstsq(basis[:-1], basis[1:], rcond=None)[0]
+    poles = np.linalg.eigvals(shift)
+    poles = poles[np.abs(poles) > 0]
+    # each pole's share of the data: amplitudes by least squares on the Vandermonde matrix, then
+    # the amplitude each reaches at the end of the stretch, where the dominant mode dominates
+    k = np.arange(span)[:, None]
+    vandermonde = np.exp(k * np.log(poles.astype(complex))[None, :])
+    amplitude = np.linalg.lstsq(vandermonde, data.T.astype(complex), rcond=None)[0]
+    final = np.sqrt(np.sum(np.abs(amplitude) ** 2, axis=1)) * np.abs(vandermonde[-1])
+    final[poles.imag < 0] = 0.0  # one of each conjugate pair
+    if not np.any(final > 0) or not np.all(np.isfinite(final)):
+        return None
+    pole = poles[np.argmax(final)]
+    dt = 1.0 / rate_hz
+    return DominantMode(float(abs(np.angle(pole)) / (2 * math.pi * dt)), float(math.log(abs(pole)) / dt))

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from jtfsim.scenario import Scenario
-from jtfsim.sim.growth import envelope_growth_rate
-from jtfsim.sim.result import RunMetrics
+from jtfsim.sim.growth import dominant_mode, envelope_growth_rate
+from jtfsim.sim.result import DominantMode, RunMetrics
 
 # logged per tick, in this order (units: s, rad, rad, rad, N m, N m, N m, N m, N m)
 CHANNELS = ("t", "reference", "theta", "theta_link", "tau_s", "tau_s_measured", "u", "tau_d", "disturbance")
@@ -78,21 +78,47 @@ class Monitor:
         return {name: np.array(columns[name][:ticks], dtype=float) for name in CHANNELS}
 
     def metrics(self, ts: dict[str, np.ndarray], ending: Ending) -> RunMetrics:
-        """Verdict and error metrics of a run's time series."""
+        """Verdict and error metrics of a run's time series.
+
+        A run that ended early is unstable. Otherwise the envelope growth rate decides; where
+        it cannot be measured, the dominant-mode estimate; where neither can, the verdict is
+        undetermined (`stable` None), never stable by default.
+        """
         error = ts["reference"] - ts["theta"]
-        growth = envelope_growth_rate(ts["t"], error, ts["u"], self.torque_limit, self.rate_hz)
-        diverged = bool(ending.reason)
-        stable = not diverged and (growth is None or growth <= self.growth_threshold_per_s)
+        u = ts["u"]
+        growth = envelope_growth_rate(ts["t"], error, u, self.torque_limit, self.rate_hz)
+        mode = dominant_mode([error, ts["tau_s"]], u, self.torque_limit, self.rate_hz)
+        stable, note = self._verdict(ending, growth, mode)
         n = error.size
         return RunMetrics(
             stable=stable,
-            diverged=diverged,
-            verdict="stable" if stable else "unstable",
+            diverged=bool(ending.reason),
+            verdict={True: "stable", False: "unstable", None: "undetermined"}[stable],
             divergence=ending.reason,
             rms_error_rad=float(np.sqrt(np.mean(error**2))) if n else 0.0,
             max_abs_error_rad=float(np.max(np.abs(error))) if n else 0.0,
             growth_rate_per_s=growth,
+            dominant_mode=mode,
+            stability_note=note,
             final_time_s=float(ts["t"][-1] + 1 / self.rate_hz) if n else 0.0,
             saturated_fraction=float(np.mean(np.abs(ts["u"]) >= self.torque_limit)) if n else 0.0,
             rms_motor_torque=float(np.sqrt(np.mean(ts["tau_d"] ** 2))) if n else 0.0,
+        )
+
+    def _verdict(
+        self, ending: Ending, growth: float | None, mode: DominantMode | None
+    ) -> tuple[bool | None, str]:
+        if ending.reason:
+            return False, ""
+        if growth is not None:
+            return growth <= self.growth_threshold_per_s, ""
+        if mode is not None:
+            return (
+                mode.growth_rate_per_s <= self.growth_threshold_per_s,
+                "growth not measurable from the envelope (under 0.3 s off the torque limit): "
+                "verdict from the dominant-mode estimate",
+            )
+        return (
+            None,
+            "growth not measurable: too little of the log is off the torque limit, or nothing oscillates",
         )

@@ -11,16 +11,26 @@ from jtfsim.scenario import Scenario
 
 
 @dataclass(frozen=True)
-class RunMetrics:
-    """Verdict and error metrics of one run (units in the names; growth None: not measurable)."""
+class DominantMode:
+    """The mode that dominates a logged run, as a continuous-time pole."""
 
-    stable: bool
+    frequency_hz: float
+    growth_rate_per_s: float  # > 0 grows, < 0 decays
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """Verdict and error metrics of one run (units in the names; None: not measurable)."""
+
+    stable: bool | None  # None: neither the run nor its log settles it (see stability_note)
     diverged: bool
-    verdict: str  # "stable" or "unstable"
+    verdict: str  # "stable", "unstable" or "undetermined"
     divergence: str  # why the run ended early, "" if it ran its full duration
     rms_error_rad: float
     max_abs_error_rad: float
-    growth_rate_per_s: float | None
+    growth_rate_per_s: float | None  # envelope growth on the longest unsaturated stretch
+    dominant_mode: DominantMode | None  # subspace estimate on the same stretch
+    stability_note: str  # how the verdict was reached when not by the envelope growth
     final_time_s: float
     saturated_fraction: float
     rms_motor_torque: float
@@ -32,7 +42,8 @@ class RunMetrics:
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> RunMetrics:
         """The metrics `to_json` wrote (TypeError if `data` is not such a mapping)."""
-        return cls(**data)
+        mode = data.get("dominant_mode")
+        return cls(**{**data, "dominant_mode": None if mode is None else DominantMode(**mode)})
 
 
 @dataclass(eq=False)

@@ -177,6 +177,9 @@ class _Bisection:
             if record is None or record.metrics is None:
                 self._close(f"bisection run at {x!r} failed: {None if record is None else record.error}")
                 return
+            if record.metrics.stable is None:
+                self._close(f"bisection run at {x!r} is undetermined: {record.metrics.stability_note}")
+                return
             verdicts[x] = record.metrics.stable
             self.growth[x] = record.metrics.growth_rate_per_s
         if not self.confirmed:
