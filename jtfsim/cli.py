@@ -58,16 +58,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from jtfsim.experiments import report, reproduce
 
-    rep = reproduce.reproduce(quick=args.quick, design_from_identified=args.design_from_identified)
+    overrides = scenario.parse_overrides(args.overrides)
+    rep = reproduce.reproduce(
+        quick=args.quick, design_from_identified=args.design_from_identified, overrides=overrides
+    )
     out = Path(args.out)
     with results.staged_directory(out) as stage:
         report.write(rep, stage)
-    ramp = rep.summary["ramp"]
-    print(
-        f"H-inf attenuation {ramp['attenuation_db_5_30hz']['hinf']:.1f} dB (5-30 Hz), "
-        f"unity {ramp['attenuation_db_5_30hz']['unity']:.1f} dB; dynamic-load verdicts match Fig. 8: "
-        f"{rep.summary['dynamic_load']['verdicts_match_fig8']} -> {out / 'report.md'}"
-    )
+    claims = rep.summary["claims"]
+    failed = report.failed_claims(rep.summary)
+    print(f"{len(claims) - len(failed)} of {len(claims)} claims of the paper hold -> {out / 'report.md'}")
+    for claim in failed:
+        print(
+            f"claim ({claim['id']}) does not hold: {claim['paper']}: {claim['quantity']} (criterion {claim['criterion']})"
+        )
     return 0
 
 
@@ -189,6 +193,15 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("reproduce", help="run the paper's experiments and write a report")
     rep.add_argument("--out", default="runs/reproduce", help="output directory (default runs/reproduce)")
     rep.add_argument("--quick", action="store_true", help="shorter runs (under a minute)")
+    rep.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="set a value in every scenario of the reproduction (YAML syntax), e.g. "
+        "--set controller.pid.setpoint_weight.d=0",
+    )
     rep.add_argument(
         "--design-from-identified",
         action="store_true",

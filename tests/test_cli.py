@@ -89,7 +89,10 @@ def test_design_json_and_exports(tmp_path):
     for key in ("gamma", "achieved_norm", "stable", "q_continuous", "q_discrete"):
         assert key in summary
     assert summary["stable"]
-    assert summary["gamma"] <= summary["achieved_norm"] * (1 + 1e-6)
+    # gamma bounds the achieved norm with the synthesis' Pade actuator (plus the 1 % the order
+    # reduction may give up, hinf/reduction.py); with the exact delay it stays within 2 % of gamma
+    assert summary["achieved_norm_pade"] <= summary["gamma"] * (1 + 0.01 + 1e-3)
+    assert summary["achieved_norm"] == pytest.approx(summary["gamma"], rel=0.02)
     assert set(summary["q_discrete"]) >= {"num", "den", "dt"}
     sections = json.loads((out / "q_sos.json").read_text())["sections"]
     assert len(sections) >= 1 and all(len(row) == 6 for row in sections)
@@ -114,3 +117,31 @@ def test_design_refuses_bad_problems(override, cause, tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and cause in lines[0]
     assert not out.exists()
+
+
+CASE_290_HZ = """
+plant: {link: {load_inertia: 0.1}}
+actuator: {delay_s: 0.001, time_constant_s: 0.001}
+controller: {torque_feedback: unity}
+"""
+
+
+def test_analyze_warns_when_the_physics_step_is_too_coarse(tmp_path):
+    # docs/model.md §4: a 290 Hz lightly damped mode at 0.1 ms; none for the defaults
+    path = tmp_path / "fast.yaml"
+    path.write_text(CASE_290_HZ)
+    proc = jtfsim("analyze", str(path), "--json")
+    assert proc.returncode == 0, proc.stderr
+    (warning,) = json.loads(proc.stdout)["warnings"]
+    assert "290.8 Hz" in warning and "simulation.timestep_s = 5e-05" in warning
+    assert proc.stderr.startswith("warning: ")
+    fine = jtfsim("analyze", str(path), "--json", "--set", "simulation.timestep_s=5e-5")
+    assert json.loads(fine.stdout)["warnings"] == []
+    default = jtfsim("analyze", str(SCENARIOS / "dynamic_load_0.7_none.yaml"), "--json")
+    assert json.loads(default.stdout)["warnings"] == [] and "warning" not in default.stderr
+
+
+def test_analyze_applies_the_load_time_rules():
+    proc = jtfsim("analyze", str(SCENARIOS / "dynamic_load_0.7_unity.yaml"), "--set", "actuator.delay_s=0.02")
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("error: actuator.delay_s = 0.02 s exceeds the actuator history buffer")

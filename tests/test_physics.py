@@ -178,3 +178,90 @@ def test_divergence_ends_the_run_cleanly():
     m = result.metrics
     assert m.diverged and not m.stable and m.final_time_s < 5.0
     assert all(np.all(np.isfinite(v)) for v in result.timeseries.values())
+
+
+UNSTABLE_MODES = {
+    # unity gain at 1.9 kg m^2 (docs/model.md §3: about 10.8 Hz)
+    "10 Hz": {"plant": {"link": {"load_inertia": 1.9}}, "controller": {"torque_feedback": "unity"}},
+    # no JTF with a stiff PID on the light load: a position-loop mode near the sensor resonance
+    "87 Hz": {
+        "duration_s": 4.0,
+        "plant": {"link": {"load_inertia": 0.05}},
+        "controller": {
+            "torque_feedback": "none",
+            "pid": {
+                "kp": 2369.0,
+                "ki": 14883.0,
+                "kd": 188.5,
+                "derivative_filter_hz": 250.0,
+                "setpoint_weight": {"d": 0.0},
+            },
+        },
+        "reference": {"type": "step", "amplitude": 0.001, "time_s": 0.1},
+    },
+    # unity gain at 0.1 kg m^2 behind a 1 ms delay and a 1 ms lag, at a step fine enough for it
+    # (docs/model.md §4: at 0.1 ms the integrator shifts this mode's growth by about +37 %)
+    "290 Hz": {
+        "duration_s": 4.0,
+        "plant": {"link": {"load_inertia": 0.1}},
+        "actuator": {"delay_s": 0.001, "time_constant_s": 0.001},
+        "controller": {"torque_feedback": "unity"},
+        "reference": {"type": "step", "amplitude": 0.01},
+        "simulation": {"timestep_s": 2.0e-5},
+    },
+}
+
+
+@pytest.mark.parametrize("name", list(UNSTABLE_MODES))
+def test_dominant_mode_estimate_matches_the_linear_pole(name):
+    from jtfsim import setup
+    from jtfsim.plant import sampled
+
+    s = scenario.from_dict(UNSTABLE_MODES[name])
+    compiled = setup.compile(s)
+    pole = sampled.closed_loop(s, compiled.torque_filter)
+    mode = simulate(s).metrics.dominant_mode
+    assert not pole.stable
+    # acceptance: within 15 % of the linear pole's growth rate and 3 % of its frequency
+    # (measured: 0.4 %, 2 % and 2 % in growth; under 0.1 % in frequency)
+    assert mode.growth_rate_per_s == pytest.approx(pole.growth_rate_per_s, rel=0.15)
+    assert mode.frequency_hz == pytest.approx(pole.dominant_frequency_hz, rel=0.03)
+
+
+def test_a_run_is_never_stable_without_a_measured_growth():
+    # no JTF at 6 kg m^2 is unstable in the linear model (above its boundary near 3.9 kg m^2,
+    # docs/model.md §3); a 0.5 rad step from rest saturates the command at once, so the growth
+    # is measured where the command comes off the limit, or the verdict says undetermined
+    s = scenario.from_dict(
+        {
+            "plant": {"link": {"load_inertia": 6.0}},
+            "controller": {"torque_feedback": "none"},
+            "reference": {"type": "step", "amplitude": 0.5},
+            "start_on_reference": False,
+        }
+    )
+    m = simulate(s).metrics
+    assert m.stable is False
+    assert m.growth_rate_per_s is not None or m.dominant_mode is not None or m.diverged
+
+
+def test_nothing_excited_means_undetermined():
+    # hanging at rest with a zero reference: the log holds no motion, so no growth can be measured
+    s = scenario.from_dict(
+        {"duration_s": 1.0, "reference": {"type": "step", "amplitude": 0.0}, "start_on_reference": False}
+    )
+    m = simulate(s).metrics
+    assert m.stable is None and m.verdict == "undetermined" and m.stability_note
+    assert m.growth_rate_per_s is None and m.dominant_mode is None
+
+
+def test_non_finite_data_has_no_growth_rate():
+    from jtfsim.sim.growth import envelope_growth_rate
+
+    t = np.arange(2000) / 1000.0
+    error = np.sin(2 * np.pi * 10 * t) * np.exp(t)
+    error[1500] = np.nan
+    assert envelope_growth_rate(t, error, np.zeros_like(t), 150.0, 1000.0) is None
+    # and the same signal without the NaN measures its exp(t) envelope: 1 /s (closed form)
+    error[1500] = np.sin(2 * np.pi * 10 * 1.5) * np.exp(1.5)
+    assert envelope_growth_rate(t, error, np.zeros_like(t), 150.0, 1000.0) == pytest.approx(1.0, abs=0.05)

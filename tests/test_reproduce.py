@@ -1,75 +1,31 @@
-"""The paper's experiments in simulation: verdicts, S_t agreement, identification.
+"""The paper's experiments in simulation, read from what `jtfsim reproduce` writes.
 
-One quick reproduction per test session (about 30 s); every expected value is the paper's
-claim or the simulated hardware's own parameter, cited beside each assertion.
+One quick reproduction through the real CLI per test session; the tests read its
+summary.json and report.md. Every criterion is the paper's claim (jtfsim.experiments.claims
+states how each is read) or the simulated hardware's own parameter.
 """
 
 import csv
+import json
+import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from conftest import ROOT, simulate
 
-from jtfsim.experiments import reproduce
+from jtfsim.experiments import claims, reproduce
+
+# the numbers a report may show that are not results: section, figure and equation numbers
+STRUCTURE = re.compile(
+    r"(Fig(?:s)?\.\s*[\d, ]+|§\s*[\d.]+|eq\.\s*\d+|\(\w\)|fig\d\w*|st_\w+\.csv|S_t|τ_[a-z]|H∞|1\s*−\s*c)"
+)
 
 
 @pytest.fixture(scope="module")
-def quick():
-    return reproduce.reproduce(quick=True).summary
-
-
-def test_dynamic_load_verdicts_match_fig8(quick):
-    cases = quick["dynamic_load"]["cases"]
-    # paper Fig. 8 / §5.2: unity gain unstable at 1.9 kg m^2, stable at 0.7; none and H-inf stable at both
-    assert cases["0.7/unity"]["stable"] and not cases["1.9/unity"]["stable"]
-    for load in ("0.7", "1.9"):
-        assert cases[f"{load}/none"]["stable"]
-        assert cases[f"{load}/hinf"]["stable"]
-    assert quick["dynamic_load"]["verdicts_match_fig8"]
-
-
-@pytest.mark.parametrize("case", ["none", "unity", "hinf"])
-def test_empirical_sensitivity_agrees_with_model(quick, case):
-    agreement = quick["ramp"]["st_model_agreement"][case]
-    # within 2 dB wherever coherence exceeds 0.9, over a real number of bins
-    assert agreement["bins_compared"] > 100
-    assert agreement["max_abs_difference_db"] <= 2.0
-
-
-def test_ramp_tracking_error_orders_as_fig5(quick):
-    rms = quick["ramp"]["rms_error_rad"]
-    assert rms["none"] > rms["unity"] > rms["hinf"]  # paper Fig. 5
-
-
-def test_hinf_attenuates_more_than_unity_above_10hz(quick):
-    high = quick["ramp"]["attenuation_db_10_50hz"]
-    assert high["hinf"] > high["unity"] > 0  # paper Fig. 6: unity helps little at higher frequency
-
-
-def test_hinf_attenuation_reaches_the_paper(quick):
-    # abstract and §6: 25 dB; averaged over 5-30 Hz of the estimated S_t, H-inf against no JTF
-    assert quick["ramp"]["attenuation_db_5_30hz"]["hinf"] >= 25.0
-
-
-def test_actuator_identified_within_5_percent(quick):
-    ident = quick["actuator_identification"]
-    # the identified time constant and delay within 5 % of the simulated hardware's
-    assert abs(ident["time_constant_error"]) <= 0.05
-    assert abs(ident["delay_error"]) <= 0.05
-
-
-def test_lambda_estimate_matches_model_between_resonances(quick):
-    for load, v in quick["lambda_identification"].items():
-        # rigid-body band of Lambda = tau_s / tau_n: within 1 dB of the linear model
-        assert v["bins_compared"] > 10, load
-        assert v["max_abs_difference_db_flat_band"] <= 1.0, load
-        # the sensor resonance sqrt(k_s / J_l): within 5 % (sampled-data shift, see report)
-        assert v["resonance_hz"] == pytest.approx(v["model_resonance_hz"], rel=0.05), load
-
-
-def test_cli_reproduce_writes_report_and_csvs(tmp_path):
-    out = tmp_path / "rep"
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce") / "rep"
     proc = subprocess.run(
         [sys.executable, "-m", "jtfsim", "reproduce", "--quick", "--out", str(out)],
         cwd=ROOT,
@@ -77,6 +33,11 @@ def test_cli_reproduce_writes_report_and_csvs(tmp_path):
         text=True,
     )
     assert proc.returncode == 0, proc.stderr
+    return out, json.loads((out / "summary.json").read_text()), (out / "report.md").read_text()
+
+
+def test_the_files_are_written(quick):
+    out, _, _ = quick
     for name in (
         "report.md",
         "summary.json",
@@ -92,15 +53,113 @@ def test_cli_reproduce_writes_report_and_csvs(tmp_path):
             rows = list(csv.reader(fh))
         assert rows[0] == ["frequency_hz", "magnitude_db", "coherence"]
         assert len(rows) > 100
+    assert len(list((out / "scenarios").glob("*.yaml"))) == 11  # 3 ramp + 6 dynamic-load + 2 identification
+
+
+def test_every_claim_of_the_paper_holds(quick):
+    _, summary, report = quick
+    # (a)-(h): the paper's claims of §5 and §6, each computed from this run (jtfsim.experiments.claims)
+    assert [c["id"] for c in summary["claims"]] == list("abcdefgh")
+    failing = [f"({c['id']}) {c['quantity']}" for c in summary["claims"] if not c["holds"]]
+    assert failing == []
+    assert "8 of 8 hold" in report
+
+
+def test_the_claims_are_computed_from_the_summary(quick):
+    _, summary, _ = quick
+    # the stored verdicts are what the criteria give on the stored numbers
+    again = {c.id: c.holds for c in claims.evaluate(summary)}
+    assert again == {c["id"]: c["holds"] for c in summary["claims"]}
+    d = next(c for c in summary["claims"] if c["id"] == "d")
+    dyn = summary["dynamic_load"]["cases"]
+    factor = dyn["0.7/none"]["rms_error_rad"] / dyn["0.7/unity"]["rms_error_rad"]
+    assert d["values"]["unity_factor"] == pytest.approx(factor, rel=1e-12)
+    assert d["values"]["unity_factor"] >= 3 and d["values"]["hinf_factor"] >= 3  # paper §5.2: "significantly"
+    f = next(c for c in summary["claims"] if c["id"] == "f")
+    assert f["values"]["ratio"] <= 1.5  # load decoupling: H-inf's error at 1.9 within 1.5x of 0.7
+
+
+def _numbers(text: str) -> list[str]:
+    return re.findall(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?", STRUCTURE.sub(" ", text))
+
+
+def _shown(value: float, text: str) -> bool:
+    """Whether `text` (a number as the report prints it) is `value` at some scale and rounding."""
+    x = float(text)
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    return any(round(value * scale, decimals) == abs(x) for scale in (1.0, 1e3, 100.0, -1.0, -1e3, -100.0))
+
+
+def test_the_report_shows_no_number_the_run_did_not_compute(quick):
+    _, summary, report = quick
+
+    def walk(node):
+        if isinstance(node, dict):
+            for v in node.values():
+                yield from walk(v)
+        elif isinstance(node, list):
+            for v in node:
+                yield from walk(v)
+        elif isinstance(node, bool) or node is None:
+            return
+        elif isinstance(node, int | float):
+            yield float(node)
+        elif isinstance(node, str):
+            yield from (float(t) for t in _numbers(node))
+
+    values = list(walk(summary)) + [0.7, 1.9]  # the loads are the scenarios' own (summary keys)
+    foreign = [t for t in _numbers(report) if not any(_shown(v, t) for v in values)]
+    assert foreign == []
+
+
+def test_empirical_sensitivity_agrees_with_model(quick):
+    _, summary, _ = quick
+    for case, agreement in summary["ramp"]["st_model_agreement"].items():
+        # within 2 dB wherever coherence exceeds 0.9, over a real number of bins
+        assert agreement["bins_compared"] > 100, case
+        assert agreement["max_abs_difference_db"] <= 2.0, case
+
+
+def test_lambda_estimate_matches_model_between_resonances(quick):
+    _, summary, _ = quick
+    for load, v in summary["lambda_identification"].items():
+        # rigid-body band of Lambda = tau_s / tau_n: within 1 dB of the linear model
+        assert v["bins_compared"] > 10, load
+        assert v["max_abs_difference_db_flat_band"] <= 1.0, load
+        # the sensor resonance sqrt(k_s / J_l): within 5 % (a sampled-data shift, see the report)
+        assert abs(v["resonance_relative_difference"]) <= 0.05, load
+
+
+def test_the_claims_table_can_fail_and_the_old_pid_form_returns():
+    # derivative on the measurement only (setpoint weight c = 0): on the 0.5 Hz sine the loop
+    # lags by kd w A / |kp + ki/(j w)| / sqrt(2) (closed form, reproduce.derivative_lag_rms),
+    # whatever Q is, so torque feedback cannot cut the error 3x and claim (d) must fail
+    rep = reproduce.reproduce(quick=True, overrides={"controller.pid.setpoint_weight.d": 0.0})
+    summary = rep.summary
+    (d,) = [c for c in summary["claims"] if c["id"] == "d"]
+    assert not d["holds"]
+    lag = summary["dynamic_load"]["pid_derivative_lag_rms_rad"]
+    pid = rep.dynamic[(0.7, "none")].scenario.controller.pid
+    w = 2 * np.pi * 0.5
+    assert lag == pytest.approx(pid.kd * w * 0.3 / abs(pid.kp + pid.ki / (1j * w)) / np.sqrt(2), rel=1e-12)
+    for case in ("none", "unity", "hinf"):
+        rms = summary["dynamic_load"]["cases"][f"0.7/{case}"]["rms_error_rad"]
+        assert lag <= rms <= 1.15 * lag, case  # the lag floor is most of the error (measured: +6 to +9 %)
+    # the release before setpoint weights differentiated the measurement: its RMS errors
+    # (no JTF and unity, 0.7 and 1.9 kg m^2, quick mode) return to the last bit
+    before = {
+        "0.7/none": 0.010284465904427232,
+        "0.7/unity": 0.01007758459179961,
+        "1.9/none": 0.010477594635354746,
+    }
+    for key, value in before.items():
+        assert summary["dynamic_load"]["cases"][key]["rms_error_rad"] == value, key
 
 
 @pytest.mark.slow
 def test_full_reproduction_meets_the_paper():
     summary = reproduce.reproduce(quick=False).summary
-    assert summary["dynamic_load"]["verdicts_match_fig8"]
-    assert summary["ramp"]["rms_order_none_unity_hinf"]
-    assert summary["ramp"]["hinf_at_least_25db"]  # paper: 25 dB
-    assert summary["ramp"]["unity_improves_less_above_10hz"]
+    assert all(c["holds"] for c in summary["claims"]), [c["id"] for c in summary["claims"] if not c["holds"]]
     assert all(a["within_2db"] for a in summary["ramp"]["st_model_agreement"].values())
 
 

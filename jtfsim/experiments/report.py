@@ -78,38 +78,42 @@ def _yes(flag: bool) -> str:
     return "yes" if flag else "**no**"
 
 
+def failed_claims(summary: dict) -> list[dict]:
+    """The claims of a reproduction that do not hold."""
+    return [c for c in summary["claims"] if not c["holds"]]
+
+
 def markdown(summary: dict, figures: list[str]) -> str:
-    """The report text: every number from `summary`, the paper's claims beside them."""
+    """The report text: every number from `summary`, each claim of the paper checked against it."""
     ramp, act, dyn = summary["ramp"], summary["actuator_identification"], summary["dynamic_load"]
-    att, high, rms = ramp["attenuation_db_5_30hz"], ramp["attenuation_db_10_50hz"], ramp["rms_error_rad"]
-    paper = summary["paper"]
+    claims = summary["claims"]
+    held = sum(c["holds"] for c in claims)
+    overrides = summary.get("overrides") or {}
     lines = [
         "# jtfsim reproduction of Aghili, Buehler & Hollerbach (H∞ positive joint torque feedback)",
         "",
         f"Mode: {'quick' if summary['quick'] else 'full'}; H∞ disturbance filter designed from the "
         + ("identified" if summary["design_from_identified_actuator"] else "true")
-        + " actuator. Every number below was computed by this run.",
+        + " actuator"
+        + (f"; overrides in every scenario: `{overrides}`" if overrides else "")
+        + ". Every number below was computed by this run; a claim holds only if its criterion,"
+        " evaluated on those numbers, is met.",
         "",
-        "## Headline numbers",
+        f"## The paper's claims: {held} of {len(claims)} hold",
         "",
-        "| quantity | this run | paper | holds |",
-        "|---|---|---|---|",
-        f"| S_t attenuation H∞ vs none, mean 5–30 Hz | {att['hinf']:.1f} dB | {paper['attenuation_hinf_db']} "
-        f"| {_yes(ramp['hinf_at_least_25db'])} |",
-        f"| S_t attenuation unity vs none, mean 5–30 Hz | {att['unity']:.1f} dB | {paper['attenuation_unity_db']} | – |",
-        f"| improvement 10–50 Hz: unity / H∞ | {high['unity']:.1f} / {high['hinf']:.1f} dB "
-        f"| unity improves less than H∞ | {_yes(ramp['unity_improves_less_above_10hz'])} |",
-        f"| ramp RMS error none / unity / H∞ | {1e3 * rms['none']:.3f} / {1e3 * rms['unity']:.3f} / "
-        f"{1e3 * rms['hinf']:.3f} mrad | {paper['ramp_rms_order']} | {_yes(ramp['rms_order_none_unity_hinf'])} |",
-        f"| identified actuator τ_a | {1e3 * act['time_constant_s']:.4f} ms ({100 * act['time_constant_error']:+.2f} %)"
-        f" | true {1e3 * act['true_time_constant_s']:.4f} ms | {_yes(abs(act['time_constant_error']) <= 0.05)} |",
-        f"| identified actuator delay T | {1e3 * act['delay_s']:.4f} ms ({100 * act['delay_error']:+.2f} %) "
-        f"| true {1e3 * act['true_delay_s']:.4f} ms | {_yes(abs(act['delay_error']) <= 0.05)} |",
-        f"| dynamic-load verdicts | see below | {paper['dynamic_verdicts']} | {_yes(dyn['verdicts_match_fig8'])} |",
+        "| | the paper says | where | this run | criterion | holds |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c in claims:
+        lines.append(
+            f"| ({c['id']}) | {c['paper']} | {c['where']} | {c['quantity']} | {c['criterion']} | {_yes(c['holds'])} |"
+        )
+    coherence = ramp["coherence_min"]
+    lines += [
         "",
-        "## Model against estimate: S_t (where coherence > 0.9)",
+        f"## Model against estimate: S_t (where coherence > {coherence:g})",
         "",
-        "| case | max abs difference | bins compared | within 2 dB |",
+        f"| case | max abs difference | bins compared | within {ramp['agreement_db']:g} dB |",
         "|---|---|---|---|",
     ]
     for case, a in ramp["st_model_agreement"].items():
@@ -117,31 +121,45 @@ def markdown(summary: dict, figures: list[str]) -> str:
         lines.append(f"| {case} | {diff} | {a['bins_compared']} | {_yes(a['within_2db'])} |")
     lines += [
         "",
+        "## Actuator identification (Fig. 3)",
+        "",
+        f"Fit over {act['fit_band_hz'][0]:g}–{act['fit_band_hz'][1]:g} Hz: τ_a = {1e3 * act['time_constant_s']:.4f} ms"
+        f" (simulated hardware {1e3 * act['true_time_constant_s']:.4f} ms), T = {1e3 * act['delay_s']:.4f} ms"
+        f" (hardware {1e3 * act['true_delay_s']:.4f} ms), gain {act['gain']:.4f}.",
+        "",
         "## Dynamic load (Fig. 8)",
         "",
-        "| load / Q | verdict | RMS error | growth rate | ran for |",
-        "|---|---|---|---|---|",
+        "| load / Q | verdict | RMS error | growth rate | dominant mode | ran for |",
+        "|---|---|---|---|---|---|",
     ]
     for key, c in dyn["cases"].items():
         growth = "n/a" if c["growth_rate_per_s"] is None else f"{c['growth_rate_per_s']:+.2f} /s"
-        verdict = "stable" if c["stable"] else "unstable"
+        mode = c["dominant_mode"]
+        shown = (
+            "n/a" if mode is None else f"{mode['frequency_hz']:.1f} Hz, {mode['growth_rate_per_s']:+.2f} /s"
+        )
+        verdict = {True: "stable", False: "unstable", None: "undetermined"}[c["stable"]]
         lines.append(
-            f"| {key} | {verdict} | {1e3 * c['rms_error_rad']:.2f} mrad | {growth} | {c['final_time_s']:g} s |"
+            f"| {key} | {verdict} | {1e3 * c['rms_error_rad']:.2f} mrad | {growth} | {shown} | {c['final_time_s']:g} s |"
         )
     lag = dyn["pid_derivative_lag_rms_rad"]
-    lines += [
-        "",
-        f"The PID differentiates the measurement, so on this sine it lags by about {1e3 * lag:.1f} mrad RMS "
-        "whatever the load and whatever Q (kd ω A / |kp + ki/(jω)|, steady state): most of every RMS "
-        "error above. Torque feedback acts on the part the load adds, and on stability.",
-    ]
+    if lag > 0:
+        lines += [
+            "",
+            f"Part of the PID's derivative acts on the measurement only (setpoint weight c < 1), so on this "
+            f"sine the loop lags by about {1e3 * lag:.1f} mrad RMS whatever the load and whatever Q "
+            "(kd (1 − c) ω A / |kp + ki/(jω)|, steady state): a floor under every RMS error above that no "
+            "torque feedback removes.",
+        ]
+    band = summary["lambda_flat_band_hz"]
     lines += [
         "",
         "## Λ identification (Fig. 4, right)",
         "",
         "τ_d rebuilt from u through the identified actuator, as in the paper.",
         "",
-        "| load | max abs difference 5–30 Hz (coherence > 0.9) | bins | resonance: estimate / model |",
+        f"| load | max abs difference {band[0]:g}–{band[1]:g} Hz (coherence > {coherence:g}) | bins | "
+        "resonance: estimate / model |",
         "|---|---|---|---|",
     ]
     for load, v in summary["lambda_identification"].items():
@@ -149,15 +167,17 @@ def markdown(summary: dict, figures: list[str]) -> str:
         shown = "n/a" if diff is None else f"{diff:.2f} dB"
         lines.append(
             f"| {load} kg m² | {shown} | {v['bins_compared']} | "
-            f"{v['resonance_hz']:.2f} / {v['model_resonance_hz']:.2f} Hz |"
+            f"{v['resonance_hz']:.2f} / {v['model_resonance_hz']:.2f} Hz "
+            f"({100 * v['resonance_relative_difference']:+.1f} %) |"
         )
     lines += [
         "",
-        "The estimated resonance sits a few per cent below the model's and its peak is lower: a",
-        "sampled-data effect of estimating from 1 kHz logs, where τ_d is not constant between ticks",
-        "(logging the same run at 5 kHz brings the 0.7 kg m² peak from 82.9 to 84.6 Hz against 85.0 Hz).",
+        "An estimated resonance below the model's is a sampled-data effect of estimating from logs at the "
+        "control rate, where τ_d is not constant between ticks.",
+        "",
+        "## Figures",
+        "",
     ]
-    lines += ["", "## Figures", ""]
     lines += [f"![{name}]({name}.png)" for name in figures]
     lines += [
         "",

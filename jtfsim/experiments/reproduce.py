@@ -23,7 +23,7 @@ from scipy import signal
 
 from jtfsim import resources, scenario, setup
 from jtfsim.controller import DiscreteFilter
-from jtfsim.experiments import spectral
+from jtfsim.experiments import claims, spectral
 from jtfsim.plant import actuator, transfer
 from jtfsim.scenario import Scenario
 from jtfsim.sim import single
@@ -31,20 +31,15 @@ from jtfsim.sim.result import RunResult
 
 CASES = ("none", "unity", "hinf")
 LOADS = (0.7, 1.9)
-ATTENUATION_BAND_HZ = (5.0, 30.0)  # the paper's headline: 25 dB
-HIGH_BAND_HZ = (10.0, 50.0)  # "at higher frequencies there is little improvement" (unity, Fig. 6)
+IMPROVEMENT_BANDS_HZ = {
+    "1-5": claims.LOW_BAND_HZ,
+    "5-30": claims.ATTENUATION_BAND_HZ,
+    "30-60": claims.HIGH_BAND_HZ,
+}
 COHERENCE_MIN = 0.9
 AGREEMENT_DB = 2.0
 ACTUATOR_FIT_BAND_HZ = (1.0, 300.0)
 LAMBDA_FLAT_BAND_HZ = (5.0, 30.0)  # between the gravity pendulum mode and the sensor resonance
-
-# the paper's claims, for the report's comparison column (§5, Figs. 5, 6, 8)
-PAPER = {
-    "attenuation_hinf_db": "25 dB (abstract, §6)",
-    "attenuation_unity_db": "better than none at low frequency, little improvement above (Fig. 6)",
-    "ramp_rms_order": "none > unity > H∞ (Fig. 5)",
-    "dynamic_verdicts": "none stable (large error); unity stable at 0.7, unstable at 1.9; H∞ stable at both (Fig. 8)",
-}
 
 
 @dataclass
@@ -78,11 +73,10 @@ class Reproduction:
     summary: dict
 
 
-def load_case(stem: str, duration_s: float, **overrides) -> Scenario:
-    """A shipped scenario file with its duration (and any dotted overrides) replaced."""
-    return scenario.with_values(
-        scenario.read_yaml(resources.scenario_file(stem)), {"duration_s": duration_s, **overrides}
-    )
+def load_case(stem: str, duration_s: float, overrides: dict | None = None, **values) -> Scenario:
+    """A shipped scenario file with its duration, the reproduction's overrides and `values` set (dotted keys)."""
+    data = scenario.read_yaml(resources.scenario_file(stem))
+    return scenario.with_values(data, {"duration_s": duration_s, **(overrides or {}), **values})
 
 
 def _run(scen: Scenario) -> Case:
@@ -95,13 +89,15 @@ def _band_mean(estimate_db: np.ndarray, f: np.ndarray, band: tuple[float, float]
     return float(np.mean(estimate_db[mask]))
 
 
-def ramp_case(case: str, durations: Durations, nominal_actuator: dict | None = None) -> Case:
+def ramp_case(
+    case: str, durations: Durations, overrides: dict | None = None, nominal_actuator: dict | None = None
+) -> Case:
     """One ramp case with S_t estimated from its log and modelled; an H-inf Q is designed for
     `nominal_actuator` ({time_constant_s, delay_s}) if given, else for the true actuator."""
-    overrides = (
+    values = (
         {"controller.torque_feedback.hinf.nominal_actuator": nominal_actuator} if nominal_actuator else {}
     )
-    scen = load_case(f"ramp_disturbance_{case}", durations.ramp_s, **overrides)
+    scen = load_case(f"ramp_disturbance_{case}", durations.ramp_s, overrides, **values)
     c = _run(scen)
     ts = c.result.timeseries
     # S_t = theta / tau_s (eq. 8); the ramp part is removed with the reference
@@ -131,22 +127,25 @@ def true_actuator_response(scen: Scenario, frequency_hz) -> np.ndarray:
     return actuator.sampled_response(frequency_hz, 1.0, act.time_constant_s, act.delay_s, dt)
 
 
-def dynamic_experiment(durations: Durations) -> dict[tuple[float, str], Case]:
+def dynamic_experiment(durations: Durations, overrides: dict | None = None) -> dict[tuple[float, str], Case]:
     """Experiment 2: the 0.7 / 1.9 kg m^2 loads with each torque feedback."""
     return {
-        (load, case): _run(load_case(f"dynamic_load_{load}_{case}", durations.dynamic_s))
+        (load, case): _run(load_case(f"dynamic_load_{load}_{case}", durations.dynamic_s, overrides))
         for load in LOADS
         for case in CASES
     }
 
 
-def identify_load(durations: Durations, fit: spectral.FirstOrderDelayFit) -> dict[float, Case]:
+def identify_load(
+    durations: Durations, fit: spectral.FirstOrderDelayFit, overrides: dict | None = None
+) -> dict[float, Case]:
     """|Lambda| = |tau_s / tau_n| per load from a no-JTF run with noise on the reference (Fig. 4)."""
     cases = {}
     for load in LOADS:
         scen = load_case(
             f"dynamic_load_{load}_none",
             durations.identification_s,
+            overrides,
             name=f"lambda-identification-{load}",
             reference={
                 "type": "sum",
@@ -172,33 +171,43 @@ def identify_load(durations: Durations, fit: spectral.FirstOrderDelayFit) -> dic
     return cases
 
 
-def reproduce(quick: bool = False, design_from_identified: bool = False) -> Reproduction:
-    """Run every experiment and compute the summary numbers."""
+def reproduce(
+    quick: bool = False, design_from_identified: bool = False, overrides: dict | None = None
+) -> Reproduction:
+    """Run every experiment and compute the summary numbers and the claims.
+
+    `overrides`: dotted-key values set in every scenario of the reproduction (for example
+    ``{"controller.pid.setpoint_weight.d": 0.0}``), recorded in the summary.
+    """
     durations = QUICK if quick else FULL
     # the no-JTF ramp run is also the actuator identification run (Fig. 3)
-    ramp = {"none": ramp_case("none", durations)}
+    ramp = {"none": ramp_case("none", durations, overrides)}
     fit = identify_actuator(ramp["none"])
     identified = (
         {"time_constant_s": fit.time_constant_s, "delay_s": fit.delay_s} if design_from_identified else None
     )
-    ramp["unity"] = ramp_case("unity", durations)
-    ramp["hinf"] = ramp_case("hinf", durations, identified)
-    dynamic = dynamic_experiment(durations)
-    loads = identify_load(durations, fit)
+    ramp["unity"] = ramp_case("unity", durations, overrides)
+    ramp["hinf"] = ramp_case("hinf", durations, overrides, identified)
+    dynamic = dynamic_experiment(durations, overrides)
+    loads = identify_load(durations, fit, overrides)
     summary = summarise(ramp, dynamic, loads, fit, quick, design_from_identified)
+    summary["overrides"] = dict(overrides or {})
+    summary["claims"] = [c.to_json() for c in claims.evaluate(summary)]
     return Reproduction(ramp, dynamic, loads, fit, summary)
 
 
 def derivative_lag_rms(scen: Scenario) -> float:
-    """RMS tracking error the PID's derivative-on-measurement alone causes on a sine reference.
+    """RMS tracking error that the part of the derivative acting on the measurement alone causes on a sine.
 
-    With D on the measurement the command carries -kd * theta', which the P and I terms
-    must cancel with an error of kd w A / |kp + ki/(j w)|: a floor that no torque feedback
-    removes (it does not come from the load). Steady state, sine amplitude A at w.
+    With setpoint weight c < 1 the command carries -kd (1 - c) theta' that the reference path
+    lacks, which the P and I terms must cancel with an error of
+    kd (1 - c) w A / |kp + ki/(j w)|: a floor no torque feedback removes (it does not come
+    from the load). Steady state, sine amplitude A at w; 0 for c = 1.
     """
     ref, pid = scen.reference, scen.controller.pid
     w = 2 * np.pi * ref.frequency_hz
-    return float(pid.kd * w * ref.amplitude / abs(pid.kp + pid.ki / (1j * w)) / np.sqrt(2))
+    weight = 1.0 - pid.setpoint_weight.d
+    return float(pid.kd * weight * w * ref.amplitude / abs(pid.kp + pid.ki / (1j * w)) / np.sqrt(2))
 
 
 def _finite(x: float) -> float | None:
@@ -210,10 +219,10 @@ def summarise(ramp, dynamic, loads, fit, quick: bool, design_from_identified: bo
     """Headline numbers, each computed from the runs above."""
     f = ramp["none"].estimates["st"].frequency_hz
     db = {case: ramp[case].estimates["st"].magnitude_db for case in CASES}
-    attenuation = {
-        case: _band_mean(db["none"] - db[case], f, ATTENUATION_BAND_HZ) for case in ("unity", "hinf")
+    improvement = {
+        name: {case: _band_mean(db["none"] - db[case], f, band) for case in ("unity", "hinf")}
+        for name, band in IMPROVEMENT_BANDS_HZ.items()
     }
-    high = {case: _band_mean(db["none"] - db[case], f, HIGH_BAND_HZ) for case in ("unity", "hinf")}
     agreement = {}
     for case in CASES:
         cmp = spectral.compare_magnitude_db(
@@ -232,16 +241,11 @@ def summarise(ramp, dynamic, loads, fit, quick: bool, design_from_identified: bo
             "stable": c.result.metrics.stable,
             "rms_error_rad": c.result.metrics.rms_error_rad,
             "growth_rate_per_s": c.result.metrics.growth_rate_per_s,
+            "dominant_mode": c.result.metrics.to_json()["dominant_mode"],
             "final_time_s": c.result.metrics.final_time_s,
         }
         for (load, case), c in dynamic.items()
     }
-    expected_stable = {"none": (True, True), "unity": (True, False), "hinf": (True, True)}
-    verdicts_match = all(
-        dynamic[(load, case)].result.metrics.stable == expected_stable[case][i]
-        for case in CASES
-        for i, load in enumerate(LOADS)
-    )
     lam = {}
     for load, c in loads.items():
         est, model = c.estimates["lambda"], c.models["lambda"]
@@ -253,17 +257,19 @@ def summarise(ramp, dynamic, loads, fit, quick: bool, design_from_identified: bo
             "resonance_hz": float(f[np.argmax(np.abs(est.response))]),
             "model_resonance_hz": float(f[np.argmax(np.abs(model))]),
         }
+        lam[str(load)]["resonance_relative_difference"] = (
+            lam[str(load)]["resonance_hz"] / lam[str(load)]["model_resonance_hz"] - 1
+        )
     return {
         "quick": quick,
         "design_from_identified_actuator": design_from_identified,
         "ramp": {
             "rms_error_rad": rms,
-            "rms_order_none_unity_hinf": bool(rms["none"] > rms["unity"] > rms["hinf"]),
-            "attenuation_db_5_30hz": attenuation,
-            "attenuation_db_10_50hz": high,
-            "hinf_at_least_25db": bool(attenuation["hinf"] >= 25.0),
-            "unity_improves_less_above_10hz": bool(high["unity"] < high["hinf"]),
+            "improvement_db": improvement,
+            "improvement_bands_hz": {name: list(band) for name, band in IMPROVEMENT_BANDS_HZ.items()},
             "st_model_agreement": agreement,
+            "coherence_min": COHERENCE_MIN,
+            "agreement_db": AGREEMENT_DB,
         },
         "actuator_identification": {
             "time_constant_s": fit.time_constant_s,
@@ -277,9 +283,8 @@ def summarise(ramp, dynamic, loads, fit, quick: bool, design_from_identified: bo
         },
         "dynamic_load": {
             "cases": verdicts,
-            "verdicts_match_fig8": bool(verdicts_match),
             "pid_derivative_lag_rms_rad": derivative_lag_rms(dynamic[(LOADS[0], "none")].scenario),
         },
         "lambda_identification": lam,
-        "paper": PAPER,
+        "lambda_flat_band_hz": list(LAMBDA_FLAT_BAND_HZ),
     }

@@ -27,14 +27,22 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     return {} if data is None else data
 
 
-def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
-    """Return a copy of `data` with `key.path=value` overrides applied (values parsed as YAML)."""
-    data = copy.deepcopy(data)
+def parse_overrides(overrides: list[str]) -> dict[str, Any]:
+    """``key.path=value`` strings as {dotted key: value} (values parsed as YAML)."""
+    parsed = {}
     for item in overrides:
         key, sep, raw = item.partition("=")
         if not sep or not key:
             raise JtfsimError(f"--set {item!r}: expected key.path=value")
-        set_path(data, key, yaml.safe_load(raw))
+        parsed[key] = yaml.safe_load(raw)
+    return parsed
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """Return a copy of `data` with `key.path=value` overrides applied (values parsed as YAML)."""
+    data = copy.deepcopy(data)
+    for key, value in parse_overrides(overrides).items():
+        set_path(data, key, value)
     return data
 
 
