@@ -2,14 +2,17 @@
 
 import json
 import math
+import shutil
+import subprocess
 
 import control
 import numpy as np
 import pytest
+from numpy.testing import assert_allclose
 from scipy import linalg, signal
 
 from jtfsim import setup
-from jtfsim.controller import DiscreteFilter
+from jtfsim.controller import DiscreteFilter, SosRunner
 from jtfsim.errors import JtfsimError
 from jtfsim.hinf import export, reduction, synthesis
 from jtfsim.hinf.cache import DesignCache, design_key
@@ -51,13 +54,14 @@ def test_one_block_single_rhp_zero_known_optimum():
     gamma_opt = (z + b) / (z + a)
     syn = synthesis.model_matching(w1, h, timeout_s=30)
     achieved = _achieved(w1, h, syn.q)
-    assert gamma_opt * (1 - 1e-6) <= achieved <= gamma_opt * (1 + TOL)
-    assert syn.gamma == pytest.approx(gamma_opt, rel=TOL)
+    # measured: gamma and the achieved norm within 4e-9 of the optimum, Q within 6e-8 of Q*
+    assert gamma_opt * (1 - 1e-6) <= achieved <= gamma_opt * (1 + 1e-6)
+    assert syn.gamma == pytest.approx(gamma_opt, rel=1e-6)
     assert np.all(np.real(syn.q.poles()) < 0)
     c = gamma_opt
     q_star = control.tf([c - 1, (c - 1) * z], [1.0, b])
     f = np.array([0.01, 0.1, 1.0, 10.0])
-    assert np.allclose(syn.q(2j * np.pi * f), q_star(2j * np.pi * f), rtol=0.02)
+    assert np.allclose(syn.q(2j * np.pi * f), q_star(2j * np.pi * f), rtol=1e-6)
 
 
 def test_one_block_two_rhp_zeros_against_pick_matrix():
@@ -160,8 +164,9 @@ def test_default_disturbance_design_checks(disturbance):
 
 def test_default_disturbance_design_reproduces_design_claim(disturbance):
     # docs/model.md §3: a two-block design (W1 = S_d/||S_d||, small biproper W2) stays stable beyond
-    # 3 kg m² and lowers |S_t| about 24 dB below no JTF at 20 Hz. Measured here: stable over the
-    # whole range 0.02-10 kg m²; 22.4 dB with the hold's lag included (unity: 10.2 dB).
+    # 3 kg m² and lowers |S_t| about 24 dB below no JTF at 20 Hz: asserted as stable over
+    # 0.02-10 kg m² and at least 21 dB (the reference point less 3 dB for "about"), with the
+    # zero-order hold's lag included
     scenario, d = disturbance
     assert sampled.critical_load_inertias(scenario, d.q_discrete, 0.02, 10.0, 25) == []
     for j in (0.05, 0.7, 1.9, 3.0, 5.0):
@@ -241,3 +246,38 @@ def test_exports(disturbance):
     header = export.c_header(d, "jtf-q")
     assert "#ifndef JTF_Q_H" in header and "jtf_q_sos" in header
     assert f"{sos[0, 0]:.17g}" in header
+
+
+C_MAIN = r"""
+#include <stdio.h>
+#include "q_filter.h"
+int main(void) {
+    double state[JTF_Q_NSECTIONS][2] = {{0}};
+    double x;
+    while (scanf("%lf", &x) == 1) printf("%.17g\n", jtf_q_step(state, x));
+    return 0;
+}
+"""
+
+
+@pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")), reason="no C compiler")
+def test_c_header_runs_the_same_filter(disturbance, tmp_path):
+    # the generated header, compiled and fed a random signal, gives the Python cascade's output
+    _, d = disturbance
+    (tmp_path / "q_filter.h").write_text(export.c_header(d, "jtf_q"))
+    (tmp_path / "main.c").write_text(C_MAIN)
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    subprocess.run([compiler, "-O2", "-o", str(tmp_path / "q"), str(tmp_path / "main.c")], check=True)
+    x = np.random.default_rng(4).standard_normal(500)
+    proc = subprocess.run(
+        [str(tmp_path / "q")],
+        input="\n".join(f"{v:.17g}" for v in x),
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    got = np.array([float(v) for v in proc.stdout.split()])
+    runner = SosRunner(d.q_discrete)
+    expected = np.array([runner.update(float(v)) for v in x])
+    # the same sections in the same order: equal to round-off of a few multiply-adds per sample
+    assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.max(np.abs(expected)))

@@ -38,14 +38,16 @@ def test_unity_gain_dominant_pole(inertia, growth, frequency):
 
 
 def test_no_feedback_boundary():
-    # docs/model.md §3: no JTF stable up to about 3.6 kg m² without gravity;
-    # with the hanging link's gravity stiffness m g r the boundary moves out to ≈ 3.86 (measured here).
+    # docs/model.md §3: no JTF stable up to about 3.6 kg m² without gravity
     no_gravity = from_dict({"plant": {"gravity": False}})
     (edge,) = sampled.critical_load_inertias(no_gravity, None, 0.05, 6.0, 20)
-    assert edge.load_inertia == pytest.approx(3.6, rel=0.03)
-    (edge,) = sampled.critical_load_inertias(DEFAULT, None, 0.05, 6.0, 20)
     assert edge.becomes == "unstable"
-    assert 3.6 < edge.load_inertia < 4.0
+    assert edge.load_inertia == pytest.approx(3.6, rel=0.03)
+    # the hanging payload adds a gravity stiffness m g r (about 50 N m/rad at these radii) to the
+    # link, a few per cent of the position loop's kp: the boundary moves out, by under 10 %
+    (with_gravity,) = sampled.critical_load_inertias(DEFAULT, None, 0.05, 6.0, 20)
+    assert with_gravity.becomes == "unstable"
+    assert 1.0 < with_gravity.load_inertia / edge.load_inertia < 1.10
 
 
 def test_margins_agree_with_a_direct_frequency_sweep():
@@ -123,14 +125,18 @@ def test_load_transfer_function_limits():
 
 
 def test_sensitivity_of_unity_feedback_at_20_hz():
-    # docs/model.md §3: unity gain lowers |S_t| by about 12 dB at 20 Hz: 12.1 dB with C(z), Q(z) and the
-    # exact delay (no hold); the zero-order hold's half-period lag reduces it to 10.2 dB
-    none = transfer.sensitivities(DEFAULT, [20.0], None, sampled=False).torque
-    unity = transfer.sensitivities(DEFAULT, [20.0], UNITY, sampled=False).torque
-    assert 20 * np.log10(abs(unity / none))[0] == pytest.approx(-12.1, abs=0.3)
-    none = transfer.sensitivities(DEFAULT, [20.0], None).torque
-    unity = transfer.sensitivities(DEFAULT, [20.0], UNITY).torque
-    assert 20 * np.log10(abs(unity / none))[0] == pytest.approx(-10.2, abs=0.3)
+    # S_t = S_d chi with chi = H Q - 1 (paper eq. 8): unity against no JTF is |H - 1| / |-1|,
+    # in closed form from H = e^{-sT}/(tau s + 1), with and without the hold's (1 - e^{-s dt})/(s dt)
+    s = 2j * np.pi * 20.0
+    h = np.exp(-s * 0.0005) / (0.0015 * s + 1)
+    hold = (1 - np.exp(-s * 0.001)) / (s * 0.001)
+    for sampled_hold, expected in ((False, abs(h - 1)), (True, abs(h * hold - 1))):
+        none = transfer.sensitivities(DEFAULT, [20.0], None, sampled=sampled_hold).torque
+        unity = transfer.sensitivities(DEFAULT, [20.0], UNITY, sampled=sampled_hold).torque
+        assert abs(unity / none)[0] == pytest.approx(expected, rel=1e-12)
+    # docs/model.md §3: "about 12 dB" without the hold, about 10 dB with it
+    assert 20 * np.log10(abs(h - 1)) == pytest.approx(-12.0, abs=0.5)
+    assert 20 * np.log10(abs(h * hold - 1)) == pytest.approx(-10.0, abs=0.5)
 
 
 def test_continuous_sensitivity_is_stable_and_close_to_sampled_at_low_frequency():

@@ -193,12 +193,12 @@ def test_fit_recovers_actuator_from_held_input(gain, delay, duration_s):
     est = estimate_frequency_response(u, tau_d, FS)
     fit = fit_first_order_delay(est, 1.0, 450.0, zoh_dt=DT)
     assert fit.success
-    # Issue 4 acceptance: identified τ and T within 5 % of the simulated hardware's.
-    # Measured with the exact ZOH model: |error| < 0.05 % in K, τ and T for every case.
-    assert fit.time_constant_s == pytest.approx(TAU, rel=0.05)
-    assert fit.delay_s == pytest.approx(delay, rel=0.05)
-    assert fit.gain == pytest.approx(gain, rel=0.01)
-    assert fit.max_abs_db_error < 0.2  # H1 leakage only, measured ≤ 0.05 dB
+    # With the exact ZOH model the fit recovers K, τ and T to within H1 leakage: measured
+    # |error| <= 0.05 % for every case, asserted with a 2x margin (the reproduction asks 5 %)
+    assert fit.time_constant_s == pytest.approx(TAU, rel=1e-3)
+    assert fit.delay_s == pytest.approx(delay, rel=1e-3)
+    assert fit.gain == pytest.approx(gain, rel=1e-3)
+    assert fit.max_abs_db_error < 0.1  # H1 leakage only, measured <= 0.05 dB
     assert fit.n_points == 450
 
 
@@ -219,8 +219,9 @@ def test_fit_ignores_incoherent_bins():
     est = estimate_frequency_response(u, tau_d, FS)
     fit = fit_first_order_delay(est, 1.0, 450.0, coherence_min=0.9, zoh_dt=DT)
     assert fit.n_points == est.band(1.0, 450.0, 0.9).sum() < 450  # noise drowns the top of the band
-    assert fit.time_constant_s == pytest.approx(TAU, rel=0.05)
-    assert fit.delay_s == pytest.approx(DELAY, rel=0.05)
+    # measured: tau -0.06 %, T +0.35 % with this noise; asserted with a margin of about 3x
+    assert fit.time_constant_s == pytest.approx(TAU, rel=2e-3)
+    assert fit.delay_s == pytest.approx(DELAY, rel=1e-2)
 
 
 # --- model comparison (the CI check "S_t within 2 dB where coherence > 0.9") -----------------
