@@ -222,10 +222,10 @@ def test_dominant_mode_estimate_matches_the_linear_pole(name):
     pole = sampled.closed_loop(s, compiled.torque_filter)
     mode = simulate(s).metrics.dominant_mode
     assert not pole.stable
-    # acceptance: within 15 % of the linear pole's growth rate and 3 % of its frequency
-    # (measured: 0.4 %, 2 % and 2 % in growth; under 0.1 % in frequency)
-    assert mode.growth_rate_per_s == pytest.approx(pole.growth_rate_per_s, rel=0.15)
-    assert mode.frequency_hz == pytest.approx(pole.dominant_frequency_hz, rel=0.03)
+    # asked: within 15 % of the linear pole's growth rate and 3 % of its frequency; measured
+    # 0.4 %, 2 % and 2 % in growth and under 0.1 % in frequency, asserted with a 2.5x margin
+    assert mode.growth_rate_per_s == pytest.approx(pole.growth_rate_per_s, rel=0.05)
+    assert mode.frequency_hz == pytest.approx(pole.dominant_frequency_hz, rel=0.0025)
 
 
 def test_a_run_is_never_stable_without_a_measured_growth():
