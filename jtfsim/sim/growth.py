@@ -104,13 +104,12 @@ def _signal_order(singular: np.ndarray) -> int:
 def dominant_mode(
     channels: list[np.ndarray], u: np.ndarray, torque_limit: float, rate_hz: float
 ) -> DominantMode | None:
-    """The fastest-growing mode carrying the logged channels (e.g. error and sensor torque), or None.
+    """The mode that dominates the logged channels (e.g. error and sensor torque) at the end, or None.
 
     On the last `MODE_SPAN_S` of the longest unsaturated stretch, each channel is high-passed
     and scaled to unit RMS; the left singular vectors of their stacked Hankel matrices span
     the signal's modes, whose poles the shift invariance of that subspace gives (ESPRIT); the
-    subspace's dimension is where the singular values drop most.
-    Each pole's amplitude comes from a least-squares fit of the channels; the dominant mode is
+    subspace's dimension is where the singular values drop most. Each pole's amplitude comes from a least-squares fit of the channels; the dominant mode is
     the one with the largest amplitude at the end of the stretch: in an unstable run the
     growing mode, in a settled stable one the slowest-decaying or forced motion. None when the
     stretch is too short or the signal is empty.
