@@ -9,7 +9,7 @@ from numpy.testing import assert_allclose
 
 from jtfsim.controller import DiscreteFilter, PidGains
 from jtfsim.errors import JtfsimError
-from jtfsim.plant import parameters, sampled, transfer
+from jtfsim.plant import discrete, parameters, sampled, transfer
 from jtfsim.scenario import from_dict
 
 DEFAULT = from_dict({})
@@ -84,15 +84,15 @@ def test_sampled_plant_matches_fine_step_simulation():
     # exact ZOH + fractional delay against brute force: piecewise-constant delayed input,
     # integrated with matrix exponentials over 1/100 of a period
     p = parameters.joint_parameters(DEFAULT, 0.7)
-    a, b, _ = sampled.continuous_plant(p)
-    phi, g_old, g_new, _, d = sampled.sampled_plant(p)
+    a, b, _ = discrete.continuous_plant(p)
+    phi, g_old, g_new, _, d = discrete.sampled_plant(p)
     assert d == 0
     rng = np.random.default_rng(1)
     u = rng.standard_normal(12)
     x_exact = np.zeros(5)
     x_fine = np.zeros(5)
     sub = 100
-    e_sub, g_sub = sampled._hold_integrals(a, b, p.dt / sub)
+    e_sub, g_sub = discrete.hold_integrals(a, b, p.dt / sub)
     for k in range(1, len(u)):
         x_exact = phi @ x_exact + g_old[:, 0] * u[k - 1] + g_new[:, 0] * u[k]
         for i in range(sub):
@@ -104,7 +104,7 @@ def test_sampled_plant_matches_fine_step_simulation():
 def test_sampled_plant_whole_period_delay():
     # a delay of exactly one period: x_{k+1} depends on u_{k-1} only
     scenario = from_dict({"actuator": {"delay_s": 0.001}})
-    _, g_old, g_new, _, d = sampled.sampled_plant(parameters.joint_parameters(scenario))
+    _, g_old, g_new, _, d = discrete.sampled_plant(parameters.joint_parameters(scenario))
     assert d == 1
     assert np.allclose(g_old, 0) and not np.allclose(g_new, 0)
 
@@ -154,7 +154,7 @@ def test_pid_helpers_are_the_controller():
 def test_closed_loop_matrix_matches_python_control_feedback():
     # the hand-built sampled loop against python-control's interconnection of the same parts
     p = parameters.joint_parameters(DEFAULT, 0.7)
-    phi, g_old, g_new, c_p, _ = sampled.sampled_plant(p)
+    phi, g_old, g_new, c_p, _ = discrete.sampled_plant(p)
     n = phi.shape[0]
     a = np.block([[phi, g_old], [np.zeros((1, n)), np.zeros((1, 1))]])
     b = np.vstack([g_new, [[1.0]]])
@@ -198,7 +198,7 @@ def test_plant_matches_mujocos_own_linearisation(load_inertia):
     # MuJoCo's z = [q_rotor, q_sensor, v_rotor, v_sensor, act] -> x = [theta, omega, theta_l, omega_l, tau_d]
     t = np.array([[1, 0, 0, 0, 0], [0, 0, 1, 0, 0], [1, 1, 0, 0, 0], [0, 0, 1, 1, 0], [0, 0, 0, 0, 1.0]])
     a_d, b_d = t @ a_fd @ np.linalg.inv(t), t @ b_fd
-    a, b, c = sampled.continuous_plant(parameters.joint_parameters(s))
+    a, b, c = discrete.continuous_plant(parameters.joint_parameters(s))
 
     # poles: ln(eig)/h of the one-step map against the continuous model (implicitfast at
     # w h <= 0.25 is first-order in h: 0.2 % here, for the sensor mode at w h ~ 0.1)

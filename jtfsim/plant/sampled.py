@@ -1,9 +1,9 @@
-"""The sampled closed loop that the simulation runs: exact discretisation, poles, margins, boundaries.
+"""The sampled closed loop that the simulation runs: poles, margins, stability boundaries.
 
 PID C(z) + positive torque feedback Q(z) + the continuous plant (rotor, sensor spring, link,
-actuator lag) behind a zero-order hold and the exact input delay, discretised exactly (matrix
-exponential, and state augmentation for the fractional part of the delay; no Padé). Its poles
-decide stability. Signs: rotor ``J_r th'' = tau_d - tau_s - b th'``, sensor
+actuator lag) behind a zero-order hold and the exact input delay, discretised exactly
+(`jtfsim.plant.discrete`: matrix exponentials, state augmentation for the delay; no Padé)
+and closed in `jtfsim.plant.loop`. Its poles decide stability. Signs: rotor ``J_r th'' = tau_d - tau_s - b th'``, sensor
 ``tau_s = k_s (th - th_l) + c_s (th' - th_l')``, link ``J_l th_l'' = tau_s - m g r th_l``
 (gravity linearised about hanging straight down, only with ``plant.gravity``), control
 ``u_k = PID(r_k - th_k) + Q(z) tau_s,k`` (docs/model.md).
@@ -16,116 +16,14 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
-from scipy import linalg, optimize, signal
+from scipy import optimize
 
 from jtfsim.controller import DiscreteFilter, PidGains
 from jtfsim.errors import JtfsimError
-from jtfsim.plant.actuator import split_delay
+from jtfsim.plant.discrete import delayed_plant
+from jtfsim.plant.loop import closed_loop_matrix
 from jtfsim.plant.parameters import JointParameters, joint_parameters
 from jtfsim.scenario import Scenario
-
-
-def continuous_plant(p: JointParameters, rigid_rotor_only: bool = False):
-    """(A, B, C) of the plant, input u into the actuator lag, outputs [theta, tau_s]."""
-    if rigid_rotor_only:  # x = [theta, omega, tau_d]: the paper's C H M loop
-        a = np.array(
-            [
-                [0.0, 1.0, 0.0],
-                [0.0, -p.rotor_damping / p.rotor_inertia, 1.0 / p.rotor_inertia],
-                [0.0, 0.0, -1.0 / p.time_constant],
-            ]
-        )
-        b = np.array([[0.0], [0.0], [1.0 / p.time_constant]])
-        c = np.array([[1.0, 0.0, 0.0]])
-        return a, b, c
-    jr, jl, k, cs = p.rotor_inertia, p.load_inertia, p.sensor_stiffness, p.sensor_damping
-    # x = [theta, omega, theta_l, omega_l, tau_d]
-    a = np.array(
-        [
-            [0.0, 1.0, 0.0, 0.0, 0.0],
-            [-k / jr, -(cs + p.rotor_damping) / jr, k / jr, cs / jr, 1.0 / jr],
-            [0.0, 0.0, 0.0, 1.0, 0.0],
-            [k / jl, cs / jl, -(k + p.gravity_stiffness) / jl, -cs / jl, 0.0],
-            [0.0, 0.0, 0.0, 0.0, -1.0 / p.time_constant],
-        ]
-    )
-    b = np.array([[0.0], [0.0], [0.0], [0.0], [1.0 / p.time_constant]])
-    c = np.array([[1.0, 0.0, 0.0, 0.0, 0.0], [k, cs, -k, -cs, 0.0]])
-    return a, b, c
-
-
-def _hold_integrals(a: np.ndarray, b: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """(e^{A t}, int_0^t e^{A s} ds B) from one matrix exponential."""
-    n, m = b.shape
-    big = np.zeros((n + m, n + m))
-    big[:n, :n], big[:n, n:] = a, b
-    e = linalg.expm(big * t)
-    return e[:n, :n], e[:n, n:]
-
-
-def sampled_plant(p: JointParameters, rigid_rotor_only: bool = False):
-    """Exact ZOH discretisation with the input delay T = d dt + f, 0 <= f < dt.
-
-    On [t_k, t_k + f) the plant sees u_{k-d-1}, on [t_k + f, t_k + dt) it sees u_{k-d}, so
-    x_{k+1} = Phi x_k + G_old u_{k-d-1} + G_new u_{k-d}. Returns (Phi, G_old, G_new, C, d).
-    ``rigid_rotor_only``: the rotor and actuator alone (the paper's H M), output theta.
-    """
-    a, b, c = continuous_plant(p, rigid_rotor_only)
-    d, f = split_delay(p.delay, p.dt)
-    phi, g_new = _hold_integrals(a, b, p.dt - f)
-    e_f, g_f = _hold_integrals(a, b, f)
-    return phi @ e_f, phi @ g_f, g_new, c, d
-
-
-def _filter_ss(filt: DiscreteFilter):
-    """Discrete (A, B, C, D) of a DiscreteFilter (controllable canonical form)."""
-    if filt.order == 0:
-        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[filt.num[0]]])
-    a, b, c, d = signal.tf2ss(filt.num, filt.den)
-    return a, b, c, d
-
-
-def closed_loop_matrix(
-    p: JointParameters,
-    pid: DiscreteFilter,
-    torque_filter: DiscreteFilter | None,
-) -> np.ndarray:
-    """State matrix of the sampled loop [plant x; past inputs; PID state; Q state] (r = 0)."""
-    phi, g_old, g_new, c_p, d = sampled_plant(p)
-    n = phi.shape[0]
-    a_c, b_c, c_c, d_c = _filter_ss(pid)
-    q = DiscreteFilter.gain(0.0, p.dt) if torque_filter is None else torque_filter
-    a_q, b_q, c_q, d_q = _filter_ss(q)
-    nc, nq, nu = a_c.shape[0], a_q.shape[0], d + 1
-    theta, tau_s = c_p[0:1], c_p[1:2]
-    # u_k = kx x + kc [xi_C; xi_Q]: PID on e = -theta, positive feedback of tau_s through Q
-    kx = -d_c @ theta + d_q @ tau_s
-    kc = np.hstack([c_c, c_q])
-    total = n + nu + nc + nq
-    big = np.zeros((total, total))
-    ix, ic = slice(0, n), slice(n + nu, total)
-
-    def u_row():  # row vector giving u_k in terms of the whole state
-        row = np.zeros((1, total))
-        row[:, ix], row[:, ic] = kx, kc
-        return row
-
-    # x_{k+1} = Phi x + G_old U[d] + G_new (u_k if d == 0 else U[d-1]); U = [u_{k-1} .. u_{k-d-1}]
-    big[ix, ix] = phi
-    big[ix, n + d] += g_old[:, 0]
-    if d == 0:
-        big[ix, :] += g_new @ u_row()
-    else:
-        big[ix, n + d - 1] += g_new[:, 0]
-    big[n, :] = u_row()[0]
-    for i in range(1, nu):
-        big[n + i, n + i - 1] = 1.0
-    # controller states driven by theta (PID, through -1) and tau_s (Q)
-    big[n + nu : n + nu + nc, ix] = -b_c @ theta
-    big[n + nu : n + nu + nc, n + nu : n + nu + nc] = a_c
-    big[n + nu + nc :, ix] = b_q @ tau_s
-    big[n + nu + nc :, n + nu + nc :] = a_q
-    return big
 
 
 @dataclass(frozen=True)
@@ -198,24 +96,8 @@ class Margins:
 
 def rotor_plant(p: JointParameters) -> control.StateSpace:
     """The paper's P = H M sampled exactly: PID output v_k to the rotor angle theta_k (rigid rotor)."""
-    phi, g_old, g_new, c_p, d = sampled_plant(p, rigid_rotor_only=True)
-    n, nu = phi.shape[0], d + 1
-    total = n + nu
-    # state [x; u_{k-1} .. u_{k-d-1}]: the commands still in the delay line
-    a = np.zeros((total, total))
-    b = np.zeros((total, 1))
-    a[:n, :n] = phi
-    a[:n, n + d] += g_old[:, 0]
-    if d == 0:
-        b[:n] = g_new
-    else:
-        a[:n, n + d - 1] += g_new[:, 0]
-    b[n] = 1.0
-    for i in range(1, nu):
-        a[n + i, n + i - 1] = 1.0
-    c = np.zeros((1, total))
-    c[:, :n] = c_p[0:1]
-    return control.ss(a, b, c, 0.0, p.dt)
+    plant = delayed_plant(p, rigid_rotor_only=True)
+    return control.ss(plant.a, plant.b, plant.c, 0.0, p.dt)
 
 
 def pid_loop(scenario: Scenario) -> control.StateSpace:

@@ -1,0 +1,158 @@
+"""Exact sampling of the joint's linear plant: zero-order hold, the input delay, filter realisations.
+
+The continuous plant (rotor, sensor spring, link, actuator lag) is discretised with matrix
+exponentials; the actuator delay ``T = d dt + f`` (0 <= f < dt) splits each control period
+into the part that still sees the older command and the rest, and the commands still in the
+delay line become extra states. No Padé anywhere. numpy/scipy only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg, signal
+
+from jtfsim.controller import DiscreteFilter
+from jtfsim.plant.actuator import split_delay
+from jtfsim.plant.parameters import JointParameters
+
+# the full plant's continuous state, in this order
+PLANT_STATES = ("theta", "omega", "theta_link", "omega_link", "tau_d")
+RIGID_ROTOR_STATES = ("theta", "omega", "tau_d")
+
+
+def continuous_plant(p: JointParameters, rigid_rotor_only: bool = False):
+    """(A, B, C) of the plant, input u into the actuator lag, outputs [theta, tau_s]."""
+    if rigid_rotor_only:  # x = [theta, omega, tau_d]: the paper's C H M loop
+        a = np.array(
+            [
+                [0.0, 1.0, 0.0],
+                [0.0, -p.rotor_damping / p.rotor_inertia, 1.0 / p.rotor_inertia],
+                [0.0, 0.0, -1.0 / p.time_constant],
+            ]
+        )
+        b = np.array([[0.0], [0.0], [1.0 / p.time_constant]])
+        c = np.array([[1.0, 0.0, 0.0]])
+        return a, b, c
+    jr, jl, k, cs = p.rotor_inertia, p.load_inertia, p.sensor_stiffness, p.sensor_damping
+    # x = [theta, omega, theta_l, omega_l, tau_d]
+    a = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0, 0.0],
+            [-k / jr, -(cs + p.rotor_damping) / jr, k / jr, cs / jr, 1.0 / jr],
+            [0.0, 0.0, 0.0, 1.0, 0.0],
+            [k / jl, cs / jl, -(k + p.gravity_stiffness) / jl, -cs / jl, 0.0],
+            [0.0, 0.0, 0.0, 0.0, -1.0 / p.time_constant],
+        ]
+    )
+    b = np.array([[0.0], [0.0], [0.0], [0.0], [1.0 / p.time_constant]])
+    c = np.array([[1.0, 0.0, 0.0, 0.0, 0.0], [k, cs, -k, -cs, 0.0]])
+    return a, b, c
+
+
+def link_torque_input(p: JointParameters) -> np.ndarray:
+    """Input column of an external torque tau_ext on the link (J_l th_l'' = ... + tau_ext)."""
+    return np.array([[0.0], [0.0], [0.0], [1.0 / p.load_inertia], [0.0]])
+
+
+def hold_integrals(a: np.ndarray, b: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """(e^{A t}, int_0^t e^{A s} ds B) from one matrix exponential."""
+    n, m = b.shape
+    big = np.zeros((n + m, n + m))
+    big[:n, :n], big[:n, n:] = a, b
+    e = linalg.expm(big * t)
+    return e[:n, :n], e[:n, n:]
+
+
+def sampled_plant(p: JointParameters, rigid_rotor_only: bool = False):
+    """Exact ZOH discretisation with the input delay T = d dt + f, 0 <= f < dt.
+
+    On [t_k, t_k + f) the plant sees u_{k-d-1}, on [t_k + f, t_k + dt) it sees u_{k-d}, so
+    x_{k+1} = Phi x_k + G_old u_{k-d-1} + G_new u_{k-d}. Returns (Phi, G_old, G_new, C, d).
+    ``rigid_rotor_only``: the rotor and actuator alone (the paper's H M), output theta.
+    """
+    a, b, c = continuous_plant(p, rigid_rotor_only)
+    d, f = split_delay(p.delay, p.dt)
+    phi, g_new = hold_integrals(a, b, p.dt - f)
+    e_f, g_f = hold_integrals(a, b, f)
+    return phi @ e_f, phi @ g_f, g_new, c, d
+
+
+@dataclass(frozen=True)
+class DelayedPlant:
+    """The sampled plant with its delay line: ``z_{k+1} = a z_k + b u_k + e w_k``, ``y_k = c z_k``.
+
+    ``z = [x; u_{k-1} .. u_{k-d-1}]`` (the plant state and the commands still in the delay
+    line), ``u_k`` the command applied at tick k, ``w_k`` the external link torque held over
+    the tick (no column for the rigid rotor). Rows of ``c``: theta, tau_s (full plant) or
+    theta (rigid rotor).
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    e: np.ndarray
+    c: np.ndarray
+    n_plant: int  # states of x, before the delay line
+    delay_ticks: int  # d, whole control periods of the delay
+
+    @property
+    def states(self) -> tuple[str, ...]:
+        """Names of z: the plant states, then the delay line's u[k-1] .. u[k-d-1]."""
+        names = RIGID_ROTOR_STATES if self.n_plant == len(RIGID_ROTOR_STATES) else PLANT_STATES
+        return (*names, *(f"u[k-{i}]" for i in range(1, self.delay_ticks + 2)))
+
+
+def delayed_plant(p: JointParameters, rigid_rotor_only: bool = False) -> DelayedPlant:
+    """The exactly sampled plant with the whole-period part of the delay as extra states."""
+    phi, g_old, g_new, c_p, d = sampled_plant(p, rigid_rotor_only)
+    n, nu = phi.shape[0], d + 1
+    total = n + nu
+    a, b = np.zeros((total, total)), np.zeros((total, 1))
+    # x_{k+1} = Phi x + G_old u_{k-d-1} + G_new u_{k-d}; z holds u_{k-1} .. u_{k-d-1}
+    a[:n, :n] = phi
+    a[:n, n + d] += g_old[:, 0]
+    if d == 0:
+        b[:n] = g_new
+    else:
+        a[:n, n + d - 1] += g_new[:, 0]
+    b[n] = 1.0
+    for i in range(1, nu):
+        a[n + i, n + i - 1] = 1.0
+    e = np.zeros((total, 0))
+    if not rigid_rotor_only:  # tau_ext is held over the whole tick, undelayed
+        a_c, _, _ = continuous_plant(p)
+        e = np.zeros((total, 1))
+        e[:n] = hold_integrals(a_c, link_torque_input(p), p.dt)[1]
+    c = np.hstack([c_p, np.zeros((c_p.shape[0], nu))])
+    return DelayedPlant(a, b, e, c, n, d)
+
+
+def filter_realisation(filt: DiscreteFilter):
+    """Discrete (A, B, C, D) of a DiscreteFilter (controllable canonical form)."""
+    if filt.order == 0:
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[filt.num[0]]])
+    a, b, c, d = signal.tf2ss(filt.num, filt.den)
+    return a, b, c, d
+
+
+def shared_realisation(filters: list[DiscreteFilter]):
+    """One (A, B, C, D) for filters with a common denominator, one input each (observer form).
+
+    The states are shared, so A is the denominator's alone: whatever the numerators, the
+    realisation has the same poles (a 2-DOF PID's reference path adds no state).
+    """
+    den = np.asarray(filters[0].den, float)
+    if any(len(f.den) != len(den) or not np.allclose(f.den, den, rtol=1e-12, atol=0) for f in filters):
+        raise ValueError("shared_realisation: the filters' denominators differ")
+    n = den.size - 1
+    nums = np.array([f.num for f in filters], float)  # den[0] == 1, same length (DiscreteFilter)
+    d = nums[:, :1].T
+    a = np.zeros((n, n))
+    a[:, 0] = -den[1:]
+    a[: n - 1, 1:] = np.eye(n - 1)
+    b = (nums[:, 1:] - nums[:, :1] * den[1:]).T
+    c = np.zeros((1, n))
+    if n:
+        c[0, 0] = 1.0
+    return a, b, c, d
