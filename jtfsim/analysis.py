@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from jtfsim import setup
 from jtfsim.controller import DiscreteFilter
 from jtfsim.plant import sampled
 from jtfsim.scenario import Scenario
@@ -17,9 +18,17 @@ def _number(x: float) -> float | None:
 
 
 def analyze(
-    scenario: Scenario, torque_filter: DiscreteFilter, inertia_range=DEFAULT_RANGE, grid_points: int = 60
+    scenario: Scenario,
+    torque_filter: DiscreteFilter | None = None,
+    inertia_range=DEFAULT_RANGE,
+    grid_points: int = 60,
 ) -> dict[str, Any]:
-    """Sampled closed-loop stability, PID-loop margins and every stability transition in load inertia."""
+    """Sampled closed-loop stability, PID-loop margins and every stability transition in load inertia.
+
+    `torque_filter`: the Q analysed; None, the scenario's own (what it simulates).
+    """
+    if torque_filter is None:
+        torque_filter = setup.torque_filter(scenario)[0]
     loop = sampled.closed_loop(scenario, torque_filter)
     margins = sampled.pid_margins(scenario)
     transitions = sampled.critical_load_inertias(scenario, torque_filter, *inertia_range, n=grid_points)

@@ -10,16 +10,17 @@ import json
 import sys
 from pathlib import Path
 
-from jtfsim import plots, results, scenario, setup
+from jtfsim import console, formats, plots, results, scenario, setup
 from jtfsim.errors import JtfsimError
 from jtfsim.plots import runs as run_plots
 from jtfsim.sim import single
+from jtfsim.version import __version__
 
 EXIT_BAD_INPUT = 2
 
 
 def _add_scenario_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", help="scenario YAML file")
+    parser.add_argument("scenario", help="scenario YAML file").complete = console.FILE
     parser.add_argument(
         "--set",
         dest="overrides",
@@ -31,26 +32,32 @@ def _add_scenario_args(parser: argparse.ArgumentParser) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    table_formats = formats.table_formats(args.format)
     scen = scenario.load(args.scenario, args.overrides)
     # everything that can reject the input happens before the output directory exists
-    compiled = setup.compile(scen)
+    with console.working(args, f"{scen.name}: building the model and Q"):
+        compiled = setup.compile(scen)
     out = Path(args.out) if args.out else Path("runs") / scen.name
-    result = single.run(compiled)
+    with console.working(args, f"{scen.name}: simulating {scen.duration_s:g} s"):
+        result = single.run(compiled)
     m = result.metrics
     with results.staged_directory(out) as stage:
-        results.write_run(stage, result)
+        results.write_run(stage, result, table_formats)
         plots.save(
             run_plots.tracking_error(result.timeseries, scen.name, f"({m.verdict})"),
             stage / "tracking_error.png",
         )
         plots.save(run_plots.torques(result.timeseries, scen.name), stage / "torques.png")
     growth = m.growth_rate_per_s
-    print(
+    if args.json:
+        console.print_json({"scenario": scen.name, "out": str(out), "metrics": m.to_json()})
+    console.summary(
+        args,
         f"{scen.name}: {m.verdict}"
         + (f" ({m.divergence})" if m.divergence else "")
         + f", rms error {m.rms_error_rad:.3g} rad, growth "
         + ("n/a" if growth is None else f"{growth:+.3g} /s")
-        + f", {m.final_time_s:g} s -> {out}"
+        + f", {m.final_time_s:g} s -> {out}",
     )
     return 0
 
@@ -58,15 +65,26 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from jtfsim.experiments import report, reproduce
 
-    rep = reproduce.reproduce(quick=args.quick, design_from_identified=args.design_from_identified)
+    with console.progress_bar(args, "reproduce", len(reproduce.STEPS)) as bar:
+
+        def step(name: str) -> None:
+            bar.set_postfix_str(name, refresh=False)
+            bar.update(1)
+
+        rep = reproduce.reproduce(
+            quick=args.quick, design_from_identified=args.design_from_identified, progress=step
+        )
     out = Path(args.out)
     with results.staged_directory(out) as stage:
         report.write(rep, stage)
     ramp = rep.summary["ramp"]
-    print(
+    if args.json:
+        console.print_json({"out": str(out), "report": str(out / "report.md"), "summary": rep.summary})
+    console.summary(
+        args,
         f"H-inf attenuation {ramp['attenuation_db_5_30hz']['hinf']:.1f} dB (5-30 Hz), "
         f"unity {ramp['attenuation_db_5_30hz']['unity']:.1f} dB; dynamic-load verdicts match Fig. 8: "
-        f"{rep.summary['dynamic_load']['verdicts_match_fig8']} -> {out / 'report.md'}"
+        f"{rep.summary['dynamic_load']['verdicts_match_fig8']} -> {out / 'report.md'}",
     )
     return 0
 
@@ -81,24 +99,23 @@ def _cmd_design(args: argparse.Namespace) -> int:
             f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
             f"found {scen.controller.torque_feedback!r}"
         )
-    result = setup.compile(scen).design
+    with console.working(args, f"{scen.name}: designing Q"):
+        result = setup.compile(scen).design
     summary = export.design_summary(result)
     if args.out:
         with results.staged_directory(args.out) as stage:
-            results.write_yaml(stage / "scenario.yaml", scen.to_dict())
-            results.write_json(stage / "design.json", summary)
-            results.write_json(stage / "q_sos.json", export.sos_json(result))
-            (stage / "q_filter.h").write_text(export.c_header(result, "jtf_q"))
+            export.write_files(stage, result, scen)
             for name, fig in design_plots.design_figures(scen, result).items():
                 plots.save(fig, stage / f"{name}.png")
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(
+        console.summary(
+            args,
             f"{scen.name}: Q of order {summary['order']} ({'stable' if summary['stable'] else 'UNSTABLE'}), "
             f"gamma {summary['gamma']:.4g}, achieved norm {summary['achieved_norm']:.4g} (exact delay), "
             f"Tustin mismatch {100 * summary['mismatch']:.2g} % below {summary['mismatch_below_hz']:g} Hz"
-            + (f" -> {args.out}" if args.out else "")
+            + (f" -> {args.out}" if args.out else ""),
         )
     return 0
 
@@ -113,6 +130,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     report = analysis.analyze(scen, setup.compile(scen).torque_filter, (lo, hi), args.grid_points)
     if args.json:
         print(json.dumps(report, indent=2))
+        return 0
+    if args.quiet:
         return 0
     m = report["pid_margins"]
     print(
@@ -140,12 +159,29 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from jtfsim.sweep import run_sweep
 
     out = Path(args.out) if args.out else Path("runs") / Path(args.sweep).stem
-    result = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler)
+    result = run_sweep(
+        args.sweep, out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet
+    )
     for name, fig in sweep_plots.figures(result.rows, result.boundaries.to_json()).items():
         plots.save(fig, out / f"{name}.png")
-    print(
+    if args.json:
+        console.print_json(
+            {
+                "out": str(out),
+                "table": str(result.table_path),
+                "boundaries_file": str(result.boundaries_path),
+                "cases": len(result.rows),
+                "computed": result.computed,
+                "reused": result.reused,
+                "failed": result.failed,
+                "designed": result.designed,
+                "boundaries": result.boundaries.to_json(),
+            }
+        )
+    console.summary(
+        args,
         f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed) "
-        f"-> {result.table_path}, {result.boundaries_path}"
+        f"-> {result.table_path}, {result.boundaries_path}",
     )
     return 0
 
@@ -155,24 +191,38 @@ def _cmd_schema(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="jtfsim", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+def _cmd_completion(args: argparse.Namespace) -> int:
+    import shtab
 
-    run = sub.add_parser("run", help="simulate one scenario and write its results")
+    print(shtab.complete(build_parser(), shell=args.shell))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="jtfsim", **console.parser_options())
+    parser.add_argument("--version", action="version", version=f"jtfsim {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    run = sub.add_parser("run", **console.command_options("run"))
     _add_scenario_args(run)
-    run.add_argument("--out", help="output directory (default runs/<scenario name>)")
+    run.add_argument(
+        "--out", help="output directory (default runs/<scenario name>)"
+    ).complete = console.DIRECTORY
+    console.add_format_option(run)
+    console.add_output_options(run)
     run.set_defaults(func=_cmd_run)
 
-    des = sub.add_parser("design", help="synthesise the H-inf torque feedback filter of a scenario")
+    des = sub.add_parser("design", **console.command_options("design"))
     _add_scenario_args(des)
-    des.add_argument("--json", action="store_true", help="print the design as one JSON object")
-    des.add_argument("--out", help="write design.json, q_sos.json, q_filter.h and plots here")
+    des.add_argument(
+        "--out", help="write design.json, q_sos.json, q_filter.h and plots here"
+    ).complete = console.DIRECTORY
+    console.add_output_options(des)
     des.set_defaults(func=_cmd_design)
 
-    ana = sub.add_parser("analyze", help="linear analysis of the scenario's sampled loop")
+    ana = sub.add_parser("analyze", **console.command_options("analyze"))
     _add_scenario_args(ana)
-    ana.add_argument("--json", action="store_true", help="print one JSON object")
+    console.add_output_options(ana)
     ana.add_argument(
         "--inertia-range",
         nargs=2,
@@ -184,32 +234,51 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument("--grid-points", type=int, default=60, help="log-spaced grid before bisection")
     ana.set_defaults(func=_cmd_analyze)
 
-    rep = sub.add_parser("reproduce", help="run the paper's experiments and write a report")
-    rep.add_argument("--out", default="runs/reproduce", help="output directory (default runs/reproduce)")
+    rep = sub.add_parser("reproduce", **console.command_options("reproduce"))
+    rep.add_argument(
+        "--out", default="runs/reproduce", help="output directory (default runs/reproduce)"
+    ).complete = console.DIRECTORY
     rep.add_argument("--quick", action="store_true", help="shorter runs (under a minute)")
     rep.add_argument(
         "--design-from-identified",
         action="store_true",
         help="design the H-inf disturbance filter from the identified actuator (the paper's workflow)",
     )
+    console.add_output_options(rep)
     rep.set_defaults(func=_cmd_reproduce)
 
-    swp = sub.add_parser("sweep", help="run a grid / Monte Carlo sweep of scenarios (resumable)")
-    swp.add_argument("sweep", help="sweep YAML file (base: scenario, grid: {key.path: [values]})")
-    swp.add_argument("--out", help="output directory (default runs/<sweep file name>)")
+    swp = sub.add_parser("sweep", **console.command_options("sweep"))
+    swp.add_argument(
+        "sweep", help="sweep YAML file (base: scenario, grid: {key.path: [values]})"
+    ).complete = console.FILE
+    swp.add_argument(
+        "--out", help="output directory (default runs/<sweep file name>)"
+    ).complete = console.DIRECTORY
     swp.add_argument("--workers", type=int, help="threads (batch engine) or Dask workers")
     swp.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
+    console.add_output_options(swp)
     swp.set_defaults(func=_cmd_sweep)
 
-    schema = sub.add_parser("schema", help="print the JSON Schema of scenario files")
+    schema = sub.add_parser("schema", **console.command_options("schema"))
+    schema.add_argument("--json", action="store_true", help="accepted for symmetry: the schema is JSON")
     schema.set_defaults(func=_cmd_schema)
+
+    completion = sub.add_parser("completion", **console.command_options("completion"))
+    completion.add_argument("shell", choices=console.SHELLS, help="the shell to complete for")
+    completion.set_defaults(func=_cmd_completion)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `jtfsim` console script."""
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:  # bare `jtfsim`: help, not an error
+        parser.print_help()
+        return 0
     try:
+        if getattr(args, "no_cache", False):
+            console.disable_disk_cache()
         return args.func(args)
     except JtfsimError as err:
         print(f"error: {err}", file=sys.stderr)

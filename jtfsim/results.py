@@ -11,14 +11,14 @@ import csv
 import json
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import yaml
-
+from jtfsim.formats import DEFAULT_TABLE_FORMATS, write_json, write_yaml
 from jtfsim.sim.result import RunResult
+
+__all__ = ["read_sweep", "staged_directory", "write_json", "write_run", "write_yaml"]
 
 
 @contextlib.contextmanager
@@ -37,30 +37,11 @@ def staged_directory(out_dir: str | Path) -> Iterator[Path]:
     staging.rename(out_dir)
 
 
-def write_yaml(path: Path, data: dict[str, Any]) -> None:
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-
-
-def write_json(path: Path, data: Any) -> None:
-    path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
-
-
-def write_timeseries(directory: Path, timeseries: dict[str, np.ndarray]) -> None:
-    """timeseries.npz (exact) and timeseries.csv (for spreadsheets), same columns."""
-    np.savez(directory / "timeseries.npz", **timeseries)
-    names = list(timeseries)
-    table = np.column_stack([timeseries[n] for n in names]) if names else np.zeros((0, 0))
-    np.savetxt(
-        directory / "timeseries.csv", table, delimiter=",", header=",".join(names), comments="", fmt="%.10g"
-    )
-
-
-def write_run(directory: Path, result: RunResult) -> None:
+def write_run(
+    directory: Path, result: RunResult, table_formats: Iterable[str] = DEFAULT_TABLE_FORMATS
+) -> None:
     """The data files of one run inside `directory`: resolved scenario, model, time series, metrics."""
-    write_yaml(directory / "scenario.yaml", result.scenario.to_dict())
-    (directory / "model.xml").write_text(result.model_xml)
-    write_timeseries(directory, result.timeseries)
-    write_json(directory / "metrics.json", result.metrics.to_json())
+    result.write(directory, table_formats)
 
 
 def read_sweep(directory: str | Path) -> tuple[list[dict[str, str]], dict[str, Any]]:

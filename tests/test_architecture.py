@@ -11,7 +11,14 @@ MAX_LINES = 400
 
 # the direction of dependencies: a module may import its own layer and the layers before it
 LAYERS = [
-    {"jtfsim.errors", "jtfsim.version", "jtfsim.resources", "jtfsim.models", "jtfsim.scenarios"},
+    {
+        "jtfsim.errors",
+        "jtfsim.version",
+        "jtfsim.resources",
+        "jtfsim.models",
+        "jtfsim.scenarios",
+        "jtfsim.formats",
+    },
     {"jtfsim.scenario"},
     {"jtfsim.controller"},
     {"jtfsim.plant"},
@@ -20,7 +27,8 @@ LAYERS = [
     {"jtfsim.sim", "jtfsim.analysis"},
     {"jtfsim.results", "jtfsim.plots"},
     {"jtfsim.experiments", "jtfsim.sweep"},
-    {"jtfsim.cli", "jtfsim.__main__", "jtfsim"},
+    {"jtfsim.api"},
+    {"jtfsim.cli", "jtfsim.console", "jtfsim.__main__", "jtfsim"},
 ]
 
 

@@ -16,6 +16,7 @@ beside them for comparison only.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -172,19 +173,31 @@ def identify_load(durations: Durations, fit: spectral.FirstOrderDelayFit) -> dic
     return cases
 
 
-def reproduce(quick: bool = False, design_from_identified: bool = False) -> Reproduction:
-    """Run every experiment and compute the summary numbers."""
+# what `reproduce` reports to its `progress` callback, in order
+STEPS = ("ramp, no JTF", "ramp, unity", "ramp, H-inf", "dynamic loads", "Lambda identification")
+
+
+def reproduce(
+    quick: bool = False, design_from_identified: bool = False, progress: Callable[[str], None] | None = None
+) -> Reproduction:
+    """Run every experiment and compute the summary numbers; `progress(step)` after each of STEPS."""
     durations = QUICK if quick else FULL
+    done = progress or (lambda step: None)
     # the no-JTF ramp run is also the actuator identification run (Fig. 3)
     ramp = {"none": ramp_case("none", durations)}
     fit = identify_actuator(ramp["none"])
+    done(STEPS[0])
     identified = (
         {"time_constant_s": fit.time_constant_s, "delay_s": fit.delay_s} if design_from_identified else None
     )
     ramp["unity"] = ramp_case("unity", durations)
+    done(STEPS[1])
     ramp["hinf"] = ramp_case("hinf", durations, identified)
+    done(STEPS[2])
     dynamic = dynamic_experiment(durations)
+    done(STEPS[3])
     loads = identify_load(durations, fit)
+    done(STEPS[4])
     summary = summarise(ramp, dynamic, loads, fit, quick, design_from_identified)
     return Reproduction(ramp, dynamic, loads, fit, summary)
 

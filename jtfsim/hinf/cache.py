@@ -1,6 +1,7 @@
 """Designs by the hash of their inputs: in memory for this process, on disk shared by processes.
 
-The disk layer lives in the user's cache directory (platformdirs), or `JTFSIM_CACHE_DIR`;
+The disk layer lives in the user's cache directory (platformdirs), or `JTFSIM_CACHE_DIR`
+(off with `JTFSIM_NO_CACHE`);
 entries are JSON written to a temporary file and renamed into place, so several processes
 (sweep workers, Dask) may write the same key at once and a reader sees a whole entry or
 none. An entry that does not parse is ignored and rebuilt. Importing this module costs no
@@ -24,6 +25,7 @@ from jtfsim.version import __version__
 
 ALGORITHM_VERSION = "2"  # part of every key: bump when the design procedure changes
 CACHE_DIR_VARIABLE = "JTFSIM_CACHE_DIR"
+NO_CACHE_VARIABLE = "JTFSIM_NO_CACHE"  # set (to anything but "" or "0"): no disk cache
 
 
 def hinf_spec(scenario: Scenario) -> HinfSpec:
@@ -84,9 +86,13 @@ class DesignCache:
         return design
 
     def put(self, key: str, design: TorqueFilterDesign) -> None:
+        """Store a design this process computed (counted in `computed`)."""
+        self.add(key, design)
+        self.computed += 1
+
+    def add(self, key: str, design: TorqueFilterDesign) -> None:
         """Store a design; a disk that cannot be written leaves it in memory only."""
         self._memory[key] = design
-        self.computed += 1
         if self.directory is None:
             return
         try:
@@ -106,11 +112,16 @@ class DesignCache:
 _default: DesignCache | None = None
 
 
+def disk_cache_disabled() -> bool:
+    """Whether `JTFSIM_NO_CACHE` turns the disk cache off (``jtfsim --no-cache`` sets it)."""
+    return os.environ.get(NO_CACHE_VARIABLE, "") not in ("", "0")
+
+
 def default_cache() -> DesignCache:
     """The process's shared cache, on disk in `user_cache_directory()` unless `set_default_cache` changed it."""
     global _default
     if _default is None:
-        _default = DesignCache(user_cache_directory())
+        _default = DesignCache(None if disk_cache_disabled() else user_cache_directory())
     return _default
 
 

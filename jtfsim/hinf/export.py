@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from jtfsim.formats import write_json, write_yaml
 from jtfsim.hinf.result import TorqueFilterDesign
+from jtfsim.scenario import Scenario
 
 
 def design_summary(design: TorqueFilterDesign) -> dict:
@@ -89,3 +93,11 @@ def c_header(design: TorqueFilterDesign, name: str = "jtf_q") -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def write_files(directory: Path, design: TorqueFilterDesign, scenario: Scenario) -> None:
+    """scenario.yaml, design.json, q_sos.json and q_filter.h of a design, in an existing directory."""
+    write_yaml(directory / "scenario.yaml", scenario.to_dict())
+    write_json(directory / "design.json", design_summary(design))
+    write_json(directory / "q_sos.json", sos_json(design))
+    (directory / "q_filter.h").write_text(c_header(design, "jtf_q"))

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from jtfsim import formats
+from jtfsim.errors import JtfsimError
 from jtfsim.scenario import Scenario
 
 
@@ -37,12 +41,53 @@ class RunMetrics:
 
 @dataclass(eq=False)
 class RunResult:
-    """One run: the resolved scenario, the compiled model, the time series and the metrics."""
+    """One run: the resolved scenario, the compiled model, the time series and the metrics.
+
+    ``result["theta"]`` is the rotor angle per logged tick (the channels of ``timeseries``,
+    in order: t [s], reference, theta, theta_link [rad], tau_s, tau_s_measured, u, tau_d,
+    disturbance [N m]). ``save(directory)`` writes what ``jtfsim run`` writes but the
+    figures; ``to_dataframe()`` needs pandas.
+    """
 
     scenario: Scenario
     model_xml: str
     timeseries: dict[str, np.ndarray]  # CHANNELS (jtfsim.sim.monitor) -> one value per logged tick
     metrics: RunMetrics
+
+    def __getitem__(self, channel: str) -> np.ndarray:
+        """One logged channel by name (KeyError naming the channels there are)."""
+        try:
+            return self.timeseries[channel]
+        except KeyError:
+            raise KeyError(f"{channel!r}: the channels are {', '.join(self.timeseries)}") from None
+
+    def to_dataframe(self):
+        """The time series as a pandas DataFrame, one column per channel (JtfsimError without pandas)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise JtfsimError("to_dataframe needs pandas: pip install 'jtfsim[data]'") from None
+        return pd.DataFrame({name: np.asarray(v) for name, v in self.timeseries.items()})
+
+    def write(
+        self, directory: str | Path, table_formats: Iterable[str] = formats.DEFAULT_TABLE_FORMATS
+    ) -> None:
+        """The run's files in an existing directory: scenario.yaml, model.xml, timeseries.*, metrics.json."""
+        directory = Path(directory)
+        table_formats = formats.table_formats(table_formats)
+        formats.write_yaml(directory / "scenario.yaml", self.scenario.to_dict())
+        (directory / "model.xml").write_text(self.model_xml)
+        formats.write_table(directory, "timeseries", self.timeseries, table_formats)
+        formats.write_json(directory / "metrics.json", self.metrics.to_json())
+
+    def save(
+        self, directory: str | Path, table_formats: Iterable[str] = formats.DEFAULT_TABLE_FORMATS
+    ) -> Path:
+        """Write the run into a new (or empty) directory, all files or none; returns its path."""
+        table_formats = formats.table_formats(table_formats)
+        with formats.new_directory(directory) as stage:
+            self.write(stage, table_formats)
+        return Path(directory)
 
 
 @dataclass(frozen=True)

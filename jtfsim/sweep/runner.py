@@ -24,6 +24,7 @@ import yaml
 
 from jtfsim import scenario as sc
 from jtfsim.errors import JtfsimError
+from jtfsim.hinf.cache import default_cache
 from jtfsim.sweep.boundaries import BoundaryReport, boundaries
 from jtfsim.sweep.cases import expand
 from jtfsim.sweep.executors import EXECUTORS, DaskRunner, run_batched, run_serial
@@ -46,6 +47,7 @@ class SweepResult:
     computed: int = 0  # runs made by this call (cases and bisection)
     reused: int = 0  # cases found finished in the log
     failed: int = 0  # cases recorded with an error
+    designed: int = 0  # H-infinity designs made by this call (this process and its workers)
     swept: list[str] = field(default_factory=list)
 
     @property
@@ -98,6 +100,7 @@ def run_sweep(
     else:  # connect first: an unreachable scheduler is bad input, and nothing is written
         runner = dask_runner = DaskRunner(scheduler, workers)
     out = Path(out_dir)
+    designed_before = default_cache().computed
     try:
         out.mkdir(parents=True, exist_ok=True)
         with exclusive(out):
@@ -129,7 +132,10 @@ def run_sweep(
         if dask_runner is not None:
             dask_runner.close()
     failed = sum(1 for r in rows if r["error"])
-    return SweepResult(out, columns, rows, found, session.computed, reused, failed, spec.swept_keys())
+    designed = default_cache().computed - designed_before + (dask_runner.designed if dask_runner else 0)
+    return SweepResult(
+        out, columns, rows, found, session.computed, reused, failed, designed, spec.swept_keys()
+    )
 
 
 def _resolved_sweep(spec: SweepFile, path: str | Path) -> dict[str, Any]:

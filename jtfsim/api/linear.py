@@ -1,0 +1,230 @@
+"""Linear models for the API, as python-control objects: the sampled loop and the paper's transfer functions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from jtfsim import analysis
+from jtfsim.api.designs import continuous_q, torque_filter_of
+from jtfsim.api.scenarios import ScenarioLike, load_scenario
+from jtfsim.controller import PidGains
+from jtfsim.plant import loop, parameters, sampled, transfer
+
+
+def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | None = None):
+    """The exact sampled closed loop of a scenario as a discrete ``control.StateSpace``.
+
+    The loop the simulation runs, linearised about the link hanging straight down: the 2-DOF
+    PID (reference path C_r(z), feedback path C(z)), positive torque feedback through Q(z),
+    the command held over each tick, the actuator lag and its delay (the fractional part by
+    state augmentation, no Padé), rotor, sensor spring and link sampled exactly. The torque
+    limit and the encoder quantum are left out.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, pathlib.Path or dict
+        The loop to linearise (anything `load_scenario` accepts).
+    q : optional
+        The torque filter Q. None (default): the scenario's own, exactly what `simulate` runs
+        (an H-infinity Q from the design cache). Else a number, a `Design`, a continuous
+        python-control system (discretised by Tustin, as the controller does) or a discrete
+        one at the control period.
+    load_inertia : float, optional
+        Replace the load inertia [kg m^2] (the payload moves along the link, so gravity's
+        stiffness m g r follows).
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete, ``dt`` the control period [s]. Inputs: ``r`` (reference [rad]), ``tau_ext``
+        (external torque on the link [N m], held over the tick), ``sensor_noise`` (added to the
+        sampled tau_s [N m]). Outputs at the tick: ``theta``, ``theta_link`` [rad], ``tau_s``,
+        ``tau_s_measured``, ``u`` (the command), ``tau_d`` (actuator output) [N m], ``error``
+        (r - theta [rad]). ``sys["theta", "r"]`` selects one channel; ``control.poles``,
+        ``forced_response``, ``bode_plot`` and ``stability_margins`` work on it directly.
+
+    Raises
+    ------
+    JtfsimError
+        A scenario that cannot be built, or a `q` of the wrong kind or sample period.
+
+    Examples
+    --------
+    >>> import control
+    >>> sys = linearize({"controller": {"torque_feedback": "unity"}}, load_inertia=1.2)
+    >>> bool(max(abs(control.poles(sys))) > 1)  # unity gain at 1.2 kg m^2 is unstable
+    True
+    """
+    import control
+
+    s = load_scenario(scenario)
+    p = parameters.joint_parameters(s, load_inertia)
+    gains = PidGains.from_scenario(s)
+    lp = loop.sampled_loop(
+        p, gains.transfer_function(), gains.reference_transfer_function(), torque_filter_of(s, q)
+    )
+    return control.ss(
+        lp.a,
+        lp.b,
+        lp.c,
+        lp.d,
+        lp.dt,
+        inputs=list(lp.inputs),
+        outputs=list(lp.outputs),
+        states=list(lp.states),
+        name=s.name,
+    )
+
+
+def pid_loop(scenario: ScenarioLike):
+    """The paper's position loop L(z) = C(z) H M broken at the error, as a discrete ``control.StateSpace``.
+
+    Sampled PID C(z), hold, exact delay, actuator lag and the rigid rotor M = 1/(J_r s^2 + b s):
+    the loop whose margins `jtfsim analyze` prints.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, pathlib.Path or dict
+        Its PID, actuator, rotor and control rate are used.
+
+    Returns
+    -------
+    control.StateSpace
+        Input ``error`` [rad], output ``theta`` [rad], ``dt`` the control period [s].
+
+    Examples
+    --------
+    >>> import control, warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")  # python-control notes its switch to the frequency-response method
+    ...     gm, pm, *_ = control.stability_margins(pid_loop({}))
+    >>> round(float(pm))  # docs/model.md §3: about 38 degrees
+    38
+    """
+    import control
+
+    sys = sampled.pid_loop(load_scenario(scenario))
+    return control.ss(sys, inputs="error", outputs="theta", name="pid_loop")
+
+
+@dataclass(frozen=True)
+class PaperTransferFunctions:
+    """The paper's continuous transfer functions of one scenario (``control.TransferFunction``).
+
+    M = theta/tau_n, the rotor (eq. 7); H = tau_d/u, the actuator with a Padé delay; C, the
+    continuous PID; Q, the torque filter; S_d = -M/(1 + C H M), the disturbance sensitivity
+    of the position loop (eq. 3); chi = H Q - 1 (eq. 4); S_t = S_d chi, the disturbance
+    sensitivity with torque feedback (eq. 8); Lambda = tau_s/tau_n, the rotor-load transfer
+    function (eq. 9).
+    """
+
+    M: Any
+    H: Any
+    C: Any
+    Q: Any
+    S_d: Any
+    chi: Any
+    S_t: Any
+    Lambda: Any
+
+
+def transfer_functions(
+    scenario: ScenarioLike, q: Any = None, *, load_inertia: float | None = None, pade_order: int = 3
+) -> PaperTransferFunctions:
+    """The paper's continuous transfer functions M, H, C, Q, S_d, chi, S_t and Lambda.
+
+    Continuous-time, as the paper writes them: no hold, the delay as a Padé approximant (a
+    python-control object cannot hold an exact delay). For the loop the simulation runs,
+    exact delay and sampling included, use `linearize`.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, pathlib.Path or dict
+        The joint and its controller.
+    q : optional
+        Q(s): None (default) the scenario's own (an H-infinity Q from the design cache), a
+        number, a `Design` or a continuous python-control system.
+    load_inertia : float, optional
+        Replace the load inertia [kg m^2] in Lambda.
+    pade_order : int, optional
+        Order of the delay's Padé approximant in H (default 3, as the synthesis uses).
+
+    Returns
+    -------
+    PaperTransferFunctions
+        Attributes ``M, H, C, Q, S_d, chi, S_t, Lambda``; units: M and S_d, S_t rad/(N m),
+        Lambda, H, chi and Q N m/N m, C N m/rad.
+
+    Raises
+    ------
+    JtfsimError
+        A scenario that cannot be built, or a discrete `q`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> tf = transfer_functions({"controller": {"torque_feedback": "unity"}})
+    >>> bool(abs(tf.chi(2j * np.pi * 1.0)) < 0.1)  # H Q - 1 is small well below the actuator's band
+    True
+    """
+    import control
+
+    s = load_scenario(scenario)
+    num, den = continuous_q(s, q)
+    h = transfer.actuator_tf(s, pade_order)
+    qs = control.tf(num, den)
+    s_d = transfer.sensitivity_tf(s, pade_order)
+    chi = h * qs - 1
+    return PaperTransferFunctions(
+        M=transfer.rotor_tf(s),
+        H=h,
+        C=transfer.pid_continuous(s),
+        Q=qs,
+        S_d=s_d,
+        chi=chi,
+        S_t=s_d * chi,
+        Lambda=transfer.load_tf(s, load_inertia),
+    )
+
+
+def analyze(
+    scenario: ScenarioLike,
+    q: Any = None,
+    inertia_range: tuple[float, float] = analysis.DEFAULT_RANGE,
+    grid_points: int = 60,
+) -> dict[str, Any]:
+    """The linear report of `jtfsim analyze`: stability, dominant pole, PID margins, load boundaries.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, pathlib.Path or dict
+        The loop to analyse.
+    q : optional
+        The torque filter, as in `linearize` (None: the scenario's own).
+    inertia_range : (float, float), optional
+        Load inertias searched for stability transitions [kg m^2], default (0.05, 5.0).
+    grid_points : int, optional
+        Log-spaced grid before bisection (default 60).
+
+    Returns
+    -------
+    dict
+        ``stable``, ``max_pole_magnitude``, ``dominant_frequency_hz`` [Hz],
+        ``growth_rate_per_s`` [1/s], ``pid_margins`` (``gain_margin_db``,
+        ``phase_margin_deg``, ``crossover_hz``...), ``critical_load_inertia`` (a list of
+        ``{load_inertia, becomes, dominant_frequency_hz}``): the JSON of ``jtfsim analyze``.
+
+    Raises
+    ------
+    JtfsimError
+        A scenario that cannot be built or an empty inertia range.
+
+    Examples
+    --------
+    >>> report = analyze({"controller": {"torque_feedback": "unity"}})
+    >>> [round(t["load_inertia"], 2) for t in report["critical_load_inertia"]]  # docs/model.md §3
+    [1.04]
+    """
+    s = load_scenario(scenario)
+    return analysis.analyze(s, torque_filter_of(s, q), inertia_range, grid_points)

@@ -1,0 +1,126 @@
+"""Simulation for the API: one scenario, many in lockstep, and spectra estimated from their logs."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from jtfsim import setup
+from jtfsim.api.scenarios import ScenarioLike, load_scenario
+from jtfsim.errors import JtfsimError
+from jtfsim.experiments import spectral
+from jtfsim.sim import lockstep, single
+from jtfsim.sim.result import CaseFailure, RunResult
+
+
+def simulate(scenario: ScenarioLike) -> RunResult:
+    """Simulate one scenario in MuJoCo under the fixed-rate controller.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, pathlib.Path or dict
+        What to run (anything `load_scenario` accepts). An H-infinity Q is designed on first
+        use and then served from the design cache.
+
+    Returns
+    -------
+    RunResult
+        ``result["theta"]`` and the other channels are numpy arrays of shape (ticks,), one
+        value per control tick: ``t`` [s], ``reference``, ``theta``, ``theta_link`` [rad],
+        ``tau_s``, ``tau_s_measured``, ``u``, ``tau_d``, ``disturbance`` [N m].
+        ``result.metrics`` is a typed `RunMetrics` (``stable``, ``rms_error_rad``,
+        ``growth_rate_per_s`` [1/s], ...); ``result.save(directory)`` writes the run's files
+        and ``result.to_dataframe()`` gives a pandas DataFrame. An unstable loop is a result
+        (``metrics.stable`` False, the run ended early), not an error.
+
+    Raises
+    ------
+    JtfsimError
+        A scenario that cannot be built (a bad value, an H-infinity problem without a solution).
+
+    Examples
+    --------
+    >>> r = simulate({"duration_s": 0.5, "controller": {"torque_feedback": "unity"}})
+    >>> r.metrics.stable, r["theta"].shape
+    (True, (500,))
+    """
+    return single.run(setup.compile(load_scenario(scenario)))
+
+
+def simulate_many(scenarios: Iterable[ScenarioLike], threads: int | None = None) -> list[RunResult]:
+    """Simulate many scenarios together with the lockstep engine (`mujoco.batch`).
+
+    Each result is bit for bit what `simulate` gives for that scenario; scenarios may differ in
+    any value (load, delay, feedback...), those that share a model layout step as one batch.
+
+    Parameters
+    ----------
+    scenarios : iterable of Scenario, str, pathlib.Path or dict
+        The runs, in order.
+    threads : int, optional
+        Threads to step on (default: the CPUs this process may use).
+
+    Returns
+    -------
+    list of RunResult
+        One per scenario, in the order given.
+
+    Raises
+    ------
+    JtfsimError
+        A scenario that cannot be built, or one that MuJoCo failed on (the others still ran).
+
+    Examples
+    --------
+    >>> base = load_scenario({"duration_s": 0.5, "controller": {"torque_feedback": "unity"}})
+    >>> runs = simulate_many([base.with_values({"plant.link.load_inertia": j}) for j in (0.7, 1.9)])
+    >>> [r.scenario.plant.link.load_inertia for r in runs]
+    [0.7, 1.9]
+    """
+    setups = [setup.compile(load_scenario(s)) for s in scenarios]
+    if threads is not None and threads < 1:
+        raise JtfsimError(f"threads = {threads}: need at least 1")
+    results = lockstep.run_batch(setups, nthread=threads)
+    for result in results:
+        if isinstance(result, CaseFailure):
+            raise JtfsimError(f"scenario {result.scenario.name!r}: {result.error}")
+    return results  # type: ignore[return-value]
+
+
+def estimate_frequency_response(
+    x: np.ndarray, y: np.ndarray, rate_hz: float, segment_s: float = spectral.DEFAULT_SEGMENT_S
+) -> spectral.FrequencyResponseEstimate:
+    """Estimate the frequency response y/x from two logged signals (Welch H1 with coherence).
+
+    Parameters
+    ----------
+    x, y : numpy.ndarray, shape (ticks,)
+        Input and output, sampled at `rate_hz` (e.g. ``r["tau_s"]`` and
+        ``r["theta"] - r["reference"]`` for S_t = theta/tau_s, paper eq. 8).
+    rate_hz : float
+        Sample rate [Hz], the scenario's ``controller.rate_hz``.
+    segment_s : float, optional
+        Welch segment length [s] (default 1 s): the frequency resolution is 1/segment_s,
+        segments overlap by half and are Hann-windowed.
+
+    Returns
+    -------
+    FrequencyResponseEstimate
+        ``frequency_hz``, complex ``response``, ``coherence`` (arrays of one shape),
+        ``magnitude_db``, ``phase_rad`` and ``band(f_min, f_max, coherence_min)``.
+
+    Raises
+    ------
+    JtfsimError
+        Signals of different lengths or too short for one segment.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> x = rng.standard_normal(8000)
+    >>> est = estimate_frequency_response(x, 2 * x, 1000.0)
+    >>> bool(np.allclose(abs(est.response), 2))
+    True
+    """
+    return spectral.estimate_frequency_response(x, y, rate_hz, segment_s)

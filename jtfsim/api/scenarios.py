@@ -1,0 +1,91 @@
+"""Scenarios for the API: from a file, a shipped name, YAML text or plain data."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from jtfsim import resources
+from jtfsim import scenario as sc
+from jtfsim.errors import JtfsimError
+from jtfsim.scenario import Scenario
+
+ScenarioLike = Scenario | dict | str | Path
+
+
+def load_scenario(source: ScenarioLike, values: dict[str, Any] | None = None) -> Scenario:
+    """Read and validate a scenario.
+
+    Parameters
+    ----------
+    source : Scenario, dict, str or pathlib.Path
+        A scenario file (``.yaml``), the name of a shipped scenario (``"dynamic_load_1.9_hinf"``,
+        see `shipped_scenarios`), YAML text, plain data with the keys of docs/model.md §7, or
+        a `Scenario` (returned as it is). Missing keys take their defaults.
+    values : dict, optional
+        Dotted-key values set on top, e.g. ``{"plant.link.load_inertia": 1.9}`` [kg m^2].
+
+    Returns
+    -------
+    Scenario
+        Frozen and fully resolved; ``.with_values({...})`` makes variations.
+
+    Raises
+    ------
+    JtfsimError
+        A file that cannot be read, a name that is neither a file nor a shipped scenario, or
+        a value that breaks a rule (the message names the field).
+
+    Examples
+    --------
+    >>> s = load_scenario("dynamic_load_0.7_unity", {"duration_s": 2.0})
+    >>> s.plant.link.load_inertia, s.duration_s
+    (0.7, 2.0)
+    """
+    scenario = _resolve(source)
+    return scenario.with_values(values) if values else scenario
+
+
+def _resolve(source: ScenarioLike) -> Scenario:
+    if isinstance(source, Scenario):
+        return source
+    if isinstance(source, dict):
+        return sc.from_dict(source)
+    if isinstance(source, Path):
+        return sc.load(source)
+    if not isinstance(source, str):
+        raise JtfsimError(
+            f"scenario: expected a path, a name, YAML text or a mapping, found {type(source).__name__}"
+        )
+    if "\n" not in source and Path(source).is_file():
+        return sc.load(source)
+    if source in shipped_scenarios():
+        return sc.from_dict(sc.read_yaml(resources.scenario_file(source)))
+    if "\n" in source or ":" in source:
+        import yaml
+
+        try:
+            data = yaml.safe_load(source)
+        except yaml.YAMLError as err:
+            raise JtfsimError(f"scenario text: not valid YAML ({str(err).splitlines()[0]})") from None
+        return sc.from_dict({} if data is None else data)
+    raise JtfsimError(
+        f"scenario {source!r}: no such file or shipped scenario (shipped: {', '.join(shipped_scenarios())})"
+    )
+
+
+def shipped_scenarios() -> list[str]:
+    """Names of the scenario files shipped with jtfsim (the paper's experiments).
+
+    Returns
+    -------
+    list of str
+        Sorted stems such as ``"dynamic_load_0.7_unity"`` or ``"ramp_disturbance_hinf"``, each
+        accepted by `load_scenario`. Sweep files are not listed.
+
+    Examples
+    --------
+    >>> "ramp_disturbance_hinf" in shipped_scenarios()
+    True
+    """
+    return [stem for stem in resources.scenario_stems() if not stem.startswith("sweep")]

@@ -1,0 +1,216 @@
+"""What the command line shows its users: help with examples, JSON on stdout, progress on stderr.
+
+Results go to stdout (one summary line, or one JSON object with ``--json``); progress and
+messages go to stderr, and ``--quiet`` silences both but errors and the JSON. Nothing
+here imports the library's heavy parts: the CLI's start stays cheap.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import sys
+import textwrap
+import threading
+import time
+from collections.abc import Iterator
+from typing import Any
+
+from jtfsim.formats import DEFAULT_TABLE_FORMATS, plain
+
+SUMMARY = "Simulate a direct-drive robot joint with H-infinity positive joint torque feedback."
+
+DESCRIPTION = f"""{SUMMARY}
+
+A MuJoCo model of a motor, a compliant torque sensor and a 7.2 kg link under a fixed-rate
+PID with torque feedback Q (none, unity or an H-infinity filter), reproducing Aghili,
+Buehler and Hollerbach. Scenario files are YAML (`jtfsim schema` lists every key);
+shipped ones reproduce the paper's experiments."""
+
+EPILOG = """examples:
+  jtfsim reproduce --quick                       # the paper's experiments, report in runs/reproduce
+  jtfsim run scenarios/dynamic_load_1.9_hinf.yaml --set plant.link.load_inertia=2.5
+  jtfsim analyze scenarios/dynamic_load_0.7_unity.yaml --json
+
+`jtfsim COMMAND --help` shows each command's options and examples."""
+
+# command -> (one-line help, description, examples)
+COMMANDS: dict[str, tuple[str, str, str]] = {
+    "run": (
+        "simulate one scenario and write its results",
+        "Simulate one scenario and write, all or nothing, the resolved scenario, the compiled "
+        "model, the time series, metrics.json and two plots into the output directory.",
+        "jtfsim run scenarios/dynamic_load_1.9_unity.yaml --out runs/unity19\n"
+        "jtfsim run my.yaml --set duration_s=2 --set controller.torque_feedback=unity --json\n"
+        "jtfsim run my.yaml --format npz,mat,parquet",
+    ),
+    "design": (
+        "synthesise the H-inf torque feedback filter of a scenario",
+        "Synthesise Q for a scenario whose controller.torque_feedback is {hinf: {...}}: gamma, "
+        "the achieved norm with the exact delay, the Tustin mismatch; --out adds design.json, "
+        "second-order sections, a C header and plots. Designs are cached on disk.",
+        "jtfsim design scenarios/ramp_disturbance_hinf.yaml\n"
+        "jtfsim design scenarios/dynamic_load_0.7_hinf.yaml --json --out runs/q_load",
+    ),
+    "analyze": (
+        "linear analysis of the scenario's sampled loop",
+        "Poles of the exact sampled closed loop at the scenario's load, the PID loop's margins, "
+        "and every stability transition in load inertia.",
+        "jtfsim analyze scenarios/dynamic_load_0.7_unity.yaml\n"
+        "jtfsim analyze scenarios/dynamic_load_0.7_none.yaml --inertia-range 1 10 --json",
+    ),
+    "reproduce": (
+        "run the paper's experiments and write a report",
+        "Run both experiments of the paper, estimate from the logs what the authors estimated "
+        "from their hardware, and write report.md, summary.json, figures and the resolved "
+        "scenario of every run.",
+        "jtfsim reproduce --quick --out runs/reproduce\njtfsim reproduce --design-from-identified --json",
+    ),
+    "sweep": (
+        "run a grid / Monte Carlo sweep of scenarios (resumable)",
+        "Run every case of a sweep file and find the stability boundaries along one axis; an "
+        "interrupted sweep resumes with the same command and reruns nothing finished.",
+        "jtfsim sweep scenarios/sweep_unity_inertia.yaml --out runs/sweep\n"
+        "jtfsim sweep my_sweep.yaml --scheduler local --workers 4 --json",
+    ),
+    "schema": (
+        "print the JSON Schema of scenario files",
+        "Print the JSON Schema of scenario files (every key, its default and its rule), for "
+        "editors that validate YAML.",
+        "jtfsim schema > scenario.schema.json",
+    ),
+    "completion": (
+        "print a shell completion script",
+        "Print a completion script for bash, zsh or tcsh on stdout.",
+        "jtfsim completion bash > ~/.local/share/bash-completion/completions/jtfsim\n"
+        'jtfsim completion zsh > "${fpath[1]}/_jtfsim"',
+    ),
+}
+
+SHELLS = ("bash", "zsh", "tcsh")
+FILE = {"bash": "_shtab_compgen_files", "zsh": "_files", "tcsh": "f"}  # shtab's completion hints
+DIRECTORY = {"bash": "_shtab_compgen_dirs", "zsh": "_files -/", "tcsh": "d"}
+
+
+def parser_options() -> dict[str, Any]:
+    """Keyword arguments of the top-level ArgumentParser."""
+    return {
+        "description": DESCRIPTION,
+        "epilog": EPILOG,
+        "formatter_class": argparse.RawDescriptionHelpFormatter,
+    }
+
+
+def command_options(name: str) -> dict[str, Any]:
+    """Keyword arguments of `add_parser` for a command: help, description, examples."""
+    help_line, description, examples = COMMANDS[name]
+    epilog = "examples:\n" + "\n".join(f"  {line}" for line in examples.splitlines())
+    return {
+        "help": help_line,
+        "description": textwrap.fill(description, 88),
+        "epilog": epilog,
+        "formatter_class": argparse.RawDescriptionHelpFormatter,
+    }
+
+
+def add_output_options(
+    parser: argparse.ArgumentParser, *, json_flag: bool = True, cache: bool = True
+) -> None:
+    """--json, -q/--quiet and (for commands that may design Q) --no-cache."""
+    if json_flag:
+        parser.add_argument(
+            "--json", action="store_true", help="print the result as one JSON object on stdout"
+        )
+    parser.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no progress and no summary line (errors and --json still print)",
+    )
+    if cache:
+        parser.add_argument(
+            "--no-cache",
+            action="store_true",
+            help="design H-inf filters afresh: neither read nor write the disk cache",
+        )
+
+
+def add_format_option(parser: argparse.ArgumentParser) -> None:
+    """--format for the time series files."""
+    parser.add_argument(
+        "--format",
+        default=",".join(DEFAULT_TABLE_FORMATS),
+        metavar="LIST",
+        help="time series formats, comma-separated from npz, csv, mat, parquet (default npz,csv; "
+        "parquet needs pyarrow)",
+    )
+
+
+def disable_disk_cache() -> None:
+    """--no-cache: this process and the processes it starts design without the disk cache."""
+    from jtfsim.hinf.cache import NO_CACHE_VARIABLE, set_default_cache
+
+    os.environ[NO_CACHE_VARIABLE] = "1"
+    set_default_cache(None)
+
+
+def print_json(data: Any) -> None:
+    """One JSON object on stdout (inf and NaN as null)."""
+    print(json.dumps(plain(data), indent=2))
+
+
+def summary(args: argparse.Namespace, line: str) -> None:
+    """The human summary line on stdout, unless --json or --quiet replaced it."""
+    if not getattr(args, "json", False) and not getattr(args, "quiet", False):
+        print(line)
+
+
+def progress_bar(args: argparse.Namespace, description: str, total: int | None):
+    """A tqdm bar on stderr (disabled by --quiet)."""
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total,
+        desc=description,
+        unit="step",
+        file=sys.stderr,
+        disable=bool(getattr(args, "quiet", False)),
+        dynamic_ncols=True,
+        leave=False,
+    )
+
+
+@contextlib.contextmanager
+def working(args: argparse.Namespace, description: str, after_s: float = 1.0) -> Iterator[None]:
+    """A progress line on stderr with the elapsed time, shown only once the work has taken `after_s`."""
+    if getattr(args, "quiet", False):
+        yield
+        return
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=None,
+        desc=description,
+        file=sys.stderr,
+        bar_format="{desc}: {elapsed}",
+        delay=after_s,
+        leave=False,
+    )
+    done = threading.Event()
+    start = time.monotonic()
+
+    def tick() -> None:
+        while not done.wait(0.25):
+            if time.monotonic() - start >= after_s:
+                bar.refresh()
+
+    ticker = threading.Thread(target=tick, daemon=True)
+    ticker.start()
+    try:
+        yield
+    finally:
+        done.set()
+        ticker.join()
+        bar.close()

@@ -1,0 +1,111 @@
+"""Files that jtfsim writes: named columns as npz, csv, mat or parquet, YAML and JSON, new directories.
+
+Every table format carries the same column names. ``mat`` goes through scipy, ``parquet``
+through pyarrow (the optional ``data`` extra); asking for a format whose library is missing
+is a `JtfsimError` before anything is written.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import json
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from jtfsim.errors import JtfsimError
+
+TABLE_FORMATS = ("npz", "csv", "mat", "parquet")
+DEFAULT_TABLE_FORMATS = ("npz", "csv")
+_NEEDS = {"parquet": ("pyarrow", "pip install 'jtfsim[data]'")}
+
+
+def table_formats(formats: str | Iterable[str]) -> tuple[str, ...]:
+    """Check a format list (``"npz,csv"`` or a sequence): known names, their libraries installed."""
+    names = formats.split(",") if isinstance(formats, str) else list(formats)
+    names = [n.strip().lower().lstrip(".") for n in names if n.strip()]
+    if not names:
+        raise JtfsimError(f"format: none given (choose from {', '.join(TABLE_FORMATS)})")
+    for name in names:
+        if name not in TABLE_FORMATS:
+            raise JtfsimError(f"format {name!r}: unknown (choose from {', '.join(TABLE_FORMATS)})")
+        needed = _NEEDS.get(name)
+        if needed and importlib.util.find_spec(needed[0]) is None:
+            raise JtfsimError(f"format {name}: needs {needed[0]}, which is not installed ({needed[1]})")
+    return tuple(dict.fromkeys(names))
+
+
+def write_table(directory: Path, stem: str, columns: dict[str, np.ndarray], formats: Iterable[str]) -> None:
+    """`stem.<format>` in `directory` for each format, one column per name, in order."""
+    names = list(columns)
+    arrays = {name: np.asarray(columns[name], float) for name in names}
+    for fmt in table_formats(formats):
+        path = directory / f"{stem}.{fmt}"
+        if fmt == "npz":
+            np.savez(path, **arrays)
+        elif fmt == "csv":
+            table = np.column_stack([arrays[n] for n in names]) if names else np.zeros((0, 0))
+            np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+        elif fmt == "mat":
+            from scipy import io  # scipy.io costs its import only when asked for
+
+            io.savemat(path, arrays, oned_as="column")
+        else:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            pq.write_table(pa.table(arrays), path)
+
+
+def plain(data: Any) -> Any:
+    """JSON-safe copy of plain data: numpy scalars as Python numbers, inf and NaN as None."""
+    if isinstance(data, dict):
+        return {str(k): plain(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [plain(v) for v in data]
+    if isinstance(data, np.ndarray):
+        return plain(data.tolist())
+    if isinstance(data, np.generic):
+        data = data.item()
+    if isinstance(data, float) and not math.isfinite(data):
+        return None
+    return data
+
+
+def write_yaml(path: Path, data: dict[str, Any]) -> None:
+    """A YAML file of plain data, keys in their given order."""
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+
+
+def write_json(path: Path, data: Any) -> None:
+    """A JSON file of plain data, indented."""
+    path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
+
+
+@contextlib.contextmanager
+def new_directory(path: str | Path) -> Iterator[Path]:
+    """Yield a staging directory that becomes `path` if the block completes, else vanishes.
+
+    `path` must not exist or be an empty directory: nothing of anyone else's is replaced.
+    """
+    out = Path(path)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise JtfsimError(f"{out}: already exists and is not an empty directory; choose a new one")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        yield staging
+        if out.exists():
+            out.rmdir()  # empty, checked above
+        os.replace(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
