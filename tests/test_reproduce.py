@@ -5,6 +5,7 @@ claim or the simulated hardware's own parameter, cited beside each assertion.
 """
 
 import csv
+import json
 import subprocess
 import sys
 
@@ -71,12 +72,17 @@ def test_lambda_estimate_matches_model_between_resonances(quick):
 def test_cli_reproduce_writes_report_and_csvs(tmp_path):
     out = tmp_path / "rep"
     proc = subprocess.run(
-        [sys.executable, "-m", "jtfsim", "reproduce", "--quick", "--out", str(out)],
+        [sys.executable, "-m", "jtfsim", "reproduce", "--quick", "--out", str(out), "--json"],
         cwd=ROOT,
         capture_output=True,
         text=True,
     )
     assert proc.returncode == 0, proc.stderr
+    # --json: the summary on stdout, as summary.json has it; progress on stderr
+    printed = json.loads(proc.stdout)
+    assert printed["summary"] == json.loads((out / "summary.json").read_text())
+    assert printed["report"] == str(out / "report.md")
+    assert "reproduce" in proc.stderr
     for name in (
         "report.md",
         "summary.json",

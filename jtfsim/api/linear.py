@@ -73,7 +73,7 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
         inputs=list(lp.inputs),
         outputs=list(lp.outputs),
         states=list(lp.states),
-        name=s.name,
+        name=s.name.replace(".", "_"),  # python-control reserves '.' in system names
     )
 
 

@@ -50,6 +50,9 @@ def design_key(scenario: Scenario) -> str:
     }
     if spec.w1 != "load":
         data["plant"].pop("link")  # only the load-decoupling weight depends on the link
+    else:  # and only through spec.load_inertias, not where this scenario's payload sits
+        data["plant"]["link"].pop("load_inertia")
+        data["plant"]["link"].pop("payload_radius")
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:24]
 
 

@@ -1,0 +1,168 @@
+"""Command-line conventions: --version, bare help, examples in help, --json everywhere, --quiet,
+progress on stderr, --no-cache, --format and shell completion."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+import warnings
+
+import control
+import numpy as np
+import pytest
+from conftest import ROOT, SCENARIOS
+
+import jtfsim
+from jtfsim import cli
+
+UNITY = str(SCENARIOS / "dynamic_load_0.7_unity.yaml")
+COMMANDS = ("run", "design", "analyze", "reproduce", "sweep", "schema", "completion")
+
+
+def jtfsim_cli(*args, env=None, cwd=ROOT):
+    return subprocess.run(
+        [sys.executable, "-m", "jtfsim", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        env=None if env is None else {**os.environ, **env},
+    )
+
+
+def run_cli(capsys, *args) -> tuple[int, str, str]:
+    """`jtfsim ARGS` in this process: (exit status, stdout, stderr)."""
+    code = cli.main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture
+def own_cache(tmp_path, monkeypatch):
+    """A design cache in tmp_path/cache for this test only (--no-cache changes the process's)."""
+    from jtfsim.hinf import cache
+
+    monkeypatch.setenv(cache.CACHE_DIR_VARIABLE, str(tmp_path / "cache"))
+    monkeypatch.setenv(cache.NO_CACHE_VARIABLE, "")  # restored after the test, whatever --no-cache sets
+    previous = cache.default_cache()
+    cache.set_default_cache(None)
+    yield tmp_path / "cache"
+    cache.set_default_cache(previous)
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["--version"])
+    assert exit_.value.code == 0
+    assert capsys.readouterr().out.strip() == f"jtfsim {jtfsim.__version__}"
+
+
+def test_bare_jtfsim_prints_help():
+    proc = jtfsim_cli()  # the real entry point, in a new process
+    assert proc.returncode == 0 and proc.stderr == ""
+    assert proc.stdout.startswith("usage: jtfsim")
+    for command in COMMANDS:
+        assert f"    {command}" in proc.stdout
+    assert "examples:\n  jtfsim " in proc.stdout
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_has_help_with_examples(command, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        cli.main([command, "--help"])
+    assert exit_.value.code == 0
+    text = capsys.readouterr().out
+    examples = text.split("examples:\n", 1)[1].splitlines()
+    assert examples and all(line.startswith(f"  jtfsim {command}") for line in examples if line.strip())
+
+
+def test_run_json_quiet_and_formats(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ("run", UNITY, "--set", "duration_s=0.2")
+    code, stdout, _ = run_cli(capsys, *args, "--out", str(out), "--format", "npz,mat", "--json")
+    assert code == 0
+    result = json.loads(stdout)  # the whole of stdout is one JSON object
+    assert result["metrics"] == json.loads((out / "metrics.json").read_text())
+    assert result["out"] == str(out)
+    assert {p.name for p in out.glob("timeseries.*")} == {"timeseries.npz", "timeseries.mat"}
+    assert run_cli(capsys, *args, "--out", str(tmp_path / "q"), "-q") == (0, "", "")
+    code, stdout, _ = run_cli(capsys, *args, "--out", str(tmp_path / "loud"))
+    assert stdout.startswith("dynamic-load-0.7-unity: stable")
+
+
+@pytest.mark.parametrize(
+    ("formats", "message"),
+    [("npz,xls", "format 'xls': unknown"), ("parquet", "needs pyarrow, which is not installed")],
+)
+def test_bad_format_is_one_line_and_writes_nothing(formats, message, tmp_path, capsys, monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "pyarrow" else real(name, *a)
+    )
+    out = tmp_path / "never"
+    assert cli.main(["run", UNITY, "--out", str(out), "--format", formats]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and message in err[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_analyze_json_margins_are_python_controls_on_the_pid_loop(capsys):
+    code, stdout, _ = run_cli(capsys, "analyze", UNITY, "--json", "--grid-points", "10")
+    assert code == 0
+    printed = json.loads(stdout)["pid_margins"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # python-control's note that it falls back to 'frd'
+        gm, pm, _, wpc, wgc, _ = control.stability_margins(jtfsim.pid_loop(UNITY))
+    assert printed["gain_margin_db"] == pytest.approx(20 * math.log10(gm), rel=1e-9)
+    assert printed["phase_margin_deg"] == pytest.approx(pm, rel=1e-9)
+    assert printed["crossover_hz"] == pytest.approx(wgc / (2 * math.pi), rel=1e-9)
+    assert printed["phase_crossover_hz"] == pytest.approx(wpc / (2 * math.pi), rel=1e-9)
+
+
+def test_sweep_and_schema_json(tmp_path, capsys):
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text(
+        f"base: {UNITY}\nset: {{duration_s: 0.2}}\n"
+        "grid: {plant.link.load_inertia: [0.5, 1.5]}\nboundaries: {enabled: false}\n"
+    )
+    code, stdout, stderr = run_cli(capsys, "sweep", str(sweep), "--out", str(tmp_path / "out"), "--json")
+    assert code == 0
+    result = json.loads(stdout)
+    assert (result["cases"], result["computed"], result["failed"], result["designed"]) == (2, 2, 0, 0)
+    assert "cases" in stderr  # the progress bar
+    code, stdout, stderr = run_cli(
+        capsys, "sweep", str(sweep), "--out", str(tmp_path / "out"), "--json", "-q"
+    )
+    assert json.loads(stdout)["reused"] == 2 and stderr == ""
+    code, stdout, _ = run_cli(capsys, "schema", "--json")
+    assert json.loads(stdout)["title"] == "jtfsim scenario"
+
+
+def test_no_cache_design_shows_progress_and_leaves_the_disk_alone(own_cache, capsys):
+    scenario = str(SCENARIOS / "ramp_disturbance_hinf.yaml")
+    code, stdout, stderr = run_cli(capsys, "design", scenario, "--no-cache", "--json")
+    assert code == 0
+    assert json.loads(stdout)["stable"]
+    assert not own_cache.exists()  # nothing read, nothing written
+    # synthesis takes seconds: the progress line on stderr says what is going on
+    assert "designing Q" in stderr
+
+
+@pytest.mark.parametrize("shell", ["bash", "zsh"])
+def test_completion_scripts(shell, capsys):
+    code, stdout, _ = run_cli(capsys, "completion", shell)
+    assert code == 0
+    for word in ("jtfsim", "reproduce", "--no-cache", "--format"):
+        assert word in stdout
+
+
+def test_json_output_is_strict_json():
+    from jtfsim.formats import plain
+
+    assert plain({"a": math.inf, "b": [np.float64(1.5), math.nan], "c": np.arange(2)}) == {
+        "a": None,
+        "b": [1.5, None],
+        "c": [0, 1],
+    }

@@ -1,0 +1,31 @@
+"""Every script in examples/ runs headless with short durations and writes nothing."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+from conftest import ROOT
+
+EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
+# what each example must print: its conclusion, which the quick runs already reach
+EXPECTED = {
+    "01_compare_feedback": ["1.9  unity  unstable", "1.9   hinf    stable"],
+    "02_design_inspect": ["PID loop: gain margin", "unity at 1.9 kg m²: max |z|"],
+    "03_inertia_sweep": ["unity: becomes unstable at", "none: becomes unstable at"],
+    "04_fig6_sensitivity": ["hinf:", "dB below no JTF in 5-30 Hz"],
+}
+
+
+def test_every_example_is_listed():
+    assert [p.stem for p in EXAMPLES] == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_example_runs(path, tmp_path):
+    env = {**os.environ, "MPLBACKEND": "Agg", "JTFSIM_EXAMPLES_QUICK": "1"}
+    proc = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    for text in EXPECTED[path.stem]:
+        assert text in proc.stdout, proc.stdout
+    assert list(tmp_path.iterdir()) == []
