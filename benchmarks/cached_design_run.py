@@ -3,8 +3,8 @@
 The first H-inf run designs Q and stores it in the disk cache; every later run, each in a
 fresh interpreter as a user would start it, finds it there. Runs of the H-inf scenario and
 of the unity one (same experiment, same duration, both stable) alternate, and the ratio of
-their median wall-clock times is reported (the machine is shared: only the ratio from one
-run of this script counts). The cache lives in a temporary directory, so the user's is
+their median (and of their minimum) wall-clock times is reported (the machine is shared:
+only the ratio from one run of this script counts). The cache lives in a temporary directory, so the user's is
 neither read nor changed.
 
     python benchmarks/cached_design_run.py [--repeats N] [--hinf SCENARIO] [--unity SCENARIO]
@@ -53,13 +53,16 @@ def main() -> None:
             unity.append(timed_run(args.unity, work / f"unity{i}", env))
             hinf.append(timed_run(args.hinf, work / f"hinf{i}", env))
         ratio = statistics.median(hinf) / statistics.median(unity)
+        best = min(hinf) / min(unity)  # the least disturbed of each, on a shared machine
         print(
             f"unity runs:        median {statistics.median(unity):.2f} s  ({', '.join(f'{t:.2f}' for t in unity)})"
         )
         print(
             f"cached H-inf runs: median {statistics.median(hinf):.2f} s  ({', '.join(f'{t:.2f}' for t in hinf)})"
         )
-        print(f"ratio cached H-inf / unity: {ratio:.2f} (target <= {TARGET})")
+        print(
+            f"ratio cached H-inf / unity: {ratio:.2f} of medians, {best:.2f} of minima (target <= {TARGET})"
+        )
 
 
 if __name__ == "__main__":

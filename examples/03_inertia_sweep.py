@@ -17,13 +17,13 @@ import jtfsim
 QUICK = "--quick" in sys.argv or os.environ.get("JTFSIM_EXAMPLES_QUICK") == "1"
 
 base = jtfsim.load_scenario({"duration_s": 2.0 if QUICK else 6.0})
-inertias = np.geomspace(0.3, 5.0, 5 if QUICK else 12)
+inertias = np.geomspace(0.3, 5.0, 4 if QUICK else 12)
 fig, ax = plt.subplots(figsize=(7, 4), layout="constrained")
 for feedback, colour in (("none", "C0"), ("unity", "C1")):
     s = base.with_values({"controller.torque_feedback": feedback})
     runs = jtfsim.simulate_many([s.with_values({"plant.link.load_inertia": float(j)}) for j in inertias])
     simulated = [np.nan if r.metrics.growth_rate_per_s is None else r.metrics.growth_rate_per_s for r in runs]
-    fine = np.geomspace(inertias[0], inertias[-1], 60)
+    fine = np.geomspace(inertias[0], inertias[-1], 30 if QUICK else 80)
     linear = [
         np.log(max(abs(control.poles(jtfsim.linearize(s, load_inertia=j))))) / s.control_period_s
         for j in fine

@@ -1,5 +1,8 @@
 """The public Python API: what `import jtfsim` exports, and the linear model against the simulation."""
 
+import doctest
+import importlib
+import inspect
 import math
 import re
 import subprocess
@@ -108,6 +111,31 @@ def test_import_has_no_side_effects():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["svg", "[]"]
+
+
+API_MODULES = ["jtfsim.api.scenarios", "jtfsim.api.runs", "jtfsim.api.designs", "jtfsim.api.linear"]
+
+
+@pytest.mark.parametrize("module", [*API_MODULES, "jtfsim.scenario.schema"])
+def test_docstring_examples_run(module):
+    result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0
+
+
+def test_public_functions_have_numpydoc_docstrings():
+    for name in jtfsim.__all__:
+        obj = getattr(jtfsim, name)
+        if not inspect.isfunction(obj):
+            continue
+        doc = inspect.getdoc(obj)
+        signature = inspect.signature(obj)
+        wanted = ["Examples"]
+        if signature.parameters:
+            wanted.append("Parameters")
+        if signature.return_annotation not in ("None", None):
+            wanted.append("Returns")
+        for section in wanted:
+            assert f"\n{section}\n{'-' * len(section)}\n" in doc, (name, section)
 
 
 def test_dir_lists_the_public_api():

@@ -103,8 +103,14 @@ class DelayedPlant:
         return (*names, *(f"u[k-{i}]" for i in range(1, self.delay_ticks + 2)))
 
 
-def delayed_plant(p: JointParameters, rigid_rotor_only: bool = False) -> DelayedPlant:
-    """The exactly sampled plant with the whole-period part of the delay as extra states."""
+def delayed_plant(
+    p: JointParameters, rigid_rotor_only: bool = False, link_torque: bool = True
+) -> DelayedPlant:
+    """The exactly sampled plant with the whole-period part of the delay as extra states.
+
+    ``link_torque`` False leaves the tau_ext column zero (one matrix exponential fewer, for
+    callers that need the poles only).
+    """
     phi, g_old, g_new, c_p, d = sampled_plant(p, rigid_rotor_only)
     n, nu = phi.shape[0], d + 1
     total = n + nu
@@ -119,10 +125,9 @@ def delayed_plant(p: JointParameters, rigid_rotor_only: bool = False) -> Delayed
     b[n] = 1.0
     for i in range(1, nu):
         a[n + i, n + i - 1] = 1.0
-    e = np.zeros((total, 0))
-    if not rigid_rotor_only:  # tau_ext is held over the whole tick, undelayed
+    e = np.zeros((total, 0 if rigid_rotor_only else 1))
+    if link_torque and not rigid_rotor_only:  # tau_ext is held over the whole tick, undelayed
         a_c, _, _ = continuous_plant(p)
-        e = np.zeros((total, 1))
         e[:n] = hold_integrals(a_c, link_torque_input(p), p.dt)[1]
     c = np.hstack([c_p, np.zeros((c_p.shape[0], nu))])
     return DelayedPlant(a, b, e, c, n, d)

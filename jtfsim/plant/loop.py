@@ -45,13 +45,15 @@ def sampled_loop(
     feedback: DiscreteFilter,
     reference: DiscreteFilter | None,
     torque_filter: DiscreteFilter | None,
+    inputs: bool = True,
 ) -> SampledLoop:
     """The closed loop of PID (feedback path C(z), reference path C_r(z)) + Q(z) + the sampled plant.
 
     State order: plant x, the delay line, the PID's states, Q's states (``reference`` None:
-    no reference path, r enters nowhere; ``torque_filter`` None: no torque feedback).
+    no reference path, r enters nowhere; ``torque_filter`` None: no torque feedback;
+    ``inputs`` False: the state matrix is all that is wanted, tau_ext's column stays zero).
     """
-    plant = delayed_plant(p)
+    plant = delayed_plant(p, link_torque=inputs)
     q = DiscreteFilter.gain(0.0, p.dt) if torque_filter is None else torque_filter
     ref = DiscreteFilter.from_coefficients([0.0] * len(feedback.den), feedback.den, p.dt)
     a_c, b_c, c_c, d_c = shared_realisation([ref if reference is None else reference, feedback])
@@ -106,4 +108,4 @@ def closed_loop_matrix(
     p: JointParameters, pid: DiscreteFilter, torque_filter: DiscreteFilter | None
 ) -> np.ndarray:
     """State matrix of the sampled loop [plant x; past inputs; PID state; Q state]."""
-    return sampled_loop(p, pid, None, torque_filter).a
+    return sampled_loop(p, pid, None, torque_filter, inputs=False).a

@@ -33,6 +33,19 @@ from jtfsim.scenario.sections import (
 
 
 class Scenario(Strict):
+    """One simulation, validated and frozen: plant, actuator, controller, signals, run rules.
+
+    Sections and keys are those of docs/model.md §7 (``jtfsim schema`` lists every key with
+    its default and rule); every value is resolved, so ``to_dict()`` re-runs to the same
+    result. Make one with `jtfsim.load_scenario`, vary it with `with_values`.
+
+    Examples
+    --------
+    >>> s = Scenario()
+    >>> s.plant.link.load_inertia, s.controller.rate_hz, s.control_period_s
+    (0.7, 1000.0, 0.001)
+    """
+
     name: str = "scenario"
     duration_s: Positive = 6.0
     seed: Annotated[int, Field(ge=0)] = 0
@@ -63,6 +76,7 @@ class Scenario(Strict):
 
     @property
     def control_period_s(self) -> float:
+        """The controller's sample period [s]."""
         return 1.0 / self.controller.rate_hz
 
     def to_dict(self) -> dict[str, Any]:
@@ -75,7 +89,29 @@ class Scenario(Strict):
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def with_values(self, values: dict[str, Any]) -> Scenario:
-        """This scenario with dotted-key values set (``{"plant.link.load_inertia": 1.9}``), validated."""
+        """This scenario with dotted-key values set, validated (the scenario itself is unchanged).
+
+        Parameters
+        ----------
+        values : dict
+            Dotted keys to values, e.g. ``{"plant.link.load_inertia": 1.9}`` [kg m^2] or
+            ``{"controller.torque_feedback": "unity"}``; a value may be a whole section.
+
+        Returns
+        -------
+        Scenario
+            A new, fully resolved scenario.
+
+        Raises
+        ------
+        JtfsimError
+            An unknown key or a value that breaks a rule (the message names the field).
+
+        Examples
+        --------
+        >>> Scenario().with_values({"plant.link.load_inertia": 1.9}).plant.link.load_inertia
+        1.9
+        """
         return with_values(self, values)
 
 
