@@ -191,16 +191,12 @@ def _cmd_schema(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_completion(args: argparse.Namespace) -> int:
-    import shtab
-
-    print(shtab.complete(build_parser(), shell=args.shell))
-    return 0
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="jtfsim", **console.parser_options())
     parser.add_argument("--version", action="version", version=f"jtfsim {__version__}")
+    parser.add_argument(
+        "--print-completion", choices=console.SHELLS, metavar="SHELL", help=console.COMPLETION_HELP
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     run = sub.add_parser("run", **console.command_options("run"))
@@ -262,10 +258,6 @@ def build_parser() -> argparse.ArgumentParser:
     schema = sub.add_parser("schema", **console.command_options("schema"))
     schema.add_argument("--json", action="store_true", help="accepted for symmetry: the schema is JSON")
     schema.set_defaults(func=_cmd_schema)
-
-    completion = sub.add_parser("completion", **console.command_options("completion"))
-    completion.add_argument("shell", choices=console.SHELLS, help="the shell to complete for")
-    completion.set_defaults(func=_cmd_completion)
     return parser
 
 
@@ -273,6 +265,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the `jtfsim` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.print_completion:
+        return console.print_completion(parser, args.print_completion)
     if args.command is None:  # bare `jtfsim`: help, not an error
         parser.print_help()
         return 0

@@ -33,6 +33,7 @@ EPILOG = """examples:
   jtfsim reproduce --quick                       # the paper's experiments, report in runs/reproduce
   jtfsim run scenarios/dynamic_load_1.9_hinf.yaml --set plant.link.load_inertia=2.5
   jtfsim analyze scenarios/dynamic_load_0.7_unity.yaml --json
+  jtfsim --print-completion bash > ~/.local/share/bash-completion/completions/jtfsim
 
 `jtfsim COMMAND --help` shows each command's options and examples."""
 
@@ -81,15 +82,13 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "editors that validate YAML.",
         "jtfsim schema > scenario.schema.json",
     ),
-    "completion": (
-        "print a shell completion script",
-        "Print a completion script for bash, zsh or tcsh on stdout.",
-        "jtfsim completion bash > ~/.local/share/bash-completion/completions/jtfsim\n"
-        'jtfsim completion zsh > "${fpath[1]}/_jtfsim"',
-    ),
 }
 
 SHELLS = ("bash", "zsh", "tcsh")
+COMPLETION_HELP = (
+    "print a completion script for SHELL (bash, zsh, tcsh), e.g. "
+    "jtfsim --print-completion bash > ~/.local/share/bash-completion/completions/jtfsim"
+)
 FILE = {"bash": "_shtab_compgen_files", "zsh": "_files", "tcsh": "f"}  # shtab's completion hints
 DIRECTORY = {"bash": "_shtab_compgen_dirs", "zsh": "_files -/", "tcsh": "d"}
 
@@ -146,6 +145,14 @@ def add_format_option(parser: argparse.ArgumentParser) -> None:
         help="time series formats, comma-separated from npz, csv, mat, parquet (default npz,csv; "
         "parquet needs pyarrow)",
     )
+
+
+def print_completion(parser: argparse.ArgumentParser, shell: str) -> int:
+    """--print-completion: the shell's completion script for `parser` on stdout (shtab)."""
+    import shtab
+
+    print(shtab.complete(parser, shell=shell))
+    return 0
 
 
 def disable_disk_cache() -> None:

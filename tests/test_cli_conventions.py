@@ -17,7 +17,7 @@ import jtfsim
 from jtfsim import cli
 
 UNITY = str(SCENARIOS / "dynamic_load_0.7_unity.yaml")
-COMMANDS = ("run", "design", "analyze", "reproduce", "sweep", "schema", "completion")
+COMMANDS = ("run", "design", "analyze", "reproduce", "sweep", "schema")
 
 
 def jtfsim_cli(*args, env=None, cwd=ROOT):
@@ -63,7 +63,7 @@ def test_bare_jtfsim_prints_help():
     assert proc.stdout.startswith("usage: jtfsim")
     for command in COMMANDS:
         assert f"    {command}" in proc.stdout
-    assert "examples:\n  jtfsim " in proc.stdout
+    assert "examples:\n  jtfsim " in proc.stdout and "--print-completion" in proc.stdout
 
 
 @pytest.mark.parametrize("command", COMMANDS)
@@ -152,7 +152,7 @@ def test_no_cache_design_shows_progress_and_leaves_the_disk_alone(own_cache, cap
 
 @pytest.mark.parametrize("shell", ["bash", "zsh"])
 def test_completion_scripts(shell, capsys):
-    code, stdout, _ = run_cli(capsys, "completion", shell)
+    code, stdout, _ = run_cli(capsys, "--print-completion", shell)
     assert code == 0
     for word in ("jtfsim", "reproduce", "--no-cache", "--format"):
         assert word in stdout
