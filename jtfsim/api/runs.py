@@ -78,9 +78,9 @@ def simulate_many(scenarios: Iterable[ScenarioLike], threads: int | None = None)
     >>> [r.scenario.plant.link.load_inertia for r in runs]
     [0.7, 1.9]
     """
-    setups = [setup.compile(load_scenario(s)) for s in scenarios]
     if threads is not None and threads < 1:
         raise JtfsimError(f"threads = {threads}: need at least 1")
+    setups = [setup.compile(load_scenario(s)) for s in scenarios]
     results = lockstep.run_batch(setups, nthread=threads)
     for result in results:
         if isinstance(result, CaseFailure):
