@@ -30,7 +30,7 @@ for feedback, colour in (("none", "C0"), ("unity", "C1")):
     ]
     ax.plot(inertias, simulated, "o", color=colour, label=f"{feedback}: simulated")
     ax.plot(fine, linear, "-", color=colour, lw=0.8, label=f"{feedback}: dominant pole (linear)")
-    report = jtfsim.analyze(s, inertia_range=(inertias[0], inertias[-1]), grid_points=30)
+    report = jtfsim.analyze(s, inertia_range=(inertias[0], inertias[-1]), grid_points=15 if QUICK else 40)
     for t in report["critical_load_inertia"]:
         ax.axvline(t["load_inertia"], color=colour, ls=":")
         print(f"{feedback}: becomes {t['becomes']} at {t['load_inertia']:.3f} kg m² (linear)")
