@@ -27,17 +27,26 @@ STRUCTURE = re.compile(
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce") / "rep"
     proc = subprocess.run(
-        [sys.executable, "-m", "jtfsim", "reproduce", "--quick", "--out", str(out)],
+        [sys.executable, "-m", "jtfsim", "reproduce", "--quick", "--out", str(out), "--json"],
         cwd=ROOT,
         capture_output=True,
         text=True,
     )
     assert proc.returncode == 0, proc.stderr
-    return out, json.loads((out / "summary.json").read_text()), (out / "report.md").read_text()
+    return out, json.loads((out / "summary.json").read_text()), (out / "report.md").read_text(), proc
+
+
+def test_json_on_stdout_and_progress_on_stderr(quick):
+    out, summary, _, proc = quick
+    # --json: the summary on stdout, as summary.json has it; progress on stderr
+    printed = json.loads(proc.stdout)
+    assert printed["summary"] == summary
+    assert printed["report"] == str(out / "report.md")
+    assert "reproduce" in proc.stderr
 
 
 def test_the_files_are_written(quick):
-    out, _, _ = quick
+    out, _, _, _ = quick
     for name in (
         "report.md",
         "summary.json",
@@ -57,7 +66,7 @@ def test_the_files_are_written(quick):
 
 
 def test_every_claim_of_the_paper_holds(quick):
-    _, summary, report = quick
+    _, summary, report, _ = quick
     # (a)-(h): the paper's claims of §5 and §6, each computed from this run (jtfsim.experiments.claims)
     assert [c["id"] for c in summary["claims"]] == list("abcdefgh")
     failing = [f"({c['id']}) {c['quantity']}" for c in summary["claims"] if not c["holds"]]
@@ -66,7 +75,7 @@ def test_every_claim_of_the_paper_holds(quick):
 
 
 def test_the_claims_are_computed_from_the_summary(quick):
-    _, summary, _ = quick
+    _, summary, _, _ = quick
     # the stored verdicts are what the criteria give on the stored numbers
     again = {c.id: c.holds for c in claims.evaluate(summary)}
     assert again == {c["id"]: c["holds"] for c in summary["claims"]}
@@ -91,7 +100,7 @@ def _shown(value: float, text: str) -> bool:
 
 
 def test_the_report_shows_no_number_the_run_did_not_compute(quick):
-    _, summary, report = quick
+    _, summary, report, _ = quick
 
     def walk(node):
         if isinstance(node, dict):
@@ -113,7 +122,7 @@ def test_the_report_shows_no_number_the_run_did_not_compute(quick):
 
 
 def test_empirical_sensitivity_agrees_with_model(quick):
-    _, summary, _ = quick
+    _, summary, _, _ = quick
     for case, agreement in summary["ramp"]["st_model_agreement"].items():
         # within 2 dB wherever coherence exceeds 0.9, over a real number of bins
         assert agreement["bins_compared"] > 100, case
@@ -121,7 +130,7 @@ def test_empirical_sensitivity_agrees_with_model(quick):
 
 
 def test_lambda_estimate_matches_model_between_resonances(quick):
-    _, summary, _ = quick
+    _, summary, _, _ = quick
     for load, v in summary["lambda_identification"].items():
         # rigid-body band of Lambda = tau_s / tau_n: within 1 dB of the linear model
         assert v["bins_compared"] > 10, load

@@ -16,6 +16,7 @@ beside them for comparison only.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -171,25 +172,38 @@ def identify_load(
     return cases
 
 
+# what `reproduce` reports to its `progress` callback, in order
+STEPS = ("ramp, no JTF", "ramp, unity", "ramp, H-inf", "dynamic loads", "Lambda identification")
+
+
 def reproduce(
-    quick: bool = False, design_from_identified: bool = False, overrides: dict | None = None
+    quick: bool = False,
+    design_from_identified: bool = False,
+    overrides: dict | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> Reproduction:
-    """Run every experiment and compute the summary numbers and the claims.
+    """Run every experiment and compute the summary numbers and the claims; `progress(step)` after each of STEPS.
 
     `overrides`: dotted-key values set in every scenario of the reproduction (for example
     ``{"controller.pid.setpoint_weight.d": 0.0}``), recorded in the summary.
     """
     durations = QUICK if quick else FULL
+    done = progress or (lambda step: None)
     # the no-JTF ramp run is also the actuator identification run (Fig. 3)
     ramp = {"none": ramp_case("none", durations, overrides)}
     fit = identify_actuator(ramp["none"])
+    done(STEPS[0])
     identified = (
         {"time_constant_s": fit.time_constant_s, "delay_s": fit.delay_s} if design_from_identified else None
     )
     ramp["unity"] = ramp_case("unity", durations, overrides)
+    done(STEPS[1])
     ramp["hinf"] = ramp_case("hinf", durations, overrides, identified)
+    done(STEPS[2])
     dynamic = dynamic_experiment(durations, overrides)
+    done(STEPS[3])
     loads = identify_load(durations, fit, overrides)
+    done(STEPS[4])
     summary = summarise(ramp, dynamic, loads, fit, quick, design_from_identified)
     summary["overrides"] = dict(overrides or {})
     summary["claims"] = [c.to_json() for c in claims.evaluate(summary)]
