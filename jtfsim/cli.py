@@ -16,10 +16,13 @@ from jtfsim.plots import runs as run_plots
 from jtfsim.sim import single
 
 EXIT_BAD_INPUT = 2
+REPRODUCTION_VIDEO = "dynamic_load_1.9.mp4"
 
 
-def _add_scenario_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", help="scenario YAML file")
+def _add_scenario_args(
+    parser: argparse.ArgumentParser, name: str = "scenario", text: str = "scenario YAML file"
+) -> None:
+    parser.add_argument(name, help=text)
     parser.add_argument(
         "--set",
         dest="overrides",
@@ -30,7 +33,22 @@ def _add_scenario_args(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_figure_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--figure-format",
+        default="png",
+        metavar="png,pdf,svg",
+        help="figure file formats, comma-separated (default png)",
+    )
+    parser.add_argument("--dpi", type=int, default=plots.DEFAULT_DPI, help="raster resolution (default 200)")
+
+
+def _figure_options(args: argparse.Namespace) -> plots.FigureOptions:
+    return plots.FigureOptions.parse(args.figure_format, args.dpi)
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    figures = _figure_options(args)
     scen = scenario.load(args.scenario, args.overrides)
     # everything that can reject the input happens before the output directory exists
     compiled = setup.compile(scen)
@@ -40,10 +58,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     with results.staged_directory(out) as stage:
         results.write_run(stage, result)
         plots.save(
-            run_plots.tracking_error(result.timeseries, scen.name, f"({m.verdict})"),
-            stage / "tracking_error.png",
+            run_plots.tracking_error(result.timeseries, scen.name, m.verdict),
+            stage / "tracking_error",
+            figures,
         )
-        plots.save(run_plots.torques(result.timeseries, scen.name), stage / "torques.png")
+        torques = run_plots.torques(result.timeseries, scen.name, scen.actuator.torque_limit)
+        plots.save(torques, stage / "torques", figures)
     growth = m.growth_rate_per_s
     print(
         f"{scen.name}: {m.verdict}"
@@ -58,10 +78,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from jtfsim.experiments import report, reproduce
 
+    figures = _figure_options(args)
+    if args.video:
+        from jtfsim.viz import video
+
+        video.require_encoder()  # before minutes of simulation, not after
     rep = reproduce.reproduce(quick=args.quick, design_from_identified=args.design_from_identified)
     out = Path(args.out)
     with results.staged_directory(out) as stage:
-        report.write(rep, stage)
+        if args.video:
+            video.reproduction_video(rep.dynamic, stage / REPRODUCTION_VIDEO)
+        report.write(rep, stage, figures, REPRODUCTION_VIDEO if args.video else None)
     ramp = rep.summary["ramp"]
     print(
         f"H-inf attenuation {ramp['attenuation_db_5_30hz']['hinf']:.1f} dB (5-30 Hz), "
@@ -75,6 +102,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
     from jtfsim.hinf import export
     from jtfsim.plots import design as design_plots
 
+    figures = _figure_options(args)
     scen = scenario.load(args.scenario, args.overrides)
     if not isinstance(scen.controller.torque_feedback, scenario.Hinf):
         raise JtfsimError(
@@ -90,7 +118,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
             results.write_json(stage / "q_sos.json", export.sos_json(result))
             (stage / "q_filter.h").write_text(export.c_header(result, "jtf_q"))
             for name, fig in design_plots.design_figures(scen, result).items():
-                plots.save(fig, stage / f"{name}.png")
+                plots.save(fig, stage / name, figures)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -106,11 +134,22 @@ def _cmd_design(args: argparse.Namespace) -> int:
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from jtfsim import analysis
 
+    figures = _figure_options(args)
     scen = scenario.load(args.scenario, args.overrides)
     lo, hi = args.inertia_range
     if not 0 < lo < hi:
         raise JtfsimError(f"--inertia-range {lo} {hi}: need 0 < LO < HI")
-    report = analysis.analyze(scen, setup.compile(scen).torque_filter, (lo, hi), args.grid_points)
+    q = setup.compile(scen).torque_filter
+    report = analysis.analyze(scen, q, (lo, hi), args.grid_points)
+    if args.out:
+        from jtfsim.plots import analysis as analysis_plots
+
+        with results.staged_directory(args.out) as stage:
+            results.write_yaml(stage / "scenario.yaml", scen.to_dict())
+            results.write_json(stage / "analysis.json", report)
+            made = analysis_plots.analysis_figures(scen, q, (lo, hi), report["critical_load_inertia"])
+            for name, fig in made.items():
+                plots.save(fig, stage / name, figures)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -137,16 +176,50 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from jtfsim.plots import sweep as sweep_plots
-    from jtfsim.sweep import run_sweep
+    from jtfsim.sweep import load_sweep, run_sweep
 
+    figures = _figure_options(args)
     out = Path(args.out) if args.out else Path("runs") / Path(args.sweep).stem
     result = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler)
-    for name, fig in sweep_plots.figures(result.rows, result.boundaries.to_json()).items():
-        plots.save(fig, out / f"{name}.png")
+    monte_carlo = load_sweep(args.sweep)[0].monte_carlo
+    sampled = [*monte_carlo.uniform, *monte_carlo.loguniform] if monte_carlo else []
+    for name, fig in sweep_plots.figures(result.rows, result.boundaries.to_json(), sampled=sampled).items():
+        plots.save(fig, out / name, figures)
     print(
         f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed) "
         f"-> {result.table_path}, {result.boundaries_path}"
     )
+    return 0
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from jtfsim.viz import replay, video
+
+    target = video.check_target(args.out, args.overwrite)
+    inputs = [args.input, *args.side_by_side]
+    runs = [replay.load(path, args.overrides) for path in inputs]
+    info = video.render_video(
+        runs,
+        target,
+        speed=args.speed,
+        fps=args.fps,
+        width=args.width,
+        magnification=args.magnify,
+        duration_s=args.duration,
+        overwrite=args.overwrite,
+    )
+    print(
+        f"{len(runs)} run(s), {info.simulated_s:g} s simulated at speed x{args.speed:g}: "
+        f"{info.frames} frames {info.width}x{info.height} at {info.fps:g} fps -> {info.path}"
+    )
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from jtfsim.viz import replay, viewer
+
+    viewer.require_display()
+    viewer.view(replay.load(args.input, args.overrides), speed=args.speed, magnification=args.magnify)
     return 0
 
 
@@ -162,12 +235,14 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="simulate one scenario and write its results")
     _add_scenario_args(run)
     run.add_argument("--out", help="output directory (default runs/<scenario name>)")
+    _add_figure_args(run)
     run.set_defaults(func=_cmd_run)
 
     des = sub.add_parser("design", help="synthesise the H-inf torque feedback filter of a scenario")
     _add_scenario_args(des)
     des.add_argument("--json", action="store_true", help="print the design as one JSON object")
     des.add_argument("--out", help="write design.json, q_sos.json, q_filter.h and plots here")
+    _add_figure_args(des)
     des.set_defaults(func=_cmd_design)
 
     ana = sub.add_parser("analyze", help="linear analysis of the scenario's sampled loop")
@@ -182,6 +257,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="load inertias searched for stability transitions [kg m^2] (default 0.05 5.0)",
     )
     ana.add_argument("--grid-points", type=int, default=60, help="log-spaced grid before bisection")
+    ana.add_argument("--out", help="write analysis.json and figures (loop Bode plot, poles, stability) here")
+    _add_figure_args(ana)
     ana.set_defaults(func=_cmd_analyze)
 
     rep = sub.add_parser("reproduce", help="run the paper's experiments and write a report")
@@ -192,6 +269,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="design the H-inf disturbance filter from the identified actuator (the paper's workflow)",
     )
+    rep.add_argument(
+        "--video",
+        action="store_true",
+        help=f"also render {REPRODUCTION_VIDEO} (1.9 kg m^2: none | unity | H-inf)",
+    )
+    _add_figure_args(rep)
     rep.set_defaults(func=_cmd_reproduce)
 
     swp = sub.add_parser("sweep", help="run a grid / Monte Carlo sweep of scenarios (resumable)")
@@ -199,11 +282,47 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--out", help="output directory (default runs/<sweep file name>)")
     swp.add_argument("--workers", type=int, help="threads (batch engine) or Dask workers")
     swp.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
+    _add_figure_args(swp)
     swp.set_defaults(func=_cmd_sweep)
+
+    _add_viz_parsers(sub)
 
     schema = sub.add_parser("schema", help="print the JSON Schema of scenario files")
     schema.set_defaults(func=_cmd_schema)
     return parser
+
+
+def _add_viz_parsers(sub) -> None:
+    from jtfsim.viz.video import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH
+
+    ren = sub.add_parser("render", help="render a run (or a scenario, run first) to a video, offscreen")
+    _add_scenario_args(ren, "input", "run directory or scenario YAML file")
+    ren.add_argument("--out", required=True, help="video file to write (.mp4)")
+    ren.add_argument(
+        "--side-by-side", nargs="+", default=[], metavar="RUN", help="more runs in the same frame"
+    )
+    ren.add_argument(
+        "--speed", type=float, default=DEFAULT_SPEED, help="playback speed (default 0.25: slow motion)"
+    )
+    ren.add_argument(
+        "--magnify",
+        type=float,
+        default=DEFAULT_MAGNIFICATION,
+        help=f"draw angles at r + M (angle - r), stated on the overlay (default {DEFAULT_MAGNIFICATION:g})",
+    )
+    ren.add_argument("--width", type=int, default=DEFAULT_WIDTH, help="frame width in pixels (default 1280)")
+    ren.add_argument("--fps", type=float, default=DEFAULT_FPS, help="frames per second (default 30)")
+    ren.add_argument("--duration", type=float, help="simulated seconds to show (default: the whole run)")
+    ren.add_argument("--overwrite", action="store_true", help="replace the video file if it exists")
+    ren.set_defaults(func=_cmd_render)
+
+    view = sub.add_parser("view", help="watch a run (or a scenario, run first) in MuJoCo's viewer")
+    _add_scenario_args(view, "input", "run directory or scenario YAML file")
+    view.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1: real time)")
+    view.add_argument(
+        "--magnify", type=float, default=1.0, help="draw angles at r + M (angle - r) (default 1)"
+    )
+    view.set_defaults(func=_cmd_view)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,7 +18,7 @@ LAYERS = [
     {"jtfsim.hinf"},
     {"jtfsim.setup"},
     {"jtfsim.sim", "jtfsim.analysis"},
-    {"jtfsim.results", "jtfsim.plots"},
+    {"jtfsim.results", "jtfsim.plots", "jtfsim.viz"},
     {"jtfsim.experiments", "jtfsim.sweep"},
     {"jtfsim.cli", "jtfsim.__main__", "jtfsim"},
 ]

@@ -7,17 +7,21 @@ from pathlib import Path
 import numpy as np
 
 from jtfsim import plots, results
-from jtfsim.experiments.reproduce import CASES, COHERENCE_MIN, Reproduction
+from jtfsim.experiments.reproduce import CASES, COHERENCE_MIN, Reproduction, true_actuator_response
 from jtfsim.hinf.weights import uncertainty_weight
+from jtfsim.plant import transfer
 from jtfsim.plots import reproduction as reproduceplots
 from jtfsim.scenario import Uncertainty
 
 
-def write(rep: Reproduction, directory: Path) -> None:
-    """All files of a reproduction inside `directory`."""
-    figures = _figures(rep)
-    for name, fig in figures.items():
-        plots.save(fig, directory / f"{name}.png")
+def write(
+    rep: Reproduction, directory: Path, figures: plots.FigureOptions | None = None, video: str | None = None
+) -> None:
+    """All files of a reproduction inside `directory` (`video`: a video file there to link)."""
+    options = figures or plots.FigureOptions()
+    made = _figures(rep)
+    for name, fig in made.items():
+        plots.save(fig, directory / name, options)
     for case in CASES:
         rep.ramp[case].estimates["st"].write_csv(directory / f"st_{case}.csv")
     scenarios = directory / "scenarios"
@@ -25,7 +29,9 @@ def write(rep: Reproduction, directory: Path) -> None:
     for c in _all_cases(rep):
         results.write_yaml(scenarios / f"{c.scenario.name}.yaml", c.scenario.to_dict())
     results.write_json(directory / "summary.json", rep.summary)
-    (directory / "report.md").write_text(markdown(rep.summary, list(figures)))
+    (directory / "report.md").write_text(
+        markdown(rep.summary, [f"{n}.{options.preferred}" for n in made], video)
+    )
 
 
 def _all_cases(rep: Reproduction):
@@ -43,12 +49,15 @@ def _figures(rep: Reproduction) -> dict:
     bound = uncertainty_weight(Uncertainty())
     bound_f = np.logspace(0, np.log10(0.8 / (2 * none.scenario.control_period_s)), 200)
     bound_mag = np.abs(np.asarray(bound(2j * np.pi * bound_f))).ravel()
+    # models on their own log grid: smooth below the estimates' first bins
+    grid = _model_grid(none.scenario)
+    st_models = {k: (grid, transfer.sensitivities(c.scenario, grid, c.q).torque) for k, c in rep.ramp.items()}
     return {
         "fig3_identification": reproduceplots.fig3_identification(
             none.estimates["st"],
-            none.models["st"],
+            st_models["none"],
             actuator,
-            none.models["actuator"],
+            (grid, true_actuator_response(none.scenario, grid)),
             rep.actuator_fit,
             COHERENCE_MIN,
         ),
@@ -58,15 +67,16 @@ def _figures(rep: Reproduction) -> dict:
             bound_f,
             bound_mag,
             COHERENCE_MIN,
-            {load: (c.estimates["lambda"], c.models["lambda"]) for load, c in rep.identification.items()},
+            {
+                load: (c.estimates["lambda"], (grid, transfer.load_response(c.scenario, grid)))
+                for load, c in rep.identification.items()
+            },
         ),
         "fig5_ramp_errors": reproduceplots.fig5_ramp_errors(
             {k: c.result.timeseries for k, c in rep.ramp.items()}
         ),
         "fig6_sensitivity": reproduceplots.fig6_sensitivity(
-            {k: c.estimates["st"] for k, c in rep.ramp.items()},
-            {k: c.models["st"] for k, c in rep.ramp.items()},
-            COHERENCE_MIN,
+            {k: c.estimates["st"] for k, c in rep.ramp.items()}, st_models, COHERENCE_MIN
         ),
         "fig8_dynamic_errors": reproduceplots.fig8_dynamic_errors(
             {k: c.result.timeseries for k, c in rep.dynamic.items()}, verdicts
@@ -74,11 +84,16 @@ def _figures(rep: Reproduction) -> dict:
     }
 
 
+def _model_grid(scen) -> np.ndarray:
+    """Log frequency grid for model curves: 0.2 Hz to just below Nyquist."""
+    return np.geomspace(0.2, 0.499 * scen.controller.rate_hz, 600)
+
+
 def _yes(flag: bool) -> str:
     return "yes" if flag else "**no**"
 
 
-def markdown(summary: dict, figures: list[str]) -> str:
+def markdown(summary: dict, figures: list[str], video: str | None = None) -> str:
     """The report text: every number from `summary`, the paper's claims beside them."""
     ramp, act, dyn = summary["ramp"], summary["actuator_identification"], summary["dynamic_load"]
     att, high, rms = ramp["attenuation_db_5_30hz"], ramp["attenuation_db_10_50hz"], ramp["rms_error_rad"]
@@ -158,7 +173,13 @@ def markdown(summary: dict, figures: list[str]) -> str:
         "(logging the same run at 5 kHz brings the 0.7 kg m² peak from 82.9 to 84.6 Hz against 85.0 Hz).",
     ]
     lines += ["", "## Figures", ""]
-    lines += [f"![{name}]({name}.png)" for name in figures]
+    lines += [f"![{name.rsplit('.', 1)[0]}]({name})" for name in figures]
+    if video:
+        lines += [
+            "",
+            f"Video: [{video}]({video}), the 1.9 kg m² dynamic-load runs side by side (none | unity | H∞), "
+            "slowed down, tracking errors drawn magnified about the reference (both factors on the overlay).",
+        ]
     lines += [
         "",
         "Per-case S_t estimates: `st_none.csv`, `st_unity.csv`, `st_hinf.csv`; the resolved scenario of "

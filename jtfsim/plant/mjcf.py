@@ -61,6 +61,7 @@ def build_spec(scenario: Scenario, path: str | Path | None = None) -> mujoco.MjS
     payload.mass = plant.link.mass
     payload.inertia = [plant.link.payload_inertia] * 3
     payload.pos = [0.0, 0.0, -plant.link.radius]  # theta_l = 0 hangs straight down
+    _follow_payload(spec, plant.link.radius)
 
     if not plant.gravity:
         spec.option.gravity = [0.0, 0.0, 0.0]
@@ -83,6 +84,14 @@ def build_spec(scenario: Scenario, path: str | Path | None = None) -> mujoco.MjS
     motor.ctrlrange = [-actuator.torque_limit, actuator.torque_limit]
     motor.forcerange = [-actuator.torque_limit, actuator.torque_limit]
     return spec
+
+
+def _follow_payload(spec: mujoco.MjSpec, radius: float) -> None:
+    """Stretch the (visual-only) link bar from the axis to the payload, if the model has one."""
+    bar = spec.geom("link_bar")
+    if bar is not None:
+        x, y, z = bar.fromto[:3]
+        bar.fromto = [x, y, z, x, y, -radius]
 
 
 @dataclass(frozen=True)

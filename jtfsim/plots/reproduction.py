@@ -1,7 +1,10 @@
 """Figures of the reproduction, mirroring the paper's Figs. 3, 4, 5, 6 and 8.
 
-Each function takes estimates and model responses and returns a Figure (no MuJoCo).
-Empirical estimates are drawn as dashed lines over the model's prediction, as in Fig. 3.
+Each function takes estimates and model responses and returns a Figure (no MuJoCo). Models
+are drawn as solid curves on their own log-frequency grid (smooth at low frequency); the
+estimates as dashed lines over them, only where they mean something: coherence above the
+threshold and below the aliasing band near Nyquist. Every frequency response is a Bode
+plot: magnitude and unwrapped phase.
 """
 
 from __future__ import annotations
@@ -9,138 +12,204 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-LABELS = {"none": "no JTF (Q = 0)", "unity": "unity JTF (Q = 1)", "hinf": "H∞ JTF"}
-COLOURS = {"none": "tab:red", "unity": "tab:orange", "hinf": "tab:blue"}
+from jtfsim.plots.style import (
+    KG_M2,
+    LABELS,
+    LAMBDA,
+    TAU_S,
+    WIDTH_IN,
+    bode_axes,
+    colour,
+    db,
+    legend_above,
+    legend_outside,
+    phase_deg,
+    styled,
+)
+
+# above this fraction of Nyquist the held command's spectral images alias into the logs and
+# the estimates stray; the figures draw estimates below it only
+ESTIMATE_BAND_FRACTION = 0.8
+CLIP_MARGIN = 1.15  # a row's y-range over its largest stable error
 
 
-def _db(x) -> np.ndarray:
-    with np.errstate(divide="ignore"):
-        return 20 * np.log10(np.abs(x))
+def _trusted(estimate, coherence_min: float) -> np.ndarray:
+    """Bins to draw: coherent and below the aliasing band."""
+    nyquist = estimate.sample_rate_hz / 2
+    return (estimate.coherence > coherence_min) & (estimate.frequency_hz <= ESTIMATE_BAND_FRACTION * nyquist)
 
 
-def _freq_axes(ax, ylabel: str, title: str = "") -> None:
-    """Log-frequency axes with a grid; with a title, also the legend (a finished panel)."""
-    ax.set_xscale("log")
-    ax.set(xlabel="frequency [Hz]", ylabel=ylabel)
-    ax.grid(alpha=0.3, which="both")
-    if title:
-        ax.set_title(title)
-        ax.legend(fontsize="small")
+def _estimate(mag, ph, estimate, coherence_min: float, **style) -> None:
+    """Dashed magnitude and phase of an estimate, NaN (not drawn) where not trusted."""
+    keep = _trusted(estimate, coherence_min)
+    f = estimate.frequency_hz
+    # unwrap over every bin (dense enough to follow the phase), then hide the untrusted ones
+    phase = np.degrees(np.unwrap(np.angle(estimate.response)))
+    mag.semilogx(f, np.where(keep, db(estimate.response), np.nan), "--", lw=0.9, **style)
+    style.pop("label", None)
+    ph.semilogx(f, np.where(keep, phase, np.nan), "--", lw=0.9, **style)
 
 
-def _coherent_db(estimate, coherence_min: float) -> np.ndarray:
-    """|estimate| in dB where coherence exceeds the threshold, NaN (not drawn) elsewhere."""
-    return np.where(estimate.coherence > coherence_min, estimate.magnitude_db, np.nan)
+def _model(mag, ph, model, **style) -> None:
+    """Solid magnitude and phase of a model given as (frequency_hz, response)."""
+    f, response = model
+    mag.semilogx(f, db(response), **style)
+    style.pop("label", None)
+    ph.semilogx(f, phase_deg(response), **style)
 
 
+@styled
 def fig3_identification(st, st_model, actuator, actuator_model, actuator_fit, coherence_min: float) -> Figure:
-    """Fig. 3: empirical S_t (no JTF) and H over their parametric models (estimates where coherent)."""
-    fig = Figure(figsize=(10, 3.8), layout="constrained")
-    (left, right) = fig.subplots(1, 2)
-    f = st.frequency_hz
-    left.plot(f, _db(st_model), "k", lw=1.2, label="model S_t (sampled loop)")
-    left.plot(f, _coherent_db(st, coherence_min), "--", color="tab:red", lw=1, label="estimate (Welch H1)")
-    _freq_axes(left, "|S_t| [dB rad/(N m)]", "disturbance sensitivity, no JTF")
-    fa = actuator.frequency_hz
-    right.plot(fa, _db(actuator_model), "k", lw=1.2, label="true actuator (held command, sampled)")
-    right.plot(
-        fa, _coherent_db(actuator, coherence_min), "--", color="tab:green", lw=1, label="estimate u → τ_d"
+    """Fig. 3: Bode plots of S_t (no JTF) and of the actuator H, estimates over models, with the fit."""
+    fig = Figure(figsize=(WIDTH_IN, 4.4), layout="constrained")
+    left, right = fig.add_gridspec(1, 2, wspace=0.1)
+    st_mag, st_ph = bode_axes(fig, left, "$|S_t|$ [dB rad/(N m)]")
+    _model(st_mag, st_ph, st_model, color="k", lw=1.2, label="model (sampled loop)")
+    _estimate(st_mag, st_ph, st, coherence_min, color=colour("none"), label="estimate (Welch H1)")
+    st_mag.set_title("disturbance sensitivity, no JTF")
+    legend_above(st_mag, ncol=1)
+    h_mag, h_ph = bode_axes(fig, right, "$|H|$ [dB]")
+    _model(h_mag, h_ph, actuator_model, color="k", lw=1.2, label="true actuator (held command)")
+    _estimate(h_mag, h_ph, actuator, coherence_min, color="#009E73", label="estimate $u \\to \\tau_d$")
+    f = actuator_model[0]
+    fit = actuator_fit.sampled_response(f)
+    tau, delay = 1e3 * actuator_fit.time_constant_s, 1e3 * actuator_fit.delay_s
+    _model(
+        h_mag,
+        h_ph,
+        (f, fit),
+        color="#CC79A7",
+        ls=":",
+        lw=1.6,
+        label=f"fit $\\tau_a$={tau:.3f} ms, $T$={delay:.3f} ms",
     )
-    right.plot(
-        fa,
-        _db(actuator_fit.sampled_response(fa)),
-        ":",
-        color="tab:purple",
-        lw=1.5,
-        label=f"fit τ={1e3 * actuator_fit.time_constant_s:.3f} ms, T={1e3 * actuator_fit.delay_s:.3f} ms",
+    # the fitted delay's own phase line, with the hold's half tick: what the phase reveals
+    half_tick = 0.5 / st.sample_rate_hz
+    h_ph.semilogx(
+        f,
+        -360.0 * f * (actuator_fit.delay_s + half_tick),
+        color="0.5",
+        lw=0.8,
+        label="delay alone, $-360° f\\,(T + \\Delta/2)$",
     )
-    _freq_axes(right, "|H| [dB]", "actuator")
+    h_mag.set_title("actuator $H = e^{-sT}/(\\tau_a s + 1)$")
+    handles = h_mag.get_legend_handles_labels()
+    extra = h_ph.get_legend_handles_labels()
+    h_mag.legend(handles[0] + extra[0], handles[1] + extra[1], loc="lower left", bbox_to_anchor=(0, 1.02))
     return fig
 
 
+@styled
 def fig4_uncertainty_and_load(
     actuator, nominal, bound_f, bound_mag, coherence_min: float, loads: dict
 ) -> Figure:
-    """Fig. 4: uncertainty |H_est/H − 1| with its bound (left); |Λ| per load (right)."""
-    fig = Figure(figsize=(10, 3.8), layout="constrained")
-    (left, right) = fig.subplots(1, 2)
-    keep = (actuator.frequency_hz <= bound_f[-1]) & (actuator.coherence > coherence_min)
+    """Fig. 4: uncertainty |H_est/H − 1| with its bound (left); Bode plot of Λ per load (right).
+
+    `nominal`: the nominal actuator on the estimate's bins; `loads`: load -> (estimate, (f, model)).
+    """
+    fig = Figure(figsize=(WIDTH_IN, 3.8), layout="constrained")
+    left, right = fig.add_gridspec(1, 2, wspace=0.12)
+    ax = fig.add_subplot(left)
+    keep = _trusted(actuator, coherence_min) & (actuator.frequency_hz <= bound_f[-1])
     f = actuator.frequency_hz[keep]
     with np.errstate(divide="ignore", invalid="ignore"):
-        left.plot(
+        ax.semilogx(
             f,
-            _db(actuator.response[keep] / nominal[keep] - 1),
+            db(actuator.response[keep] / nominal[keep] - 1),
             "--",
-            color="tab:green",
-            lw=1,
-            label="|H_est / H − 1| (estimate)",
-        )
-    left.plot(bound_f, _db(bound_mag), "k", lw=1.2, label="first-order bound |Δ_H| (default)")
-    _freq_axes(left, "[dB]", "actuator uncertainty")
-    for (load, (estimate, model)), colour in zip(loads.items(), ("tab:blue", "tab:red"), strict=False):
-        right.plot(estimate.frequency_hz, _db(model), color=colour, lw=1.2, label=f"model {load} kg m²")
-        right.plot(
-            estimate.frequency_hz,
-            _coherent_db(estimate, coherence_min),
-            "--",
-            color=colour,
+            color="#009E73",
             lw=0.9,
-            label=f"estimate {load} kg m²",
+            label="estimate",
         )
-    _freq_axes(right, "|Λ| = |τ_s / τ_n| [dB]", "rotor-load transfer function")
+    ax.semilogx(bound_f, db(bound_mag), "k", lw=1.2, label="first-order bound $|\\Delta_H|$")
+    ax.set(xlabel="frequency [Hz]", ylabel="$|H_{est}/H - 1|$ [dB]", title="actuator uncertainty")
+    legend_above(ax, ncol=1)
+    mag, ph = bode_axes(fig, right, f"$|{LAMBDA[1:-1]}| = |\\tau_s/\\tau_n|$ [dB]")
+    for (load, (estimate, model)), shade in zip(loads.items(), ("#0072B2", "#D55E00"), strict=False):
+        _model(mag, ph, model, color=shade, lw=1.2, label=f"model {load} {KG_M2}")
+        _estimate(mag, ph, estimate, coherence_min, color=shade, label=f"estimate {load} {KG_M2}")
+    mag.set_title(f"rotor-load transfer function {LAMBDA}")
+    legend_above(mag, ncol=2)
     return fig
 
 
+@styled
 def fig5_ramp_errors(runs: dict) -> Figure:
     """Fig. 5: ramp tracking errors under random torque disturbance."""
-    fig = Figure(figsize=(8, 3.6), layout="constrained")
+    fig = Figure(figsize=(WIDTH_IN, 2.8), layout="constrained")
     ax = fig.subplots()
     for case, ts in runs.items():
         ax.plot(
-            ts["t"], 1e3 * (ts["reference"] - ts["theta"]), lw=0.7, color=COLOURS[case], label=LABELS[case]
+            ts["t"], 1e3 * (ts["reference"] - ts["theta"]), lw=0.7, color=colour(case), label=LABELS[case]
         )
-    ax.set(xlabel="time [s]", ylabel="tracking error [mrad]", title="ramp with random torque disturbance")
-    ax.legend(fontsize="small")
-    ax.grid(alpha=0.3)
+    ax.set(xlabel="time [s]", ylabel="tracking error $r - \\theta$ [mrad]")
+    legend_outside(ax)
     return fig
 
 
+@styled
 def fig6_sensitivity(estimates: dict, models: dict, coherence_min: float) -> Figure:
-    """Fig. 6: |S_t| per torque feedback, estimate (dashed, where coherent) over model."""
-    fig = Figure(figsize=(8, 4.2), layout="constrained")
-    ax = fig.subplots()
+    """Fig. 6: Bode plot of S_t per torque feedback, estimate (dashed, where trusted) over model (f, S_t)."""
+    fig = Figure(figsize=(WIDTH_IN, 4.4), layout="constrained")
+    mag, ph = bode_axes(fig, magnitude_label=f"$|S_t| = |\\theta/{TAU_S[1:-1]}|$ [dB rad/(N m)]")
     for case, est in estimates.items():
-        f = est.frequency_hz
-        ax.plot(f, _db(models[case]), color=COLOURS[case], lw=1.3, label=f"{LABELS[case]}: model")
-        ax.plot(
-            f,
-            _coherent_db(est, coherence_min),
-            "--",
-            color=COLOURS[case],
-            lw=0.9,
-            label=f"{LABELS[case]}: estimate",
-        )
-    _freq_axes(ax, "|S_t| = |θ / τ_s| [dB rad/(N m)]")
-    ax.set_title(f"disturbance sensitivity (estimates shown where coherence > {coherence_min})")
-    ax.legend(fontsize="small", ncol=2)
+        _model(mag, ph, models[case], color=colour(case), lw=1.3, label=f"{LABELS[case]}: model")
+        _estimate(mag, ph, est, coherence_min, color=colour(case), label=f"{LABELS[case]}: estimate")
+    mag.set_title(f"disturbance sensitivity (estimates where coherence > {coherence_min:g})")
+    legend_outside(mag)
     return fig
 
 
+@styled
 def fig8_dynamic_errors(runs: dict, verdicts: dict) -> Figure:
-    """Fig. 8: tracking errors, rows = loads, columns = no / unity / H∞ JTF."""
+    """Fig. 8: tracking errors, rows = loads (one y-scale per row), columns = no / unity / H∞ JTF.
+
+    A row's scale fits its stable runs; an unstable run beyond it is clipped, with a marker
+    where it leaves the scale. Every panel states its RMS error.
+    """
     loads = sorted({load for load, _ in runs})
     cases = [c for c in LABELS if any(c == k for _, k in runs)]
-    fig = Figure(figsize=(11, 2.8 * len(loads)), layout="constrained")
+    fig = Figure(figsize=(WIDTH_IN, 2.1 * len(loads) + 0.3), layout="constrained")
     axes = fig.subplots(len(loads), len(cases), sharex=True, squeeze=False)
     for i, load in enumerate(loads):
+        errors = {
+            case: 1e3 * (runs[(load, case)]["reference"] - runs[(load, case)]["theta"]) for case in cases
+        }
+        stable = [c for c in cases if verdicts[(load, c)] == "stable"] or cases
+        peak = max(float(np.max(np.abs(errors[c]))) if errors[c].size else 0.0 for c in stable)
+        limit = CLIP_MARGIN * peak if peak > 0 else 1.0
         for j, case in enumerate(cases):
-            ts = runs[(load, case)]
-            ax = axes[i][j]
-            ax.plot(ts["t"], 1e3 * (ts["reference"] - ts["theta"]), lw=0.7, color=COLOURS[case])
-            ax.set_title(f"{LABELS[case]}, {load} kg m²: {verdicts[(load, case)]}", fontsize="small")
-            ax.grid(alpha=0.3)
+            ts, e, ax = runs[(load, case)], errors[case], axes[i][j]
+            ax.plot(ts["t"], np.clip(e, -limit, limit), lw=0.7, color=colour(case))
+            ax.set_ylim(-limit, limit)
+            outside = np.flatnonzero(np.abs(e) > limit)
+            if outside.size:
+                k = outside[0]
+                ax.plot(
+                    ts["t"][k], np.sign(e[k]) * limit, marker="^" if e[k] > 0 else "v", color="#b2182b", ms=6
+                )
+                ax.annotate(
+                    f"off scale from {ts['t'][k]:.2f} s (peak {np.max(np.abs(e)):.3g} mrad)",
+                    (ts["t"][k], np.sign(e[k]) * limit),
+                    xytext=(4, -10 if e[k] > 0 else 4),
+                    textcoords="offset points",
+                    fontsize=7,
+                    color="#b2182b",
+                )
+            rms = float(np.sqrt(np.mean(e**2))) if e.size else float("nan")
+            ax.text(
+                0.98,
+                0.04,
+                f"RMS {rms:.3g} mrad",
+                transform=ax.transAxes,
+                ha="right",
+                va="bottom",
+                fontsize=7.5,
+                bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.8", "alpha": 0.9},
+            )
+            ax.set_title(f"{LABELS[case]}, {load} {KG_M2}: {verdicts[(load, case)]}")
             if j == 0:
-                ax.set_ylabel("error [mrad]")
+                ax.set_ylabel("$r - \\theta$ [mrad]")
             if i == len(loads) - 1:
                 ax.set_xlabel("time [s]")
     return fig

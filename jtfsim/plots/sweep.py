@@ -1,19 +1,46 @@
 """Figures of a finished sweep: the stability map and the error against load inertia.
 
 Each function takes the sweep's rows (sweep.csv, as text or typed) and boundaries
-(boundaries.json) and returns a Figure; the CLI saves them. No MuJoCo here.
+(boundaries.json) and returns a Figure; the CLI saves them. Monte Carlo parameters
+(`sampled`) are drawn as an axis of their own, never as one row per sample. No MuJoCo here.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 from matplotlib.figure import Figure
+
+from jtfsim.plots.style import (
+    KG_M2,
+    LABELS,
+    WIDTH_IN,
+    colour,
+    feedback_kind,
+    legend_outside,
+    scale_for,
+    styled,
+)
 
 AXIS = "plant.link.load_inertia"
 FEEDBACK = "controller.torque_feedback"
-_AXIS_LABELS = {AXIS: "load inertia J_l [kg m²]"}
+_AXIS_LABELS = {
+    AXIS: f"load inertia $J_l$ [{KG_M2}]",
+    "plant.sensor.stiffness": "sensor stiffness $k_s$ [N m/rad]",
+}
+_FIXED = {
+    "case",
+    "key",
+    "stable",
+    "rms_error_rad",
+    "max_abs_error_rad",
+    "growth_rate_per_s",
+    "divergence",
+    "error",
+}
 
 
 def _number(value: Any) -> float | None:
@@ -31,31 +58,43 @@ def _flag(value: Any) -> bool | None:
 
 
 def _text(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
     return value if isinstance(value, str) else json.dumps(value, sort_keys=True, separators=(",", ":"))
 
 
-def _series(rows: list[dict[str, Any]], axis: str) -> dict[str, list[dict[str, Any]]]:
-    """Rows grouped by every swept column but the axis, each group sorted along the axis."""
-    fixed = {
-        "case",
-        "key",
-        "stable",
-        "rms_error_rad",
-        "max_abs_error_rad",
-        "growth_rate_per_s",
-        "divergence",
-        "error",
-    }
-    others = [c for c in rows[0] if c not in fixed and c != axis] if rows else []
+def _label(column: str, value: Any) -> str:
+    if column == FEEDBACK:
+        kind = feedback_kind(value)
+        return LABELS[kind] if kind != "other" else _text(value)
+    try:
+        shown = f"{float(value):.4g}"
+    except (TypeError, ValueError):
+        shown = _text(value)
+    return f"{column.rsplit('.', 1)[-1]}={shown}"
+
+
+def axis_label(column: str) -> str:
+    """A swept key as an axis label (with its unit where known)."""
+    return _AXIS_LABELS.get(column, column)
+
+
+def _series(
+    rows: list[dict[str, Any]], axis: str, sampled: Sequence[str] = ()
+) -> dict[str, list[dict[str, Any]]]:
+    """Rows grouped by every swept column but the axis and the sampled ones, sorted along the axis."""
+    others = [c for c in rows[0] if c not in _FIXED and c != axis and c not in sampled] if rows else []
     groups: dict[str, list[dict[str, Any]]] = {}
     for row in rows:
-        name = ", ".join(
-            _text(row[c]) if c == FEEDBACK else f"{c.rsplit('.', 1)[-1]}={_text(row[c])}" for c in others
-        )
+        name = ", ".join(_label(c, row[c]) for c in others)
         groups.setdefault(name or "all", []).append(row)
     for members in groups.values():
         members.sort(key=lambda r: float(r[axis]))
     return groups
+
+
+def _group_colour(members: list[dict[str, Any]]) -> str:
+    return colour(feedback_kind(members[0].get(FEEDBACK, ""))) if FEEDBACK in members[0] else "k"
 
 
 def _boundary_marks(boundaries: dict[str, Any], name: str) -> tuple[list[float], list[float]]:
@@ -63,9 +102,7 @@ def _boundary_marks(boundaries: dict[str, Any], name: str) -> tuple[list[float],
     sim, lin = [], []
     for group in boundaries.get("groups", []):
         values = group.get("values", {})
-        label = ", ".join(
-            _text(v) if k == FEEDBACK else f"{k.rsplit('.', 1)[-1]}={_text(v)}" for k, v in values.items()
-        )
+        label = ", ".join(_label(k, v) for k, v in values.items())
         if (label or "all") != name:
             continue
         sim += [t["simulation"] for t in group.get("transitions", []) if t.get("simulation") is not None]
@@ -73,85 +110,134 @@ def _boundary_marks(boundaries: dict[str, Any], name: str) -> tuple[list[float],
     return sim, lin
 
 
-def _log_axis(rows: list[dict[str, Any]], axis: str) -> bool:
+_VERDICT_STYLE = {
+    True: ("stable", {"marker": "o", "color": "#009E73", "ms": 6}),
+    False: ("unstable", {"marker": "X", "color": "#b2182b", "ms": 7}),
+    None: ("failed", {"marker": "s", "color": "0.6", "ms": 6}),
+}
+
+
+@styled
+def stability_map(
+    rows: list[dict[str, Any]], boundaries: dict[str, Any], axis: str = AXIS, sampled: Sequence[str] = ()
+) -> Figure:
+    """Verdict of every case along the axis, one row per torque-feedback type (or, with a sampled
+    Monte Carlo parameter, one scatter panel per type with that parameter as the y-axis)."""
+    sampled = [c for c in sampled if rows and c in rows[0]]
+    groups = _series(rows, axis, sampled)
     xs = [float(r[axis]) for r in rows]
-    return bool(xs) and min(xs) > 0 and max(xs) / min(xs) >= 10
-
-
-def stability_map(rows: list[dict[str, Any]], boundaries: dict[str, Any], axis: str = AXIS) -> Figure:
-    """Verdict of every case along the axis, one row per torque-feedback type, with the boundaries."""
-    groups = _series(rows, axis)
-    fig = Figure(figsize=(7.5, 0.8 + 0.6 * max(1, len(groups))), layout="constrained")
-    ax = fig.subplots()
+    if sampled:
+        fig = Figure(figsize=(WIDTH_IN, 2.4 * len(groups) + 0.4), layout="constrained")
+        axes = fig.subplots(len(groups), 1, sharex=True, squeeze=False)[:, 0]
+    else:
+        fig = Figure(figsize=(WIDTH_IN, 0.9 + 0.45 * max(1, len(groups))), layout="constrained")
+        axes = [fig.subplots()]
     shown: set[str] = set()
 
-    def mark(x, y, label, **style):
+    def mark(ax, x, y, label, **style):
         ax.plot(x, y, linestyle="none", label=None if label in shown else label, **style)
         shown.add(label)
 
-    for y, (name, members) in enumerate(groups.items()):
+    for index, (name, members) in enumerate(groups.items()):
+        ax = axes[index] if sampled else axes[0]
         for row in members:
-            x, stable = float(row[axis]), _flag(row["stable"])
-            if stable is None:
-                mark(x, y, "failed", marker="s", color="0.6", ms=7)
-            elif stable:
-                mark(x, y, "stable", marker="o", color="tab:green", ms=8)
-            else:
-                mark(x, y, "unstable", marker="X", color="tab:red", ms=9)
+            x = float(row[axis])
+            y = float(row[sampled[0]]) if sampled else index
+            label, style = _VERDICT_STYLE[_flag(row["stable"])]
+            mark(ax, x, y, label, **style)
         sim, lin = _boundary_marks(boundaries, name)
         for x in sim:
-            mark(x, y, "boundary (simulation)", marker="|", color="k", ms=22, mew=2)
+            if sampled:
+                ax.axvline(
+                    x,
+                    color="k",
+                    lw=1.2,
+                    label=None if "boundary (simulation)" in shown else "boundary (simulation)",
+                )
+                shown.add("boundary (simulation)")
+            else:
+                mark(ax, x, index, "boundary (simulation)", marker="|", color="k", ms=18, mew=2)
         for x in lin:
-            mark(x, y, "boundary (linear)", marker="d", mfc="none", color="tab:blue", ms=11, mew=1.5)
-    ax.set_yticks(range(len(groups)), list(groups))
-    ax.set_ylim(-0.6, len(groups) - 0.4)
-    if _log_axis(rows, axis):
-        ax.set_xscale("log")
-    ax.set(xlabel=_AXIS_LABELS.get(axis, axis), title="stability map")
-    ax.grid(alpha=0.3, axis="x")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False)
+            if sampled:
+                ax.axvline(
+                    x,
+                    color="#0072B2",
+                    ls="--",
+                    lw=1.0,
+                    label=None if "boundary (linear)" in shown else "boundary (linear)",
+                )
+                shown.add("boundary (linear)")
+            else:
+                mark(
+                    ax, x, index, "boundary (linear)", marker="d", mfc="none", color="#0072B2", ms=9, mew=1.2
+                )
+        if sampled:
+            ax.set_title(name)
+            ax.set_ylabel(axis_label(sampled[0]))
+            scale_for(ax.yaxis, [float(r[sampled[0]]) for r in members])
+    if not sampled:
+        axes[0].set_yticks(range(len(groups)), list(groups))
+        axes[0].set_ylim(-0.6, len(groups) - 0.4)
+        axes[0].grid(False, axis="y")
+    for ax in axes:
+        scale_for(ax.xaxis, xs)
+    axes[-1].set_xlabel(axis_label(axis))
+    legend_outside(axes[0])
     return fig
 
 
-def error_vs_inertia(rows: list[dict[str, Any]], boundaries: dict[str, Any], axis: str = AXIS) -> Figure:
+@styled
+def error_vs_inertia(
+    rows: list[dict[str, Any]], boundaries: dict[str, Any], axis: str = AXIS, sampled: Sequence[str] = ()
+) -> Figure:
     """RMS tracking error along the axis per torque-feedback type; unstable cases hollow."""
-    groups = _series(rows, axis)
-    fig = Figure(figsize=(7, 4), layout="constrained")
+    sampled = [c for c in sampled if rows and c in rows[0]]
+    groups = _series(rows, axis, sampled)
+    fig = Figure(figsize=(WIDTH_IN, 3.2), layout="constrained")
     ax = fig.subplots()
+    ys, xs, any_unstable, any_boundary = [], [], False, False
     for name, members in groups.items():
         points = [(float(r[axis]), _number(r["rms_error_rad"]), _flag(r["stable"])) for r in members]
         points = [p for p in points if p[1] is not None]
         if not points:
             continue
-        (line,) = ax.plot([p[0] for p in points], [1e3 * p[1] for p in points], lw=1.2, label=name)
-        color = line.get_color()
-        stable = [p for p in points if p[2]]
-        unstable = [p for p in points if not p[2]]
-        ax.plot([p[0] for p in stable], [1e3 * p[1] for p in stable], "o", color=color)
-        ax.plot([p[0] for p in unstable], [1e3 * p[1] for p in unstable], "o", mfc="white", color=color)
-        for x in _boundary_marks(boundaries, name)[0]:
-            ax.axvline(x, color=color, ls=":", lw=1)
-    if _log_axis(rows, axis):
-        ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set(
-        xlabel=_AXIS_LABELS.get(axis, axis),
-        ylabel="rms tracking error [mrad]",
-        title="tracking error (hollow: unstable; dotted: boundary found in simulation)",
+        c = _group_colour(members)
+        x = np.array([p[0] for p in points])
+        y = 1e3 * np.array([p[1] for p in points])
+        stable = np.array([bool(p[2]) for p in points])
+        at = np.unique(x)
+        # one line through the median at each axis value (one value per point without sampling)
+        ax.plot(at, [np.median(y[x == v]) for v in at], lw=1.2, color=c, label=name)
+        ax.plot(x[stable], y[stable], "o", color=c, ms=4)
+        ax.plot(x[~stable], y[~stable], "o", mfc="white", color=c, ms=4)
+        any_unstable |= bool((~stable).any())
+        for b in _boundary_marks(boundaries, name)[0]:
+            ax.axvline(b, color=c, ls=":", lw=1)
+            any_boundary = True
+        xs += x.tolist()
+        ys += y.tolist()
+    scale_for(ax.xaxis, xs)
+    scale_for(ax.yaxis, ys)
+    notes = (["hollow: unstable"] if any_unstable else []) + (
+        ["dotted: boundary in simulation"] if any_boundary else []
     )
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize="small")
+    ax.set(xlabel=axis_label(axis), ylabel="RMS tracking error [mrad]")
+    ax.set_title("RMS tracking error" + (f" ({'; '.join(notes)})" if notes else ""))
+    legend_outside(ax)
     return fig
 
 
 def figures(
-    rows: list[dict[str, Any]], boundaries: dict[str, Any], axis: str | None = None
+    rows: list[dict[str, Any]],
+    boundaries: dict[str, Any],
+    axis: str | None = None,
+    sampled: Sequence[str] = (),
 ) -> dict[str, Figure]:
     """Both sweep figures by file stem: stability_map, error_vs_inertia."""
     axis = axis or boundaries.get("axis", AXIS)
     if not rows or axis not in rows[0]:
         return {}
     return {
-        "stability_map": stability_map(rows, boundaries, axis),
-        "error_vs_inertia": error_vs_inertia(rows, boundaries, axis),
+        "stability_map": stability_map(rows, boundaries, axis, sampled),
+        "error_vs_inertia": error_vs_inertia(rows, boundaries, axis, sampled),
     }

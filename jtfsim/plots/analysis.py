@@ -1,0 +1,127 @@
+"""Figures of the linear analysis `jtfsim analyze` prints: the PID loop's Bode plot with its
+margins, the closed loop's poles, and stability against load inertia. No MuJoCo here."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from jtfsim.controller import DiscreteFilter
+from jtfsim.plant import sampled
+from jtfsim.plots.design import default_frequencies, sensitivity_figure
+from jtfsim.plots.style import (
+    KG_M2,
+    WIDTH_IN,
+    bode_axes,
+    colour,
+    db,
+    legend_outside,
+    phase_deg,
+    readable_log_axis,
+    scenario_kind,
+    styled,
+)
+from jtfsim.scenario import Scenario
+
+
+@styled
+def loop_bode(scenario: Scenario, frequency_hz=None) -> Figure:
+    """Bode plot of the sampled PID loop L = C H M (exact delay), with its gain and phase margins."""
+    f = default_frequencies(scenario) if frequency_hz is None else np.asarray(frequency_hz, float)
+    loop = sampled.pid_loop(scenario)
+    response = np.asarray(loop(np.exp(2j * np.pi * f * scenario.control_period_s))).ravel()
+    margins = sampled.pid_margins(scenario)
+    fig = Figure(figsize=(WIDTH_IN, 4.2), layout="constrained")
+    mag, ph = bode_axes(fig, magnitude_label="$|L| = |C H M|$ [dB]")
+    mag.semilogx(f, db(response), color="k", label="$L(e^{j\\omega\\Delta})$")
+    phase = phase_deg(response)
+    ph.semilogx(f, phase, color="k")
+    mag.axhline(0, color="0.5", lw=0.6)
+    # the -180 deg line on the branch the unwrapped phase crosses
+    branch = (
+        -180.0 + 360.0 * np.floor((np.nanmax(phase) + 180.0) / 360.0) if np.isfinite(phase).any() else -180.0
+    )
+    ph.axhline(branch, color="0.5", lw=0.6)
+    marks = (
+        (margins.crossover_hz, "#0072B2", "--", f"phase margin {margins.phase_margin_deg:.3g}°"),
+        (margins.phase_crossover_hz, "#D55E00", ":", f"gain margin {margins.gain_margin_db:.3g} dB"),
+    )
+    for frequency, shade, style, text in marks:
+        if np.isfinite(frequency):
+            mag.axvline(frequency, color=shade, ls=style, lw=0.8, label=f"{text} at {frequency:.3g} Hz")
+            ph.axvline(frequency, color=shade, ls=style, lw=0.8)
+    mag.set_title("position loop broken at the PID output")
+    legend_outside(mag)
+    return fig
+
+
+@styled
+def poles(scenario: Scenario, torque_filter: DiscreteFilter) -> Figure:
+    """Poles of the sampled closed loop in the z-plane, with the unit circle and the dominant pole."""
+    loop = sampled.closed_loop(scenario, torque_filter)
+    fig = Figure(figsize=(WIDTH_IN / 2 + 1.4, WIDTH_IN / 2), layout="constrained")
+    ax = fig.subplots()
+    angle = np.linspace(0, 2 * np.pi, 400)
+    ax.plot(np.cos(angle), np.sin(angle), color="0.5", lw=0.7, label="unit circle")
+    p = loop.poles[np.abs(loop.poles) > 1e-12]  # the delay line's poles at z = 0 carry no dynamics
+    c = colour(scenario_kind(scenario))
+    ax.plot(p.real, p.imag, "x", color=c, ms=6, label="closed-loop poles")
+    dom = loop.dominant_pole
+    ax.plot(
+        dom.real,
+        dom.imag,
+        "o",
+        mfc="none",
+        color="k",
+        ms=10,
+        label=f"dominant: {loop.dominant_frequency_hz:.3g} Hz, {loop.growth_rate_per_s:+.3g} /s",
+    )
+    ax.set_aspect("equal")
+    ax.set(
+        xlabel="Re $z$",
+        ylabel="Im $z$",
+        title=f"{'stable' if loop.stable else 'unstable'} at $J_l$ = {loop.load_inertia:.3g} {KG_M2}",
+    )
+    legend_outside(ax)
+    return fig
+
+
+@styled
+def stability_vs_inertia(
+    scenario: Scenario, torque_filter: DiscreteFilter, inertia_range, transitions, n: int = 80
+) -> Figure:
+    """Largest closed-loop pole magnitude against load inertia, with the transitions found
+    (`transitions`: the `critical_load_inertia` entries of `jtfsim.analysis.analyze`)."""
+    grid = np.geomspace(*inertia_range, n)
+    top = [sampled.closed_loop(scenario, torque_filter, j).max_pole_magnitude for j in grid]
+    fig = Figure(figsize=(WIDTH_IN, 2.8), layout="constrained")
+    ax = fig.subplots()
+    ax.semilogx(grid, top, color=colour(scenario_kind(scenario)), label="max $|z|$")
+    ax.axhline(1.0, color="0.5", lw=0.7)
+    for t in transitions:
+        ax.axvline(
+            t["load_inertia"],
+            color="k",
+            ls="--",
+            lw=0.8,
+            label=f"becomes {t['becomes']} at {t['load_inertia']:.4g} {KG_M2}",
+        )
+    readable_log_axis(ax.xaxis)
+    ax.set(xlabel=f"load inertia $J_l$ [{KG_M2}]", ylabel="largest pole $|z|$")
+    legend_outside(ax)
+    return fig
+
+
+def analysis_figures(scenario: Scenario, torque_filter: DiscreteFilter, inertia_range, transitions) -> dict:
+    """Every analysis figure by file stem."""
+    kind = scenario_kind(scenario)
+    filters = {"none": None} if kind == "none" else {"none": None, kind: torque_filter}
+    return {
+        "loop_bode": loop_bode(scenario),
+        "poles": poles(scenario, torque_filter),
+        "stability_vs_inertia": stability_vs_inertia(scenario, torque_filter, inertia_range, transitions),
+        "sensitivity": sensitivity_figure(scenario, filters, default_frequencies(scenario)),
+    }
+
+
+__all__ = ["analysis_figures", "loop_bode", "poles", "stability_vs_inertia"]

@@ -1,0 +1,197 @@
+"""Frames of runs, rendered offscreen from the joint model's tracking camera, with an overlay.
+
+Each run gets its own panel (its own model: the payload radius differs between runs);
+panels sit side by side in one frame. The overlay states time, tracking error, sensor
+torque, the playback speed and the angle magnification, and how a run ended; a strip at
+the bottom of each panel traces the tracking error so far, on one scale for all panels.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import lru_cache
+from pathlib import Path
+
+import matplotlib
+import mujoco
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+from jtfsim.errors import JtfsimError
+from jtfsim.plant import mjcf
+from jtfsim.plots.style import COLOURS
+from jtfsim.viz import gl
+from jtfsim.viz.replay import Replay
+
+CAMERA = "tracking"
+BLOCK = 16  # video encoders want frame sizes in whole macroblocks
+STRIP_FRACTION = 0.16  # of the panel height: the error trace
+_REFERENCE_RGBA = np.array([0.1, 0.75, 0.3, 0.55], np.float32)
+_REFERENCE_Y = -0.08  # in front of the link bar, toward the camera [m]
+
+
+def panel_size(width: int, panels: int) -> tuple[int, int]:
+    """(panel width, frame height) for a frame about `width` wide: 16:9 overall, whole macroblocks."""
+    if width < BLOCK * panels:
+        raise JtfsimError(f"--width {width}: need at least {BLOCK * panels} pixels for {panels} panel(s)")
+    panel = (width // panels // BLOCK) * BLOCK
+    height = max(BLOCK, round(panel * panels * 9 / 16 / BLOCK) * BLOCK)
+    return panel, height
+
+
+@lru_cache(maxsize=8)
+def _font(size: int) -> ImageFont.FreeTypeFont:
+    # the sans font matplotlib ships has the symbols the overlay writes (τ, ∞, ², ×)
+    return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts/ttf/DejaVuSans.ttf"), size)
+
+
+class Panel:
+    """One run's renderer: its model, data and offscreen context."""
+
+    def __init__(self, replay: Replay, width: int, height: int):
+        """A renderer of `replay` for panels of width x height pixels."""
+        spec = mjcf.build_spec(replay.scenario)
+        spec.visual.global_.offwidth = max(width, spec.visual.global_.offwidth)
+        spec.visual.global_.offheight = max(height, spec.visual.global_.offheight)
+        self.replay = replay
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.rotor = int(self.model.joint("rotor").qposadr[0])
+        self.sensor = int(self.model.joint("sensor").qposadr[0])
+        self.width, self.height = width, height
+        self.renderer = gl.renderer(self.model, height, width)
+
+    def image(self, t: float, magnification: float) -> tuple[np.ndarray, object]:
+        """The rendered scene at time t (height x width x 3 uint8) and the pose shown."""
+        pose = self.replay.pose(t, magnification)
+        self.data.qpos[self.rotor], self.data.qpos[self.sensor] = pose.qpos
+        mujoco.mj_forward(self.model, self.data)
+        self.renderer.update_scene(self.data, camera=CAMERA)
+        drawn_reference = pose.reference  # the reference is not magnified: errors are drawn about it
+        self._reference_pointer(drawn_reference)
+        return self.renderer.render(), pose
+
+    def _reference_pointer(self, angle: float) -> None:
+        """A translucent green bar along the reference angle, from the axis to the payload."""
+        scene = self.renderer.scene
+        if scene.ngeom >= scene.maxgeom:
+            return
+        radius = self.replay.scenario.plant.link.radius
+        # theta rotates about +y; theta = 0 hangs down (-z)
+        tip = np.array([-radius * np.sin(angle), _REFERENCE_Y, -radius * np.cos(angle)])
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(
+            geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), _REFERENCE_RGBA
+        )
+        mujoco.mjv_connector(
+            geom, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.007, np.array([0.0, _REFERENCE_Y, 0.0]), tip
+        )
+        scene.ngeom += 1
+
+    def close(self) -> None:
+        """Free the GL context."""
+        self.renderer.close()
+
+
+class FrameMaker:
+    """Frames of several runs side by side, at any time."""
+
+    def __init__(self, replays: Sequence[Replay], width: int, magnification: float, speed: float):
+        """Panels for `replays` in a frame about `width` wide."""
+        if not replays:
+            raise JtfsimError("nothing to render: no run given")
+        if magnification <= 0:
+            raise JtfsimError(f"--magnify {magnification:g}: need a positive factor")
+        self.panel_width, self.height = panel_size(width, len(replays))
+        self.width = self.panel_width * len(replays)
+        self.magnification, self.speed = magnification, speed
+        self.panels: list[Panel] = []
+        try:
+            for r in replays:
+                self.panels.append(Panel(r, self.panel_width, self.height))
+        except BaseException:
+            self.close()
+            raise
+        errors = np.concatenate([np.abs(r.error) for r in replays])
+        finite = errors[np.isfinite(errors)]
+        self.error_scale = float(finite.max()) if finite.size and finite.max() > 0 else 1e-3
+        self.duration_s = max(r.end_s for r in replays)
+        self._finished: dict[int, np.ndarray] = {}
+
+    def frame(self, t: float) -> np.ndarray:
+        """The whole frame at time t (height x width x 3 uint8)."""
+        images = []
+        for i, panel in enumerate(self.panels):
+            if i in self._finished:  # a run that has ended shows its last tick from then on
+                images.append(self._finished[i])
+                continue
+            image, pose = panel.image(t, self.magnification)
+            image = self._overlay(panel.replay, image, pose, t)
+            if pose.ended:
+                self._finished[i] = image
+            images.append(image)
+        return np.concatenate(images, axis=1)
+
+    def _overlay(self, replay: Replay, image: np.ndarray, pose, t: float) -> np.ndarray:
+        picture = Image.fromarray(image)
+        draw = ImageDraw.Draw(picture, "RGBA")
+        w, h = picture.size
+        big, small = _font(max(10, round(h / 24))), _font(max(9, round(h / 34)))
+        pad = max(4, round(h / 80))
+        colour = _rgb(COLOURS.get(replay.kind, COLOURS["other"]))
+        draw.rectangle([0, 0, w, round(h / 12) + pad], fill=(255, 255, 255, 200))
+        draw.rectangle([0, 0, pad // 2 + 2, round(h / 12) + pad], fill=colour)
+        draw.text((2 * pad, pad), replay.label, font=big, fill=(20, 20, 20))
+        lines = [
+            f"t = {min(t, replay.end_s):.3f} s",
+            f"error r − θ = {1e3 * pose.error:+.2f} mrad",
+            f"sensor τs = {pose.tau_s:+.1f} N m",
+        ]
+        y = round(h / 12) + 2 * pad
+        text_w = max(draw.textlength(line, font=small) for line in lines)
+        draw.rectangle(
+            [pad, y - pad // 2, 3 * pad + text_w, y + len(lines) * round(small.size * 1.3)],
+            fill=(255, 255, 255, 160),
+        )
+        for line in lines:
+            draw.text((2 * pad, y), line, font=small, fill=(20, 20, 20))
+            y += round(small.size * 1.3)
+        footer = f"speed ×{self.speed:g} · angles ×{self.magnification:g} about r (green)"
+        strip_top = round(h * (1 - STRIP_FRACTION))
+        draw.text(
+            (2 * pad, strip_top - small.size - pad),
+            footer,
+            font=_font(max(8, round(h / 44))),
+            fill=(40, 40, 40),
+        )
+        self._strip(draw, replay, t, strip_top, w, h, colour, small)
+        if pose.ended:
+            note = f"{replay.verdict or 'ended'}: run ended at {replay.end_s:.2f} s"
+            draw.rectangle([0, y, w, y + round(small.size * 1.5)], fill=(200, 30, 30, 210))
+            draw.text((2 * pad, y + 2), note, font=small, fill=(255, 255, 255))
+        return np.asarray(picture)
+
+    def _strip(self, draw, replay: Replay, t: float, top: int, w: int, h: int, colour, font) -> None:
+        """The tracking error from 0 to t, full run length across, one scale for every panel."""
+        draw.rectangle([0, top, w, h], fill=(255, 255, 255, 215))
+        mid = (top + h) / 2
+        half = (h - top) / 2 * 0.85
+        draw.line([(0, mid), (w, mid)], fill=(150, 150, 150), width=1)
+        shown = replay.t <= t
+        if shown.sum() >= 2:
+            step = max(1, int(shown.sum() // w))
+            x = replay.t[shown][::step] / self.duration_s * (w - 1)
+            e = np.clip(replay.error[shown][::step] / self.error_scale, -1, 1)
+            draw.line(list(zip(x.tolist(), (mid - half * e).tolist(), strict=True)), fill=colour, width=2)
+        draw.text((4, top + 2), f"r − θ, ±{1e3 * self.error_scale:.3g} mrad", font=font, fill=(60, 60, 60))
+
+    def close(self) -> None:
+        """Free every panel's GL context."""
+        for panel in self.panels:
+            panel.close()
+        self.panels = []
+
+
+def _rgb(hex_colour: str) -> tuple[int, int, int]:
+    value = hex_colour.lstrip("#")
+    return tuple(int(value[i : i + 2], 16) for i in (0, 2, 4))

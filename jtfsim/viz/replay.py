@@ -1,0 +1,138 @@
+"""A logged run as poses of the joint model: what a frame at time t shows.
+
+The log holds the state at every control tick; a frame at time t shows the last tick at
+or before t (no interpolated states). Angles can be drawn magnified about the reference,
+``r + M (angle - r)``, so a tracking error of a few mrad becomes visible; the overlay says so.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from jtfsim import scenario as scenario_io
+from jtfsim import setup
+from jtfsim.errors import JtfsimError
+from jtfsim.plots.style import PLAIN_LABELS, scenario_kind
+from jtfsim.scenario import Scenario
+from jtfsim.sim import single
+from jtfsim.sim.result import RunResult
+
+RUN_FILES = ("scenario.yaml", "timeseries.npz", "metrics.json")
+
+
+@dataclass(frozen=True)
+class Pose:
+    """What one frame shows of one run."""
+
+    t: float  # the tick's time [s]
+    qpos: tuple[float, float]  # drawn (rotor, sensor hinge) angles [rad]
+    reference: float  # drawn reference angle [rad]
+    error: float  # r - theta [rad], true (not magnified)
+    tau_s: float  # [N m]
+    ended: bool  # the run had ended before this time
+
+
+@dataclass(frozen=True, eq=False)
+class Replay:
+    """One run to show: its scenario, the logged angles and torque, and how it ended."""
+
+    label: str
+    scenario: Scenario
+    t: np.ndarray
+    reference: np.ndarray
+    theta: np.ndarray
+    theta_link: np.ndarray
+    tau_s: np.ndarray
+    verdict: str
+    divergence: str
+
+    @property
+    def kind(self) -> str:
+        """none / unity / hinf / other."""
+        return scenario_kind(self.scenario)
+
+    @property
+    def end_s(self) -> float:
+        """Time just after the last logged tick."""
+        return float(self.t[-1] + self.scenario.control_period_s) if self.t.size else 0.0
+
+    @property
+    def error(self) -> np.ndarray:
+        """r - theta per tick [rad]."""
+        return self.reference - self.theta
+
+    @classmethod
+    def from_result(cls, result: RunResult, label: str | None = None) -> Replay:
+        """A run in memory."""
+        ts, m = result.timeseries, result.metrics
+        return cls._make(result.scenario, ts, m.verdict, m.divergence, label)
+
+    @classmethod
+    def from_directory(cls, directory: str | Path, label: str | None = None) -> Replay:
+        """A run directory written by `jtfsim run` (scenario.yaml, timeseries.npz, metrics.json)."""
+        directory = Path(directory)
+        missing = [name for name in RUN_FILES if not (directory / name).is_file()]
+        if missing:
+            raise JtfsimError(f"{directory}: not a run directory (missing {', '.join(missing)})")
+        scen = scenario_io.load(directory / "scenario.yaml")
+        try:
+            with np.load(directory / "timeseries.npz", allow_pickle=False) as data:
+                ts = {name: np.asarray(data[name], float) for name in data.files}
+            metrics = json.loads((directory / "metrics.json").read_text())
+        except (OSError, ValueError, KeyError) as err:
+            raise JtfsimError(f"{directory}: unreadable run ({err})") from None
+        needed = {"t", "reference", "theta", "theta_link", "tau_s"} - set(ts)
+        if needed:
+            raise JtfsimError(f"{directory}/timeseries.npz: missing {', '.join(sorted(needed))}")
+        return cls._make(scen, ts, metrics.get("verdict", ""), metrics.get("divergence", ""), label)
+
+    @classmethod
+    def _make(cls, scen: Scenario, ts, verdict: str, divergence: str, label: str | None) -> Replay:
+        if not np.asarray(ts["t"]).size:
+            raise JtfsimError(f"{scen.name}: the run logged no tick, nothing to show")
+        label = label or default_label(scen)
+        return cls(
+            label,
+            scen,
+            *(np.asarray(ts[k], float) for k in ("t", "reference", "theta", "theta_link", "tau_s")),
+            verdict,
+            divergence,
+        )
+
+    def pose(self, t: float, magnification: float = 1.0) -> Pose:
+        """The pose at time t: the last tick at or before t (the last tick after the run ended)."""
+        k = int(np.searchsorted(self.t, t + 1e-9 * self.scenario.control_period_s, side="right")) - 1
+        k = min(max(k, 0), self.t.size - 1)
+        r, theta, link = self.reference[k], self.theta[k], self.theta_link[k]
+        drawn_rotor = r + magnification * (theta - r)
+        drawn_link = r + magnification * (link - r)
+        return Pose(
+            t=float(self.t[k]),
+            qpos=(float(drawn_rotor), float(drawn_link - drawn_rotor)),
+            reference=float(r),
+            error=float(r - theta),
+            tau_s=float(self.tau_s[k]),
+            ended=t >= self.end_s and self.end_s < self.scenario.duration_s - 1e-9,
+        )
+
+
+def load(path: str | Path, overrides: list[str] | None = None, label: str | None = None) -> Replay:
+    """A run directory, or a scenario file simulated first (with `--set` overrides) by the single-run engine."""
+    path = Path(path)
+    if path.is_dir():
+        if overrides:
+            raise JtfsimError(f"{path}: --set applies to scenario files, not to a finished run")
+        return Replay.from_directory(path, label)
+    if not path.is_file():
+        raise JtfsimError(f"{path}: no such run directory or scenario file")
+    scen = scenario_io.load(path, overrides)
+    return Replay.from_result(single.run(setup.compile(scen)), label)
+
+
+def default_label(scen: Scenario) -> str:
+    """'1.9 kg m², unity JTF' from a scenario."""
+    return f"{scen.plant.link.inertia:.3g} kg m², {PLAIN_LABELS[scenario_kind(scen)]}"

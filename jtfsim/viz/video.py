@@ -1,0 +1,158 @@
+"""Videos of runs: frame times for a playback speed, and H.264 encoding through imageio-ffmpeg.
+
+imageio-ffmpeg ships its own ffmpeg binary (no system ffmpeg needed); it is the optional
+``video`` extra. The file is written under a temporary name beside the target and renamed
+into place when complete, so an interrupted render leaves nothing half-written.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from jtfsim.errors import JtfsimError
+from jtfsim.viz.frames import FrameMaker
+from jtfsim.viz.replay import Replay
+
+DEFAULT_SPEED = 0.25  # slow motion: the loop's 10 Hz modes at 2.5 Hz on screen
+DEFAULT_FPS = 30
+DEFAULT_WIDTH = 1280
+DEFAULT_MAGNIFICATION = 20.0  # a few mrad of error becomes a few degrees on screen
+SUFFIXES = (".mp4", ".mkv", ".mov")
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """What was written."""
+
+    path: Path
+    frames: int
+    fps: float
+    width: int
+    height: int
+    simulated_s: float  # the span of simulated time shown
+
+    @property
+    def seconds(self) -> float:
+        """Playback length [s]."""
+        return self.frames / self.fps
+
+
+def frame_times(simulated_s: float, speed: float, fps: float) -> np.ndarray:
+    """Simulated time of every frame: `simulated_s` played at `speed`, `fps` frames per second."""
+    if speed <= 0 or fps <= 0:
+        raise JtfsimError(f"--speed {speed:g} and --fps {fps:g} must be positive")
+    n = max(1, round(simulated_s / speed * fps))
+    return np.arange(n) * (speed / fps)
+
+
+def require_encoder() -> None:
+    """JtfsimError (naming the extra to install) if videos cannot be encoded here."""
+    _writer()
+
+
+def _writer():
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise JtfsimError(
+            "writing a video needs imageio-ffmpeg: pip install 'jtfsim[video]' (or pip install imageio-ffmpeg)"
+        ) from None
+    return imageio_ffmpeg
+
+
+def check_target(path: str | Path, overwrite: bool = False) -> Path:
+    """The video path, refused before any work if its suffix is unknown or it exists (unless `overwrite`)."""
+    path = Path(path)
+    if path.suffix.lower() not in SUFFIXES:
+        raise JtfsimError(f"{path}: a video file needs one of the suffixes {', '.join(SUFFIXES)}")
+    if path.is_dir():
+        raise JtfsimError(f"{path}: is a directory, not a video file")
+    if path.exists() and not overwrite:
+        raise JtfsimError(f"{path}: exists; pass --overwrite to replace it")
+    _writer()
+    return path
+
+
+def render_video(
+    replays: Sequence[Replay],
+    path: str | Path,
+    *,
+    speed: float = DEFAULT_SPEED,
+    fps: float = DEFAULT_FPS,
+    width: int = DEFAULT_WIDTH,
+    magnification: float = DEFAULT_MAGNIFICATION,
+    duration_s: float | None = None,
+    overwrite: bool = False,
+) -> VideoInfo:
+    """Render the runs side by side into a video file (replaced only when complete)."""
+    path = check_target(path, overwrite)
+    ffmpeg = _writer()
+    maker = FrameMaker(replays, width, magnification, speed)
+    try:
+        span = maker.duration_s if duration_s is None else duration_s
+        if span <= 0:
+            raise JtfsimError(f"--duration {span:g}: need a positive span of simulated time")
+        times = frame_times(span, speed, fps)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, partial = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+        os.close(fd)
+        try:
+            writer = ffmpeg.write_frames(
+                partial,
+                (maker.width, maker.height),
+                fps=fps,
+                codec="libx264",
+                pix_fmt_out="yuv420p",
+                quality=7,
+                macro_block_size=1,
+                ffmpeg_log_level="error",
+                output_params=["-movflags", "+faststart"],
+            )
+            writer.send(None)
+            for t in times:
+                writer.send(np.ascontiguousarray(maker.frame(float(t))))
+            writer.close()
+            os.replace(partial, path)
+        except BaseException:
+            Path(partial).unlink(missing_ok=True)
+            raise
+    finally:
+        maker.close()
+    return VideoInfo(path, len(times), fps, maker.width, maker.height, float(span))
+
+
+def still(
+    replays: Sequence[Replay],
+    t: float,
+    *,
+    width: int = DEFAULT_WIDTH,
+    magnification: float = DEFAULT_MAGNIFICATION,
+    speed: float = DEFAULT_SPEED,
+) -> np.ndarray:
+    """One frame of the runs side by side at time t (height x width x 3 uint8)."""
+    maker = FrameMaker(replays, width, magnification, speed)
+    try:
+        return maker.frame(t)
+    finally:
+        maker.close()
+
+
+def count_frames(path: str | Path) -> int:
+    """Frames in a video file, by decoding it."""
+    ffmpeg = _writer()
+    reader = ffmpeg.read_frames(str(path))
+    next(reader)  # the metadata
+    return sum(1 for _ in reader)
+
+
+def reproduction_video(dynamic: dict, path: str | Path, load: float = 1.9, **options) -> VideoInfo:
+    """The dynamic-load runs at `load` side by side, none | unity | H∞ (`dynamic`: (load, case) -> Case)."""
+    cases = [case for case in ("none", "unity", "hinf") if (load, case) in dynamic]
+    replays = [Replay.from_result(dynamic[(load, case)].result) for case in cases]
+    return render_video(replays, path, **options)
