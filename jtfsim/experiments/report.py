@@ -51,7 +51,9 @@ def _figures(rep: Reproduction) -> dict:
     bound_mag = np.abs(np.asarray(bound(2j * np.pi * bound_f))).ravel()
     # models on their own log grid: smooth below the estimates' first bins
     grid = _model_grid(none.scenario)
-    st_models = {k: (grid, transfer.sensitivities(c.scenario, grid, c.q).torque) for k, c in rep.ramp.items()}
+    # the logs measure theta/tau_s; with the rotor equation's signs (docs/model.md §1) that is
+    # -S_d chi: the same magnitude as S_t, the phase 180° away
+    st_models = {k: (grid, -transfer.sensitivities(c.scenario, grid, c.q).torque) for k, c in rep.ramp.items()}
     return {
         "fig3_identification": reproduceplots.fig3_identification(
             none.estimates["st"],

@@ -13,7 +13,7 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from jtfsim.errors import JtfsimError
-from jtfsim.plots.style import RC, style
+from jtfsim.plots.style import RC, finish, style
 
 FORMATS = ("png", "pdf", "svg")
 DEFAULT_DPI = 200
@@ -52,6 +52,7 @@ def save(fig: Figure, path: str | Path, options: FigureOptions | None = None) ->
         options = FigureOptions((path.suffix.lstrip(".") or "png",))
     written = []
     with style():
+        finish(fig)
         for fmt in options.formats:
             target = path.with_suffix(f".{fmt}")
             fig.savefig(target, dpi=options.dpi, format=fmt, metadata=_metadata(fmt))

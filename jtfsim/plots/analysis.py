@@ -17,7 +17,6 @@ from jtfsim.plots.style import (
     db,
     legend_outside,
     phase_deg,
-    readable_log_axis,
     scenario_kind,
     styled,
 )
@@ -106,7 +105,6 @@ def stability_vs_inertia(
             lw=0.8,
             label=f"becomes {t['becomes']} at {t['load_inertia']:.4g} {KG_M2}",
         )
-    readable_log_axis(ax.xaxis)
     ax.set(xlabel=f"load inertia $J_l$ [{KG_M2}]", ylabel="largest pole $|z|$")
     legend_outside(ax)
     return fig

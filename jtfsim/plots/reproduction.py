@@ -21,15 +21,16 @@ from jtfsim.plots.style import (
     bode_axes,
     colour,
     db,
-    legend_above,
+    figure_legend,
     legend_outside,
     phase_deg,
     styled,
 )
 
 # above this fraction of Nyquist the held command's spectral images alias into the logs and
-# the estimates stray; the figures draw estimates below it only
-ESTIMATE_BAND_FRACTION = 0.8
+# the estimates stray; the figures draw estimates below it only (the identification's fit band
+# ends at the same frequency)
+ESTIMATE_BAND_FRACTION = 0.6
 CLIP_MARGIN = 1.15  # a row's y-range over its largest stable error
 
 
@@ -39,15 +40,30 @@ def _trusted(estimate, coherence_min: float) -> np.ndarray:
     return (estimate.coherence > coherence_min) & (estimate.frequency_hz <= ESTIMATE_BAND_FRACTION * nyquist)
 
 
-def _estimate(mag, ph, estimate, coherence_min: float, **style) -> None:
+def _aligned_phase(estimate, keep: np.ndarray, model) -> np.ndarray:
+    """Unwrapped phase [deg] of the trusted bins (NaN elsewhere), each contiguous stretch on the
+    model's branch: phase is known modulo 360°, and noisy bins between stretches say nothing."""
+    f = estimate.frequency_hz
+    out = np.full(f.shape, np.nan)
+    model_phase = phase_deg(model[1]) if model is not None else None
+    edges = np.flatnonzero(np.diff(np.r_[0, keep.astype(int), 0]))
+    for start, stop in zip(edges[::2], edges[1::2], strict=True):
+        stretch = np.degrees(np.unwrap(np.angle(estimate.response[start:stop])))
+        if model_phase is not None:
+            target = np.interp(f[start], model[0], model_phase)
+            stretch -= 360.0 * np.round((stretch[0] - target) / 360.0)
+        out[start:stop] = stretch
+    return out
+
+
+def _estimate(mag, ph, estimate, coherence_min: float, model=None, **style) -> None:
     """Dashed magnitude and phase of an estimate, NaN (not drawn) where not trusted."""
     keep = _trusted(estimate, coherence_min)
     f = estimate.frequency_hz
-    # unwrap over every bin (dense enough to follow the phase), then hide the untrusted ones
-    phase = np.degrees(np.unwrap(np.angle(estimate.response)))
+    phase = _aligned_phase(estimate, keep, model)
     mag.semilogx(f, np.where(keep, db(estimate.response), np.nan), "--", lw=0.9, **style)
     style.pop("label", None)
-    ph.semilogx(f, np.where(keep, phase, np.nan), "--", lw=0.9, **style)
+    ph.semilogx(f, phase, "--", lw=0.9, **style)
 
 
 def _model(mag, ph, model, **style) -> None:
@@ -65,12 +81,19 @@ def fig3_identification(st, st_model, actuator, actuator_model, actuator_fit, co
     left, right = fig.add_gridspec(1, 2, wspace=0.1)
     st_mag, st_ph = bode_axes(fig, left, "$|S_t|$ [dB rad/(N m)]")
     _model(st_mag, st_ph, st_model, color="k", lw=1.2, label="model (sampled loop)")
-    _estimate(st_mag, st_ph, st, coherence_min, color=colour("none"), label="estimate (Welch H1)")
-    st_mag.set_title("disturbance sensitivity, no JTF")
-    legend_above(st_mag, ncol=1)
+    _estimate(st_mag, st_ph, st, coherence_min, st_model, color=colour("none"), label="estimate (Welch H1)")
+    st_mag.set_title("disturbance sensitivity $\\theta/\\tau_s$, no JTF")
     h_mag, h_ph = bode_axes(fig, right, "$|H|$ [dB]")
     _model(h_mag, h_ph, actuator_model, color="k", lw=1.2, label="true actuator (held command)")
-    _estimate(h_mag, h_ph, actuator, coherence_min, color="#009E73", label="estimate $u \\to \\tau_d$")
+    _estimate(
+        h_mag,
+        h_ph,
+        actuator,
+        coherence_min,
+        actuator_model,
+        color="#009E73",
+        label="estimate $u \\to \\tau_d$",
+    )
     f = actuator_model[0]
     fit = actuator_fit.sampled_response(f)
     tau, delay = 1e3 * actuator_fit.time_constant_s, 1e3 * actuator_fit.delay_s
@@ -93,9 +116,7 @@ def fig3_identification(st, st_model, actuator, actuator_model, actuator_fit, co
         label="delay alone, $-360° f\\,(T + \\Delta/2)$",
     )
     h_mag.set_title("actuator $H = e^{-sT}/(\\tau_a s + 1)$")
-    handles = h_mag.get_legend_handles_labels()
-    extra = h_ph.get_legend_handles_labels()
-    h_mag.legend(handles[0] + extra[0], handles[1] + extra[1], loc="lower left", bbox_to_anchor=(0, 1.02))
+    figure_legend(fig, (st_mag, h_mag, h_ph), ncol=3)
     return fig
 
 
@@ -123,13 +144,12 @@ def fig4_uncertainty_and_load(
         )
     ax.semilogx(bound_f, db(bound_mag), "k", lw=1.2, label="first-order bound $|\\Delta_H|$")
     ax.set(xlabel="frequency [Hz]", ylabel="$|H_{est}/H - 1|$ [dB]", title="actuator uncertainty")
-    legend_above(ax, ncol=1)
     mag, ph = bode_axes(fig, right, f"$|{LAMBDA[1:-1]}| = |\\tau_s/\\tau_n|$ [dB]")
     for (load, (estimate, model)), shade in zip(loads.items(), ("#0072B2", "#D55E00"), strict=False):
         _model(mag, ph, model, color=shade, lw=1.2, label=f"model {load} {KG_M2}")
-        _estimate(mag, ph, estimate, coherence_min, color=shade, label=f"estimate {load} {KG_M2}")
+        _estimate(mag, ph, estimate, coherence_min, model, color=shade, label=f"estimate {load} {KG_M2}")
     mag.set_title(f"rotor-load transfer function {LAMBDA}")
-    legend_above(mag, ncol=2)
+    figure_legend(fig, (ax, mag), ncol=3)
     return fig
 
 
@@ -154,7 +174,9 @@ def fig6_sensitivity(estimates: dict, models: dict, coherence_min: float) -> Fig
     mag, ph = bode_axes(fig, magnitude_label=f"$|S_t| = |\\theta/{TAU_S[1:-1]}|$ [dB rad/(N m)]")
     for case, est in estimates.items():
         _model(mag, ph, models[case], color=colour(case), lw=1.3, label=f"{LABELS[case]}: model")
-        _estimate(mag, ph, est, coherence_min, color=colour(case), label=f"{LABELS[case]}: estimate")
+        _estimate(
+            mag, ph, est, coherence_min, models[case], color=colour(case), label=f"{LABELS[case]}: estimate"
+        )
     mag.set_title(f"disturbance sensitivity (estimates where coherence > {coherence_min:g})")
     legend_outside(mag)
     return fig
@@ -188,13 +210,15 @@ def fig8_dynamic_errors(runs: dict, verdicts: dict) -> Figure:
                 ax.plot(
                     ts["t"][k], np.sign(e[k]) * limit, marker="^" if e[k] > 0 else "v", color="#b2182b", ms=6
                 )
-                ax.annotate(
-                    f"off scale from {ts['t'][k]:.2f} s (peak {np.max(np.abs(e)):.3g} mrad)",
-                    (ts["t"][k], np.sign(e[k]) * limit),
-                    xytext=(4, -10 if e[k] > 0 else 4),
-                    textcoords="offset points",
+                ax.text(
+                    0.02,
+                    0.96,
+                    f"clipped: off scale from {ts['t'][k]:.2f} s (peak {np.max(np.abs(e)):.3g} mrad)",
+                    transform=ax.transAxes,
+                    va="top",
                     fontsize=7,
                     color="#b2182b",
+                    bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.9},
                 )
             rms = float(np.sqrt(np.mean(e**2))) if e.size else float("nan")
             ax.text(

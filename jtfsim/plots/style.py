@@ -128,14 +128,16 @@ def bode_axes(fig, spec=None, magnitude_label: str = "magnitude [dB]"):
     ph.set_ylabel(PHASE_LABEL)
     ph.set_xlabel(FREQUENCY_LABEL)
     mag.tick_params(labelbottom=False)
-    readable_log_axis(mag.xaxis)
     ph.yaxis.set_major_locator(ticker.MaxNLocator(nbins=5, steps=[1, 1.5, 3, 4.5, 9, 10]))
     return mag, ph
 
 
 def readable_log_axis(axis) -> None:
-    """Log ticks at 1, 2, 5 x 10^n written as plain numbers (0.1, 2, 50), no minor labels."""
-    axis.set_major_locator(ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    """Log ticks written as plain numbers (0.1, 2, 50), at 1, 2, 5 x 10^n over up to three decades."""
+    low, high = sorted(axis.get_view_interval())
+    decades = np.log10(high / low) if low > 0 and high > low else 99.0
+    subs = (1.0, 2.0, 5.0) if decades <= 3 else (1.0,)
+    axis.set_major_locator(ticker.LogLocator(base=10, subs=subs))
     axis.set_major_formatter(ticker.FuncFormatter(_plain))
     axis.set_minor_locator(ticker.LogLocator(base=10, subs=np.arange(2, 10) * 1.0))
     axis.set_minor_formatter(ticker.NullFormatter())
@@ -143,6 +145,14 @@ def readable_log_axis(axis) -> None:
 
 def _plain(value: float, _pos=None) -> str:
     return f"{value:g}"
+
+
+def finish(fig) -> None:
+    """Readable ticks on every log axis of a finished figure (plotting calls reset locators)."""
+    for ax in fig.axes:
+        for axis, scale in ((ax.xaxis, ax.get_xscale()), (ax.yaxis, ax.get_yscale())):
+            if scale == "log":
+                readable_log_axis(axis)
 
 
 def scale_for(axis, values, name: str = "") -> None:
@@ -167,3 +177,13 @@ def legend_above(ax, ncol: int = 3, **kwargs) -> None:
     handles, labels = ax.get_legend_handles_labels()
     if handles:
         ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.02), ncol=ncol, borderaxespad=0.0, **kwargs)
+
+
+def figure_legend(fig, axes, ncol: int = 3) -> None:
+    """One legend for several axes, below the figure, clear of every panel (constrained layout)."""
+    seen: dict[str, object] = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            seen.setdefault(label, handle)
+    if seen:
+        fig.legend(list(seen.values()), list(seen), loc="outside lower center", ncol=ncol)
