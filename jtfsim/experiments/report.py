@@ -53,7 +53,9 @@ def _figures(rep: Reproduction) -> dict:
     grid = _model_grid(none.scenario)
     # the logs measure theta/tau_s; with the rotor equation's signs (docs/model.md §1) that is
     # -S_d chi: the same magnitude as S_t, the phase 180° away
-    st_models = {k: (grid, -transfer.sensitivities(c.scenario, grid, c.q).torque) for k, c in rep.ramp.items()}
+    st_models = {
+        k: (grid, -transfer.sensitivities(c.scenario, grid, c.q).torque) for k, c in rep.ramp.items()
+    }
     return {
         "fig3_identification": reproduceplots.fig3_identification(
             none.estimates["st"],

@@ -36,7 +36,7 @@ def torques(timeseries: dict[str, np.ndarray], title: str = "", torque_limit: fl
                 color="#b2182b",
                 ls="--",
                 lw=0.8,
-                label="torque limit $\\pm$" + f"{torque_limit:g} N m" if sign > 0 else None,
+                label=f"torque limit ±{torque_limit:g} N m" if sign > 0 else None,
             )
     top.set_ylabel("motor torque [N m]")
     bottom.plot(t, timeseries["tau_s"], lw=0.8, color="#1b7837", label=f"sensor {TAU_S}")

@@ -20,6 +20,7 @@ from jtfsim.plots.style import (
     WIDTH_IN,
     colour,
     feedback_kind,
+    figure_legend,
     legend_outside,
     scale_for,
     styled,
@@ -182,7 +183,10 @@ def stability_map(
     for ax in axes:
         scale_for(ax.xaxis, xs)
     axes[-1].set_xlabel(axis_label(axis))
-    legend_outside(axes[0])
+    if sampled:
+        figure_legend(fig, axes, ncol=5)
+    else:
+        legend_outside(axes[0])
     return fig
 
 

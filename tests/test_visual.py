@@ -1,0 +1,171 @@
+"""The joint you can look at: visual geometry that leaves the physics alone, offscreen frames,
+videos, and the viewer's refusal without a display."""
+
+import os
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+from conftest import ROOT, SCENARIOS, simulate
+
+from jtfsim import scenario
+from jtfsim.errors import JtfsimError
+from jtfsim.plant import mjcf
+from jtfsim.viz import gl, video
+from jtfsim.viz.frames import Panel
+from jtfsim.viz.replay import Replay
+
+STEPS = 400  # control ticks of 10 physics steps: 0.4 s, through the sensor resonance many times
+
+
+def _strip_visuals(spec: mujoco.MjSpec) -> mujoco.MjSpec:
+    for kind in ("geoms", "lights", "cameras", "materials", "textures"):
+        for element in list(getattr(spec, kind)):
+            spec.delete(element)
+    return spec
+
+
+def _trajectory(model: mujoco.MjModel) -> np.ndarray:
+    data = mujoco.MjData(model)
+    data.qpos[0] = 0.2
+    out = []
+    for k in range(STEPS):
+        data.ctrl[0] = 120.0 * np.sin(0.05 * k)  # through the delay buffer and the torque limit
+        mujoco.mj_step(model, data, 10)
+        out.append(np.concatenate([data.qpos, data.qvel, data.act]))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("inertia", [0.7, 1.9])
+def test_visual_geometry_leaves_the_dynamics_bit_identical(inertia):
+    scen = scenario.from_dict({"plant": {"link": {"load_inertia": inertia}}})
+    full = mjcf.build_spec(scen).compile()
+    bare = _strip_visuals(mjcf.build_spec(scen)).compile()
+    assert full.ngeom > 10 and bare.ngeom == 0 and full.ncam == 1 and full.nlight >= 1
+    # every geom is visual-only
+    assert not full.geom_contype.any() and not full.geom_conaffinity.any()
+    for field in ("body_mass", "body_inertia", "body_ipos", "body_iquat", "body_subtreemass", "dof_M0"):
+        np.testing.assert_array_equal(getattr(full, field), getattr(bare, field), err_msg=field)
+    np.testing.assert_array_equal(_trajectory(full), _trajectory(bare))
+
+
+def test_the_link_bar_reaches_the_payload():
+    scen = scenario.from_dict({"plant": {"link": {"payload_radius": 0.45}}})
+    model = mjcf.build_spec(scen).compile()
+    bar = model.geom("link_bar")
+    # a capsule from the axis down to the payload: half-length r/2, centred at -r/2
+    assert model.geom_size[bar.id][1] == pytest.approx(0.45 / 2, rel=1e-12)
+    assert model.geom_pos[bar.id][2] == pytest.approx(-0.45 / 2, rel=1e-12)
+
+
+def test_backend_follows_mujoco_gl_then_what_is_installed():
+    assert gl.choose_backend({"MUJOCO_GL": "osmesa"}, lambda name: None) == "osmesa"
+    assert gl.choose_backend({}, lambda name: "lib.so" if name == "EGL" else None) == "egl"
+    assert gl.choose_backend({}, lambda name: "lib.so" if name == "OSMesa" else None) == "osmesa"
+    with pytest.raises(JtfsimError, match="neither library was found"):
+        gl.choose_backend({}, lambda name: None)
+
+
+@pytest.fixture(scope="module")
+def rendering():
+    try:
+        gl.choose_backend()
+    except JtfsimError as err:
+        pytest.skip(str(err))
+
+
+def _replay(angle: float) -> Replay:
+    """A two-tick log holding the joint at `angle`, tracking it exactly."""
+    scen = scenario.from_dict({"duration_s": 0.002})
+    a = np.full(2, angle)
+    return Replay("test", scen, np.array([0.0, 0.001]), a, a, a, np.zeros(2), "stable", "")
+
+
+def _marker_centroid(image: np.ndarray) -> np.ndarray:
+    r, g, b = (image[..., i].astype(int) for i in range(3))
+    # the rotor marker's orange (models/joint.xml, material "marker"), lit
+    mask = (r > 170) & (g > 80) & (g < 200) & (b < 90) & (r - g > 50)
+    assert mask.sum() >= 20, "rotor marker not found"
+    return np.argwhere(mask).mean(axis=0)
+
+
+def test_frames_are_lit_and_the_rotor_marker_moves(rendering):
+    images = []
+    for angle in (0.0, 1.2):
+        panel = Panel(_replay(angle), 480, 272)
+        try:
+            images.append(panel.image(0.0, 1.0)[0])
+        finally:
+            panel.close()
+    for image in images:
+        assert image.shape == (272, 480, 3)
+        assert image.mean() > 60 and image.std() > 10  # lit, with something in it
+    # geometry: the marker sits 0.15 m off the axis, so 1.2 rad moves it by a chord of
+    # 2 x 0.15 x sin(0.6) = 0.169 m; the camera (2.4 m away, 38° field) shows 1.65 m in 272 px,
+    # 165 px/m: a 28 px move. Half of that still proves the marker turned with the rotor.
+    moved = np.linalg.norm(_marker_centroid(images[0]) - _marker_centroid(images[1]))
+    assert moved > 14
+
+
+def test_payload_radius_changes_the_picture(rendering):
+    frames = {}
+    for radius in (0.3, 0.6):
+        scen = scenario.from_dict({"duration_s": 0.05, "plant": {"link": {"payload_radius": radius}}})
+        run = Replay.from_result(simulate(scen))
+        frames[radius] = [video.still([run], 0.02, width=320, magnification=1.0) for _ in range(2)]
+    same = np.abs(frames[0.3][0].astype(int) - frames[0.3][1]).mean()
+    different = np.abs(frames[0.3][0].astype(int) - frames[0.6][0]).mean()
+    assert same == 0.0  # rendering is deterministic: any difference comes from the scene
+    # the payload (a 0.061 m sphere) and 0.3 m of bar move: at 320 x 176 px, 90 px/m, about 2 % of
+    # the pixels change by most of their value; a mean change of one grey level is half of that
+    assert different > 1.0
+
+
+def test_a_2_second_video_decodes_to_its_frame_count(rendering, tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    run_dir = tmp_path / "run"
+    base = [sys.executable, "-m", "jtfsim"]
+    scen = str(SCENARIOS / "dynamic_load_1.9_unity.yaml")
+    done = subprocess.run(
+        [*base, "run", scen, "--out", str(run_dir), "--set", "duration_s=0.5"], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    out = tmp_path / "video.mp4"
+    args = ["--out", str(out), "--speed", "0.25", "--fps", "10", "--width", "320"]
+    proc = subprocess.run(
+        [*base, "render", str(run_dir), "--side-by-side", str(run_dir), *args], capture_output=True, text=True
+    )
+    assert proc.returncode == 0, proc.stderr
+    # 0.5 s of simulation at a quarter of real speed is a 2 s video: 20 frames at 10 fps
+    assert video.count_frames(out) == 20
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run", "video.mp4"]  # no partial file left
+    # an existing file is not replaced without --overwrite, and is left as it was
+    before = out.read_bytes()
+    again = subprocess.run([*base, "render", str(run_dir), *args], capture_output=True, text=True)
+    assert again.returncode == 2 and again.stderr.startswith("error: ") and "--overwrite" in again.stderr
+    assert out.read_bytes() == before
+
+
+def test_view_without_a_display_exits_2_with_one_line(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    scen = str(SCENARIOS / "dynamic_load_0.7_unity.yaml")
+    proc = subprocess.run(
+        [sys.executable, "-m", "jtfsim", "view", scen], cwd=tmp_path, env=env, capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "display" in lines[0]
+    assert "Traceback" not in proc.stderr and list(tmp_path.iterdir()) == []
+
+
+def test_render_refuses_what_is_not_a_run(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "jtfsim", "render", str(tmp_path), "--out", str(tmp_path / "v.mp4")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2 and "not a run directory" in proc.stderr
+    assert list(tmp_path.iterdir()) == []
