@@ -293,7 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_viz_parsers(sub) -> None:
-    from jtfsim.viz.video import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH
+    from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH
 
     ren = sub.add_parser("render", help="render a run (or a scenario, run first) to a video, offscreen")
     _add_scenario_args(ren, "input", "run directory or scenario YAML file")

@@ -10,8 +10,18 @@ import sys
 
 import pytest
 from conftest import ROOT, simulate
+from test_figures import FORBIDDEN, PHASE, svg_text
 
 from jtfsim.experiments import reproduce
+
+FIGURES = (
+    "fig3_identification",
+    "fig4_uncertainty_lambda",
+    "fig5_ramp_errors",
+    "fig6_sensitivity",
+    "fig8_dynamic_errors",
+)
+BODE = {"fig3_identification", "fig4_uncertainty_lambda", "fig6_sensitivity"}
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +81,17 @@ def test_lambda_estimate_matches_model_between_resonances(quick):
 def test_cli_reproduce_writes_report_and_csvs(tmp_path):
     out = tmp_path / "rep"
     proc = subprocess.run(
-        [sys.executable, "-m", "jtfsim", "reproduce", "--quick", "--out", str(out)],
+        [
+            sys.executable,
+            "-m",
+            "jtfsim",
+            "reproduce",
+            "--quick",
+            "--out",
+            str(out),
+            "--figure-format",
+            "png,svg",
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -87,6 +107,14 @@ def test_cli_reproduce_writes_report_and_csvs(tmp_path):
         "fig8_dynamic_errors.png",
     ):
         assert (out / name).is_file(), name
+    # the same notation as every other command's figures; every Bode plot has its phase axis
+    text = {name: svg_text(out / f"{name}.svg") for name in FIGURES}
+    for name, content in text.items():
+        assert [w for w in FORBIDDEN if w.replace(" ", "") in content] == [], name
+        assert (PHASE.replace(" ", "") in content) == (name in BODE), name
+    assert "Λ" in text["fig4_uncertainty_lambda"] and "∞" in text["fig6_sensitivity"]
+    report = (out / "report.md").read_text()
+    assert all(f"({name}.png)" in report for name in FIGURES)
     for case in ("none", "unity", "hinf"):
         with open(out / f"st_{case}.csv") as fh:
             rows = list(csv.reader(fh))

@@ -4,6 +4,7 @@ videos, and the viewer's refusal without a display."""
 import os
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -169,3 +170,15 @@ def test_render_refuses_what_is_not_a_run(tmp_path):
     )
     assert proc.returncode == 2 and "not a run directory" in proc.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_reproduction_video_puts_the_three_runs_side_by_side(rendering, tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    dynamic = {}
+    for case in ("none", "unity", "hinf"):
+        scen = scenario.from_dict({"duration_s": 0.05, "plant": {"link": {"load_inertia": 1.9}}})
+        dynamic[(1.9, case)] = SimpleNamespace(result=simulate(scen))
+    info = video.reproduction_video(dynamic, tmp_path / "v.mp4", speed=1.0, fps=40, width=480)
+    # three panels of whole 16-pixel blocks: 480 / 3 = 160 px each; 0.05 s at 40 fps, real time
+    assert (info.width, info.frames) == (480, 2)
+    assert video.count_frames(tmp_path / "v.mp4") == 2

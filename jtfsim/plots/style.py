@@ -45,7 +45,7 @@ RC: dict[str, Any] = {
 }
 
 # one colour per torque-feedback type, in every figure (colour-blind safe: Okabe-Ito)
-COLOURS = {"none": "#D55E00", "unity": "#E69F00", "hinf": "#0072B2", "other": "#009E73"}
+COLOURS = {"none": "#4D4D4D", "unity": "#E69F00", "hinf": "#0072B2", "other": "#009E73"}
 LABELS = {"none": "no JTF", "unity": "unity JTF", "hinf": "H$_\\infty$ JTF", "other": "JTF"}
 # the same names as plain Unicode, for text outside matplotlib (video overlays)
 PLAIN_LABELS = {"none": "no JTF", "unity": "unity JTF", "hinf": "H∞ JTF", "other": "JTF"}

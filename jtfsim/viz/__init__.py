@@ -5,3 +5,9 @@
 in MuJoCo's passive viewer. This package is the only place that renders with MuJoCo; the
 figures in `jtfsim.plots` never import it.
 """
+
+# playback defaults, here so that the command line can show them without importing MuJoCo
+DEFAULT_SPEED = 0.25  # slow motion: the loop's 10 Hz modes at 2.5 Hz on screen
+DEFAULT_FPS = 30
+DEFAULT_WIDTH = 1280
+DEFAULT_MAGNIFICATION = 20.0  # a few mrad of error becomes a few degrees on screen

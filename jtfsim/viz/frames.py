@@ -156,14 +156,16 @@ class FrameMaker:
         for line in lines:
             draw.text((2 * pad, y), line, font=small, fill=(20, 20, 20))
             y += round(small.size * 1.3)
-        footer = f"speed ×{self.speed:g} · angles ×{self.magnification:g} about r (green)"
+        footer = (f"speed ×{self.speed:g}", f"angles ×{self.magnification:g} about r (green)")
         strip_top = round(h * (1 - STRIP_FRACTION))
-        draw.text(
-            (2 * pad, strip_top - small.size - pad),
-            footer,
-            font=_font(max(8, round(h / 44))),
-            fill=(40, 40, 40),
+        line_h = round(small.size * 1.3)
+        top = strip_top - 2 * line_h - pad
+        width = max(draw.textlength(line, font=small) for line in footer)
+        draw.rectangle(
+            [pad, top - pad // 2, 3 * pad + width, strip_top - pad // 2], fill=(255, 255, 255, 160)
         )
+        for i, line in enumerate(footer):
+            draw.text((2 * pad, top + i * line_h), line, font=small, fill=(40, 40, 40))
         self._strip(draw, replay, t, strip_top, w, h, colour, small)
         if pose.ended:
             note = f"{replay.verdict or 'ended'}: run ended at {replay.end_s:.2f} s"

@@ -16,13 +16,10 @@ from pathlib import Path
 import numpy as np
 
 from jtfsim.errors import JtfsimError
+from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH
 from jtfsim.viz.frames import FrameMaker
 from jtfsim.viz.replay import Replay
 
-DEFAULT_SPEED = 0.25  # slow motion: the loop's 10 Hz modes at 2.5 Hz on screen
-DEFAULT_FPS = 30
-DEFAULT_WIDTH = 1280
-DEFAULT_MAGNIFICATION = 20.0  # a few mrad of error becomes a few degrees on screen
 SUFFIXES = (".mp4", ".mkv", ".mov")
 
 
