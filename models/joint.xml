@@ -13,7 +13,10 @@
 <mujoco model="jtf_joint">
   <compiler angle="radian" autolimits="true"/>
   <!-- physics step: omega_max * h <= 0.25 for the default sensor stiffness -->
-  <option timestep="0.0001" integrator="implicitfast" gravity="0 0 -9.81"/>
+  <option timestep="0.0001" integrator="implicitfast" gravity="0 0 -9.81">
+    <!-- nothing touches anything: without this the collision pass walks the visual geoms each step -->
+    <flag contact="disable"/>
+  </option>
 
   <visual>
     <global offwidth="1920" offheight="1088"/>

@@ -90,7 +90,7 @@ def test_cli_reproduce_writes_report_and_csvs(tmp_path):
             "--out",
             str(out),
             "--figure-format",
-            "png,svg",
+            "png,svg,pdf",
         ],
         cwd=ROOT,
         capture_output=True,
@@ -108,6 +108,7 @@ def test_cli_reproduce_writes_report_and_csvs(tmp_path):
     ):
         assert (out / name).is_file(), name
     # the same notation as every other command's figures; every Bode plot has its phase axis
+    assert all((out / f"{name}.pdf").read_bytes().startswith(b"%PDF") for name in FIGURES)
     text = {name: svg_text(out / f"{name}.svg") for name in FIGURES}
     for name, content in text.items():
         assert [w for w in FORBIDDEN if w.replace(" ", "") in content] == [], name

@@ -22,9 +22,11 @@ STEPS = 400  # control ticks of 10 physics steps: 0.4 s, through the sensor reso
 
 
 def _strip_visuals(spec: mujoco.MjSpec) -> mujoco.MjSpec:
+    """The model without anything to look at, and with the collision pass back on."""
     for kind in ("geoms", "lights", "cameras", "materials", "textures"):
         for element in list(getattr(spec, kind)):
             spec.delete(element)
+    spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     return spec
 
 
