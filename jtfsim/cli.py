@@ -219,7 +219,10 @@ def _cmd_view(args: argparse.Namespace) -> int:
     from jtfsim.viz import replay, viewer
 
     viewer.require_display()
-    viewer.view(replay.load(args.input, args.overrides), speed=args.speed, magnification=args.magnify)
+    if Path(args.input).is_dir():
+        viewer.view(replay.load(args.input, args.overrides), speed=args.speed, magnification=args.magnify)
+    else:
+        viewer.live(setup.compile(scenario.load(args.input, args.overrides)), speed=args.speed)
     return 0
 
 
@@ -316,7 +319,7 @@ def _add_viz_parsers(sub) -> None:
     ren.add_argument("--overwrite", action="store_true", help="replace the video file if it exists")
     ren.set_defaults(func=_cmd_render)
 
-    view = sub.add_parser("view", help="watch a run (or a scenario, run first) in MuJoCo's viewer")
+    view = sub.add_parser("view", help="step a scenario live, or replay a run, in MuJoCo's viewer")
     _add_scenario_args(view, "input", "run directory or scenario YAML file")
     view.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1: real time)")
     view.add_argument(

@@ -184,3 +184,18 @@ def test_the_reproduction_video_puts_the_three_runs_side_by_side(rendering, tmp_
     # three panels of whole 16-pixel blocks: 480 / 3 = 160 px each; 0.05 s at 40 fps, real time
     assert (info.width, info.frames) == (480, 2)
     assert video.count_frames(tmp_path / "v.mp4") == 2
+
+
+def test_the_live_viewers_hook_sees_every_tick_and_changes_nothing():
+    from jtfsim import setup
+    from jtfsim.sim import single
+
+    compiled = setup.compile(scenario.load(SCENARIOS / "dynamic_load_1.9_unity.yaml", ["duration_s=0.2"]))
+    seen = []
+    watched = single.run(compiled, lambda k, m, d: seen.append((k, d.time)))
+    plain = single.run(compiled)
+    for name, values in plain.timeseries.items():
+        np.testing.assert_array_equal(watched.timeseries[name], values, err_msg=name)
+    # called after each tick's physics: tick k has advanced the clock to (k + 1) control periods
+    assert [k for k, _ in seen] == list(range(200))
+    assert seen[-1][1] == pytest.approx(0.2, rel=1e-9)

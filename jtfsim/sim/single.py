@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import mujoco
 import numpy as np
 
@@ -14,8 +16,15 @@ from jtfsim.sim.sensing import Sampler, SensorTorque
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
-def run(setup: Setup) -> RunResult:
-    """Simulate a compiled scenario to its duration or to divergence; never raises for an unstable loop."""
+def run(
+    setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None
+) -> RunResult:
+    """Simulate a compiled scenario to its duration or to divergence; never raises for an unstable loop.
+
+    `observe(k, model, data)`, if given, is called after tick k's physics (a viewer, pacing the
+    loop to the wall clock); it may raise to abandon the run. Forces it applies through
+    `data.xfrc_applied` (a viewer's mouse perturbation) act on the run like any disturbance.
+    """
     scenario, joint, start = setup.scenario, setup.joint, setup.start
     controller = JointController(setup.pid, setup.torque_filter, scenario.actuator.torque_limit)
     if start.preset is not None:
@@ -69,6 +78,8 @@ def run(setup: Setup) -> RunResult:
         if disturbed:
             xfrc[link, 4] = dist[k]
         step(m, d, steps)
+        if observe is not None:
+            observe(k, m, d)
         if u == limit or u == -limit:
             saturated_in_block = True
         until_block_end -= 1

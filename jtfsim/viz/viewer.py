@@ -1,8 +1,11 @@
-"""MuJoCo's interactive viewer (passive) replaying a run in real time, or at any speed.
+"""MuJoCo's interactive viewer (passive): a scenario's fixed-rate loop stepped live in real time,
+or a finished run replayed.
 
 The viewer needs a display; without one `require_display` refuses with one line before
-anything is simulated. The replay loops until the window is closed; the controller's
-fixed-rate ticks are shown as logged (the last tick at or before the wall-clock time).
+anything is simulated. Live, the single-run engine steps the loop and the viewer paces each
+tick to the wall clock (mouse perturbations act on the joint); when the run ends its last
+state stays on screen. A replay loops until the window is closed, showing the last logged
+tick at or before the wall-clock time.
 """
 
 from __future__ import annotations
@@ -11,8 +14,12 @@ import os
 import sys
 import time
 
+import mujoco
+
 from jtfsim.errors import JtfsimError
 from jtfsim.plant import mjcf
+from jtfsim.setup import Setup
+from jtfsim.sim import single
 from jtfsim.viz.frames import CAMERA
 from jtfsim.viz.replay import Replay
 
@@ -28,6 +35,63 @@ def require_display(environ=None, platform: str | None = None) -> None:
             "jtfsim view needs a display and none is set (DISPLAY is empty); "
             "use `jtfsim render RUN --out video.mp4` to watch a run without one"
         )
+
+
+class _Closed(Exception):
+    """The window was closed: abandon the live run."""
+
+
+def _follow(window, model: mujoco.MjModel) -> None:
+    window.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+    window.cam.fixedcamid = model.camera(CAMERA).id
+
+
+def _launch(model: mujoco.MjModel, data: mujoco.MjData):
+    import mujoco.viewer
+
+    try:
+        window = mujoco.viewer.launch_passive(model, data, show_left_ui=False, show_right_ui=False)
+    except RuntimeError as err:  # macOS: the passive viewer needs `mjpython`
+        raise JtfsimError(
+            f"jtfsim view: MuJoCo's viewer did not start ({str(err).splitlines()[0]})"
+        ) from None
+    _follow(window, model)
+    return window
+
+
+def live(compiled: Setup, speed: float = 1.0) -> None:
+    """Step a compiled scenario's loop with the single-run engine, paced to the wall clock in the viewer."""
+    require_display()
+    if speed <= 0:
+        raise JtfsimError(f"--speed {speed:g} must be positive")
+    period = compiled.scenario.control_period_s
+    state: dict = {"window": None}
+
+    def observe(k: int, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        window = state.get("window")
+        if window is None:
+            window = state["window"] = _launch(model, data)
+            state["start"] = state["synced"] = time.perf_counter()
+        if not window.is_running():
+            raise _Closed
+        ahead = state["start"] + (k + 1) * period / speed - time.perf_counter()
+        if ahead > 0:
+            time.sleep(ahead)
+        if time.perf_counter() - state["synced"] >= FRAME_S:
+            window.sync()
+            state["synced"] = time.perf_counter()
+
+    try:
+        single.run(compiled, observe)
+    except _Closed:
+        pass
+    window = state.get("window")
+    if window is None:
+        return
+    with window:
+        while window.is_running():  # the run's last state stays on screen
+            window.sync()
+            time.sleep(FRAME_S)
 
 
 def view(replay: Replay, speed: float = 1.0, magnification: float = 1.0) -> None:
