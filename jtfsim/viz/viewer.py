@@ -99,20 +99,10 @@ def view(replay: Replay, speed: float = 1.0, magnification: float = 1.0) -> None
     require_display()
     if speed <= 0 or magnification <= 0:
         raise JtfsimError(f"--speed {speed:g} and --magnify {magnification:g} must be positive")
-    import mujoco.viewer
-
     model = mjcf.build_spec(replay.scenario).compile()
     data = mujoco.MjData(model)
     rotor, sensor = (int(model.joint(name).qposadr[0]) for name in ("rotor", "sensor"))
-    try:
-        handle = mujoco.viewer.launch_passive(model, data, show_left_ui=False, show_right_ui=False)
-    except RuntimeError as err:  # macOS: the passive viewer needs `mjpython`
-        raise JtfsimError(
-            f"jtfsim view: MuJoCo's viewer did not start ({str(err).splitlines()[0]})"
-        ) from None
-    with handle as window:
-        window.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        window.cam.fixedcamid = model.camera(CAMERA).id
+    with _launch(model, data) as window:
         start = time.perf_counter()
         while window.is_running():
             t = ((time.perf_counter() - start) * speed) % replay.end_s
