@@ -146,3 +146,12 @@ def test_default_hinf_designs_beat_no_feedback_in_simulation(w1):
         got = simulate(hinf).metrics
         assert got.stable and not got.diverged, (w1, load)
         assert got.rms_error_rad < base.rms_error_rad, (w1, load)
+
+
+def test_report_links_the_reproduction_video(quick):
+    from jtfsim.experiments import report
+
+    text = report.markdown(quick, ["fig8_dynamic_errors.svg"], "dynamic_load_1.9.mp4")
+    assert "[dynamic_load_1.9.mp4](dynamic_load_1.9.mp4)" in text
+    assert "![fig8_dynamic_errors](fig8_dynamic_errors.svg)" in text
+    assert ".mp4" not in report.markdown(quick, [], None)
