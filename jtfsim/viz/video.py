@@ -115,6 +115,7 @@ def render_video(
             for t in times:
                 writer.send(np.ascontiguousarray(maker.frame(float(t))))
             writer.close()
+            os.chmod(partial, 0o666 & ~_umask())  # mkstemp makes it private; a video is an ordinary file
             os.replace(partial, path)
         except BaseException:
             Path(partial).unlink(missing_ok=True)
@@ -122,6 +123,12 @@ def render_video(
     finally:
         maker.close()
     return VideoInfo(path, len(times), fps, maker.width, maker.height, float(span))
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def still(
