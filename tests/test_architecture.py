@@ -25,7 +25,7 @@ LAYERS = [
     {"jtfsim.hinf"},
     {"jtfsim.setup"},
     {"jtfsim.sim", "jtfsim.analysis"},
-    {"jtfsim.results", "jtfsim.plots"},
+    {"jtfsim.results", "jtfsim.plots", "jtfsim.viz"},
     {"jtfsim.experiments", "jtfsim.sweep"},
     {"jtfsim.api"},
     {"jtfsim.cli", "jtfsim.console", "jtfsim.__main__", "jtfsim"},

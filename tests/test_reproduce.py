@@ -14,6 +14,7 @@ import sys
 import numpy as np
 import pytest
 from conftest import ROOT, simulate
+from test_figures import FORBIDDEN, PHASE, svg_text
 
 from jtfsim.experiments import claims, reproduce
 
@@ -22,12 +23,32 @@ STRUCTURE = re.compile(
     r"(Fig(?:s)?\.\s*[\d, ]+|§\s*[\d.]+|eq\.\s*\d+|\(\w\)|fig\d\w*|st_\w+\.csv|S_t|τ_[a-z]|H∞|1\s*−\s*c)"
 )
 
+FIGURES = (
+    "fig3_identification",
+    "fig4_uncertainty_lambda",
+    "fig5_ramp_errors",
+    "fig6_sensitivity",
+    "fig8_dynamic_errors",
+)
+BODE = {"fig3_identification", "fig4_uncertainty_lambda", "fig6_sensitivity"}
+
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce") / "rep"
     proc = subprocess.run(
-        [sys.executable, "-m", "jtfsim", "reproduce", "--quick", "--out", str(out), "--json"],
+        [
+            sys.executable,
+            "-m",
+            "jtfsim",
+            "reproduce",
+            "--quick",
+            "--out",
+            str(out),
+            "--json",
+            "--figure-format",
+            "png,svg,pdf",
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -57,6 +78,15 @@ def test_the_files_are_written(quick):
         "fig8_dynamic_errors.png",
     ):
         assert (out / name).is_file(), name
+    # the same notation as every other command's figures; every Bode plot has its phase axis
+    assert all((out / f"{name}.pdf").read_bytes().startswith(b"%PDF") for name in FIGURES)
+    text = {name: svg_text(out / f"{name}.svg") for name in FIGURES}
+    for name, content in text.items():
+        assert [w for w in FORBIDDEN if w.replace(" ", "") in content] == [], name
+        assert (PHASE.replace(" ", "") in content) == (name in BODE), name
+    assert "Λ" in text["fig4_uncertainty_lambda"] and "∞" in text["fig6_sensitivity"]
+    report = (out / "report.md").read_text()
+    assert all(f"({name}.png)" in report for name in FIGURES)
     for case in ("none", "unity", "hinf"):
         with open(out / f"st_{case}.csv") as fh:
             rows = list(csv.reader(fh))
@@ -185,3 +215,13 @@ def test_default_hinf_designs_beat_no_feedback_in_simulation(w1):
         got = simulate(hinf).metrics
         assert got.stable and not got.diverged, (w1, load)
         assert got.rms_error_rad < base.rms_error_rad, (w1, load)
+
+
+def test_report_links_the_reproduction_video(quick):
+    from jtfsim.experiments import report
+
+    _, summary, _, _ = quick
+    text = report.markdown(summary, ["fig8_dynamic_errors.svg"], "dynamic_load_1.9.mp4")
+    assert "[dynamic_load_1.9.mp4](dynamic_load_1.9.mp4)" in text
+    assert "![fig8_dynamic_errors](fig8_dynamic_errors.svg)" in text
+    assert ".mp4" not in report.markdown(summary, [], None)
