@@ -9,6 +9,7 @@ normally go through `jtfsim.setup.hinf_design`, which serves designs from the ca
 
 from __future__ import annotations
 
+import functools
 import math
 
 import control
@@ -17,16 +18,32 @@ import numpy as np
 from jtfsim.controller import DiscreteFilter
 from jtfsim.hinf.cache import hinf_spec
 from jtfsim.hinf.result import TorqueFilterDesign
-from jtfsim.hinf.synthesis import model_matching
-from jtfsim.hinf.weights import build_weights
+from jtfsim.hinf.synthesis import Synthesis, model_matching
+from jtfsim.hinf.weights import Weights, build_weights
 from jtfsim.scenario import Scenario
 
 MISMATCH_FRACTION_OF_NYQUIST = 0.2  # discrete-vs-continuous Q compared below this fraction
 FAST_POLE_FACTOR = 10.0  # Q's poles beyond 10 x the control rate [rad/s = 2 pi 10 rate_hz] are residualised
 
 
+@functools.cache
+def _blas():
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
 def synthesise(scenario: Scenario) -> TorqueFilterDesign:
     """Design the H-infinity Q of the scenario's ``torque_feedback: {hinf: ...}`` (no cache)."""
+    # the matrices have tens of rows: BLAS threads cost more to start and synchronise than the
+    # arithmetic, and on a busy machine their spinning slows a design several-fold; the SB10AD
+    # child process forks with the limit in place, and one thread gives the same numbers
+    with _blas().limit(limits=1, user_api="blas"):
+        return _synthesise(scenario)
+
+
+def solve(scenario: Scenario) -> tuple[Weights, Synthesis]:
+    """The weights of the scenario's problem and its continuous synthesis (full-order and reduced Q)."""
     spec = hinf_spec(scenario)
     weights = build_weights(scenario, spec)
     # modes beyond FAST_POLE_FACTOR x the control rate play no part below Nyquist
@@ -34,6 +51,12 @@ def synthesise(scenario: Scenario) -> TorqueFilterDesign:
     syn = model_matching(
         weights.w1, weights.h, weights.w2, weights.robust, spec.order, spec.timeout_s, fastest_rad_s=fastest
     )
+    return weights, syn
+
+
+def _synthesise(scenario: Scenario) -> TorqueFilterDesign:
+    spec = hinf_spec(scenario)
+    weights, syn = solve(scenario)
     tf = control.tf(syn.q)
     num = np.ravel(tf.num[0][0]).astype(float)
     den = np.ravel(tf.den[0][0]).astype(float)

@@ -17,23 +17,69 @@ import numpy as np
 from slycot import sb10ad
 
 from jtfsim.errors import JtfsimError
+from jtfsim.hinf.frequency import frequency_response, response
 from jtfsim.hinf.problem import check_problem, check_stable, generalized_plant
 from jtfsim.hinf.reduction import reduce_filter
-from jtfsim.hinf.weights import response, rss
+from jtfsim.hinf.weights import rss
 
 GAMMA_RTOL = 2e-3  # a controller counts as achieving gamma if its grid norm is <= gamma (1 + GAMMA_RTOL)
 _VERIFY_GRID_HZ = np.geomspace(1e-4, 1e6, 6000)
+HINFSYN_START = 1e100  # where control.hinfsyn starts SB10AD's gamma iteration
+ENTRY_MARGIN = 2.0**20  # SB10AD entered at least this far above a bound on the optimal gamma
+
+
+def _column_norm(a, b, c, d) -> float:
+    """max over the verification grid of |first column| of a state-space model (its H-inf norm)."""
+    a, b, c, d = (np.atleast_2d(np.asarray(x, float)) for x in (a, b, c, d))
+    r = frequency_response(a, b[:, :1], c, d[:, :1], 2j * np.pi * _VERIFY_GRID_HZ)
+    return float(np.max(np.linalg.norm(r[:, 0, :], axis=0)))
 
 
 def _grid_norm(cl: control.StateSpace) -> float:
     """max over the verification grid of |column| of a one-input closed loop (its H-inf norm)."""
-    s = 2j * np.pi * _VERIFY_GRID_HZ
-    r = np.asarray(cl(s)).reshape(cl.noutputs, cl.ninputs, -1)
-    return float(np.max(np.linalg.norm(r[:, 0, :], axis=0)))
+    return _column_norm(cl.A, np.reshape(cl.B, (cl.nstates, cl.ninputs)), cl.C, cl.D)
+
+
+def hinfsyn_entry(a, b, c, d) -> float:
+    """The gamma where SB10AD, started at HINFSYN_START, still only halves gamma (see `hinfsyn`)."""
+    d11 = np.atleast_2d(d)[:-1, :1]
+    if np.any(d11 != 0):  # SB10AD's lower bound is then not 0 and its steps are not halvings
+        return HINFSYN_START
+    # Q = 0 is admissible (P22 = 0 and P is stable), so ||P11||_inf bounds the optimal gamma
+    bound = _column_norm(a, b, np.atleast_2d(c)[:-1], np.atleast_2d(d)[:-1])
+    if not math.isfinite(bound) or bound <= 0:
+        return HINFSYN_START
+    k = math.floor(math.log2(HINFSYN_START / (ENTRY_MARGIN * bound)))
+    return math.ldexp(HINFSYN_START, -k) if k > 0 else HINFSYN_START
+
+
+def hinfsyn(a, b, c, d):
+    """control.hinfsyn(P, 1, 1), the same result bit for bit, without its trivial iterations.
+
+    SB10AD (job 3) bisects gamma downwards from its start, its step halving every iteration
+    until it is below sqrt(eps). With D11 = 0 its lower bound is 0, and while every gamma
+    tried is admissible the k-th iteration tries exactly start/2^k (halving is exact in binary
+    floating point), with the state it would have if started there. Every gamma above the
+    optimum is admissible (Doyle, Glover, Khargonekar & Francis, IEEE TAC 34(8), 1989), so
+    entering at the first start/2^k below ENTRY_MARGIN times a bound on the optimum gives
+    the path, and the controller, of the start at HINFSYN_START in a tenth of the iterations.
+    If the entry is not admissible after all, SB10AD is run again from HINFSYN_START.
+    Returns (K, closed loop, gamma, rcond) as control.hinfsyn does.
+    """
+    n, m, p = np.shape(a)[0], np.shape(b)[1], np.shape(c)[0]
+    entry = hinfsyn_entry(a, b, c, d)
+    try:
+        out = sb10ad(n, m, p, 1, 1, entry, a, b, c, d)
+    except Exception:  # noqa: BLE001 - not admissible at the entry: the full iteration decides
+        if entry == HINFSYN_START:
+            raise
+        out = sb10ad(n, m, p, 1, 1, HINFSYN_START, a, b, c, d)
+    k = control.ss(out[1], out[2], out[3], out[4])
+    return k, control.ss(out[5], out[6], out[7], out[8]), out[0], out[9]
 
 
 def _verified_synthesis(a, b, c, d):
-    """control.hinfsyn, then check its claim; if the closed loop misses gamma, bisect on gamma.
+    """`hinfsyn`, then check its claim; if the closed loop misses gamma, bisect on gamma.
 
     SB10AD's gamma iteration can report a gamma its own controller does not reach when the
     Riccati solutions are ill-conditioned near the optimum (weights that vanish at DC are
@@ -42,7 +88,7 @@ def _verified_synthesis(a, b, c, d):
     verified on the frequency grid. Returns (K matrices, verified gamma, claimed gamma, rcond).
     """
     plant = control.ss(a, b, c, d)
-    k, cl, claimed, rcond = control.hinfsyn(plant, 1, 1)
+    k, cl, claimed, rcond = hinfsyn(a, b, c, d)
     norm = _grid_norm(cl)
     if not np.all(np.linalg.eigvals(np.atleast_2d(cl.A)).real < 0):
         raise RuntimeError("hinfsyn returned a closed loop that is not stable")
@@ -143,13 +189,26 @@ class Synthesis:
 
 def closed_loop_norm_grid(w1, h, w2, robust, q, frequency_hz) -> float:
     """max over the grid of the stacked objective with the rational H (for checks and reduction)."""
+    return objective_on_grid(w1, h, w2, robust, frequency_hz)(q)
+
+
+def objective_on_grid(w1, h, w2, robust, frequency_hz):
+    """q -> `closed_loop_norm_grid` of q, with the weights' and H's responses evaluated once."""
     f = np.asarray(frequency_hz, float)
-    qr, hr = response(q, f), response(h, f)
-    rows = [response(w, f) * (hr * qr - 1) for w in w1]
-    if w2 is not None:
-        rows.append(response(w2, f) * qr)
-    rows += [response(r, f) * qr for r in robust or []]
-    return float(np.max(rss(rows)))
+    hr = response(h, f)
+    w1r = [response(w, f) for w in w1]
+    w2r = None if w2 is None else response(w2, f)
+    robustr = [response(r, f) for r in robust or []]
+
+    def norm(q) -> float:
+        qr = response(q, f)
+        rows = [w * (hr * qr - 1) for w in w1r]
+        if w2r is not None:
+            rows.append(w2r * qr)
+        rows += [r * qr for r in robustr]
+        return float(np.max(rss(rows)))
+
+    return norm
 
 
 def model_matching(
@@ -177,5 +236,5 @@ def model_matching(
     check_problem(p, w2 is not None or bool(robust))
     k, gam, claimed, rcond = hinfsyn_bounded(p, timeout_s)
     f = np.geomspace(1e-3, 1e5, 4000) if frequency_hz is None else np.asarray(frequency_hz, float)
-    q = reduce_filter(k, lambda cand: closed_loop_norm_grid(w1, h, w2, robust, cand, f), order, fastest_rad_s)
+    q = reduce_filter(k, objective_on_grid(w1, h, w2, robust, f), order, fastest_rad_s)
     return Synthesis(q, k, gam, claimed, rcond, p)

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from jtfsim.hinf.frequency import response
 from jtfsim.hinf.problem import check_stable
 from jtfsim.plant import transfer
 from jtfsim.scenario import HinfSpec, RollOff, Scenario, TransferFunction, Uncertainty
@@ -75,12 +76,6 @@ class Weights:
         pade = response(self.h, f)
         rows += [response(w, f) / pade * h * q_response for w in self.robust]
         return rss(rows)
-
-
-def response(sys, frequency_hz) -> np.ndarray:
-    """Complex response of a SISO python-control system at the given frequencies."""
-    s = 2j * np.pi * np.asarray(frequency_hz, float)
-    return np.asarray(sys(s)).reshape(np.shape(s))
 
 
 def rss(rows) -> np.ndarray:
