@@ -10,10 +10,12 @@ import json
 import sys
 from pathlib import Path
 
-from jtfsim import plots, results, scenario, setup
+from jtfsim import results, scenario, setup
 from jtfsim.errors import JtfsimError
-from jtfsim.plots import runs as run_plots
 from jtfsim.sim import single
+
+# Each command imports what it needs when it runs (matplotlib only to write figures, python-control
+# only to design or analyse): a scripted `run --no-plots` then starts in a fraction of a second.
 
 EXIT_BAD_INPUT = 2
 
@@ -39,11 +41,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     m = result.metrics
     with results.staged_directory(out) as stage:
         results.write_run(stage, result)
-        plots.save(
-            run_plots.tracking_error(result.timeseries, scen.name, f"({m.verdict})"),
-            stage / "tracking_error.png",
-        )
-        plots.save(run_plots.torques(result.timeseries, scen.name), stage / "torques.png")
+        if not args.no_plots:
+            from jtfsim import plots
+            from jtfsim.plots import runs as run_plots
+
+            plots.save(
+                run_plots.tracking_error(result.timeseries, scen.name, f"({m.verdict})"),
+                stage / "tracking_error.png",
+            )
+            plots.save(run_plots.torques(result.timeseries, scen.name), stage / "torques.png")
     growth = m.growth_rate_per_s
     print(
         f"{scen.name}: {m.verdict}"
@@ -72,6 +78,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
+    from jtfsim import plots
     from jtfsim.hinf import export
     from jtfsim.plots import design as design_plots
 
@@ -136,13 +143,16 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from jtfsim.plots import sweep as sweep_plots
     from jtfsim.sweep import run_sweep
 
     out = Path(args.out) if args.out else Path("runs") / Path(args.sweep).stem
     result = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler)
-    for name, fig in sweep_plots.figures(result.rows, result.boundaries.to_json()).items():
-        plots.save(fig, out / f"{name}.png")
+    if not args.no_plots:
+        from jtfsim import plots
+        from jtfsim.plots import sweep as sweep_plots
+
+        for name, fig in sweep_plots.figures(result.rows, result.boundaries.to_json()).items():
+            plots.save(fig, out / f"{name}.png")
     print(
         f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed) "
         f"-> {result.table_path}, {result.boundaries_path}"
@@ -162,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="simulate one scenario and write its results")
     _add_scenario_args(run)
     run.add_argument("--out", help="output directory (default runs/<scenario name>)")
+    run.add_argument("--no-plots", action="store_true", help="write the data files only (no figures)")
     run.set_defaults(func=_cmd_run)
 
     des = sub.add_parser("design", help="synthesise the H-inf torque feedback filter of a scenario")
@@ -199,6 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--out", help="output directory (default runs/<sweep file name>)")
     swp.add_argument("--workers", type=int, help="threads (batch engine) or Dask workers")
     swp.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
+    swp.add_argument("--no-plots", action="store_true", help="write the table and boundaries only")
     swp.set_defaults(func=_cmd_sweep)
 
     schema = sub.add_parser("schema", help="print the JSON Schema of scenario files")

@@ -1,6 +1,8 @@
 """Discrete LTI filters: the one Tustin discretisation, and a fast scalar second-order-section runner.
 
 numpy/scipy only, so the same filters run against MuJoCo, a linear model or a unit test.
+scipy.signal (about a second to import) is loaded only by the methods that use it: a gain,
+the only filter of a unity or no-feedback run, needs none.
 """
 
 from __future__ import annotations
@@ -8,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 from jtfsim.errors import JtfsimError
 
@@ -47,6 +48,8 @@ class DiscreteFilter:
             )
         if den.size == 1:
             return cls.gain(num[0] / den[0], dt)
+        from scipy import signal
+
         zeros = np.roots(num) if num.size > 1 else np.zeros(0)
         zd, pd, kd = signal.bilinear_zpk(zeros, np.roots(den), num[0] / den[0], 1.0 / dt)
         return cls.from_coefficients(np.real(kd * np.poly(zd)), np.real(np.poly(pd)), dt)
@@ -84,10 +87,14 @@ class DiscreteFilter:
         """Second-order sections (scipy layout: b0 b1 b2 1 a1 a2 per row)."""
         if self.order == 0:
             return np.array([[self.num[0], 0.0, 0.0, 1.0, 0.0, 0.0]])
+        from scipy import signal
+
         return signal.tf2sos(self.num, self.den)
 
     def lfilter(self, x) -> np.ndarray:
         """Filter a whole signal from rest (reference path for tests)."""
+        from scipy import signal
+
         return signal.sosfilt(self.sos(), np.asarray(x, float))
 
 

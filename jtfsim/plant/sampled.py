@@ -14,9 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import control
 import numpy as np
-from scipy import linalg, optimize, signal
+from scipy import linalg, optimize
 
 from jtfsim.controller import DiscreteFilter, PidGains
 from jtfsim.errors import JtfsimError
@@ -78,11 +77,18 @@ def sampled_plant(p: JointParameters, rigid_rotor_only: bool = False):
 
 
 def _filter_ss(filt: DiscreteFilter):
-    """Discrete (A, B, C, D) of a DiscreteFilter (controllable canonical form)."""
+    """Discrete (A, B, C, D) of a DiscreteFilter (controllable canonical form).
+
+    The realisation of scipy.signal.tf2ss, element for element (num and den share a length
+    and den[0] = 1), without importing scipy.signal.
+    """
     if filt.order == 0:
         return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[filt.num[0]]])
-    a, b, c, d = signal.tf2ss(filt.num, filt.den)
-    return a, b, c, d
+    num, den = np.asarray(filt.num, float), np.asarray(filt.den, float)
+    n = filt.order
+    a = np.vstack([-den[None, 1:], np.eye(n - 1, n)])
+    c = (num[1:] - num[0] * den[1:])[None, :]
+    return a, np.eye(n, 1), c, np.array([[num[0]]])
 
 
 def closed_loop_matrix(
@@ -196,8 +202,10 @@ class Margins:
     phase_crossover_hz: float  # -180 deg crossing that sets the gain margin (nan if none)
 
 
-def rotor_plant(p: JointParameters) -> control.StateSpace:
+def rotor_plant(p: JointParameters):
     """The paper's P = H M sampled exactly: PID output v_k to the rotor angle theta_k (rigid rotor)."""
+    import control  # the margins only: poles and stability boundaries need no python-control
+
     phi, g_old, g_new, c_p, d = sampled_plant(p, rigid_rotor_only=True)
     n, nu = phi.shape[0], d + 1
     total = n + nu
@@ -218,8 +226,10 @@ def rotor_plant(p: JointParameters) -> control.StateSpace:
     return control.ss(a, b, c, 0.0, p.dt)
 
 
-def pid_loop(scenario: Scenario) -> control.StateSpace:
+def pid_loop(scenario: Scenario):
     """The loop broken at the PID output, L(z) = C(z) P(z): sampled PID, hold, delay, lag, rigid rotor."""
+    import control
+
     pid = PidGains.from_scenario(scenario).transfer_function()
     c = control.tf(list(pid.num), list(pid.den), pid.dt)
     return control.ss(c) * rotor_plant(joint_parameters(scenario))
@@ -228,6 +238,8 @@ def pid_loop(scenario: Scenario) -> control.StateSpace:
 def pid_margins(scenario: Scenario) -> Margins:
     """Gain and phase margins of the paper's position loop C H M (interpolated frequency response:
     the polynomial route is ill-conditioned for this sampled loop)."""
+    import control
+
     gm, pm, _, wpc, wgc, _ = control.stability_margins(pid_loop(scenario), method="frd")
     gm_db = 20 * math.log10(gm) if math.isfinite(gm) and gm > 0 else math.inf
     to_hz = 1 / (2 * math.pi)

@@ -12,6 +12,9 @@ from jtfsim.errors import JtfsimError
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.schema import Scenario, from_dict
 
+# libyaml's parser where PyYAML was built with it: the same documents, parsed ten times faster
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """Read a YAML mapping from a file, as plain data."""
@@ -21,7 +24,7 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     except OSError as err:
         raise JtfsimError(f"{path}: cannot read scenario file ({err.strerror})") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_LOADER)
     except yaml.YAMLError as err:
         raise JtfsimError(f"{path}: not valid YAML ({str(err).splitlines()[0]})") from None
     return {} if data is None else data

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 from jtfsim.scenario import sections as sc
 
@@ -61,6 +60,8 @@ def disturbance(dist: sc.Disturbance, t: np.ndarray, rate_hz: float, rng: np.ran
 
 def band_limited_noise(n: int, rms: float, bandwidth_hz: float, rate_hz: float, rng) -> np.ndarray:
     """Seeded Gaussian noise, 4th-order Butterworth low-passed, scaled to exactly `rms`."""
+    from scipy import signal  # about a second to import: only for runs with noise
+
     white = rng.standard_normal(n)
     sos = signal.butter(4, bandwidth_hz, fs=rate_hz, output="sos")
     noise = signal.sosfilt(sos, white)

@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from jtfsim import setup
-from jtfsim.plant.sampled import critical_load_inertias
 from jtfsim.sweep.cases import Case, Item, varied
 from jtfsim.sweep.executors import error_text
 from jtfsim.sweep.log import CaseLog, CaseRecord
@@ -303,6 +302,8 @@ def _add_linear(group: Group, members: list[Case], axis: str) -> None:
     valid = [c for c in members if c.scenario is not None]
     if not valid:
         return
+    from jtfsim.plant.sampled import critical_load_inertias  # scipy.linalg: only with a comparison to make
+
     xs = sorted(float(c.values[axis]) for c in valid)
     try:
         scenario = valid[0].scenario
