@@ -46,8 +46,9 @@ def design_key(scenario: Scenario) -> str:
         "rate_hz": scenario.controller.rate_hz,
         "pid": scenario.controller.pid.model_dump(mode="json"),
     }
-    if spec.w1 != "load":
-        data["plant"].pop("link")  # only the load-decoupling weight depends on the link
+    # no weight depends on the link: W1 = load builds Lambda at the listed load_inertias without
+    # gravity (weights.load_weight_rows), so cases that differ only in their load share a design
+    data["plant"].pop("link")
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:24]
 
 
@@ -97,6 +98,10 @@ class DesignCache:
             os.replace(tmp, self._path(key))
         except OSError:
             pass  # a cache is an optimisation: a read-only or full disk only costs a redesign
+
+    def remember(self, key: str, design: TorqueFilterDesign) -> None:
+        """Hold a design another process computed (and stored) in memory, without counting it."""
+        self._memory[key] = design
 
     def clear(self) -> None:
         """Forget what this process holds in memory (disk entries stay)."""

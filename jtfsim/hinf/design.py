@@ -33,6 +33,11 @@ def _blas():
     return ThreadpoolController()
 
 
+def preload() -> None:
+    """Load what a design needs (python-control, slycot, the BLAS controls) before forking workers."""
+    _blas()
+
+
 def synthesise(scenario: Scenario) -> TorqueFilterDesign:
     """Design the H-infinity Q of the scenario's ``torque_feedback: {hinf: ...}`` (no cache)."""
     # the matrices have tens of rows: BLAS threads cost more to start and synchronise than the

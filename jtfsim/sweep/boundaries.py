@@ -19,8 +19,7 @@ from typing import Any
 
 from jtfsim import setup
 from jtfsim.sweep.cases import Case, Item, varied
-from jtfsim.sweep.executors import error_text
-from jtfsim.sweep.log import CaseLog, CaseRecord
+from jtfsim.sweep.log import CaseLog, CaseRecord, error_text
 from jtfsim.sweep.session import Session
 from jtfsim.sweep.spec import AXIS, Boundaries, SweepFile, canonical
 

@@ -15,31 +15,28 @@ from collections.abc import Callable, Sequence
 
 from jtfsim import setup
 from jtfsim.errors import JtfsimError
+from jtfsim.hinf.cache import default_cache, design_key
+from jtfsim.scenario import Hinf
 from jtfsim.sim import lockstep, single
 from jtfsim.sim.result import CaseFailure
 from jtfsim.sweep.cases import Item
-from jtfsim.sweep.log import CaseRecord
+from jtfsim.sweep.log import CaseRecord, design_columns, error_text
 
 Done = Callable[[str, CaseRecord], None]
 Executor = Callable[[Sequence[Item], Done], None]
 EXECUTORS = ("serial", "batch", "dask")
 
 
-def error_text(err: BaseException) -> str:
-    """One line for a failed case: the message of bad input, the type and message of anything else."""
-    text = str(err).splitlines()[0] if str(err) else ""
-    return text if isinstance(err, JtfsimError) else f"{type(err).__name__}: {text}"
-
-
 def run_serial(items: Sequence[Item], done: Done) -> None:
     """The reference path: the single-run engine per case, one after another."""
     for key, scenario in items:
         try:
-            metrics = single.run(setup.compile(scenario)).metrics
+            compiled = setup.compile(scenario)
+            metrics = single.run(compiled).metrics
         except Exception as err:  # a failing case is recorded and the sweep goes on
             done(key, CaseRecord(key, error=error_text(err)))
             continue
-        done(key, CaseRecord(key, metrics))
+        done(key, CaseRecord(key, metrics, design=design_columns(compiled.design)))
 
 
 def run_batched(items: Sequence[Item], done: Done, nthread: int | None = None, batch_size: int = 128) -> None:
@@ -71,11 +68,11 @@ def run_batched(items: Sequence[Item], done: Done, nthread: int | None = None, b
 
         def report(i: int, result, ready=ready, reported=reported) -> None:
             reported.add(i)
-            key = ready[i][0]
+            key, built = ready[i]
             if isinstance(result, CaseFailure):
                 done(key, CaseRecord(key, error=result.error))
             else:
-                done(key, CaseRecord(key, result.metrics))
+                done(key, CaseRecord(key, result.metrics, design=design_columns(built.design)))
 
         try:
             lockstep.run_batch(
@@ -86,13 +83,32 @@ def run_batched(items: Sequence[Item], done: Done, nthread: int | None = None, b
             run_serial([(k, s.scenario) for i, (k, s) in enumerate(ready) if i not in reported], done)
 
 
-def run_chunk(items: list[Item], nthread: int = 1) -> list[CaseRecord]:
-    """A Dask task: run a chunk of cases with the lockstep engine, return their records."""
+def run_chunk(items: list[Item], nthread: int = 1, designs: dict | None = None) -> list[CaseRecord]:
+    """A Dask task: run a chunk of cases with the lockstep engine, return their records.
+
+    `designs` (design key -> design) are the chunk's H-infinity designs, computed by the client:
+    a worker holds them in memory and designs nothing itself.
+    """
+    cache = default_cache()
+    for key, design in (designs or {}).items():
+        cache.remember(key, design)
     records: list[CaseRecord] = []
     run_batched(
         items, lambda key, record: records.append(record), nthread=nthread, batch_size=len(items) or 1
     )
     return records
+
+
+def _known_designs(items: Sequence[Item]) -> dict:
+    """The H-infinity designs of `items` this process's cache holds (a sweep designs before it runs)."""
+    cache, found = default_cache(), {}
+    for _, scenario in items:
+        if isinstance(scenario.controller.torque_feedback, Hinf):
+            key = design_key(scenario)
+            design = cache.get(key)
+            if design is not None:
+                found[key] = design
+    return found
 
 
 class DaskRunner:
@@ -130,7 +146,13 @@ class DaskRunner:
         size = max(1, min(self.chunk_size, math.ceil(len(items) / (2 * n_workers))))
         chunks = [items[i : i + size] for i in range(0, len(items), size)]
         futures = [
-            self.client.submit(run_chunk, chunk, key=f"jtfsim-cases-{chunk[0][0]}-{len(chunk)}", pure=False)
+            self.client.submit(
+                run_chunk,
+                chunk,
+                designs=_known_designs(chunk),
+                key=f"jtfsim-cases-{chunk[0][0]}-{len(chunk)}",
+                pure=False,
+            )
             for chunk in chunks
         ]
         try:

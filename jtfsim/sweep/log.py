@@ -11,31 +11,49 @@ from pathlib import Path
 from typing import Any
 
 from jtfsim.errors import JtfsimError
+from jtfsim.hinf.result import TorqueFilterDesign
 from jtfsim.sim.result import RunMetrics
+
+
+def error_text(err: BaseException) -> str:
+    """One line for a failed case: the message of bad input, the type and message of anything else."""
+    text = str(err).splitlines()[0] if str(err) else ""
+    return text if isinstance(err, JtfsimError) else f"{type(err).__name__}: {text}"
 
 
 @dataclass(frozen=True)
 class CaseRecord:
-    """One finished run: its key, and its metrics or why it failed."""
+    """One finished run: its key, and its metrics or why it failed; with an H-infinity Q, its design's
+    `gamma` and `achieved_norm`."""
 
     key: str
     metrics: RunMetrics | None = None
     error: str | None = None
+    design: dict[str, float] | None = None
 
     def to_json(self) -> dict[str, Any]:
         return {
             "key": self.key,
             "metrics": None if self.metrics is None else self.metrics.to_json(),
             "error": self.error,
+            "design": self.design,
         }
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> CaseRecord:
         """The record `to_json` wrote (TypeError/KeyError if `data` is not one)."""
-        metrics = data["metrics"]
+        metrics, design = data["metrics"], data.get("design")  # logs older than design columns lack it
         return cls(
-            str(data["key"]), None if metrics is None else RunMetrics.from_json(metrics), data["error"]
+            str(data["key"]),
+            None if metrics is None else RunMetrics.from_json(metrics),
+            data["error"],
+            None if design is None else {k: float(v) for k, v in design.items()},
         )
+
+
+def design_columns(design: TorqueFilterDesign | None) -> dict[str, float] | None:
+    """What a record keeps of a run's H-infinity design (None without one)."""
+    return None if design is None else {"gamma": design.gamma, "achieved_norm": design.achieved_norm}
 
 
 class CaseLog:

@@ -5,7 +5,7 @@ Outputs in the sweep directory:
 - ``cases.jsonl``: the append-only log, one line per finished run, keyed by the hash of
   its resolved scenario; a rerun skips every key already there (resumable, Ctrl-C or kill);
 - ``sweep.csv``: one row per case, in grid order (swept values, stable, rms_error_rad,
-  max_abs_error_rad, growth_rate_per_s, divergence, error);
+  max_abs_error_rad, growth_rate_per_s, divergence, gamma, achieved_norm, error);
 - ``boundaries.json``: per torque-feedback type (and any other swept values), every
   stability transition between neighbouring grid points, refined by bisection in
   simulation, beside the linear prediction;
@@ -24,6 +24,7 @@ import yaml
 
 from jtfsim import scenario as sc
 from jtfsim.errors import JtfsimError
+from jtfsim.sim import lockstep
 from jtfsim.sweep.boundaries import BoundaryReport, boundaries
 from jtfsim.sweep.cases import expand
 from jtfsim.sweep.executors import EXECUTORS, DaskRunner, run_batched, run_serial
@@ -47,6 +48,7 @@ class SweepResult:
     reused: int = 0  # cases found finished in the log
     failed: int = 0  # cases recorded with an error
     swept: list[str] = field(default_factory=list)
+    designs_computed: int = 0  # H-infinity syntheses run by this call (each distinct design once)
 
     @property
     def table_path(self) -> Path:
@@ -110,7 +112,8 @@ def run_sweep(
             log = CaseLog(out / LOG_NAME)
             try:
                 reused = sum(1 for key in {c.key for c in cases} if key in log)
-                session = Session(log, runner, progress)
+                design_workers = workers or lockstep.default_threads()
+                session = Session(log, runner, progress, design_workers)
                 for case in cases:  # invalid scenarios are failed cases, recorded without running
                     if case.invalid and case.key not in log:
                         log.append(CaseRecord(case.key, error=case.invalid))
@@ -129,7 +132,17 @@ def run_sweep(
         if dask_runner is not None:
             dask_runner.close()
     failed = sum(1 for r in rows if r["error"])
-    return SweepResult(out, columns, rows, found, session.computed, reused, failed, spec.swept_keys())
+    return SweepResult(
+        out,
+        columns,
+        rows,
+        found,
+        session.computed,
+        reused,
+        failed,
+        spec.swept_keys(),
+        session.designs_computed,
+    )
 
 
 def _resolved_sweep(spec: SweepFile, path: str | Path) -> dict[str, Any]:

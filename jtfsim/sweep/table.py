@@ -1,4 +1,5 @@
-"""sweep.csv: one row per case, in grid order, with the swept values and the run's metrics."""
+"""sweep.csv: one row per case, in grid order, with the swept values, the run's metrics and, for an
+H-infinity Q, its design's gamma and achieved norm (exact delay)."""
 
 from __future__ import annotations
 
@@ -11,20 +12,24 @@ from jtfsim.sweep.cases import Case
 from jtfsim.sweep.log import CaseLog
 from jtfsim.sweep.spec import SweepFile, canonical
 
-TABLE_METRICS = ("stable", "rms_error_rad", "max_abs_error_rad", "growth_rate_per_s", "divergence", "error")
+TABLE_METRICS = ("stable", "rms_error_rad", "max_abs_error_rad", "growth_rate_per_s", "divergence")
+TABLE_DESIGN = ("gamma", "achieved_norm")  # empty without an H-infinity Q
 
 
 def table(spec: SweepFile, cases: Sequence[Case], log: CaseLog) -> tuple[list[str], list[dict[str, Any]]]:
     """One row per case, in grid order: case, key, swept values, verdict and error metrics."""
     swept = spec.swept_keys()
-    columns = ["case", "key", *swept, *TABLE_METRICS]
+    columns = ["case", "key", *swept, *TABLE_METRICS, *TABLE_DESIGN, "error"]
     rows = []
     for case in cases:
         record = log.get(case.key)
         metrics = record.metrics.to_json() if record is not None and record.metrics is not None else {}
+        design = (record.design if record is not None else None) or {}
         row = {"case": case.index, "key": case.key, **{k: case.values[k] for k in swept}}
-        for name in TABLE_METRICS[:-1]:
+        for name in TABLE_METRICS:
             row[name] = metrics.get(name)
+        for name in TABLE_DESIGN:
+            row[name] = design.get(name)
         row["error"] = "not run" if record is None else record.error or ""
         rows.append(row)
     return columns, rows
