@@ -2,7 +2,7 @@
 
     python benchmarks/design_speed.py [--repeats 5]
 
-For each scenarios/*hinf*.yaml: the time of `jtfsim.hinf.design.synthesise` (no cache; the
+For each shipped H-infinity scenario (scenarios/*hinf*.yaml, sweep files aside): the time of `jtfsim.hinf.design.synthesise` (no cache; the
 modules already imported) against 60,000 bare `mj_step`s of the same model (6 s of physics
 at the 0.1 ms step), interleaved and repeated in one process. Prints the best and the median
 ratio; the target is design <= 3 x stepping. Nothing here is a test: the numbers depend on
@@ -42,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
     print(f"{'scenario':28s} {'design s':>9s} {'60k steps s':>12s} {'best ratio':>11s} {'median':>7s}")
-    for path in sorted((ROOT / "scenarios").glob("*hinf*.yaml")):
+    for path in sorted(p for p in (ROOT / "scenarios").glob("*hinf*.yaml") if not p.name.startswith("sweep")):
         scen = scenario.load(path)
         model = mjcf.build(scen).model
         data = mujoco.MjData(model)

@@ -10,7 +10,7 @@ from jtfsim import scenario
 from jtfsim.hinf import design, frequency, synthesis
 from jtfsim.hinf.frequency import frequency_response, response
 
-SHIPPED = sorted(SCENARIOS.glob("*hinf*.yaml"))
+SHIPPED = sorted(p for p in SCENARIOS.glob("*hinf*.yaml") if not p.name.startswith("sweep"))
 GRID_HZ = np.geomspace(1e-4, 1e6, 6000)  # the verification grid of jtfsim.hinf.synthesis
 
 

@@ -15,11 +15,11 @@ from collections.abc import Callable, Sequence
 
 from jtfsim import setup
 from jtfsim.errors import JtfsimError
-from jtfsim.hinf.cache import default_cache, design_key
-from jtfsim.scenario import Hinf
+from jtfsim.hinf.cache import default_cache
 from jtfsim.sim import lockstep, single
 from jtfsim.sim.result import CaseFailure
 from jtfsim.sweep.cases import Item
+from jtfsim.sweep.designs import plan as plan_designs
 from jtfsim.sweep.log import CaseRecord, design_columns, error_text
 
 Done = Callable[[str, CaseRecord], None]
@@ -101,14 +101,9 @@ def run_chunk(items: list[Item], nthread: int = 1, designs: dict | None = None) 
 
 def _known_designs(items: Sequence[Item]) -> dict:
     """The H-infinity designs of `items` this process's cache holds (a sweep designs before it runs)."""
-    cache, found = default_cache(), {}
-    for _, scenario in items:
-        if isinstance(scenario.controller.torque_feedback, Hinf):
-            key = design_key(scenario)
-            design = cache.get(key)
-            if design is not None:
-                found[key] = design
-    return found
+    cache = default_cache()
+    found = {key: cache.get(key) for key in set(plan_designs(items, cache).keys.values())}
+    return {key: design for key, design in found.items() if design is not None}
 
 
 class DaskRunner:
