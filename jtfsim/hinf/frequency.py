@@ -5,9 +5,10 @@ is reduced once to upper Hessenberg form H = Q^T A Q (orthogonal, backward stabl
 (sI - H) x = Q^T B is solved by Gaussian elimination with partial pivoting, which on a
 Hessenberg matrix touches one row pair per column. Here every elimination step runs over
 the whole grid at once, so a grid costs O(n^2) numpy arithmetic per point and n Python-level
-steps, instead of one library call per point. Working in the Hessenberg basis also keeps
-the zero pattern of B and C (a strictly proper weight's fast roll-off comes out as small as
-it is, not as round-off of cancelling terms).
+steps, instead of one library call per point (python-control's own `frequency_response`
+makes that call per point too). Laub's method also keeps the accuracy of TB05AD where a
+response rolls off far below the size of its terms (a strictly proper weight at high
+frequency), which a Schur or eigenvector basis loses to cancellation.
 """
 
 from __future__ import annotations

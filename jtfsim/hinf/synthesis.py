@@ -62,7 +62,7 @@ def hinfsyn(a, b, c, d):
     floating point), with the state it would have if started there. Every gamma above the
     optimum is admissible (Doyle, Glover, Khargonekar & Francis, IEEE TAC 34(8), 1989), so
     entering at the first start/2^k below ENTRY_MARGIN times a bound on the optimum gives
-    the path, and the controller, of the start at HINFSYN_START in a tenth of the iterations.
+    the path, and the controller, of the start at HINFSYN_START in far fewer iterations.
     If the entry is not admissible after all, SB10AD is run again from HINFSYN_START.
     Returns (K, closed loop, gamma, rcond) as control.hinfsyn does.
     """
