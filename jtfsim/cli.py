@@ -208,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp = sub.add_parser("sweep", help="run a grid / Monte Carlo sweep of scenarios (resumable)")
     swp.add_argument("sweep", help="sweep YAML file (base: scenario, grid: {key.path: [values]})")
     swp.add_argument("--out", help="output directory (default runs/<sweep file name>)")
-    swp.add_argument("--workers", type=int, help="threads (batch engine) or Dask workers")
+    swp.add_argument("--workers", type=int, help="design processes and batch threads, or Dask workers")
     swp.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
     swp.add_argument("--no-plots", action="store_true", help="write the table and boundaries only")
     swp.set_defaults(func=_cmd_sweep)

@@ -116,8 +116,3 @@ def make(
                 result = (None, error_text(err), 0)
             collect(futures[future], result)
     return designs
-
-
-def prepare(items: Sequence[Item], workers: int = 1, cache: DesignCache | None = None) -> Designs:
-    """Every H-infinity design the items need, made if the cache lacks it (`plan`, then `make`)."""
-    return make(plan(items, cache), workers, cache)
