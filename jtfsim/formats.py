@@ -1,4 +1,4 @@
-"""Files that jtfsim writes: named columns as npz, csv, mat or parquet, YAML and JSON, new directories.
+"""Files that jtfsim writes: named columns as npz, csv, mat or parquet, figure formats, YAML and JSON.
 
 Every table format carries the same column names. ``mat`` goes through scipy, ``parquet``
 through pyarrow (the optional ``data`` extra); asking for a format whose library is missing
@@ -15,6 +15,7 @@ import os
 import shutil
 import tempfile
 from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,36 @@ from jtfsim.errors import JtfsimError
 TABLE_FORMATS = ("npz", "csv", "mat", "parquet")
 DEFAULT_TABLE_FORMATS = ("npz", "csv")
 _NEEDS = {"parquet": ("pyarrow", "pip install 'jtfsim[data]'")}
+
+
+FIGURE_FORMATS = ("png", "pdf", "svg")
+DEFAULT_DPI = 200
+
+
+@dataclass(frozen=True)
+class FigureOptions:
+    """Which files a figure becomes: one per format, raster formats at `dpi`."""
+
+    formats: tuple[str, ...] = ("png",)
+    dpi: int = DEFAULT_DPI
+
+    @classmethod
+    def parse(cls, formats: str = "png", dpi: int = DEFAULT_DPI) -> FigureOptions:
+        """From the command line's `--figure-format png,pdf,svg` and `--dpi`."""
+        chosen = tuple(dict.fromkeys(f.strip().lower().lstrip(".") for f in formats.split(",") if f.strip()))
+        unknown = [f for f in chosen if f not in FIGURE_FORMATS]
+        if not chosen or unknown:
+            raise JtfsimError(
+                f"--figure-format {formats!r}: expected a comma-separated list of {', '.join(FIGURE_FORMATS)}"
+            )
+        if not 20 <= dpi <= 2400:
+            raise JtfsimError(f"--dpi {dpi}: expected 20 to 2400")
+        return cls(chosen, int(dpi))
+
+    @property
+    def preferred(self) -> str:
+        """The format to link from a Markdown report (one a browser shows)."""
+        return next((f for f in ("png", "svg") if f in self.formats), self.formats[0])
 
 
 def table_formats(formats: str | Iterable[str]) -> tuple[str, ...]:

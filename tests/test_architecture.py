@@ -28,7 +28,7 @@ LAYERS = [
     {"jtfsim.results", "jtfsim.plots", "jtfsim.viz"},
     {"jtfsim.experiments", "jtfsim.sweep"},
     {"jtfsim.api"},
-    {"jtfsim.cli", "jtfsim.console", "jtfsim.__main__", "jtfsim"},
+    {"jtfsim.cli", "jtfsim.commands", "jtfsim.console", "jtfsim.__main__", "jtfsim"},
 ]
 
 

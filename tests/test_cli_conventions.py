@@ -140,13 +140,18 @@ def test_sweep_and_schema_json(tmp_path, capsys):
     assert json.loads(stdout)["title"] == "jtfsim scenario"
 
 
-def test_no_cache_design_shows_progress_and_leaves_the_disk_alone(own_cache, capsys):
+def test_no_cache_design_shows_progress_and_leaves_the_disk_alone(own_cache, capsys, monkeypatch):
+    from jtfsim import console
+
+    # the progress line appears once the work has taken a second; show it at once here, as a
+    # design that long would (most designs now finish sooner)
+    working = console.working
+    monkeypatch.setattr(console, "working", lambda args, text, after_s=1.0: working(args, text, 0.0))
     scenario = str(SCENARIOS / "ramp_disturbance_hinf.yaml")
     code, stdout, stderr = run_cli(capsys, "design", scenario, "--no-cache", "--json")
     assert code == 0
     assert json.loads(stdout)["stable"]
     assert not own_cache.exists()  # nothing read, nothing written
-    # synthesis takes seconds: the progress line on stderr says what is going on
     assert "designing Q" in stderr
 
 

@@ -52,12 +52,12 @@ def dask_sweep_designs_once(tmp_path, own_cache, processes: bool):
     ) as cluster:
         first = run_sweep(path, tmp_path / "first", scheduler=cluster.scheduler_address, progress=False)
         assert (len(first.rows), first.failed) == (8, 0)
-        assert first.designed == 1  # counted in this process and reported by every worker task
+        assert first.designs_computed == 1  # counted in this process and reported by every worker task
         assert len(list(own_cache.glob("hinf-*.json"))) == 1
         # a new process (its memory empty) finds the design on disk: nothing designed at all
         cache.set_default_cache(None)
         second = run_sweep(path, tmp_path / "second", scheduler=cluster.scheduler_address, progress=False)
-    assert second.designed == 0 and second.failed == 0
+    assert second.designs_computed == 0 and second.failed == 0
     assert second.table_path.read_text().replace("second", "") == first.table_path.read_text().replace(
         "first", ""
     )
@@ -92,11 +92,15 @@ def test_load_design_key_follows_its_inputs_only():
 
     load = from_dict({"controller": {"torque_feedback": {"hinf": {"w1": "load"}}}})
     # W1 = load is built from spec.load_inertias with gravity off (hinf.weights.load_weight_rows),
-    # not from where the scenario puts its payload: a sweep over the load inertia needs one design
-    for moved in ({"plant.link.load_inertia": 1.9}, {"plant.link": {"payload_radius": 0.4}}):
+    # so nothing of the scenario's own link enters (not even the mass, which reaches Lambda only
+    # through the gravity stiffness): a sweep over the load needs one design
+    for moved in (
+        {"plant.link.load_inertia": 1.9},
+        {"plant.link": {"payload_radius": 0.4}},
+        {"plant.link.mass": 5.0},
+    ):
         assert cache.design_key(load.with_values(moved)) == cache.design_key(load)
     for changed in (
-        {"plant.link.mass": 5.0},
         {"controller.torque_feedback.hinf.load_inertias": [0.5, 1.9]},
         {"plant.sensor.stiffness": 1.5e5},
     ):

@@ -40,7 +40,7 @@ def run_sweep(
     SweepResult
         ``rows`` (one dict per case: the swept values, ``stable``, ``rms_error_rad``...),
         ``boundaries`` (stability transitions in simulation beside the linear prediction),
-        ``computed``, ``reused``, ``failed``, ``designed`` (H-infinity designs made).
+        ``computed``, ``reused``, ``failed``, ``designs_computed`` (H-infinity syntheses run).
 
     Raises
     ------

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg, signal
+from scipy import linalg
 
 from jtfsim.controller import DiscreteFilter
 from jtfsim.plant.actuator import split_delay
@@ -134,11 +134,18 @@ def delayed_plant(
 
 
 def filter_realisation(filt: DiscreteFilter):
-    """Discrete (A, B, C, D) of a DiscreteFilter (controllable canonical form)."""
+    """Discrete (A, B, C, D) of a DiscreteFilter (controllable canonical form).
+
+    The realisation of scipy.signal.tf2ss, element for element (num and den share a length
+    and den[0] = 1), without importing scipy.signal.
+    """
     if filt.order == 0:
         return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[filt.num[0]]])
-    a, b, c, d = signal.tf2ss(filt.num, filt.den)
-    return a, b, c, d
+    num, den = np.asarray(filt.num, float), np.asarray(filt.den, float)
+    n = filt.order
+    a = np.vstack([-den[None, 1:], np.eye(n - 1, n)])
+    c = (num[1:] - num[0] * den[1:])[None, :]
+    return a, np.eye(n, 1), c, np.array([[num[0]]])
 
 
 def shared_realisation(filters: list[DiscreteFilter]):

@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import control
 import numpy as np
 from scipy import optimize
 
@@ -94,14 +93,18 @@ class Margins:
     phase_crossover_hz: float  # -180 deg crossing that sets the gain margin (nan if none)
 
 
-def rotor_plant(p: JointParameters) -> control.StateSpace:
+def rotor_plant(p: JointParameters):
     """The paper's P = H M sampled exactly: PID output v_k to the rotor angle theta_k (rigid rotor)."""
+    import control  # the margins only: poles and stability boundaries need no python-control
+
     plant = delayed_plant(p, rigid_rotor_only=True)
     return control.ss(plant.a, plant.b, plant.c, 0.0, p.dt)
 
 
-def pid_loop(scenario: Scenario) -> control.StateSpace:
+def pid_loop(scenario: Scenario):
     """The loop broken at the PID output, L(z) = C(z) P(z): sampled PID, hold, delay, lag, rigid rotor."""
+    import control
+
     pid = PidGains.from_scenario(scenario).transfer_function()
     c = control.tf(list(pid.num), list(pid.den), pid.dt)
     return control.ss(c) * rotor_plant(joint_parameters(scenario))
@@ -110,6 +113,8 @@ def pid_loop(scenario: Scenario) -> control.StateSpace:
 def pid_margins(scenario: Scenario) -> Margins:
     """Gain and phase margins of the paper's position loop C H M (interpolated frequency response:
     the polynomial route is ill-conditioned for this sampled loop)."""
+    import control
+
     gm, pm, _, wpc, wgc, _ = control.stability_margins(pid_loop(scenario), method="frd")
     gm_db = 20 * math.log10(gm) if math.isfinite(gm) and gm > 0 else math.inf
     to_hz = 1 / (2 * math.pi)

@@ -1,0 +1,266 @@
+"""What each `jtfsim` command does, given its parsed arguments; cli.py builds the parser around them.
+
+Each command imports what it needs when it runs (matplotlib only to write figures, python-control
+only to design or analyse): a scripted `run --no-plots` then starts in a fraction of a second.
+Results go to stdout, messages to stderr; bad input raises JtfsimError, which `cli.main` turns
+into one `error:` line and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from jtfsim import console, formats, results, scenario, setup
+from jtfsim.errors import JtfsimError
+from jtfsim.sim import single
+
+REPRODUCTION_VIDEO = "dynamic_load_1.9.mp4"
+
+
+def _figure_options(args: argparse.Namespace):
+    """The figure files asked for (formats.FigureOptions), or None with --no-plots."""
+    if getattr(args, "no_plots", False):
+        return None
+    return formats.FigureOptions.parse(args.figure_format, args.dpi)
+
+
+def run(args: argparse.Namespace) -> int:
+    table_formats = formats.table_formats(args.format)
+    figures = _figure_options(args)
+    scen = scenario.load(args.scenario, args.overrides)
+    # everything that can reject the input happens before the output directory exists
+    with console.working(args, f"{scen.name}: building the model and Q"):
+        compiled = setup.compile(scen)
+    out = Path(args.out) if args.out else Path("runs") / scen.name
+    with console.working(args, f"{scen.name}: simulating {scen.duration_s:g} s"):
+        result = single.run(compiled)
+    m = result.metrics
+    with results.staged_directory(out) as stage:
+        results.write_run(stage, result, table_formats)
+        if figures is not None:
+            from jtfsim import plots
+            from jtfsim.plots import runs as run_plots
+
+            plots.save(
+                run_plots.tracking_error(result.timeseries, scen.name, m.verdict),
+                stage / "tracking_error",
+                figures,
+            )
+            torques = run_plots.torques(result.timeseries, scen.name, scen.actuator.torque_limit)
+            plots.save(torques, stage / "torques", figures)
+    growth = m.growth_rate_per_s
+    if args.json:
+        console.print_json({"scenario": scen.name, "out": str(out), "metrics": m.to_json()})
+    console.summary(
+        args,
+        f"{scen.name}: {m.verdict}"
+        + (f" ({m.divergence})" if m.divergence else "")
+        + f", rms error {m.rms_error_rad:.3g} rad, growth "
+        + ("n/a" if growth is None else f"{growth:+.3g} /s")
+        + f", {m.final_time_s:g} s -> {out}",
+    )
+    return 0
+
+
+def reproduce(args: argparse.Namespace) -> int:
+    from jtfsim.experiments import report, reproduce
+
+    figures = _figure_options(args)
+    overrides = scenario.parse_overrides(args.overrides)
+    if args.video:
+        from jtfsim.viz import video
+
+        video.require_encoder()  # before minutes of simulation, not after
+    with console.progress_bar(args, "reproduce", len(reproduce.STEPS)) as bar:
+
+        def step(name: str) -> None:
+            bar.set_postfix_str(name, refresh=False)
+            bar.update(1)
+
+        rep = reproduce.reproduce(
+            quick=args.quick,
+            design_from_identified=args.design_from_identified,
+            overrides=overrides,
+            progress=step,
+        )
+    out = Path(args.out)
+    with results.staged_directory(out) as stage:
+        if args.video:
+            video.reproduction_video(rep.dynamic, stage / REPRODUCTION_VIDEO)
+        report.write(rep, stage, figures, REPRODUCTION_VIDEO if args.video else None)
+    claims = rep.summary["claims"]
+    failed = report.failed_claims(rep.summary)
+    if args.json:
+        console.print_json({"out": str(out), "report": str(out / "report.md"), "summary": rep.summary})
+    console.summary(
+        args, f"{len(claims) - len(failed)} of {len(claims)} claims of the paper hold -> {out / 'report.md'}"
+    )
+    for claim in failed:
+        console.summary(
+            args,
+            f"claim ({claim['id']}) does not hold: {claim['paper']}: {claim['quantity']} (criterion {claim['criterion']})",
+        )
+    return 0
+
+
+def design(args: argparse.Namespace) -> int:
+    from jtfsim import plots
+    from jtfsim.hinf import export
+    from jtfsim.plots import design as design_plots
+
+    figures = _figure_options(args)
+    scen = scenario.load(args.scenario, args.overrides)
+    if not isinstance(scen.controller.torque_feedback, scenario.Hinf):
+        raise JtfsimError(
+            f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
+            f"found {scen.controller.torque_feedback!r}"
+        )
+    with console.working(args, f"{scen.name}: designing Q"):
+        result = setup.compile(scen).design
+    summary = export.design_summary(result)
+    if args.out:
+        with results.staged_directory(args.out) as stage:
+            export.write_files(stage, result, scen)
+            for name, fig in design_plots.design_figures(scen, result).items():
+                plots.save(fig, stage / name, figures)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        console.summary(
+            args,
+            f"{scen.name}: Q of order {summary['order']} ({'stable' if summary['stable'] else 'UNSTABLE'}), "
+            f"gamma {summary['gamma']:.4g}, achieved norm {summary['achieved_norm']:.4g} (exact delay), "
+            f"Tustin mismatch {100 * summary['mismatch']:.2g} % below {summary['mismatch_below_hz']:g} Hz"
+            + (f" -> {args.out}" if args.out else ""),
+        )
+    return 0
+
+
+def analyze(args: argparse.Namespace) -> int:
+    from jtfsim import analysis
+
+    figures = _figure_options(args)
+    scen = scenario.load(args.scenario, args.overrides)
+    lo, hi = args.inertia_range
+    if not 0 < lo < hi:
+        raise JtfsimError(f"--inertia-range {lo} {hi}: need 0 < LO < HI")
+    q = setup.compile(scen).torque_filter
+    report = analysis.analyze(scen, q, (lo, hi), args.grid_points)
+    for warning in report["warnings"]:
+        print(f"warning: {warning}", file=sys.stderr)
+    if args.out:
+        from jtfsim import plots
+        from jtfsim.plots import analysis as analysis_plots
+
+        with results.staged_directory(args.out) as stage:
+            results.write_yaml(stage / "scenario.yaml", scen.to_dict())
+            results.write_json(stage / "analysis.json", report)
+            made = analysis_plots.analysis_figures(scen, q, (lo, hi), report["critical_load_inertia"])
+            for name, fig in made.items():
+                plots.save(fig, stage / name, figures)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    if args.quiet:
+        return 0
+    m = report["pid_margins"]
+    print(
+        f"{scen.name} at {report['load_inertia']:.4g} kg m^2: {'stable' if report['stable'] else 'UNSTABLE'}, "
+        f"max |z| {report['max_pole_magnitude']:.6f}, dominant {report['dominant_frequency_hz']:.2f} Hz "
+        f"growing {report['growth_rate_per_s']:+.3g} /s"
+    )
+    print(
+        f"PID loop (C H M): gain margin {m['gain_margin_db']:.3g} dB, phase margin {m['phase_margin_deg']:.3g} deg "
+        f"at {m['crossover_hz']:.3g} Hz"
+    )
+    transitions = report["critical_load_inertia"] or [{"load_inertia": None}]
+    for t in transitions:
+        if t["load_inertia"] is None:
+            print(f"no stability transition for load inertia in [{lo:g}, {hi:g}] kg m^2")
+        else:
+            print(
+                f"becomes {t['becomes']} at {t['load_inertia']:.4g} kg m^2 ({t['dominant_frequency_hz']:.2f} Hz mode)"
+            )
+    return 0
+
+
+def sweep(args: argparse.Namespace) -> int:
+    from jtfsim.sweep import load_sweep, run_sweep
+
+    figures = _figure_options(args)
+    out = Path(args.out) if args.out else Path("runs") / Path(args.sweep).stem
+    result = run_sweep(
+        args.sweep, out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet
+    )
+    monte_carlo = load_sweep(args.sweep)[0].monte_carlo
+    sampled = [*monte_carlo.uniform, *monte_carlo.loguniform] if monte_carlo else []
+    if figures is not None:
+        from jtfsim import plots
+        from jtfsim.plots import sweep as sweep_plots
+
+        for name, fig in sweep_plots.figures(
+            result.rows, result.boundaries.to_json(), sampled=sampled
+        ).items():
+            plots.save(fig, out / name, figures)
+    if args.json:
+        console.print_json(
+            {
+                "out": str(out),
+                "table": str(result.table_path),
+                "boundaries_file": str(result.boundaries_path),
+                "cases": len(result.rows),
+                "computed": result.computed,
+                "reused": result.reused,
+                "failed": result.failed,
+                "designed": result.designs_computed,
+                "boundaries": result.boundaries.to_json(),
+            }
+        )
+    console.summary(
+        args,
+        f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed) "
+        f"-> {result.table_path}, {result.boundaries_path}",
+    )
+    return 0
+
+
+def render(args: argparse.Namespace) -> int:
+    from jtfsim.viz import replay, video
+
+    target = video.check_target(args.out, args.overwrite)
+    inputs = [args.input, *args.side_by_side]
+    runs = [replay.load(path, args.overrides) for path in inputs]
+    info = video.render_video(
+        runs,
+        target,
+        speed=args.speed,
+        fps=args.fps,
+        width=args.width,
+        magnification=args.magnify,
+        duration_s=args.duration,
+        overwrite=args.overwrite,
+    )
+    print(
+        f"{len(runs)} run(s), {info.simulated_s:g} s simulated at speed x{args.speed:g}: "
+        f"{info.frames} frames {info.width}x{info.height} at {info.fps:g} fps -> {info.path}"
+    )
+    return 0
+
+
+def view(args: argparse.Namespace) -> int:
+    from jtfsim.viz import replay, viewer
+
+    viewer.require_display()
+    if Path(args.input).is_dir():
+        viewer.view(replay.load(args.input, args.overrides), speed=args.speed, magnification=args.magnify)
+    else:
+        viewer.live(setup.compile(scenario.load(args.input, args.overrides)), speed=args.speed)
+    return 0
+
+
+def schema(args: argparse.Namespace) -> int:
+    print(json.dumps(scenario.json_schema(), indent=2))
+    return 0
