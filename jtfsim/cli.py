@@ -1,21 +1,63 @@
 """Command-line shell over jtfsim: parse arguments, call the library, print or save.
 
-Bad input prints one line `error: ...` and exits 2 without writing anything.
+Bad input prints one line `error: <field or option>: <rule>` and exits 2 without writing
+anything; an internal error prints one line and exits 1 (`--debug` shows the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import math
+import os
 import sys
+import warnings
 from pathlib import Path
 
-from jtfsim import plots, results, scenario, setup
-from jtfsim.errors import JtfsimError
+from jtfsim import limits, outputs, plots, results, scenario, setup
+from jtfsim.errors import JtfsimError, one_line
 from jtfsim.plots import runs as run_plots
 from jtfsim.sim import single
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 1
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are one-line JtfsimErrors (exit 2 through `main`)."""
+
+    def error(self, message: str):
+        raise JtfsimError(f"{message} (see `{self.prog} --help`)")
+
+
+def _count(text: str) -> int:
+    """A whole number, also written as 1e4."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value) or value != int(value):
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}")
+    return int(value)
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def _add_output_args(parser: argparse.ArgumentParser, overwrite: bool = True) -> None:
+    if overwrite:
+        parser.add_argument(
+            "--overwrite", action="store_true", help="replace an output directory jtfsim wrote before"
+        )
+    parser.add_argument(
+        "--allow-large", action="store_true", help="lift the size limits (run length, cases, grid, order)"
+    )
 
 
 def _add_scenario_args(parser: argparse.ArgumentParser) -> None:
@@ -32,12 +74,14 @@ def _add_scenario_args(parser: argparse.ArgumentParser) -> None:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     scen = scenario.load(args.scenario, args.overrides)
+    limits.check_scenario(scen, limits.Limits.of(args.allow_large))
+    out = Path(args.out) if args.out else outputs.default_directory(scen.name)
     # everything that can reject the input happens before the output directory exists
+    target = outputs.check(out, kind="run", overwrite=args.overwrite)
     compiled = setup.compile(scen)
-    out = Path(args.out) if args.out else Path("runs") / scen.name
     result = single.run(compiled)
     m = result.metrics
-    with results.staged_directory(out) as stage:
+    with outputs.writing(target, "run") as stage:
         results.write_run(stage, result)
         plots.save(
             run_plots.tracking_error(result.timeseries, scen.name, f"({m.verdict})"),
@@ -58,9 +102,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from jtfsim.experiments import report, reproduce
 
-    rep = reproduce.reproduce(quick=args.quick, design_from_identified=args.design_from_identified)
     out = Path(args.out)
-    with results.staged_directory(out) as stage:
+    target = outputs.check(out, kind="reproduce", overwrite=args.overwrite)
+    rep = reproduce.reproduce(quick=args.quick, design_from_identified=args.design_from_identified)
+    with outputs.writing(target, "reproduce") as stage:
         report.write(rep, stage)
     ramp = rep.summary["ramp"]
     print(
@@ -81,10 +126,12 @@ def _cmd_design(args: argparse.Namespace) -> int:
             f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
             f"found {scen.controller.torque_feedback!r}"
         )
+    limits.check_scenario(scen, limits.Limits.of(args.allow_large))
+    target = outputs.check(args.out, kind="design", overwrite=args.overwrite) if args.out else None
     result = setup.compile(scen).design
     summary = export.design_summary(result)
-    if args.out:
-        with results.staged_directory(args.out) as stage:
+    if target is not None:
+        with outputs.writing(target, "design") as stage:
             results.write_yaml(stage / "scenario.yaml", scen.to_dict())
             results.write_json(stage / "design.json", summary)
             results.write_json(stage / "q_sos.json", export.sos_json(result))
@@ -92,7 +139,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
             for name, fig in design_plots.design_figures(scen, result).items():
                 plots.save(fig, stage / f"{name}.png")
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(results.json_text(summary))
     else:
         print(
             f"{scen.name}: Q of order {summary['order']} ({'stable' if summary['stable'] else 'UNSTABLE'}), "
@@ -109,10 +156,11 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     scen = scenario.load(args.scenario, args.overrides)
     lo, hi = args.inertia_range
     if not 0 < lo < hi:
-        raise JtfsimError(f"--inertia-range {lo} {hi}: need 0 < LO < HI")
+        raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need 0 < LO < HI")
+    limits.check_grid_points(args.grid_points, limits.Limits.of(args.allow_large))
     report = analysis.analyze(scen, setup.compile(scen).torque_filter, (lo, hi), args.grid_points)
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(results.json_text(report))
         return 0
     m = report["pid_margins"]
     print(
@@ -139,8 +187,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from jtfsim.plots import sweep as sweep_plots
     from jtfsim.sweep import run_sweep
 
-    out = Path(args.out) if args.out else Path("runs") / Path(args.sweep).stem
-    result = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler)
+    out = Path(args.out) if args.out else outputs.default_directory(Path(args.sweep).stem, "sweep")
+    result = run_sweep(
+        args.sweep,
+        out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        limits=limits.Limits.of(args.allow_large),
+    )
     for name, fig in sweep_plots.figures(result.rows, result.boundaries.to_json()).items():
         plots.save(fig, out / f"{name}.png")
     print(
@@ -151,23 +205,26 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_schema(args: argparse.Namespace) -> int:
-    print(json.dumps(scenario.json_schema(), indent=2))
+    print(results.json_text(scenario.json_schema()))
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="jtfsim", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="jtfsim", description=__doc__.splitlines()[0])
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="simulate one scenario and write its results")
     _add_scenario_args(run)
-    run.add_argument("--out", help="output directory (default runs/<scenario name>)")
+    run.add_argument("--out", help="output directory (default runs/<slug of the scenario name>)")
+    _add_output_args(run)
     run.set_defaults(func=_cmd_run)
 
     des = sub.add_parser("design", help="synthesise the H-inf torque feedback filter of a scenario")
     _add_scenario_args(des)
     des.add_argument("--json", action="store_true", help="print the design as one JSON object")
     des.add_argument("--out", help="write design.json, q_sos.json, q_filter.h and plots here")
+    _add_output_args(des)
     des.set_defaults(func=_cmd_design)
 
     ana = sub.add_parser("analyze", help="linear analysis of the scenario's sampled loop")
@@ -176,12 +233,13 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument(
         "--inertia-range",
         nargs=2,
-        type=float,
+        type=_finite,
         default=(0.05, 5.0),
         metavar=("LO", "HI"),
         help="load inertias searched for stability transitions [kg m^2] (default 0.05 5.0)",
     )
-    ana.add_argument("--grid-points", type=int, default=60, help="log-spaced grid before bisection")
+    ana.add_argument("--grid-points", type=_count, default=60, help="log-spaced grid before bisection")
+    _add_output_args(ana, overwrite=False)
     ana.set_defaults(func=_cmd_analyze)
 
     rep = sub.add_parser("reproduce", help="run the paper's experiments and write a report")
@@ -192,13 +250,17 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="design the H-inf disturbance filter from the identified actuator (the paper's workflow)",
     )
+    rep.add_argument(
+        "--overwrite", action="store_true", help="replace an output directory jtfsim wrote before"
+    )
     rep.set_defaults(func=_cmd_reproduce)
 
     swp = sub.add_parser("sweep", help="run a grid / Monte Carlo sweep of scenarios (resumable)")
     swp.add_argument("sweep", help="sweep YAML file (base: scenario, grid: {key.path: [values]})")
     swp.add_argument("--out", help="output directory (default runs/<sweep file name>)")
-    swp.add_argument("--workers", type=int, help="threads (batch engine) or Dask workers")
+    swp.add_argument("--workers", type=_count, help="threads (batch engine) or Dask workers")
     swp.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
+    _add_output_args(swp, overwrite=False)
     swp.set_defaults(func=_cmd_sweep)
 
     schema = sub.add_parser("schema", help="print the JSON Schema of scenario files")
@@ -208,15 +270,48 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `jtfsim` console script."""
-    args = build_parser().parse_args(argv)
+    debug = "--debug" in (sys.argv[1:] if argv is None else argv)
+    caught: list[warnings.WarningMessage] = []
     try:
-        return args.func(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            args = build_parser().parse_args(argv)
+            code = args.func(args)
+            sys.stdout.flush()
     except JtfsimError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _fail(f"error: {one_line(err)}", EXIT_BAD_INPUT)
     except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return 130
+        return _fail("error: interrupted", 130)
+    except OSError as err:  # a full disk, a closed pipe, a file that vanished
+        where = err.filename or "output"
+        return _fail(f"error: {one_line(where, 120)}: {err.strerror or type(err).__name__}", EXIT_BAD_INPUT)
+    except MemoryError:
+        return _fail("error: out of memory; lower duration_s or the size of the sweep", EXIT_BAD_INPUT)
+    except Exception as err:
+        if debug:
+            raise
+        return _fail(
+            f"error: internal error ({one_line(f'{type(err).__name__}: {err}', 160)}); "
+            "rerun with --debug for the traceback",
+            EXIT_INTERNAL,
+        )
+    # on success the warnings, one line each (on failure only the error line is printed)
+    for w in caught:
+        print(f"warning: {one_line(w.message)}", file=sys.stderr)
+    return code
+
+
+def _fail(line: str, code: int) -> int:
+    try:
+        sys.stdout.flush()
+    except OSError:  # stdout cannot take what is buffered: drop it, or exit would fail again
+        try:
+            with open(os.devnull, "w") as devnull:
+                os.dup2(devnull.fileno(), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+    print(line, file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":

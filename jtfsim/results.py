@@ -1,17 +1,14 @@
 """Results on disk: the resolved scenario, the compiled model, time series and metrics.
 
-A run directory is written completely or not at all: files go to a temporary
-sibling directory that is renamed into place at the end.
+A run directory is written completely or not at all, into a staging directory that
+`jtfsim.outputs` puts in place at the end. JSON is strict: non-finite numbers are null.
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import json
-import shutil
-import tempfile
-from collections.abc import Iterator
+import math
 from pathlib import Path
 from typing import Any
 
@@ -21,28 +18,31 @@ import yaml
 from jtfsim.sim.result import RunResult
 
 
-@contextlib.contextmanager
-def staged_directory(out_dir: str | Path) -> Iterator[Path]:
-    """Yield a temporary directory that replaces `out_dir` only if the block completes."""
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    try:
-        yield staging
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    if out_dir.exists():
-        shutil.rmtree(out_dir)
-    staging.rename(out_dir)
-
-
 def write_yaml(path: Path, data: dict[str, Any]) -> None:
     path.write_text(yaml.safe_dump(data, sort_keys=False))
 
 
+def finite_or_null(data: Any) -> Any:
+    """`data` with every non-finite float replaced by None (JSON has no NaN or Infinity)."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {key: finite_or_null(value) for key, value in data.items()}
+    if isinstance(data, list | tuple):
+        return [finite_or_null(value) for value in data]
+    if isinstance(data, np.generic):
+        return finite_or_null(data.item())
+    return data
+
+
+def json_text(data: Any, indent: int | None = 2) -> str:
+    """Strict JSON text of `data` (non-finite numbers as null)."""
+    return json.dumps(finite_or_null(data), indent=indent, sort_keys=False, allow_nan=False)
+
+
 def write_json(path: Path, data: Any) -> None:
-    path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
+    """A strict JSON file (non-finite numbers as null)."""
+    path.write_text(json_text(data) + "\n")
 
 
 def write_timeseries(directory: Path, timeseries: dict[str, np.ndarray]) -> None:

@@ -17,8 +17,8 @@ LAYERS = [
     {"jtfsim.plant"},
     {"jtfsim.hinf"},
     {"jtfsim.setup"},
-    {"jtfsim.sim", "jtfsim.analysis"},
-    {"jtfsim.results", "jtfsim.plots"},
+    {"jtfsim.sim", "jtfsim.analysis", "jtfsim.limits"},
+    {"jtfsim.results", "jtfsim.outputs", "jtfsim.plots"},
     {"jtfsim.experiments", "jtfsim.sweep"},
     {"jtfsim.cli", "jtfsim.__main__", "jtfsim"},
 ]

@@ -15,6 +15,7 @@ import control
 import numpy as np
 
 from jtfsim.controller import DiscreteFilter
+from jtfsim.hinf.bounded import run_bounded
 from jtfsim.hinf.cache import hinf_spec
 from jtfsim.hinf.result import TorqueFilterDesign
 from jtfsim.hinf.synthesis import model_matching
@@ -26,7 +27,25 @@ FAST_POLE_FACTOR = 10.0  # Q's poles beyond 10 x the control rate [rad/s = 2 pi 
 
 
 def synthesise(scenario: Scenario) -> TorqueFilterDesign:
-    """Design the H-infinity Q of the scenario's ``torque_feedback: {hinf: ...}`` (no cache)."""
+    """Design the H-infinity Q of the scenario's ``torque_feedback: {hinf: ...}`` (no cache).
+
+    The whole design runs in a child process bounded by ``timeout_s``: building the weights
+    already calls SLICOT, which no signal can interrupt.
+    """
+    spec = hinf_spec(scenario)
+    data = run_bounded(
+        _design_json,
+        (scenario,),
+        spec.timeout_s,
+        timed_out=f"controller.torque_feedback.hinf.timeout_s: the design did not finish within "
+        f"{spec.timeout_s:g} s; the problem is probably infeasible or badly scaled: relax w1 or w2, "
+        "or raise timeout_s",
+        failed=lambda text: RuntimeError(f"the H-infinity design failed: {text}"),
+    )
+    return TorqueFilterDesign.from_json(data)
+
+
+def _design_json(scenario: Scenario) -> dict:
     spec = hinf_spec(scenario)
     weights = build_weights(scenario, spec)
     # modes beyond FAST_POLE_FACTOR x the control rate play no part below Nyquist
@@ -37,7 +56,8 @@ def synthesise(scenario: Scenario) -> TorqueFilterDesign:
     tf = control.tf(syn.q)
     num = np.ravel(tf.num[0][0]).astype(float)
     den = np.ravel(tf.den[0][0]).astype(float)
-    return _finish(scenario, spec, weights, num / den[0], den / den[0], syn.gamma, syn.q_full.nstates)
+    design = _finish(scenario, spec, weights, num / den[0], den / den[0], syn.gamma, syn.q_full.nstates)
+    return design.to_json()
 
 
 def _finish(scenario, spec, weights, num, den, gamma, full_order) -> TorqueFilterDesign:

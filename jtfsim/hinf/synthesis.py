@@ -1,15 +1,13 @@
 """H-infinity synthesis by python-control's `hinfsyn` (SLICOT SB10AD), verified and time-bounded.
 
 SB10AD runs in a child process so that `timeout_s` always applies (SLICOT cannot be
-interrupted from Python), and its claimed gamma is checked on a frequency grid: if the
+interrupted from Python; `bounded.run_bounded`), and its claimed gamma is checked on a frequency grid: if the
 returned controller misses it, gamma is bisected with suboptimal SB10AD controllers.
 """
 
 from __future__ import annotations
 
 import math
-import multiprocessing
-import traceback
 from dataclasses import dataclass
 
 import control
@@ -17,6 +15,7 @@ import numpy as np
 from slycot import sb10ad
 
 from jtfsim.errors import JtfsimError
+from jtfsim.hinf.bounded import run_bounded
 from jtfsim.hinf.problem import check_problem, check_stable, generalized_plant
 from jtfsim.hinf.reduction import reduce_filter
 from jtfsim.hinf.weights import response, rss
@@ -72,21 +71,18 @@ def _verified_synthesis(a, b, c, d):
     return best[0], float(best[1]), float(claimed), rcond
 
 
-def _hinfsyn_worker(conn, a, b, c, d):
-    try:
-        k, gam, claimed, rcond = _verified_synthesis(a, b, c, d)
-        conn.send(
-            (
-                "ok",
-                (np.asarray(k.A), np.asarray(k.B), np.asarray(k.C), np.asarray(k.D)),
-                (gam, claimed),
-                np.asarray(rcond).tolist(),
-            )
-        )
-    except Exception as err:  # noqa: BLE001 - reported to the parent as text
-        conn.send(("error", f"{type(err).__name__}: {err}", traceback.format_exc(limit=1), None))
-    finally:
-        conn.close()
+def _hinfsyn_matrices(a, b, c, d):
+    """The verified synthesis as plain arrays (what crosses the process boundary)."""
+    k, gam, claimed, rcond = _verified_synthesis(a, b, c, d)
+    matrices = (np.asarray(k.A), np.asarray(k.B), np.asarray(k.C), np.asarray(k.D))
+    return matrices, (gam, claimed), np.asarray(rcond).tolist()
+
+
+def _hinfsyn_failed(text: str) -> JtfsimError:
+    return JtfsimError(
+        f"hinfsyn failed ({text}); the weights w1/w2 make the problem infeasible "
+        "or ill-posed: lower the high-frequency gain of w1 or raise w2"
+    )
 
 
 def hinfsyn_bounded(p: control.StateSpace, timeout_s: float):
@@ -94,38 +90,17 @@ def hinfsyn_bounded(p: control.StateSpace, timeout_s: float):
 
     Returns (K, gamma, gamma claimed by hinfsyn, rcond); gamma is verified on a frequency grid.
     """
-    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-    ctx = multiprocessing.get_context(method)
-    parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(
-        target=_hinfsyn_worker,
-        args=(child, np.asarray(p.A), np.asarray(p.B), np.asarray(p.C), np.asarray(p.D)),
-        daemon=True,
+    matrices = [np.asarray(m, float) for m in (p.A, p.B, p.C, p.D)]
+    if not all(np.all(np.isfinite(m)) for m in matrices):
+        raise JtfsimError("the generalised plant has non-finite coefficients: check the weights w1/w2")
+    payload, gam, rcond = run_bounded(
+        _hinfsyn_matrices,
+        tuple(matrices),
+        timeout_s,
+        timed_out=f"hinfsyn did not finish within timeout_s = {timeout_s} s; the problem is "
+        "probably infeasible or badly scaled: relax w1 or w2, or raise timeout_s",
+        failed=_hinfsyn_failed,
     )
-    proc.start()
-    child.close()
-    try:
-        if not parent.poll(timeout_s):
-            raise JtfsimError(
-                f"hinfsyn did not finish within timeout_s = {timeout_s} s; the problem is "
-                "probably infeasible or badly scaled: relax w1 or w2, or raise timeout_s"
-            )
-        try:
-            status, payload, gam, rcond = parent.recv()
-        except EOFError:
-            raise JtfsimError(
-                "hinfsyn crashed (child process exited without a result); check the weights w1/w2"
-            ) from None
-    finally:
-        if proc.is_alive():
-            proc.terminate()
-        proc.join(1.0)
-        parent.close()
-    if status != "ok":
-        raise JtfsimError(
-            f"hinfsyn failed ({payload}); the weights w1/w2 make the problem infeasible "
-            "or ill-posed: lower the high-frequency gain of w1 or raise w2"
-        )
     return control.ss(*payload), gam[0], gam[1], rcond
 
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from jtfsim.errors import JtfsimError
 from jtfsim.hinf.problem import check_stable
 from jtfsim.plant import transfer
 from jtfsim.scenario import HinfSpec, RollOff, Scenario, TransferFunction, Uncertainty
@@ -90,7 +91,11 @@ def rss(rows) -> np.ndarray:
 
 def tf_weight(num, den) -> control.StateSpace:
     """A weight given by continuous {num, den} coefficients, as a state-space system."""
-    return control.ss(control.tf(np.asarray(num, float), np.asarray(den, float)))
+    num, den = np.asarray(num, float), np.asarray(den, float)
+    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
+        # SLICOT's tf-to-ss conversion never returns on NaN or Inf
+        raise JtfsimError(f"weight coefficients must be finite (num {num.tolist()}, den {den.tolist()})")
+    return control.ss(control.tf(num, den))
 
 
 def rolloff_weight(spec: RollOff) -> control.StateSpace:

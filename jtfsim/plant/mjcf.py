@@ -13,6 +13,7 @@ import mujoco
 
 from jtfsim import resources
 from jtfsim.errors import JtfsimError
+from jtfsim.plant import mjwarnings  # noqa: F401 - installs MuJoCo's warning handler (no MUJOCO_LOG.TXT)
 from jtfsim.scenario import Scenario
 
 # fraction of a physics step subtracted from the buffer delay against time round-off
@@ -64,6 +65,8 @@ def build_spec(scenario: Scenario, path: str | Path | None = None) -> mujoco.MjS
 
     if not plant.gravity:
         spec.option.gravity = [0.0, 0.0, 0.0]
+    # a numerical failure must stay visible to the run, not be reset away (jtfsim.plant.mjwarnings)
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
 
     motor = _find(spec, "actuator", "motor")
     timestep = spec.option.timestep

@@ -1,30 +1,157 @@
-"""Scenario files: read YAML, apply ``--set key.path=value`` overrides, validate; the JSON Schema."""
+"""Scenario files: read YAML on a budget, apply ``--set key.path=value`` overrides, validate; the JSON Schema.
+
+YAML is read as plain JSON-like data (mappings with unique keys, lists, strings, numbers,
+booleans, null; dates stay strings, and ``1e-3`` is a number as in YAML 1.2) within a budget: the file's size, the nesting depth and
+the number of nodes once aliases are expanded, so an alias bomb or a deeply nested file is
+refused in milliseconds, before anything is built from it.
+"""
 
 from __future__ import annotations
 
 import copy
+import re
+import warnings
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from jtfsim.errors import JtfsimError
-from jtfsim.scenario.paths import set_path
+from jtfsim.errors import JtfsimError, JtfsimWarning, one_line
+from jtfsim.scenario.paths import get_path, set_path
 from jtfsim.scenario.schema import Scenario, from_dict
+
+MAX_YAML_BYTES = 2 * 1024 * 1024  # a scenario or sweep file; real ones are a few kB
+MAX_YAML_DEPTH = 32  # nesting levels of mappings and lists
+MAX_YAML_NODES = 100_000  # nodes with every alias expanded
+
+
+class _BudgetLoader(yaml.SafeLoader):
+    """SafeLoader that keeps to JSON-like data, refuses duplicate keys and composes on a budget."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                mark = self.peek_event().start_mark
+                raise yaml.YAMLError(f"nested deeper than {MAX_YAML_DEPTH} levels (line {mark.line + 1})")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=True)
+            if isinstance(key, list | dict):
+                raise yaml.YAMLError(f"a mapping key must be a scalar (line {key_node.start_mark.line + 1})")
+            if key in seen:
+                raise yaml.YAMLError(
+                    f"duplicate key {one_line(repr(key), 60)} (line {key_node.start_mark.line + 1})"
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+    def _not_json(self, node):
+        raise yaml.YAMLError(f"unsupported YAML type {node.tag} (line {node.start_mark.line + 1})")
+
+
+# dates and times stay strings; binary data, sets and ordered pairs are not scenario data
+_BudgetLoader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:timestamp"]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+for _tag in ("timestamp", "binary", "set", "omap", "pairs"):
+    _BudgetLoader.add_constructor(f"tag:yaml.org,2002:{_tag}", _BudgetLoader._not_json)
+# YAML 1.2 floats that YAML 1.1 (PyYAML) reads as strings: 2.0e5, 1e-3, 5E+2
+_BudgetLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def _check_expanded_size(root: yaml.Node | None) -> None:
+    """Refuse a document whose node count with aliases expanded, or its depth, exceeds the budget."""
+    if root is None:
+        return
+    size: dict[int, int] = {}  # id(node) -> nodes in its expanded subtree
+    depth: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    open_nodes: set[int] = set()
+    while stack:
+        node, children_done = stack.pop()
+        key = id(node)
+        if key in size:
+            continue
+        children = _children(node)
+        if not children_done:
+            if key in open_nodes:
+                raise yaml.YAMLError("an alias refers to a mapping or list that contains it (recursive)")
+            open_nodes.add(key)
+            stack.append((node, True))
+            stack.extend((child, False) for child in children if id(child) not in size)
+            continue
+        open_nodes.discard(key)
+        size[key] = 1 + sum(size[id(child)] for child in children)
+        depth[key] = 1 + max((depth[id(child)] for child in children), default=0)
+        if size[key] > MAX_YAML_NODES:
+            raise yaml.YAMLError(f"more than {MAX_YAML_NODES} nodes once aliases are expanded")
+        if depth[key] > MAX_YAML_DEPTH:
+            raise yaml.YAMLError(f"nested deeper than {MAX_YAML_DEPTH} levels once aliases are expanded")
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [part for pair in node.value for part in pair]
+    return []
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """Plain data from YAML text, within the budget; JtfsimError naming `source` otherwise."""
+    if len(text) > MAX_YAML_BYTES:
+        raise JtfsimError(f"{source}: {len(text)} characters of YAML; the limit is {MAX_YAML_BYTES}")
+    loader = _BudgetLoader(text)
+    try:
+        root = loader.get_single_node()
+        _check_expanded_size(root)
+        return None if root is None else loader.construct_document(root)
+    except yaml.YAMLError as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise JtfsimError(f"{source}: not valid YAML ({one_line(first, 160)})") from None
+    except RecursionError:
+        raise JtfsimError(f"{source}: not valid YAML (nested too deeply)") from None
+    finally:
+        loader.dispose()
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping from a file, as plain data."""
+    """Read a YAML mapping from a file, as plain data, within the budget."""
     path = Path(path)
     try:
-        text = path.read_text()
+        with open(path, "rb") as handle:
+            raw = handle.read(MAX_YAML_BYTES + 1)
     except OSError as err:
-        raise JtfsimError(f"{path}: cannot read scenario file ({err.strerror})") from None
+        raise JtfsimError(f"{path}: cannot read ({err.strerror or type(err).__name__})") from None
+    if len(raw) > MAX_YAML_BYTES:
+        raise JtfsimError(f"{path}: larger than {MAX_YAML_BYTES} bytes; not a scenario or sweep file")
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise JtfsimError(f"{path}: not valid YAML ({str(err).splitlines()[0]})") from None
-    return {} if data is None else data
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise JtfsimError(f"{path}: not UTF-8 text (byte {err.start})") from None
+    data = parse_yaml(text, str(path))
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise JtfsimError(f"{path}: expected a mapping at the top level, found {type(data).__name__}")
+    return data
 
 
 def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
@@ -32,9 +159,19 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     data = copy.deepcopy(data)
     for item in overrides:
         key, sep, raw = item.partition("=")
-        if not sep or not key:
-            raise JtfsimError(f"--set {item!r}: expected key.path=value")
-        set_path(data, key, yaml.safe_load(raw))
+        if not sep or not key or any(not part.strip() for part in key.split(".")):
+            raise JtfsimError(f"--set {one_line(item, 80)}: expected key.path=value")
+        value = parse_yaml(raw, f"--set {key}")
+        old = get_path(data, key)
+        if isinstance(old, dict) and isinstance(value, dict) and set(old) - set(value):
+            dropped = ", ".join(sorted(map(str, set(old) - set(value))))
+            warnings.warn(
+                f"--set {key}: replaces the whole mapping (drops {one_line(dropped, 80)} given in the file); "
+                f"set single values with --set {key}.KEY=VALUE",
+                JtfsimWarning,
+                stacklevel=2,
+            )
+        set_path(data, key, value)
     return data
 
 

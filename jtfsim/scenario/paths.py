@@ -4,7 +4,17 @@ from __future__ import annotations
 
 from typing import Any
 
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
+
+
+def get_path(data: Any, dotted: str) -> Any:
+    """The value at a dotted key path, or None where the path leads nowhere."""
+    node = data
+    for part in dotted.split("."):
+        if not isinstance(node, dict):
+            return None
+        node = node.get(part)
+    return node
 
 
 def set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
@@ -16,7 +26,7 @@ def set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
         if not isinstance(child, dict):
             child = {} if child is None or isinstance(child, str) else child
             if not isinstance(child, dict):
-                raise JtfsimError(f"{dotted}: {part} is not a mapping")
+                raise JtfsimError(f"{one_line(dotted, 120)}: {one_line(part, 60)} is not a mapping")
             node[part] = child
         node = child
     node[parts[-1]] = value

@@ -9,11 +9,14 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import reprlib
+import unicodedata
 from typing import Annotated, Any
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
+from jtfsim.scenario import sections
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
     Actuator,
@@ -31,9 +34,11 @@ from jtfsim.scenario.sections import (
     SumRef,
 )
 
+MAX_NAME_LENGTH = 200  # characters; the default output directory uses a shorter slug of it
+
 
 class Scenario(Strict):
-    name: str = "scenario"
+    name: str = Field("scenario", description="a label; the default output directory is runs/<slug of name>")
     duration_s: Positive = 6.0
     seed: Annotated[int, Field(ge=0)] = 0
     plant: Plant = Plant()
@@ -47,6 +52,25 @@ class Scenario(Strict):
         description="joint starts at the reference's angle and rate (no start-up jolt); "
         "false: starts at rest, hanging straight down",
     )
+
+    @field_validator("name")
+    @classmethod
+    def _printable_name(cls, name: str) -> str:
+        if not 1 <= len(name) <= MAX_NAME_LENGTH:
+            raise ValueError(f"must have 1 to {MAX_NAME_LENGTH} characters, not {len(name)}")
+        bad = next((c for c in name if unicodedata.category(c) in ("Cc", "Cs")), None)
+        if bad is not None:
+            raise ValueError(f"must not contain control characters or lone surrogates ({bad!r})")
+        return name
+
+    @model_validator(mode="after")
+    def _at_least_one_tick(self) -> Scenario:
+        if round(self.duration_s * self.controller.rate_hz) < 1:
+            raise ValueError(
+                f"duration_s = {self.duration_s:g} s is shorter than one control period "
+                f"1/controller.rate_hz = {1 / self.controller.rate_hz:g} s"
+            )
+        return self
 
     @model_validator(mode="after")
     def _bandwidth_below_nyquist(self) -> Scenario:
@@ -79,22 +103,30 @@ class Scenario(Strict):
         return with_values(self, values)
 
 
+_SHOWN = reprlib.Repr()  # a bounded repr of the value found: a huge input stays a short message
+_SHOWN.maxstring, _SHOWN.maxother, _SHOWN.maxlist, _SHOWN.maxdict, _SHOWN.maxlevel = 60, 60, 6, 4, 2
+
+
 def describe_validation_error(err: ValidationError) -> str:
     """The first error of a pydantic validation as one line: ``field: rule (found value)``."""
-    first = err.errors()[0]
+    first = err.errors(include_url=False)[0]
     location = ".".join(str(p) for p in first["loc"] if not _is_union_tag(p))
     kind = first["type"]
     value = first.get("input")
     if kind == "extra_forbidden":
-        return f"{location}: unknown key (allowed keys are listed by `jtfsim schema`)"
+        return one_line(f"{location}: unknown key (allowed keys are listed by `jtfsim schema`)")
     message = first["msg"].removeprefix("Value error, ")
-    shown = "" if isinstance(value, dict) else f" (found {value!r})"
-    return f"{location or 'scenario'}: {message}{shown}"
+    shown = "" if isinstance(value, dict) else f" (found {_SHOWN.repr(value)})"
+    return one_line(f"{location or 'scenario'}: {message}{shown}")
+
+
+# the tags jtfsim gives union members (class names), which pydantic puts into locations
+_UNION_TAGS = frozenset(sections.__all__) | {"Named"}
 
 
 def _is_union_tag(part: Any) -> bool:
-    # pydantic inserts union member names ("Gain", "function-after[...]") into locations
-    return isinstance(part, str) and (part[:1].isupper() or "[" in part)
+    # and pydantic's own member names ("function-after[...]", "literal['none','unity']")
+    return isinstance(part, str) and (part in _UNION_TAGS or "[" in part)
 
 
 def from_dict(data: dict[str, Any]) -> Scenario:

@@ -45,6 +45,8 @@ __all__ = [
     "TorqueFeedback",
     "TransferFunction",
     "Uncertainty",
+    "W1",
+    "W2",
 ]
 
 DEFAULT_LOAD_INERTIA = 0.7  # kg m^2: the paper's lighter load
@@ -54,9 +56,12 @@ NonNegative = Annotated[float, Field(ge=0)]
 
 
 class Strict(BaseModel):
-    """Base for every scenario section: unknown keys are errors, no silent coercion of strings."""
+    """Base for every scenario section: unknown keys are errors, numbers are finite numbers.
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    Strict types: no string, bool or float-to-int coercion (an int is still a float).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 # --- plant -------------------------------------------------------------------------------
@@ -160,9 +165,16 @@ class Gain(Strict):
     gain: float = Field(description="constant positive torque feedback gain")
 
 
+MAX_COEFFICIENTS = 21  # of a transfer function's num or den: order 20
+
+
 class TransferFunction(Strict):
-    num: list[float] = Field(min_length=1, description="continuous numerator, highest power first")
-    den: list[float] = Field(min_length=1, description="continuous denominator, highest power first")
+    num: list[float] = Field(
+        min_length=1, max_length=MAX_COEFFICIENTS, description="continuous numerator, highest power first"
+    )
+    den: list[float] = Field(
+        min_length=1, max_length=MAX_COEFFICIENTS, description="continuous denominator, highest power first"
+    )
 
     @model_validator(mode="after")
     def _proper(self) -> TransferFunction:
@@ -209,16 +221,53 @@ class NominalActuator(Strict):
     delay_s: NonNegative = Field(description="pure delay T [s]")
 
 
+def _weight_form(value: Any) -> str | None:
+    if isinstance(value, BaseModel):
+        return type(value).__name__
+    if isinstance(value, str):
+        return "Named"
+    if isinstance(value, dict):
+        return "TransferFunction" if "num" in value or "den" in value else "RollOff"
+    return None
+
+
+W1 = Annotated[
+    Annotated[Literal["disturbance", "load"], Tag("Named")]
+    | Annotated[TransferFunction, Tag("TransferFunction")],
+    Discriminator(
+        _weight_form,
+        custom_error_type="weight_form",
+        custom_error_message="expected disturbance, load or {num: [...], den: [...]}",
+    ),
+]
+W2 = Annotated[
+    Annotated[TransferFunction, Tag("TransferFunction")] | Annotated[RollOff, Tag("RollOff")],
+    Discriminator(
+        _weight_form,
+        custom_error_type="weight_form",
+        custom_error_message="expected {low_gain, high_gain, crossover_hz}, {num: [...], den: [...]} or null",
+    ),
+]
+MAX_LOAD_INERTIAS = 20  # rows of the stacked load weight
+
+
 class HinfSpec(Strict):
-    w1: Literal["disturbance", "load"] | TransferFunction = "disturbance"
-    w2: TransferFunction | RollOff | None = RollOff()
+    w1: W1 = "disturbance"
+    w2: W2 | None = RollOff()
     robust: Uncertainty | None = Field(None, description="add W1*H*Delta_H to the second block")
     load_inertias: list[Positive] = Field(
-        [0.7, 1.9], min_length=1, description="load inertias whose Lambda envelope makes W1=load"
+        [0.7, 1.9],
+        min_length=1,
+        max_length=MAX_LOAD_INERTIAS,
+        description="load inertias whose Lambda envelope makes W1=load",
     )
     pade_order: Annotated[int, Field(ge=1, le=10)] = 3
-    order: Annotated[int, Field(ge=1)] | None = Field(None, description="reduce Q to this order")
-    timeout_s: Positive = Field(30.0, description="time bound for hinfsyn")
+    order: Annotated[int, Field(ge=1)] | None = Field(
+        None, description="reduce Q to this order (at most the design-order limit, see the README)"
+    )
+    timeout_s: Annotated[float, Field(gt=0, le=86400)] = Field(
+        30.0, description="time bound for the design (weights, hinfsyn, reduction: in a child process)"
+    )
     nominal_actuator: NominalActuator | None = Field(
         None, description="actuator model the design assumes; null: the scenario's actuator"
     )
@@ -286,7 +335,8 @@ def _by_type(*models: type[Strict]) -> Any:
     def pick(value: Any) -> str | None:
         if isinstance(value, BaseModel):
             return type(value).__name__
-        return names.get(value.get("type")) if isinstance(value, dict) else None
+        kind = value.get("type") if isinstance(value, dict) else None
+        return names.get(kind) if isinstance(kind, str) else None
 
     members = functools.reduce(operator.or_, (Annotated[m, Tag(m.__name__)] for m in models))
     return Annotated[
@@ -330,7 +380,7 @@ class NoiseRef(Strict):
 
 class SumRef(Strict):
     type: Literal["sum"]
-    terms: list[_by_type(SineRef, RampRef, StepRef, NoiseRef)] = Field(min_length=1)
+    terms: list[_by_type(SineRef, RampRef, StepRef, NoiseRef)] = Field(min_length=1, max_length=20)
 
 
 Reference = _by_type(SineRef, RampRef, StepRef, NoiseRef, SumRef)

@@ -305,19 +305,19 @@ class _LockstepRun:
                 log_u[k] = u
                 log_tau_d[k] = motor_state
                 # divergence: one vector test; the lanes it flags are sorted out one by one
-                ok = np.abs(ref_k - theta) <= bound  # also catches NaN
+                ok = (np.abs(ref_k - theta) <= bound) & (u == u)  # a NaN angle or command fails too
                 check = not (ok | ended).all() if any_ended else not ok.all()
                 if controller.at_limit.any():
                     saturated_in_block |= controller.at_limit
-                if k % block == block - 1:
+                block_end = k % block == block - 1
+                if block_end:
                     if self.cancel is not None and self.cancel.is_set():
                         return
                     saturated_blocks = np.where(saturated_in_block, saturated_blocks + 1, 0)
                     saturated_in_block[:] = False
                     np.greater_equal(saturated_blocks, self.blocks_to_limit_cycle, out=cycle)
-                    check = check or bool(cycle.any())
-                if check or k in last_ticks:
-                    stop = [i for i in np.flatnonzero(~ended) if self._ends(i, k, theta, u, ref_k, cycle)]
+                if check:  # the error test, before the command is applied (the single engine's order)
+                    stop = [i for i in np.flatnonzero(~ended) if self._error_ends(i, k, theta, u, ref_k)]
                     if stop:
                         ended[stop] = True
                         if ended.all():
@@ -332,6 +332,14 @@ class _LockstepRun:
                     if ended.all():
                         break
                     any_ended, ids = True, np.flatnonzero(~ended).astype(np.int32)
+                # limit cycles and full durations end after the tick's physics (as in the single engine)
+                if (block_end and cycle.any()) or k in last_ticks:
+                    stop = [i for i in np.flatnonzero(~ended) if self._late_ends(i, k, cycle)]
+                    if stop:
+                        ended[stop] = True
+                        if ended.all():
+                            break
+                        any_ended, ids = True, np.flatnonzero(~ended).astype(np.int32)
         for i in np.flatnonzero(self.failed):  # lanes MuJoCo raised for
             self.finish(int(i), CaseFailure(self.setups[i].scenario, self.error[i]))
 
@@ -346,14 +354,19 @@ class _LockstepRun:
             return True
         return False
 
-    def _ends(self, i: int, k: int, theta, u, ref_k, cycle) -> bool:
-        """The single engine's divergence tests for lane i at tick k, in its order; True if the run ends."""
+    def _error_ends(self, i: int, k: int, theta, u, ref_k) -> bool:
+        """The single engine's error test for lane i at tick k; True if the run ends."""
         monitor = self.monitors[i]
         th, ui = float(theta[i]), float(u[i])
-        if not abs(float(ref_k[i]) - th) <= monitor.max_error_rad:
-            ending = monitor.error_exit(k, th, ui)
-        elif cycle[i]:
-            ending = monitor.limit_cycle_exit(k)
+        if abs(float(ref_k[i]) - th) <= monitor.max_error_rad and ui == ui:
+            return False
+        self.finish(i, self._result(i, monitor.error_exit(k, th, ui)))
+        return True
+
+    def _late_ends(self, i: int, k: int, cycle) -> bool:
+        """The single engine's tests after tick k's physics for lane i (limit cycle, full duration)."""
+        if cycle[i]:
+            ending = self.monitors[i].limit_cycle_exit(k)
         elif k + 1 >= self.n_ticks[i]:
             ending = Ending("", k + 1)
         else:
@@ -362,7 +375,9 @@ class _LockstepRun:
         return True
 
     def _result(self, i: int, ending: Ending) -> RunResult:
-        setup, monitor, ticks = self.setups[i], self.monitors[i], ending.ticks
+        setup, monitor = self.setups[i], self.monitors[i]
+        ending = monitor.numerical(ending, self.batch.warning[i])
+        ticks = ending.ticks
         log = {name: self.log[name][:ticks, i] for name in self.log}
         timeseries = monitor.timeseries(
             ticks,

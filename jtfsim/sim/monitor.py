@@ -1,11 +1,13 @@
 """The run policy both engines follow: when a run ends, what it logs, and what verdict it earns.
 
 A run ends early, cleanly, when the tracking error leaves `stability.max_error_rad`, when
-the state stops being finite (that tick is not logged), or when the command sits on the
-torque limit in every `SATURATION_BLOCK_S` block for `stability.max_saturated_s` (the limit
-cycle a saturating amplifier turns an unstable loop into). The engines run the per-tick
-tests inline, on their own arithmetic (scalar or lanes), and hand every ending to the
-`Monitor`, which owns the rules, the time-series layout and the metrics.
+the state or the command stops being finite (that tick is not logged), or when the command
+sits on the torque limit in every `SATURATION_BLOCK_S` block for `stability.max_saturated_s`
+(the limit cycle a saturating amplifier turns an unstable loop into). The engines run the
+per-tick tests inline, on their own arithmetic (scalar or lanes), and hand every ending to the
+`Monitor`, which owns the rules, the time-series layout and the metrics. A run in which
+MuJoCo counted a warning (a numerical failure: jtfsim.plant.mjwarnings), or whose state or
+command stopped being finite, gets the verdict `non_finite`.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from jtfsim.plant import mjwarnings
 from jtfsim.scenario import Scenario
 from jtfsim.sim.growth import envelope_growth_rate
 from jtfsim.sim.result import RunMetrics
@@ -24,14 +27,18 @@ CHANNELS = ("t", "reference", "theta", "theta_link", "tau_s", "tau_s_measured", 
 
 SATURATION_BLOCK_S = 0.1  # the limit-cycle test looks at the command in blocks of this length
 NON_FINITE = "non-finite state"
+NON_FINITE_COMMAND = "non-finite command (the controller overflowed)"
+VERDICTS = ("stable", "unstable", "non_finite")
 
 
 @dataclass(frozen=True)
 class Ending:
-    """How a run ended: why (empty: it ran its full duration) and how many ticks it logged."""
+    """How a run ended: why (empty: it ran its full duration), how many ticks it logged, and
+    whether the numbers failed (a non-finite state or command, or a MuJoCo warning)."""
 
     reason: str
     ticks: int
+    non_finite: bool = False
 
 
 @dataclass(frozen=True)
@@ -66,7 +73,15 @@ class Monitor:
             return Ending(
                 f"tracking error beyond stability.max_error_rad = {self.max_error_rad:g} rad", k + 1
             )
-        return Ending(NON_FINITE, k)  # a non-finite tick is not logged
+        # a non-finite tick is not logged
+        return Ending(NON_FINITE if not math.isfinite(theta) else NON_FINITE_COMMAND, k, True)
+
+    def numerical(self, ending: Ending, warning_counts) -> Ending:
+        """`ending`, or a non_finite one carrying MuJoCo's text if the run counted warnings."""
+        text = mjwarnings.describe(warning_counts)
+        if not text:
+            return ending
+        return Ending(text if not ending.non_finite else f"{ending.reason}; {text}", ending.ticks, True)
 
     def limit_cycle_exit(self, k: int) -> Ending:
         """The block ending at tick k completed a torque limit cycle."""
@@ -87,7 +102,7 @@ class Monitor:
         return RunMetrics(
             stable=stable,
             diverged=diverged,
-            verdict="stable" if stable else "unstable",
+            verdict="non_finite" if ending.non_finite else "stable" if stable else "unstable",
             divergence=ending.reason,
             rms_error_rad=float(np.sqrt(np.mean(error**2))) if n else 0.0,
             max_abs_error_rad=float(np.max(np.abs(error))) if n else 0.0,

@@ -16,7 +16,7 @@ class RunMetrics:
 
     stable: bool
     diverged: bool
-    verdict: str  # "stable" or "unstable"
+    verdict: str  # "stable", "unstable" or "non_finite" (a numerical failure)
     divergence: str  # why the run ended early, "" if it ran its full duration
     rms_error_rad: float
     max_abs_error_rad: float
@@ -32,6 +32,8 @@ class RunMetrics:
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> RunMetrics:
         """The metrics `to_json` wrote (TypeError if `data` is not such a mapping)."""
+        if not isinstance(data, dict):
+            raise TypeError(f"metrics must be a mapping, not {type(data).__name__}")
         return cls(**data)
 
 

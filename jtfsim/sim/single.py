@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 
 from jtfsim.controller import JointController
+from jtfsim.plant import mjwarnings
 from jtfsim.setup import Setup
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import RunResult
@@ -62,7 +63,7 @@ def run(setup: Setup) -> RunResult:
         theta_m, tau_m = (theta, tau_s) if sample is None else sample(theta, tau_s)
         u = update(ref[k], theta_m, tau_m)
         append((theta, deflection, tau_s, tau_m, u, act.item(act_adr)))
-        if not abs(ref[k] - theta) <= bound:  # also catches NaN
+        if not abs(ref[k] - theta) <= bound or u != u:  # a NaN angle or command fails too
             ending = monitor.error_exit(k, theta, u)
             break
         ctrl[motor] = u
@@ -80,6 +81,9 @@ def run(setup: Setup) -> RunResult:
                 ending = monitor.limit_cycle_exit(k)
                 break
 
+    # the warnings MuJoCo counted up to the run's last physics step (the state's non-finite
+    # values are caught by the tests above; autoreset is off, jtfsim.plant.mjwarnings)
+    ending = monitor.numerical(ending, mjwarnings.counts(d))
     logged = np.array(log[: ending.ticks], dtype=float).reshape(-1, 6)
     timeseries = monitor.timeseries(
         ending.ticks,

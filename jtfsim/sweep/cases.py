@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -51,6 +52,12 @@ def make_case(index: int, values: dict[str, Any], data: dict[str, Any]) -> Case:
 def varied(scenario: sc.Scenario, values: dict[str, Any]) -> Case:
     """A case of `scenario` with dotted-key values set (bisection and probe runs)."""
     return make_case(-1, {}, with_overrides(scenario.to_dict(), values))
+
+
+def count(spec: SweepFile) -> int:
+    """The number of cases `expand` makes, counted without making them."""
+    sizes = [values.num if isinstance(values, Range) else len(values) for values in spec.grid.values()]
+    return math.prod(sizes) * (spec.monte_carlo.samples if spec.monte_carlo else 1)
 
 
 def expand(spec: SweepFile, base: dict[str, Any]) -> list[Case]:

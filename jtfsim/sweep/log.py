@@ -5,12 +5,14 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, JtfsimWarning, one_line
+from jtfsim.results import finite_or_null
 from jtfsim.sim.result import RunMetrics
 
 
@@ -30,12 +32,16 @@ class CaseRecord:
         }
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> CaseRecord:
+    def from_json(cls, data: Any) -> CaseRecord:
         """The record `to_json` wrote (TypeError/KeyError if `data` is not one)."""
-        metrics = data["metrics"]
-        return cls(
-            str(data["key"]), None if metrics is None else RunMetrics.from_json(metrics), data["error"]
-        )
+        if not isinstance(data, dict) or not isinstance(data["key"], str):
+            raise TypeError("not a case record")
+        metrics, error = data["metrics"], data["error"]
+        if not (metrics is None or isinstance(metrics, dict)) or not (
+            error is None or isinstance(error, str)
+        ):
+            raise TypeError("metrics must be a mapping or null, error a string or null")
+        return cls(data["key"], None if metrics is None else RunMetrics.from_json(metrics), error)
 
 
 class CaseLog:
@@ -55,12 +61,22 @@ class CaseLog:
         if len(complete) != len(raw):
             with open(self.path, "r+b") as f:
                 f.truncate(len(complete))
-        for line in complete.decode("utf-8").splitlines():
+        damaged = []
+        for number, line in enumerate(complete.splitlines(), 1):
             try:
-                record = CaseRecord.from_json(json.loads(line))
-            except (json.JSONDecodeError, TypeError, KeyError):
-                continue  # a torn line from an older crash; the case is simply run again
+                record = CaseRecord.from_json(json.loads(line.decode("utf-8")))
+            except (ValueError, TypeError, KeyError, AttributeError) as err:
+                # a torn, non-UTF-8 or edited line: the case is simply run again
+                damaged.append(f"line {number} ({one_line(err, 80)})")
+                continue
             self.records[record.key] = record
+        if damaged:
+            warnings.warn(
+                f"{self.path}: skipped {len(damaged)} damaged line(s), first {damaged[0]}; "
+                "those cases are run again",
+                JtfsimWarning,
+                stacklevel=3,
+            )
 
     def __contains__(self, key: str) -> bool:
         return key in self.records
@@ -69,8 +85,10 @@ class CaseLog:
         return self.records.get(key)
 
     def append(self, record: CaseRecord) -> None:
-        self.records[record.key] = record
-        self._file.write(json.dumps(record.to_json(), sort_keys=True, allow_nan=True) + "\n")
+        # strict JSON (non-finite numbers as null), and kept as it will read back on resume
+        text = json.dumps(finite_or_null(record.to_json()), sort_keys=True, allow_nan=False)
+        self.records[record.key] = CaseRecord.from_json(json.loads(text))
+        self._file.write(text + "\n")
         self._file.flush()
         os.fsync(self._file.fileno())
 

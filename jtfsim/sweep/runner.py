@@ -14,7 +14,6 @@ Outputs in the sweep directory:
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,17 +21,21 @@ from typing import Any
 
 import yaml
 
+from jtfsim import outputs
 from jtfsim import scenario as sc
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
+from jtfsim.limits import DEFAULT, Limits, check_cases, check_scenario, lanes_within
+from jtfsim.results import json_text
 from jtfsim.sweep.boundaries import BoundaryReport, boundaries
-from jtfsim.sweep.cases import expand
+from jtfsim.sweep.cases import count, expand
 from jtfsim.sweep.executors import EXECUTORS, DaskRunner, run_batched, run_serial
 from jtfsim.sweep.log import CaseLog, CaseRecord, exclusive
 from jtfsim.sweep.session import Session
-from jtfsim.sweep.spec import SweepFile, load_sweep
+from jtfsim.sweep.spec import SweepFile, load_sweep, with_overrides
 from jtfsim.sweep.table import csv_text, table
 
 LOG_NAME, TABLE_NAME, BOUNDARIES_NAME = "cases.jsonl", "sweep.csv", "boundaries.json"
+MAX_WORKERS = 256  # threads or Dask workers one sweep may start
 
 
 @dataclass
@@ -66,27 +69,39 @@ def run_sweep(
     *,
     executor: str | None = None,
     batch_size: int = 128,
+    limits: Limits = DEFAULT,
 ) -> SweepResult:
     """Run (or resume) a sweep into `out_dir`: sweep.csv, boundaries.json and the case log.
 
     executor: 'serial', 'batch' (default; `workers` threads) or 'dask' (default when
     `scheduler` is given: 'local' starts a LocalCluster of `workers` processes, anything
     else is an existing scheduler's address). Bad sweep files raise JtfsimError before
-    anything is written. Interrupted, it leaves every finished case in the log; the same
-    call again computes only the rest and ends with the same table.
+    anything is written, and so do `out_dir`s that break the output rules (jtfsim.outputs:
+    a sweep resumes only in a sweep directory) and sweeps beyond `limits`. Interrupted, it
+    leaves every finished case in the log; the same call again computes only the rest and
+    ends with the same table.
     """
     spec, base = load_sweep(sweep_path)
+    outputs.check(out_dir, kind="sweep", reuse=True)
+    check_cases(count(spec), limits, where=f"{one_line(str(sweep_path), 120)}: grid")
     try:
         cases = expand(spec, base)
+        for case in cases:
+            if case.scenario is not None:
+                check_scenario(case.scenario, limits, where=f"grid: case {one_line(case.values, 120)}")
+        if spec.boundaries.enabled:
+            bisection = sc.from_dict(with_overrides(base, spec.boundaries.set))
+            check_scenario(bisection, limits, where="boundaries.set")
     except JtfsimError as err:
-        raise JtfsimError(f"{sweep_path}: {err}") from None
+        raise JtfsimError(one_line(f"{sweep_path}: {err}")) from None
+    batch_size = lanes_within([c.scenario for c in cases if c.scenario is not None], limits, batch_size)
     executor = executor or ("dask" if scheduler else "batch")
     if executor not in EXECUTORS:
         raise JtfsimError(f"executor {executor!r}: expected one of {', '.join(EXECUTORS)}")
     if executor == "dask" and not scheduler:
         raise JtfsimError("executor dask: give a scheduler address or 'local'")
-    if workers is not None and workers < 1:
-        raise JtfsimError(f"--workers {workers}: need at least 1")
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise JtfsimError(f"--workers {workers}: need 1 to {MAX_WORKERS}")
     dask_runner = None
     if executor == "serial":
         runner = run_serial
@@ -97,9 +112,9 @@ def run_sweep(
 
     else:  # connect first: an unreachable scheduler is bad input, and nothing is written
         runner = dask_runner = DaskRunner(scheduler, workers)
-    out = Path(out_dir)
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        outputs.claim_in_place(out_dir, kind="sweep")
+        out = Path(out_dir)
         with exclusive(out):
             _write_text(
                 out / "sweep.yaml", yaml.safe_dump(_resolved_sweep(spec, sweep_path), sort_keys=False)
@@ -122,7 +137,7 @@ def run_sweep(
                     if spec.boundaries.enabled
                     else BoundaryReport(False)
                 )
-                _write_text(out / BOUNDARIES_NAME, json.dumps(found.to_json(), indent=2) + "\n")
+                _write_text(out / BOUNDARIES_NAME, json_text(found.to_json()) + "\n")
             finally:
                 log.close()
     finally:

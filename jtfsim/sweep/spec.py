@@ -41,7 +41,7 @@ from pydantic import (
 )
 
 from jtfsim import scenario as sc
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
 
 AXIS = "plant.link.load_inertia"
 
@@ -63,7 +63,11 @@ BISECTION_SET: dict[str, Any] = {
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # as the scenario's sections: unknown keys refused, strict types, finite numbers
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+FloatPair = Annotated[list[float], Field(min_length=2, max_length=2)]
 
 
 class Range(_Strict):
@@ -106,8 +110,8 @@ class MonteCarlo(_Strict):
 
     samples: Annotated[int, Field(ge=1, le=1_000_000)]
     seed: Annotated[int, Field(ge=0)] = 0
-    uniform: dict[str, tuple[float, float]] = {}
-    loguniform: dict[str, tuple[float, float]] = {}
+    uniform: dict[str, FloatPair] = {}
+    loguniform: dict[str, FloatPair] = {}
 
     @model_validator(mode="after")
     def _ranges(self) -> MonteCarlo:
@@ -201,7 +205,10 @@ class SweepFile(_Strict):
 
 def canonical(value: Any) -> str:
     """Compact, key-sorted JSON text of a value: equal values give equal text."""
-    return json.dumps(value, sort_keys=True, separators=(",", ":"))
+    try:
+        return json.dumps(value, sort_keys=True, separators=(",", ":"))
+    except (TypeError, ValueError):  # keys of mixed types, or values JSON has no form for
+        return repr(value)
 
 
 def _format_validation(err: ValidationError) -> str:
@@ -210,7 +217,7 @@ def _format_validation(err: ValidationError) -> str:
     if first["type"] == "extra_forbidden":
         return f"{location}: unknown key"
     value = first.get("input")
-    shown = "" if isinstance(value, dict) else f" (found {value!r})"
+    shown = "" if isinstance(value, dict) else f" (found {one_line(repr(value), 60)})"
     return f"{location or 'sweep'}: {first['msg'].removeprefix('Value error, ')}{shown}"
 
 
@@ -218,12 +225,12 @@ def load_sweep(path: str | Path) -> tuple[SweepFile, dict[str, Any]]:
     """The validated sweep file and its base scenario's data, or a one-line JtfsimError."""
     path = Path(path)
     data = sc.read_yaml(path)
-    if not isinstance(data, dict):
-        raise JtfsimError(f"{path}: expected a mapping at the top level, found {type(data).__name__}")
     try:
         spec = SweepFile.model_validate(data)
     except ValidationError as err:
-        raise JtfsimError(f"{path}: {_format_validation(err)}") from None
+        raise JtfsimError(one_line(f"{path}: {_format_validation(err)}")) from None
+    if "\0" in spec.base:
+        raise JtfsimError(f"{path}: base: not a usable file name")
     base_path = (path.parent / spec.base).resolve()
     if not base_path.is_file():
         raise JtfsimError(

@@ -1,0 +1,111 @@
+"""Size limits that keep a command's work bounded, and the estimates they are checked against.
+
+Every limit has a default far above normal use that `--allow-large` lifts (README, "Limits");
+each is checked before the work starts, and its refusal names the field or option, the
+estimate and the limit on one line.
+
+- run length: a run logs every channel at every tick; its memory is estimated from
+  ticks x channels (`run_bytes`), and a sweep's lockstep batches are sized to stay within it;
+- sweep size: the number of cases, counted from the grid before any case is built;
+- `analyze --grid-points`: closed-loop evaluations before bisection;
+- `hinf.order`: the order Q is reduced to.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from jtfsim.errors import JtfsimError
+from jtfsim.scenario import Hinf, Scenario
+from jtfsim.sim.monitor import CHANNELS
+
+# peak bytes per tick and logged channel: the single engine keeps a Python log and the
+# arrays made from it; a lockstep lane only arrays (tests/test_limits.py measures both)
+BYTES_PER_TICK_CHANNEL = 90
+LANE_BYTES_PER_TICK_CHANNEL = 18
+GIB = 1024**3
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The limits a command works within (defaults) or, with --allow-large, none."""
+
+    run_bytes: float = 2 * GIB  # estimated memory of one run, or of one lockstep batch
+    cases: float = 20_000  # cases of a sweep
+    grid_points: float = 2_000  # analyze --grid-points
+    design_order: float = 40  # hinf.order
+
+    @classmethod
+    def of(cls, allow_large: bool) -> Limits:
+        """The defaults, or no limits at all with `allow_large`."""
+        return cls(math.inf, math.inf, math.inf, math.inf) if allow_large else cls()
+
+
+DEFAULT = Limits()
+HINT = "pass --allow-large to lift the limit"
+
+
+def run_ticks(scenario: Scenario) -> int:
+    """Control ticks of a run."""
+    return round(scenario.duration_s * scenario.controller.rate_hz)
+
+
+def run_bytes(scenario: Scenario, lanes: int = 0) -> float:
+    """Estimated peak memory of one run (lanes=0), or of `lanes` runs of this length in lockstep."""
+    per_tick = len(CHANNELS) * (lanes * LANE_BYTES_PER_TICK_CHANNEL if lanes else BYTES_PER_TICK_CHANNEL)
+    return float(run_ticks(scenario)) * per_tick
+
+
+def _size(n: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if n >= scale:
+            return f"{n / scale:.3g} {unit}"
+    return f"{n / 1e3:.3g} kB"
+
+
+def check_scenario(scenario: Scenario, limits: Limits = DEFAULT, where: str = "") -> None:
+    """Refuse a scenario whose run would exceed the run-length limit or whose design order is over the limit."""
+    prefix = f"{where}: " if where else ""
+    estimate = run_bytes(scenario)
+    if estimate > limits.run_bytes:
+        raise JtfsimError(
+            f"{prefix}duration_s: {scenario.duration_s:g} s at {scenario.controller.rate_hz:g} Hz is "
+            f"{run_ticks(scenario):.3g} ticks, an estimated {_size(estimate)} of memory; the limit is "
+            f"{_size(limits.run_bytes)} ({HINT})"
+        )
+    feedback = scenario.controller.torque_feedback
+    if (
+        isinstance(feedback, Hinf)
+        and feedback.hinf.order is not None
+        and feedback.hinf.order > limits.design_order
+    ):
+        raise JtfsimError(
+            f"{prefix}controller.torque_feedback.hinf.order: {feedback.hinf.order} is above the limit "
+            f"{limits.design_order:g} ({HINT})"
+        )
+
+
+def check_cases(count: int, limits: Limits = DEFAULT, where: str = "sweep") -> None:
+    """Refuse a sweep of more cases than the limit."""
+    if count > limits.cases:
+        raise JtfsimError(f"{where}: {count:.4g} cases; the limit is {limits.cases:g} ({HINT})")
+
+
+def check_grid_points(n: int, limits: Limits = DEFAULT) -> None:
+    """Refuse an analysis grid outside 2 .. the limit."""
+    if n < 2:
+        raise JtfsimError(f"--grid-points {n}: need at least 2")
+    if n > limits.grid_points:
+        raise JtfsimError(f"--grid-points {n}: above the limit {limits.grid_points:g} ({HINT})")
+
+
+def lanes_within(scenarios: list[Scenario], limits: Limits, most: int) -> int:
+    """Lanes per lockstep batch (at most `most`) whose estimated memory stays within the run limit."""
+    longest = max(scenarios, key=run_ticks, default=None)
+    if longest is None:
+        return most
+    per_lane = run_bytes(longest, lanes=1)
+    if not per_lane or math.isinf(limits.run_bytes):
+        return most
+    return max(1, min(most, int(limits.run_bytes // per_lane)))

@@ -1,0 +1,317 @@
+"""Output directories that cannot destroy anything: checked before the work, written whole, replaced safely.
+
+The rules for a command's output directory (README, "Output directories"):
+
+- a path that does not exist is created (with its parents);
+- an empty directory is written into;
+- a directory jtfsim wrote (it holds the marker `MARKER`, a manifest of what was written)
+  is replaced only when the caller passes ``overwrite=True``;
+- anything else (a directory with other content, a file, a path through a file, a place
+  that cannot be written, a symbolic link) is refused with a JtfsimError, before any work.
+
+Results are written into a staging directory next to the target,
+``.<name>.jtfsim-staging-<pid>-<random>``; when the work is done the manifest is written
+last, and the staging directory takes the target's place in one atomic exchange (Linux
+``renameat2(RENAME_EXCHANGE)``; two renames elsewhere), after which the old tree is deleted.
+A kill at any instant leaves the old or the new results whole at the target, plus at most
+one staging directory of a dead process, which the next use of that target removes.
+Directories follow the umask. `output_directory` is the one entry point for commands.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import errno
+import json
+import os
+import re
+import secrets
+import shutil
+import time
+import unicodedata
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from jtfsim.errors import JtfsimError, one_line
+from jtfsim.version import __version__
+
+MARKER = ".jtfsim-output.json"
+STAGING = ".jtfsim-staging-"
+RUNS = Path("runs")  # default outputs go in here, under a slug of their name
+MAX_SLUG = 64  # characters of a default directory name
+
+
+def slug(name: str, fallback: str = "run") -> str:
+    """A safe directory name from a free-form name: ASCII letters, digits, '.', '_', '-'; bounded; no dot-names."""
+    ascii_name = unicodedata.normalize("NFKD", name).encode("ascii", "ignore").decode("ascii")
+    text = re.sub(r"[^A-Za-z0-9._-]+", "-", ascii_name).strip("-._")
+    text = re.sub(r"-{2,}", "-", text)[:MAX_SLUG].strip("-._")
+    return text or fallback
+
+
+def default_directory(name: str, fallback: str = "run") -> Path:
+    """runs/<slug of name>: where a command writes when no --out is given."""
+    return RUNS / slug(name, fallback)
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def make_directory(path: Path) -> list[Path]:
+    """mkdir -p (directories follow the umask); returns the directories it created, outermost first."""
+    created = []
+    ancestor = path
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        created.append(ancestor)
+        ancestor = ancestor.parent
+    path.mkdir(parents=True, exist_ok=True)
+    return created[::-1]
+
+
+def read_marker(directory: Path) -> dict[str, Any] | None:
+    """The manifest of a directory jtfsim wrote, or None."""
+    try:
+        data = json.loads((directory / MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and data.get("written_by") == "jtfsim" else None
+
+
+def is_complete(directory: str | Path) -> bool:
+    """True if `directory` holds every file its manifest lists, at the listed sizes."""
+    directory = Path(directory)
+    manifest = read_marker(directory)
+    if manifest is None or not isinstance(manifest.get("files"), dict):
+        return False
+    try:
+        return all((directory / name).stat().st_size == size for name, size in manifest["files"].items())
+    except OSError:
+        return False
+
+
+def _write_manifest(directory: Path, kind: str, command: str, files: dict[str, int] | None) -> None:
+    manifest = {
+        "written_by": "jtfsim",
+        "jtfsim": __version__,
+        "kind": kind,
+        "command": command,
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "files": files,
+    }
+    tmp = directory / f"{MARKER}.tmp"
+    tmp.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
+    os.replace(tmp, directory / MARKER)
+
+
+def _listing(directory: Path) -> dict[str, int]:
+    return {
+        p.relative_to(directory).as_posix(): p.stat().st_size
+        for p in sorted(directory.rglob("*"))
+        if p.is_file() and p.name != MARKER
+    }
+
+
+@dataclass(frozen=True)
+class Target:
+    """A checked output directory: where, and what was there when it was checked."""
+
+    path: Path  # absolute, not resolved through symbolic links
+    state: str  # "missing", "empty" or "ours"
+    kind: str  # what is written: "run", "design", "reproduce", "sweep", ...
+
+    @property
+    def label(self) -> str:
+        return one_line(str(self.path), 160)
+
+
+def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool = False) -> Target:
+    """Check an output directory against the rules; JtfsimError naming `--out` and the rule broken.
+
+    overwrite: a directory jtfsim wrote may be replaced. reuse: one it wrote for the same
+    kind is used as it is (a sweep resumes in its directory).
+    """
+    where = f"--out {one_line(str(path), 160)}"
+    if not str(path) or "\0" in str(path):
+        raise JtfsimError(f"{where}: not a usable path")
+    try:
+        absolute = Path(os.path.abspath(path))
+        if absolute.is_symlink():
+            raise JtfsimError(f"{where}: is a symbolic link; give the directory itself")
+        if not absolute.exists():
+            _check_creatable(absolute, where)
+            return Target(absolute, "missing", kind)
+        if not absolute.is_dir():
+            raise JtfsimError(f"{where}: is a file, not a directory")
+        entries = [e for e in os.listdir(absolute) if not e.startswith(STAGING)]
+    except OSError as err:
+        raise JtfsimError(f"{where}: cannot be used ({err.strerror or type(err).__name__})") from None
+    if not os.access(absolute, os.W_OK | os.X_OK):
+        raise JtfsimError(f"{where}: is not writable")
+    if not entries:
+        return Target(absolute, "empty", kind)
+    manifest = read_marker(absolute)
+    if manifest is None and kind == "sweep" and {"cases.jsonl", "sweep.yaml"} <= set(entries):
+        manifest = {"kind": "sweep"}  # a sweep directory an earlier jtfsim wrote without a marker
+    if manifest is None:
+        raise JtfsimError(
+            f"{where}: is not empty and jtfsim did not write it; choose a new or empty directory"
+        )
+    if reuse:
+        if manifest.get("kind") == kind:
+            return Target(absolute, "ours", kind)
+        raise JtfsimError(
+            f"{where}: holds jtfsim results of another kind ({manifest.get('kind', '?')}); choose another --out"
+        )
+    if not overwrite:
+        raise JtfsimError(
+            f"{where}: holds results jtfsim wrote earlier ({manifest.get('kind', '?')}); "
+            "pass --overwrite to replace them, or choose another --out"
+        )
+    if absolute == Path(os.getcwd()) or Path(os.getcwd()).is_relative_to(absolute):
+        raise JtfsimError(
+            f"{where}: contains the working directory, which cannot be replaced; choose another --out"
+        )
+    if not os.access(absolute.parent, os.W_OK | os.X_OK):
+        raise JtfsimError(f"{where}: its parent directory is not writable")
+    return Target(absolute, "ours", kind)
+
+
+def _check_creatable(path: Path, where: str) -> None:
+    """The nearest existing ancestor must be a writable directory."""
+    ancestor = path.parent
+    while not ancestor.exists() and not ancestor.is_symlink():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise JtfsimError(f"{where}: goes through {one_line(str(ancestor), 120)}, which is not a directory")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise JtfsimError(f"{where}: cannot be created ({one_line(str(ancestor), 120)} is not writable)")
+
+
+def clean_stale_staging(target: Path) -> None:
+    """Remove staging directories of dead jtfsim processes next to (or inside) `target`."""
+    places = [(target.parent, f".{target.name}{STAGING}"), (target, STAGING)]
+    for directory, prefix in places:
+        try:
+            names = os.listdir(directory)
+        except OSError:
+            continue
+        for name in names:
+            if not name.startswith(prefix):
+                continue
+            pid = name[len(prefix) :].split("-", 1)[0]
+            if pid.isdigit() and not _alive(int(pid)):
+                shutil.rmtree(directory / name, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _in_place(target: Target) -> bool:
+    # the working directory cannot be renamed onto: it is written in place (it is empty)
+    return target.state == "empty" and target.path == Path(os.getcwd())
+
+
+@contextlib.contextmanager
+def writing(target: Target, command: str = "") -> Iterator[Path]:
+    """A staging directory for `target`'s files; on success it replaces the target whole (see module doc)."""
+    clean_stale_staging(target.path)
+    created = make_directory(target.path.parent)
+    if _in_place(target):
+        staging = target.path / f"{STAGING}{os.getpid()}-{secrets.token_hex(4)}"
+    else:
+        staging = target.path.parent / f".{target.path.name}{STAGING}{os.getpid()}-{secrets.token_hex(4)}"
+    staging.mkdir(mode=0o777 & ~_umask())
+    try:
+        yield staging
+        _write_manifest(staging, target.kind, command, _listing(staging))
+        _commit(staging, target)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        for directory in reversed(created):  # parents made for this output, if still empty
+            with contextlib.suppress(OSError):
+                directory.rmdir()
+        raise
+
+
+def _commit(staging: Path, target: Target) -> None:
+    now = check(target.path, kind=target.kind, overwrite=True)
+    if now.state == "ours" and target.state != "ours":
+        raise JtfsimError(
+            f"--out {target.label}: jtfsim results appeared there while writing; results not written"
+        )
+    if _in_place(now):
+        for entry in sorted(os.listdir(staging), key=lambda e: e == MARKER):  # the marker last
+            os.rename(staging / entry, target.path / entry)
+        staging.rmdir()
+        return
+    if now.state == "ours":
+        if _exchange(staging, target.path):
+            shutil.rmtree(staging)  # now the old tree
+            return
+        old = staging.with_name(staging.name + "-old")
+        os.rename(target.path, old)
+        os.rename(staging, target.path)
+        shutil.rmtree(old)
+        return
+    try:
+        os.rename(staging, target.path)  # onto a missing or empty directory: atomic
+    except OSError as err:
+        if err.errno in (errno.ENOTEMPTY, errno.EEXIST):
+            raise JtfsimError(
+                f"--out {target.label}: became non-empty while jtfsim was writing; results not written"
+            ) from None
+        raise
+
+
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two directories atomically (Linux renameat2); False where the system cannot."""
+    try:
+        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
+    except (AttributeError, OSError):
+        return False
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    code = ctypes.get_errno()
+    if code in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
+        return False
+    raise OSError(code, os.strerror(code), str(b))
+
+
+@contextlib.contextmanager
+def output_directory(
+    path: str | Path, *, kind: str, overwrite: bool = False, command: str = ""
+) -> Iterator[Path]:
+    """Check `path` now (JtfsimError before any work), yield a staging directory, put it in place at the end.
+
+    The one call a command needs: ``with output_directory(args.out, kind="run",
+    overwrite=args.overwrite) as stage:`` then do the work and write into `stage`.
+    """
+    target = check(path, kind=kind, overwrite=overwrite)
+    with writing(target, command) as stage:
+        yield stage
+
+
+def claim_in_place(path: str | Path, *, kind: str, command: str = "") -> Path:
+    """A directory written into as the work goes (a sweep): created or reused, marked as jtfsim's."""
+    target = check(path, kind=kind, reuse=True)
+    make_directory(target.path)
+    if read_marker(target.path) is None:
+        _write_manifest(target.path, kind, command, None)
+    return target.path
