@@ -151,9 +151,9 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
         entries = [e for e in os.listdir(absolute) if not e.startswith(STAGING)]
     except OSError as err:
         raise JtfsimError(f"{where}: cannot be used ({err.strerror or type(err).__name__})") from None
-    if not os.access(absolute, os.W_OK | os.X_OK):
-        raise JtfsimError(f"{where}: is not writable")
     if not entries:
+        in_place = reuse or absolute == Path(os.getcwd())
+        _check_writable(absolute if in_place else absolute.parent, where)
         return Target(absolute, "empty", kind)
     manifest = read_marker(absolute)
     if manifest is None and kind == "sweep" and {"cases.jsonl", "sweep.yaml"} <= set(entries):
@@ -164,6 +164,7 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
         )
     if reuse:
         if manifest.get("kind") == kind:
+            _check_writable(absolute, where)
             return Target(absolute, "ours", kind)
         raise JtfsimError(
             f"{where}: holds jtfsim results of another kind ({manifest.get('kind', '?')}); choose another --out"
@@ -177,20 +178,30 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
         raise JtfsimError(
             f"{where}: contains the working directory, which cannot be replaced; choose another --out"
         )
-    if not os.access(absolute.parent, os.W_OK | os.X_OK):
-        raise JtfsimError(f"{where}: its parent directory is not writable")
+    _check_writable(absolute.parent, where)
     return Target(absolute, "ours", kind)
 
 
 def _check_creatable(path: Path, where: str) -> None:
-    """The nearest existing ancestor must be a writable directory."""
+    """The nearest existing ancestor must be a directory that takes a new entry."""
     ancestor = path.parent
     while not ancestor.exists() and not ancestor.is_symlink():
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         raise JtfsimError(f"{where}: goes through {one_line(str(ancestor), 120)}, which is not a directory")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise JtfsimError(f"{where}: cannot be created ({one_line(str(ancestor), 120)} is not writable)")
+    _check_writable(ancestor, where)
+
+
+def _check_writable(directory: Path, where: str) -> None:
+    """Create and remove a directory in `directory`: the one test of writability that holds for root too."""
+    probe = directory / f".jtfsim-probe-{os.getpid()}-{secrets.token_hex(4)}"
+    try:
+        probe.mkdir()
+        probe.rmdir()
+    except OSError as err:
+        raise JtfsimError(
+            f"{where}: cannot write in {one_line(str(directory), 120)} ({err.strerror or type(err).__name__})"
+        ) from None
 
 
 def clean_stale_staging(target: Path) -> None:

@@ -10,7 +10,7 @@ from conftest import SCENARIOS
 from matplotlib.figure import Figure
 
 from jtfsim import results
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, JtfsimWarning
 from jtfsim.plots import sweep as sweepplots
 from jtfsim.sim.result import RunMetrics
 from jtfsim.sweep import load_sweep, run_sweep
@@ -320,3 +320,58 @@ def test_local_cluster_in_processes(write_sweep, tmp_path):
     expected = run_sweep(path, tmp_path / "batch", progress=False)
     got = run_sweep(path, tmp_path / "dask", scheduler="local", workers=2, progress=False)
     assert got.table_path.read_bytes() == expected.table_path.read_bytes()
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        b"\xff\xfe not utf-8\n",  # stopped resume with UnicodeDecodeError
+        b'{"key": "x", "metrics": [1, 2], "error": null}\n',  # metrics a list: AttributeError
+        b'{"key": 7, "metrics": null, "error": null}\n',
+        b"[1, 2, 3]\n",
+        b'{"key": "cut", "metr\n',  # a torn line in the middle, not only at the end
+        b"\x00\x00\x00\x00\n",
+    ],
+)
+def test_a_damaged_case_log_is_skipped_with_a_warning_and_rerun(damage, write_sweep, tmp_path):
+    path = write_sweep(SMALL)
+    clean = run_sweep(path, tmp_path / "out", progress=False)
+    log = tmp_path / "out" / LOG_NAME
+    lines = log.read_bytes().splitlines(keepends=True)
+    log.write_bytes(lines[0] + damage + lines[1][: len(lines[1]) // 2] + b"\n" + b"".join(lines[2:]))
+    with pytest.warns(JtfsimWarning, match=r"skipped 2 damaged line\(s\).*run again"):
+        resumed = run_sweep(path, tmp_path / "out", progress=False)
+    assert resumed.computed == 1 and resumed.reused == 3
+    assert resumed.table_path.read_bytes() == clean.table_path.read_bytes()
+
+
+def test_a_huge_grid_is_counted_and_refused_before_it_is_built(write_sweep, tmp_path):
+    spec = {
+        "grid": {
+            "plant.link.load_inertia": {"start": 0.1, "stop": 2.0, "num": 1000},
+            "actuator.delay_s": {"start": 0.0001, "stop": 0.001, "num": 1000},
+        }
+    }
+    with pytest.raises(JtfsimError, match=r"grid: 1e\+06 cases; the limit is 20000 \(pass --allow-large"):
+        run_sweep(write_sweep(spec), tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_sweep_refuses_a_foreign_directory_and_resumes_only_its_own(write_sweep, tmp_path):
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    with pytest.raises(JtfsimError, match="jtfsim did not write it"):
+        run_sweep(write_sweep(SMALL), foreign, progress=False)
+    assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]
+
+
+def test_a_date_in_a_grid_is_a_failed_case_not_a_traceback(write_sweep, tmp_path):
+    path = tmp_path / "dates.yaml"
+    path.write_text(
+        f"base: {BASE_NAME}\nset: {{duration_s: 0.1}}\ngrid:\n  seed: [2024-01-01, 1]\nboundaries: {{enabled: false}}\n"
+    )
+    write_sweep(SMALL)  # puts the base scenario next to it
+    result = run_sweep(path, tmp_path / "out", progress=False)
+    assert "seed: Input should be a valid integer (found '2024-01-01')" in result.rows[0]["error"]
+    assert result.rows[1]["error"] == ""

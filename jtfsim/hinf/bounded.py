@@ -27,22 +27,26 @@ def _child(conn, fn, args) -> None:
 
 
 def _outcome(fn, args) -> tuple[str, Any]:
-    """("ok", result), ("bad input", message) for a JtfsimError, ("failed", "Type: message") otherwise."""
+    """("ok", result), ("bad input", message) for a JtfsimError, ("numerical", "Type: message") for
+    an arithmetic or value error (what numerical libraries raise on badly scaled data), ("failed", ...)
+    for anything else."""
     try:
         return "ok", fn(*args)
     except JtfsimError as err:
         return "bad input", str(err)
+    except (ArithmeticError, ValueError) as err:
+        return "numerical", one_line(f"{type(err).__name__}: {err}", 200)
     except Exception as err:  # noqa: BLE001 - reported to the parent as text
         return "failed", one_line(f"{type(err).__name__}: {err}", 200)
 
 
-def _answer(outcome: tuple[str, Any], failed: Callable[[str], BaseException]) -> Any:
+def _answer(outcome: tuple[str, Any], failed: Callable[[str], BaseException], numerical) -> Any:
     status, payload = outcome
     if status == "ok":
         return payload
     if status == "bad input":
         raise JtfsimError(payload)
-    raise failed(payload)
+    raise (numerical or failed)(payload) if status == "numerical" else failed(payload)
 
 
 def run_bounded(
@@ -52,15 +56,17 @@ def run_bounded(
     *,
     timed_out: str,
     failed: Callable[[str], BaseException],
+    numerical: Callable[[str], BaseException] | None = None,
 ) -> Any:
     """fn(*args) in a child process; JtfsimError(`timed_out`) if it takes longer than `timeout_s`.
 
-    A JtfsimError in the child is raised here with its message; any other exception becomes
+    A JtfsimError in the child is raised here with its message; an arithmetic or value error
+    becomes `numerical("Type: message")` (default `failed`), any other exception
     `failed("Type: message")`; a child that dies without answering is a JtfsimError. fn, args
     and the result must be picklable when the platform cannot fork.
     """
     if _inside_child:
-        return _answer(_outcome(fn, args), failed)
+        return _answer(_outcome(fn, args), failed, numerical)
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
     ctx = multiprocessing.get_context(method)
     parent, child = ctx.Pipe(duplex=False)
@@ -81,4 +87,4 @@ def run_bounded(
             proc.kill()
         proc.join(1.0)
         parent.close()
-    return _answer(outcome, failed)
+    return _answer(outcome, failed, numerical)

@@ -15,6 +15,7 @@ import control
 import numpy as np
 
 from jtfsim.controller import DiscreteFilter
+from jtfsim.errors import JtfsimError
 from jtfsim.hinf.bounded import run_bounded
 from jtfsim.hinf.cache import hinf_spec
 from jtfsim.hinf.result import TorqueFilterDesign
@@ -41,6 +42,10 @@ def synthesise(scenario: Scenario) -> TorqueFilterDesign:
         f"{spec.timeout_s:g} s; the problem is probably infeasible or badly scaled: relax w1 or w2, "
         "or raise timeout_s",
         failed=lambda text: RuntimeError(f"the H-infinity design failed: {text}"),
+        numerical=lambda text: JtfsimError(
+            f"controller.torque_feedback.hinf: the design failed numerically ({text}); "
+            "the weights are probably badly scaled: check w1, w2 and robust"
+        ),
     )
     return TorqueFilterDesign.from_json(data)
 

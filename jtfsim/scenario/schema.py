@@ -22,6 +22,7 @@ from jtfsim.scenario.sections import (
     Actuator,
     Controller,
     Disturbance,
+    Hinf,
     NoDisturbance,
     NoiseDisturbance,
     NoiseRef,
@@ -40,7 +41,7 @@ MAX_NAME_LENGTH = 200  # characters; the default output directory uses a shorter
 class Scenario(Strict):
     name: str = Field("scenario", description="a label; the default output directory is runs/<slug of name>")
     duration_s: Positive = 6.0
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
     plant: Plant = Plant()
     actuator: Actuator = Actuator()
     controller: Controller = Controller()
@@ -60,7 +61,7 @@ class Scenario(Strict):
             raise ValueError(f"must have 1 to {MAX_NAME_LENGTH} characters, not {len(name)}")
         bad = next((c for c in name if unicodedata.category(c) in ("Cc", "Cs")), None)
         if bad is not None:
-            raise ValueError(f"must not contain control characters or lone surrogates ({bad!r})")
+            raise ValueError("must not contain control characters or lone surrogates")
         return name
 
     @model_validator(mode="after")
@@ -69,6 +70,18 @@ class Scenario(Strict):
             raise ValueError(
                 f"duration_s = {self.duration_s:g} s is shorter than one control period "
                 f"1/controller.rate_hz = {1 / self.controller.rate_hz:g} s"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _design_loads_above_the_payload(self) -> Scenario:
+        feedback = self.controller.torque_feedback
+        own = self.plant.link.payload_inertia
+        if isinstance(feedback, Hinf) and any(j < own for j in feedback.hinf.load_inertias):
+            low = min(feedback.hinf.load_inertias)
+            raise ValueError(
+                f"controller.torque_feedback.hinf.load_inertias: {low:g} kg m^2 is below the payload's own "
+                f"inertia plant.link.payload_inertia = {own:g} kg m^2"
             )
         return self
 

@@ -6,11 +6,12 @@ section are checked here; rules across sections are the `Scenario`'s (schema.py)
 
 from __future__ import annotations
 
-import functools
-import operator
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from jtfsim.scenario.unions import by_type as _by_type
+from jtfsim.scenario.unions import one_of as _one_of
 
 __all__ = [
     "Actuator",
@@ -221,33 +222,21 @@ class NominalActuator(Strict):
     delay_s: NonNegative = Field(description="pure delay T [s]")
 
 
-def _weight_form(value: Any) -> str | None:
-    if isinstance(value, BaseModel):
-        return type(value).__name__
-    if isinstance(value, str):
-        return "Named"
-    if isinstance(value, dict):
-        return "TransferFunction" if "num" in value or "den" in value else "RollOff"
-    return None
-
-
-W1 = Annotated[
-    Annotated[Literal["disturbance", "load"], Tag("Named")]
-    | Annotated[TransferFunction, Tag("TransferFunction")],
-    Discriminator(
-        _weight_form,
-        custom_error_type="weight_form",
-        custom_error_message="expected disturbance, load or {num: [...], den: [...]}",
-    ),
-]
-W2 = Annotated[
-    Annotated[TransferFunction, Tag("TransferFunction")] | Annotated[RollOff, Tag("RollOff")],
-    Discriminator(
-        _weight_form,
-        custom_error_type="weight_form",
-        custom_error_message="expected {low_gain, high_gain, crossover_hz}, {num: [...], den: [...]} or null",
-    ),
-]
+_TF_KEYS = {"num": "TransferFunction", "den": "TransferFunction"}
+W1 = _one_of(
+    "expected disturbance, load or {num: [...], den: [...]}",
+    ("disturbance", "load"),
+    TransferFunction,
+    keys=_TF_KEYS,
+)
+W2 = _one_of(
+    "expected {low_gain, high_gain, crossover_hz}, {num: [...], den: [...]} or null",
+    (),
+    TransferFunction,
+    RollOff,
+    keys=_TF_KEYS,
+    other="RollOff",
+)
 MAX_LOAD_INERTIAS = 20  # rows of the stacked load weight
 
 
@@ -262,7 +251,7 @@ class HinfSpec(Strict):
         description="load inertias whose Lambda envelope makes W1=load",
     )
     pade_order: Annotated[int, Field(ge=1, le=10)] = 3
-    order: Annotated[int, Field(ge=1)] | None = Field(
+    order: Annotated[int, Field(ge=1, le=1000)] | None = Field(
         None, description="reduce Q to this order (at most the design-order limit, see the README)"
     )
     timeout_s: Annotated[float, Field(gt=0, le=86400)] = Field(
@@ -277,34 +266,14 @@ class Hinf(Strict):
     hinf: HinfSpec = HinfSpec()
 
 
-def _feedback_form(value: Any) -> str | None:
-    if isinstance(value, BaseModel):
-        return type(value).__name__
-    if isinstance(value, str):
-        return "Named"
-    if isinstance(value, dict):
-        for key, form in (
-            ("gain", "Gain"),
-            ("num", "TransferFunction"),
-            ("den", "TransferFunction"),
-            ("hinf", "Hinf"),
-        ):
-            if key in value:
-                return form
-    return None  # pydantic then reports that no form matched
-
-
-TorqueFeedback = Annotated[
-    Annotated[Literal["none", "unity"], Tag("Named")]
-    | Annotated[Gain, Tag("Gain")]
-    | Annotated[TransferFunction, Tag("TransferFunction")]
-    | Annotated[Hinf, Tag("Hinf")],
-    Discriminator(
-        _feedback_form,
-        custom_error_type="torque_feedback_form",
-        custom_error_message="expected none, unity, {gain: g}, {num: [...], den: [...]} or {hinf: {...}}",
-    ),
-]
+TorqueFeedback = _one_of(
+    "expected none, unity, {gain: g}, {num: [...], den: [...]} or {hinf: {...}}",
+    ("none", "unity"),
+    Gain,
+    TransferFunction,
+    Hinf,
+    keys={"gain": "Gain", **_TF_KEYS, "hinf": "Hinf"},
+)
 
 
 class Controller(Strict):
@@ -326,27 +295,6 @@ class Controller(Strict):
 
 
 # --- reference and disturbance -----------------------------------------------------------
-
-
-def _by_type(*models: type[Strict]) -> Any:
-    """Union of models told apart by their `type` key; tags are class names (dropped from errors)."""
-    names = {m.model_fields["type"].annotation.__args__[0]: m.__name__ for m in models}
-
-    def pick(value: Any) -> str | None:
-        if isinstance(value, BaseModel):
-            return type(value).__name__
-        kind = value.get("type") if isinstance(value, dict) else None
-        return names.get(kind) if isinstance(kind, str) else None
-
-    members = functools.reduce(operator.or_, (Annotated[m, Tag(m.__name__)] for m in models))
-    return Annotated[
-        members,
-        Discriminator(
-            pick,
-            custom_error_type="unknown_type",
-            custom_error_message=f"type must be one of {sorted(names)}",
-        ),
-    ]
 
 
 class SineRef(Strict):

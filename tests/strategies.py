@@ -1,0 +1,189 @@
+"""Scenario data drawn from the JSON Schema, valid and mutated, for the robustness and fuzz tests.
+
+`leaves()` walks `jtfsim schema` (through $ref and the oneOf members) to every scalar field
+with its dotted path, its rule (type, bounds, enum) and the values that select its union
+member (``reference.type: ramp`` for ``reference.rate``). The Hypothesis strategies build
+scenario files, `--set` overrides and sweep files from them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from hypothesis import strategies as st
+
+from jtfsim import scenario
+
+SCHEMA = scenario.json_schema()
+
+
+def _resolve(node: dict[str, Any]) -> dict[str, Any]:
+    while "$ref" in node:
+        node = SCHEMA["$defs"][node["$ref"].rsplit("/", 1)[1]]
+    return node
+
+
+@dataclass(frozen=True)
+class Leaf:
+    """One scalar field of the scenario schema."""
+
+    path: str
+    rule: dict[str, Any]  # the JSON Schema of the field
+    context: dict[str, Any] = field(default_factory=dict)  # dotted values that select its member
+
+    @property
+    def kind(self) -> str:
+        if "enum" in self.rule or "const" in self.rule:
+            return "enum"
+        types = {self.rule.get("type")} | {o.get("type") for o in self.rule.get("anyOf", [])}
+        for kind in ("number", "integer", "boolean", "string", "array"):
+            if kind in types:
+                return kind
+        return "other"
+
+    @property
+    def numeric(self) -> bool:
+        return self.kind in ("number", "integer")
+
+    def bounds(self) -> tuple[float, float]:
+        """The valid range (open ends nudged inwards)."""
+        rule = next(
+            (o for o in self.rule.get("anyOf", []) if o.get("type") in ("number", "integer")), self.rule
+        )
+        lo = rule.get("minimum", rule.get("exclusiveMinimum", -math.inf))
+        hi = rule.get("maximum", rule.get("exclusiveMaximum", math.inf))
+        if "exclusiveMinimum" in rule:
+            lo = lo + max(abs(lo), 1.0) * 1e-6
+        if "exclusiveMaximum" in rule:
+            hi = hi - max(abs(hi), 1.0) * 1e-6
+        return lo, hi
+
+
+def _walk(node: dict[str, Any], path: str, context: dict[str, Any], out: list[Leaf]) -> None:
+    node = _resolve(node)
+    members = node.get("oneOf") or node.get("anyOf")
+    if members and any("$ref" in m or "oneOf" in m or "anyOf" in m for m in members):
+        for member in members:
+            if "oneOf" in member or "anyOf" in member:
+                _walk(member, path, context, out)
+                continue
+            resolved = _resolve(member)
+            if resolved.get("type") != "object":
+                if resolved.get("type") != "null":
+                    out.append(Leaf(path, resolved, context))
+                continue
+            tag = resolved.get("properties", {}).get("type", {})
+            selected = dict(context)
+            if "const" in tag or "enum" in tag:
+                selected[f"{path}.type"] = tag.get("const", (tag.get("enum") or [None])[0])
+            _walk(resolved, path, selected, out)
+        return
+    if node.get("type") == "object" and "properties" in node:
+        for key, child in node["properties"].items():
+            if key == "type" and path:
+                continue  # the union tag itself: set by the context
+            _walk(child, f"{path}.{key}" if path else key, context, out)
+        return
+    if node.get("type") == "array":
+        out.append(Leaf(path, node, context))
+        return
+    out.append(Leaf(path, node, context))
+
+
+def leaves() -> list[Leaf]:
+    """Every field of the scenario schema, in schema order."""
+    out: list[Leaf] = []
+    _walk(SCHEMA, "", {}, out)
+    return out
+
+
+LEAVES = leaves()
+NUMERIC = [leaf for leaf in LEAVES if leaf.numeric and leaf.rule.get("type") != "array"]
+
+# values no numeric field may take
+NOT_NUMBERS = [float("nan"), float("inf"), float("-inf"), "0.5", True, None, [1.0], {"a": 1}, 10**400]
+EXTREME = [1e308, -1e308, 5e-324, 0, -1, 1e-300]
+BAD_LISTS = [[float("nan")], [float("inf"), 1.0], ["1"], [], [True], 3, "x", [1e308] * 30, [[1.0]]]
+HOSTILE_NAMES = [
+    "",
+    ".",
+    "..",
+    "/tmp/elsewhere",
+    "../../outside",
+    "a/b/c",
+    "nul\x00name",
+    "\ud800",
+    "x" * 300,
+    "ünïcödé ∞",
+    "-rf *",
+    ".hidden",
+    "CON",
+]
+
+
+def _valid_number(leaf: Leaf) -> st.SearchStrategy:
+    lo, hi = leaf.bounds()
+    default = leaf.rule.get("default")
+    if leaf.kind == "integer":
+        return st.integers(int(max(lo, 0)), int(min(hi, max(lo, 0) + 20)))
+    if isinstance(default, int | float) and default > 0 and lo <= default <= hi:
+        # around the default: a run stays meaningful (and short)
+        return st.floats(max(lo, default / 2), min(hi, default * 2), allow_nan=False)
+    return st.floats(max(lo, -1.0), min(hi, 1.0), allow_nan=False)
+
+
+def leaf_value(leaf: Leaf, mutate: bool) -> st.SearchStrategy:
+    """A value for one field: valid for its rule, or (mutate) a wrong type, non-finite or extreme."""
+    if mutate:
+        if leaf.kind == "array":
+            return st.sampled_from(BAD_LISTS)
+        return st.sampled_from(NOT_NUMBERS + EXTREME if leaf.numeric else NOT_NUMBERS + HOSTILE_NAMES)
+    if leaf.numeric:
+        return _valid_number(leaf)
+    if leaf.kind == "boolean":
+        return st.booleans()
+    if leaf.kind == "enum":
+        return st.sampled_from(leaf.rule.get("enum", [leaf.rule.get("const")]))
+    if leaf.path == "name":
+        return st.sampled_from(HOSTILE_NAMES) | st.text(max_size=30)
+    return st.just(leaf.rule.get("default"))
+
+
+def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
+    node = data
+    parts = dotted.split(".")
+    for part in parts[:-1]:
+        child = node.get(part)
+        if not isinstance(child, dict):
+            child = node[part] = {}
+        node = child
+    node[parts[-1]] = value
+
+
+def cheap(leaf: Leaf) -> bool:
+    """Fields whose valid values keep a run short: no H-infinity design, no long durations."""
+    return ".hinf." not in leaf.path and leaf.path != "duration_s"
+
+
+@st.composite
+def scenario_case(draw, allow_design: bool = False) -> tuple[dict[str, Any], list[tuple[str, Any]]]:
+    """(scenario data for the file, [(dotted key, value)] for --set): valid or mutated."""
+    data: dict[str, Any] = {"duration_s": draw(st.sampled_from([0.01, 0.05, 0.2]))}
+    overrides: list[tuple[str, Any]] = []
+    pool = LEAVES if allow_design else [leaf for leaf in LEAVES if cheap(leaf)]
+    for leaf in draw(st.lists(st.sampled_from(pool), max_size=4, unique_by=lambda leaf: leaf.path)):
+        mutate = draw(st.booleans())
+        if ".hinf." in leaf.path and not allow_design:
+            mutate = True  # a valid design takes seconds: only refusals in the fast profile
+        value = draw(leaf_value(leaf, mutate))
+        for key, selector in leaf.context.items():
+            set_dotted(data, key, selector)
+        if draw(st.booleans()):
+            set_dotted(data, leaf.path, value)
+        else:
+            overrides.append((leaf.path, value))
+    if draw(st.integers(0, 9)) == 0:
+        set_dotted(data, draw(st.sampled_from(["colour", "plant.rotor.Inertia", "actuator.Delay_s"])), 1)
+    return data, overrides

@@ -1,0 +1,183 @@
+"""Fuzzing the command line with scenario files, --set overrides and sweep files drawn from the schema.
+
+Every invocation, valid or hostile, must: exit 0 or 2; on 2 print one bounded `error:` line;
+write nothing outside its output directory (and no MUJOCO_LOG.TXT); delete or change
+nothing it did not write; leave strict-JSON metrics with one of the verdicts. A fast
+profile runs in the default test command; `pytest -m fuzz` runs the long one (CI).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from cli_helpers import MAX_ERROR_LINE, run_cli, snapshot, strict_json
+from conftest import ROOT, SCENARIOS
+from hypothesis import HealthCheck, event, settings
+from hypothesis import given as given_
+from hypothesis import strategies as st
+from strategies import HOSTILE_NAMES, LEAVES, cheap, leaf_value, scenario_case
+
+from jtfsim import outputs
+from jtfsim.sim.monitor import VERDICTS
+
+PROFILES = {
+    # derandomized: the default run sees the same examples every time
+    "fast": settings(max_examples=12, deadline=None, derandomize=True, database=None),
+    "long": settings(
+        max_examples=250, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow]
+    ),
+}
+FAST = pytest.param("fast", id="fast")
+LONG = pytest.param("long", id="long", marks=pytest.mark.fuzz)
+
+
+def _sandbox() -> Path:
+    """A working directory with files that are not jtfsim's: they must survive every call."""
+    root = Path(tempfile.mkdtemp(prefix="jtfsim-fuzz-"))
+    (root / "keep.txt").write_text("not jtfsim's")
+    (root / "foreign").mkdir()
+    (root / "foreign" / "notes.md").write_text("not jtfsim's either")
+    return root
+
+
+def _yaml(data) -> str:
+    return yaml.safe_dump(data, allow_unicode=True) if data is not None else ""
+
+
+def check_invocation(root: Path, args: list[str], out: str | None) -> tuple[int, str]:
+    """Run `jtfsim ARGS` in `root` and assert the invariants of every invocation."""
+    before = snapshot(root)
+    code, _, err = run_cli(*args, cwd=root)
+    event(f"exit {code}")
+    assert code in (0, 2), (args, err)
+    if code == 2:
+        lines = err.splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ") and len(lines[0]) <= MAX_ERROR_LINE, err
+    after = snapshot(root)
+    # nothing it did not write is changed or gone
+    for path, content in before.items():
+        assert after.get(path, "gone") == content, (args, path)
+    new = [path for path in after if path not in before]
+    allowed = [os.path.normpath(out) if out is not None else "runs"]  # a run's default: runs/<slug>
+    for path in new:
+        inside = any(
+            a == "." or path == a or path.startswith(a + os.sep) or a.startswith(path + os.sep)
+            for a in allowed
+        )
+        assert inside, (args, path)
+    assert not any(Path(p).name == "MUJOCO_LOG.TXT" for p in after)
+    if code == 0:
+        for metrics in root.rglob("metrics.json"):
+            data = strict_json(metrics)
+            assert data["verdict"] in VERDICTS and isinstance(data["stable"], bool)
+    return code, err
+
+
+def _as_set(key: str, value) -> str:
+    return f"{key}={json.dumps(value, allow_nan=True) if not isinstance(value, str) else json.dumps(value)}"
+
+
+@st.composite
+def run_invocation(draw, allow_design=False):
+    data, overrides = draw(scenario_case(allow_design))
+    out = draw(st.sampled_from(["out", "out/nested", None, ".", "foreign", "keep.txt", "keep.txt/x"]))
+    return data, overrides, out
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_run(profile):
+    @PROFILES[profile]
+    @given_(run_invocation(allow_design=profile == "long"))
+    def check(case):
+        data, overrides, out = case
+        root = _sandbox()
+        try:
+            (root / "s.yaml").write_text(_yaml(data))
+            args = ["run", "s.yaml", *[a for key, value in overrides for a in ("--set", _as_set(key, value))]]
+            if out is not None:
+                args += ["--out", out]
+            check_invocation(root, args, out)
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+@st.composite
+def sweep_file(draw):
+    pool = [leaf for leaf in LEAVES if cheap(leaf) and leaf.path not in ("name",)]
+    grid = {}
+    for leaf in draw(
+        st.lists(st.sampled_from(pool), min_size=1, max_size=2, unique_by=lambda leaf: leaf.path)
+    ):
+        values = draw(st.lists(leaf_value(leaf, draw(st.booleans())), min_size=1, max_size=3))
+        grid[leaf.path] = values
+    shape = draw(st.sampled_from(["lists", "range", "huge", "dates", "bad"]))
+    if shape == "range":
+        grid["plant.link.load_inertia"] = {"start": 0.3, "stop": 1.5, "num": draw(st.integers(2, 3))}
+    elif shape == "huge":  # counted and refused before anything is built
+        grid["plant.link.load_inertia"] = {"start": 0.1, "stop": 2.0, "num": 100_000}
+        grid["actuator.delay_s"] = {"start": 0.0001, "stop": 0.001, "num": 1000}
+    elif shape == "dates":
+        grid["seed"] = ["2024-01-01", 1]
+    elif shape == "bad":
+        grid["controller.pid.kp"] = draw(st.sampled_from([[], 3, [float("nan")], {"start": 1}]))
+    spec = {"base": "s.yaml", "set": {"duration_s": 0.05}, "grid": grid}
+    if draw(st.booleans()):
+        spec["boundaries"] = {"enabled": False}
+    else:
+        spec["boundaries"] = {"detect": "table", "set": {"duration_s": 0.05}}
+    if draw(st.integers(0, 4)) == 0:
+        spec["monte_carlo"] = {"samples": 2, "uniform": {"plant.sensor.stiffness": [1.5e5, 2.5e5]}}
+    if draw(st.integers(0, 5)) == 0:
+        spec["name"] = draw(st.sampled_from(HOSTILE_NAMES))
+    return spec
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_sweep(profile):
+    @PROFILES[profile]
+    @given_(sweep_file(), st.sampled_from(["sw", ".", "foreign", None]))
+    def check(spec, out):
+        root = _sandbox()
+        try:
+            shutil.copy(SCENARIOS / "dynamic_load_0.7_unity.yaml", root / "s.yaml")
+            (root / "sweep.yaml").write_text(_yaml(spec))
+            args = ["sweep", "sweep.yaml", "--workers", "1"] + (["--out", out] if out else [])
+            code, _ = check_invocation(root, args, out if out else os.path.join("runs", "sweep"))
+            if code == 0:
+                table = (root / (out or "runs/sweep") / "sweep.csv").read_text()
+                assert table.startswith("case,key")
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+@pytest.mark.fuzz
+def test_kill_during_a_real_overwrite_leaves_one_complete_result(tmp_path):
+    # the command line itself, killed at random instants while it replaces its own results
+    out = tmp_path / "run"
+    command = [sys.executable, "-m", "jtfsim", "run", str(SCENARIOS / "dynamic_load_0.7_unity.yaml")]
+    command += ["--out", str(out), "--set", "duration_s=0.2", "--overwrite"]
+    start = time.perf_counter()
+    subprocess.run(command, cwd=ROOT, check=True, capture_output=True)
+    duration = time.perf_counter() - start
+    rng = random.Random(3)
+    for trial in range(20):
+        proc = subprocess.Popen(command + ["--set", f"seed={trial}"], cwd=ROOT, stderr=subprocess.DEVNULL)
+        time.sleep((trial + rng.random()) / 20 * 1.1 * duration)
+        proc.kill()
+        proc.wait()
+        assert outputs.is_complete(out), trial
+        assert len([p for p in tmp_path.iterdir() if outputs.STAGING in p.name]) <= 1

@@ -1,0 +1,90 @@
+"""Honest verdicts under numerical failure: both engines end with `non_finite`, MuJoCo's log stays shut."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from cli_helpers import run_cli, strict_json
+from conftest import SCENARIOS
+
+from jtfsim import results, scenario, setup
+from jtfsim.controller import DiscreteFilter
+from jtfsim.sim import lockstep, single
+from jtfsim.sim.monitor import VERDICTS
+
+BASE = SCENARIOS / "dynamic_load_0.7_unity.yaml"
+
+# inputs that used to end "stable": MuJoCo reset the state silently, or the command was NaN
+FAILING = {
+    # a 1e12 N m step on the link: MuJoCo flags the acceleration (its reset used to hide it)
+    "huge_step_disturbance": {"disturbance": {"type": "step", "amplitude": 1e12, "time_s": 0.05}},
+    # kp -kp y on a fast ramp overflows to -inf while the integral reaches +inf: u = NaN
+    "overflowing_controller": {
+        "controller": {"pid": {"kp": 1e308, "ki": 1e308, "setpoint_weight": {"p": 0.0}}},
+        "reference": {"type": "ramp", "rate": 100.0},
+        "stability": {"max_error_rad": 1e300},
+    },
+    # an absurd bound lets the state grow past MuJoCo's limit for huge values
+    "huge_reference": {
+        "reference": {"type": "step", "amplitude": 1e300},
+        "stability": {"max_error_rad": 1e308},
+    },
+}
+
+
+@pytest.fixture(scope="module")
+def failing_runs():
+    setups = [setup.compile(scenario.from_dict({"duration_s": 0.5, **data})) for data in FAILING.values()]
+    return setups, [single.run(s) for s in setups], lockstep.run_batch(setups)
+
+
+def test_numerical_failures_are_non_finite_in_both_engines(failing_runs):
+    _, singles, batch = failing_runs
+    for name, one, lane in zip(FAILING, singles, batch, strict=True):
+        m = one.metrics
+        assert m.verdict == "non_finite" and m.stable is False and m.diverged, (name, m)
+        assert m.divergence, name
+        assert lane.metrics == m, name  # the lockstep lane agrees, bit for bit
+        for channel in one.timeseries:
+            np.testing.assert_array_equal(lane.timeseries[channel], one.timeseries[channel])
+
+
+def test_mujoco_warnings_are_named_in_the_divergence(failing_runs):
+    _, singles, _ = failing_runs
+    by_name = dict(zip(FAILING, singles, strict=True))
+    assert "MuJoCo: Nan, Inf or huge value in QACC" in by_name["huge_step_disturbance"].metrics.divergence
+    assert by_name["overflowing_controller"].metrics.divergence.startswith("non-finite command")
+
+
+def test_a_nan_filter_output_ends_the_run_at_its_tick():
+    compiled = setup.compile(scenario.from_dict({"duration_s": 0.2}))
+    nan_q = DiscreteFilter((math.nan,), (1.0,), compiled.torque_filter.dt)
+    broken = dataclasses.replace(compiled, torque_filter=nan_q)
+    one, (lane,) = single.run(broken), lockstep.run_batch([broken])
+    assert one.metrics.verdict == "non_finite" and one.metrics.final_time_s == 0.0
+    assert lane.metrics == one.metrics
+
+
+def test_no_mujoco_log_and_strict_metrics_json(tmp_path):
+    out = tmp_path / "run"
+    code, _, err = run_cli(
+        "run", BASE, "--out", out, "--set", "duration_s=0.2", "--set",
+        "disturbance={type: step, amplitude: 1.0e12, time_s: 0.05}", cwd=tmp_path,
+    )  # fmt: skip
+    assert code == 0, err
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    metrics = strict_json(out / "metrics.json")
+    assert metrics["verdict"] == "non_finite" and metrics["stable"] is False
+
+
+def test_json_files_are_strict():
+    assert results.json_text({"a": math.nan, "b": [math.inf, 1.0], "c": np.float64(-math.inf)}, None) == (
+        '{"a": null, "b": [null, 1.0], "c": null}'
+    )
+
+
+def test_every_verdict_is_one_of_three(failing_runs):
+    _, singles, _ = failing_runs
+    assert {r.metrics.verdict for r in singles} <= set(VERDICTS)

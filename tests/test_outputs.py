@@ -1,0 +1,187 @@
+"""Output directories: checked before any work, never destroying what jtfsim did not write, replaced safely."""
+
+import os
+import random
+import subprocess
+import sys
+import time
+
+import pytest
+from cli_helpers import assert_one_error_line, run_cli, snapshot
+from conftest import ROOT, SCENARIOS
+
+from jtfsim import outputs
+from jtfsim.errors import JtfsimError
+
+BASE = SCENARIOS / "dynamic_load_0.7_unity.yaml"
+SHORT = ("--set", "duration_s=0.05")
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["", ".", "..", "/abs/dir", "../../x", "a/b", "nul\x00", "\ud800", "ünï ∞", "x" * 500, "-", "...a..."],
+)
+def test_default_directory_is_a_safe_slug_inside_runs(name):
+    path = outputs.default_directory(name)
+    slug = path.name
+    assert path.parent == outputs.RUNS
+    assert slug and slug not in (".", "..") and not slug.startswith(".")
+    assert "/" not in slug and "\\" not in slug and slug.isascii() and len(slug) <= outputs.MAX_SLUG
+    assert all(c.isalnum() or c in "._-" for c in slug)
+
+
+def test_hostile_names_stay_inside_runs(tmp_path):
+    for name in ['"."', '".."', f'"{tmp_path / "victim"}"', '"../../x"', '"a/b"']:
+        code, _, err = run_cli("run", BASE, *SHORT, "--set", f"name={name}", cwd=tmp_path)
+        assert code in (0, 2), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs"]
+    made = list((tmp_path / "runs").iterdir())
+    assert {"run", "x", "a-b"} <= {p.name for p in made}
+    assert all(outputs.is_complete(p) for p in made)
+
+
+def _foreign(tmp_path):
+    keep = tmp_path / "foreign"
+    keep.mkdir()
+    (keep / "thesis.tex").write_text("years of work")
+    return keep
+
+
+@pytest.mark.parametrize("where", ["foreign", ".", "a_file", "a_file/inside", "unwritable"])
+def test_refused_outputs_change_nothing_and_run_nothing(where, tmp_path, monkeypatch):
+    _foreign(tmp_path)
+    (tmp_path / "a_file").write_text("data")
+    if where == "unwritable":
+        if os.geteuid() == 0:
+            where = "/proc/jtfsim-cannot-exist"  # root writes anywhere else
+        else:
+            (tmp_path / "locked").mkdir(mode=0o555)
+            where = "locked/out"
+    from jtfsim.sim import single
+
+    def must_not_run(setup):
+        raise AssertionError("the simulation started before --out was checked")
+
+    monkeypatch.setattr(single, "run", must_not_run)
+    before = snapshot(tmp_path)
+    code, _, err = run_cli("run", BASE, "--out", where, *SHORT, cwd=tmp_path)
+    assert_one_error_line(code, err, "--out")
+    assert snapshot(tmp_path) == before
+
+
+def test_rules_for_missing_empty_and_own_directories(tmp_path):
+    missing = tmp_path / "a" / "b"
+    assert outputs.check(missing, kind="run").state == "missing"
+    (tmp_path / "empty").mkdir()
+    assert outputs.check(tmp_path / "empty", kind="run").state == "empty"
+    code, _, err = run_cli("run", BASE, "--out", tmp_path / "empty", *SHORT)
+    assert code == 0, err
+    assert outputs.is_complete(tmp_path / "empty")
+    again = run_cli("run", BASE, "--out", tmp_path / "empty", *SHORT)
+    assert_one_error_line(again[0], again[2], "--overwrite")
+    code, _, err = run_cli("run", BASE, "--out", tmp_path / "empty", *SHORT, "--overwrite", "--set", "seed=3")
+    assert code == 0, err
+    assert "seed: 3" in (tmp_path / "empty" / "scenario.yaml").read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty"]  # no staging left
+
+
+def test_an_empty_working_directory_is_written_in_place(tmp_path):
+    code, _, err = run_cli("run", BASE, "--out", ".", *SHORT, cwd=tmp_path)
+    assert code == 0, err
+    assert outputs.is_complete(tmp_path) and (tmp_path / "metrics.json").is_file()
+    code, _, err = run_cli("run", BASE, "--out", ".", *SHORT, "--overwrite", cwd=tmp_path)
+    assert_one_error_line(code, err, "working directory")
+
+
+def test_a_symbolic_link_is_refused(tmp_path):
+    (tmp_path / "real").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "real")
+    with pytest.raises(JtfsimError, match="symbolic link"):
+        outputs.check(tmp_path / "link", kind="run")
+
+
+def test_directories_follow_the_umask(tmp_path):
+    old = os.umask(0o027)
+    try:
+        with outputs.output_directory(tmp_path / "deep" / "out", kind="test") as stage:
+            (stage / "sub").mkdir()
+            (stage / "sub" / "f.txt").write_text("x")
+    finally:
+        os.umask(old)
+    for path in (tmp_path / "deep", tmp_path / "deep" / "out", tmp_path / "deep" / "out" / "sub"):
+        assert path.stat().st_mode & 0o777 == 0o750, path
+
+
+def test_a_failed_block_leaves_nothing(tmp_path):
+    with (
+        pytest.raises(RuntimeError),
+        outputs.output_directory(tmp_path / "new" / "out", kind="test") as stage,
+    ):
+        (stage / "half.txt").write_text("x")
+        raise RuntimeError("the work failed")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_stale_staging_of_a_dead_process_is_cleaned(tmp_path):
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = tmp_path / f".out{outputs.STAGING}{dead.pid}-abcd"
+    stale.mkdir()
+    (stale / "half.txt").write_text("x")
+    with outputs.output_directory(tmp_path / "out", kind="test") as stage:
+        (stage / "f.txt").write_text("x")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+# A child replaces an output directory holding many files (so the replacement takes a while)
+# and is killed at a random instant; the target must hold the old or the new results, whole.
+REPLACER = """
+import sys
+from jtfsim import outputs
+target, tag, files = sys.argv[1], sys.argv[2], int(sys.argv[3])
+print("ready", flush=True)
+with outputs.output_directory(target, kind="test", overwrite=True) as stage:
+    for i in range(files):
+        (stage / f"f{i:05d}.txt").write_text(tag * 20)
+"""
+FILES = 1500
+TRIALS = 20
+
+
+def _replace(target, tag, kill_after=None):
+    proc = subprocess.Popen(
+        [sys.executable, "-c", REPLACER, str(target), tag, str(FILES)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stdout.readline().strip() == "ready"
+    start = time.perf_counter()
+    if kill_after is None:
+        assert proc.wait() == 0
+    else:
+        time.sleep(kill_after)
+        proc.kill()
+        proc.wait()
+    return time.perf_counter() - start
+
+
+def test_kill_at_random_instants_leaves_one_complete_result(tmp_path):
+    target = tmp_path / "out"
+    _replace(target, "a")
+    # the length of one whole replacement on this machine: the kills fall inside it
+    duration = max(_replace(target, "b"), 0.05)
+    rng = random.Random(10)
+    outcomes = set()
+    for trial in range(TRIALS):
+        # random instants, spread over the replacement and a little beyond
+        instant = (trial + rng.random()) / TRIALS * 1.2 * duration
+        _replace(target, "cd"[trial % 2], kill_after=instant)
+        assert outputs.is_complete(target), trial
+        tags = {p.read_text()[0] for p in target.glob("f*.txt")}
+        assert len(tags) == 1 and len(list(target.glob("f*.txt"))) == FILES, trial
+        outcomes.add(tags.pop())
+        assert len([p for p in tmp_path.iterdir() if outputs.STAGING in p.name]) <= 1, trial
+    _replace(target, "e")  # the next use cleans what a kill left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    assert len(outcomes) >= 2  # the kills did land both before and after the exchange
