@@ -174,7 +174,7 @@ def scenario_case(draw, allow_design: bool = False) -> tuple[dict[str, Any], lis
     overrides: list[tuple[str, Any]] = []
     pool = LEAVES if allow_design else [leaf for leaf in LEAVES if cheap(leaf)]
     for leaf in draw(st.lists(st.sampled_from(pool), max_size=4, unique_by=lambda leaf: leaf.path)):
-        mutate = draw(st.booleans())
+        mutate = draw(st.integers(0, 3)) == 3  # one field in four is hostile
         if ".hinf." in leaf.path and not allow_design:
             mutate = True  # a valid design takes seconds: only refusals in the fast profile
         value = draw(leaf_value(leaf, mutate))
@@ -184,6 +184,6 @@ def scenario_case(draw, allow_design: bool = False) -> tuple[dict[str, Any], lis
             set_dotted(data, leaf.path, value)
         else:
             overrides.append((leaf.path, value))
-    if draw(st.integers(0, 9)) == 0:
+    if draw(st.integers(0, 9)) == 9:
         set_dotted(data, draw(st.sampled_from(["colour", "plant.rotor.Inertia", "actuator.Delay_s"])), 1)
     return data, overrides

@@ -90,7 +90,9 @@ def _as_set(key: str, value) -> str:
 @st.composite
 def run_invocation(draw, allow_design=False):
     data, overrides = draw(scenario_case(allow_design))
-    out = draw(st.sampled_from(["out", "out/nested", None, ".", "foreign", "keep.txt", "keep.txt/x"]))
+    out = draw(
+        st.sampled_from(["out", "out/nested", None, "out", None, ".", "foreign", "keep.txt", "keep.txt/x"])
+    )
     return data, overrides, out
 
 
@@ -120,9 +122,9 @@ def sweep_file(draw):
     for leaf in draw(
         st.lists(st.sampled_from(pool), min_size=1, max_size=2, unique_by=lambda leaf: leaf.path)
     ):
-        values = draw(st.lists(leaf_value(leaf, draw(st.booleans())), min_size=1, max_size=3))
+        values = draw(st.lists(leaf_value(leaf, draw(st.integers(0, 3)) == 3), min_size=1, max_size=3))
         grid[leaf.path] = values
-    shape = draw(st.sampled_from(["lists", "range", "huge", "dates", "bad"]))
+    shape = draw(st.sampled_from(["lists", "range", "lists", "huge", "dates", "bad"]))
     if shape == "range":
         grid["plant.link.load_inertia"] = {"start": 0.3, "stop": 1.5, "num": draw(st.integers(2, 3))}
     elif shape == "huge":  # counted and refused before anything is built
@@ -147,7 +149,7 @@ def sweep_file(draw):
 @pytest.mark.parametrize("profile", [FAST, LONG])
 def test_fuzz_sweep(profile):
     @PROFILES[profile]
-    @given_(sweep_file(), st.sampled_from(["sw", ".", "foreign", None]))
+    @given_(sweep_file(), st.sampled_from(["sw", None, "sw", ".", "foreign"]))
     def check(spec, out):
         root = _sandbox()
         try:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import math
 import reprlib
 import unicodedata
 from typing import Annotated, Any
@@ -66,7 +67,13 @@ class Scenario(Strict):
 
     @model_validator(mode="after")
     def _at_least_one_tick(self) -> Scenario:
-        if round(self.duration_s * self.controller.rate_hz) < 1:
+        ticks = self.duration_s * self.controller.rate_hz
+        if not math.isfinite(ticks):
+            raise ValueError(
+                f"duration_s = {self.duration_s:g} s at controller.rate_hz = {self.controller.rate_hz:g} Hz "
+                "is not a finite number of control ticks"
+            )
+        if round(ticks) < 1:
             raise ValueError(
                 f"duration_s = {self.duration_s:g} s is shorter than one control period "
                 f"1/controller.rate_hz = {1 / self.controller.rate_hz:g} s"

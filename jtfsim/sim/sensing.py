@@ -47,7 +47,9 @@ class Sampler:
     def sample(self, theta: float, tau_s: float) -> tuple[float, float]:
         """Measured (theta, tau_s) for the next tick."""
         if self._quantum > 0:
-            theta = self._quantum * round(theta / self._quantum)
+            steps = theta / self._quantum
+            if steps - steps == 0:  # finite: an angle beyond quantum x 1e308 stays as it is
+                theta = self._quantum * round(steps)
         if self._noise is not None:
             tau_s = tau_s + self._noise[self._k]
         self._k += 1
@@ -67,7 +69,8 @@ class LaneSampler:
     def sample(self, k: int, theta: np.ndarray, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Measured (theta, tau_s) of every lane at tick k."""
         if self.any_quantised:
-            rounded = self.quantum * np.rint(theta / self.quantum)
+            steps = theta / self.quantum
+            rounded = np.where(np.isfinite(steps), self.quantum * np.rint(steps), theta)
             theta = rounded if self.all_quantised else np.where(self.quantised, rounded, theta)
         if self.any_noisy:
             noisy = tau_s + self.noise[k]
