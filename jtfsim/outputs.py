@@ -174,12 +174,25 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
             f"{where}: holds results jtfsim wrote earlier ({manifest.get('kind', '?')}); "
             "pass --overwrite to replace them, or choose another --out"
         )
+    others = _unlisted(absolute, manifest)
+    if others:
+        raise JtfsimError(
+            f"{where}: also holds files jtfsim did not write ({one_line(', '.join(others[:3]), 80)}); "
+            "--overwrite would delete them: move them, or choose another --out"
+        )
     if absolute == Path(os.getcwd()) or Path(os.getcwd()).is_relative_to(absolute):
         raise JtfsimError(
             f"{where}: contains the working directory, which cannot be replaced; choose another --out"
         )
     _check_writable(absolute.parent, where)
     return Target(absolute, "ours", kind)
+
+
+def _unlisted(directory: Path, manifest: dict[str, Any]) -> list[str]:
+    """Files in `directory` its manifest does not list (all of them if it lists none, as a sweep's)."""
+    listed = manifest.get("files")
+    listed = set(listed) if isinstance(listed, dict) else set()
+    return [name for name in _listing(directory) if name not in listed and STAGING not in name]
 
 
 def _check_creatable(path: Path, where: str) -> None:

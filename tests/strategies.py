@@ -120,6 +120,7 @@ HOSTILE_NAMES = [
     "-rf *",
     ".hidden",
     "CON",
+    "$\\bad{$ x^_",  # mathtext in a plot title
 ]
 
 

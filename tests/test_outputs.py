@@ -185,3 +185,36 @@ def test_kill_at_random_instants_leaves_one_complete_result(tmp_path):
     _replace(target, "e")  # the next use cleans what a kill left
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
     assert len(outcomes) >= 2  # the kills did land both before and after the exchange
+
+
+@pytest.mark.parametrize(
+    ("command", "work"),
+    [
+        (["reproduce", "--quick"], ("jtfsim.experiments.reproduce", "reproduce")),
+        (["design", SCENARIOS / "ramp_disturbance_hinf.yaml"], ("jtfsim.setup", "compile")),
+        (["sweep", SCENARIOS / "sweep_unity_inertia.yaml"], ("jtfsim.sweep.session", "Session")),
+    ],
+)
+def test_every_command_checks_its_output_before_working(command, work, tmp_path, monkeypatch):
+    # reproduce used to find an unusable --out only after its simulations
+    import importlib
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("work started before --out was checked")
+
+    monkeypatch.setattr(importlib.import_module(work[0]), work[1], must_not_run)
+    keep = _foreign(tmp_path)
+    before = snapshot(tmp_path)
+    code, _, err = run_cli(*command, "--out", keep, cwd=tmp_path)
+    assert_one_error_line(code, err, "--out", "jtfsim did not write it")
+    assert snapshot(tmp_path) == before
+
+
+def test_overwrite_refuses_a_result_directory_holding_other_files(tmp_path):
+    out = tmp_path / "run"
+    assert run_cli("run", BASE, "--out", out, *SHORT)[0] == 0
+    (out / "my_notes.txt").write_text("added by hand")
+    before = snapshot(tmp_path)
+    code, _, err = run_cli("run", BASE, "--out", out, *SHORT, "--overwrite")
+    assert_one_error_line(code, err, "my_notes.txt", "jtfsim did not write")
+    assert snapshot(tmp_path) == before

@@ -229,6 +229,15 @@ def test_replacing_a_whole_section_is_said(tmp_path):
     assert "warning: --set plant: replaces the whole mapping" in err and "link" in err
 
 
+def test_a_name_that_reads_as_mathtext_still_plots(tmp_path):
+    # matplotlib parsed the name in the figure titles as a formula and the save failed
+    code, _, err = run_cli(
+        "run", BASE, "--out", tmp_path / "run", "--set", "duration_s=0.05", "--set", "name='$\\bad{$'"
+    )
+    assert code == 0, err
+    assert (tmp_path / "run" / "tracking_error.png").is_file()
+
+
 def test_an_internal_error_exits_1_with_a_debug_hint(monkeypatch, tmp_path):
     from jtfsim.sim import single
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from jtfsim.plots import plain
+
 
 def tracking_error(timeseries: dict[str, np.ndarray], title: str = "", verdict: str = "") -> Figure:
     """Tracking error r - theta over time (paper Figs. 5 and 8)."""
@@ -13,7 +15,9 @@ def tracking_error(timeseries: dict[str, np.ndarray], title: str = "", verdict: 
     t = timeseries["t"]
     ax.plot(t, 1e3 * (timeseries["reference"] - timeseries["theta"]), lw=0.8)
     ax.set(
-        xlabel="time [s]", ylabel="tracking error [mrad]", title=" ".join(x for x in (title, verdict) if x)
+        xlabel="time [s]",
+        ylabel="tracking error [mrad]",
+        title=plain(" ".join(x for x in (title, verdict) if x)),
     )
     ax.grid(alpha=0.3)
     return fig
@@ -31,7 +35,7 @@ def torques(timeseries: dict[str, np.ndarray], title: str = "") -> Figure:
         ("disturbance", "disturbance τ_ext"),
     ):
         ax.plot(t, timeseries[name], lw=0.7, label=label)
-    ax.set(xlabel="time [s]", ylabel="torque [N m]", title=title)
+    ax.set(xlabel="time [s]", ylabel="torque [N m]", title=plain(title))
     ax.legend(loc="upper right", fontsize="small")
     ax.grid(alpha=0.3)
     return fig

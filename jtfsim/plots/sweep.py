@@ -11,6 +11,8 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
+from jtfsim.plots import plain
+
 AXIS = "plant.link.load_inertia"
 FEEDBACK = "controller.torque_feedback"
 _AXIS_LABELS = {AXIS: "load inertia J_l [kg m²]"}
@@ -31,7 +33,9 @@ def _flag(value: Any) -> bool | None:
 
 
 def _text(value: Any) -> str:
-    return value if isinstance(value, str) else json.dumps(value, sort_keys=True, separators=(",", ":"))
+    return plain(
+        value if isinstance(value, str) else json.dumps(value, sort_keys=True, separators=(",", ":"))
+    )
 
 
 def _series(rows: list[dict[str, Any]], axis: str) -> dict[str, list[dict[str, Any]]]:
