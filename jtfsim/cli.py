@@ -157,7 +157,9 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     lo, hi = args.inertia_range
     if not 0 < lo < hi:
         raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need 0 < LO < HI")
-    limits.check_grid_points(args.grid_points, limits.Limits.of(args.allow_large))
+    bounds = limits.Limits.of(args.allow_large)
+    limits.check_grid_points(args.grid_points, bounds)
+    limits.check_scenario(scen, bounds)  # compiling makes the run's signals
     report = analysis.analyze(scen, setup.compile(scen).torque_filter, (lo, hi), args.grid_points)
     if args.json:
         print(results.json_text(report))

@@ -58,10 +58,10 @@ def run_bytes(scenario: Scenario, lanes: int = 0) -> float:
 
 
 def _size(n: float) -> str:
-    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+    for unit, scale in (("TiB", 1024**4), ("GiB", 1024**3), ("MiB", 1024**2)):
         if n >= scale:
             return f"{n / scale:.3g} {unit}"
-    return f"{n / 1e3:.3g} kB"
+    return f"{n / 1024:.3g} KiB"
 
 
 def check_scenario(scenario: Scenario, limits: Limits = DEFAULT, where: str = "") -> None:
