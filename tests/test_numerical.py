@@ -15,9 +15,9 @@ from jtfsim.sim.monitor import VERDICTS
 
 BASE = SCENARIOS / "dynamic_load_0.7_unity.yaml"
 
-# inputs that used to end "stable": MuJoCo reset the state silently, or the command was NaN
+# numerical failures a run must not call "stable": MuJoCo would reset the state, or the command is NaN
 FAILING = {
-    # a 1e12 N m step on the link: MuJoCo flags the acceleration (its reset used to hide it)
+    # a 1e12 N m step on the link: MuJoCo flags the acceleration (its reset would hide it)
     "huge_step_disturbance": {"disturbance": {"type": "step", "amplitude": 1e12, "time_s": 0.05}},
     # kp -kp y on a fast ramp overflows to -inf while the integral reaches +inf: u = NaN
     "overflowing_controller": {

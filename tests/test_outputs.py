@@ -196,7 +196,7 @@ def test_kill_at_random_instants_leaves_one_complete_result(tmp_path):
     ],
 )
 def test_every_command_checks_its_output_before_working(command, work, tmp_path, monkeypatch):
-    # reproduce used to find an unusable --out only after its simulations
+    # an unusable --out must be found before minutes of simulation, not after
     import importlib
 
     def must_not_run(*args, **kwargs):

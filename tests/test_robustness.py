@@ -19,7 +19,7 @@ HINF = SCENARIOS / "ramp_disturbance_hinf.yaml"
 
 
 def test_every_numeric_field_refuses_non_numbers_and_names_itself():
-    # 37 of 40 numeric fields coerced "0.5" or true into a number; NaN and Inf passed everywhere
+    # no numeric field may coerce "0.5" or true into a number, or take NaN or Inf
     refused = 0
     for leaf in NUMERIC:
         for bad in NOT_NUMBERS:
@@ -67,7 +67,7 @@ def _alias_bomb(levels: int = 9, width: int = 9) -> str:
     ("text", "fragment"),
     [
         (_alias_bomb(), "once aliases are expanded"),  # 9 levels x 9 aliases: 9^9 nodes
-        ("a: " + "[" * 500 + "]" * 500, "nested deeper than"),  # was a RecursionError
+        ("a: " + "[" * 500 + "]" * 500, "nested deeper than"),  # not a RecursionError
         ("a: &x [*x]", "recursive"),  # an alias inside itself
         ("a: 1\na: 2", "duplicate key 'a'"),
         ("a: !!binary aGVsbG8=", "unsupported YAML type"),
@@ -159,7 +159,7 @@ def test_analyze_options_are_checked(args, fragments):
 @pytest.mark.parametrize(
     ("override", "fragments"),
     [
-        # an improper w1 was "should be 'disturbance' or 'load'"
+        # the message names the rule of the form given, not the other union members
         ("controller.torque_feedback.hinf.w1={num: [1, 0, 0], den: [1, 1]}", ["hinf.w1", "not proper"]),
         ("controller.torque_feedback.hinf.w1={num: [.nan], den: [1, 1]}", ["hinf.w1.num.0", "finite"]),
         ("controller.torque_feedback.hinf.load_inertias=[1e-300]", ["load_inertias", "payload"]),
@@ -230,7 +230,7 @@ def test_replacing_a_whole_section_is_said(tmp_path):
 
 
 def test_a_name_that_reads_as_mathtext_still_plots(tmp_path):
-    # matplotlib parsed the name in the figure titles as a formula and the save failed
+    # matplotlib reads $...$ in a figure title as a formula: a bad one must not fail the save
     code, _, err = run_cli(
         "run", BASE, "--out", tmp_path / "run", "--set", "duration_s=0.05", "--set", "name='$\\bad{$'"
     )

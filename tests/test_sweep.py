@@ -325,8 +325,8 @@ def test_local_cluster_in_processes(write_sweep, tmp_path):
 @pytest.mark.parametrize(
     "damage",
     [
-        b"\xff\xfe not utf-8\n",  # stopped resume with UnicodeDecodeError
-        b'{"key": "x", "metrics": [1, 2], "error": null}\n',  # metrics a list: AttributeError
+        b"\xff\xfe not utf-8\n",  # not a UnicodeDecodeError
+        b'{"key": "x", "metrics": [1, 2], "error": null}\n',  # metrics a list, not a mapping
         b'{"key": 7, "metrics": null, "error": null}\n',
         b"[1, 2, 3]\n",
         b'{"key": "cut", "metr\n',  # a torn line in the middle, not only at the end
