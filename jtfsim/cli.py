@@ -1,20 +1,64 @@
-"""Command-line shell over jtfsim: parse arguments, call the library, print or save.
+"""Command-line shell over jtfsim: the parser, and `main`, the one error path.
 
-Bad input prints one line `error: ...` and exits 2 without writing anything.
+Bad input prints one line `error: <field or option>: <rule>` and exits 2 without writing
+anything; an internal error prints one line and exits 1 (`--debug` shows the traceback).
+What each command does is in commands.py.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
+import warnings
 
 from jtfsim import commands, console
 from jtfsim.commands import REPRODUCTION_VIDEO
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
 from jtfsim.formats import DEFAULT_DPI
 from jtfsim.version import __version__
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 1
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are one-line JtfsimErrors (exit 2 through `main`)."""
+
+    def error(self, message: str):
+        raise JtfsimError(f"{message} (see `{self.prog} --help`)")
+
+
+def _count(text: str) -> int:
+    """A whole number, also written as 1e4."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value) or value != int(value):
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}")
+    return int(value)
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def _add_limit_args(parser: argparse.ArgumentParser, overwrite: bool = True) -> None:
+    if overwrite:
+        parser.add_argument(
+            "--overwrite", action="store_true", help="replace an output directory jtfsim wrote before"
+        )
+    parser.add_argument(
+        "--allow-large", action="store_true", help="lift the size limits (run length, cases, grid, order)"
+    )
 
 
 def _add_scenario_args(
@@ -46,8 +90,9 @@ def _add_figure_args(parser: argparse.ArgumentParser, no_plots: bool = False) ->
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="jtfsim", **console.parser_options())
+    parser = _Parser(prog="jtfsim", **console.parser_options())
     parser.add_argument("--version", action="version", version=f"jtfsim {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     parser.add_argument(
         "--print-completion", choices=console.SHELLS, metavar="SHELL", help=console.COMPLETION_HELP
     )
@@ -60,6 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     ).complete = console.DIRECTORY
     console.add_format_option(run)
     console.add_output_options(run)
+    _add_limit_args(run)
     _add_figure_args(run, no_plots=True)
     run.set_defaults(func=commands.run)
 
@@ -69,6 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", help="write design.json, q_sos.json, q_filter.h and plots here"
     ).complete = console.DIRECTORY
     console.add_output_options(des)
+    _add_limit_args(des)
     _add_figure_args(des)
     des.set_defaults(func=commands.design)
 
@@ -78,13 +125,14 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument(
         "--inertia-range",
         nargs=2,
-        type=float,
+        type=_finite,
         default=(0.05, 5.0),
         metavar=("LO", "HI"),
         help="load inertias searched for stability transitions [kg m^2] (default 0.05 5.0)",
     )
-    ana.add_argument("--grid-points", type=int, default=60, help="log-spaced grid before bisection")
+    ana.add_argument("--grid-points", type=_count, default=60, help="log-spaced grid before bisection")
     ana.add_argument("--out", help="write analysis.json and figures (loop Bode plot, poles, stability) here")
+    _add_limit_args(ana)
     _add_figure_args(ana)
     ana.set_defaults(func=commands.analyze)
 
@@ -113,6 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"also render {REPRODUCTION_VIDEO} (1.9 kg m^2: none | unity | H-inf)",
     )
     console.add_output_options(rep)
+    _add_limit_args(rep)
     _add_figure_args(rep)
     rep.set_defaults(func=commands.reproduce)
 
@@ -123,9 +172,10 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument(
         "--out", help="output directory (default runs/<sweep file name>)"
     ).complete = console.DIRECTORY
-    swp.add_argument("--workers", type=int, help="design processes and batch threads, or Dask workers")
+    swp.add_argument("--workers", type=_count, help="design processes and batch threads, or Dask workers")
     swp.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
     console.add_output_options(swp)
+    _add_limit_args(swp, overwrite=False)
     _add_figure_args(swp, no_plots=True)
     swp.set_defaults(func=commands.sweep)
 
@@ -172,23 +222,57 @@ def _add_viz_parsers(sub) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `jtfsim` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.print_completion:
-        return console.print_completion(parser, args.print_completion)
-    if args.command is None:  # bare `jtfsim`: help, not an error
-        parser.print_help()
-        return 0
+    debug = "--debug" in (sys.argv[1:] if argv is None else argv)
+    caught: list[warnings.WarningMessage] = []
     try:
-        if getattr(args, "no_cache", False):
-            console.disable_disk_cache()
-        return args.func(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if args.print_completion:
+                code = console.print_completion(parser, args.print_completion)
+            elif args.command is None:  # bare `jtfsim`: help, not an error
+                parser.print_help()
+                code = 0
+            else:
+                if getattr(args, "no_cache", False):
+                    console.disable_disk_cache()
+                code = args.func(args)
+            sys.stdout.flush()
     except JtfsimError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _fail(f"error: {one_line(err)}", EXIT_BAD_INPUT)
     except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return 130
+        return _fail("error: interrupted", 130)
+    except OSError as err:  # a full disk, a closed pipe, a file that vanished
+        where = err.filename or "output"
+        return _fail(f"error: {one_line(where, 120)}: {err.strerror or type(err).__name__}", EXIT_BAD_INPUT)
+    except MemoryError:
+        return _fail("error: out of memory; lower duration_s or the size of the sweep", EXIT_BAD_INPUT)
+    except Exception as err:
+        if debug:
+            raise
+        return _fail(
+            f"error: internal error ({one_line(f'{type(err).__name__}: {err}', 160)}); "
+            "rerun with --debug for the traceback",
+            EXIT_INTERNAL,
+        )
+    # on success the warnings, one line each (on failure only the error line is printed)
+    for w in caught:
+        print(f"warning: {one_line(w.message)}", file=sys.stderr)
+    return code
+
+
+def _fail(line: str, code: int) -> int:
+    try:
+        sys.stdout.flush()
+    except OSError:  # stdout cannot take what is buffered: drop it, or exit would fail again
+        try:
+            with open(os.devnull, "w") as devnull:
+                os.dup2(devnull.fileno(), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+    print(line, file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":

@@ -9,11 +9,10 @@ into one `error:` line and exit status 2.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from jtfsim import console, formats, results, scenario, setup
+from jtfsim import console, formats, limits, outputs, results, scenario, setup
 from jtfsim.errors import JtfsimError
 from jtfsim.sim import single
 
@@ -31,14 +30,16 @@ def run(args: argparse.Namespace) -> int:
     table_formats = formats.table_formats(args.format)
     figures = _figure_options(args)
     scen = scenario.load(args.scenario, args.overrides)
+    limits.check_scenario(scen, limits.Limits.of(args.allow_large))
     # everything that can reject the input happens before the output directory exists
+    out = Path(args.out) if args.out else outputs.default_directory(scen.name)
+    target = outputs.check(out, kind="run", overwrite=args.overwrite)
     with console.working(args, f"{scen.name}: building the model and Q"):
         compiled = setup.compile(scen)
-    out = Path(args.out) if args.out else Path("runs") / scen.name
     with console.working(args, f"{scen.name}: simulating {scen.duration_s:g} s"):
         result = single.run(compiled)
     m = result.metrics
-    with results.staged_directory(out) as stage:
+    with outputs.writing(target, "run") as stage:
         results.write_run(stage, result, table_formats)
         if figures is not None:
             from jtfsim import plots
@@ -70,6 +71,8 @@ def reproduce(args: argparse.Namespace) -> int:
 
     figures = _figure_options(args)
     overrides = scenario.parse_overrides(args.overrides)
+    out = Path(args.out)
+    target = outputs.check(out, kind="reproduce", overwrite=args.overwrite)
     if args.video:
         from jtfsim.viz import video
 
@@ -86,8 +89,7 @@ def reproduce(args: argparse.Namespace) -> int:
             overrides=overrides,
             progress=step,
         )
-    out = Path(args.out)
-    with results.staged_directory(out) as stage:
+    with outputs.writing(target, "reproduce") as stage:
         if args.video:
             video.reproduction_video(rep.dynamic, stage / REPRODUCTION_VIDEO)
         report.write(rep, stage, figures, REPRODUCTION_VIDEO if args.video else None)
@@ -118,16 +120,18 @@ def design(args: argparse.Namespace) -> int:
             f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
             f"found {scen.controller.torque_feedback!r}"
         )
+    limits.check_scenario(scen, limits.Limits.of(args.allow_large))
+    target = outputs.check(args.out, kind="design", overwrite=args.overwrite) if args.out else None
     with console.working(args, f"{scen.name}: designing Q"):
         result = setup.compile(scen).design
     summary = export.design_summary(result)
-    if args.out:
-        with results.staged_directory(args.out) as stage:
+    if target is not None:
+        with outputs.writing(target, "design") as stage:
             export.write_files(stage, result, scen)
             for name, fig in design_plots.design_figures(scen, result).items():
                 plots.save(fig, stage / name, figures)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        console.print_json(summary)
     else:
         console.summary(
             args,
@@ -146,23 +150,27 @@ def analyze(args: argparse.Namespace) -> int:
     scen = scenario.load(args.scenario, args.overrides)
     lo, hi = args.inertia_range
     if not 0 < lo < hi:
-        raise JtfsimError(f"--inertia-range {lo} {hi}: need 0 < LO < HI")
+        raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need 0 < LO < HI")
+    bounds = limits.Limits.of(args.allow_large)
+    limits.check_grid_points(args.grid_points, bounds)
+    limits.check_scenario(scen, bounds)  # compiling makes the run's signals
+    target = outputs.check(args.out, kind="analyze", overwrite=args.overwrite) if args.out else None
     q = setup.compile(scen).torque_filter
     report = analysis.analyze(scen, q, (lo, hi), args.grid_points)
     for warning in report["warnings"]:
         print(f"warning: {warning}", file=sys.stderr)
-    if args.out:
+    if target is not None:
         from jtfsim import plots
         from jtfsim.plots import analysis as analysis_plots
 
-        with results.staged_directory(args.out) as stage:
+        with outputs.writing(target, "analyze") as stage:
             results.write_yaml(stage / "scenario.yaml", scen.to_dict())
             results.write_json(stage / "analysis.json", report)
             made = analysis_plots.analysis_figures(scen, q, (lo, hi), report["critical_load_inertia"])
             for name, fig in made.items():
                 plots.save(fig, stage / name, figures)
     if args.json:
-        print(json.dumps(report, indent=2))
+        console.print_json(report)
         return 0
     if args.quiet:
         return 0
@@ -191,9 +199,14 @@ def sweep(args: argparse.Namespace) -> int:
     from jtfsim.sweep import load_sweep, run_sweep
 
     figures = _figure_options(args)
-    out = Path(args.out) if args.out else Path("runs") / Path(args.sweep).stem
+    out = Path(args.out) if args.out else outputs.default_directory(Path(args.sweep).stem, "sweep")
     result = run_sweep(
-        args.sweep, out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet
+        args.sweep,
+        out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.quiet,
+        limits=limits.Limits.of(args.allow_large),
     )
     monte_carlo = load_sweep(args.sweep)[0].monte_carlo
     sampled = [*monte_carlo.uniform, *monte_carlo.loguniform] if monte_carlo else []
@@ -262,5 +275,5 @@ def view(args: argparse.Namespace) -> int:
 
 
 def schema(args: argparse.Namespace) -> int:
-    print(json.dumps(scenario.json_schema(), indent=2))
+    print(results.json_text(scenario.json_schema()))
     return 0

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import os
 import sys
 import textwrap
@@ -18,7 +17,7 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
-from jtfsim.formats import DEFAULT_TABLE_FORMATS, plain
+from jtfsim.formats import DEFAULT_TABLE_FORMATS, json_text
 
 SUMMARY = "Simulate a direct-drive robot joint with H-infinity positive joint torque feedback."
 
@@ -165,7 +164,7 @@ def disable_disk_cache() -> None:
 
 def print_json(data: Any) -> None:
     """One JSON object on stdout (inf and NaN as null)."""
-    print(json.dumps(plain(data), indent=2))
+    print(json_text(data))
 
 
 def summary(args: argparse.Namespace, line: str) -> None:

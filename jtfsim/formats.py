@@ -7,14 +7,10 @@ is a `JtfsimError` before anything is written.
 
 from __future__ import annotations
 
-import contextlib
 import importlib.util
 import json
 import math
-import os
-import shutil
-import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -96,14 +92,14 @@ def write_table(directory: Path, stem: str, columns: dict[str, np.ndarray], form
             pq.write_table(pa.table(arrays), path)
 
 
-def plain(data: Any) -> Any:
+def json_safe(data: Any) -> Any:
     """JSON-safe copy of plain data: numpy scalars as Python numbers, inf and NaN as None."""
     if isinstance(data, dict):
-        return {str(k): plain(v) for k, v in data.items()}
+        return {str(k): json_safe(v) for k, v in data.items()}
     if isinstance(data, list | tuple):
-        return [plain(v) for v in data]
+        return [json_safe(v) for v in data]
     if isinstance(data, np.ndarray):
-        return plain(data.tolist())
+        return json_safe(data.tolist())
     if isinstance(data, np.generic):
         data = data.item()
     if isinstance(data, float) and not math.isfinite(data):
@@ -116,27 +112,11 @@ def write_yaml(path: Path, data: dict[str, Any]) -> None:
     path.write_text(yaml.safe_dump(data, sort_keys=False))
 
 
+def json_text(data: Any, indent: int | None = 2) -> str:
+    """Strict JSON text of plain data (JSON has no NaN or Infinity: non-finite numbers are null)."""
+    return json.dumps(json_safe(data), indent=indent, sort_keys=False, allow_nan=False)
+
+
 def write_json(path: Path, data: Any) -> None:
-    """A JSON file of plain data, indented."""
-    path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
-
-
-@contextlib.contextmanager
-def new_directory(path: str | Path) -> Iterator[Path]:
-    """Yield a staging directory that becomes `path` if the block completes, else vanishes.
-
-    `path` must not exist or be an empty directory: nothing of anyone else's is replaced.
-    """
-    out = Path(path)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise JtfsimError(f"{out}: already exists and is not an empty directory; choose a new one")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        yield staging
-        if out.exists():
-            out.rmdir()  # empty, checked above
-        os.replace(staging, out)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+    """A strict JSON file of plain data, indented (non-finite numbers as null)."""
+    path.write_text(json_text(data) + "\n")

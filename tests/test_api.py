@@ -89,6 +89,7 @@ def test_the_whole_public_api_from_a_fresh_interpreter(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["ok", jtfsim.__version__]
     assert {p.name for p in (tmp_path / "run").iterdir()} == {
+        ".jtfsim-output.json",  # the manifest that marks a directory jtfsim wrote (jtfsim.outputs)
         "scenario.yaml",
         "model.xml",
         "metrics.json",
@@ -311,7 +312,7 @@ def test_save_never_replaces_what_it_did_not_write(tmp_path):
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("keep me")
-    with pytest.raises(jtfsim.JtfsimError, match="not an empty directory"):
+    with pytest.raises(jtfsim.JtfsimError, match="is not empty and jtfsim did not write it"):
         run.save(mine)
     assert [p.name for p in mine.iterdir()] == ["notes.txt"] and (mine / "notes.txt").read_text() == "keep me"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]  # no staging directory left
@@ -330,6 +331,13 @@ def test_design_objects_and_exports(tmp_path):
     assert complex(d.q_discrete(z)) == pytest.approx(complex(d.filter.frequency_response([10.0])[0]))
     assert d.summary()["gamma"] == d.gamma
     out = d.save(tmp_path / "q", figures=False)
-    assert {p.name for p in out.iterdir()} == {"scenario.yaml", "design.json", "q_sos.json", "q_filter.h"}
+    # the design's files, and the manifest that marks a directory jtfsim wrote (jtfsim.outputs)
+    assert {p.name for p in out.iterdir()} == {
+        ".jtfsim-output.json",
+        "scenario.yaml",
+        "design.json",
+        "q_sos.json",
+        "q_filter.h",
+    }
     with pytest.raises(jtfsim.JtfsimError, match="expected \\{hinf"):
         jtfsim.design_q({"controller": {"torque_feedback": "unity"}})

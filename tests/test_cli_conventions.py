@@ -164,9 +164,9 @@ def test_completion_scripts(shell, capsys):
 
 
 def test_json_output_is_strict_json():
-    from jtfsim.formats import plain
+    from jtfsim.formats import json_safe
 
-    assert plain({"a": math.inf, "b": [np.float64(1.5), math.nan], "c": np.arange(2)}) == {
+    assert json_safe({"a": math.inf, "b": [np.float64(1.5), math.nan], "c": np.arange(2)}) == {
         "a": None,
         "b": [1.5, None],
         "c": [0, 1],

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from jtfsim import formats, setup
+from jtfsim import outputs, setup
 from jtfsim.api.scenarios import ScenarioLike, load_scenario
 from jtfsim.controller import DiscreteFilter
 from jtfsim.errors import JtfsimError
@@ -89,7 +89,7 @@ class Design:
 
     def save(self, directory: str | Path, figures: bool = True) -> Path:
         """Write what `jtfsim design --out` writes into a new (or empty) directory; returns its path."""
-        with formats.new_directory(directory) as stage:
+        with outputs.output_directory(directory, kind="design", command="Design.save") as stage:
             export.write_files(stage, self.record, self.scenario)
             if figures:
                 from jtfsim import plots

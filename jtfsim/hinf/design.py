@@ -16,6 +16,8 @@ import control
 import numpy as np
 
 from jtfsim.controller import DiscreteFilter
+from jtfsim.errors import JtfsimError
+from jtfsim.hinf.bounded import run_bounded
 from jtfsim.hinf.cache import hinf_spec
 from jtfsim.hinf.result import TorqueFilterDesign
 from jtfsim.hinf.synthesis import Synthesis, model_matching
@@ -39,12 +41,34 @@ def preload() -> None:
 
 
 def synthesise(scenario: Scenario) -> TorqueFilterDesign:
-    """Design the H-infinity Q of the scenario's ``torque_feedback: {hinf: ...}`` (no cache)."""
+    """Design the H-infinity Q of the scenario's ``torque_feedback: {hinf: ...}`` (no cache).
+
+    The whole design runs in a child process bounded by ``timeout_s``: building the weights
+    already calls SLICOT, which no signal can interrupt.
+    """
+    spec = hinf_spec(scenario)
     # the matrices have tens of rows: BLAS threads cost more to start and synchronise than the
-    # arithmetic, and on a busy machine their spinning slows a design several-fold; the SB10AD
-    # child process forks with the limit in place, and one thread gives the same numbers
+    # arithmetic, and on a busy machine their spinning slows a design several-fold; the child
+    # process forks with the limit in place, and one thread gives the same numbers
     with _blas().limit(limits=1, user_api="blas"):
-        return _synthesise(scenario)
+        data = run_bounded(
+            _design_json,
+            (scenario,),
+            spec.timeout_s,
+            timed_out=f"controller.torque_feedback.hinf.timeout_s: the design did not finish within "
+            f"{spec.timeout_s:g} s; the problem is probably infeasible or badly scaled: relax w1 or w2, "
+            "or raise timeout_s",
+            failed=lambda text: RuntimeError(f"the H-infinity design failed: {text}"),
+            numerical=lambda text: JtfsimError(
+                f"controller.torque_feedback.hinf: the design failed numerically ({text}); "
+                "the weights are probably badly scaled: check w1, w2 and robust"
+            ),
+        )
+    return TorqueFilterDesign.from_json(data)
+
+
+def _design_json(scenario: Scenario) -> dict:
+    return _synthesise(scenario).to_json()
 
 
 def solve(scenario: Scenario) -> tuple[Weights, Synthesis]:

@@ -15,6 +15,11 @@ from jtfsim.formats import DEFAULT_DPI, FIGURE_FORMATS, FigureOptions
 from jtfsim.plots.style import RC, finish, style
 
 
+def plain(text: object) -> str:
+    """Text shown as written (matplotlib reads $...$ as mathtext, and a bad formula fails the save)."""
+    return str(text).replace("$", r"\$")
+
+
 def save(fig: Figure, path: str | Path, options: FigureOptions | None = None) -> list[Path]:
     """Write a figure once per format of `options` (default: the format of the path's suffix)."""
     path = Path(path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from jtfsim.plots import plain
 from jtfsim.plots.style import TAU_S, WIDTH_IN, legend_outside, styled
 
 
@@ -16,7 +17,7 @@ def tracking_error(timeseries: dict[str, np.ndarray], title: str = "", verdict: 
     t = timeseries["t"]
     ax.plot(t, 1e3 * (timeseries["reference"] - timeseries["theta"]), lw=0.8, color="k")
     ax.set(xlabel="time [s]", ylabel="tracking error $r - \\theta$ [mrad]")
-    ax.set_title(", ".join(x for x in (title, verdict.strip("()")) if x))
+    ax.set_title(plain(", ".join(x for x in (title, verdict.strip("()")) if x)))
     return fig
 
 
@@ -46,5 +47,5 @@ def torques(timeseries: dict[str, np.ndarray], title: str = "", torque_limit: fl
     for ax in (top, bottom):
         legend_outside(ax)
     if title:
-        top.set_title(title)
+        top.set_title(plain(title))
     return fig

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from jtfsim.plots import plain
 from jtfsim.plots.style import (
     KG_M2,
     LABELS,
@@ -61,7 +62,9 @@ def _flag(value: Any) -> bool | None:
 def _text(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.4g}"
-    return value if isinstance(value, str) else json.dumps(value, sort_keys=True, separators=(",", ":"))
+    return plain(
+        value if isinstance(value, str) else json.dumps(value, sort_keys=True, separators=(",", ":"))
+    )
 
 
 def _label(column: str, value: Any) -> str:

@@ -9,16 +9,21 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import math
+import reprlib
+import unicodedata
 from typing import Annotated, Any
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
+from jtfsim.scenario import sections
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
     Actuator,
     Controller,
     Disturbance,
+    Hinf,
     NoDisturbance,
     NoiseDisturbance,
     NoiseRef,
@@ -32,6 +37,8 @@ from jtfsim.scenario.sections import (
     SumRef,
 )
 from jtfsim.scenario.timing import check_time_grid
+
+MAX_NAME_LENGTH = 200  # characters; the default output directory uses a shorter slug of it
 
 
 class Scenario(Strict):
@@ -48,9 +55,9 @@ class Scenario(Strict):
     (0.7, 1000.0, 0.001)
     """
 
-    name: str = "scenario"
+    name: str = Field("scenario", description="a label; the default output directory is runs/<slug of name>")
     duration_s: Positive = 6.0
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
     plant: Plant = Plant()
     actuator: Actuator = Actuator()
     controller: Controller = Controller()
@@ -63,6 +70,43 @@ class Scenario(Strict):
         description="joint starts at the reference's angle and rate (no start-up jolt); "
         "false: starts at rest, hanging straight down",
     )
+
+    @field_validator("name")
+    @classmethod
+    def _printable_name(cls, name: str) -> str:
+        if not 1 <= len(name) <= MAX_NAME_LENGTH:
+            raise ValueError(f"must have 1 to {MAX_NAME_LENGTH} characters, not {len(name)}")
+        bad = next((c for c in name if unicodedata.category(c) in ("Cc", "Cs")), None)
+        if bad is not None:
+            raise ValueError("must not contain control characters or lone surrogates")
+        return name
+
+    @model_validator(mode="after")
+    def _at_least_one_tick(self) -> Scenario:
+        ticks = self.duration_s * self.controller.rate_hz
+        if not math.isfinite(ticks):
+            raise ValueError(
+                f"duration_s = {self.duration_s:g} s at controller.rate_hz = {self.controller.rate_hz:g} Hz "
+                "is not a finite number of control ticks"
+            )
+        if round(ticks) < 1:
+            raise ValueError(
+                f"duration_s = {self.duration_s:g} s is shorter than one control period "
+                f"1/controller.rate_hz = {1 / self.controller.rate_hz:g} s"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _design_loads_above_the_payload(self) -> Scenario:
+        feedback = self.controller.torque_feedback
+        own = self.plant.link.payload_inertia
+        if isinstance(feedback, Hinf) and any(j < own for j in feedback.hinf.load_inertias):
+            low = min(feedback.hinf.load_inertias)
+            raise ValueError(
+                f"controller.torque_feedback.hinf.load_inertias: {low:g} kg m^2 is below the payload's own "
+                f"inertia plant.link.payload_inertia = {own:g} kg m^2"
+            )
+        return self
 
     @model_validator(mode="after")
     def _bandwidth_below_nyquist(self) -> Scenario:
@@ -123,24 +167,32 @@ class Scenario(Strict):
         return with_values(self, values)
 
 
+_SHOWN = reprlib.Repr()  # a bounded repr of the value found: a huge input stays a short message
+_SHOWN.maxstring, _SHOWN.maxother, _SHOWN.maxlist, _SHOWN.maxdict, _SHOWN.maxlevel = 60, 60, 6, 4, 2
+
+
 def describe_validation_error(err: ValidationError) -> str:
     """The first error of a pydantic validation as one line: ``field: rule (found value)``."""
-    first = err.errors()[0]
+    first = err.errors(include_url=False)[0]
     location = ".".join(str(p) for p in first["loc"] if not _is_union_tag(p))
     kind = first["type"]
     value = first.get("input")
     if kind == "extra_forbidden":
-        return f"{location}: unknown key (allowed keys are listed by `jtfsim schema`)"
+        return one_line(f"{location}: unknown key (allowed keys are listed by `jtfsim schema`)")
     message = first["msg"].removeprefix("Value error, ")
-    shown = "" if isinstance(value, dict) else f" (found {value!r})"
+    shown = "" if isinstance(value, dict) else f" (found {_SHOWN.repr(value)})"
     if not location:  # a rule across sections: its message names the fields
-        return message
-    return f"{location}: {message}{shown}"
+        return one_line(f"{message}{shown}")
+    return one_line(f"{location}: {message}{shown}")
+
+
+# the tags jtfsim gives union members (class names), which pydantic puts into locations
+_UNION_TAGS = frozenset(sections.__all__) | {"Named"}
 
 
 def _is_union_tag(part: Any) -> bool:
-    # pydantic inserts union member names ("Gain", "function-after[...]") into locations
-    return isinstance(part, str) and (part[:1].isupper() or "[" in part)
+    # and pydantic's own member names ("function-after[...]", "literal['none','unity']")
+    return isinstance(part, str) and (part in _UNION_TAGS or "[" in part)
 
 
 def from_dict(data: dict[str, Any]) -> Scenario:

@@ -6,13 +6,13 @@ section are checked here; rules across sections are the `Scenario`'s (schema.py)
 
 from __future__ import annotations
 
-import functools
-import operator
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from jtfsim.scenario.timing import DEFAULT_TIMESTEP_S
+from jtfsim.scenario.unions import by_type as _by_type
+from jtfsim.scenario.unions import one_of as _one_of
 
 __all__ = [
     "Actuator",
@@ -48,6 +48,8 @@ __all__ = [
     "TorqueFeedback",
     "TransferFunction",
     "Uncertainty",
+    "W1",
+    "W2",
 ]
 
 DEFAULT_LOAD_INERTIA = 0.7  # kg m^2: the paper's lighter load
@@ -57,9 +59,12 @@ NonNegative = Annotated[float, Field(ge=0)]
 
 
 class Strict(BaseModel):
-    """Base for every scenario section: unknown keys are errors, no silent coercion of strings."""
+    """Base for every scenario section: unknown keys are errors, numbers are finite numbers.
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    Strict types: no string, bool or float-to-int coercion (an int is still a float).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 # --- plant -------------------------------------------------------------------------------
@@ -163,9 +168,16 @@ class Gain(Strict):
     gain: float = Field(description="constant positive torque feedback gain")
 
 
+MAX_COEFFICIENTS = 21  # of a transfer function's num or den: order 20
+
+
 class TransferFunction(Strict):
-    num: list[float] = Field(min_length=1, description="continuous numerator, highest power first")
-    den: list[float] = Field(min_length=1, description="continuous denominator, highest power first")
+    num: list[float] = Field(
+        min_length=1, max_length=MAX_COEFFICIENTS, description="continuous numerator, highest power first"
+    )
+    den: list[float] = Field(
+        min_length=1, max_length=MAX_COEFFICIENTS, description="continuous denominator, highest power first"
+    )
 
     @model_validator(mode="after")
     def _proper(self) -> TransferFunction:
@@ -212,16 +224,41 @@ class NominalActuator(Strict):
     delay_s: NonNegative = Field(description="pure delay T [s]")
 
 
+_TF_KEYS = {"num": "TransferFunction", "den": "TransferFunction"}
+W1 = _one_of(
+    "expected disturbance, load or {num: [...], den: [...]}",
+    ("disturbance", "load"),
+    TransferFunction,
+    keys=_TF_KEYS,
+)
+W2 = _one_of(
+    "expected {low_gain, high_gain, crossover_hz}, {num: [...], den: [...]} or null",
+    (),
+    TransferFunction,
+    RollOff,
+    keys=_TF_KEYS,
+    other="RollOff",
+)
+MAX_LOAD_INERTIAS = 20  # rows of the stacked load weight
+
+
 class HinfSpec(Strict):
-    w1: Literal["disturbance", "load"] | TransferFunction = "disturbance"
-    w2: TransferFunction | RollOff | None = RollOff()
+    w1: W1 = "disturbance"
+    w2: W2 | None = RollOff()
     robust: Uncertainty | None = Field(None, description="add W1*H*Delta_H to the second block")
     load_inertias: list[Positive] = Field(
-        [0.7, 1.9], min_length=1, description="load inertias whose Lambda envelope makes W1=load"
+        [0.7, 1.9],
+        min_length=1,
+        max_length=MAX_LOAD_INERTIAS,
+        description="load inertias whose Lambda envelope makes W1=load",
     )
     pade_order: Annotated[int, Field(ge=1, le=10)] = 3
-    order: Annotated[int, Field(ge=1)] | None = Field(None, description="reduce Q to this order")
-    timeout_s: Positive = Field(30.0, description="time bound for hinfsyn")
+    order: Annotated[int, Field(ge=1, le=1000)] | None = Field(
+        None, description="reduce Q to this order (at most the design-order limit, see the README)"
+    )
+    timeout_s: Annotated[float, Field(gt=0, le=86400)] = Field(
+        30.0, description="time bound for the design (weights, hinfsyn, reduction: in a child process)"
+    )
     nominal_actuator: NominalActuator | None = Field(
         None, description="actuator model the design assumes; null: the scenario's actuator"
     )
@@ -231,34 +268,14 @@ class Hinf(Strict):
     hinf: HinfSpec = HinfSpec()
 
 
-def _feedback_form(value: Any) -> str | None:
-    if isinstance(value, BaseModel):
-        return type(value).__name__
-    if isinstance(value, str):
-        return "Named"
-    if isinstance(value, dict):
-        for key, form in (
-            ("gain", "Gain"),
-            ("num", "TransferFunction"),
-            ("den", "TransferFunction"),
-            ("hinf", "Hinf"),
-        ):
-            if key in value:
-                return form
-    return None  # pydantic then reports that no form matched
-
-
-TorqueFeedback = Annotated[
-    Annotated[Literal["none", "unity"], Tag("Named")]
-    | Annotated[Gain, Tag("Gain")]
-    | Annotated[TransferFunction, Tag("TransferFunction")]
-    | Annotated[Hinf, Tag("Hinf")],
-    Discriminator(
-        _feedback_form,
-        custom_error_type="torque_feedback_form",
-        custom_error_message="expected none, unity, {gain: g}, {num: [...], den: [...]} or {hinf: {...}}",
-    ),
-]
+TorqueFeedback = _one_of(
+    "expected none, unity, {gain: g}, {num: [...], den: [...]} or {hinf: {...}}",
+    ("none", "unity"),
+    Gain,
+    TransferFunction,
+    Hinf,
+    keys={"gain": "Gain", **_TF_KEYS, "hinf": "Hinf"},
+)
 
 
 class Controller(Strict):
@@ -280,26 +297,6 @@ class Controller(Strict):
 
 
 # --- reference and disturbance -----------------------------------------------------------
-
-
-def _by_type(*models: type[Strict]) -> Any:
-    """Union of models told apart by their `type` key; tags are class names (dropped from errors)."""
-    names = {m.model_fields["type"].annotation.__args__[0]: m.__name__ for m in models}
-
-    def pick(value: Any) -> str | None:
-        if isinstance(value, BaseModel):
-            return type(value).__name__
-        return names.get(value.get("type")) if isinstance(value, dict) else None
-
-    members = functools.reduce(operator.or_, (Annotated[m, Tag(m.__name__)] for m in models))
-    return Annotated[
-        members,
-        Discriminator(
-            pick,
-            custom_error_type="unknown_type",
-            custom_error_message=f"type must be one of {sorted(names)}",
-        ),
-    ]
 
 
 class SineRef(Strict):
@@ -333,7 +330,7 @@ class NoiseRef(Strict):
 
 class SumRef(Strict):
     type: Literal["sum"]
-    terms: list[_by_type(SineRef, RampRef, StepRef, NoiseRef)] = Field(min_length=1)
+    terms: list[_by_type(SineRef, RampRef, StepRef, NoiseRef)] = Field(min_length=1, max_length=20)
 
 
 Reference = _by_type(SineRef, RampRef, StepRef, NoiseRef, SumRef)

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from jtfsim import formats
+from jtfsim import formats, outputs
 from jtfsim.errors import JtfsimError
 from jtfsim.scenario import Scenario
 
@@ -28,7 +28,7 @@ class RunMetrics:
 
     stable: bool | None  # None: neither the run nor its log settles it (see stability_note)
     diverged: bool
-    verdict: str  # "stable", "unstable" or "undetermined"
+    verdict: str  # "stable", "unstable", "undetermined" or "non_finite" (a numerical failure)
     divergence: str  # why the run ended early, "" if it ran its full duration
     rms_error_rad: float
     max_abs_error_rad: float
@@ -46,6 +46,8 @@ class RunMetrics:
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> RunMetrics:
         """The metrics `to_json` wrote (TypeError if `data` is not such a mapping)."""
+        if not isinstance(data, dict):
+            raise TypeError(f"metrics must be a mapping, not {type(data).__name__}")
         mode = data.get("dominant_mode")
         return cls(**{**data, "dominant_mode": None if mode is None else DominantMode(**mode)})
 
@@ -94,9 +96,13 @@ class RunResult:
     def save(
         self, directory: str | Path, table_formats: Iterable[str] = formats.DEFAULT_TABLE_FORMATS
     ) -> Path:
-        """Write the run into a new (or empty) directory, all files or none; returns its path."""
+        """Write the run into a new (or empty) directory, all files or none; returns its path.
+
+        The directory rules are the command line's (`jtfsim.outputs`): a directory holding
+        anything jtfsim did not write is refused.
+        """
         table_formats = formats.table_formats(table_formats)
-        with formats.new_directory(directory) as stage:
+        with outputs.output_directory(directory, kind="run", command="RunResult.save") as stage:
             self.write(stage, table_formats)
         return Path(directory)
 
