@@ -30,11 +30,18 @@ from strategies import HOSTILE_NAMES, LEAVES, cheap, leaf_value, scenario_case
 from jtfsim import outputs
 from jtfsim.sim.monitor import VERDICTS
 
+# Both profiles are derandomized: CI sees the same examples every time, so a red build is a
+# regression, not a new draw. To explore further, JTFSIM_FUZZ_RANDOM=1 pytest -m fuzz draws
+# afresh each run (and fix what it finds, with a regression test).
+_FIXED = not os.environ.get("JTFSIM_FUZZ_RANDOM")
 PROFILES = {
-    # derandomized: the default run sees the same examples every time
     "fast": settings(max_examples=12, deadline=None, derandomize=True, database=None),
     "long": settings(
-        max_examples=250, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow]
+        max_examples=250,
+        deadline=None,
+        database=None,
+        derandomize=_FIXED,
+        suppress_health_check=[HealthCheck.too_slow],
     ),
 }
 FAST = pytest.param("fast", id="fast")

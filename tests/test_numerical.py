@@ -88,3 +88,14 @@ def test_json_files_are_strict():
 def test_every_verdict_is_one_of_three(failing_runs):
     _, singles, _ = failing_runs
     assert {r.metrics.verdict for r in singles} <= set(VERDICTS)
+
+
+def test_a_limit_cycle_rule_longer_than_any_run_never_fires():
+    # found by the long fuzz profile: max_saturated_s = 1e308 overflowed the block count
+    from conftest import simulate
+
+    from jtfsim import scenario
+
+    s = scenario.from_dict({"duration_s": 0.3, "stability": {"max_saturated_s": 1e308}})
+    m = simulate(s).metrics
+    assert m.final_time_s == pytest.approx(0.3) and m.divergence == ""

@@ -42,6 +42,16 @@ class Ending:
     non_finite: bool = False
 
 
+# more blocks than any run can hold: a limit-cycle rule longer than this never fires
+_NEVER = 2**62
+
+
+def _blocks(duration_s: float) -> int:
+    """Whole saturation blocks in `duration_s` (any finite duration; huge ones never end a run)."""
+    ratio = duration_s / SATURATION_BLOCK_S
+    return math.ceil(ratio) if ratio < _NEVER else _NEVER
+
+
 @dataclass(frozen=True)
 class Monitor:
     """The divergence rules and verdict thresholds of one scenario."""
@@ -65,7 +75,7 @@ class Monitor:
             torque_limit=scenario.actuator.torque_limit,
             rate_hz=rate,
             block_ticks=max(1, round(SATURATION_BLOCK_S * rate)),
-            blocks_to_limit_cycle=math.ceil(rules.max_saturated_s / SATURATION_BLOCK_S),
+            blocks_to_limit_cycle=_blocks(rules.max_saturated_s),
         )
 
     def error_exit(self, k: int, theta: float, u: float) -> Ending:
