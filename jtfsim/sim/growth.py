@@ -86,32 +86,50 @@ def _oscillation(x: np.ndarray, rate_hz: float) -> np.ndarray:
     return filter_biquad(*highpass(_HIGHPASS_HZ, rate_hz), x - x[0])
 
 
+def measure(
+    t: np.ndarray, error: np.ndarray, tau_s: np.ndarray, u: np.ndarray, torque_limit: float, rate_hz: float
+) -> tuple[float | None, DominantMode | None]:
+    """(envelope growth rate, dominant mode) of a run, both on its longest unsaturated stretch."""
+    stretch = unsaturated_stretch(u, torque_limit)
+    if stretch.stop - stretch.start < 3:
+        return None, None
+    error_oscillation = _oscillation(error[stretch], rate_hz)  # filtered once, used by both
+    growth = _envelope_slope(t[stretch], error_oscillation, rate_hz)
+    mode = _mode([error_oscillation, _oscillation(tau_s[stretch], rate_hz)], rate_hz)
+    return growth, mode
+
+
 def envelope_growth_rate(
     t: np.ndarray, error: np.ndarray, u: np.ndarray, torque_limit: float, rate_hz: float
 ) -> float | None:
-    """Exponential growth rate [1/s] of the oscillatory error envelope on the longest unsaturated stretch.
-
-    The error is high-passed, split into windows of 0.1 s, and log(max |e|) per window over
-    the later half is fitted by a straight line. None when the stretch holds fewer than three
-    windows, or the signal is not finite or identically zero: there is nothing to fit.
-    """
+    """Exponential growth rate [1/s] of the oscillatory error envelope on the longest unsaturated stretch."""
     stretch = unsaturated_stretch(u, torque_limit)
-    start, end = stretch.start, stretch.stop
+    if stretch.stop - stretch.start < 3:
+        return None
+    return _envelope_slope(t[stretch], _oscillation(error[stretch], rate_hz), rate_hz)
+
+
+def _envelope_slope(t: np.ndarray, oscillation: np.ndarray, rate_hz: float) -> float | None:
+    """The growth rate of a stretch's high-passed error.
+
+    The signal is split into windows of 0.1 s, and log(max |e|) per window over the later half
+    is fitted by a straight line. None when the stretch holds fewer than three windows, or the
+    signal is not finite or identically zero: there is nothing to fit.
+    """
     per_window = max(1, round(_WINDOW_S * rate_hz))
-    n = end - start
+    n = oscillation.size
     if n < MIN_ENVELOPE_WINDOWS * per_window:
         return None
     skip = round(_SKIP_S * rate_hz)
     if n - skip < MIN_ENVELOPE_WINDOWS * per_window:
         skip = 0
-    oscillation = _oscillation(error[start:end], rate_hz)
     n_windows = (n - skip) // per_window
     span = slice(skip, skip + n_windows * per_window)
     peak = np.abs(oscillation[span]).reshape(n_windows, per_window).max(axis=1)
     if not np.all(np.isfinite(peak)) or not peak.max() > 0:
         return None
     floor = peak.max() * 1e-12  # keeps log finite for a signal that decays to round-off
-    centres = t[start:end][span].reshape(n_windows, per_window).mean(axis=1)
+    centres = t[span].reshape(n_windows, per_window).mean(axis=1)
     # the later half: faster modes excited at the start of the stretch have died out by then
     half = slice(n_windows // 2 if n_windows >= 6 else 0, None)
     return float(np.polyfit(centres[half], np.log(np.maximum(peak[half], floor)), 1)[0])
@@ -133,26 +151,33 @@ def _signal_order(singular: np.ndarray) -> int:
 def dominant_mode(
     channels: list[np.ndarray], u: np.ndarray, torque_limit: float, rate_hz: float
 ) -> DominantMode | None:
-    """The mode that dominates the logged channels (e.g. error and sensor torque) at the end, or None.
-
-    On the last `MODE_SPAN_S` of the longest unsaturated stretch, each channel is high-passed
-    and scaled to unit RMS; the left singular vectors of their stacked Hankel matrices span
-    the signal's modes, whose poles the shift invariance of that subspace gives (ESPRIT); the
-    subspace's dimension is where the singular values drop most. Each pole's amplitude comes from a least-squares fit of the channels; the dominant mode is
-    the one with the largest amplitude at the end of the stretch: in an unstable run the
-    growing mode, in a settled stable one the slowest-decaying or forced motion. None when the
-    stretch is too short or the signal is empty.
-    """
+    """The mode that dominates the logged channels (e.g. error and sensor torque) at the end, or None."""
     stretch = unsaturated_stretch(u, torque_limit)
-    n = stretch.stop - stretch.start
+    if stretch.stop - stretch.start < 3:
+        return None
+    return _mode([_oscillation(np.asarray(x[stretch], float), rate_hz) for x in channels], rate_hz)
+
+
+def _mode(oscillations: list[np.ndarray], rate_hz: float) -> DominantMode | None:
+    """The dominant mode of a stretch's high-passed channels.
+
+    On the last `MODE_SPAN_S` of the stretch, each channel is scaled to unit RMS; the left
+    singular vectors of their stacked Hankel matrices span the signal's modes, whose poles the
+    shift invariance of that subspace gives (ESPRIT); the subspace's dimension is where the
+    singular values drop most. Each pole's amplitude comes from a least-squares fit of the
+    channels; the dominant mode is the one with the largest amplitude at the end of the
+    stretch: in an unstable run the growing mode, in a settled stable one the slowest-decaying
+    or forced motion. None when the stretch is too short or the signal is empty.
+    """
+    n = oscillations[0].size
     lags = min(MODE_LAGS, n // 3)
     if lags < 8:
         return None
     skip = round(_SKIP_S * rate_hz) if n - round(_SKIP_S * rate_hz) >= 3 * MODE_LAGS else 0
     span = min(n - skip, round(MODE_SPAN_S * rate_hz))
     rows = []
-    for x in channels:
-        y = _oscillation(np.asarray(x[stretch], float), rate_hz)[n - span :]
+    for oscillation in oscillations:
+        y = oscillation[n - span :]
         rms = float(np.sqrt(np.mean(y**2))) if y.size else 0.0
         if math.isfinite(rms) and rms > 0:
             rows.append(y / rms)

@@ -19,7 +19,7 @@ import numpy as np
 
 from jtfsim.plant import mjwarnings
 from jtfsim.scenario import Scenario
-from jtfsim.sim.growth import dominant_mode, envelope_growth_rate
+from jtfsim.sim.growth import measure
 from jtfsim.sim.result import DominantMode, RunMetrics
 
 # logged per tick, in this order (units: s, rad, rad, rad, N m, N m, N m, N m, N m)
@@ -112,8 +112,7 @@ class Monitor:
         """
         error = ts["reference"] - ts["theta"]
         u = ts["u"]
-        growth = envelope_growth_rate(ts["t"], error, u, self.torque_limit, self.rate_hz)
-        mode = dominant_mode([error, ts["tau_s"]], u, self.torque_limit, self.rate_hz)
+        growth, mode = measure(ts["t"], error, ts["tau_s"], u, self.torque_limit, self.rate_hz)
         stable, note = self._verdict(ending, growth, mode)
         n = error.size
         return RunMetrics(
