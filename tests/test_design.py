@@ -281,3 +281,14 @@ def test_c_header_runs_the_same_filter(disturbance, tmp_path):
     expected = np.array([runner.update(float(v)) for v in x])
     # the same sections in the same order: equal to round-off of a few multiply-adds per sample
     assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.max(np.abs(expected)))
+
+
+def test_a_cached_design_carries_its_sections(disturbance):
+    # the design stores Q's second-order sections (computed at design time by scipy's tf2sos), so
+    # a run of a design read back from the cache needs no scipy.signal; the same arrays either way
+    from jtfsim.hinf.result import TorqueFilterDesign
+
+    _, d = disturbance
+    again = TorqueFilterDesign.from_json(json.loads(json.dumps(d.to_json())))
+    assert again.q_discrete.sections is not None
+    assert np.array_equal(again.q_discrete.sos(), signal.tf2sos(d.q_discrete.num, d.q_discrete.den))

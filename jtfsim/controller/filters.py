@@ -7,6 +7,7 @@ the only filter of a unity or no-feedback run, needs none.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,11 +17,18 @@ from jtfsim.errors import JtfsimError
 
 @dataclass(frozen=True)
 class DiscreteFilter:
-    """A discrete transfer function num(z)/den(z), highest power first, den[0] == 1."""
+    """A discrete transfer function num(z)/den(z), highest power first, den[0] == 1.
+
+    `sections` may carry the filter's second-order sections, computed once (`with_sections`)
+    and stored with it, so that a filter read back from a file runs without scipy.signal.
+    """
 
     num: tuple[float, ...]
     den: tuple[float, ...]
     dt: float
+    sections: tuple[tuple[float, ...], ...] | None = dataclasses.field(
+        default=None, compare=False, repr=False
+    )
 
     @classmethod
     def gain(cls, value: float, dt: float) -> DiscreteFilter:
@@ -87,9 +95,15 @@ class DiscreteFilter:
         """Second-order sections (scipy layout: b0 b1 b2 1 a1 a2 per row)."""
         if self.order == 0:
             return np.array([[self.num[0], 0.0, 0.0, 1.0, 0.0, 0.0]])
+        if self.sections is not None:
+            return np.array(self.sections, dtype=float)
         from scipy import signal
 
         return signal.tf2sos(self.num, self.den)
+
+    def with_sections(self) -> DiscreteFilter:
+        """This filter with its second-order sections computed now and carried along."""
+        return dataclasses.replace(self, sections=tuple(tuple(row) for row in self.sos().tolist()))
 
     def lfilter(self, x) -> np.ndarray:
         """Filter a whole signal from rest (reference path for tests)."""

@@ -95,7 +95,8 @@ def _synthesise(scenario: Scenario) -> TorqueFilterDesign:
 def _finish(scenario, spec, weights, num, den, gamma, full_order) -> TorqueFilterDesign:
     num, den = np.asarray(num, float), np.asarray(den, float)
     dt = scenario.control_period_s
-    qd = DiscreteFilter.from_continuous(num, den, dt)
+    # the sections are part of the design: a run of a cached design then needs no scipy.signal
+    qd = DiscreteFilter.from_continuous(num, den, dt).with_sections()
     f = np.geomspace(1e-3, 1e5, 8000)
     qc = np.polyval(num, 2j * np.pi * f) / np.polyval(den, 2j * np.pi * f)
     achieved = float(np.max(weights.objective(qc, f, exact=True)))

@@ -37,7 +37,12 @@ class TorqueFilterDesign:
         qd = self.q_discrete
         return {
             "q_continuous": self.q_continuous,
-            "q_discrete": {"num": list(qd.num), "den": list(qd.den), "dt": qd.dt},
+            "q_discrete": {
+                "num": list(qd.num),
+                "den": list(qd.den),
+                "dt": qd.dt,
+                "sos": [list(row) for row in qd.sections] if qd.sections is not None else None,
+            },
             "gamma": self.gamma,
             "achieved_norm": self.achieved_norm,
             "achieved_norm_pade": self.achieved_norm_pade,
@@ -59,7 +64,10 @@ class TorqueFilterDesign:
             q_num=tuple(float(x) for x in data["q_continuous"]["num"]),
             q_den=tuple(float(x) for x in data["q_continuous"]["den"]),
             q_discrete=DiscreteFilter(
-                tuple(float(x) for x in qd["num"]), tuple(float(x) for x in qd["den"]), float(qd["dt"])
+                tuple(float(x) for x in qd["num"]),
+                tuple(float(x) for x in qd["den"]),
+                float(qd["dt"]),
+                None if qd.get("sos") is None else tuple(tuple(float(x) for x in row) for row in qd["sos"]),
             ),
             gamma=float(data["gamma"]),
             achieved_norm=float(data["achieved_norm"]),
