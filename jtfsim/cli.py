@@ -51,13 +51,22 @@ def _finite(text: str) -> float:
     return value
 
 
+def _positive(text: str) -> float:
+    value = _finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"not a positive number: {text!r}")
+    return value
+
+
 def _add_limit_args(parser: argparse.ArgumentParser, overwrite: bool = True) -> None:
     if overwrite:
         parser.add_argument(
             "--overwrite", action="store_true", help="replace an output directory jtfsim wrote before"
         )
     parser.add_argument(
-        "--allow-large", action="store_true", help="lift the size limits (run length, cases, grid, order)"
+        "--allow-large",
+        action="store_true",
+        help="lift the size limits (run length, cases, grid, order, video frames)",
     )
 
 
@@ -190,33 +199,41 @@ def build_parser() -> argparse.ArgumentParser:
 def _add_viz_parsers(sub) -> None:
     from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH
 
-    ren = sub.add_parser("render", help="render a run (or a scenario, run first) to a video, offscreen")
+    ren = sub.add_parser("render", **console.command_options("render"))
     _add_scenario_args(ren, "input", "run directory or scenario YAML file")
     ren.add_argument("--out", required=True, help="video file to write (.mp4)")
     ren.add_argument(
         "--side-by-side", nargs="+", default=[], metavar="RUN", help="more runs in the same frame"
     )
     ren.add_argument(
-        "--speed", type=float, default=DEFAULT_SPEED, help="playback speed (default 0.25: slow motion)"
+        "--speed", type=_positive, default=DEFAULT_SPEED, help="playback speed (default 0.25: slow motion)"
     )
     ren.add_argument(
         "--magnify",
-        type=float,
+        type=_positive,
         default=DEFAULT_MAGNIFICATION,
         help=f"draw angles at r + M (angle - r), stated on the overlay (default {DEFAULT_MAGNIFICATION:g})",
     )
-    ren.add_argument("--width", type=int, default=DEFAULT_WIDTH, help="frame width in pixels (default 1280)")
-    ren.add_argument("--fps", type=float, default=DEFAULT_FPS, help="frames per second (default 30)")
-    ren.add_argument("--duration", type=float, help="simulated seconds to show (default: the whole run)")
+    ren.add_argument(
+        "--width",
+        type=_count,
+        default=DEFAULT_WIDTH,
+        help="frame width in pixels (default 1280, at most 7680)",
+    )
+    ren.add_argument("--fps", type=_positive, default=DEFAULT_FPS, help="frames per second (default 30)")
+    ren.add_argument("--duration", type=_positive, help="simulated seconds to show (default: the whole run)")
     ren.add_argument("--overwrite", action="store_true", help="replace the video file if it exists")
+    console.add_output_options(ren)
+    _add_limit_args(ren, overwrite=False)
     ren.set_defaults(func=commands.render)
 
-    view = sub.add_parser("view", help="step a scenario live, or replay a run, in MuJoCo's viewer")
+    view = sub.add_parser("view", **console.command_options("view"))
     _add_scenario_args(view, "input", "run directory or scenario YAML file")
-    view.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1: real time)")
+    view.add_argument("--speed", type=_positive, default=1.0, help="playback speed (default 1: real time)")
     view.add_argument(
-        "--magnify", type=float, default=1.0, help="draw angles at r + M (angle - r) (default 1)"
+        "--magnify", type=_positive, default=1.0, help="draw angles at r + M (angle - r) (default 1)"
     )
+    _add_limit_args(view, overwrite=False)
     view.set_defaults(func=commands.view)
 
 

@@ -243,22 +243,41 @@ def sweep(args: argparse.Namespace) -> int:
 def render(args: argparse.Namespace) -> int:
     from jtfsim.viz import replay, video
 
+    bounds = limits.Limits.of(args.allow_large)
     target = video.check_target(args.out, args.overwrite)
     inputs = [args.input, *args.side_by_side]
-    runs = [replay.load(path, args.overrides) for path in inputs]
-    info = video.render_video(
-        runs,
-        target,
-        speed=args.speed,
-        fps=args.fps,
-        width=args.width,
-        magnification=args.magnify,
-        duration_s=args.duration,
-        overwrite=args.overwrite,
-    )
-    print(
+    with console.working(args, f"loading {len(inputs)} run(s)"):
+        runs = [replay.load(path, args.overrides, run_limits=bounds) for path in inputs]
+    with console.working(args, f"rendering {target}"):
+        info = video.render_video(
+            runs,
+            target,
+            speed=args.speed,
+            fps=args.fps,
+            width=args.width,
+            magnification=args.magnify,
+            duration_s=args.duration,
+            overwrite=args.overwrite,
+            max_frames=bounds.video_frames,
+        )
+    if args.json:
+        console.print_json(
+            {
+                "video": str(info.path),
+                "runs": len(runs),
+                "frames": info.frames,
+                "fps": info.fps,
+                "width": info.width,
+                "height": info.height,
+                "simulated_s": info.simulated_s,
+                "speed": args.speed,
+                "magnification": args.magnify,
+            }
+        )
+    console.summary(
+        args,
         f"{len(runs)} run(s), {info.simulated_s:g} s simulated at speed x{args.speed:g}: "
-        f"{info.frames} frames {info.width}x{info.height} at {info.fps:g} fps -> {info.path}"
+        f"{info.frames} frames {info.width}x{info.height} at {info.fps:g} fps -> {info.path}",
     )
     return 0
 
@@ -270,7 +289,9 @@ def view(args: argparse.Namespace) -> int:
     if Path(args.input).is_dir():
         viewer.view(replay.load(args.input, args.overrides), speed=args.speed, magnification=args.magnify)
     else:
-        viewer.live(setup.compile(scenario.load(args.input, args.overrides)), speed=args.speed)
+        scen = scenario.load(args.input, args.overrides)
+        limits.check_scenario(scen, limits.Limits.of(args.allow_large))
+        viewer.live(setup.compile(scen), speed=args.speed)
     return 0
 
 

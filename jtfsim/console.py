@@ -75,6 +75,22 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "jtfsim sweep scenarios/sweep_unity_inertia.yaml --out runs/sweep\n"
         "jtfsim sweep my_sweep.yaml --scheduler local --workers 4 --json",
     ),
+    "render": (
+        "render a run (or a scenario, run first) to a video, offscreen",
+        "Replay run directories (or scenario files, simulated first) with MuJoCo's offscreen "
+        "renderer and encode an H.264 video with an overlay of time, tracking error and sensor "
+        "torque. Slow motion and angle magnification are on by default and stated on every frame; "
+        "videos need the video extra: pip install 'jtfsim[video]'.",
+        "jtfsim render runs/unity19 --out unity19.mp4\n"
+        "jtfsim render runs/none19 --side-by-side runs/unity19 runs/hinf19 --out load_1.9.mp4 --speed 0.1",
+    ),
+    "view": (
+        "step a scenario live, or replay a run, in MuJoCo's viewer",
+        "Open MuJoCo's passive viewer (needs a display): a scenario file is stepped live by its "
+        "fixed-rate loop in real time (perturbations act on the joint), a run directory is "
+        "replayed in a loop.",
+        "jtfsim view scenarios/dynamic_load_1.9_unity.yaml\njtfsim view runs/unity19 --speed 0.25 --magnify 20",
+    ),
     "schema": (
         "print the JSON Schema of scenario files",
         "Print the JSON Schema of scenario files (every key, its default and its rule), for "

@@ -8,7 +8,8 @@ estimate and the limit on one line.
   ticks x channels (`run_bytes`), and a sweep's lockstep batches are sized to stay within it;
 - sweep size: the number of cases, counted from the grid before any case is built;
 - `analyze --grid-points`: closed-loop evaluations before bisection;
-- `hinf.order`: the order Q is reduced to.
+- `hinf.order`: the order Q is reduced to;
+- video frames: the frames a render encodes (simulated span / speed x fps).
 """
 
 from __future__ import annotations
@@ -35,11 +36,12 @@ class Limits:
     cases: float = 20_000  # cases of a sweep
     grid_points: float = 2_000  # analyze --grid-points
     design_order: float = 40  # hinf.order
+    video_frames: float = 54_000  # frames of one video: half an hour at 30 fps
 
     @classmethod
     def of(cls, allow_large: bool) -> Limits:
         """The defaults, or no limits at all with `allow_large`."""
-        return cls(math.inf, math.inf, math.inf, math.inf) if allow_large else cls()
+        return cls(math.inf, math.inf, math.inf, math.inf, math.inf) if allow_large else cls()
 
 
 DEFAULT = Limits()
@@ -98,6 +100,14 @@ def check_grid_points(n: int, limits: Limits = DEFAULT) -> None:
         raise JtfsimError(f"--grid-points {n}: need at least 2")
     if n > limits.grid_points:
         raise JtfsimError(f"--grid-points {n}: above the limit {limits.grid_points:g} ({HINT})")
+
+
+def check_frames(frames: float, limits: Limits = DEFAULT) -> None:
+    """Refuse a video of more frames than the limit (`frames` may be infinite)."""
+    if not frames <= limits.video_frames:
+        raise JtfsimError(
+            f"--duration/--speed/--fps: {frames:.4g} video frames; the limit is {limits.video_frames:g} ({HINT})"
+        )
 
 
 def lanes_within(scenarios: list[Scenario], limits: Limits, most: int) -> int:

@@ -174,6 +174,73 @@ def test_render_refuses_what_is_not_a_run(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize(
+    ("option", "field"),
+    [
+        (["--fps", "inf"], "--fps"),
+        (["--speed", "0"], "--speed"),
+        (["--magnify", "nan"], "--magnify"),
+        (["--width", "100000"], "--width"),
+        (["--width", "1.5"], "--width"),
+        (["--speed", "1e-7"], "--duration/--speed/--fps"),  # 36 s of video per simulated microsecond
+        (["--set", "duration_s=1e7"], "duration_s"),  # refused by the run-length limit, not simulated
+    ],
+)
+def test_render_refuses_unbounded_or_invalid_options_before_any_work(option, field, tmp_path):
+    scen = str(SCENARIOS / "dynamic_load_0.7_unity.yaml")
+    out = tmp_path / "v.mp4"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "jtfsim",
+            "render",
+            scen,
+            "--set",
+            "duration_s=0.3",
+            *option,
+            "--out",
+            str(out),
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: ") and field in last
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_render_json_describes_the_video_it_wrote(rendering, tmp_path, capsys):
+    pytest.importorskip("imageio_ffmpeg")
+    import json
+
+    from jtfsim import cli
+
+    scen = str(SCENARIOS / "dynamic_load_0.7_unity.yaml")
+    out = tmp_path / "v.mp4"
+    args = [
+        "render",
+        scen,
+        "--set",
+        "duration_s=0.2",
+        "--out",
+        str(out),
+        "--json",
+        "--fps",
+        "10",
+        "--width",
+        "320",
+    ]
+    assert cli.main(args) == 0
+    printed = json.loads(capsys.readouterr().out)  # the whole of stdout is one JSON object
+    # 0.2 s at the default quarter speed is 0.8 s of video: 8 frames at 10 fps
+    assert printed["frames"] == video.count_frames(out) == 8
+    assert (printed["video"], printed["width"], printed["speed"]) == (str(out), 320, 0.25)
+
+
 def test_the_reproduction_video_puts_the_three_runs_side_by_side(rendering, tmp_path):
     pytest.importorskip("imageio_ffmpeg")
     dynamic = {}

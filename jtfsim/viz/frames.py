@@ -25,6 +25,7 @@ from jtfsim.viz.replay import Replay
 
 CAMERA = "tracking"
 BLOCK = 16  # video encoders want frame sizes in whole macroblocks
+MAX_WIDTH = 7680  # 8K UHD: beyond it H.264 levels and offscreen buffers give out
 STRIP_FRACTION = 0.16  # of the panel height: the error trace
 _REFERENCE_RGBA = np.array([0.1, 0.75, 0.3, 0.55], np.float32)
 _REFERENCE_Y = -0.08  # in front of the link bar, toward the camera [m]
@@ -32,6 +33,8 @@ _REFERENCE_Y = -0.08  # in front of the link bar, toward the camera [m]
 
 def panel_size(width: int, panels: int) -> tuple[int, int]:
     """(panel width, frame height) for a frame about `width` wide: 16:9 overall, whole macroblocks."""
+    if width > MAX_WIDTH:
+        raise JtfsimError(f"--width {width}: at most {MAX_WIDTH} pixels")
     if width < BLOCK * panels:
         raise JtfsimError(f"--width {width}: need at least {BLOCK * panels} pixels for {panels} panel(s)")
     panel = (width // panels // BLOCK) * BLOCK

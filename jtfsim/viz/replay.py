@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from jtfsim import limits, setup
 from jtfsim import scenario as scenario_io
-from jtfsim import setup
 from jtfsim.errors import JtfsimError
 from jtfsim.plots.style import PLAIN_LABELS, scenario_kind
 from jtfsim.scenario import Scenario
@@ -120,8 +120,16 @@ class Replay:
         )
 
 
-def load(path: str | Path, overrides: list[str] | None = None, label: str | None = None) -> Replay:
-    """A run directory, or a scenario file simulated first (with `--set` overrides) by the single-run engine."""
+def load(
+    path: str | Path,
+    overrides: list[str] | None = None,
+    label: str | None = None,
+    run_limits: limits.Limits = limits.DEFAULT,
+) -> Replay:
+    """A run directory, or a scenario file simulated first (with `--set` overrides) by the single-run engine.
+
+    A scenario whose run would exceed `run_limits` is refused before it is simulated.
+    """
     path = Path(path)
     if path.is_dir():
         if overrides:
@@ -130,6 +138,7 @@ def load(path: str | Path, overrides: list[str] | None = None, label: str | None
     if not path.is_file():
         raise JtfsimError(f"{path}: no such run directory or scenario file")
     scen = scenario_io.load(path, overrides)
+    limits.check_scenario(scen, run_limits)
     return Replay.from_result(single.run(setup.compile(scen)), label)
 
 

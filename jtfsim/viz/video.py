@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from jtfsim import limits
 from jtfsim.errors import JtfsimError
 from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH
 from jtfsim.viz.frames import FrameMaker
@@ -40,12 +41,18 @@ class VideoInfo:
         return self.frames / self.fps
 
 
-def frame_times(simulated_s: float, speed: float, fps: float) -> np.ndarray:
-    """Simulated time of every frame: `simulated_s` played at `speed`, `fps` frames per second."""
-    if speed <= 0 or fps <= 0:
+def frame_times(
+    simulated_s: float, speed: float, fps: float, most: float = limits.DEFAULT.video_frames
+) -> np.ndarray:
+    """Simulated time of every frame: `simulated_s` played at `speed`, `fps` frames per second.
+
+    Refused (JtfsimError) above `most` frames, before any is rendered.
+    """
+    if not (speed > 0 and fps > 0):
         raise JtfsimError(f"--speed {speed:g} and --fps {fps:g} must be positive")
-    n = max(1, round(simulated_s / speed * fps))
-    return np.arange(n) * (speed / fps)
+    frames = simulated_s / speed * fps
+    limits.check_frames(frames, limits.Limits(video_frames=most))
+    return np.arange(max(1, round(frames))) * (speed / fps)
 
 
 def require_encoder() -> None:
@@ -86,8 +93,13 @@ def render_video(
     magnification: float = DEFAULT_MAGNIFICATION,
     duration_s: float | None = None,
     overwrite: bool = False,
+    max_frames: float = limits.DEFAULT.video_frames,
 ) -> VideoInfo:
-    """Render the runs side by side into a video file (replaced only when complete)."""
+    """Render the runs side by side into a video file (replaced only when complete).
+
+    Refused (JtfsimError) before any frame is rendered if the video would have more than
+    `max_frames` frames.
+    """
     path = check_target(path, overwrite)
     ffmpeg = _writer()
     maker = FrameMaker(replays, width, magnification, speed)
@@ -95,7 +107,7 @@ def render_video(
         span = maker.duration_s if duration_s is None else duration_s
         if span <= 0:
             raise JtfsimError(f"--duration {span:g}: need a positive span of simulated time")
-        times = frame_times(span, speed, fps)
+        times = frame_times(span, speed, fps, max_frames)
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, partial = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
         os.close(fd)
