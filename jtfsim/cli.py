@@ -222,7 +222,7 @@ def _add_viz_parsers(sub) -> None:
     )
     ren.add_argument("--fps", type=_positive, default=DEFAULT_FPS, help="frames per second (default 30)")
     ren.add_argument("--duration", type=_positive, help="simulated seconds to show (default: the whole run)")
-    ren.add_argument("--overwrite", action="store_true", help="replace the video file if it exists")
+    ren.add_argument("--overwrite", action="store_true", help="replace a video file jtfsim wrote before")
     console.add_output_options(ren)
     _add_limit_args(ren, overwrite=False)
     ren.set_defaults(func=commands.render)

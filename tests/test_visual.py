@@ -149,6 +149,18 @@ def test_a_2_second_video_decodes_to_its_frame_count(rendering, tmp_path):
     again = subprocess.run([*base, "render", str(run_dir), *args], capture_output=True, text=True)
     assert again.returncode == 2 and again.stderr.startswith("error: ") and "--overwrite" in again.stderr
     assert out.read_bytes() == before
+    # --overwrite replaces a video jtfsim wrote, never a file of the same name it did not write
+    replaced = subprocess.run(
+        [*base, "render", str(run_dir), *args, "--overwrite"], capture_output=True, text=True
+    )
+    assert replaced.returncode == 0, replaced.stderr
+    assert video.count_frames(out) == 20
+    foreign = tmp_path / "theirs.mp4"
+    foreign.write_bytes(b"\x00\x00\x00\x18ftypmp42 someone else's video")
+    theirs = [*args[:1], str(foreign), *args[2:], "--overwrite"]
+    refused = subprocess.run([*base, "render", str(run_dir), *theirs], capture_output=True, text=True)
+    assert refused.returncode == 2 and "jtfsim did not write it" in refused.stderr
+    assert foreign.read_bytes() == b"\x00\x00\x00\x18ftypmp42 someone else's video"
 
 
 def test_view_without_a_display_exits_2_with_one_line(tmp_path):

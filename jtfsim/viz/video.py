@@ -22,6 +22,18 @@ from jtfsim.viz.frames import FrameMaker
 from jtfsim.viz.replay import Replay
 
 SUFFIXES = (".mp4", ".mkv", ".mov")
+# the container's comment tag: --overwrite replaces only a video that carries it
+SIGNATURE = b"written by jtfsim"
+SIGNATURE_SPAN = 8 * 1024 * 1024  # the tag sits in the header (faststart), well inside this
+
+
+def written_by_jtfsim(path: Path) -> bool:
+    """True if the video file at `path` carries jtfsim's comment tag in its header."""
+    try:
+        with path.open("rb") as file:
+            return SIGNATURE in file.read(SIGNATURE_SPAN)
+    except OSError:
+        return False
 
 
 @dataclass(frozen=True)
@@ -79,6 +91,8 @@ def check_target(path: str | Path, overwrite: bool = False) -> Path:
         raise JtfsimError(f"{path}: is a directory, not a video file")
     if path.exists() and not overwrite:
         raise JtfsimError(f"{path}: exists; pass --overwrite to replace it")
+    if path.exists() and not written_by_jtfsim(path):
+        raise JtfsimError(f"{path}: exists and jtfsim did not write it; choose another --out")
     _writer()
     return path
 
@@ -121,7 +135,7 @@ def render_video(
                 quality=7,
                 macro_block_size=1,
                 ffmpeg_log_level="error",
-                output_params=["-movflags", "+faststart"],
+                output_params=["-movflags", "+faststart", "-metadata", f"comment={SIGNATURE.decode()}"],
             )
             writer.send(None)
             for t in times:
