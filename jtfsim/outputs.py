@@ -36,12 +36,24 @@ from pathlib import Path
 from typing import Any
 
 from jtfsim.errors import JtfsimError, one_line
+from jtfsim.formats import json_text, write_text_atomic
 from jtfsim.version import __version__
 
 MARKER = ".jtfsim-output.json"
 STAGING = ".jtfsim-staging-"
 RUNS = Path("runs")  # default outputs go in here, under a slug of their name
 MAX_SLUG = 64  # characters of a default directory name
+# what follows STAGING in a staging directory's name: the writer's pid, a random tag, and
+# "-old" on the tree a two-rename replacement moved aside
+_STAGING_TAIL = re.compile(r"(\d+)-[0-9a-f]{8}(?:-old)?")
+
+
+def staging_pid(name: str, prefix: str = STAGING) -> int | None:
+    """The writer's pid if `name` is exactly a staging directory's name after `prefix`, else None."""
+    if not name.startswith(prefix):
+        return None
+    tail = _STAGING_TAIL.fullmatch(name[len(prefix) :])
+    return int(tail.group(1)) if tail else None
 
 
 def slug(name: str, fallback: str = "run") -> str:
@@ -55,12 +67,6 @@ def slug(name: str, fallback: str = "run") -> str:
 def default_directory(name: str, fallback: str = "run") -> Path:
     """runs/<slug of name>: where a command writes when no --out is given."""
     return RUNS / slug(name, fallback)
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def make_directory(path: Path) -> list[Path]:
@@ -104,9 +110,7 @@ def _write_manifest(directory: Path, kind: str, command: str, files: dict[str, i
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "files": files,
     }
-    tmp = directory / f"{MARKER}.tmp"
-    tmp.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
-    os.replace(tmp, directory / MARKER)
+    write_text_atomic(directory / MARKER, json_text(manifest) + "\n")
 
 
 def _listing(directory: Path) -> dict[str, int]:
@@ -148,7 +152,7 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
             return Target(absolute, "missing", kind)
         if not absolute.is_dir():
             raise JtfsimError(f"{where}: is a file, not a directory")
-        entries = [e for e in os.listdir(absolute) if not e.startswith(STAGING)]
+        entries = [e for e in os.listdir(absolute) if staging_pid(e) is None]
     except OSError as err:
         raise JtfsimError(f"{where}: cannot be used ({err.strerror or type(err).__name__})") from None
     if not entries:
@@ -192,7 +196,11 @@ def _unlisted(directory: Path, manifest: dict[str, Any]) -> list[str]:
     """Files in `directory` its manifest does not list (all of them if it lists none, as a sweep's)."""
     listed = manifest.get("files")
     listed = set(listed) if isinstance(listed, dict) else set()
-    return [name for name in _listing(directory) if name not in listed and STAGING not in name]
+    return [
+        name
+        for name in _listing(directory)
+        if name not in listed and staging_pid(name.split("/", 1)[0]) is None
+    ]
 
 
 def _check_creatable(path: Path, where: str) -> None:
@@ -226,10 +234,8 @@ def clean_stale_staging(target: Path) -> None:
         except OSError:
             continue
         for name in names:
-            if not name.startswith(prefix):
-                continue
-            pid = name[len(prefix) :].split("-", 1)[0]
-            if pid.isdigit() and not _alive(int(pid)):
+            pid = staging_pid(name, prefix)
+            if pid is not None and not _alive(pid):
                 shutil.rmtree(directory / name, ignore_errors=True)
 
 
@@ -257,7 +263,7 @@ def writing(target: Target, command: str = "") -> Iterator[Path]:
         staging = target.path / f"{STAGING}{os.getpid()}-{secrets.token_hex(4)}"
     else:
         staging = target.path.parent / f".{target.path.name}{STAGING}{os.getpid()}-{secrets.token_hex(4)}"
-    staging.mkdir(mode=0o777 & ~_umask())
+    staging.mkdir()  # the umask applies
     try:
         yield staging
         _write_manifest(staging, target.kind, command, _listing(staging))
@@ -278,7 +284,13 @@ def _commit(staging: Path, target: Target) -> None:
         )
     if _in_place(now):
         for entry in sorted(os.listdir(staging), key=lambda e: e == MARKER):  # the marker last
-            os.rename(staging / entry, target.path / entry)
+            try:
+                rename_no_replace(staging / entry, target.path / entry)
+            except FileExistsError:
+                raise JtfsimError(
+                    f"--out {target.label}: {one_line(entry, 80)} appeared there while jtfsim was writing; "
+                    "results not all written"
+                ) from None
         staging.rmdir()
         return
     if now.state == "ours":
@@ -300,22 +312,42 @@ def _commit(staging: Path, target: Target) -> None:
         raise
 
 
+_RENAME_NOREPLACE = 1
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
 
 
-def _exchange(a: Path, b: Path) -> bool:
-    """Swap two directories atomically (Linux renameat2); False where the system cannot."""
+def _renameat2(a: Path, b: Path, flags: int) -> bool:
+    """Linux renameat2(a, b, flags); False where the system does not have it or the flag."""
     try:
         renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
     except (AttributeError, OSError):
         return False
-    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), flags) == 0:
         return True
     code = ctypes.get_errno()
     if code in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
         return False
+    if code == errno.EEXIST:
+        raise FileExistsError(code, os.strerror(code), str(b))
     raise OSError(code, os.strerror(code), str(b))
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two directories atomically; False where the system cannot."""
+    return _renameat2(a, b, _RENAME_EXCHANGE)
+
+
+def rename_no_replace(source: Path, destination: Path) -> None:
+    """Rename `source` to `destination`, never replacing what is there (FileExistsError).
+
+    Atomic where Linux renameat2 has RENAME_NOREPLACE; elsewhere checked just before the rename.
+    """
+    if _renameat2(source, destination, _RENAME_NOREPLACE):
+        return
+    if os.path.lexists(destination):
+        raise FileExistsError(errno.EEXIST, os.strerror(errno.EEXIST), str(destination))
+    os.rename(source, destination)
 
 
 @contextlib.contextmanager

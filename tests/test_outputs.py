@@ -125,12 +125,31 @@ def test_a_failed_block_leaves_nothing(tmp_path):
 def test_stale_staging_of_a_dead_process_is_cleaned(tmp_path):
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
-    stale = tmp_path / f".out{outputs.STAGING}{dead.pid}-abcd"
+    stale = tmp_path / f".out{outputs.STAGING}{dead.pid}-abcd1234"  # the form writing() makes
     stale.mkdir()
     (stale / "half.txt").write_text("x")
     with outputs.output_directory(tmp_path / "out", kind="test") as stage:
         (stage / "f.txt").write_text("x")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_only_exact_staging_names_count_as_jtfsims(tmp_path):
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    # a user's directory holding only a look-alike of a staging directory is not empty
+    theirs = tmp_path / "theirs"
+    (theirs / f"{outputs.STAGING}{dead.pid}-ab").mkdir(parents=True)
+    (theirs / f"{outputs.STAGING}{dead.pid}-ab" / "data").write_text("keep")
+    with pytest.raises(JtfsimError, match="jtfsim did not write it"):
+        outputs.check(theirs, kind="run")
+    # a file of the user's in a jtfsim directory blocks --overwrite, whatever its name holds
+    with outputs.output_directory(tmp_path / "ours", kind="test") as stage:
+        (stage / "f.txt").write_text("x")
+    (tmp_path / "ours" / f"notes{outputs.STAGING}keep.txt").write_text("keep")
+    with pytest.raises(JtfsimError, match="did not write"):
+        outputs.check(tmp_path / "ours", kind="test", overwrite=True)
+    assert (theirs / f"{outputs.STAGING}{dead.pid}-ab" / "data").read_text() == "keep"
+    assert (tmp_path / "ours" / f"notes{outputs.STAGING}keep.txt").read_text() == "keep"
 
 
 # A child replaces an output directory holding many files (so the replacement takes a while)

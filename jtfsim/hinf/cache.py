@@ -13,12 +13,12 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import platformdirs
 
 from jtfsim.errors import JtfsimError
+from jtfsim.formats import write_text_atomic
 from jtfsim.hinf.result import TorqueFilterDesign
 from jtfsim.scenario import Hinf, HinfSpec, Scenario
 from jtfsim.version import __version__
@@ -98,10 +98,7 @@ class DesignCache:
             return
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".hinf-{key}.", suffix=".tmp", dir=self.directory)
-            with os.fdopen(fd, "w") as handle:
-                json.dump(design.to_json(), handle)
-            os.replace(tmp, self._path(key))
+            write_text_atomic(self._path(key), json.dumps(design.to_json()))
         except OSError:
             pass  # a cache is an optimisation: a read-only or full disk only costs a redesign
 

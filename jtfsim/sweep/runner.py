@@ -14,7 +14,6 @@ Outputs in the sweep directory:
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,8 +23,8 @@ import yaml
 from jtfsim import outputs
 from jtfsim import scenario as sc
 from jtfsim.errors import JtfsimError, one_line
+from jtfsim.formats import json_text, write_text_atomic
 from jtfsim.limits import DEFAULT, Limits, check_cases, check_scenario, lanes_within
-from jtfsim.results import json_text
 from jtfsim.sim import lockstep
 from jtfsim.sweep.boundaries import BoundaryReport, boundaries
 from jtfsim.sweep.cases import count, expand
@@ -118,10 +117,10 @@ def run_sweep(
         outputs.claim_in_place(out_dir, kind="sweep")
         out = Path(out_dir)
         with exclusive(out):
-            _write_text(
+            write_text_atomic(
                 out / "sweep.yaml", yaml.safe_dump(_resolved_sweep(spec, sweep_path), sort_keys=False)
             )
-            _write_text(
+            write_text_atomic(
                 out / "base_scenario.yaml", yaml.safe_dump(sc.from_dict(base).to_dict(), sort_keys=False)
             )
             log = CaseLog(out / LOG_NAME)
@@ -134,13 +133,13 @@ def run_sweep(
                         log.append(CaseRecord(case.key, error=case.invalid))
                 session.run([c.item for c in cases if not c.invalid], "cases")
                 columns, rows = table(spec, cases, log)
-                _write_text(out / TABLE_NAME, csv_text(columns, rows))
+                write_text_atomic(out / TABLE_NAME, csv_text(columns, rows))
                 found = (
                     boundaries(spec, cases, log, session)
                     if spec.boundaries.enabled
                     else BoundaryReport(False)
                 )
-                _write_text(out / BOUNDARIES_NAME, json_text(found.to_json()) + "\n")
+                write_text_atomic(out / BOUNDARIES_NAME, json_text(found.to_json()) + "\n")
             finally:
                 log.close()
     finally:
@@ -164,10 +163,3 @@ def _resolved_sweep(spec: SweepFile, path: str | Path) -> dict[str, Any]:
     data = spec.model_dump(mode="json")
     data["base"] = str((Path(path).parent / spec.base).resolve())
     return data
-
-
-def _write_text(path: Path, text: str) -> None:
-    """Write a file whole or not at all (a temporary sibling renamed into place)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)

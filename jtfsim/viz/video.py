@@ -8,7 +8,6 @@ into place when complete, so an interrupted render leaves nothing half-written.
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +16,8 @@ import numpy as np
 
 from jtfsim import limits
 from jtfsim.errors import JtfsimError
+from jtfsim.formats import temporary_sibling
+from jtfsim.outputs import rename_no_replace
 from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH
 from jtfsim.viz.frames import FrameMaker
 from jtfsim.viz.replay import Replay
@@ -91,8 +92,7 @@ def check_target(path: str | Path, overwrite: bool = False) -> Path:
         raise JtfsimError(f"{path}: is a directory, not a video file")
     if path.exists() and not overwrite:
         raise JtfsimError(f"{path}: exists; pass --overwrite to replace it")
-    if path.exists() and not written_by_jtfsim(path):
-        raise JtfsimError(f"{path}: exists and jtfsim did not write it; choose another --out")
+    _refuse_foreign(path)
     _writer()
     return path
 
@@ -123,8 +123,7 @@ def render_video(
             raise JtfsimError(f"--duration {span:g}: need a positive span of simulated time")
         times = frame_times(span, speed, fps, max_frames)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, partial = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-        os.close(fd)
+        partial = temporary_sibling(path, suffix=path.suffix)  # ffmpeg picks the container by suffix
         try:
             writer = ffmpeg.write_frames(
                 partial,
@@ -141,20 +140,30 @@ def render_video(
             for t in times:
                 writer.send(np.ascontiguousarray(maker.frame(float(t))))
             writer.close()
-            os.chmod(partial, 0o666 & ~_umask())  # mkstemp makes it private; a video is an ordinary file
-            os.replace(partial, path)
+            _place(partial, path, overwrite)
         except BaseException:
-            Path(partial).unlink(missing_ok=True)
+            partial.unlink(missing_ok=True)
             raise
     finally:
         maker.close()
     return VideoInfo(path, len(times), fps, maker.width, maker.height, float(span))
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+def _place(partial: Path, path: Path, overwrite: bool) -> None:
+    """Move the finished video onto `path`, checking again what rendering may have let appear there."""
+    if not overwrite:
+        try:
+            rename_no_replace(partial, path)
+        except FileExistsError:
+            raise JtfsimError(f"{path}: appeared while rendering; not replaced (pass --overwrite)") from None
+        return
+    _refuse_foreign(path)
+    os.replace(partial, path)
+
+
+def _refuse_foreign(path: Path) -> None:
+    if path.exists() and not written_by_jtfsim(path):
+        raise JtfsimError(f"{path}: exists and jtfsim did not write it; choose another --out")
 
 
 def still(
