@@ -109,9 +109,7 @@ def reproduce(args: argparse.Namespace) -> int:
 
 
 def design(args: argparse.Namespace) -> int:
-    from jtfsim import plots
     from jtfsim.hinf import export
-    from jtfsim.plots import design as design_plots
 
     figures = _figure_options(args)
     scen = scenario.load(args.scenario, args.overrides)
@@ -123,9 +121,12 @@ def design(args: argparse.Namespace) -> int:
     limits.check_scenario(scen, limits.Limits.of(args.allow_large))
     target = outputs.check(args.out, kind="design", overwrite=args.overwrite) if args.out else None
     with console.working(args, f"{scen.name}: designing Q"):
-        result = setup.compile(scen).design
+        result = setup.torque_filter(scen)[1]  # refuses an unstable Q
     summary = export.design_summary(result)
     if target is not None:
+        from jtfsim import plots
+        from jtfsim.plots import design as design_plots
+
         with outputs.writing(target, "design") as stage:
             export.write_files(stage, result, scen)
             for name, fig in design_plots.design_figures(scen, result).items():
@@ -135,7 +136,7 @@ def design(args: argparse.Namespace) -> int:
     else:
         console.summary(
             args,
-            f"{scen.name}: Q of order {summary['order']} ({'stable' if summary['stable'] else 'UNSTABLE'}), "
+            f"{scen.name}: Q of order {summary['order']} (stable), "
             f"gamma {summary['gamma']:.4g}, achieved norm {summary['achieved_norm']:.4g} (exact delay), "
             f"Tustin mismatch {100 * summary['mismatch']:.2g} % below {summary['mismatch_below_hz']:g} Hz"
             + (f" -> {args.out}" if args.out else ""),
@@ -153,9 +154,9 @@ def analyze(args: argparse.Namespace) -> int:
         raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need 0 < LO < HI")
     bounds = limits.Limits.of(args.allow_large)
     limits.check_grid_points(args.grid_points, bounds)
-    limits.check_scenario(scen, bounds)  # compiling makes the run's signals
+    limits.check_scenario(scen, bounds)
     target = outputs.check(args.out, kind="analyze", overwrite=args.overwrite) if args.out else None
-    q = setup.compile(scen).torque_filter
+    q = setup.torque_filter(scen)[0]
     report = analysis.analyze(scen, q, (lo, hi), args.grid_points)
     for warning in report["warnings"]:
         print(f"warning: {warning}", file=sys.stderr)
@@ -196,7 +197,7 @@ def analyze(args: argparse.Namespace) -> int:
 
 
 def sweep(args: argparse.Namespace) -> int:
-    from jtfsim.sweep import load_sweep, run_sweep
+    from jtfsim.sweep import run_sweep
 
     figures = _figure_options(args)
     out = Path(args.out) if args.out else outputs.default_directory(Path(args.sweep).stem, "sweep")
@@ -208,14 +209,12 @@ def sweep(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         limits=limits.Limits.of(args.allow_large),
     )
-    monte_carlo = load_sweep(args.sweep)[0].monte_carlo
-    sampled = [*monte_carlo.uniform, *monte_carlo.loguniform] if monte_carlo else []
     if figures is not None:
         from jtfsim import plots
         from jtfsim.plots import sweep as sweep_plots
 
         for name, fig in sweep_plots.figures(
-            result.rows, result.boundaries.to_json(), sampled=sampled
+            result.rows, result.boundaries.to_json(), sampled=result.sampled
         ).items():
             plots.save(fig, out / name, figures)
     if args.json:

@@ -156,6 +156,10 @@ def test_load_scenario_forms(tmp_path):
         jtfsim.load_scenario("no_such_scenario")
     with pytest.raises(jtfsim.JtfsimError, match="not valid YAML"):
         jtfsim.load_scenario("a: [1,\nb")
+    # YAML text follows the rules of a scenario file: YAML 1.2 floats, no duplicate keys
+    assert jtfsim.load_scenario("simulation:\n  timestep_s: 1e-4\n").simulation.timestep_s == 1e-4
+    with pytest.raises(jtfsim.JtfsimError, match="duration_s"):
+        jtfsim.load_scenario("duration_s: 1.0\nduration_s: 2.0\n")
 
 
 # --- linearize against the simulation --------------------------------------------------------

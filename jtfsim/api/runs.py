@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from jtfsim import setup
 from jtfsim.api.scenarios import ScenarioLike, load_scenario
 from jtfsim.errors import JtfsimError
-from jtfsim.experiments import spectral
 from jtfsim.sim import lockstep, single
 from jtfsim.sim.result import CaseFailure, RunResult
+
+if TYPE_CHECKING:
+    from jtfsim.experiments.spectral import FrequencyResponseEstimate
 
 
 def simulate(scenario: ScenarioLike) -> RunResult:
@@ -89,8 +92,8 @@ def simulate_many(scenarios: Iterable[ScenarioLike], threads: int | None = None)
 
 
 def estimate_frequency_response(
-    x: np.ndarray, y: np.ndarray, rate_hz: float, segment_s: float = spectral.DEFAULT_SEGMENT_S
-) -> spectral.FrequencyResponseEstimate:
+    x: np.ndarray, y: np.ndarray, rate_hz: float, segment_s: float | None = None
+) -> FrequencyResponseEstimate:
     """Estimate the frequency response y/x from two logged signals (Welch H1 with coherence).
 
     Parameters
@@ -123,4 +126,8 @@ def estimate_frequency_response(
     >>> bool(np.allclose(abs(est.response), 2))
     True
     """
-    return spectral.estimate_frequency_response(x, y, rate_hz, segment_s)
+    # scipy.signal costs about half a second to import: simulate() alone does not pay it
+    from jtfsim.experiments import spectral
+
+    segment = spectral.DEFAULT_SEGMENT_S if segment_s is None else segment_s
+    return spectral.estimate_frequency_response(x, y, rate_hz, segment)

@@ -60,15 +60,9 @@ def _resolve(source: ScenarioLike) -> Scenario:
     if "\n" not in source and Path(source).is_file():
         return sc.load(source)
     if source in shipped_scenarios():
-        return sc.from_dict(sc.read_yaml(resources.scenario_file(source)))
-    if "\n" in source or ":" in source:
-        import yaml
-
-        try:
-            data = yaml.safe_load(source)
-        except yaml.YAMLError as err:
-            raise JtfsimError(f"scenario text: not valid YAML ({str(err).splitlines()[0]})") from None
-        return sc.from_dict({} if data is None else data)
+        return sc.load(resources.scenario_file(source))
+    if "\n" in source or ":" in source:  # the same YAML rules and budget as a scenario file
+        return sc.from_dict(sc.parse_mapping(source, "scenario text"))
     raise JtfsimError(
         f"scenario {source!r}: no such file or shipped scenario (shipped: {', '.join(shipped_scenarios())})"
     )

@@ -4,7 +4,14 @@ Everything downstream takes a `Scenario` (frozen, fully resolved); plain data be
 only through `from_dict` / `load` / `with_values`, which raise a one-line `JtfsimError`.
 """
 
-from jtfsim.scenario.loading import apply_overrides, json_schema, load, parse_overrides, read_yaml
+from jtfsim.scenario.loading import (
+    apply_overrides,
+    json_schema,
+    load,
+    parse_mapping,
+    parse_overrides,
+    read_yaml,
+)
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.schema import Scenario, describe_validation_error, from_dict, with_values
 from jtfsim.scenario.sections import *  # noqa: F403 - the section models are part of the schema's API
@@ -17,6 +24,7 @@ __all__ = [
     "from_dict",
     "json_schema",
     "load",
+    "parse_mapping",
     "parse_overrides",
     "read_yaml",
     "set_path",

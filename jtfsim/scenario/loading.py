@@ -146,11 +146,16 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as err:
         raise JtfsimError(f"{path}: not UTF-8 text (byte {err.start})") from None
-    data = parse_yaml(text, str(path))
+    return parse_mapping(text, str(path))
+
+
+def parse_mapping(text: str, source: str) -> dict[str, Any]:
+    """A YAML mapping from text (empty text is an empty mapping), within the budget; JtfsimError naming `source`."""
+    data = parse_yaml(text, source)
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise JtfsimError(f"{path}: expected a mapping at the top level, found {type(data).__name__}")
+        raise JtfsimError(f"{source}: expected a mapping at the top level, found {type(data).__name__}")
     return data
 
 

@@ -49,7 +49,7 @@ class SweepResult:
     computed: int = 0  # runs made by this call (cases and bisection)
     reused: int = 0  # cases found finished in the log
     failed: int = 0  # cases recorded with an error
-    swept: list[str] = field(default_factory=list)
+    sampled: list[str] = field(default_factory=list)  # the Monte Carlo keys
     designs_computed: int = 0  # H-infinity syntheses run by this call (each distinct design once)
 
     @property
@@ -154,7 +154,7 @@ def run_sweep(
         session.computed,
         reused,
         failed,
-        spec.swept_keys(),
+        spec.sampled_keys(),
         session.designs_computed,
     )
 

@@ -198,9 +198,13 @@ class SweepFile(_Strict):
             raise ValueError(f"{dup}: swept both by the grid and by monte_carlo")
         return self
 
+    def sampled_keys(self) -> list[str]:
+        """The keys drawn at random (Monte Carlo), uniform ones first."""
+        return [*self.monte_carlo.uniform, *self.monte_carlo.loguniform] if self.monte_carlo else []
+
     def swept_keys(self) -> list[str]:
-        mc = list(self.monte_carlo.uniform) + list(self.monte_carlo.loguniform) if self.monte_carlo else []
-        return list(self.grid) + mc
+        """Every key that varies between cases: the grid's, then the sampled ones."""
+        return list(self.grid) + self.sampled_keys()
 
 
 def canonical(value: Any) -> str:
