@@ -129,8 +129,7 @@ def design(args: argparse.Namespace) -> int:
 
         with outputs.writing(target, "design") as stage:
             export.write_files(stage, result, scen)
-            for name, fig in design_plots.design_figures(scen, result).items():
-                plots.save(fig, stage / name, figures)
+            plots.save_all(design_plots.design_figures(scen, result), stage, figures)
     if args.json:
         console.print_json(summary)
     else:
@@ -168,8 +167,7 @@ def analyze(args: argparse.Namespace) -> int:
             results.write_yaml(stage / "scenario.yaml", scen.to_dict())
             results.write_json(stage / "analysis.json", report)
             made = analysis_plots.analysis_figures(scen, q, (lo, hi), report["critical_load_inertia"])
-            for name, fig in made.items():
-                plots.save(fig, stage / name, figures)
+            plots.save_all(made, stage, figures)
     if args.json:
         console.print_json(report)
         return 0
@@ -213,10 +211,8 @@ def sweep(args: argparse.Namespace) -> int:
         from jtfsim import plots
         from jtfsim.plots import sweep as sweep_plots
 
-        for name, fig in sweep_plots.figures(
-            result.rows, result.boundaries.to_json(), sampled=result.sampled
-        ).items():
-            plots.save(fig, out / name, figures)
+        made = sweep_plots.figures(result.rows, result.boundaries.to_json(), sampled=result.sampled)
+        plots.save_all(made, out, figures)
     if args.json:
         console.print_json(
             {

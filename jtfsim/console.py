@@ -220,13 +220,14 @@ def working(args: argparse.Namespace, description: str, after_s: float = 1.0) ->
         delay=after_s,
         leave=False,
     )
-    done = threading.Event()
+    done, shown = threading.Event(), threading.Event()
     start = time.monotonic()
 
     def tick() -> None:
         while not done.wait(0.25):
             if time.monotonic() - start >= after_s:
                 bar.refresh()
+                shown.set()
 
     ticker = threading.Thread(target=tick, daemon=True)
     ticker.start()
@@ -235,4 +236,6 @@ def working(args: argparse.Namespace, description: str, after_s: float = 1.0) ->
     finally:
         done.set()
         ticker.join()
+        if shown.is_set():
+            bar.clear()  # tqdm's close erases only what it drew itself, not the ticker's refreshes
         bar.close()

@@ -15,7 +15,7 @@ estimate and the limit on one line.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 from jtfsim.errors import JtfsimError
 from jtfsim.scenario import Hinf, Scenario
@@ -41,7 +41,7 @@ class Limits:
     @classmethod
     def of(cls, allow_large: bool) -> Limits:
         """The defaults, or no limits at all with `allow_large`."""
-        return cls(math.inf, math.inf, math.inf, math.inf, math.inf) if allow_large else cls()
+        return cls(**{f.name: math.inf for f in fields(cls)}) if allow_large else cls()
 
 
 DEFAULT = Limits()
@@ -50,7 +50,7 @@ HINT = "pass --allow-large to lift the limit"
 
 def run_ticks(scenario: Scenario) -> int:
     """Control ticks of a run."""
-    return round(scenario.duration_s * scenario.controller.rate_hz)
+    return scenario.n_ticks
 
 
 def run_bytes(scenario: Scenario, lanes: int = 0) -> float:

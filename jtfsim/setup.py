@@ -104,7 +104,7 @@ def start(scenario: Scenario, joint: JointModel) -> Start:
     """
     m = joint.model
     rate = scenario.controller.rate_hz
-    n_ticks = round(scenario.duration_s * rate)
+    n_ticks = scenario.n_ticks
     t_ticks = np.arange(n_ticks) / rate
     # independent seeded streams, so adding sensor noise does not change the disturbance
     disturbance_rng, sensor_rng, reference_rng = map(

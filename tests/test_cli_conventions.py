@@ -155,6 +155,28 @@ def test_no_cache_design_shows_progress_and_leaves_the_disk_alone(own_cache, cap
     assert "designing Q" in stderr
 
 
+def test_an_error_after_a_progress_line_starts_its_own_line(tmp_path, monkeypatch):
+    import argparse
+    import time
+
+    from jtfsim import console
+
+    err = tmp_path / "stderr"
+    with open(err, "w") as handle:  # a file, not a terminal: the progress line cannot be erased
+        monkeypatch.setattr(sys, "stderr", handle)
+        with (
+            pytest.raises(RuntimeError),
+            console.working(argparse.Namespace(quiet=False), "busy", after_s=0.1),
+        ):
+            time.sleep(0.6)  # long enough for the progress line to be drawn
+            raise RuntimeError
+        print("error: what went wrong", file=handle)
+    text = err.read_bytes().decode()
+    assert "busy" in text  # the progress line was shown
+    # and erased (a carriage return over blanks), so the error starts its own line
+    assert text.endswith(("\rerror: what went wrong\n", "\nerror: what went wrong\n"))
+
+
 @pytest.mark.parametrize("shell", ["bash", "zsh"])
 def test_completion_scripts(shell, capsys):
     code, stdout, _ = run_cli(capsys, "--print-completion", shell)

@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 from strategies import HOSTILE_NAMES, LEAVES, cheap, leaf_value, scenario_case
 
 from jtfsim import outputs
-from jtfsim.sim.monitor import VERDICTS
+from jtfsim.sim.result import VERDICTS
 
 # Both profiles are derandomized: CI sees the same examples every time, so a red build is a
 # regression, not a new draw. To explore further, JTFSIM_FUZZ_RANDOM=1 pytest -m fuzz draws

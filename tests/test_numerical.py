@@ -11,7 +11,7 @@ from conftest import SCENARIOS
 from jtfsim import results, scenario, setup
 from jtfsim.controller import DiscreteFilter
 from jtfsim.sim import lockstep, single
-from jtfsim.sim.monitor import VERDICTS
+from jtfsim.sim.result import VERDICTS
 
 BASE = SCENARIOS / "dynamic_load_0.7_unity.yaml"
 

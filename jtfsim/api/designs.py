@@ -95,8 +95,7 @@ class Design:
                 from jtfsim import plots
                 from jtfsim.plots import design as design_plots
 
-                for name, fig in design_plots.design_figures(self.scenario, self.record).items():
-                    plots.save(fig, stage / f"{name}.png")
+                plots.save_all(design_plots.design_figures(self.scenario, self.record), stage)
         return Path(directory)
 
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from jtfsim.sim.result import VERDICT_OF
+
 ATTENUATION_BAND_HZ = (5.0, 30.0)
 ATTENUATION_MIN_DB = 25.0  # abstract and §6: "25 dB"
 LOW_BAND_HZ = (1.0, 5.0)  # "the slowly varying part of the torque disturbances"
@@ -39,7 +41,7 @@ class Claim:
 
 
 def _stable(case: dict[str, Any]) -> str:
-    return {True: "stable", False: "unstable", None: "undetermined"}[case["stable"]]
+    return VERDICT_OF[case["stable"]]
 
 
 def evaluate(summary: dict[str, Any]) -> list[Claim]:

@@ -12,6 +12,7 @@ from jtfsim.hinf.weights import uncertainty_weight
 from jtfsim.plant import transfer
 from jtfsim.plots import reproduction as reproduceplots
 from jtfsim.scenario import Uncertainty
+from jtfsim.sim.result import VERDICT_OF
 
 
 def write(
@@ -20,8 +21,7 @@ def write(
     """All files of a reproduction inside `directory` (`video`: a video file there to link)."""
     options = figures or plots.FigureOptions()
     made = _figures(rep)
-    for name, fig in made.items():
-        plots.save(fig, directory / name, options)
+    plots.save_all(made, directory, options)
     for case in CASES:
         rep.ramp[case].estimates["st"].write_csv(directory / f"st_{case}.csv")
     scenarios = directory / "scenarios"
@@ -157,7 +157,7 @@ def markdown(summary: dict, figures: list[str], video: str | None = None) -> str
         shown = (
             "n/a" if mode is None else f"{mode['frequency_hz']:.1f} Hz, {mode['growth_rate_per_s']:+.2f} /s"
         )
-        verdict = {True: "stable", False: "unstable", None: "undetermined"}[c["stable"]]
+        verdict = VERDICT_OF[c["stable"]]
         lines.append(
             f"| {key} | {verdict} | {1e3 * c['rms_error_rad']:.2f} mrad | {growth} | {shown} | {c['final_time_s']:g} s |"
         )

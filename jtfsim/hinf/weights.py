@@ -22,7 +22,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import control
 import numpy as np
@@ -31,6 +31,7 @@ from jtfsim.errors import JtfsimError
 from jtfsim.hinf.frequency import response
 from jtfsim.hinf.problem import check_stable
 from jtfsim.plant import transfer
+from jtfsim.plant.actuator import first_order_delay_response
 from jtfsim.scenario import HinfSpec, RollOff, Scenario, TransferFunction, Uncertainty
 
 LOW_FREQUENCY_FLOOR_RAD_S = 2 * math.pi * 1.0  # weights are made flat below ~1 Hz (floor_dc)
@@ -48,12 +49,10 @@ class Weights:
     delay_s: float  # total delay in h (actuator delay + half a control period)
     time_constant_s: float
     w1_kind: str
-    labels: list[str] = field(default_factory=list)
 
     def h_exact(self, frequency_hz) -> np.ndarray:
         """The synthesis actuator with the exact delay."""
-        s = 2j * np.pi * np.asarray(frequency_hz, float)
-        return np.exp(-s * self.delay_s) / (self.time_constant_s * s + 1)
+        return first_order_delay_response(frequency_hz, 1.0, self.time_constant_s, self.delay_s)
 
     def w1_magnitude(self, frequency_hz) -> np.ndarray:
         """|W1| (root-sum-square over stacked rows)."""
@@ -69,12 +68,12 @@ class Weights:
     def objective(self, q_response: np.ndarray, frequency_hz, exact: bool = True) -> np.ndarray:
         """Pointwise |[W1 (1 - H Q); W2 Q; W1 H Delta Q]| for a given Q(jw)."""
         f = np.asarray(frequency_hz, float)
-        h = self.h_exact(f) if exact else response(self.h, f)
+        pade = response(self.h, f)
+        h = self.h_exact(f) if exact else pade
         rows = [response(w, f) * (h * q_response - 1) for w in self.w1]
         if self.w2 is not None:
             rows.append(response(self.w2, f) * q_response)
         # the robust rows carry the Padé H inside; swap in the exact one
-        pade = response(self.h, f)
         rows += [response(w, f) / pade * h * q_response for w in self.robust]
         return rss(rows)
 
@@ -191,7 +190,6 @@ def build_weights(scenario: Scenario, spec: HinfSpec) -> Weights:
     if spec.robust is not None:
         delta = uncertainty_weight(spec.robust)
         robust = [w * h * delta for w in w1]
-    labels = [f"load {j} kg m²" for j in spec.load_inertias] if kind == "load" else [kind]
     return Weights(
-        w1, w2, robust, h, scenario.actuator.delay_s + extra, scenario.actuator.time_constant_s, kind, labels
+        w1, w2, robust, h, scenario.actuator.delay_s + extra, scenario.actuator.time_constant_s, kind
     )

@@ -16,8 +16,6 @@ import collections
 import mujoco
 import numpy as np
 
-N_WARNINGS = len(mujoco.MjData(mujoco.MjModel.from_xml_string("<mujoco/>")).warning)
-
 # the latest messages MuJoCo's handler received (any simulation of the process)
 recent: collections.deque[str] = collections.deque(maxlen=50)
 

@@ -23,6 +23,7 @@ from jtfsim.plant.discrete import delayed_plant
 from jtfsim.plant.loop import closed_loop_matrix
 from jtfsim.plant.parameters import JointParameters, joint_parameters
 from jtfsim.scenario import Scenario
+from jtfsim.scenario.timing import is_whole
 
 
 @dataclass(frozen=True)
@@ -248,6 +249,6 @@ def _step_for(scenario: Scenario, omega: float, allowed: float) -> float | None:
     period, delay = scenario.control_period_s, scenario.actuator.delay_s
     for n in range(max(1, math.ceil(period / h_max)), 100_000):
         h = period / n
-        if abs(delay / h - round(delay / h)) <= 1e-9 * max(1.0, delay / h):
+        if is_whole(delay, h):
             return h
     return None

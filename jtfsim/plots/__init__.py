@@ -35,6 +35,12 @@ def save(fig: Figure, path: str | Path, options: FigureOptions | None = None) ->
     return written
 
 
+def save_all(figures: dict[str, Figure], directory: str | Path, options: FigureOptions | None = None) -> None:
+    """Write each figure as `directory`/`name`, once per format of `options` (default PNG)."""
+    for name, fig in figures.items():
+        save(fig, Path(directory) / name, options)
+
+
 def _metadata(fmt: str) -> dict[str, str | None]:
     # reproducible vector files: no creation date; the creator names the package
     if fmt == "svg":

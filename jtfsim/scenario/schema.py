@@ -131,6 +131,11 @@ class Scenario(Strict):
         """The controller's sample period [s]."""
         return 1.0 / self.controller.rate_hz
 
+    @property
+    def n_ticks(self) -> int:
+        """Control ticks in `duration_s` (validation makes it at least one)."""
+        return round(self.duration_s * self.controller.rate_hz)
+
     def to_dict(self) -> dict[str, Any]:
         """Fully resolved scenario as plain data (every default written out)."""
         return self.model_dump(mode="json")

@@ -15,16 +15,21 @@ DEFAULT_TIMESTEP_S = 1.0e-4  # omega_max h <= 0.25 for the default sensor stiffn
 _WHOLE = 1e-9  # relative tolerance of "a whole number of steps"
 
 
+def is_whole(duration_s: float, timestep_s: float) -> bool:
+    """Whether `duration_s` is a whole number of steps of `timestep_s` (to a relative 1e-9)."""
+    ratio = duration_s / timestep_s
+    return math.isfinite(ratio) and abs(ratio - round(ratio)) <= _WHOLE * max(1.0, ratio)
+
+
 def whole_steps(duration_s: float, timestep_s: float, what: str) -> int:
     """Physics steps in `duration_s`; ValueError naming `what` and both numbers if not a whole number."""
     ratio = duration_s / timestep_s
-    n = round(ratio) if math.isfinite(ratio) else 0
-    if not math.isfinite(ratio) or abs(ratio - n) > _WHOLE * max(1.0, ratio):
+    if not is_whole(duration_s, timestep_s):
         raise ValueError(
             f"{what} = {duration_s:g} s is not a whole number of physics steps "
             f"(simulation.timestep_s = {timestep_s:g} s gives {ratio:.6g})"
         )
-    return n
+    return round(ratio)
 
 
 def history_samples(timestep_s: float) -> int:

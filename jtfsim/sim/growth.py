@@ -3,10 +3,13 @@
 Two estimates from the same stretch of the log, the longest one where the command stays
 off the torque limit (saturation caps growth, so it hides the loop's own dynamics):
 
-- `envelope_growth_rate`: the slope of log(envelope) of the high-passed tracking error;
-- `dominant_mode`: the signal poles of the high-passed error and sensor torque by a
+- the envelope growth rate: the slope of log(envelope) of the high-passed tracking error;
+- the dominant mode: the signal poles of the high-passed error and sensor torque by a
   subspace (matrix-pencil / ESPRIT) fit, and the one that dominates the end of the stretch;
   it also gives the mode's frequency, and works on stretches too short for an envelope.
+
+`measure` gives both from one pass over the log (the run's verdict uses it);
+`envelope_growth_rate` gives the first alone.
 """
 
 from __future__ import annotations
@@ -146,16 +149,6 @@ def _signal_order(singular: np.ndarray) -> int:
     if n < singular.size:
         drops = np.append(drops, np.log(singular[n - 1] / max(singular[n], singular[0] * 1e-300)))
     return int(np.argmax(drops)) + 1
-
-
-def dominant_mode(
-    channels: list[np.ndarray], u: np.ndarray, torque_limit: float, rate_hz: float
-) -> DominantMode | None:
-    """The mode that dominates the logged channels (e.g. error and sensor torque) at the end, or None."""
-    stretch = unsaturated_stretch(u, torque_limit)
-    if stretch.stop - stretch.start < 3:
-        return None
-    return _mode([_oscillation(np.asarray(x[stretch], float), rate_hz) for x in channels], rate_hz)
 
 
 def _mode(oscillations: list[np.ndarray], rate_hz: float) -> DominantMode | None:

@@ -243,7 +243,6 @@ class _LockstepRun:
         for lane, x in enumerate(starts):
             if x.preset is not None:
                 self.controller.preset(lane, *x.preset)
-        self.rate = setups[0].scenario.controller.rate_hz  # one rate per group (see run_batch)
         self.n_ticks = np.array([x.reference.size for x in starts])
         horizon = int(self.n_ticks.max())
         self.ref = _padded([x.reference for x in starts], horizon)

@@ -20,7 +20,7 @@ import numpy as np
 from jtfsim.plant import mjwarnings
 from jtfsim.scenario import Scenario
 from jtfsim.sim.growth import measure
-from jtfsim.sim.result import DominantMode, RunMetrics
+from jtfsim.sim.result import VERDICT_OF, DominantMode, RunMetrics
 
 # logged per tick, in this order (units: s, rad, rad, rad, N m, N m, N m, N m, N m)
 CHANNELS = ("t", "reference", "theta", "theta_link", "tau_s", "tau_s_measured", "u", "tau_d", "disturbance")
@@ -28,8 +28,6 @@ CHANNELS = ("t", "reference", "theta", "theta_link", "tau_s", "tau_s_measured", 
 SATURATION_BLOCK_S = 0.1  # the limit-cycle test looks at the command in blocks of this length
 NON_FINITE = "non-finite state"
 NON_FINITE_COMMAND = "non-finite command (the controller overflowed)"
-VERDICTS = ("stable", "unstable", "undetermined", "non_finite")
-VERDICT_OF = {True: "stable", False: "unstable", None: "undetermined"}  # by `stable`
 
 
 @dataclass(frozen=True)

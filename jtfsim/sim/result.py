@@ -13,6 +13,9 @@ from jtfsim import formats, outputs
 from jtfsim.errors import JtfsimError
 from jtfsim.scenario import Scenario
 
+VERDICTS = ("stable", "unstable", "undetermined", "non_finite")
+VERDICT_OF = {True: "stable", False: "unstable", None: "undetermined"}  # by `stable`, numbers finite
+
 
 @dataclass(frozen=True)
 class DominantMode:

@@ -90,12 +90,14 @@ def run_sweep(
         for case in cases:
             if case.scenario is not None:
                 check_scenario(case.scenario, limits, where=f"grid: case {one_line(case.values, 120)}")
-        if spec.boundaries.enabled:
+        runs = [c.scenario for c in cases if c.scenario is not None]
+        if spec.boundaries.enabled:  # the probes and bisection runs share the batches' limit
             bisection = sc.from_dict(with_overrides(base, spec.boundaries.set))
             check_scenario(bisection, limits, where="boundaries.set")
+            runs.append(bisection)
     except JtfsimError as err:
         raise JtfsimError(one_line(f"{sweep_path}: {err}")) from None
-    batch_size = lanes_within([c.scenario for c in cases if c.scenario is not None], limits, batch_size)
+    batch_size = lanes_within(runs, limits, batch_size)
     executor = executor or ("dask" if scheduler else "batch")
     if executor not in EXECUTORS:
         raise JtfsimError(f"executor {executor!r}: expected one of {', '.join(EXECUTORS)}")
@@ -114,7 +116,7 @@ def run_sweep(
     else:  # connect first: an unreachable scheduler is bad input, and nothing is written
         runner = dask_runner = DaskRunner(scheduler, workers)
     try:
-        outputs.claim_in_place(out_dir, kind="sweep")
+        outputs.claim_in_place(out_dir, kind="sweep", command="sweep")
         out = Path(out_dir)
         with exclusive(out):
             write_text_atomic(
