@@ -197,7 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_viz_parsers(sub) -> None:
-    from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH
+    from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH, MAX_WIDTH
 
     ren = sub.add_parser("render", **console.command_options("render"))
     _add_scenario_args(ren, "input", "run directory or scenario YAML file")
@@ -206,7 +206,10 @@ def _add_viz_parsers(sub) -> None:
         "--side-by-side", nargs="+", default=[], metavar="RUN", help="more runs in the same frame"
     )
     ren.add_argument(
-        "--speed", type=_positive, default=DEFAULT_SPEED, help="playback speed (default 0.25: slow motion)"
+        "--speed",
+        type=_positive,
+        default=DEFAULT_SPEED,
+        help=f"playback speed (default {DEFAULT_SPEED:g}: slow motion)",
     )
     ren.add_argument(
         "--magnify",
@@ -218,9 +221,11 @@ def _add_viz_parsers(sub) -> None:
         "--width",
         type=_count,
         default=DEFAULT_WIDTH,
-        help="frame width in pixels (default 1280, at most 7680)",
+        help=f"frame width in pixels (default {DEFAULT_WIDTH}, at most {MAX_WIDTH})",
     )
-    ren.add_argument("--fps", type=_positive, default=DEFAULT_FPS, help="frames per second (default 30)")
+    ren.add_argument(
+        "--fps", type=_positive, default=DEFAULT_FPS, help=f"frames per second (default {DEFAULT_FPS:g})"
+    )
     ren.add_argument("--duration", type=_positive, help="simulated seconds to show (default: the whole run)")
     ren.add_argument("--overwrite", action="store_true", help="replace a video file jtfsim wrote before")
     console.add_output_options(ren)

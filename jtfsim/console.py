@@ -129,26 +129,20 @@ def command_options(name: str) -> dict[str, Any]:
     }
 
 
-def add_output_options(
-    parser: argparse.ArgumentParser, *, json_flag: bool = True, cache: bool = True
-) -> None:
-    """--json, -q/--quiet and (for commands that may design Q) --no-cache."""
-    if json_flag:
-        parser.add_argument(
-            "--json", action="store_true", help="print the result as one JSON object on stdout"
-        )
+def add_output_options(parser: argparse.ArgumentParser) -> None:
+    """--json, -q/--quiet and --no-cache: every command that produces a result may design Q."""
+    parser.add_argument("--json", action="store_true", help="print the result as one JSON object on stdout")
     parser.add_argument(
         "-q",
         "--quiet",
         action="store_true",
         help="no progress and no summary line (errors and --json still print)",
     )
-    if cache:
-        parser.add_argument(
-            "--no-cache",
-            action="store_true",
-            help="design H-inf filters afresh: neither read nor write the disk cache",
-        )
+    parser.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="design H-inf filters afresh: neither read nor write the disk cache",
+    )
 
 
 def add_format_option(parser: argparse.ArgumentParser) -> None:

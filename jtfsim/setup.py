@@ -82,14 +82,15 @@ def torque_filter(
 def hinf_design(scenario: Scenario, cache: DesignCache | None = None) -> TorqueFilterDesign:
     """The scenario's H-infinity design, from the cache or synthesised (and then cached)."""
     cache = default_cache() if cache is None else cache
-    found = cache.get(design_key(scenario))
+    key = design_key(scenario)
+    found = cache.get(key)
     if found is not None:
         return found
     # synthesis pulls in python-control and slycot (about a second to import): only on a miss
     from jtfsim.hinf.design import synthesise
 
     design = synthesise(scenario)
-    cache.put(design_key(scenario), design)
+    cache.put(key, design)
     return design
 
 

@@ -155,7 +155,7 @@ def finish(fig) -> None:
                 readable_log_axis(axis)
 
 
-def scale_for(axis, values, name: str = "") -> None:
+def scale_for(axis, values) -> None:
     """Log scale with readable ticks when the positive values span a decade or more, else linear."""
     v = np.asarray([x for x in values if x is not None and np.isfinite(x) and x > 0], float)
     if v.size and v.max() / v.min() >= 10:

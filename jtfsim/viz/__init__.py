@@ -10,4 +10,6 @@ figures in `jtfsim.plots` never import it.
 DEFAULT_SPEED = 0.25  # slow motion: the loop's 10 Hz modes at 2.5 Hz on screen
 DEFAULT_FPS = 30
 DEFAULT_WIDTH = 1280
+MAX_WIDTH = 7680  # 8K UHD: beyond it H.264 levels and offscreen buffers give out
+CAMERA = "tracking"  # the model's camera that follows the joint
 DEFAULT_MAGNIFICATION = 20.0  # a few mrad of error becomes a few degrees on screen

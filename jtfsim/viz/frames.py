@@ -20,12 +20,10 @@ from PIL import Image, ImageDraw, ImageFont
 from jtfsim.errors import JtfsimError
 from jtfsim.plant import mjcf
 from jtfsim.plots.style import COLOURS
-from jtfsim.viz import gl
+from jtfsim.viz import CAMERA, MAX_WIDTH, gl
 from jtfsim.viz.replay import Replay
 
-CAMERA = "tracking"
 BLOCK = 16  # video encoders want frame sizes in whole macroblocks
-MAX_WIDTH = 7680  # 8K UHD: beyond it H.264 levels and offscreen buffers give out
 STRIP_FRACTION = 0.16  # of the panel height: the error trace
 _REFERENCE_RGBA = np.array([0.1, 0.75, 0.3, 0.55], np.float32)
 _REFERENCE_Y = -0.08  # in front of the link bar, toward the camera [m]

@@ -20,7 +20,7 @@ from jtfsim.errors import JtfsimError
 from jtfsim.plant import mjcf
 from jtfsim.setup import Setup
 from jtfsim.sim import single
-from jtfsim.viz.frames import CAMERA
+from jtfsim.viz import CAMERA
 from jtfsim.viz.replay import Replay
 
 FRAME_S = 1 / 60  # the viewer's refresh period
