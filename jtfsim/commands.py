@@ -204,7 +204,7 @@ def sweep(args: argparse.Namespace) -> int:
         out,
         workers=args.workers,
         scheduler=args.scheduler,
-        progress=not args.quiet,
+        progress=console.shows_progress(args),
         limits=limits.Limits.of(args.allow_large),
     )
     if figures is not None:

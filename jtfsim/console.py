@@ -1,7 +1,8 @@
 """What the command line shows its users: help with examples, JSON on stdout, progress on stderr.
 
 Results go to stdout (one summary line, or one JSON object with ``--json``); progress and
-messages go to stderr, and ``--quiet`` silences both but errors and the JSON. Nothing
+messages go to stderr, and ``--quiet`` silences both but errors and the JSON. Progress is
+drawn in place, so only on a terminal: a log or a pipe gets the results and errors alone. Nothing
 here imports the library's heavy parts: the CLI's start stays cheap.
 """
 
@@ -183,8 +184,18 @@ def summary(args: argparse.Namespace, line: str) -> None:
         print(line)
 
 
+def stderr_is_terminal() -> bool:
+    """Whether stderr is a terminal, the only place a progress line can be erased."""
+    return sys.stderr.isatty()
+
+
+def shows_progress(args: argparse.Namespace) -> bool:
+    """Whether progress is drawn: not with --quiet, and only on a terminal."""
+    return not getattr(args, "quiet", False) and stderr_is_terminal()
+
+
 def progress_bar(args: argparse.Namespace, description: str, total: int | None):
-    """A tqdm bar on stderr (disabled by --quiet)."""
+    """A tqdm bar on stderr (see `shows_progress`)."""
     from tqdm import tqdm
 
     return tqdm(
@@ -192,7 +203,7 @@ def progress_bar(args: argparse.Namespace, description: str, total: int | None):
         desc=description,
         unit="step",
         file=sys.stderr,
-        disable=bool(getattr(args, "quiet", False)),
+        disable=not shows_progress(args),
         dynamic_ncols=True,
         leave=False,
     )
@@ -201,7 +212,7 @@ def progress_bar(args: argparse.Namespace, description: str, total: int | None):
 @contextlib.contextmanager
 def working(args: argparse.Namespace, description: str, after_s: float = 1.0) -> Iterator[None]:
     """A progress line on stderr with the elapsed time, shown only once the work has taken `after_s`."""
-    if getattr(args, "quiet", False):
+    if not shows_progress(args):
         yield
         return
     from tqdm import tqdm

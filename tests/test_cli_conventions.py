@@ -38,6 +38,14 @@ def run_cli(capsys, *args) -> tuple[int, str, str]:
 
 
 @pytest.fixture
+def terminal(monkeypatch):
+    """Captured stderr counts as a terminal, where progress is drawn."""
+    from jtfsim import console
+
+    monkeypatch.setattr(console, "stderr_is_terminal", lambda: True)
+
+
+@pytest.fixture
 def own_cache(tmp_path, monkeypatch):
     """A design cache in tmp_path/cache for this test only (--no-cache changes the process's)."""
     from jtfsim.hinf import cache
@@ -121,7 +129,7 @@ def test_analyze_json_margins_are_python_controls_on_the_pid_loop(capsys):
     assert printed["phase_crossover_hz"] == pytest.approx(wpc / (2 * math.pi), rel=1e-9)
 
 
-def test_sweep_and_schema_json(tmp_path, capsys):
+def test_sweep_and_schema_json(tmp_path, capsys, terminal):
     sweep = tmp_path / "sweep.yaml"
     sweep.write_text(
         f"base: {UNITY}\nset: {{duration_s: 0.2}}\n"
@@ -140,7 +148,7 @@ def test_sweep_and_schema_json(tmp_path, capsys):
     assert json.loads(stdout)["title"] == "jtfsim scenario"
 
 
-def test_no_cache_design_shows_progress_and_leaves_the_disk_alone(own_cache, capsys, monkeypatch):
+def test_no_cache_design_shows_progress_and_leaves_the_disk_alone(own_cache, capsys, monkeypatch, terminal):
     from jtfsim import console
 
     # the progress line appears once the work has taken a second; show it at once here, as a
@@ -155,26 +163,36 @@ def test_no_cache_design_shows_progress_and_leaves_the_disk_alone(own_cache, cap
     assert "designing Q" in stderr
 
 
-def test_an_error_after_a_progress_line_starts_its_own_line(tmp_path, monkeypatch):
+def slow_work(handle, monkeypatch, *, is_terminal: bool, after_s: float = 0.1) -> str:
+    """stderr (a file) after work that outlasts the progress delay and then fails with an error."""
     import argparse
     import time
 
     from jtfsim import console
 
-    err = tmp_path / "stderr"
-    with open(err, "w") as handle:  # a file, not a terminal: the progress line cannot be erased
-        monkeypatch.setattr(sys, "stderr", handle)
-        with (
-            pytest.raises(RuntimeError),
-            console.working(argparse.Namespace(quiet=False), "busy", after_s=0.1),
-        ):
-            time.sleep(0.6)  # long enough for the progress line to be drawn
-            raise RuntimeError
-        print("error: what went wrong", file=handle)
-    text = err.read_bytes().decode()
+    monkeypatch.setattr(sys, "stderr", handle)
+    monkeypatch.setattr(console, "stderr_is_terminal", lambda: is_terminal)
+    with pytest.raises(RuntimeError), console.working(argparse.Namespace(quiet=False), "busy", after_s):
+        time.sleep(0.6)  # long enough for the progress line to be drawn
+        raise RuntimeError
+    print("error: what went wrong", file=handle)
+    handle.flush()
+    return open(handle.name, "rb").read().decode()
+
+
+def test_an_error_after_a_progress_line_starts_its_own_line(tmp_path, monkeypatch):
+    with open(tmp_path / "stderr", "w") as handle:
+        text = slow_work(handle, monkeypatch, is_terminal=True)
     assert "busy" in text  # the progress line was shown
     # and erased (a carriage return over blanks), so the error starts its own line
     assert text.endswith(("\rerror: what went wrong\n", "\nerror: what went wrong\n"))
+
+
+def test_a_log_gets_no_progress_line(tmp_path, monkeypatch):
+    # a pipe or a file cannot erase a progress line: slow work leaves nothing but the error
+    with open(tmp_path / "stderr", "w") as handle:
+        text = slow_work(handle, monkeypatch, is_terminal=False)
+    assert text == "error: what went wrong\n"
 
 
 @pytest.mark.parametrize("shell", ["bash", "zsh"])

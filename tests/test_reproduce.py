@@ -57,13 +57,14 @@ def quick(tmp_path_factory):
     return out, json.loads((out / "summary.json").read_text()), (out / "report.md").read_text(), proc
 
 
-def test_json_on_stdout_and_progress_on_stderr(quick):
+def test_json_on_stdout_and_nothing_else_in_a_pipe(quick):
     out, summary, _, proc = quick
-    # --json: the summary on stdout, as summary.json has it; progress on stderr
+    # --json: the summary on stdout, as summary.json has it; stderr is a pipe, not a
+    # terminal, so no progress bar is drawn there (and the run warns of nothing)
     printed = json.loads(proc.stdout)
     assert printed["summary"] == summary
     assert printed["report"] == str(out / "report.md")
-    assert "reproduce" in proc.stderr
+    assert proc.stderr == ""
 
 
 def test_the_files_are_written(quick):
