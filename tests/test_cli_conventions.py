@@ -173,7 +173,7 @@ def slow_work(handle, monkeypatch, *, is_terminal: bool, after_s: float = 0.1) -
     monkeypatch.setattr(sys, "stderr", handle)
     monkeypatch.setattr(console, "stderr_is_terminal", lambda: is_terminal)
     with pytest.raises(RuntimeError), console.working(argparse.Namespace(quiet=False), "busy", after_s):
-        time.sleep(0.6)  # long enough for the progress line to be drawn
+        time.sleep(1.0)  # several ticks of the progress line past its delay, even on a busy machine
         raise RuntimeError
     print("error: what went wrong", file=handle)
     handle.flush()
