@@ -74,13 +74,12 @@ def _add_scenario_args(
     parser: argparse.ArgumentParser, name: str = "scenario", text: str = "scenario YAML file"
 ) -> None:
     parser.add_argument(name, help=text).complete = console.FILE
+    _add_set_arg(parser, "override a scenario value (YAML syntax), e.g. --set plant.link.load_inertia=1.9")
+
+
+def _add_set_arg(parser: argparse.ArgumentParser, text: str) -> None:
     parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY.PATH=VALUE",
-        help="override a scenario value (YAML syntax), e.g. --set plant.link.load_inertia=1.9",
+        "--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE", help=text
     )
 
 
@@ -150,13 +149,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", default="runs/reproduce", help="output directory (default runs/reproduce)"
     ).complete = console.DIRECTORY
     rep.add_argument("--quick", action="store_true", help="shorter runs (under a minute)")
-    rep.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY.PATH=VALUE",
-        help="set a value in every scenario of the reproduction (YAML syntax), e.g. "
+    _add_set_arg(
+        rep,
+        "set a value in every scenario of the reproduction (YAML syntax), e.g. "
         "--set controller.pid.setpoint_weight.d=0",
     )
     rep.add_argument(

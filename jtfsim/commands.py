@@ -26,11 +26,17 @@ def _figure_options(args: argparse.Namespace):
     return formats.FigureOptions.parse(args.figure_format, args.dpi)
 
 
+def _checked_scenario(args: argparse.Namespace, path: str) -> scenario.Scenario:
+    """The scenario file with --set applied, refused if it exceeds the limits (--allow-large lifts them)."""
+    scen = scenario.load(path, args.overrides)
+    limits.check_scenario(scen, limits.Limits.of(args.allow_large))
+    return scen
+
+
 def run(args: argparse.Namespace) -> int:
     table_formats = formats.table_formats(args.format)
     figures = _figure_options(args)
-    scen = scenario.load(args.scenario, args.overrides)
-    limits.check_scenario(scen, limits.Limits.of(args.allow_large))
+    scen = _checked_scenario(args, args.scenario)
     # everything that can reject the input happens before the output directory exists
     out = Path(args.out) if args.out else outputs.default_directory(scen.name)
     target = outputs.check(out, kind="run", overwrite=args.overwrite)
@@ -112,13 +118,12 @@ def design(args: argparse.Namespace) -> int:
     from jtfsim.hinf import export
 
     figures = _figure_options(args)
-    scen = scenario.load(args.scenario, args.overrides)
+    scen = _checked_scenario(args, args.scenario)
     if not isinstance(scen.controller.torque_feedback, scenario.Hinf):
         raise JtfsimError(
             f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
             f"found {scen.controller.torque_feedback!r}"
         )
-    limits.check_scenario(scen, limits.Limits.of(args.allow_large))
     target = outputs.check(args.out, kind="design", overwrite=args.overwrite) if args.out else None
     with console.working(args, f"{scen.name}: designing Q"):
         result = setup.torque_filter(scen)[1]  # refuses an unstable Q
@@ -147,13 +152,11 @@ def analyze(args: argparse.Namespace) -> int:
     from jtfsim import analysis
 
     figures = _figure_options(args)
-    scen = scenario.load(args.scenario, args.overrides)
+    scen = _checked_scenario(args, args.scenario)
     lo, hi = args.inertia_range
     if not 0 < lo < hi:
         raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need 0 < LO < HI")
-    bounds = limits.Limits.of(args.allow_large)
-    limits.check_grid_points(args.grid_points, bounds)
-    limits.check_scenario(scen, bounds)
+    limits.check_grid_points(args.grid_points, limits.Limits.of(args.allow_large))
     target = outputs.check(args.out, kind="analyze", overwrite=args.overwrite) if args.out else None
     q = setup.torque_filter(scen)[0]
     report = analysis.analyze(scen, q, (lo, hi), args.grid_points)
@@ -284,9 +287,7 @@ def view(args: argparse.Namespace) -> int:
     if Path(args.input).is_dir():
         viewer.view(replay.load(args.input, args.overrides), speed=args.speed, magnification=args.magnify)
     else:
-        scen = scenario.load(args.input, args.overrides)
-        limits.check_scenario(scen, limits.Limits.of(args.allow_large))
-        viewer.live(setup.compile(scen), speed=args.speed)
+        viewer.live(setup.compile(_checked_scenario(args, args.input)), speed=args.speed)
     return 0
 
 

@@ -62,21 +62,27 @@ def compile(scenario: Scenario, *, cache: DesignCache | None = None) -> Setup:  
 def torque_filter(
     scenario: Scenario, cache: DesignCache | None = None
 ) -> tuple[DiscreteFilter, TorqueFilterDesign | None]:
-    """Q(z) of the scenario (none 0, unity 1, a gain, a Tustin {num, den}, or the H-infinity design)."""
-    spec, dt = scenario.controller.torque_feedback, scenario.control_period_s
-    if spec == "none":
-        return DiscreteFilter.gain(0.0, dt), None
-    if spec == "unity":
-        return DiscreteFilter.gain(1.0, dt), None
-    if isinstance(spec, Gain):
-        return DiscreteFilter.gain(spec.gain, dt), None
-    if isinstance(spec, TransferFunction):
-        return DiscreteFilter.from_continuous(spec.num, spec.den, dt), None
-    assert isinstance(spec, Hinf)
+    """Q(z) of the scenario: the Tustin image of a fixed Q(s), or the H-infinity design."""
+    fixed = fixed_torque_feedback(scenario)
+    if fixed is not None:
+        return DiscreteFilter.from_continuous(*fixed, scenario.control_period_s), None
     design = hinf_design(scenario, cache)
     if not design.stable:
         raise JtfsimError("controller.torque_feedback.hinf: the designed Q is unstable; change w1/w2")
     return design.q_discrete, design
+
+
+def fixed_torque_feedback(scenario: Scenario) -> tuple[list[float], list[float]] | None:
+    """(num, den) of Q(s) for the fixed forms (none 0, unity 1, a gain, {num, den}); None for H-infinity."""
+    spec = scenario.controller.torque_feedback
+    if spec in ("none", "unity"):
+        return [0.0 if spec == "none" else 1.0], [1.0]
+    if isinstance(spec, Gain):
+        return [spec.gain], [1.0]
+    if isinstance(spec, TransferFunction):
+        return list(spec.num), list(spec.den)
+    assert isinstance(spec, Hinf)
+    return None
 
 
 def hinf_design(scenario: Scenario, cache: DesignCache | None = None) -> TorqueFilterDesign:

@@ -15,7 +15,7 @@ from jtfsim.errors import JtfsimError
 from jtfsim.hinf import export
 from jtfsim.hinf.cache import DesignCache, default_cache, hinf_spec
 from jtfsim.hinf.result import TorqueFilterDesign
-from jtfsim.scenario import Gain, Scenario, TransferFunction
+from jtfsim.scenario import Scenario
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,13 +192,9 @@ def torque_filter_of(scenario: Scenario, q: Any = None) -> DiscreteFilter:
 def continuous_q(scenario: Scenario, q: Any = None) -> tuple[list[float], list[float]]:
     """(num, den) of Q(s): the scenario's own (None) or `q` as a number, Design or continuous control object."""
     if q is None:
-        spec = scenario.controller.torque_feedback
-        if spec in ("none", "unity"):
-            return [0.0 if spec == "none" else 1.0], [1.0]
-        if isinstance(spec, Gain):
-            return [spec.gain], [1.0]
-        if isinstance(spec, TransferFunction):
-            return list(spec.num), list(spec.den)
+        fixed = setup.fixed_torque_feedback(scenario)
+        if fixed is not None:
+            return fixed
         q = setup.hinf_design(scenario)
     if isinstance(q, Design):
         q = q.record

@@ -19,7 +19,7 @@ from jtfsim.controller import DiscreteFilter
 from jtfsim.errors import JtfsimError
 from jtfsim.hinf.bounded import run_bounded
 from jtfsim.hinf.cache import hinf_spec
-from jtfsim.hinf.result import TorqueFilterDesign
+from jtfsim.hinf.result import TorqueFilterDesign, continuous_response
 from jtfsim.hinf.synthesis import Synthesis, model_matching
 from jtfsim.hinf.weights import Weights, build_weights
 from jtfsim.scenario import Scenario
@@ -98,12 +98,12 @@ def _finish(scenario, spec, weights, num, den, gamma, full_order) -> TorqueFilte
     # the sections are part of the design: a run of a cached design then needs no scipy.signal
     qd = DiscreteFilter.from_continuous(num, den, dt).with_sections()
     f = np.geomspace(1e-3, 1e5, 8000)
-    qc = np.polyval(num, 2j * np.pi * f) / np.polyval(den, 2j * np.pi * f)
+    qc = continuous_response(num, den, f)
     achieved = float(np.max(weights.objective(qc, f, exact=True)))
     achieved_pade = float(np.max(weights.objective(qc, f, exact=False)))
     nyq = 0.5 / dt
     fm = np.geomspace(1e-2, MISMATCH_FRACTION_OF_NYQUIST * nyq, 2000)
-    qcm = np.polyval(num, 2j * np.pi * fm) / np.polyval(den, 2j * np.pi * fm)
+    qcm = continuous_response(num, den, fm)
     mismatch = float(np.max(np.abs(qd.frequency_response(fm) - qcm) / np.maximum(np.abs(qcm), 1e-300)))
     poles = np.roots(den) if den.size > 1 else np.zeros(0)
     stable = bool(np.all(poles.real < 0)) and qd.is_stable()

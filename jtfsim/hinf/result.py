@@ -5,7 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from jtfsim.controller import DiscreteFilter
+
+
+def continuous_response(num, den, frequency_hz) -> np.ndarray:
+    """num(s)/den(s) at s = j 2 pi f, coefficients highest power first."""
+    s = 2j * np.pi * np.asarray(frequency_hz, float)
+    return np.polyval(num, s) / np.polyval(den, s)
 
 
 @dataclass(frozen=True, eq=False)
@@ -31,6 +39,10 @@ class TorqueFilterDesign:
     def q_continuous(self) -> dict[str, list[float]]:
         """{num, den} of the continuous filter."""
         return {"num": list(self.q_num), "den": list(self.q_den)}
+
+    def continuous_response(self, frequency_hz) -> np.ndarray:
+        """Q(j 2 pi f) of the continuous filter."""
+        return continuous_response(self.q_num, self.q_den, frequency_hz)
 
     def to_json(self) -> dict[str, Any]:
         """Plain data that `from_json` turns back into the same design."""

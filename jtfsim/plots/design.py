@@ -40,8 +40,7 @@ def default_frequencies(scenario: Scenario, n: int = 800) -> np.ndarray:
 def weights_figure(design: TorqueFilterDesign, weights: Weights, frequency_hz) -> Figure:
     """|W1|, |W2| and Q (continuous and Tustin, magnitude and phase) against frequency."""
     f = np.asarray(frequency_hz, float)
-    s = 2j * np.pi * f
-    qc = np.polyval(design.q_num, s) / np.polyval(design.q_den, s)
+    qc = design.continuous_response(f)
     qd = design.q_discrete.frequency_response(f)
     fig = Figure(figsize=(WIDTH_IN, 4.2), layout="constrained")
     mag, ph = bode_axes(fig)
