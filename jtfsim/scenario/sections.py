@@ -125,7 +125,9 @@ class Link(Strict):
 
     @property
     def inertia(self) -> float:
-        """Link inertia about the joint axis [kg m^2] (parallel-axis theorem)."""
+        """Link inertia about the joint axis [kg m^2]: as given, or from the radius (parallel-axis theorem)."""
+        if self.load_inertia is not None:
+            return self.load_inertia  # exactly as given, not through the radius and back
         return self.payload_inertia + self.mass * self.radius**2
 
 
