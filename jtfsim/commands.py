@@ -214,7 +214,9 @@ def sweep(args: argparse.Namespace) -> int:
         from jtfsim import plots
         from jtfsim.plots import sweep as sweep_plots
 
-        made = sweep_plots.figures(result.rows, result.boundaries.to_json(), sampled=result.sampled)
+        made = sweep_plots.figures(
+            result.rows, result.boundaries.to_json(), result.swept, sampled=result.sampled
+        )
         plots.save_all(made, out, figures)
     if args.json:
         console.print_json(

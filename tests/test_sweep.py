@@ -7,7 +7,6 @@ import shutil
 import pytest
 import yaml
 from conftest import SCENARIOS
-from matplotlib.figure import Figure
 
 from jtfsim import results
 from jtfsim.errors import JtfsimError, JtfsimWarning
@@ -271,13 +270,65 @@ def test_every_transition_on_the_grid_is_refined(write_sweep, tmp_path):
     log.close()
 
 
-def test_plots_return_figures(write_sweep, tmp_path):
+def boundary_marks(figure) -> list[tuple[float, float]]:
+    """(x, y) of every simulated-boundary mark (a black bar) on the stability map."""
+    return [
+        (float(x), float(y))
+        for ax in figure.axes
+        for line in ax.get_lines()
+        if line.get_marker() == "|"
+        for x, y in zip(line.get_xdata(), line.get_ydata(), strict=True)
+    ]
+
+
+def test_plots_draw_the_boundaries_found(write_sweep, tmp_path):
     spec = {**SMALL, "boundaries": {"enabled": True, "detect": "table", "linear": False}}
     result = run_sweep(write_sweep(spec), tmp_path / "out", progress=False)
-    for rows in (result.rows, results.read_sweep(result.out_dir)[0]):
-        figures = sweepplots.figures(rows, result.boundaries.to_json())
+    (found,) = [t["simulation"] for g in result.boundaries.to_json()["groups"] for t in g["transitions"]]
+    for rows in (result.rows, results.read_sweep(result.out_dir)[0]):  # typed, and as read back
+        figures = sweepplots.figures(rows, result.boundaries.to_json(), result.swept)
         assert set(figures) == {"stability_map", "error_vs_inertia"}
-        assert all(isinstance(f, Figure) for f in figures.values())
+        (ax,) = figures["stability_map"].axes
+        # one row per feedback type, named by it alone (no result column such as gamma)
+        assert [t.get_text() for t in ax.get_yticklabels()] == ["no JTF", "unity JTF"]
+        # unity turns unstable between 0.5 and 1.5 kg m^2: its mark sits on the unity row
+        assert boundary_marks(figures["stability_map"]) == [(found, 1.0)]
+        dotted = [
+            line for line in figures["error_vs_inertia"].axes[0].get_lines() if line.get_linestyle() == ":"
+        ]
+        assert [line.get_xdata()[0] for line in dotted] == [found]
+
+
+def test_a_monte_carlo_map_marks_each_samples_boundary():
+    axis, sampled, feedback = (
+        "plant.link.load_inertia",
+        "plant.sensor.stiffness",
+        "controller.torque_feedback",
+    )
+    rows, groups = [], []
+    for stiffness, boundary in ((2000.0, 1.0), (4000.0, 1.2)):
+        for x in (0.5, 1.5):
+            rows.append(
+                {
+                    axis: x,
+                    feedback: "unity",
+                    sampled: stiffness,
+                    "stable": x < boundary,
+                    "rms_error_rad": 1e-3,
+                }
+            )
+        groups.append(
+            {
+                "values": {feedback: "unity", sampled: stiffness},
+                "transitions": [{"simulation": boundary}],
+                "linear_transitions": [],
+            }
+        )
+    figures = sweepplots.figures(
+        rows, {"axis": axis, "groups": groups}, [axis, feedback, sampled], sampled=[sampled]
+    )
+    # each sample's transition at its own stiffness, in the one unity panel
+    assert sorted(boundary_marks(figures["stability_map"])) == [(1.0, 2000.0), (1.2, 4000.0)]
 
 
 @pytest.mark.slow

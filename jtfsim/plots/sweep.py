@@ -33,16 +33,6 @@ _AXIS_LABELS = {
     AXIS: f"load inertia $J_l$ [{KG_M2}]",
     "plant.sensor.stiffness": "sensor stiffness $k_s$ [N m/rad]",
 }
-_FIXED = {
-    "case",
-    "key",
-    "stable",
-    "rms_error_rad",
-    "max_abs_error_rad",
-    "growth_rate_per_s",
-    "divergence",
-    "error",
-}
 
 
 def _number(value: Any) -> float | None:
@@ -83,15 +73,18 @@ def axis_label(column: str) -> str:
     return _AXIS_LABELS.get(column, column)
 
 
+def _group_name(values: dict[str, Any], grouping: Sequence[str]) -> str:
+    """The label of a group of cases (a row or a boundaries group) from its grouping values."""
+    return ", ".join(_label(c, values[c]) for c in grouping) or "all"
+
+
 def _series(
-    rows: list[dict[str, Any]], axis: str, sampled: Sequence[str] = ()
+    rows: list[dict[str, Any]], axis: str, grouping: Sequence[str]
 ) -> dict[str, list[dict[str, Any]]]:
-    """Rows grouped by every swept column but the axis and the sampled ones, sorted along the axis."""
-    others = [c for c in rows[0] if c not in _FIXED and c != axis and c not in sampled] if rows else []
+    """Rows grouped by the grouping columns, each group sorted along the axis."""
     groups: dict[str, list[dict[str, Any]]] = {}
     for row in rows:
-        name = ", ".join(_label(c, row[c]) for c in others)
-        groups.setdefault(name or "all", []).append(row)
+        groups.setdefault(_group_name(row, grouping), []).append(row)
     for members in groups.values():
         members.sort(key=lambda r: float(r[axis]))
     return groups
@@ -101,17 +94,29 @@ def _group_colour(members: list[dict[str, Any]]) -> str:
     return colour(feedback_kind(members[0].get(FEEDBACK, ""))) if FEEDBACK in members[0] else "k"
 
 
-def _boundary_marks(boundaries: dict[str, Any], name: str) -> tuple[list[float], list[float]]:
-    """Simulated and linear transitions of the boundaries group whose label is `name`."""
-    sim, lin = [], []
+Mark = tuple[float, float | None]  # a transition along the axis, at the sampled value (if any)
+
+
+def _boundary_marks(
+    boundaries: dict[str, Any], name: str, grouping: Sequence[str], sampled: Sequence[str]
+) -> tuple[list[Mark], list[Mark]]:
+    """Simulated and linear transitions of the boundaries groups named `name`; with a sampled
+    parameter each of its values is a group of its own, and its marks carry that value."""
+    sim: list[Mark] = []
+    lin: list[Mark] = []
     for group in boundaries.get("groups", []):
         values = group.get("values", {})
-        label = ", ".join(_label(k, v) for k, v in values.items())
-        if (label or "all") != name:
+        if _group_name(values, grouping) != name:
             continue
-        sim += [t["simulation"] for t in group.get("transitions", []) if t.get("simulation") is not None]
-        lin += [t["load_inertia"] for t in group.get("linear_transitions", [])]
+        y = float(values[sampled[0]]) if sampled else None
+        sim += [(t["simulation"], y) for t in group.get("transitions", []) if t.get("simulation") is not None]
+        lin += [(t["load_inertia"], y) for t in group.get("linear_transitions", [])]
     return sim, lin
+
+
+def _grouping(swept: Sequence[str], axis: str, sampled: Sequence[str]) -> list[str]:
+    """The swept keys that split the cases into groups: all but the axis and the sampled ones."""
+    return [c for c in swept if c != axis and c not in sampled]
 
 
 _VERDICT_STYLE = {
@@ -123,12 +128,18 @@ _VERDICT_STYLE = {
 
 @styled
 def stability_map(
-    rows: list[dict[str, Any]], boundaries: dict[str, Any], axis: str = AXIS, sampled: Sequence[str] = ()
+    rows: list[dict[str, Any]],
+    boundaries: dict[str, Any],
+    swept: Sequence[str],
+    axis: str = AXIS,
+    sampled: Sequence[str] = (),
 ) -> Figure:
-    """Verdict of every case along the axis, one row per torque-feedback type (or, with a sampled
-    Monte Carlo parameter, one scatter panel per type with that parameter as the y-axis)."""
+    """Verdict of every case along the axis, one row per group of the other swept values (or,
+    with a sampled Monte Carlo parameter, one scatter panel per group with that parameter as the
+    y-axis), and the stability boundaries found along the axis."""
     sampled = [c for c in sampled if rows and c in rows[0]]
-    groups = _series(rows, axis, sampled)
+    grouping = _grouping(swept, axis, sampled)
+    groups = _series(rows, axis, grouping)
     xs = [float(r[axis]) for r in rows]
     if sampled:
         fig = Figure(figsize=(WIDTH_IN, 2.4 * len(groups) + 0.4), layout="constrained")
@@ -149,32 +160,23 @@ def stability_map(
             y = float(row[sampled[0]]) if sampled else index
             label, style = _VERDICT_STYLE[_flag(row["stable"])]
             mark(ax, x, y, label, **style)
-        sim, lin = _boundary_marks(boundaries, name)
-        for x in sim:
-            if sampled:
-                ax.axvline(
-                    x,
-                    color="k",
-                    lw=1.2,
-                    label=None if "boundary (simulation)" in shown else "boundary (simulation)",
-                )
-                shown.add("boundary (simulation)")
-            else:
-                mark(ax, x, index, "boundary (simulation)", marker="|", color="k", ms=18, mew=2)
-        for x in lin:
-            if sampled:
-                ax.axvline(
-                    x,
-                    color="#0072B2",
-                    ls="--",
-                    lw=1.0,
-                    label=None if "boundary (linear)" in shown else "boundary (linear)",
-                )
-                shown.add("boundary (linear)")
-            else:
-                mark(
-                    ax, x, index, "boundary (linear)", marker="d", mfc="none", color="#0072B2", ms=9, mew=1.2
-                )
+        sim, lin = _boundary_marks(boundaries, name, grouping, sampled)
+        for x, y in sim:
+            mark(
+                ax, x, index if y is None else y, "boundary (simulation)", marker="|", color="k", ms=18, mew=2
+            )
+        for x, y in lin:
+            mark(
+                ax,
+                x,
+                index if y is None else y,
+                "boundary (linear)",
+                marker="d",
+                mfc="none",
+                color="#0072B2",
+                ms=9,
+                mew=1.2,
+            )
         if sampled:
             ax.set_title(name)
             ax.set_ylabel(axis_label(sampled[0]))
@@ -195,11 +197,16 @@ def stability_map(
 
 @styled
 def error_vs_inertia(
-    rows: list[dict[str, Any]], boundaries: dict[str, Any], axis: str = AXIS, sampled: Sequence[str] = ()
+    rows: list[dict[str, Any]],
+    boundaries: dict[str, Any],
+    swept: Sequence[str],
+    axis: str = AXIS,
+    sampled: Sequence[str] = (),
 ) -> Figure:
-    """RMS tracking error along the axis per torque-feedback type; unstable cases hollow."""
+    """RMS tracking error along the axis per group of the other swept values; unstable cases hollow."""
     sampled = [c for c in sampled if rows and c in rows[0]]
-    groups = _series(rows, axis, sampled)
+    grouping = _grouping(swept, axis, sampled)
+    groups = _series(rows, axis, grouping)
     fig = Figure(figsize=(WIDTH_IN, 3.2), layout="constrained")
     ax = fig.subplots()
     ys, xs, any_unstable, any_boundary = [], [], False, False
@@ -218,7 +225,7 @@ def error_vs_inertia(
         ax.plot(x[stable], y[stable], "o", color=c, ms=4)
         ax.plot(x[~stable], y[~stable], "o", mfc="white", color=c, ms=4)
         any_unstable |= bool((~stable).any())
-        for b in _boundary_marks(boundaries, name)[0]:
+        for b in sorted({x for x, _ in _boundary_marks(boundaries, name, grouping, sampled)[0]}):
             ax.axvline(b, color=c, ls=":", lw=1)
             any_boundary = True
         xs += x.tolist()
@@ -237,14 +244,16 @@ def error_vs_inertia(
 def figures(
     rows: list[dict[str, Any]],
     boundaries: dict[str, Any],
+    swept: Sequence[str],
     axis: str | None = None,
     sampled: Sequence[str] = (),
 ) -> dict[str, Figure]:
-    """Both sweep figures by file stem: stability_map, error_vs_inertia."""
+    """Both sweep figures by file stem: stability_map, error_vs_inertia. `swept` are the keys that
+    vary between cases (the grid's and the sampled ones), `sampled` the Monte Carlo ones."""
     axis = axis or boundaries.get("axis", AXIS)
     if not rows or axis not in rows[0]:
         return {}
     return {
-        "stability_map": stability_map(rows, boundaries, axis, sampled),
-        "error_vs_inertia": error_vs_inertia(rows, boundaries, axis, sampled),
+        "stability_map": stability_map(rows, boundaries, swept, axis, sampled),
+        "error_vs_inertia": error_vs_inertia(rows, boundaries, swept, axis, sampled),
     }

@@ -50,6 +50,7 @@ class SweepResult:
     reused: int = 0  # cases found finished in the log
     failed: int = 0  # cases recorded with an error
     sampled: list[str] = field(default_factory=list)  # the Monte Carlo keys
+    swept: list[str] = field(default_factory=list)  # every key that varies: the grid's, then the sampled
     designs_computed: int = 0  # H-infinity syntheses run by this call (each distinct design once)
 
     @property
@@ -153,11 +154,12 @@ def run_sweep(
         columns,
         rows,
         found,
-        session.computed,
-        reused,
-        failed,
-        spec.sampled_keys(),
-        session.designs_computed,
+        computed=session.computed,
+        reused=reused,
+        failed=failed,
+        sampled=spec.sampled_keys(),
+        swept=spec.swept_keys(),
+        designs_computed=session.designs_computed,
     )
 
 
