@@ -13,11 +13,12 @@ import os
 import sys
 import warnings
 
-from jtfsim import commands, console
-from jtfsim.commands import REPRODUCTION_VIDEO
+from jtfsim import console
+from jtfsim.console import REPRODUCTION_VIDEO
 from jtfsim.errors import JtfsimError, one_line
 from jtfsim.formats import DEFAULT_DPI
 from jtfsim.version import __version__
+from jtfsim.viz import backend
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 1
@@ -115,7 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
     console.add_output_options(run)
     _add_limit_args(run)
     _add_figure_args(run, no_plots=True)
-    run.set_defaults(func=commands.run)
+    run.set_defaults(func="run")
 
     des = sub.add_parser("design", **console.command_options("design"))
     _add_scenario_args(des)
@@ -125,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     console.add_output_options(des)
     _add_limit_args(des)
     _add_figure_args(des)
-    des.set_defaults(func=commands.design)
+    des.set_defaults(func="design")
 
     ana = sub.add_parser("analyze", **console.command_options("analyze"))
     _add_scenario_args(ana)
@@ -142,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument("--out", help="write analysis.json and figures (loop Bode plot, poles, stability) here")
     _add_limit_args(ana)
     _add_figure_args(ana)
-    ana.set_defaults(func=commands.analyze)
+    ana.set_defaults(func="analyze")
 
     rep = sub.add_parser("reproduce", **console.command_options("reproduce"))
     rep.add_argument(
@@ -167,7 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
     console.add_output_options(rep)
     _add_limit_args(rep)
     _add_figure_args(rep)
-    rep.set_defaults(func=commands.reproduce)
+    rep.set_defaults(func="reproduce")
 
     swp = sub.add_parser("sweep", **console.command_options("sweep"))
     swp.add_argument(
@@ -181,13 +182,13 @@ def build_parser() -> argparse.ArgumentParser:
     console.add_output_options(swp)
     _add_limit_args(swp, overwrite=False)
     _add_figure_args(swp, no_plots=True)
-    swp.set_defaults(func=commands.sweep)
+    swp.set_defaults(func="sweep")
 
     _add_viz_parsers(sub)
 
     schema = sub.add_parser("schema", **console.command_options("schema"))
     schema.add_argument("--json", action="store_true", help="accepted for symmetry: the schema is JSON")
-    schema.set_defaults(func=commands.schema)
+    schema.set_defaults(func="schema")
     return parser
 
 
@@ -225,7 +226,7 @@ def _add_viz_parsers(sub) -> None:
     ren.add_argument("--overwrite", action="store_true", help="replace a video file jtfsim wrote before")
     console.add_output_options(ren)
     _add_limit_args(ren, overwrite=False)
-    ren.set_defaults(func=commands.render)
+    ren.set_defaults(func="render")
 
     view = sub.add_parser("view", **console.command_options("view"))
     _add_scenario_args(view, "input", "run directory or scenario YAML file")
@@ -234,7 +235,7 @@ def _add_viz_parsers(sub) -> None:
         "--magnify", type=_positive, default=1.0, help="draw angles at r + M (angle - r) (default 1)"
     )
     _add_limit_args(view, overwrite=False)
-    view.set_defaults(func=commands.view)
+    view.set_defaults(func="view")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -252,9 +253,13 @@ def main(argv: list[str] | None = None) -> int:
                 parser.print_help()
                 code = 0
             else:
+                # before MuJoCo is first imported: it fails inside the import on a bad MUJOCO_GL
+                backend.check_environment()
+                from jtfsim import commands  # MuJoCo, numpy and the rest: only to run a command
+
                 if getattr(args, "no_cache", False):
                     console.disable_disk_cache()
-                code = args.func(args)
+                code = getattr(commands, args.func)(args)
             sys.stdout.flush()
     except JtfsimError as err:
         return _fail(f"error: {one_line(err)}", EXIT_BAD_INPUT)

@@ -16,8 +16,6 @@ from jtfsim import console, formats, limits, outputs, results, scenario, setup
 from jtfsim.errors import JtfsimError
 from jtfsim.sim import single
 
-REPRODUCTION_VIDEO = "dynamic_load_1.9.mp4"
-
 
 def _figure_options(args: argparse.Namespace):
     """The figure files asked for (formats.FigureOptions), or None with --no-plots."""
@@ -97,8 +95,8 @@ def reproduce(args: argparse.Namespace) -> int:
         )
     with outputs.writing(target, "reproduce") as stage:
         if args.video:
-            video.reproduction_video(rep.dynamic, stage / REPRODUCTION_VIDEO)
-        report.write(rep, stage, figures, REPRODUCTION_VIDEO if args.video else None)
+            video.reproduction_video(rep.dynamic, stage / console.REPRODUCTION_VIDEO)
+        report.write(rep, stage, figures, console.REPRODUCTION_VIDEO if args.video else None)
     claims = rep.summary["claims"]
     failed = report.failed_claims(rep.summary)
     if args.json:

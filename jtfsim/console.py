@@ -20,6 +20,8 @@ from typing import Any
 
 from jtfsim.formats import DEFAULT_TABLE_FORMATS, json_text
 
+REPRODUCTION_VIDEO = "dynamic_load_1.9.mp4"  # what `reproduce --video` adds to its report
+
 SUMMARY = "Simulate a direct-drive robot joint with H-infinity positive joint torque feedback."
 
 DESCRIPTION = f"""{SUMMARY}

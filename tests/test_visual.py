@@ -14,7 +14,7 @@ from conftest import ROOT, SCENARIOS, simulate
 from jtfsim import scenario
 from jtfsim.errors import JtfsimError
 from jtfsim.plant import mjcf
-from jtfsim.viz import gl, video
+from jtfsim.viz import backend, video
 from jtfsim.viz.frames import Panel
 from jtfsim.viz.replay import Replay
 
@@ -64,17 +64,59 @@ def test_the_link_bar_reaches_the_payload():
 
 
 def test_backend_follows_mujoco_gl_then_what_is_installed():
-    assert gl.choose_backend({"MUJOCO_GL": "osmesa"}, lambda name: None) == "osmesa"
-    assert gl.choose_backend({}, lambda name: "lib.so" if name == "EGL" else None) == "egl"
-    assert gl.choose_backend({}, lambda name: "lib.so" if name == "OSMesa" else None) == "osmesa"
+    assert backend.choose_backend({"MUJOCO_GL": "osmesa"}, lambda name: None) == "osmesa"
+    assert backend.choose_backend({"MUJOCO_GL": " GLX "}, lambda name: None) == "glfw"
+    assert backend.choose_backend({}, lambda name: "lib.so" if name == "EGL" else None) == "egl"
+    assert backend.choose_backend({}, lambda name: "lib.so" if name == "OSMesa" else None) == "osmesa"
     with pytest.raises(JtfsimError, match="neither library was found"):
-        gl.choose_backend({}, lambda name: None)
+        backend.choose_backend({}, lambda name: None)
+    with pytest.raises(JtfsimError, match="MUJOCO_GL=off: MuJoCo's OpenGL is off"):
+        backend.choose_backend({"MUJOCO_GL": "off"}, lambda name: "lib.so")
+
+
+def test_a_mujoco_gl_that_would_break_import_mujoco_is_refused():
+    def only(*present):
+        return lambda name: "lib.so" if name in present else None
+
+    for value in ("", "egl", "glfw", "glx", "on", "disable"):  # what MuJoCo imports cleanly
+        backend.check_environment({"MUJOCO_GL": value}, only("EGL"))
+    with pytest.raises(JtfsimError, match="MUJOCO_GL='bogus': expected egl, osmesa or glfw"):
+        backend.check_environment({"MUJOCO_GL": "bogus"}, only("EGL", "OSMesa"))
+    with pytest.raises(JtfsimError, match="MUJOCO_GL=osmesa: libOSMesa is not installed"):
+        backend.check_environment({"MUJOCO_GL": "OSMesa"}, only("EGL"))
+    with pytest.raises(JtfsimError, match="MUJOCO_GL=egl: libEGL is not installed"):
+        backend.check_environment({"MUJOCO_GL": "egl"}, only("OSMesa"))
+
+
+def test_the_cli_refuses_a_bad_mujoco_gl_in_one_line(tmp_path):
+    # `import mujoco` itself raises on this value: the command line must check it first
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "jtfsim",
+            "run",
+            str(SCENARIOS / "dynamic_load_0.7_unity.yaml"),
+            "--out",
+            str(out),
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "MUJOCO_GL": "bogus"},
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines() == [
+        "error: MUJOCO_GL='bogus': expected egl, osmesa or glfw (or unset, to let jtfsim choose)"
+    ]
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.fixture(scope="module")
 def rendering():
     try:
-        gl.choose_backend()
+        backend.choose_backend()
     except JtfsimError as err:
         pytest.skip(str(err))
 

@@ -2,43 +2,19 @@
 
 MuJoCo fixes its OpenGL backend from MUJOCO_GL when `mujoco` is first imported (GLFW by
 default, which needs a display). jtfsim imports MuJoCo long before anything is rendered, so
-the backend is chosen here instead, for each renderer: MUJOCO_GL if the user set it, else
-EGL if libEGL is installed, else OSMesa; without either, one clear error.
+each renderer is given the backend `viz.backend.choose_backend` picks instead; without a
+working one, one clear error.
 """
 
 from __future__ import annotations
 
 import contextlib
-import ctypes.util
-import os
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Iterator
 
 import mujoco
 
 from jtfsim.errors import JtfsimError
-
-BACKENDS = ("egl", "osmesa", "glfw")
-_ALIASES = {"glx": "glfw"}
-_LIBRARIES = {"egl": "EGL", "osmesa": "OSMesa"}
-
-
-def choose_backend(
-    environ: Mapping[str, str] | None = None, find_library: Callable[[str], str | None] | None = None
-) -> str:
-    """The OpenGL backend to render with: MUJOCO_GL if set, else 'egl' or 'osmesa' by what is installed."""
-    environ = os.environ if environ is None else environ
-    find_library = ctypes.util.find_library if find_library is None else find_library
-    requested = environ.get("MUJOCO_GL", "").strip().lower()
-    requested = _ALIASES.get(requested, requested)
-    if requested in BACKENDS:
-        return requested
-    for backend in ("egl", "osmesa"):
-        if find_library(_LIBRARIES[backend]):
-            return backend
-    raise JtfsimError(
-        "offscreen rendering needs EGL or OSMesa and neither library was found "
-        "(Debian: apt-get install libegl1 or libosmesa6; or set MUJOCO_GL)"
-    )
+from jtfsim.viz.backend import choose_backend
 
 
 def _context_class(backend: str):
