@@ -217,6 +217,20 @@ def test_view_without_a_display_exits_2_with_one_line(tmp_path):
     assert "Traceback" not in proc.stderr and list(tmp_path.iterdir()) == []
 
 
+def test_view_with_a_display_nobody_serves_exits_2_with_one_line(tmp_path):
+    # DISPLAY is set but no X server answers: GLFW cannot start, and MuJoCo's own failure
+    # would abort with exit 1 and write MUJOCO_LOG.TXT into the working directory
+    env = {**{k: v for k, v in os.environ.items() if k != "WAYLAND_DISPLAY"}, "DISPLAY": ":987"}
+    scen = str(SCENARIOS / "dynamic_load_0.7_unity.yaml")
+    proc = subprocess.run(
+        [sys.executable, "-m", "jtfsim", "view", scen], cwd=tmp_path, env=env, capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith("error: jtfsim view: no window can be opened (") and ":987" in line
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_render_refuses_what_is_not_a_run(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "jtfsim", "render", str(tmp_path), "--out", str(tmp_path / "v.mp4")],
