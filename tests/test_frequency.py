@@ -51,6 +51,15 @@ def test_static_gain_and_transfer_functions():
     assert np.allclose(response(tf, f), (x + 2) / (x**2 + 3 * x + 5), rtol=1e-13)
 
 
+def test_sampled_systems_are_evaluated_on_the_unit_circle():
+    # (z - 0.5)/(z^2 - 1.2 z + 0.52) at z = exp(j 2 pi f dt), in closed form
+    dt = 1e-3
+    tf = control.tf([1.0, -0.5], [1.0, -1.2, 0.52], dt)
+    f = np.geomspace(0.1, 499.0, 50)
+    z = np.exp(2j * np.pi * f * dt)
+    assert np.allclose(response(tf, f), (z - 0.5) / (z**2 - 1.2 * z + 0.52), rtol=1e-12)
+
+
 @pytest.fixture(scope="module", params=SHIPPED, ids=[p.stem for p in SHIPPED])
 def shipped(request):
     """A shipped H-infinity scenario's weights and synthesis."""

@@ -8,6 +8,7 @@ import numpy as np
 
 from jtfsim import plots, results
 from jtfsim.experiments.reproduce import CASES, COHERENCE_MIN, Reproduction, true_actuator_response
+from jtfsim.hinf import frequency
 from jtfsim.hinf.weights import uncertainty_weight
 from jtfsim.plant import transfer
 from jtfsim.plots import reproduction as reproduceplots
@@ -48,7 +49,7 @@ def _figures(rep: Reproduction) -> dict:
     # the paper's Fig. 4 (left): a conservative first-order bound over the estimated modelling error
     bound = uncertainty_weight(Uncertainty())
     bound_f = np.logspace(0, np.log10(0.8 / (2 * none.scenario.control_period_s)), 200)
-    bound_mag = np.abs(np.asarray(bound(2j * np.pi * bound_f))).ravel()
+    bound_mag = np.abs(frequency.response(bound, bound_f))
     # models on their own log grid: smooth below the estimates' first bins
     grid = _model_grid(none.scenario)
     # the logs measure theta/tau_s; with the rotor equation's signs (docs/model.md §1) that is

@@ -86,11 +86,14 @@ def _solve(h: np.ndarray, bt: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 
 def response(sys, frequency_hz) -> np.ndarray:
-    """Complex response of a SISO python-control system at the given frequencies [Hz], grid's shape."""
+    """Complex response of a SISO python-control system at the given frequencies [Hz], grid's shape:
+    at s = j 2 pi f, or for a sampled system at z = exp(j 2 pi f dt)."""
     f = np.asarray(frequency_hz, float)
     if not hasattr(sys, "A"):  # a transfer function: through its state-space realisation
         import control
 
         sys = control.ss(sys)
-    g = frequency_response(sys.A, sys.B, sys.C, sys.D, 2j * np.pi * f.ravel())
+    s = 2j * np.pi * f.ravel()
+    points = np.exp(s * sys.dt) if sys.isdtime(strict=True) else s
+    g = frequency_response(sys.A, sys.B, sys.C, sys.D, points)
     return g[0, 0].reshape(f.shape)

@@ -7,6 +7,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from jtfsim.controller import DiscreteFilter
+from jtfsim.hinf import frequency
 from jtfsim.plant import sampled
 from jtfsim.plots.design import default_frequencies, sensitivity_figure
 from jtfsim.plots.style import (
@@ -27,8 +28,7 @@ from jtfsim.scenario import Scenario
 def loop_bode(scenario: Scenario, frequency_hz=None) -> Figure:
     """Bode plot of the sampled PID loop L = C H M (exact delay), with its gain and phase margins."""
     f = default_frequencies(scenario) if frequency_hz is None else np.asarray(frequency_hz, float)
-    loop = sampled.pid_loop(scenario)
-    response = np.asarray(loop(np.exp(2j * np.pi * f * scenario.control_period_s))).ravel()
+    response = frequency.response(sampled.pid_loop(scenario), f)
     margins = sampled.pid_margins(scenario)
     fig = Figure(figsize=(WIDTH_IN, 4.2), layout="constrained")
     mag, ph = bode_axes(fig, magnitude_label="$|L| = |C H M|$ [dB]")
@@ -45,10 +45,10 @@ def loop_bode(scenario: Scenario, frequency_hz=None) -> Figure:
         (margins.crossover_hz, "#0072B2", "--", f"phase margin {margins.phase_margin_deg:.3g}°"),
         (margins.phase_crossover_hz, "#D55E00", ":", f"gain margin {margins.gain_margin_db:.3g} dB"),
     )
-    for frequency, shade, style, text in marks:
-        if np.isfinite(frequency):
-            mag.axvline(frequency, color=shade, ls=style, lw=0.8, label=f"{text} at {frequency:.3g} Hz")
-            ph.axvline(frequency, color=shade, ls=style, lw=0.8)
+    for at_hz, shade, style, text in marks:
+        if np.isfinite(at_hz):
+            mag.axvline(at_hz, color=shade, ls=style, lw=0.8, label=f"{text} at {at_hz:.3g} Hz")
+            ph.axvline(at_hz, color=shade, ls=style, lw=0.8)
     mag.set_title("position loop broken at the PID output")
     legend_outside(mag)
     return fig
