@@ -41,7 +41,9 @@ PUBLIC_SCRIPT = textwrap.dedent(
     assert np.array_equal(many[0]["u"], r["u"])
     d = jtfsim.design_q("ramp_disturbance_hinf")
     assert isinstance(d, jtfsim.Design) and d.stable and d.q_discrete.dt == 0.001
-    assert isinstance(d.q_continuous, control.TransferFunction) and d.gamma <= d.achieved_norm * 1.000001
+    assert isinstance(d.q_continuous, control.TransferFunction)
+    # gamma is the full-order optimum; the reduced Q is within the 1 % of hinf/reduction.py (+ grid)
+    assert d.gamma * (1 - 1e-3) <= d.record.achieved_norm_pade <= d.gamma * (1 + 0.01 + 1e-3)
     assert "NSECTIONS" in d.c_header() and d.sos().shape[1] == 6
     sys_ = jtfsim.linearize(s)
     assert isinstance(sys_, control.StateSpace) and max(abs(control.poles(sys_))) < 1

@@ -89,10 +89,13 @@ def test_design_json_and_exports(tmp_path):
     for key in ("gamma", "achieved_norm", "stable", "q_continuous", "q_discrete"):
         assert key in summary
     assert summary["stable"]
-    # gamma bounds the achieved norm with the synthesis' Pade actuator (plus the 1 % the order
-    # reduction may give up, hinf/reduction.py); with the exact delay it stays within 2 % of gamma
-    assert summary["achieved_norm_pade"] <= summary["gamma"] * (1 + 0.01 + 1e-3)
-    assert summary["achieved_norm"] == pytest.approx(summary["gamma"], rel=0.02)
+    # gamma is the optimum of the full-order problem (no Q does better, up to the 1e-3 of the
+    # verification grid), and the reduced Q gives up at most the 1 % of hinf/reduction.py
+    assert (
+        summary["gamma"] * (1 - 1e-3) <= summary["achieved_norm_pade"] <= summary["gamma"] * (1 + 0.01 + 1e-3)
+    )
+    # with the exact delay: the same to round-off for this design (test_design: measured 9.4e-11)
+    assert summary["achieved_norm"] == pytest.approx(summary["achieved_norm_pade"], rel=1e-8)
     assert set(summary["q_discrete"]) >= {"num", "den", "dt"}
     sections = json.loads((out / "q_sos.json").read_text())["sections"]
     assert len(sections) >= 1 and all(len(row) == 6 for row in sections)

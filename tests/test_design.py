@@ -158,7 +158,10 @@ def test_default_disturbance_design_checks(disturbance):
     _, d = disturbance
     assert d.stable and d.q_discrete.is_stable()
     assert d.achieved_norm_pade <= d.gamma * (1 + reduction.REDUCTION_TOLERANCE + 1e-3)
-    assert d.achieved_norm == pytest.approx(d.achieved_norm_pade, rel=0.02)  # exact delay vs Padé
+    # exact delay vs Padé: the disturbance objective peaks where the Padé approximant of the
+    # 1 ms synthesis delay (actuator 0.5 ms + half a control period) is exact to round-off
+    # (measured 9.4e-11 relative)
+    assert d.achieved_norm == pytest.approx(d.achieved_norm_pade, rel=1e-8)
     assert d.mismatch < 0.05
 
 

@@ -91,7 +91,7 @@ def test_every_verdict_is_one_of_three(failing_runs):
 
 
 def test_a_limit_cycle_rule_longer_than_any_run_never_fires():
-    # found by the long fuzz profile: max_saturated_s = 1e308 overflowed the block count
+    # max_saturated_s = 1e308 must not overflow the count of saturated control periods
     from conftest import simulate
 
     from jtfsim import scenario

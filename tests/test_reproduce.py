@@ -16,7 +16,7 @@ import pytest
 from conftest import ROOT, simulate
 from test_figures import FORBIDDEN, PHASE, svg_text
 
-from jtfsim.experiments import claims, reproduce
+from jtfsim.experiments import claims, report, reproduce
 
 # the numbers a report may show that are not results: section, figure and equation numbers
 STRUCTURE = re.compile(
@@ -178,6 +178,14 @@ def test_the_claims_table_can_fail_and_the_old_pid_form_returns():
     summary = rep.summary
     (d,) = [c for c in summary["claims"] if c["id"] == "d"]
     assert not d["holds"]
+    # and the report says so: the claim's row ends in a bold "no", the count leaves it out
+    text = report.markdown(summary, [])
+    (row,) = [line for line in text.splitlines() if line.startswith("| (d) |")]
+    assert row.endswith("| **no** |")
+    held = sum(c["holds"] for c in summary["claims"])
+    assert f"## The paper's claims: {held} of {len(summary['claims'])} hold" in text and held < len(
+        summary["claims"]
+    )
     lag = summary["dynamic_load"]["pid_derivative_lag_rms_rad"]
     pid = rep.dynamic[(0.7, "none")].scenario.controller.pid
     w = 2 * np.pi * 0.5

@@ -22,6 +22,10 @@ from jtfsim.hinf.reduction import reduce_filter
 from jtfsim.hinf.weights import rss
 
 GAMMA_RTOL = 2e-3  # a controller counts as achieving gamma if its grid norm is <= gamma (1 + GAMMA_RTOL)
+# Closed-loop norms are verified on a dense grid, not by control.norm: these loops are badly
+# conditioned (cond(A) about 1e12 for the shipped designs), and there control.norm gave 0.01625
+# for the disturbance design's 0.015877, and of the minimal realisation 0.0882 for the load
+# design's 0.084869; these 6000 points agree with a 400,000-point grid to 1e-6 on both
 _VERIFY_GRID_HZ = np.geomspace(1e-4, 1e6, 6000)
 HINFSYN_START = 1e100  # where control.hinfsyn starts SB10AD's gamma iteration
 ENTRY_MARGIN = 2.0**20  # SB10AD entered at least this far above a bound on the optimal gamma
