@@ -99,3 +99,22 @@ def test_a_limit_cycle_rule_longer_than_any_run_never_fires():
     s = scenario.from_dict({"duration_s": 0.3, "stability": {"max_saturated_s": 1e308}})
     m = simulate(s).metrics
     assert m.final_time_s == pytest.approx(0.3) and m.divergence == ""
+
+
+def test_a_huge_finite_disturbance_ends_in_a_verdict(capfd):
+    # a 1e12 N m step with the torque limit lifted: the last stretch before the blow-up holds a
+    # pole whose powers overflow the mode fit's Vandermonde matrix; the fit must give up, not raise
+    from conftest import simulate
+
+    from jtfsim import scenario
+
+    s = scenario.from_dict(
+        {
+            "duration_s": 0.3,
+            "disturbance": {"type": "step", "amplitude": 1e12, "time_s": 0.05},
+            "actuator": {"torque_limit": 1e20},
+        }
+    )
+    m = simulate(s).metrics
+    assert m.verdict == "non_finite" and m.stable is False
+    assert "ZLASCL" not in capfd.readouterr().out  # LAPACK was never handed a non-finite matrix

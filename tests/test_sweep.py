@@ -427,3 +427,20 @@ def test_a_date_in_a_grid_is_a_failed_case_not_a_traceback(write_sweep, tmp_path
     result = run_sweep(path, tmp_path / "out", progress=False)
     assert "seed: Input should be a valid integer (found '2024-01-01')" in result.rows[0]["error"]
     assert result.rows[1]["error"] == ""
+
+
+@pytest.mark.parametrize("bad", ["x", "2024-01-01", "'0.5'", "[1]"])
+def test_a_value_that_is_no_number_on_the_boundary_axis_is_a_failed_case(write_sweep, tmp_path, bad):
+    path = tmp_path / "axis.yaml"
+    path.write_text(
+        f"base: {BASE_NAME}\nset: {{duration_s: 1.0}}\n"
+        f"grid:\n  plant.link.load_inertia: [{bad}, 0.7, 1.9]\n  controller.torque_feedback: [unity]\n"
+        "boundaries: {detect: table, linear: false}\n"
+    )
+    write_sweep(SMALL)  # puts the base scenario next to it
+    result = run_sweep(path, tmp_path / "out", progress=False)
+    assert "plant.link.load_inertia" in result.rows[0]["error"] and result.failed == 1
+    # the valid cases still give their transition: unity turns unstable between 0.7 and 1.9
+    (group,) = result.boundaries.to_json()["groups"]
+    assert [p["value"] for p in group["grid"]] == [0.7, 1.9]
+    assert [t["becomes"] for t in group["transitions"]] == ["unstable"]

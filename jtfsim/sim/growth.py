@@ -190,8 +190,14 @@ def _mode(oscillations: list[np.ndarray], rate_hz: float) -> DominantMode | None
     # each pole's share of the data: amplitudes by least squares on the Vandermonde matrix, then
     # the amplitude each reaches at the end of the stretch, where the dominant mode dominates
     k = np.arange(span)[:, None]
-    vandermonde = np.exp(k * np.log(poles.astype(complex))[None, :])
-    amplitude = np.linalg.lstsq(vandermonde, data.T.astype(complex), rcond=None)[0]
+    with np.errstate(over="ignore", invalid="ignore"):
+        vandermonde = np.exp(k * np.log(poles.astype(complex))[None, :])
+    if not np.all(np.isfinite(vandermonde)):
+        return None  # a pole so far outside the unit circle that its powers overflow: no fit
+    try:
+        amplitude = np.linalg.lstsq(vandermonde, data.T.astype(complex), rcond=None)[0]
+    except np.linalg.LinAlgError:  # the SVD did not converge
+        return None
     final = np.sqrt(np.sum(np.abs(amplitude) ** 2, axis=1)) * np.abs(vandermonde[-1])
     final[poles.imag < 0] = 0.0  # one of each conjugate pair
     if not np.any(final > 0) or not np.all(np.isfinite(final)):

@@ -240,7 +240,10 @@ def boundaries(spec: SweepFile, cases: Sequence[Case], log: CaseLog, session: Se
     searches = []
     for members in groups.values():
         points = []
-        for case in sorted(members, key=lambda c: c.values[axis]):
+        # only valid cases have runs, and their axis values passed the scenario's number rules
+        for case in sorted(
+            (c for c in members if c.scenario is not None), key=lambda c: float(c.values[axis])
+        ):
             probe = probes.get(case.key)
             record = log.get(probe[0] if probe else case.key)
             if (
