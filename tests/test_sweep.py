@@ -383,6 +383,7 @@ def test_local_cluster_in_processes(write_sweep, tmp_path):
         b"[1, 2, 3]\n",
         b'{"key": "cut", "metr\n',  # a torn line in the middle, not only at the end
         b"\x00\x00\x00\x00\n",
+        b"[" * 200_000 + b"]" * 200_000 + b"\n",  # nested deeper than the JSON decoder recurses
     ],
 )
 def test_a_damaged_case_log_is_skipped_with_a_warning_and_rerun(damage, write_sweep, tmp_path):

@@ -88,8 +88,8 @@ class CaseLog:
         for number, line in enumerate(complete.splitlines(), 1):
             try:
                 record = CaseRecord.from_json(json.loads(line.decode("utf-8")))
-            except (ValueError, TypeError, KeyError, AttributeError) as err:
-                # a torn, non-UTF-8 or edited line: the case is simply run again
+            except (ValueError, TypeError, KeyError, AttributeError, RecursionError) as err:
+                # a torn, non-UTF-8, edited or absurdly nested line: the case is simply run again
                 damaged.append(f"line {number} ({one_line(err, 80)})")
                 continue
             self.records[record.key] = record
