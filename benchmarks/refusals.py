@@ -43,6 +43,8 @@ def alias_bomb(levels: int = 9, width: int = 9) -> str:
 
 def probes(work: Path) -> dict[str, list[str]]:
     (work / "bomb.yaml").write_text(alias_bomb())
+    # a file just under the size limit that is one long flat list: refused by its node count
+    (work / "long.yaml").write_text("extra: [" + ",".join(["1"] * (1024 * 1024 - 8)) + "]\n")
     (work / "base.yaml").write_text(BASE.read_text())
     grid = {
         "plant.link.load_inertia": {"start": 0.1, "stop": 2.0, "num": 1000},
@@ -54,6 +56,7 @@ def probes(work: Path) -> dict[str, list[str]]:
         "duration_s: 1e9": ["run", str(BASE), "--set", "duration_s=1e9", "--out", str(work / "run")],
         "--grid-points 1e8": ["analyze", str(BASE), "--grid-points", "1e8"],
         "alias bomb": ["run", str(work / "bomb.yaml"), "--out", str(work / "bomb")],
+        "2 MiB flat YAML list": ["run", str(work / "long.yaml"), "--out", str(work / "long")],
         "NaN weight": [
             "design",
             str(HINF),

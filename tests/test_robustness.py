@@ -67,6 +67,8 @@ def _alias_bomb(levels: int = 9, width: int = 9) -> str:
     ("text", "fragment"),
     [
         (_alias_bomb(), "once aliases are expanded"),  # 9 levels x 9 aliases: 9^9 nodes
+        # a flat list within the size limit: counted as it is read, refused at node 20,001
+        ("a: [" + ",".join(["1"] * (1024 * 1024 - 8)) + "]", "more than 20000 nodes"),
         ("a: " + "[" * 500 + "]" * 500, "nested deeper than"),  # not a RecursionError
         ("a: &x [*x]", "recursive"),  # an alias inside itself
         ("a: 1\na: 2", "duplicate key 'a'"),

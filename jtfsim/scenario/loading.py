@@ -2,8 +2,9 @@
 
 YAML is read as plain JSON-like data (mappings with unique keys, lists, strings, numbers,
 booleans, null; dates stay strings, and ``1e-3`` is a number as in YAML 1.2) within a budget: the file's size, the nesting depth and
-the number of nodes once aliases are expanded, so an alias bomb or a deeply nested file is
-refused in milliseconds, before anything is built from it.
+the number of nodes (counted as they are read, and again once aliases are expanded), so an
+alias bomb, a deeply nested or an endless file is refused in well under a second, before
+anything is built from it.
 """
 
 from __future__ import annotations
@@ -22,7 +23,9 @@ from jtfsim.scenario.schema import Scenario, from_dict
 
 MAX_YAML_BYTES = 2 * 1024 * 1024  # a scenario or sweep file; real ones are a few kB
 MAX_YAML_DEPTH = 32  # nesting levels of mappings and lists
-MAX_YAML_NODES = 100_000  # nodes with every alias expanded
+# nodes with every alias expanded; real files hold a few hundred, and PyYAML composes about
+# 50,000 a second, so a file of this many is refused (counted as it is read) in about 0.5 s
+MAX_YAML_NODES = 20_000
 
 
 class _BudgetLoader(yaml.SafeLoader):
@@ -31,10 +34,15 @@ class _BudgetLoader(yaml.SafeLoader):
     def __init__(self, stream):
         super().__init__(stream)
         self._depth = 0
+        self._composed = 0
 
     def compose_node(self, parent, index):
         self._depth += 1
+        self._composed += 1  # as read, so a long flat file stops here, not once it is all parsed
         try:
+            if self._composed > MAX_YAML_NODES:
+                mark = self.peek_event().start_mark
+                raise yaml.YAMLError(f"more than {MAX_YAML_NODES} nodes (line {mark.line + 1})")
             if self._depth > MAX_YAML_DEPTH:
                 mark = self.peek_event().start_mark
                 raise yaml.YAMLError(f"nested deeper than {MAX_YAML_DEPTH} levels (line {mark.line + 1})")
