@@ -11,23 +11,27 @@ The rules for a command's output directory (README, "Output directories"):
 
 Results are written into a staging directory next to the target,
 ``.<name>.jtfsim-staging-<pid>-<random>``; when the work is done the manifest is written
-last, and the staging directory takes the target's place in one atomic exchange (Linux
+last, and the staging directory takes the target's place: by one rename onto a path that
+did not exist, or by one atomic exchange with results jtfsim wrote (Linux
 ``renameat2(RENAME_EXCHANGE)``; two renames elsewhere), after which the old tree is deleted.
 A kill at any instant leaves the old or the new results whole at the target, plus at most
 one staging directory of a dead process, which the next use of that target removes.
-Directories follow the umask. `output_directory` is the one entry point for commands.
+An existing empty directory is the user's: it is kept (its mode, group and ACLs with it),
+staged inside and filled entry by entry, the manifest last, so a kill there leaves results
+without a manifest, which are refused, never deleted. Directories follow the umask.
+`output_directory` is the one entry point for commands.
 """
 
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import errno
 import json
 import os
 import re
 import secrets
 import shutil
+import stat
 import time
 import unicodedata
 from collections.abc import Iterator
@@ -37,6 +41,7 @@ from typing import Any
 
 from jtfsim.errors import JtfsimError, one_line
 from jtfsim.formats import json_text, write_text_atomic
+from jtfsim.renames import exchange, rename_no_replace
 from jtfsim.version import __version__
 
 MARKER = ".jtfsim-output.json"
@@ -113,12 +118,22 @@ def _write_manifest(directory: Path, kind: str, command: str, files: dict[str, i
     write_text_atomic(directory / MARKER, json_text(manifest) + "\n")
 
 
+def _entries(directory: Path) -> list[tuple[str, os.stat_result]]:
+    """(relative path, lstat) of everything under `directory` but the top-level marker, not
+    following symbolic links (a link is an entry of its own)."""
+    found = []
+    for root, dirs, files in os.walk(directory):
+        for name in sorted(dirs + files):
+            path = Path(root, name)
+            rel = path.relative_to(directory).as_posix()
+            if rel != MARKER:
+                found.append((rel, path.lstat()))
+    return found
+
+
 def _listing(directory: Path) -> dict[str, int]:
-    return {
-        p.relative_to(directory).as_posix(): p.stat().st_size
-        for p in sorted(directory.rglob("*"))
-        if p.is_file() and p.name != MARKER
-    }
+    """The manifest's file list: relative path -> size of every regular file."""
+    return {rel: st.st_size for rel, st in _entries(directory) if stat.S_ISREG(st.st_mode)}
 
 
 @dataclass(frozen=True)
@@ -156,8 +171,7 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
     except OSError as err:
         raise JtfsimError(f"{where}: cannot be used ({err.strerror or type(err).__name__})") from None
     if not entries:
-        in_place = reuse or absolute == Path(os.getcwd())
-        _check_writable(absolute if in_place else absolute.parent, where)
+        _check_writable(absolute, where)  # an empty directory is written in place
         return Target(absolute, "empty", kind)
     manifest = read_marker(absolute)
     if manifest is None and kind == "sweep" and {"cases.jsonl", "sweep.yaml"} <= set(entries):
@@ -181,7 +195,7 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
     others = _unlisted(absolute, manifest)
     if others:
         raise JtfsimError(
-            f"{where}: also holds files jtfsim did not write ({one_line(', '.join(others[:3]), 80)}); "
+            f"{where}: also holds entries jtfsim did not write ({one_line(', '.join(others[:3]), 80)}); "
             "--overwrite would delete them: move them, or choose another --out"
         )
     if absolute == Path(os.getcwd()) or Path(os.getcwd()).is_relative_to(absolute):
@@ -193,14 +207,19 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
 
 
 def _unlisted(directory: Path, manifest: dict[str, Any]) -> list[str]:
-    """Files in `directory` its manifest does not list (all of them if it lists none, as a sweep's)."""
+    """Entries in `directory` jtfsim did not write: all but the regular files its manifest lists
+    and the directories holding them (everything if it lists none, as a sweep's manifest)."""
     listed = manifest.get("files")
     listed = set(listed) if isinstance(listed, dict) else set()
-    return [
-        name
-        for name in _listing(directory)
-        if name not in listed and staging_pid(name.split("/", 1)[0]) is None
-    ]
+    holding = {parent.as_posix() for name in listed for parent in Path(name).parents}
+    others = []
+    for rel, st in _entries(directory):
+        if staging_pid(rel.split("/", 1)[0]) is not None:
+            continue
+        if stat.S_ISREG(st.st_mode) and rel in listed or stat.S_ISDIR(st.st_mode) and rel in holding:
+            continue
+        others.append(rel + "/" if stat.S_ISDIR(st.st_mode) else rel)
+    return others
 
 
 def _check_creatable(path: Path, where: str) -> None:
@@ -250,8 +269,9 @@ def _alive(pid: int) -> bool:
 
 
 def _in_place(target: Target) -> bool:
-    # the working directory cannot be renamed onto: it is written in place (it is empty)
-    return target.state == "empty" and target.path == Path(os.getcwd())
+    # an existing empty directory is the user's (and the working directory cannot be renamed
+    # onto): it is kept and filled in place
+    return target.state == "empty"
 
 
 @contextlib.contextmanager
@@ -294,7 +314,8 @@ def _commit(staging: Path, target: Target) -> None:
         staging.rmdir()
         return
     if now.state == "ours":
-        if _exchange(staging, target.path):
+        _keep_mode_and_group(target.path, staging)
+        if exchange(staging, target.path):
             shutil.rmtree(staging)  # now the old tree
             return
         old = staging.with_name(staging.name + "-old")
@@ -312,42 +333,13 @@ def _commit(staging: Path, target: Target) -> None:
         raise
 
 
-_RENAME_NOREPLACE = 1
-_RENAME_EXCHANGE = 2
-_AT_FDCWD = -100
-
-
-def _renameat2(a: Path, b: Path, flags: int) -> bool:
-    """Linux renameat2(a, b, flags); False where the system does not have it or the flag."""
-    try:
-        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
-    except (AttributeError, OSError):
-        return False
-    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), flags) == 0:
-        return True
-    code = ctypes.get_errno()
-    if code in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
-        return False
-    if code == errno.EEXIST:
-        raise FileExistsError(code, os.strerror(code), str(b))
-    raise OSError(code, os.strerror(code), str(b))
-
-
-def _exchange(a: Path, b: Path) -> bool:
-    """Swap two directories atomically; False where the system cannot."""
-    return _renameat2(a, b, _RENAME_EXCHANGE)
-
-
-def rename_no_replace(source: Path, destination: Path) -> None:
-    """Rename `source` to `destination`, never replacing what is there (FileExistsError).
-
-    Atomic where Linux renameat2 has RENAME_NOREPLACE; elsewhere checked just before the rename.
-    """
-    if _renameat2(source, destination, _RENAME_NOREPLACE):
-        return
-    if os.path.lexists(destination):
-        raise FileExistsError(errno.EEXIST, os.strerror(errno.EEXIST), str(destination))
-    os.rename(source, destination)
+def _keep_mode_and_group(old: Path, new: Path) -> None:
+    """Give the replacement the permissions and group of the directory it replaces (a shared,
+    setgid directory stays one); a group the process may not give is left as it is."""
+    st = old.lstat()
+    with contextlib.suppress(PermissionError):
+        os.chown(new, -1, st.st_gid)
+    os.chmod(new, stat.S_IMODE(st.st_mode))
 
 
 @contextlib.contextmanager

@@ -85,6 +85,34 @@ def test_rules_for_missing_empty_and_own_directories(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["empty"]  # no staging left
 
 
+def test_an_empty_directory_is_kept_with_its_mode_and_group(tmp_path):
+    # a shared group directory (setgid, group-writable) stays one: written into, not replaced,
+    # and a later --overwrite gives the new tree the same mode and group
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    os.chmod(shared, 0o2770)
+    before = shared.stat()
+    code, _, err = run_cli("run", BASE, "--out", shared, *SHORT)
+    assert code == 0, err
+    after = shared.stat()
+    assert (after.st_ino, after.st_mode, after.st_gid) == (before.st_ino, before.st_mode, before.st_gid)
+    assert outputs.is_complete(shared) and sorted(p.name for p in tmp_path.iterdir()) == ["shared"]
+    code, _, err = run_cli("run", BASE, "--out", shared, *SHORT, "--overwrite")
+    assert code == 0, err
+    replaced = shared.stat()
+    assert (replaced.st_mode, replaced.st_gid) == (before.st_mode, before.st_gid)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["shared"]
+
+
+def test_a_failed_block_leaves_an_empty_directory_as_it_was(tmp_path):
+    (tmp_path / "empty").mkdir()
+    inode = (tmp_path / "empty").stat().st_ino
+    with pytest.raises(RuntimeError), outputs.output_directory(tmp_path / "empty", kind="test") as stage:
+        (stage / "half.txt").write_text("x")
+        raise RuntimeError("the work failed")
+    assert list((tmp_path / "empty").iterdir()) == [] and (tmp_path / "empty").stat().st_ino == inode
+
+
 def test_an_empty_working_directory_is_written_in_place(tmp_path):
     code, _, err = run_cli("run", BASE, "--out", ".", *SHORT, cwd=tmp_path)
     assert code == 0, err
@@ -237,3 +265,25 @@ def test_overwrite_refuses_a_result_directory_holding_other_files(tmp_path):
     code, _, err = run_cli("run", BASE, "--out", out, *SHORT, "--overwrite")
     assert_one_error_line(code, err, "my_notes.txt", "jtfsim did not write")
     assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("added", ["directory", "empty directory", "link", "dangling link"])
+def test_overwrite_refuses_a_result_directory_holding_other_entries(added, tmp_path):
+    # not only regular files: a directory or a symbolic link someone put there is theirs too
+    out = tmp_path / "run"
+    assert run_cli("run", BASE, "--out", out, *SHORT)[0] == 0
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "keep.txt").write_text("elsewhere")
+    name = {"directory": "mine", "empty directory": "mine", "link": "to-data", "dangling link": "gone"}[added]
+    if added == "directory":
+        (out / name).mkdir()
+        (out / name / "notes.txt").write_text("added by hand")
+    elif added == "empty directory":
+        (out / name).mkdir()
+    else:
+        (out / name).symlink_to(data if added == "link" else tmp_path / "nowhere")
+    before = snapshot(tmp_path), sorted(os.listdir(out))
+    code, _, err = run_cli("run", BASE, "--out", out, *SHORT, "--overwrite")
+    assert_one_error_line(code, err, name, "jtfsim did not write")
+    assert (snapshot(tmp_path), sorted(os.listdir(out))) == before

@@ -17,7 +17,7 @@ import numpy as np
 from jtfsim import limits
 from jtfsim.errors import JtfsimError
 from jtfsim.formats import temporary_sibling
-from jtfsim.outputs import rename_no_replace
+from jtfsim.renames import rename_no_replace
 from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH
 from jtfsim.viz.frames import FrameMaker
 from jtfsim.viz.replay import Replay
