@@ -31,6 +31,13 @@ class _Parser(argparse.ArgumentParser):
         raise JtfsimError(f"{message} (see `{self.prog} --help`)")
 
 
+def _path(text: str) -> str:
+    """A path given on the command line: not empty (an empty one would mean the working directory)."""
+    if not text:
+        raise argparse.ArgumentTypeError("an empty path")
+    return text
+
+
 def _count(text: str) -> int:
     """A whole number, also written as 1e4."""
     try:
@@ -110,7 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", **console.command_options("run"))
     _add_scenario_args(run)
     run.add_argument(
-        "--out", help="output directory (default runs/<scenario name>)"
+        "--out", type=_path, help="output directory (default runs/<scenario name>)"
     ).complete = console.DIRECTORY
     console.add_format_option(run)
     console.add_output_options(run)
@@ -121,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     des = sub.add_parser("design", **console.command_options("design"))
     _add_scenario_args(des)
     des.add_argument(
-        "--out", help="write design.json, q_sos.json, q_filter.h and plots here"
+        "--out", type=_path, help="write design.json, q_sos.json, q_filter.h and plots here"
     ).complete = console.DIRECTORY
     console.add_output_options(des)
     _add_limit_args(des)
@@ -140,14 +147,16 @@ def build_parser() -> argparse.ArgumentParser:
         help="load inertias searched for stability transitions [kg m^2] (default 0.05 5.0)",
     )
     ana.add_argument("--grid-points", type=_count, default=60, help="log-spaced grid before bisection")
-    ana.add_argument("--out", help="write analysis.json and figures (loop Bode plot, poles, stability) here")
+    ana.add_argument(
+        "--out", type=_path, help="write analysis.json and figures (loop Bode plot, poles, stability) here"
+    )
     _add_limit_args(ana)
     _add_figure_args(ana)
     ana.set_defaults(func="analyze")
 
     rep = sub.add_parser("reproduce", **console.command_options("reproduce"))
     rep.add_argument(
-        "--out", default="runs/reproduce", help="output directory (default runs/reproduce)"
+        "--out", type=_path, default="runs/reproduce", help="output directory (default runs/reproduce)"
     ).complete = console.DIRECTORY
     rep.add_argument("--quick", action="store_true", help="shorter runs (under a minute)")
     _add_set_arg(
@@ -175,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
         "sweep", help="sweep YAML file (base: scenario, grid: {key.path: [values]})"
     ).complete = console.FILE
     swp.add_argument(
-        "--out", help="output directory (default runs/<sweep file name>)"
+        "--out", type=_path, help="output directory (default runs/<sweep file name>)"
     ).complete = console.DIRECTORY
     swp.add_argument("--workers", type=_count, help="design processes and batch threads, or Dask workers")
     swp.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
@@ -197,7 +206,7 @@ def _add_viz_parsers(sub) -> None:
 
     ren = sub.add_parser("render", **console.command_options("render"))
     _add_scenario_args(ren, "input", "run directory or scenario YAML file")
-    ren.add_argument("--out", required=True, help="video file to write (.mp4)")
+    ren.add_argument("--out", type=_path, required=True, help="video file to write (.mp4)")
     ren.add_argument(
         "--side-by-side", nargs="+", default=[], metavar="RUN", help="more runs in the same frame"
     )

@@ -18,10 +18,9 @@ from jtfsim.sim import single
 
 
 def _figure_options(args: argparse.Namespace):
-    """The figure files asked for (formats.FigureOptions), or None with --no-plots."""
-    if getattr(args, "no_plots", False):
-        return None
-    return formats.FigureOptions.parse(args.figure_format, args.dpi)
+    """The figure files asked for (formats.FigureOptions), or None with --no-plots; checked either way."""
+    figures = formats.FigureOptions.parse(args.figure_format, args.dpi)
+    return None if getattr(args, "no_plots", False) else figures
 
 
 def _checked_scenario(args: argparse.Namespace, path: str) -> scenario.Scenario:
@@ -36,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     figures = _figure_options(args)
     scen = _checked_scenario(args, args.scenario)
     # everything that can reject the input happens before the output directory exists
-    out = Path(args.out) if args.out else outputs.default_directory(scen.name)
+    out = outputs.default_directory(scen.name) if args.out is None else Path(args.out)
     target = outputs.check(out, kind="run", overwrite=args.overwrite)
     with console.working(args, f"{scen.name}: building the model and Q"):
         compiled = setup.compile(scen)
@@ -122,7 +121,7 @@ def design(args: argparse.Namespace) -> int:
             f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
             f"found {scen.controller.torque_feedback!r}"
         )
-    target = outputs.check(args.out, kind="design", overwrite=args.overwrite) if args.out else None
+    target = None if args.out is None else outputs.check(args.out, kind="design", overwrite=args.overwrite)
     with console.working(args, f"{scen.name}: designing Q"):
         result = setup.torque_filter(scen)[1]  # refuses an unstable Q
     summary = export.design_summary(result)
@@ -141,7 +140,7 @@ def design(args: argparse.Namespace) -> int:
             f"{scen.name}: Q of order {summary['order']} (stable), "
             f"gamma {summary['gamma']:.4g}, achieved norm {summary['achieved_norm']:.4g} (exact delay), "
             f"Tustin mismatch {100 * summary['mismatch']:.2g} % below {summary['mismatch_below_hz']:g} Hz"
-            + (f" -> {args.out}" if args.out else ""),
+            + ("" if args.out is None else f" -> {args.out}"),
         )
     return 0
 
@@ -155,7 +154,7 @@ def analyze(args: argparse.Namespace) -> int:
     if not 0 < lo < hi:
         raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need 0 < LO < HI")
     limits.check_grid_points(args.grid_points, limits.Limits.of(args.allow_large))
-    target = outputs.check(args.out, kind="analyze", overwrite=args.overwrite) if args.out else None
+    target = None if args.out is None else outputs.check(args.out, kind="analyze", overwrite=args.overwrite)
     q = setup.torque_filter(scen)[0]
     report = analysis.analyze(scen, q, (lo, hi), args.grid_points)
     for warning in report["warnings"]:
@@ -199,7 +198,7 @@ def sweep(args: argparse.Namespace) -> int:
     from jtfsim.sweep import run_sweep
 
     figures = _figure_options(args)
-    out = Path(args.out) if args.out else outputs.default_directory(Path(args.sweep).stem, "sweep")
+    out = outputs.default_directory(Path(args.sweep).stem, "sweep") if args.out is None else Path(args.out)
     result = run_sweep(
         args.sweep,
         out,

@@ -45,7 +45,7 @@ class Limits:
 
 
 DEFAULT = Limits()
-HINT = "pass --allow-large to lift the limit"
+HINT = "pass --allow-large, or allow_large=True in Python, to lift the limit"
 
 
 def run_ticks(scenario: Scenario) -> int:

@@ -164,6 +164,29 @@ def test_load_scenario_forms(tmp_path):
         jtfsim.load_scenario("duration_s: 1.0\nduration_s: 2.0\n")
 
 
+def test_the_api_keeps_to_the_size_limits_unless_lifted():
+    # 1e12 ticks cannot be allocated: a clear refusal naming the field, not a MemoryError
+    huge = {"duration_s": 1e9}
+    for call in (lambda: jtfsim.simulate(huge), lambda: jtfsim.simulate_many([huge])):
+        with pytest.raises(jtfsim.JtfsimError, match=r"duration_s: 1e\+09 s .* allow_large=True"):
+            call()
+
+    over = {"duration_s": 0.01, "controller": {"torque_feedback": {"hinf": {"order": 41}}}}
+    with pytest.raises(jtfsim.JtfsimError, match="hinf.order: 41 is above the limit"):
+        jtfsim.simulate(over)
+
+
+def test_allow_large_lifts_the_limits(monkeypatch):
+    from jtfsim import limits
+
+    small = {"duration_s": 0.05, "controller": {"torque_feedback": "unity"}}
+    monkeypatch.setattr(limits, "run_bytes", lambda scenario, lanes=0: 1e30)  # every run looks huge
+    with pytest.raises(jtfsim.JtfsimError, match="allow_large=True"):
+        jtfsim.simulate(small)
+    assert jtfsim.simulate(small, allow_large=True).metrics.stable
+    assert [r.metrics.stable for r in jtfsim.simulate_many([small], allow_large=True)] == [True]
+
+
 # --- linearize against the simulation --------------------------------------------------------
 
 

@@ -159,6 +159,25 @@ def test_analyze_options_are_checked(args, fragments):
 
 
 @pytest.mark.parametrize(
+    ("args", "fragments"),
+    [
+        # an empty --out would be the working directory: refused, not taken for the default
+        (["run", BASE, "--out", ""], ["--out", "an empty path"]),
+        (["analyze", BASE, "--out", ""], ["--out", "an empty path"]),
+        (["design", HINF, "--out", ""], ["--out", "an empty path"]),
+        (["sweep", SCENARIOS / "sweep_unity_inertia.yaml", "--out", ""], ["--out", "an empty path"]),
+        # figure options are checked even when no figure is written
+        (["run", BASE, "--no-plots", "--dpi", "-5"], ["--dpi -5", "20 to 2400"]),
+        (["sweep", SCENARIOS / "sweep_unity_inertia.yaml", "--no-plots", "--figure-format", "gif"], ["gif"]),
+    ],
+)
+def test_output_and_figure_options_are_checked_before_any_work(args, fragments, tmp_path):
+    code, _, err = run_cli(*args, cwd=tmp_path)
+    assert_one_error_line(code, err, *fragments)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
     ("override", "fragments"),
     [
         # the message names the rule of the form given, not the other union members

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from jtfsim import setup
+from jtfsim import limits, setup
 from jtfsim.api.scenarios import ScenarioLike, load_scenario
 from jtfsim.errors import JtfsimError
 from jtfsim.sim import lockstep, single
@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from jtfsim.experiments.spectral import FrequencyResponseEstimate
 
 
-def simulate(scenario: ScenarioLike) -> RunResult:
+def simulate(scenario: ScenarioLike, *, allow_large: bool = False) -> RunResult:
     """Simulate one scenario in MuJoCo under the fixed-rate controller.
 
     Parameters
@@ -25,6 +25,9 @@ def simulate(scenario: ScenarioLike) -> RunResult:
     scenario : Scenario, str, pathlib.Path or dict
         What to run (anything `load_scenario` accepts). An H-infinity Q is designed on first
         use and then served from the design cache.
+    allow_large : bool, optional
+        Lift the size limits (the run's estimated memory, the design order), as the command
+        line's ``--allow-large`` does.
 
     Returns
     -------
@@ -40,7 +43,8 @@ def simulate(scenario: ScenarioLike) -> RunResult:
     Raises
     ------
     JtfsimError
-        A scenario that cannot be built (a bad value, an H-infinity problem without a solution).
+        A scenario that cannot be built (a bad value, an H-infinity problem without a solution),
+        or one over the size limits.
 
     Examples
     --------
@@ -48,10 +52,17 @@ def simulate(scenario: ScenarioLike) -> RunResult:
     >>> r.metrics.stable, r["theta"].shape
     (True, (500,))
     """
-    return single.run(setup.compile(load_scenario(scenario)))
+    return single.run(setup.compile(_within_limits(load_scenario(scenario), allow_large)))
 
 
-def simulate_many(scenarios: Iterable[ScenarioLike], threads: int | None = None) -> list[RunResult]:
+def _within_limits(scenario, allow_large: bool):
+    limits.check_scenario(scenario, limits.Limits.of(allow_large))
+    return scenario
+
+
+def simulate_many(
+    scenarios: Iterable[ScenarioLike], threads: int | None = None, *, allow_large: bool = False
+) -> list[RunResult]:
     """Simulate many scenarios together with the lockstep engine (`mujoco.batch`).
 
     Each result is bit for bit what `simulate` gives for that scenario; scenarios may differ in
@@ -63,6 +74,8 @@ def simulate_many(scenarios: Iterable[ScenarioLike], threads: int | None = None)
         The runs, in order.
     threads : int, optional
         Threads to step on (default: the CPUs this process may use).
+    allow_large : bool, optional
+        Lift the size limits on each scenario, as ``--allow-large`` does.
 
     Returns
     -------
@@ -72,7 +85,8 @@ def simulate_many(scenarios: Iterable[ScenarioLike], threads: int | None = None)
     Raises
     ------
     JtfsimError
-        A scenario that cannot be built, or one that MuJoCo failed on (the others still ran).
+        A scenario that cannot be built or is over the size limits, or one that MuJoCo failed
+        on (the others still ran).
 
     Examples
     --------
@@ -83,7 +97,7 @@ def simulate_many(scenarios: Iterable[ScenarioLike], threads: int | None = None)
     """
     if threads is not None and threads < 1:
         raise JtfsimError(f"threads = {threads}: need at least 1")
-    setups = [setup.compile(load_scenario(s)) for s in scenarios]
+    setups = [setup.compile(_within_limits(load_scenario(s), allow_large)) for s in scenarios]
     results = lockstep.run_batch(setups, nthread=threads)
     for result in results:
         if isinstance(result, CaseFailure):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from jtfsim.limits import Limits
 from jtfsim.sweep import SweepResult
 from jtfsim.sweep import run_sweep as _run_sweep
 
@@ -16,6 +17,7 @@ def run_sweep(
     scheduler: str | None = None,
     executor: str | None = None,
     progress: bool = False,
+    allow_large: bool = False,
 ) -> SweepResult:
     """Run (or resume) a sweep file: a base scenario over a grid and Monte Carlo draws.
 
@@ -34,6 +36,8 @@ def run_sweep(
         ``"serial"``, ``"batch"`` (default without a scheduler) or ``"dask"``.
     progress : bool, optional
         A tqdm progress bar on stderr.
+    allow_large : bool, optional
+        Lift the size limits (cases, run length, design order), as ``--allow-large`` does.
 
     Returns
     -------
@@ -53,5 +57,11 @@ def run_sweep(
     >>> [row["stable"] for row in result.rows]  # doctest: +SKIP
     """
     return _run_sweep(
-        sweep_file, out_dir, workers=workers, scheduler=scheduler, progress=progress, executor=executor
+        sweep_file,
+        out_dir,
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+        executor=executor,
+        limits=Limits.of(allow_large),
     )
