@@ -116,7 +116,13 @@ def test_import_has_no_side_effects():
     assert proc.stdout.split() == ["svg", "[]"]
 
 
-API_MODULES = ["jtfsim.api.scenarios", "jtfsim.api.runs", "jtfsim.api.designs", "jtfsim.api.linear"]
+API_MODULES = [
+    "jtfsim.api.scenarios",
+    "jtfsim.api.runs",
+    "jtfsim.api.designs",
+    "jtfsim.api.linear",
+    "jtfsim.sim.result",
+]
 
 
 @pytest.mark.parametrize("module", [*API_MODULES, "jtfsim.scenario.schema"])
@@ -139,6 +145,23 @@ def test_public_functions_have_numpydoc_docstrings():
             wanted.append("Returns")
         for section in wanted:
             assert f"\n{section}\n{'-' * len(section)}\n" in doc, (name, section)
+
+
+def test_public_classes_have_numpydoc_docstrings():
+    # the result types list their fields; every method taking arguments documents them
+    for cls in (jtfsim.RunResult, jtfsim.RunMetrics):
+        assert "\nAttributes\n----------\n" in inspect.getdoc(cls), cls.__name__
+    for cls in (jtfsim.RunResult, jtfsim.RunMetrics, jtfsim.Design, jtfsim.Scenario):
+        for name, method in vars(cls).items():
+            if name.startswith("_") or not inspect.isfunction(method):
+                continue
+            signature = inspect.signature(method)
+            if len(signature.parameters) <= 1:  # self alone: a one-line summary is enough
+                continue
+            doc = inspect.getdoc(method)
+            assert "\nParameters\n----------\n" in doc, (cls.__name__, name)
+            if signature.return_annotation not in ("None", None):
+                assert "\nReturns\n-------\n" in doc, (cls.__name__, name)
 
 
 def test_dir_lists_the_public_api():

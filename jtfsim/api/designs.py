@@ -80,7 +80,20 @@ class Design:
         return self.record.q_discrete.sos()
 
     def c_header(self, name: str = "jtf_q") -> str:
-        """A C header with Q(z)'s sections and a cascade runner for firmware."""
+        """A C header with Q(z)'s sections and a cascade runner for firmware.
+
+        Parameters
+        ----------
+        name : str, optional
+            Prefix of the header's identifiers (default ``jtf_q``: ``JTF_Q_NSECTIONS``...).
+
+        Returns
+        -------
+        str
+            The header's text: the sections as a ``static const double`` array, and a step
+            function over a zero-initialised state of two doubles per section (direct form
+            II transposed).
+        """
         return export.c_header(self.record, name)
 
     def to_json(self) -> dict[str, Any]:
@@ -88,7 +101,25 @@ class Design:
         return self.record.to_json()
 
     def save(self, directory: str | Path, figures: bool = True) -> Path:
-        """Write what `jtfsim design --out` writes into a new (or empty) directory; returns its path."""
+        """Write what ``jtfsim design --out`` writes, all files or none.
+
+        Parameters
+        ----------
+        directory : str or pathlib.Path
+            A new or empty directory (the command line's rules, `jtfsim.outputs`).
+        figures : bool, optional
+            Also write the weights and sensitivity plots (default True).
+
+        Returns
+        -------
+        pathlib.Path
+            The directory, holding design.json, q_sos.json, q_filter.h (and the figures).
+
+        Raises
+        ------
+        JtfsimError
+            A directory holding anything jtfsim did not write.
+        """
         with outputs.output_directory(directory, kind="design", command="Design.save") as stage:
             export.write_files(stage, self.record, self.scenario)
             if figures:

@@ -27,7 +27,34 @@ class DominantMode:
 
 @dataclass(frozen=True)
 class RunMetrics:
-    """Verdict and error metrics of one run (units in the names; None: not measurable)."""
+    """Verdict and error metrics of one run (units in the names; None: not measurable).
+
+    Attributes
+    ----------
+    stable : bool or None
+        The verdict as a flag; None when neither the run nor its log settles it (see
+        ``stability_note``).
+    diverged : bool
+        The run was ended early by a divergence rule.
+    verdict : str
+        ``"stable"``, ``"unstable"``, ``"undetermined"`` or ``"non_finite"`` (a numerical failure).
+    divergence : str
+        Why the run ended early; ``""`` if it ran its full duration.
+    rms_error_rad, max_abs_error_rad : float
+        Tracking error theta - reference over the logged ticks [rad].
+    growth_rate_per_s : float or None
+        Envelope growth rate on the longest unsaturated stretch [1/s]; > 0 grows.
+    dominant_mode : DominantMode or None
+        Subspace (ESPRIT) estimate of the dominant pole on the same stretch.
+    stability_note : str
+        How the verdict was reached when not by the envelope growth.
+    final_time_s : float
+        Simulated time at the end of the run [s].
+    saturated_fraction : float
+        Share of ticks with the motor command at its torque limit.
+    rms_motor_torque : float
+        RMS of the motor command u [N m].
+    """
 
     stable: bool | None  # None: neither the run nor its log settles it (see stability_note)
     diverged: bool
@@ -48,7 +75,22 @@ class RunMetrics:
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> RunMetrics:
-        """The metrics `to_json` wrote (TypeError if `data` is not such a mapping)."""
+        """The metrics `to_json` wrote.
+
+        Parameters
+        ----------
+        data : dict
+            A mapping as `to_json` (or metrics.json) has it.
+
+        Returns
+        -------
+        RunMetrics
+
+        Raises
+        ------
+        TypeError
+            `data` is not such a mapping.
+        """
         if not isinstance(data, dict):
             raise TypeError(f"metrics must be a mapping, not {type(data).__name__}")
         mode = data.get("dominant_mode")
@@ -59,10 +101,25 @@ class RunMetrics:
 class RunResult:
     """One run: the resolved scenario, the compiled model, the time series and the metrics.
 
-    ``result["theta"]`` is the rotor angle per logged tick (the channels of ``timeseries``,
-    in order: t [s], reference, theta, theta_link [rad], tau_s, tau_s_measured, u, tau_d,
-    disturbance [N m]). ``save(directory)`` writes what ``jtfsim run`` writes but the
-    figures; ``to_dataframe()`` needs pandas.
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario as it was run, every default resolved.
+    model_xml : str
+        The compiled MJCF model.
+    timeseries : dict of str to numpy.ndarray
+        One array of shape (ticks,) per channel, in order: ``t`` [s], ``reference``,
+        ``theta``, ``theta_link`` [rad], ``tau_s``, ``tau_s_measured``, ``u``, ``tau_d``,
+        ``disturbance`` [N m]; ``result["theta"]`` is ``result.timeseries["theta"]``.
+    metrics : RunMetrics
+        The verdict and error metrics.
+
+    Examples
+    --------
+    >>> import jtfsim
+    >>> r = jtfsim.simulate({"duration_s": 0.2})
+    >>> r["theta"].shape, r.metrics.verdict
+    ((200,), 'stable')
     """
 
     scenario: Scenario
@@ -78,7 +135,18 @@ class RunResult:
             raise KeyError(f"{channel!r}: the channels are {', '.join(self.timeseries)}") from None
 
     def to_dataframe(self):
-        """The time series as a pandas DataFrame, one column per channel (JtfsimError without pandas)."""
+        """The time series as a pandas DataFrame.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One column per channel of ``timeseries``, one row per logged tick.
+
+        Raises
+        ------
+        JtfsimError
+            pandas is not installed (``pip install 'jtfsim[data]'``).
+        """
         try:
             import pandas as pd
         except ImportError:
@@ -88,7 +156,16 @@ class RunResult:
     def write(
         self, directory: str | Path, table_formats: Iterable[str] = formats.DEFAULT_TABLE_FORMATS
     ) -> None:
-        """The run's files in an existing directory: scenario.yaml, model.xml, timeseries.*, metrics.json."""
+        """The run's files in an existing directory, as they are (no output rules; see `save`).
+
+        Parameters
+        ----------
+        directory : str or pathlib.Path
+            An existing directory to write scenario.yaml, model.xml, timeseries.* and
+            metrics.json into.
+        table_formats : iterable of str, optional
+            Time series formats among ``"npz"``, ``"csv"``, ``"mat"``, ``"parquet"``.
+        """
         directory = Path(directory)
         table_formats = formats.table_formats(table_formats)
         formats.write_yaml(directory / "scenario.yaml", self.scenario.to_dict())
@@ -99,10 +176,25 @@ class RunResult:
     def save(
         self, directory: str | Path, table_formats: Iterable[str] = formats.DEFAULT_TABLE_FORMATS
     ) -> Path:
-        """Write the run into a new (or empty) directory, all files or none; returns its path.
+        """Write what ``jtfsim run`` writes, but the figures, all files or none.
 
-        The directory rules are the command line's (`jtfsim.outputs`): a directory holding
-        anything jtfsim did not write is refused.
+        Parameters
+        ----------
+        directory : str or pathlib.Path
+            A new or empty directory (the command line's rules, `jtfsim.outputs`).
+        table_formats : iterable of str, optional
+            Time series formats among ``"npz"``, ``"csv"``, ``"mat"``, ``"parquet"``
+            (default npz and csv).
+
+        Returns
+        -------
+        pathlib.Path
+            The directory, holding scenario.yaml, model.xml, timeseries.* and metrics.json.
+
+        Raises
+        ------
+        JtfsimError
+            A directory holding anything jtfsim did not write, or an unknown format.
         """
         table_formats = formats.table_formats(table_formats)
         with outputs.output_directory(directory, kind="run", command="RunResult.save") as stage:
