@@ -114,9 +114,14 @@ def _boundary_marks(
     return sim, lin
 
 
-def _grouping(swept: Sequence[str], axis: str, sampled: Sequence[str]) -> list[str]:
-    """The swept keys that split the cases into groups: all but the axis and the sampled ones."""
-    return [c for c in swept if c != axis and c not in sampled]
+def _grouped(
+    rows: list[dict[str, Any]], axis: str, swept: Sequence[str], sampled: Sequence[str]
+) -> tuple[list[str], list[str], dict[str, list[dict[str, Any]]]]:
+    """(sampled keys present in the rows, grouping keys, rows by group): the cases split by
+    every swept key but the axis and the sampled ones."""
+    sampled = [c for c in sampled if rows and c in rows[0]]
+    grouping = [c for c in swept if c != axis and c not in sampled]
+    return sampled, grouping, _series(rows, axis, grouping)
 
 
 _VERDICT_STYLE = {
@@ -137,9 +142,7 @@ def stability_map(
     """Verdict of every case along the axis, one row per group of the other swept values (or,
     with a sampled Monte Carlo parameter, one scatter panel per group with that parameter as the
     y-axis), and the stability boundaries found along the axis."""
-    sampled = [c for c in sampled if rows and c in rows[0]]
-    grouping = _grouping(swept, axis, sampled)
-    groups = _series(rows, axis, grouping)
+    sampled, grouping, groups = _grouped(rows, axis, swept, sampled)
     xs = [float(r[axis]) for r in rows]
     if sampled:
         fig = Figure(figsize=(WIDTH_IN, 2.4 * len(groups) + 0.4), layout="constrained")
@@ -204,9 +207,7 @@ def error_vs_inertia(
     sampled: Sequence[str] = (),
 ) -> Figure:
     """RMS tracking error along the axis per group of the other swept values; unstable cases hollow."""
-    sampled = [c for c in sampled if rows and c in rows[0]]
-    grouping = _grouping(swept, axis, sampled)
-    groups = _series(rows, axis, grouping)
+    sampled, grouping, groups = _grouped(rows, axis, swept, sampled)
     fig = Figure(figsize=(WIDTH_IN, 3.2), layout="constrained")
     ax = fig.subplots()
     ys, xs, any_unstable, any_boundary = [], [], False, False
