@@ -216,8 +216,17 @@ def _replace(target, tag, kill_after=None):
 def test_kill_at_random_instants_leaves_one_complete_result(tmp_path):
     target = tmp_path / "out"
     _replace(target, "a")
-    # the length of one whole replacement on this machine: the kills fall inside it
+    # the length of the slowest replacement a trial can be: one that first removes the full
+    # staging directory an earlier kill left (a dead process's), as every trial after a kill
+    # before the exchange must; the kills fall inside it
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = tmp_path / f".out{outputs.STAGING}{dead.pid}-abcd1234"
+    stale.mkdir()
+    for i in range(FILES):
+        (stale / f"f{i:05d}.txt").write_text("z" * 20)
     duration = max(_replace(target, "b"), 0.05)
+    assert not stale.exists()
     rng = random.Random(10)
     outcomes = set()
     for trial in range(TRIALS):
