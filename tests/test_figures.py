@@ -14,6 +14,8 @@ from conftest import SCENARIOS
 from jtfsim import plots
 from jtfsim.errors import JtfsimError
 from jtfsim.plots import reproduction
+from jtfsim.plots import sweep as sweep_plots
+from jtfsim.plots.sweep import AXIS
 
 # spellings the figures used before one notation was chosen; none may appear in any figure
 FORBIDDEN = ("H-infinity", "H-inf", "Hinf", "Lambda", "kg m^2", "|chi|", "tau_s", "S_t [", "×10")
@@ -100,6 +102,19 @@ def test_sweep_figures_show_the_sampled_parameter_as_an_axis(tmp_path):
     assert "stiffness=" not in text["stability_map"]
     # no boundary was searched, so no title or legend names one
     assert "boundary" not in text["stability_map"] and "boundary" not in text["error_vs_inertia"]
+
+
+def test_sweep_figures_label_groups_by_integers_beyond_float_range():
+    # a seed may be any integer a user writes; the rows of invalid cases keep it as written
+    huge = 10**400
+    rows = [
+        {"seed": seed, AXIS: x, "stable": None, "rms_error_rad": None}
+        for seed in (huge, 0)
+        for x in (0.3, 1.5)
+    ]
+    fig = sweep_plots.stability_map(rows, {}, swept=["seed", AXIS])
+    names = [t.get_text() for t in fig.axes[0].get_yticklabels()]
+    assert names == ["seed=1.000e+400", "seed=0"]
 
 
 def test_figure_options_refuse_unknown_formats():

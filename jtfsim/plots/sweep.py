@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from decimal import Decimal
 from typing import Any
 
 import numpy as np
@@ -63,6 +64,8 @@ def _label(column: str, value: Any) -> str:
         return LABELS[kind] if kind != "other" else _text(value)
     try:
         shown = f"{float(value):.4g}"
+    except OverflowError:  # an integer beyond the range of a float (a seed, say)
+        shown = f"{Decimal(value):.4g}"
     except (TypeError, ValueError):
         shown = _text(value)
     return f"{column.rsplit('.', 1)[-1]}={shown}"
