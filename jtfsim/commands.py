@@ -146,7 +146,7 @@ def design(args: argparse.Namespace) -> int:
 
 
 def analyze(args: argparse.Namespace) -> int:
-    from jtfsim import analysis
+    from jtfsim.linear import analysis
 
     figures = _figure_options(args)
     scen = _checked_scenario(args, args.scenario)

@@ -9,12 +9,14 @@ downstream builds one in another way.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
 
 import mujoco
 import numpy as np
 
-from jtfsim.controller import DiscreteFilter, PidGains
+from jtfsim.controller import DiscreteFilter, PidGains, PidJtf, UserLaw
 from jtfsim.errors import JtfsimError
 from jtfsim.hinf.cache import DesignCache, default_cache, design_key
 from jtfsim.hinf.result import TorqueFilterDesign
@@ -47,6 +49,27 @@ class Setup:
     torque_filter: DiscreteFilter
     design: TorqueFilterDesign | None  # the H-infinity design behind torque_filter, if any
     start: Start
+    law: Any  # the built control law the engines run (jtfsim.controller.law)
+
+    def with_law(self, law: Any) -> Setup:
+        """This setup running a user's law object (`jtfsim.controller.UserLaw` adapts it)."""
+        return replace(self, law=UserLaw(law, self.scenario.actuator.torque_limit, self.scenario.control_period_s))
+
+
+def _pid_jtf(scenario: Scenario, q: DiscreteFilter) -> PidJtf:
+    return PidJtf(PidGains.from_scenario(scenario), q, scenario.actuator.torque_limit)
+
+
+# the built-in laws by `controller.law`, each built from the scenario and its torque filter Q:
+# a new law is one module in controller/ and one line here
+LAWS: dict[str, Callable[[Scenario, DiscreteFilter], Any]] = {"pid_jtf": _pid_jtf}
+
+
+def control_law(scenario: Scenario, q: DiscreteFilter | None = None, cache: DesignCache | None = None) -> Any:
+    """The scenario's built control law (its Q given, or the scenario's own through the cache)."""
+    if q is None:
+        q = torque_filter(scenario, cache)[0]
+    return LAWS[scenario.controller.law](scenario, q)
 
 
 def compile(scenario: Scenario, *, cache: DesignCache | None = None) -> Setup:  # noqa: A001 - the verb
@@ -56,7 +79,8 @@ def compile(scenario: Scenario, *, cache: DesignCache | None = None) -> Setup:  
     """
     joint = build(scenario)
     q, design = torque_filter(scenario, cache)
-    return Setup(scenario, joint, PidGains.from_scenario(scenario), q, design, start(scenario, joint))
+    law = LAWS[scenario.controller.law](scenario, q)
+    return Setup(scenario, joint, PidGains.from_scenario(scenario), q, design, start(scenario, joint), law)
 
 
 def torque_filter(

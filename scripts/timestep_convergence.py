@@ -15,7 +15,7 @@ import argparse
 import math
 
 from jtfsim import scenario, setup
-from jtfsim.plant import sampled
+from jtfsim.linear import sampled
 from jtfsim.sim import single
 
 CASE = {

@@ -265,7 +265,7 @@ def test_forced_response_matches_the_simulation_in_the_linear_regime(weights):
 
 def test_poles_are_the_analysis_poles_whatever_the_setpoint_weights():
     from jtfsim import setup
-    from jtfsim.plant import sampled
+    from jtfsim.linear import sampled
 
     s = jtfsim.load_scenario(UNITY_12)
     a = jtfsim.linearize(s).A

@@ -26,7 +26,7 @@ LAYERS = [
     {"jtfsim.plant"},
     {"jtfsim.hinf"},
     {"jtfsim.setup"},
-    {"jtfsim.sim", "jtfsim.analysis", "jtfsim.limits"},
+    {"jtfsim.sim", "jtfsim.linear", "jtfsim.limits"},
     {"jtfsim.results", "jtfsim.plots", "jtfsim.viz"},
     {"jtfsim.experiments", "jtfsim.sweep"},
     {"jtfsim.api"},

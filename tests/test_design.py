@@ -16,7 +16,8 @@ from jtfsim.controller import DiscreteFilter, SosRunner
 from jtfsim.errors import JtfsimError
 from jtfsim.hinf import export, reduction, synthesis
 from jtfsim.hinf.cache import DesignCache, design_key
-from jtfsim.plant import sampled, transfer
+from jtfsim.linear import sampled
+from jtfsim.plant import transfer
 from jtfsim.scenario import from_dict
 
 

@@ -9,7 +9,8 @@ from numpy.testing import assert_allclose
 
 from jtfsim.controller import DiscreteFilter, PidGains
 from jtfsim.errors import JtfsimError
-from jtfsim.plant import discrete, parameters, sampled, transfer
+from jtfsim.linear import sampled
+from jtfsim.plant import discrete, parameters, transfer
 from jtfsim.scenario import from_dict
 
 DEFAULT = from_dict({})

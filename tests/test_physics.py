@@ -138,7 +138,7 @@ def test_unity_gain_growth_rate_at_1_9_matches_linear_theory():
 
 def test_simulated_growth_rate_matches_the_sampled_linear_loop():
     from jtfsim import setup
-    from jtfsim.plant import sampled
+    from jtfsim.linear import sampled
 
     s = scenario.load(SCENARIOS / "dynamic_load_1.9_unity.yaml")
     simulated = simulate(s).metrics.growth_rate_per_s
@@ -215,7 +215,7 @@ UNSTABLE_MODES = {
 @pytest.mark.parametrize("name", list(UNSTABLE_MODES))
 def test_dominant_mode_estimate_matches_the_linear_pole(name):
     from jtfsim import setup
-    from jtfsim.plant import sampled
+    from jtfsim.linear import sampled
 
     s = scenario.from_dict(UNSTABLE_MODES[name])
     compiled = setup.compile(s)

@@ -5,14 +5,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from jtfsim import analysis
 from jtfsim.api.designs import continuous_q, torque_filter_of
 from jtfsim.api.scenarios import ScenarioLike, load_scenario
-from jtfsim.controller import PidGains
-from jtfsim.plant import loop, parameters, sampled, transfer
+from jtfsim.linear import analysis, models
+from jtfsim.plant import transfer
 
 
-def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | None = None):
+def _built_law(scenario, law: Any):
+    """A user's law object as a built law (None: the scenario's own)."""
+    if law is None:
+        return None
+    from jtfsim.controller import UserLaw
+
+    return UserLaw(law, scenario.actuator.torque_limit, scenario.control_period_s)
+
+
+def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | None = None, law: Any = None):
     """The exact sampled closed loop of a scenario as a discrete ``control.StateSpace``.
 
     The loop the simulation runs, linearised about the link hanging straight down: the 2-DOF
@@ -33,6 +41,9 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
     load_inertia : float, optional
         Replace the load inertia [kg m^2] (the payload moves along the link, so gravity's
         stiffness m g r follows).
+    law : object, optional
+        A user's control law (see `simulate`) instead of the scenario's: its
+        ``realisation(dt)`` is closed with the plant (then `q` is not used).
 
     Returns
     -------
@@ -47,7 +58,8 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
     Raises
     ------
     JtfsimError
-        A scenario that cannot be built, or a `q` of the wrong kind or sample period.
+        A scenario that cannot be built, a `q` of the wrong kind or sample period, or a `law`
+        with no linear realisation.
 
     Examples
     --------
@@ -56,25 +68,9 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
     >>> bool(max(abs(control.poles(sys))) > 1)  # unity gain at 1.2 kg m^2 is unstable
     True
     """
-    import control
-
     s = load_scenario(scenario)
-    p = parameters.joint_parameters(s, load_inertia)
-    gains = PidGains.from_scenario(s)
-    lp = loop.sampled_loop(
-        p, gains.transfer_function(), gains.reference_transfer_function(), torque_filter_of(s, q)
-    )
-    return control.ss(
-        lp.a,
-        lp.b,
-        lp.c,
-        lp.d,
-        lp.dt,
-        inputs=list(lp.inputs),
-        outputs=list(lp.outputs),
-        states=list(lp.states),
-        name=s.name.replace(".", "_"),  # python-control reserves '.' in system names
-    )
+    built = _built_law(s, law)
+    return models.closed_loop_system(s, None if built else torque_filter_of(s, q), load_inertia, law=built)
 
 
 def pid_loop(scenario: ScenarioLike):
@@ -102,10 +98,7 @@ def pid_loop(scenario: ScenarioLike):
     >>> round(float(pm))  # docs/model.md §3: about 38 degrees
     38
     """
-    import control
-
-    sys = sampled.pid_loop(load_scenario(scenario))
-    return control.ss(sys, inputs="error", outputs="theta", name="pid_loop")
+    return models.pid_loop_system(load_scenario(scenario))
 
 
 @dataclass(frozen=True)
@@ -193,6 +186,8 @@ def analyze(
     q: Any = None,
     inertia_range: tuple[float, float] = analysis.DEFAULT_RANGE,
     grid_points: int = 60,
+    *,
+    law: Any = None,
 ) -> dict[str, Any]:
     """The linear report of `jtfsim analyze`: stability, dominant pole, PID margins, load boundaries.
 
@@ -206,6 +201,8 @@ def analyze(
         Load inertias searched for stability transitions [kg m^2], default (0.05, 5.0).
     grid_points : int, optional
         Log-spaced grid before bisection (default 60).
+    law : object, optional
+        A user's control law with a ``realisation(dt)`` (see `linearize`).
 
     Returns
     -------
@@ -227,4 +224,6 @@ def analyze(
     [1.04]
     """
     s = load_scenario(scenario)
-    return analysis.analyze(s, torque_filter_of(s, q), inertia_range, grid_points)
+    built = _built_law(s, law)
+    q_filter = None if built else torque_filter_of(s, q)
+    return analysis.analyze(s, q_filter, inertia_range, grid_points, law=built)

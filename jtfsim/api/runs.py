@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from jtfsim.experiments.spectral import FrequencyResponseEstimate
 
 
-def simulate(scenario: ScenarioLike, *, allow_large: bool = False) -> RunResult:
+def simulate(scenario: ScenarioLike, *, law: Any = None, allow_large: bool = False) -> RunResult:
     """Simulate one scenario in MuJoCo under the fixed-rate controller.
 
     Parameters
@@ -25,6 +25,15 @@ def simulate(scenario: ScenarioLike, *, allow_large: bool = False) -> RunResult:
     scenario : Scenario, str, pathlib.Path or dict
         What to run (anything `load_scenario` accepts). An H-infinity Q is designed on first
         use and then served from the design cache.
+    law : object, optional
+        Your own control law instead of the scenario's: any object with ``update(m)``
+        returning the commanded torque [N m] (a float, or one entry per joint), where ``m``
+        has ``t`` [s] and ``r``, ``theta`` [rad] and ``tau_s`` [N m] (the sampled sensor
+        torque), each a numpy array with one entry per joint. ``reset()``, if it has one, is
+        called before the run; the law is deep-copied, so the object you pass is untouched.
+        Its command goes through the same actuator (lag, delay, torque limit) as the
+        built-in law's. Give it ``realisation(dt)`` returning a
+        `jtfsim.controller.Realisation` and `linearize` and `analyze` can use it too.
     allow_large : bool, optional
         Lift the size limits (the run's estimated memory, the design order), as the command
         line's ``--allow-large`` does.
@@ -51,8 +60,19 @@ def simulate(scenario: ScenarioLike, *, allow_large: bool = False) -> RunResult:
     >>> r = simulate({"duration_s": 0.5, "controller": {"torque_feedback": "unity"}})
     >>> r.metrics.stable, r["theta"].shape
     (True, (500,))
+    >>> class Pd:  # a user's law: PD on the rotor angle plus unity torque feedback
+    ...     def update(self, m):
+    ...         return 800.0 * (m.r - m.theta) + m.tau_s
+    >>> simulate({"duration_s": 0.5}, law=Pd()).metrics.final_time_s
+    0.5
     """
-    return single.run(setup.compile(_within_limits(load_scenario(scenario), allow_large)))
+    return single.run(_compiled(load_scenario(scenario), law, allow_large))
+
+
+def _compiled(scenario, law: Any, allow_large: bool):
+    """The scenario compiled within the limits, running `law` if one is given."""
+    compiled = setup.compile(_within_limits(scenario, allow_large))
+    return compiled if law is None else compiled.with_law(law)
 
 
 def _within_limits(scenario, allow_large: bool):
@@ -61,7 +81,7 @@ def _within_limits(scenario, allow_large: bool):
 
 
 def simulate_many(
-    scenarios: Iterable[ScenarioLike], threads: int | None = None, *, allow_large: bool = False
+    scenarios: Iterable[ScenarioLike], threads: int | None = None, *, law: Any = None, allow_large: bool = False
 ) -> list[RunResult]:
     """Simulate many scenarios together with the lockstep engine (`mujoco.batch`).
 
@@ -74,6 +94,9 @@ def simulate_many(
         The runs, in order.
     threads : int, optional
         Threads to step on (default: the CPUs this process may use).
+    law : object, optional
+        Your own control law for every scenario (see `simulate`), one deep copy per scenario;
+        a law without a vectorised lane form runs lane by lane, each as it runs alone.
     allow_large : bool, optional
         Lift the size limits on each scenario, as ``--allow-large`` does.
 
@@ -97,7 +120,7 @@ def simulate_many(
     """
     if threads is not None and threads < 1:
         raise JtfsimError(f"threads = {threads}: need at least 1")
-    setups = [setup.compile(_within_limits(load_scenario(s), allow_large)) for s in scenarios]
+    setups = [_compiled(load_scenario(s), law, allow_large) for s in scenarios]
     results = lockstep.run_batch(setups, nthread=threads)
     for result in results:
         if isinstance(result, CaseFailure):

@@ -51,6 +51,8 @@ def design_key(scenario: Scenario) -> str:
     # no weight depends on the link: W1 = load builds Lambda at the listed load_inertias without
     # gravity (weights.load_weight_rows), so cases that differ only in their load share a design
     data["plant"].pop("link")
+    if not data["plant"].get("effects"):  # no effects: the key every earlier design was stored under
+        data["plant"].pop("effects", None)
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:24]
 
 

@@ -14,6 +14,7 @@ import mujoco
 from jtfsim import resources
 from jtfsim.errors import JtfsimError
 from jtfsim.plant import mjwarnings  # noqa: F401 - installs MuJoCo's warning handler (no MUJOCO_LOG.TXT)
+from jtfsim.plant.effects import Effect, effects_of
 from jtfsim.scenario import Scenario
 from jtfsim.scenario.timing import history_samples, whole_steps
 
@@ -67,6 +68,8 @@ def build_spec(scenario: Scenario, path: str | Path | None = None) -> mujoco.MjS
     motor.dynprm[0] = actuator.time_constant_s
     motor.ctrlrange = [-actuator.torque_limit, actuator.torque_limit]
     motor.forcerange = [-actuator.torque_limit, actuator.torque_limit]
+    for effect in effects_of(scenario):
+        effect.edit(spec)
     return spec
 
 
@@ -92,6 +95,8 @@ class JointModel:
     motor: int
     link_body: int
     sensor_torque_adr: int
+    effects: tuple[Effect, ...] = ()  # the plant effects the engines apply (jtfsim.plant.effects)
+    name: str = "joint"  # the joint's name: its channels' suffix once a model has several
 
     @property
     def timestep(self) -> float:
@@ -119,4 +124,5 @@ def build(scenario: Scenario, path: str | Path | None = None) -> JointModel:
         motor=int(model.actuator("motor").id),
         link_body=int(model.body("link").id),
         sensor_torque_adr=int(model.sensor("sensor_torque").adr[0]) + 1,  # axis (y) component
+        effects=effects_of(scenario),
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from jtfsim.errors import JtfsimError
+from jtfsim.plant.effects import effects_of, linear_parameters
 from jtfsim.scenario import Scenario
 
 GRAVITY = 9.81  # m/s^2, the value models/joint.xml uses for the hanging link
@@ -29,7 +30,8 @@ def joint_parameters(scenario: Scenario, load_inertia: float | None = None) -> J
     """Physical parameters of the scenario, optionally with the load inertia replaced.
 
     A replaced load inertia moves the payload along the link (parallel-axis theorem), so the
-    gravity stiffness m g r follows it.
+    gravity stiffness m g r follows it. The plant effects' linear parts are included
+    (`nonlinear_effects` names those left out).
     """
     plant, link = scenario.plant, scenario.plant.link
     if load_inertia is None:
@@ -39,7 +41,7 @@ def joint_parameters(scenario: Scenario, load_inertia: float | None = None) -> J
         if not inertia > 0:
             raise JtfsimError(f"load_inertia = {inertia} kg m^2 must be positive")
         radius = link.radius_for_inertia(inertia)
-    return JointParameters(
+    nominal = JointParameters(
         rotor_inertia=plant.rotor.inertia,
         rotor_damping=plant.rotor.damping,
         sensor_stiffness=plant.sensor.stiffness,
@@ -50,3 +52,9 @@ def joint_parameters(scenario: Scenario, load_inertia: float | None = None) -> J
         delay=scenario.actuator.delay_s,
         dt=scenario.control_period_s,
     )
+    return linear_parameters(nominal, effects_of(scenario))[0] if scenario.plant.effects else nominal
+
+
+def nonlinear_effects(scenario: Scenario) -> list[str]:
+    """The names of the scenario's plant effects that the linear model leaves out."""
+    return [effect.name for effect in effects_of(scenario) if effect.nonlinear]

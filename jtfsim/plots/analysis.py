@@ -8,7 +8,7 @@ from matplotlib.figure import Figure
 
 from jtfsim.controller import DiscreteFilter
 from jtfsim.hinf import frequency
-from jtfsim.plant import sampled
+from jtfsim.linear import sampled
 from jtfsim.plots.design import default_frequencies, sensitivity_figure
 from jtfsim.plots.style import (
     KG_M2,

@@ -8,20 +8,24 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
+from jtfsim.scenario.effects import Armature, PlantEffect
+from jtfsim.scenario.strict import NonNegative, Positive, Strict
 from jtfsim.scenario.timing import DEFAULT_TIMESTEP_S
 from jtfsim.scenario.unions import by_type as _by_type
 from jtfsim.scenario.unions import one_of as _one_of
 
 __all__ = [
     "Actuator",
+    "Armature",
     "Controller",
     "DEFAULT_LOAD_INERTIA",
     "Disturbance",
     "Gain",
     "Hinf",
     "HinfSpec",
+    "LawName",
     "Link",
     "NoDisturbance",
     "NoiseDisturbance",
@@ -30,6 +34,7 @@ __all__ = [
     "NonNegative",
     "Pid",
     "Plant",
+    "PlantEffect",
     "Positive",
     "RampRef",
     "Reference",
@@ -54,17 +59,8 @@ __all__ = [
 
 DEFAULT_LOAD_INERTIA = 0.7  # kg m^2: the paper's lighter load
 
-Positive = Annotated[float, Field(gt=0)]
-NonNegative = Annotated[float, Field(ge=0)]
 
 
-class Strict(BaseModel):
-    """Base for every scenario section: unknown keys are errors, numbers are finite numbers.
-
-    Strict types: no string, bool or float-to-int coercion (an int is still a float).
-    """
-
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 # --- plant -------------------------------------------------------------------------------
@@ -136,6 +132,9 @@ class Plant(Strict):
     sensor: Sensor = Sensor()
     link: Link = Link()
     gravity: bool = Field(True, description="gravity acts on the payload (axis horizontal)")
+    effects: list[PlantEffect] = Field(
+        default_factory=list, max_length=32, description="plant effects, applied in order (off: [])"
+    )
 
 
 class Actuator(Strict):
@@ -280,7 +279,12 @@ TorqueFeedback = _one_of(
 )
 
 
+# the built-in control laws by name (jtfsim.setup.LAWS builds each); a new law adds its name here
+LawName = Literal["pid_jtf"]
+
+
 class Controller(Strict):
+    law: LawName = Field("pid_jtf", description="control law: pid_jtf = 2-DOF PID + torque feedback Q")
     rate_hz: Positive = Field(1000.0, description="control rate")
     pid: Pid = Pid()
     torque_feedback: TorqueFeedback = "none"

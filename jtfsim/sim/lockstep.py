@@ -20,7 +20,6 @@ Python threads, so one's controller (Python) overlaps the other's physics (C, GI
 
 from __future__ import annotations
 
-import functools
 import os
 import threading
 from collections.abc import Callable, Sequence
@@ -29,9 +28,9 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from jtfsim.controller import VectorController
-from jtfsim.plant.mjcf import JointModel
 from jtfsim.setup import Setup
+from jtfsim.sim.batch_models import layout, per_simulation_models
+from jtfsim.sim.effect_steps import LaneEffects
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import CaseFailure, RunResult
 from jtfsim.sim.sensing import LaneSampler, SensorTorque
@@ -50,72 +49,6 @@ def _padded(columns: Sequence[np.ndarray | None], length: int) -> np.ndarray:
         if column is not None:
             out[: column.size, lane] = column
     return out
-
-
-def _layout(jm: JointModel) -> tuple:
-    """What must agree for two models to share a Batch and its tick."""
-    m = jm.model
-    return (
-        jm.steps_per_tick,
-        m.nq,
-        m.nv,
-        m.nu,
-        m.na,
-        m.nbody,
-        m.nsensordata,
-        mujoco.mj_stateSize(m, _INTEGRATION),
-        jm.rotor_qpos,
-        jm.rotor_dof,
-        jm.link_qpos,
-        jm.sensor_dof,
-        jm.motor,
-        jm.link_body,
-    )
-
-
-def _model_field(m: mujoco.MjModel, name: str) -> np.ndarray:
-    return np.asarray(getattr(m.opt, name[4:])) if name.startswith("opt.") else getattr(m, name)
-
-
-@functools.cache
-def _model_array_names() -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """MjModel fields a Batch can expand per simulation, and the other MjModel arrays."""
-    expandable = tuple(sorted(mujoco.batch.MODEL_FIELDS))
-    probe = mujoco.MjModel.from_xml_string("<mujoco/>")
-    others = tuple(
-        name
-        for name in dir(probe)
-        if not name.startswith("_")
-        and name not in mujoco.batch.MODEL_FIELDS
-        and isinstance(getattr(probe, name, None), np.ndarray)
-    )
-    return expandable, others
-
-
-def _per_simulation_models(batch: mujoco.batch.Batch, joint_models: Sequence[JointModel]) -> None:
-    """Run simulation i on joint_models[i]: expand just the fields that differ, else set_models.
-
-    Expanding a few fields (payload position and the constants compiled from it) keeps
-    one shared model in cache and steps faster than a model per simulation; both are
-    bit-identical to running each model alone. Models compiled from the same MJCF text
-    are the same model, so only one of each is compared.
-    """
-    template = batch.model
-    models = [jm.model for jm in joint_models]
-    distinct = [jm.model for jm in {jm.xml: jm for jm in joint_models}.values() if jm.model is not template]
-    expandable, others = _model_array_names()
-
-    def differs(name: str) -> bool:
-        first = _model_field(template, name).tobytes()
-        return any(_model_field(m, name).tobytes() != first for m in distinct)
-
-    # any other MjModel array that differs needs a model per simulation
-    if any(differs(name) for name in others):
-        batch.set_models(list(models))
-        return
-    for name in expandable:
-        if differs(name):
-            batch.expand(name)[:] = np.stack([_model_field(m, name) for m in models])
 
 
 def default_threads() -> int:
@@ -143,7 +76,8 @@ def run_batch(
     nthread = default_threads() if nthread is None else nthread
     groups: dict[tuple, list[int]] = {}
     for i, setup in enumerate(setups):
-        groups.setdefault((*_layout(setup.joint), setup.scenario.controller.rate_hz), []).append(i)
+        key = (*layout(setup.joint), setup.scenario.controller.rate_hz, *_law_and_effects(setup))
+        groups.setdefault(key, []).append(i)
     out: list[RunResult | CaseFailure | None] = [None] * n
     lock = threading.Lock()
 
@@ -165,6 +99,16 @@ def run_batch(
         ]
         _run_concurrently(runs)
     return out  # type: ignore[return-value]
+
+
+def _law_and_effects(setup: Setup) -> tuple:
+    """What else a batch must share: the law's lane kernel, per-step effects, logged channels."""
+    effects = setup.joint.effects
+    return (
+        type(setup.law),
+        any(e.steps_torque for e in effects),
+        tuple(name for e in effects for name in e.channels),
+    )
 
 
 def _pipelines(members: list[int], nthread: int) -> list[tuple[list[int], int]]:
@@ -230,14 +174,10 @@ class _LockstepRun:
         """Batch, controller, initial states and signals (on the run's own thread)."""
         setups, n = self.setups, self.n
         self.monitors = [Monitor.for_scenario(s.scenario) for s in setups]
-        self.controller = VectorController(
-            [s.pid for s in setups],
-            [s.torque_filter for s in setups],
-            [m.torque_limit for m in self.monitors],
-        )
+        self.controller = type(setups[0].law).lanes([s.law for s in setups])
         self.joint = joint = setups[0].joint
         self.batch = mujoco.batch.Batch(joint.model, n, nthread=max(1, min(self.nthread, n)), persistent=True)
-        _per_simulation_models(self.batch, [s.joint for s in setups])
+        per_simulation_models(self.batch, [s.joint for s in setups])
         starts = [s.start for s in setups]
         self.batch.state[:] = np.stack([x.state for x in starts])
         for lane, x in enumerate(starts):
@@ -256,6 +196,7 @@ class _LockstepRun:
         self.block = self.monitors[0].block_ticks  # one rate per group
         self.blocks_to_limit_cycle = np.array([m.blocks_to_limit_cycle for m in self.monitors])
         self.log = {name: np.zeros((horizon, n)) for name in ("theta", "theta_link", "tau_s", "u", "tau_d")}
+        self.effects = LaneEffects([s.joint.effects for s in setups], horizon)
         self.error: list[str | None] = [None] * n
         self.failed = np.zeros(n, bool)
 
@@ -267,6 +208,10 @@ class _LockstepRun:
         qpos, ctrl, xfrc = batch.bind("qpos"), batch.bind("ctrl"), batch.bind("xfrc_applied")
         rotor_angle, link_angle = qpos[:, joint.rotor_qpos], qpos[:, joint.link_qpos]
         sensor_rate = batch.bind("qvel")[:, joint.sensor_dof]
+        rotor_rate = batch.bind("qvel")[:, joint.rotor_dof]
+        rotor_force = batch.bind("qfrc_applied")[:, joint.rotor_dof]
+        effects = self.effects
+        stepping, logging = effects.stepping, bool(effects.log)
         # the single engine's reads from the state at the tick (jtfsim.sim.sensing), per lane
         sensors = [SensorTorque.of(s.joint) for s in self.setups]
         neg_stiffness = np.array([x.neg_stiffness for x in sensors])
@@ -303,6 +248,8 @@ class _LockstepRun:
                 u = update(ref_k, theta_m, tau_m)
                 log_u[k] = u
                 log_tau_d[k] = motor_state
+                if logging:
+                    effects.record(k, theta, rotor_rate)
                 # divergence: one vector test; the lanes it flags are sorted out one by one
                 ok = (np.abs(ref_k - theta) <= bound) & (u == u)  # a NaN angle or command fails too
                 check = not (ok | ended).all() if any_ended else not ok.all()
@@ -325,8 +272,12 @@ class _LockstepRun:
                 command[:] = u
                 if push_disturbance:
                     link_torque[:] = dist[k]
-                # the whole control period: one call
-                if call(step, ids, nstep=steps):
+                # the whole control period: one call (or one per physics step, with effects' torques)
+                if (
+                    effects.period(call, step, ids, steps, (rotor_angle, rotor_rate, rotor_force), self.failed)
+                    if stepping
+                    else call(step, ids, nstep=steps)
+                ):
                     ended |= self.failed
                     if ended.all():
                         break
@@ -385,5 +336,7 @@ class _LockstepRun:
             tau_s_measured=self.sampler.measured_torque(i, log["tau_s"]),
             **log,
         )
+        timeseries.update(self.effects.columns(i, ticks))
         metrics = monitor.metrics(timeseries, ending)
         return RunResult(setup.scenario, setup.joint.xml, timeseries if self.keep_timeseries else {}, metrics)
+

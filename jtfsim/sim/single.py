@@ -7,9 +7,9 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from jtfsim.controller import JointController
 from jtfsim.plant import mjwarnings
 from jtfsim.setup import Setup
+from jtfsim.sim.effect_steps import channel_columns, channel_values, summed_torque
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import RunResult
 from jtfsim.sim.sensing import Sampler, SensorTorque
@@ -27,7 +27,7 @@ def run(
     `data.xfrc_applied` (a viewer's mouse perturbation) act on the run like any disturbance.
     """
     scenario, joint, start = setup.scenario, setup.joint, setup.start
-    controller = JointController(setup.pid, setup.torque_filter, scenario.actuator.torque_limit)
+    controller = setup.law.kernel()
     if start.preset is not None:
         controller.preset(*start.preset)
     monitor = Monitor.for_scenario(scenario)
@@ -56,6 +56,11 @@ def run(
     block, blocks_to_limit_cycle = monitor.block_ticks, monitor.blocks_to_limit_cycle
     saturated_in_block, saturated_blocks, until_block_end = False, 0, block
     step = mujoco.mj_step
+    # plant effects: torques evaluated at every physics step, channels logged at the tick
+    stepped = [e for e in joint.effects if e.steps_torque]
+    logged_effects = [e for e in joint.effects if e.channels]
+    rotor_dof, qfrc = joint.rotor_dof, d.qfrc_applied
+    effect_log: list[tuple[float, ...]] = []
     update = controller.update
     sample = sampler.sample if sampler.active else None
     disturbed = any(dist)
@@ -72,13 +77,20 @@ def run(
         theta_m, tau_m = (theta, tau_s) if sample is None else sample(theta, tau_s)
         u = update(ref[k], theta_m, tau_m)
         append((theta, deflection, tau_s, tau_m, u, act.item(act_adr)))
+        if logged_effects:
+            effect_log.append(channel_values(logged_effects, theta, qvel.item(rotor_dof)))
         if not abs(ref[k] - theta) <= bound or u != u:  # a NaN angle or command fails too
             ending = monitor.error_exit(k, theta, u)
             break
         ctrl[motor] = u
         if disturbed:
             xfrc[link, 4] = dist[k]
-        step(m, d, steps)
+        if stepped:
+            for _ in range(steps):  # each effect's torque from the state at the physics step
+                qfrc[rotor_dof] = summed_torque(stepped, qpos.item(ri), qvel.item(rotor_dof))
+                step(m, d)
+        else:
+            step(m, d, steps)
         if observe is not None:
             observe(k, m, d)
         if u == limit or u == -limit:
@@ -107,4 +119,7 @@ def run(
         tau_d=logged[:, 5],
         disturbance=start.disturbance,
     )
+    if logged_effects:
+        timeseries.update(channel_columns(logged_effects, effect_log, ending.ticks))
     return RunResult(scenario, joint.xml, timeseries, monitor.metrics(timeseries, ending))
+

@@ -307,7 +307,7 @@ def _add_linear(group: Group, members: list[Case], axis: str) -> None:
     valid = [c for c in members if c.scenario is not None]
     if not valid:
         return
-    from jtfsim.plant.sampled import critical_load_inertias  # scipy.linalg: only with a comparison to make
+    from jtfsim.linear.sampled import critical_load_inertias  # scipy.linalg: only with a comparison to make
 
     xs = sorted(float(c.values[axis]) for c in valid)
     try:

@@ -3,7 +3,7 @@
 PID C(z) + positive torque feedback Q(z) + the continuous plant (rotor, sensor spring, link,
 actuator lag) behind a zero-order hold and the exact input delay, discretised exactly
 (`jtfsim.plant.discrete`: matrix exponentials, state augmentation for the delay; no Padé)
-and closed in `jtfsim.plant.loop`. Its poles decide stability. Signs: rotor ``J_r th'' = tau_d - tau_s - b th'``, sensor
+and closed through the control law's realisation in `jtfsim.linear.loop`. Its poles decide stability. Signs: rotor ``J_r th'' = tau_d - tau_s - b th'``, sensor
 ``tau_s = k_s (th - th_l) + c_s (th' - th_l')``, link ``J_l th_l'' = tau_s - m g r th_l``
 (gravity linearised about hanging straight down, only with ``plant.gravity``), control
 ``u_k = PID(r_k - th_k) + Q(z) tau_s,k`` (docs/model.md).
@@ -17,10 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
-from jtfsim.controller import DiscreteFilter, PidGains
+from jtfsim import setup
+from jtfsim.controller import DiscreteFilter, PidGains, Realisation, realisation_of
 from jtfsim.errors import JtfsimError
+from jtfsim.linear.loop import closed_loop_matrix
 from jtfsim.plant.discrete import delayed_plant
-from jtfsim.plant.loop import closed_loop_matrix
 from jtfsim.plant.parameters import JointParameters, joint_parameters
 from jtfsim.scenario import Scenario
 from jtfsim.scenario.timing import is_whole
@@ -40,23 +41,42 @@ class ClosedLoop:
     dt: float
 
 
-def closed_loop(
-    scenario: Scenario, torque_filter: DiscreteFilter | None, load_inertia: float | None = None
-) -> ClosedLoop:
-    """Sampled closed loop of PID + Q + the full plant (exact delay), at the scenario's or a given load.
+def law_realisation(scenario: Scenario, torque_filter: DiscreteFilter | None, law=None) -> Realisation:
+    """The realisation of `law` (a built law), or of the scenario's law with Q = `torque_filter`
+    (None: no torque feedback); a one-line JtfsimError for a law that has none."""
+    if law is None:
+        if torque_filter is not None and abs(torque_filter.dt - scenario.control_period_s) > 1e-12 * scenario.control_period_s:
+            raise JtfsimError(
+                f"torque filter dt = {torque_filter.dt} s differs from the control period {scenario.control_period_s} s"
+            )
+        q = DiscreteFilter.gain(0.0, scenario.control_period_s) if torque_filter is None else torque_filter
+        law = setup.control_law(scenario, q)
+    return realisation_of(law)
 
-    ``torque_filter`` is the Q the loop runs (None: no torque feedback); pass the scenario's
-    own (`jtfsim.setup.compile(scenario).torque_filter`) to analyse what it simulates.
+
+def closed_loop(
+    scenario: Scenario,
+    torque_filter: DiscreteFilter | None,
+    load_inertia: float | None = None,
+    *,
+    law=None,
+    realisation: Realisation | None = None,
+) -> ClosedLoop:
+    """Sampled closed loop of the control law + the full plant (exact delay), at the scenario's or a given load.
+
+    ``torque_filter`` is the Q the scenario's law runs (None: no torque feedback); pass the
+    scenario's own (`jtfsim.setup.compile(scenario).torque_filter`) to analyse what it
+    simulates. ``law``: a built law instead (a user's law through `jtfsim.controller.UserLaw`);
+    ``realisation``: its realisation, already made.
     The dominant pole is the one of largest |z| (ties: the oscillatory one). No pole is
     excluded: the PID integrator and the rigid-body modes are all closed through the position
     loop, so a pole near z = 1 is a real slow mode of the loop and counts like any other; the
     delay-buffer poles sit at z = 0 and never dominate.
     """
     p = joint_parameters(scenario, load_inertia)
-    if torque_filter is not None and abs(torque_filter.dt - p.dt) > 1e-12 * p.dt:
-        raise JtfsimError(f"torque filter dt = {torque_filter.dt} s differs from the control period {p.dt} s")
-    pid = PidGains.from_scenario(scenario).transfer_function()
-    poles = np.linalg.eigvals(closed_loop_matrix(p, pid, torque_filter))
+    if realisation is None:
+        realisation = law_realisation(scenario, torque_filter, law)
+    poles = np.linalg.eigvals(closed_loop_matrix(p, realisation))
     return _summarise(poles, p)
 
 
@@ -147,6 +167,8 @@ def critical_load_inertias(
     hi: float = 5.0,
     n: int = 60,
     rtol: float = 1e-5,
+    *,
+    law=None,
 ) -> list[Transition]:
     """Every stability transition of the sampled loop for load inertias in [lo, hi] (log grid).
 
@@ -160,9 +182,13 @@ def critical_load_inertias(
     if n < 2:
         raise JtfsimError(f"n = {n}: need at least 2 grid points")
     grid = np.geomspace(lo, hi, n)
+    realisation = law_realisation(scenario, torque_filter, law)
+
+    def at(inertia: float) -> ClosedLoop:
+        return closed_loop(scenario, None, inertia, realisation=realisation)
 
     def margin(log_inertia: float) -> float:
-        return closed_loop(scenario, torque_filter, math.exp(log_inertia)).max_pole_magnitude - 1.0
+        return at(math.exp(log_inertia)).max_pole_magnitude - 1.0
 
     values = [margin(math.log(j)) for j in grid]
     out = []
@@ -174,7 +200,7 @@ def critical_load_inertias(
             Transition(
                 load_inertia=float(j),
                 becomes="unstable" if va < 0 else "stable",
-                dominant_frequency_hz=closed_loop(scenario, torque_filter, j).dominant_frequency_hz,
+                dominant_frequency_hz=at(j).dominant_frequency_hz,
             )
         )
     return out

@@ -7,7 +7,8 @@ from typing import Any
 
 from jtfsim import setup
 from jtfsim.controller import DiscreteFilter
-from jtfsim.plant import sampled
+from jtfsim.linear import sampled
+from jtfsim.plant.parameters import nonlinear_effects
 from jtfsim.scenario import Scenario
 
 DEFAULT_RANGE = (0.05, 5.0)  # kg m^2: the paper's loads sit well inside
@@ -22,17 +23,27 @@ def analyze(
     torque_filter: DiscreteFilter | None = None,
     inertia_range=DEFAULT_RANGE,
     grid_points: int = 60,
+    *,
+    law=None,
 ) -> dict[str, Any]:
     """Sampled closed-loop stability, PID-loop margins and every stability transition in load inertia.
 
-    `torque_filter`: the Q analysed; None, the scenario's own (what it simulates).
+    `torque_filter`: the Q analysed; None, the scenario's own (what it simulates). `law`: a
+    built law instead of the scenario's (then `torque_filter` is not used).
     """
-    if torque_filter is None:
+    if torque_filter is None and law is None:
         torque_filter = setup.torque_filter(scenario)[0]
-    loop = sampled.closed_loop(scenario, torque_filter)
+    realisation = sampled.law_realisation(scenario, torque_filter, law)
+    loop = sampled.closed_loop(scenario, None, realisation=realisation)
     warnings = sampled.step_warnings(scenario, loop)
     margins = sampled.pid_margins(scenario)
-    transitions = sampled.critical_load_inertias(scenario, torque_filter, *inertia_range, n=grid_points)
+    transitions = sampled.critical_load_inertias(
+        scenario, torque_filter, *inertia_range, n=grid_points, law=law
+    )
+    messages = [w.message() for w in warnings]
+    left_out = nonlinear_effects(scenario)
+    if left_out:
+        messages.append(f"the linear model leaves out the nonlinear plant effects {', '.join(left_out)}")
     return {
         "load_inertia": scenario.plant.link.inertia,
         "stable": loop.stable,
@@ -44,7 +55,7 @@ def analyze(
             "frequency_hz": loop.dominant_frequency_hz,
             "growth_rate_per_s": loop.growth_rate_per_s,
         },
-        "warnings": [w.message() for w in warnings],
+        "warnings": messages,
         "pid_margins": {
             "gain_margin": _number(margins.gain_margin),
             "gain_margin_db": _number(margins.gain_margin_db),

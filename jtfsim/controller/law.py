@@ -1,0 +1,172 @@
+"""The control-law seam: what a law gives the engines and the linear analysis, and user laws.
+
+A built law (`pid_jtf`, or any registered in `jtfsim.setup.LAWS`) gives three things, each
+defined once:
+
+- ``kernel()``: a fresh per-tick object with ``update(r, theta, tau_s) -> u`` on plain
+  floats of its joint (the single-run engine calls it once per tick) and ``preset(...)`` for
+  a bumpless start;
+- ``lanes(laws)`` (a classmethod): one vectorised object running many laws of its kind as
+  array lanes, ``update(r, theta, tau_s) -> u`` on arrays and ``at_limit`` (the lockstep
+  engine); each lane bit-identical to ``kernel()``;
+- ``realisation()``: its linear discrete state-space form from the sampled measurements
+  and the reference to the command (`Realisation`), or None for a law that has none.
+
+A user's law is a plain Python object with ``update(m)``, where ``m`` is a `Measurement`
+(``t``, and ``r``, ``theta``, ``tau_s`` as arrays with one entry per joint), returning the
+commanded torque (a float or one entry per joint); ``reset()`` (optional) is called before
+a run; ``realisation(dt)`` (optional) returns a `Realisation`. `UserLaw` adapts it. numpy only.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from jtfsim.errors import JtfsimError
+
+#: the law's inputs per joint, in this order: the reference and the two sampled measurements
+LAW_INPUTS = ("r", "theta", "tau_s")
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What a law sees at a tick: time [s], and per joint the reference and the sampled
+    rotor angle [rad] and sensor torque [N m] (arrays of one entry per joint)."""
+
+    t: float
+    r: np.ndarray
+    theta: np.ndarray
+    tau_s: np.ndarray
+
+
+@dataclass(frozen=True)
+class Realisation:
+    """x_{k+1} = a x_k + b v_k, u_k = c x_k + d v_k with v = (r, theta, tau_s) per joint.
+
+    ``b`` and ``d`` have one column per input in `LAW_INPUTS` order (joint after joint),
+    ``c`` and ``d`` one row per joint's command. ``dt`` is the control period [s].
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+    dt: float
+    states: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        n = self.a.shape[0]
+        shapes = (self.a.shape, self.b.shape, self.c.shape, self.d.shape)
+        joints = self.d.shape[0] if self.d.ndim == 2 else 0
+        if (
+            self.a.ndim != 2
+            or self.a.shape != (n, n)
+            or self.b.shape != (n, 3 * joints)
+            or self.c.shape != (joints, n)
+            or self.d.shape != (joints, 3 * joints)
+            or joints < 1
+        ):
+            raise JtfsimError(
+                f"law realisation: shapes a {shapes[0]}, b {shapes[1]}, c {shapes[2]}, d {shapes[3]} "
+                "do not fit n states, 3 inputs (r, theta, tau_s) and 1 output per joint"
+            )
+        if not self.states:
+            object.__setattr__(self, "states", tuple(f"law[{i}]" for i in range(n)))
+
+
+def _clip(u: float, limit: float) -> float:
+    return limit if u > limit else -limit if u < -limit else u
+
+
+class _UserKernel:
+    """One user-law instance on the engines' per-tick call: builds the `Measurement`, clips."""
+
+    __slots__ = ("_law", "limit", "_dt", "_k")
+
+    def __init__(self, law: Any, limit: float, dt: float):
+        self._law, self.limit, self._dt, self._k = law, limit, dt, 0
+        reset = getattr(law, "reset", None)
+        if reset is not None:
+            reset()
+
+    def preset(self, *_: float) -> None:
+        """A user law starts from its own reset(); the PID's bumpless preset does not apply."""
+
+    def update(self, reference: float, theta: float, tau_s: float) -> float:
+        m = Measurement(self._k * self._dt, np.array([reference]), np.array([theta]), np.array([tau_s]))
+        self._k += 1
+        u = np.asarray(self._law.update(m), dtype=float).reshape(-1)
+        if u.size != 1:
+            raise JtfsimError(f"law.update returned {u.size} commands for 1 joint")
+        return _clip(float(u[0]), self.limit)
+
+
+class LoopedLanes:
+    """Lanes of per-tick kernels run one after the other: for laws without a vectorised form."""
+
+    def __init__(self, kernels: list):
+        self._kernels = kernels
+        self._limit = np.array([k.limit for k in kernels]) if kernels else np.zeros(0)
+        self.at_limit = np.zeros(len(kernels), bool)
+
+    def preset(self, lane: int, *state: float) -> None:
+        self._kernels[lane].preset(*state)
+
+    def update(self, reference: np.ndarray, theta: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
+        u = np.array(
+            [
+                k.update(r, th, ts)
+                for k, r, th, ts in zip(
+                    self._kernels, reference.tolist(), theta.tolist(), tau_s.tolist(), strict=True
+                )
+            ]
+        )
+        self.at_limit = np.abs(u) >= self._limit
+        return u
+
+
+class UserLaw:
+    """A researcher's law object as a built law: a deep copy per run, the torque limit applied.
+
+    The command goes through the same actuator (lag, delay, torque limit) as the built-in
+    law's; it is clipped to +-limit here so the logs and the limit-cycle test see what the
+    actuator receives.
+    """
+
+    name = "user"
+
+    def __init__(self, law: Any, torque_limit: float, dt: float):
+        if not callable(getattr(law, "update", None)):
+            raise JtfsimError(f"law: {type(law).__name__} has no update(m) method")
+        self.law, self.limit, self.dt = law, torque_limit, dt
+
+    def kernel(self) -> _UserKernel:
+        return _UserKernel(copy.deepcopy(self.law), self.limit, self.dt)
+
+    @classmethod
+    def lanes(cls, laws: list[UserLaw]) -> LoopedLanes:
+        return LoopedLanes([law.kernel() for law in laws])
+
+    def realisation(self) -> Realisation | None:
+        make = getattr(self.law, "realisation", None)
+        if make is None:
+            return None
+        found = make(self.dt)
+        if not isinstance(found, Realisation):
+            raise JtfsimError(f"law.realisation(dt) returned {type(found).__name__}, not a Realisation")
+        return found
+
+
+def realisation_of(law: Any) -> Realisation:
+    """The law's linear realisation, or a one-line JtfsimError if it has none."""
+    found = law.realisation()
+    if found is None:
+        raise JtfsimError(
+            f"control law {getattr(law, 'name', type(law).__name__)!r} has no linear realisation: "
+            "give it realisation(dt) to analyse it"
+        )
+    return found

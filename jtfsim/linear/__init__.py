@@ -1,0 +1,4 @@
+"""The linear side: the sampled closed loop assembled from the plant's exact sampling and the
+control law's realisation (`loop.py`), its poles, margins and stability boundaries
+(`sampled.py`), the report `jtfsim analyze` prints (`analysis.py`) and the python-control
+models of the API (`models.py`)."""

@@ -1,0 +1,91 @@
+"""The plant-effect seam: physics beyond the nominal joint, one object per effect.
+
+An effect may do any of four things, each optional:
+
+- ``edit(spec)``: change the MuJoCo model at compile time (a joint's ``armature`` or
+  ``frictionloss``, an extra actuator); MuJoCo then evaluates it at every physics step in
+  both engines, exactly;
+- ``rotor_torque(theta, omega)``: a torque on the rotor [N m] as a function of the rotor's
+  state, evaluated at every physics step from the state at the start of that step (set
+  ``steps_torque = True``). The engines then step the control period one physics step at a
+  time and write the summed torque into ``qfrc_applied``: the torque is held over each step
+  (explicit in the torque, the integrator's own order otherwise), an error of order
+  h |d tau/dt| per step, which the physics step's convergence study bounds;
+- ``channels`` and ``log(theta, omega)``: named values logged at every tick beside the
+  run's own channels;
+- ``linear(p)``: its linear part, as the `JointParameters` it changes; or ``nonlinear =
+  True``, and the analysis says the linear model leaves it out.
+
+The scenario lists effects under ``plant.effects`` (jtfsim.scenario.sections.PlantEffect);
+`BUILDERS` turns each section into its object. A new effect is one model in that union, one
+class here or in its own module, and one line in `BUILDERS`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
+
+import mujoco
+
+from jtfsim.scenario import Armature, Scenario
+
+
+class Effect:
+    """The defaults of every effect: it changes nothing (subclasses override what they do)."""
+
+    name = "effect"
+    steps_torque = False  # True: rotor_torque is applied at every physics step
+    channels: tuple[str, ...] = ()
+    nonlinear = False
+
+    def edit(self, spec: mujoco.MjSpec) -> None:
+        """Change the model spec at compile time."""
+
+    def rotor_torque(self, theta: float, omega: float) -> float:
+        """Torque on the rotor at the physics step [N m]."""
+        return 0.0
+
+    def log(self, theta: float, omega: float) -> tuple[float, ...]:
+        """The values of `channels` at the tick."""
+        return ()
+
+    def linear(self, p: Any) -> Any:
+        """The joint's linear parameters (`JointParameters`) with this effect's linear part."""
+        return p
+
+
+@dataclass(frozen=True)
+class ArmatureEffect(Effect):
+    """Reflected inertia on the rotor: MuJoCo's joint ``armature``, linear (adds to J_r)."""
+
+    inertia: float
+    name = "armature"
+
+    def edit(self, spec: mujoco.MjSpec) -> None:
+        joint = spec.joint("rotor")
+        joint.armature = joint.armature + self.inertia
+
+    def linear(self, p: Any) -> Any:
+        return replace(p, rotor_inertia=p.rotor_inertia + self.inertia)
+
+
+# scenario section type -> the effect it builds
+BUILDERS: dict[type, Callable[[Any], Effect]] = {Armature: lambda s: ArmatureEffect(s.inertia)}
+
+
+def effects_of(scenario: Scenario) -> tuple[Effect, ...]:
+    """The scenario's plant effects as objects, in the scenario's order."""
+    return tuple(BUILDERS[type(section)](section) for section in scenario.plant.effects)
+
+
+def linear_parameters(p: Any, effects: tuple[Effect, ...]) -> tuple[Any, list[str]]:
+    """The parameters with every effect's linear part, and the names of the nonlinear effects left out."""
+    left_out = []
+    for effect in effects:
+        if effect.nonlinear:
+            left_out.append(effect.name)
+        else:
+            p = effect.linear(p)
+    return p, left_out

@@ -1,0 +1,71 @@
+"""How both engines apply plant effects (jtfsim.plant.effects): torques per physics step, channels per tick.
+
+The single engine calls the scalar helpers on plain floats; the lockstep engine calls the
+same helpers lane by lane (`LaneEffects`), so each lane's effect torques and logged values
+are the single engine's, bit for bit. An effect's torque is written into the rotor's
+``qfrc_applied`` before each physics step, from the state at that step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def summed_torque(effects, theta: float, omega: float) -> float:
+    """The summed rotor torque of the effects that act at every physics step [N m]."""
+    total = 0.0
+    for effect in effects:
+        total += effect.rotor_torque(theta, omega)
+    return total
+
+
+def channel_values(effects, theta: float, omega: float) -> tuple[float, ...]:
+    """The effects' logged values at a tick, in channel order."""
+    return tuple(value for effect in effects for value in effect.log(theta, omega))
+
+
+def channel_columns(effects, rows: list[tuple[float, ...]], ticks: int) -> dict[str, np.ndarray]:
+    """The effects' logged channels as named columns of `ticks` samples."""
+    names = [name for effect in effects for name in effect.channels]
+    values = np.array(rows[:ticks], dtype=float).reshape(-1, len(names))
+    return {name: values[:, i].copy() for i, name in enumerate(names)}
+
+
+class LaneEffects:
+    """The effects of each lane of a lockstep batch (the lanes share their channel names)."""
+
+    def __init__(self, per_lane: list[tuple], horizon: int):
+        self.stepped = [[e for e in effects if e.steps_torque] for effects in per_lane]
+        self.logged = [[e for e in effects if e.channels] for effects in per_lane]
+        self.stepping = any(self.stepped)
+        names = [name for e in self.logged[0] for name in e.channels] if per_lane else []
+        self.log = {name: np.zeros((horizon, len(per_lane))) for name in names}
+
+    def record(self, k: int, theta: np.ndarray, rate: np.ndarray) -> None:
+        """Tick k's logged values of every lane."""
+        for lane, (effects, th, om) in enumerate(zip(self.logged, theta.tolist(), rate.tolist(), strict=True)):
+            for name, value in zip(self.log, channel_values(effects, th, om), strict=True):
+                self.log[name][k, lane] = value
+
+    def period(self, call, step, ids, steps: int, rotor, failed: np.ndarray) -> bool:
+        """One control period one physics step at a time; True if MuJoCo raised for some lanes.
+
+        `rotor` = (angle, rate, applied force) views of the batch; `call(step, ids, nstep=1)`
+        marks the lanes MuJoCo raised for in `failed`, which then step no further.
+        """
+        angle, rate, force = rotor
+        active = np.arange(failed.size, dtype=np.int32) if ids is None else ids
+        raised = False
+        for _ in range(steps):
+            force[:] = [
+                summed_torque(effects, th, om)
+                for effects, th, om in zip(self.stepped, angle.tolist(), rate.tolist(), strict=True)
+            ]
+            if call(step, active if raised else ids, nstep=1):
+                raised = True
+                active = active[~failed[active]]
+        return raised
+
+    def columns(self, lane: int, ticks: int) -> dict[str, np.ndarray]:
+        """One lane's logged channels."""
+        return {name: values[:ticks, lane].copy() for name, values in self.log.items()}
