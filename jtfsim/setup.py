@@ -62,7 +62,9 @@ def _pid_jtf(scenario: Scenario, q: DiscreteFilter) -> PidJtf:
 
 # the built-in laws by `controller.law`, each built from the scenario and its torque filter Q:
 # a new law is one module in controller/ and one line here
-LAWS: dict[str, Callable[[Scenario, DiscreteFilter], Any]] = {"pid_jtf": _pid_jtf}
+LAWS: dict[str, Callable[[Scenario, DiscreteFilter], Any]] = {
+    "pid_jtf": _pid_jtf,
+}
 
 
 def control_law(scenario: Scenario, q: DiscreteFilter | None = None, cache: DesignCache | None = None) -> Any:

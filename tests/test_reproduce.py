@@ -172,7 +172,7 @@ def test_lambda_estimate_matches_model_between_resonances(quick):
 
 def test_the_claims_table_can_fail_and_the_old_pid_form_returns():
     # derivative on the measurement only (setpoint weight c = 0): on the 0.5 Hz sine the loop
-    # lags by kd w A / |kp + ki/(j w)| / sqrt(2) (closed form, reproduce.derivative_lag_rms),
+    # lags by kd w A / |kp + ki/(j w)| / sqrt(2) (closed form, dynamic.derivative_lag_rms),
     # whatever Q is, so torque feedback cannot cut the error 3x and claim (d) must fail
     rep = reproduce.reproduce(quick=True, overrides={"controller.pid.setpoint_weight.d": 0.0})
     summary = rep.summary

@@ -7,9 +7,9 @@ gives a number (25 dB) and otherwise a stated reading of its words.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
 from typing import Any
 
+from jtfsim.experiments.section import Claim
 from jtfsim.sim.result import VERDICT_OF
 
 ATTENUATION_BAND_HZ = (5.0, 30.0)
@@ -24,29 +24,18 @@ DECOUPLING_MAX_RATIO = 1.5  # H-inf "still has satisfactory performance" at the 
 IDENTIFICATION_TOLERANCE = 0.05  # identified actuator within 5 % of the simulated hardware
 
 
-@dataclass(frozen=True)
-class Claim:
-    """One claim of the paper, checked against this run."""
-
-    id: str
-    where: str  # section and figure of the paper
-    paper: str  # the paper's words
-    quantity: str  # what this run computed, as text
-    criterion: str
-    holds: bool
-    values: dict[str, Any]  # the numbers behind `quantity` and `criterion`
-
-    def to_json(self) -> dict[str, Any]:
-        return asdict(self)
-
-
 def _stable(case: dict[str, Any]) -> str:
     return VERDICT_OF[case["stable"]]
 
 
 def evaluate(summary: dict[str, Any]) -> list[Claim]:
-    """Every claim, computed from a reproduction summary (`reproduce.summarise`)."""
-    ramp, dyn, act = summary["ramp"], summary["dynamic_load"]["cases"], summary["actuator_identification"]
+    """Every claim, computed from a reproduction summary, in the order of their ids."""
+    return sorted([*ramp_claims(summary), *dynamic_claims(summary)], key=lambda c: c.id)
+
+
+def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
+    """The ramp experiment's claims (a, b, c, g), from its summary keys ``ramp`` and ``actuator_identification``."""
+    ramp, act = summary["ramp"], summary["actuator_identification"]
     improvement = ramp["improvement_db"]
     att = improvement["5-30"]["hinf"]
     unity_low, unity_high, hinf_high = (
@@ -55,11 +44,6 @@ def evaluate(summary: dict[str, Any]) -> list[Claim]:
         improvement["30-60"]["hinf"],
     )
     rms = ramp["rms_error_rad"]
-    none07, unity07, hinf07 = (dyn[f"0.7/{c}"] for c in ("none", "unity", "hinf"))
-    none19, unity19, hinf19 = (dyn[f"1.9/{c}"] for c in ("none", "unity", "hinf"))
-    unity_factor = none07["rms_error_rad"] / unity07["rms_error_rad"]
-    hinf_factor = none07["rms_error_rad"] / hinf07["rms_error_rad"]
-    ratio = hinf19["rms_error_rad"] / hinf07["rms_error_rad"]
     tau_error, delay_error = act["time_constant_error"], act["delay_error"]
     mrad = {case: 1e3 * value for case, value in rms.items()}
     return [
@@ -105,6 +89,31 @@ def evaluate(summary: dict[str, Any]) -> list[Claim]:
             {"rms_error_rad": dict(rms)},
         ),
         Claim(
+            "g",
+            "§5.1, Fig. 3",
+            "the actuator dynamics is identified from the logs by spectral analysis and a parametric fit",
+            f"identified τ_a {100 * tau_error:+.2f} %, T {100 * delay_error:+.2f} % from the simulated hardware",
+            f"both within ±{100 * IDENTIFICATION_TOLERANCE:g} %",
+            abs(tau_error) <= IDENTIFICATION_TOLERANCE and abs(delay_error) <= IDENTIFICATION_TOLERANCE,
+            {
+                "time_constant_error": tau_error,
+                "delay_error": delay_error,
+                "tolerance": IDENTIFICATION_TOLERANCE,
+            },
+        ),
+    ]
+
+
+def dynamic_claims(summary: dict[str, Any]) -> list[Claim]:
+    """The dynamic-load experiment's claims (d, e, f, h), from its summary key ``dynamic_load``."""
+    dyn = summary["dynamic_load"]["cases"]
+    none07, unity07, hinf07 = (dyn[f"0.7/{c}"] for c in ("none", "unity", "hinf"))
+    none19, unity19, hinf19 = (dyn[f"1.9/{c}"] for c in ("none", "unity", "hinf"))
+    unity_factor = none07["rms_error_rad"] / unity07["rms_error_rad"]
+    hinf_factor = none07["rms_error_rad"] / hinf07["rms_error_rad"]
+    ratio = hinf19["rms_error_rad"] / hinf07["rms_error_rad"]
+    return [
+        Claim(
             "d",
             "§5.2, Fig. 8",
             "the tracking error is reduced significantly when either unity gain or H∞ joint torque feedback is applied",
@@ -134,19 +143,6 @@ def evaluate(summary: dict[str, Any]) -> list[Claim]:
                 "stable_1.9": hinf19["stable"],
                 "ratio": ratio,
                 "max_ratio": DECOUPLING_MAX_RATIO,
-            },
-        ),
-        Claim(
-            "g",
-            "§5.1, Fig. 3",
-            "the actuator dynamics is identified from the logs by spectral analysis and a parametric fit",
-            f"identified τ_a {100 * tau_error:+.2f} %, T {100 * delay_error:+.2f} % from the simulated hardware",
-            f"both within ±{100 * IDENTIFICATION_TOLERANCE:g} %",
-            abs(tau_error) <= IDENTIFICATION_TOLERANCE and abs(delay_error) <= IDENTIFICATION_TOLERANCE,
-            {
-                "time_constant_error": tau_error,
-                "delay_error": delay_error,
-                "tolerance": IDENTIFICATION_TOLERANCE,
             },
         ),
         Claim(

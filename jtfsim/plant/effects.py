@@ -72,7 +72,9 @@ class ArmatureEffect(Effect):
 
 
 # scenario section type -> the effect it builds
-BUILDERS: dict[type, Callable[[Any], Effect]] = {Armature: lambda s: ArmatureEffect(s.inertia)}
+BUILDERS: dict[type, Callable[[Any], Effect]] = {
+    Armature: lambda s: ArmatureEffect(s.inertia),
+}
 
 
 def effects_of(scenario: Scenario) -> tuple[Effect, ...]:

@@ -1,0 +1,64 @@
+"""The runs every experiment is made of: shipped scenarios with the reproduction's overrides."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from jtfsim import resources, scenario, setup
+from jtfsim.controller import DiscreteFilter
+from jtfsim.experiments import spectral
+from jtfsim.scenario import Scenario
+from jtfsim.sim import single
+from jtfsim.sim.result import RunResult
+
+COHERENCE_MIN = 0.9  # estimates are compared with models only where the coherence exceeds this
+
+
+@dataclass
+class Durations:
+    ramp_s: float
+    dynamic_s: float
+    identification_s: float
+
+
+FULL = Durations(ramp_s=20.0, dynamic_s=6.0, identification_s=20.0)
+QUICK = Durations(ramp_s=6.0, dynamic_s=6.0, identification_s=6.0)  # dynamic runs are cheap
+
+
+@dataclass
+class Case:
+    """One simulated case with what was estimated from it."""
+
+    scenario: Scenario
+    q: DiscreteFilter
+    result: RunResult
+    estimates: dict[str, spectral.FrequencyResponseEstimate] = field(default_factory=dict)
+    models: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def load_case(stem: str, duration_s: float, overrides: dict | None = None, **values) -> Scenario:
+    """A shipped scenario file with its duration, the reproduction's overrides and `values` set (dotted keys)."""
+    data = scenario.read_yaml(resources.scenario_file(stem))
+    return scenario.with_values(data, {"duration_s": duration_s, **(overrides or {}), **values})
+
+
+def run_case(scen: Scenario) -> Case:
+    """Compile and simulate one scenario."""
+    compiled = setup.compile(scen)
+    return Case(scen, compiled.torque_filter, single.run(compiled))
+
+
+def finite(x: float) -> float | None:
+    """JSON has no NaN: a comparison over no bins is reported as null."""
+    return float(x) if np.isfinite(x) else None
+
+
+def model_grid(scen: Scenario) -> np.ndarray:
+    """Log frequency grid for model curves: 0.2 Hz to just below Nyquist."""
+    return np.geomspace(0.2, 0.499 * scen.controller.rate_hz, 600)
+
+
+def yes(flag: bool) -> str:
+    return "yes" if flag else "**no**"

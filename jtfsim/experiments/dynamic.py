@@ -1,0 +1,110 @@
+"""Experiment 2 (§5.2, Fig. 8): the 7.2 kg link under gravity at 0.7 and 1.9 kg m^2.
+
+A sinusoidal reference with Q = none / unity / H-inf (load-decoupling design) at each load:
+verdicts, growth rates and tracking errors.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from jtfsim.experiments import claims
+from jtfsim.experiments.cases import Case, load_case, run_case
+from jtfsim.experiments.section import Context, Section
+from jtfsim.scenario import Scenario
+from jtfsim.sim.result import VERDICT_OF
+
+CASES = ("none", "unity", "hinf")
+LOADS = (0.7, 1.9)
+
+
+def dynamic_cases(durations, overrides: dict | None = None) -> dict[tuple[float, str], Case]:
+    """The 0.7 / 1.9 kg m^2 loads with each torque feedback."""
+    return {
+        (load, case): run_case(load_case(f"dynamic_load_{load}_{case}", durations.dynamic_s, overrides))
+        for load in LOADS
+        for case in CASES
+    }
+
+
+def derivative_lag_rms(scen: Scenario) -> float:
+    """RMS tracking error that the part of the derivative acting on the measurement alone causes on a sine.
+
+    With setpoint weight c < 1 the command carries -kd (1 - c) theta' that the reference path
+    lacks, which the P and I terms must cancel with an error of
+    kd (1 - c) w A / |kp + ki/(j w)|: a floor no torque feedback removes (it does not come
+    from the load). Steady state, sine amplitude A at w; 0 for c = 1.
+    """
+    ref, pid = scen.reference, scen.controller.pid
+    w = 2 * np.pi * ref.frequency_hz
+    weight = 1.0 - pid.setpoint_weight.d
+    return float(pid.kd * weight * w * ref.amplitude / abs(pid.kp + pid.ki / (1j * w)) / np.sqrt(2))
+
+
+class DynamicLoadExperiment:
+    """Both loads under each torque feedback: does unity gain lose stability, does H-inf keep it?"""
+
+    name = "dynamic_load"
+    steps = ("dynamic loads",)
+
+    def run(self, context: Context) -> Section:
+        dynamic = dynamic_cases(context.durations, context.overrides)
+        context.done(self.steps[0])
+        verdicts = {
+            f"{load}/{case}": {
+                "stable": c.result.metrics.stable,
+                "rms_error_rad": c.result.metrics.rms_error_rad,
+                "growth_rate_per_s": c.result.metrics.growth_rate_per_s,
+                "dominant_mode": c.result.metrics.to_json()["dominant_mode"],
+                "final_time_s": c.result.metrics.final_time_s,
+            }
+            for (load, case), c in dynamic.items()
+        }
+        summary = {
+            "dynamic_load": {
+                "cases": verdicts,
+                "pid_derivative_lag_rms_rad": derivative_lag_rms(dynamic[(LOADS[0], "none")].scenario),
+            }
+        }
+        return Section(self.name, dynamic, summary, claims.dynamic_claims(summary))
+
+    def report_lines(self, summary: dict[str, Any]) -> list[str]:
+        dyn = summary["dynamic_load"]
+        lines = [
+            "## Dynamic load (Fig. 8)",
+            "",
+            "| load / Q | verdict | RMS error | growth rate | dominant mode | ran for |",
+            "|---|---|---|---|---|---|",
+        ]
+        for key, c in dyn["cases"].items():
+            growth = "n/a" if c["growth_rate_per_s"] is None else f"{c['growth_rate_per_s']:+.2f} /s"
+            mode = c["dominant_mode"]
+            shown = (
+                "n/a" if mode is None else f"{mode['frequency_hz']:.1f} Hz, {mode['growth_rate_per_s']:+.2f} /s"
+            )
+            lines.append(
+                f"| {key} | {VERDICT_OF[c['stable']]} | {1e3 * c['rms_error_rad']:.2f} mrad | {growth} | {shown} | "
+                f"{c['final_time_s']:g} s |"
+            )
+        lag = dyn["pid_derivative_lag_rms_rad"]
+        if lag > 0:
+            lines += [
+                "",
+                f"Part of the PID's derivative acts on the measurement only (setpoint weight c < 1), so on this "
+                f"sine the loop lags by about {1e3 * lag:.1f} mrad RMS whatever the load and whatever Q "
+                "(kd (1 − c) ω A / |kp + ki/(jω)|, steady state): a floor under every RMS error above that no "
+                "torque feedback removes.",
+            ]
+        return lines
+
+    def figures(self, section: Section, sections: dict[str, Section]) -> dict:
+        from jtfsim.plots import reproduction as plots
+
+        verdicts = {key: c.result.metrics.verdict for key, c in section.cases.items()}
+        return {
+            "fig8_dynamic_errors": plots.fig8_dynamic_errors(
+                {k: c.result.timeseries for k, c in section.cases.items()}, verdicts
+            )
+        }

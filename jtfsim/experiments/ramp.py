@@ -1,0 +1,181 @@
+"""Experiment 1 (§5.1, Figs. 3, 5, 6): the ramp with a random torque disturbance, and the actuator.
+
+A ramp reference with a random torque disturbance on a light dynamometer load, Q = none /
+unity / H-inf (disturbance design). From the logs: tracking errors, S_t = theta / tau_s (Welch
+H1 with coherence) against the linear model, and the actuator H = tau_d / u with a
+first-order-plus-delay fit (the paper's identification), which the Lambda identification uses.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from jtfsim.experiments import claims, spectral
+from jtfsim.experiments.cases import COHERENCE_MIN, Case, finite, load_case, model_grid, run_case, yes
+from jtfsim.experiments.section import Context, Section
+from jtfsim.plant import actuator, transfer
+from jtfsim.scenario import Scenario
+
+CASES = ("none", "unity", "hinf")
+IMPROVEMENT_BANDS_HZ = {
+    "1-5": claims.LOW_BAND_HZ,
+    "5-30": claims.ATTENUATION_BAND_HZ,
+    "30-60": claims.HIGH_BAND_HZ,
+}
+AGREEMENT_DB = 2.0
+ACTUATOR_FIT_BAND_HZ = (1.0, 300.0)
+
+
+def ramp_case(case: str, durations, overrides: dict | None = None, nominal_actuator: dict | None = None) -> Case:
+    """One ramp case with S_t estimated from its log and modelled; an H-inf Q is designed for
+    `nominal_actuator` ({time_constant_s, delay_s}) if given, else for the true actuator."""
+    values = (
+        {"controller.torque_feedback.hinf.nominal_actuator": nominal_actuator} if nominal_actuator else {}
+    )
+    scen = load_case(f"ramp_disturbance_{case}", durations.ramp_s, overrides, **values)
+    c = run_case(scen)
+    ts = c.result.timeseries
+    # S_t = theta / tau_s (eq. 8); the ramp part is removed with the reference
+    est = spectral.estimate_frequency_response(
+        ts["tau_s"], ts["theta"] - ts["reference"], scen.controller.rate_hz
+    )
+    c.estimates["st"] = est
+    c.models["st"] = transfer.sensitivities(scen, est.frequency_hz, c.q).torque
+    return c
+
+
+def true_actuator_response(scen: Scenario, frequency_hz) -> np.ndarray:
+    """The simulated hardware's u_k -> tau_d(t_k): exact for a command held over each tick."""
+    act, dt = scen.actuator, scen.control_period_s
+    return actuator.sampled_response(frequency_hz, 1.0, act.time_constant_s, act.delay_s, dt)
+
+
+def identify_actuator(case: Case) -> spectral.FirstOrderDelayFit:
+    """H = tau_d / u from a ramp log and its first-order-plus-delay fit (Fig. 3, right)."""
+    ts = case.result.timeseries
+    rate = case.scenario.controller.rate_hz
+    est = spectral.estimate_frequency_response(ts["u"], ts["tau_d"], rate)
+    case.estimates["actuator"] = est
+    case.models["actuator"] = true_actuator_response(case.scenario, est.frequency_hz)
+    return spectral.fit_first_order_delay(
+        est, *ACTUATOR_FIT_BAND_HZ, coherence_min=COHERENCE_MIN, zoh_dt=1 / rate
+    )
+
+
+def _band_mean(estimate_db: np.ndarray, f: np.ndarray, band: tuple[float, float]) -> float:
+    mask = (f >= band[0]) & (f <= band[1])
+    return float(np.mean(estimate_db[mask]))
+
+
+class RampExperiment:
+    """The ramp-disturbance runs, S_t against the model, and the actuator identification."""
+
+    name = "ramp"
+    steps = ("ramp, no JTF", "ramp, unity", "ramp, H-inf")
+
+    def run(self, context: Context) -> Section:
+        durations, overrides = context.durations, context.overrides
+        # the no-JTF ramp run is also the actuator identification run (Fig. 3)
+        ramp = {"none": ramp_case("none", durations, overrides)}
+        fit = identify_actuator(ramp["none"])
+        context.done(self.steps[0])
+        identified = (
+            {"time_constant_s": fit.time_constant_s, "delay_s": fit.delay_s}
+            if context.design_from_identified
+            else None
+        )
+        ramp["unity"] = ramp_case("unity", durations, overrides)
+        context.done(self.steps[1])
+        ramp["hinf"] = ramp_case("hinf", durations, overrides, identified)
+        context.done(self.steps[2])
+        summary = {"ramp": _ramp_summary(ramp), "actuator_identification": _actuator_summary(ramp, fit)}
+        return Section(self.name, ramp, summary, claims.ramp_claims(summary), {"actuator_fit": fit})
+
+    def report_lines(self, summary: dict[str, Any]) -> list[str]:
+        ramp, act = summary["ramp"], summary["actuator_identification"]
+        lines = [
+            f"## Model against estimate: S_t (where coherence > {ramp['coherence_min']:g})",
+            "",
+            f"| case | max abs difference | bins compared | within {ramp['agreement_db']:g} dB |",
+            "|---|---|---|---|",
+        ]
+        for case, a in ramp["st_model_agreement"].items():
+            diff = "n/a" if a["max_abs_difference_db"] is None else f"{a['max_abs_difference_db']:.2f} dB"
+            lines.append(f"| {case} | {diff} | {a['bins_compared']} | {yes(a['within_2db'])} |")
+        return lines + [
+            "",
+            "## Actuator identification (Fig. 3)",
+            "",
+            f"Fit over {act['fit_band_hz'][0]:g}–{act['fit_band_hz'][1]:g} Hz: τ_a = {1e3 * act['time_constant_s']:.4f} ms"
+            f" (simulated hardware {1e3 * act['true_time_constant_s']:.4f} ms), T = {1e3 * act['delay_s']:.4f} ms"
+            f" (hardware {1e3 * act['true_delay_s']:.4f} ms), gain {act['gain']:.4f}.",
+        ]
+
+    def figures(self, section: Section, sections: dict[str, Section]) -> dict:
+        from jtfsim.plots import reproduction as plots
+
+        ramp, none = section.cases, section.cases["none"]
+        grid = model_grid(none.scenario)  # models on their own log grid: smooth below the estimates' first bins
+        st_models = st_model_curves(ramp, grid)
+        return {
+            "fig3_identification": plots.fig3_identification(
+                none.estimates["st"],
+                st_models["none"],
+                none.estimates["actuator"],
+                (grid, true_actuator_response(none.scenario, grid)),
+                section.extra["actuator_fit"],
+                COHERENCE_MIN,
+            ),
+            "fig5_ramp_errors": plots.fig5_ramp_errors({k: c.result.timeseries for k, c in ramp.items()}),
+            "fig6_sensitivity": plots.fig6_sensitivity(
+                {k: c.estimates["st"] for k, c in ramp.items()}, st_models, COHERENCE_MIN
+            ),
+        }
+
+
+def st_model_curves(ramp: dict[str, Case], grid: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The model of what the logs measure, theta/tau_s, per case: with the rotor equation's signs
+    (docs/model.md §1) that is -S_d chi, the magnitude of S_t with the phase 180° away."""
+    return {k: (grid, -transfer.sensitivities(c.scenario, grid, c.q).torque) for k, c in ramp.items()}
+
+
+def _ramp_summary(ramp: dict[str, Case]) -> dict[str, Any]:
+    f = ramp["none"].estimates["st"].frequency_hz
+    db = {case: ramp[case].estimates["st"].magnitude_db for case in CASES}
+    improvement = {
+        name: {case: _band_mean(db["none"] - db[case], f, band) for case in ("unity", "hinf")}
+        for name, band in IMPROVEMENT_BANDS_HZ.items()
+    }
+    agreement = {}
+    for case in CASES:
+        cmp = spectral.compare_magnitude_db(ramp[case].estimates["st"], ramp[case].models["st"], COHERENCE_MIN)
+        agreement[case] = {
+            "max_abs_difference_db": finite(cmp.max_abs_difference_db),
+            "bins_compared": cmp.n_points,
+            "within_2db": cmp.within(AGREEMENT_DB),
+        }
+    return {
+        "rms_error_rad": {case: ramp[case].result.metrics.rms_error_rad for case in CASES},
+        "improvement_db": improvement,
+        "improvement_bands_hz": {name: list(band) for name, band in IMPROVEMENT_BANDS_HZ.items()},
+        "st_model_agreement": agreement,
+        "coherence_min": COHERENCE_MIN,
+        "agreement_db": AGREEMENT_DB,
+    }
+
+
+def _actuator_summary(ramp: dict[str, Case], fit: spectral.FirstOrderDelayFit) -> dict[str, Any]:
+    true_tau = ramp["none"].scenario.actuator.time_constant_s
+    true_delay = ramp["none"].scenario.actuator.delay_s
+    return {
+        "time_constant_s": fit.time_constant_s,
+        "delay_s": fit.delay_s,
+        "gain": fit.gain,
+        "true_time_constant_s": true_tau,
+        "true_delay_s": true_delay,
+        "time_constant_error": fit.time_constant_s / true_tau - 1,
+        "delay_error": fit.delay_s / true_delay - 1 if true_delay else float(fit.delay_s),
+        "fit_band_hz": list(ACTUATOR_FIT_BAND_HZ),
+    }

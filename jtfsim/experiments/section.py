@@ -1,0 +1,72 @@
+"""What an experiment is: one object that runs its scenarios and is one section of the report.
+
+An experiment (``name``, ``steps``) runs through ``run(context)``, which returns its
+`Section`: the typed cases it ran, its part of ``summary.json`` (``summary``: top-level keys
+to plain data) and its claims, each a `Claim` computed from that summary. It also renders its
+part of ``report.md`` from a summary alone (``report_lines(summary)``: a report can be
+re-rendered from ``summary.json``) and draws its figures (``figures(section, sections)``,
+name to Figure; ``sections`` holds the sections run before it). `reproduce` is a list of
+experiments (`jtfsim.experiments.reproduce.EXPERIMENTS`); a later experiment reads an
+earlier one's section through the `Context` (the Lambda identification uses the actuator
+fitted by the ramp experiment).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any, Protocol
+
+from jtfsim.experiments.cases import Case, Durations
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper, checked against this run."""
+
+    id: str
+    where: str  # section and figure of the paper
+    paper: str  # the paper's words
+    quantity: str  # what this run computed, as text
+    criterion: str
+    holds: bool
+    values: dict[str, Any]  # the numbers behind `quantity` and `criterion`
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class Section:
+    """What one experiment produced: its cases, its summary keys, its claims, and anything later
+    experiments or its figures need (``extra``)."""
+
+    name: str
+    cases: dict[Any, Case]
+    summary: dict[str, Any]
+    claims: list[Claim]
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Context:
+    """What every experiment of one reproduction shares."""
+
+    durations: Durations
+    overrides: dict[str, Any]
+    design_from_identified: bool
+    done: Callable[[str], None]  # called with each step's name as it finishes
+    sections: dict[str, Section] = field(default_factory=dict)
+
+
+class Experiment(Protocol):
+    """One experiment of the reproduction (a module in jtfsim/experiments/ and one line in EXPERIMENTS)."""
+
+    name: str
+    steps: tuple[str, ...]
+
+    def run(self, context: Context) -> Section: ...
+
+    def report_lines(self, summary: dict[str, Any]) -> list[str]: ...
+
+    def figures(self, section: Section, sections: dict[str, Section]) -> dict: ...
