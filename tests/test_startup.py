@@ -11,8 +11,7 @@ from conftest import SCENARIOS, simulate
 from scipy import signal
 
 from jtfsim import scenario
-from jtfsim.controller import DiscreteFilter, PidGains
-from jtfsim.controller import realisation
+from jtfsim.controller import DiscreteFilter, PidGains, realisation
 from jtfsim.sim import growth
 
 HEAVY = ("control", "slycot", "matplotlib", "dask", "distributed", "scipy.signal")
