@@ -49,10 +49,10 @@ class PidGains:
         a, g = self.derivative_coefficients
         half = 0.5 * self.ki * self.dt
         # P: kp;  I: half (z + 1)/(z - 1);  D: g (z - 1)/(z - a)
-        p = np.polymul([1.0, -1.0], [1.0, -a]) * self.kp
-        i = np.polymul([half, half], [1.0, -a])
-        d = np.polymul([g, -g], [1.0, -1.0])
-        return p, i, d, np.polymul([1.0, -1.0], [1.0, -a])
+        p = np.convolve([1.0, -1.0], [1.0, -a]) * self.kp
+        i = np.convolve([half, half], [1.0, -a])
+        d = np.convolve([g, -g], [1.0, -1.0])
+        return p, i, d, np.convolve([1.0, -1.0], [1.0, -a])
 
     def transfer_function(self) -> DiscreteFilter:
         """C(z), the feedback path: from -y to u (the error-to-output PID, whatever the weights)."""

@@ -1,0 +1,31 @@
+"""The base of every plant effect (the protocol is described in jtfsim.plant.effects)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+
+
+class Effect:
+    """The defaults of every effect: it changes nothing (subclasses override what they do)."""
+
+    name = "effect"
+    steps_torque = False  # True: rotor_torque is applied at every physics step
+    channels: tuple[str, ...] = ()
+    nonlinear = False
+
+    def edit(self, spec: mujoco.MjSpec) -> None:
+        """Change the model spec at compile time."""
+
+    def rotor_torque(self, theta: float, omega: float) -> float:
+        """Torque on the rotor at the physics step [N m]."""
+        return 0.0
+
+    def log(self, theta: float, omega: float) -> tuple[float, ...]:
+        """The values of `channels` at the tick."""
+        return ()
+
+    def linear(self, p: Any) -> Any:
+        """The joint's linear parameters (`JointParameters`) with this effect's linear part."""
+        return p
