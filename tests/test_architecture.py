@@ -39,7 +39,26 @@ def module_name(path: Path) -> str:
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-MODULES = {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+def tracked_files() -> list[Path]:
+    """The files git tracks (a virtual environment or build inside the checkout is not the project's);
+    every file below the root where this is not a git checkout."""
+    import subprocess
+
+    try:
+        out = subprocess.run(
+            ["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True, timeout=60
+        ).stdout.decode()
+    except (OSError, subprocess.SubprocessError):
+        return [p for p in ROOT.rglob("*") if ".git" not in p.parts]
+    return [ROOT / name for name in out.split("\0") if name and (ROOT / name).is_file()]
+
+
+TRACKED = tracked_files()
+MODULES = {
+    module_name(p): p
+    for p in sorted(TRACKED)
+    if p.suffix == ".py" and p.is_relative_to(PACKAGE)
+}
 
 
 def imported_modules(path: Path) -> list[tuple[str, bool]]:
@@ -143,16 +162,14 @@ def test_every_package_states_its_job(name):
 def test_the_repository_references_only_files_it_contains():
     import re
 
-    texts = [
-        p
-        for p in ROOT.rglob("*")
-        if p.suffix in {".py", ".md", ".yaml", ".xml", ".toml"} and ".git" not in p.parts
-    ]
+    texts = [p for p in TRACKED if p.suffix in {".py", ".md", ".yaml", ".xml", ".toml"}]
     missing = []
     for path in texts:
+        # a worked example's new module (a fenced block with file=...) is one the reader adds
+        text = re.sub(r"```\w+ file=\S+", "", path.read_text(errors="ignore"))
         for ref in re.findall(
             r"(?<![\w/.])((?:docs|jtfsim|models|scenarios|benchmarks|examples)/[\w./-]+\.(?:md|py|xml|yaml))",
-            path.read_text(errors="ignore"),
+            text,
         ):
             if not (ROOT / ref).exists():
                 missing.append(f"{path.relative_to(ROOT)}: {ref}")

@@ -182,13 +182,16 @@ def test_critical_inertia_rejects_bad_range():
         sampled.critical_load_inertias(DEFAULT, UNITY, 2.0, 1.0)
 
 
-@pytest.mark.parametrize("load_inertia", [0.7, 1.9])
-def test_plant_matches_mujocos_own_linearisation(load_inertia):
+@pytest.mark.parametrize(
+    "load_inertia, effects",
+    [(0.7, []), (1.9, []), (0.7, [{"type": "armature", "inertia": 0.1}])],  # an effect's linear part too
+)
+def test_plant_matches_mujocos_own_linearisation(load_inertia, effects):
     import mujoco
 
     from jtfsim.plant import mjcf as model
 
-    s = from_dict({"plant": {"link": {"load_inertia": load_inertia}}})
+    s = from_dict({"plant": {"link": {"load_inertia": load_inertia}, "effects": effects}})
     # mjd_transitionFD refuses actuators with a history buffer: linearise a copy without the
     # delay, and add the delay back analytically (the same e^{-jwT} on both sides)
     spec = model.build_spec(
