@@ -90,7 +90,7 @@ def stability_vs_inertia(
     scenario: Scenario, torque_filter: DiscreteFilter, inertia_range, transitions, n: int = 80
 ) -> Figure:
     """Largest closed-loop pole magnitude against load inertia, with the transitions found
-    (`transitions`: the `critical_load_inertia` entries of `jtfsim.analysis.analyze`)."""
+    (`transitions`: the `critical_load_inertia` entries of `jtfsim.linear.analysis.analyze`)."""
     grid = np.geomspace(*inertia_range, n)
     top = [sampled.closed_loop(scenario, torque_filter, j).max_pole_magnitude for j in grid]
     fig = Figure(figsize=(WIDTH_IN, 2.8), layout="constrained")
