@@ -179,6 +179,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_figure_args(rep)
     rep.set_defaults(func="reproduce")
 
+    exp = sub.add_parser("experiment", **console.command_options("experiment"))
+    exp.add_argument("name", nargs="?", help="the experiment to run (--list names them)")
+    exp.add_argument("--list", action="store_true", help="name every experiment and what it runs, then exit")
+    exp.add_argument(
+        "--out", type=_path, help="output directory (default runs/<name>)"
+    ).complete = console.DIRECTORY
+    exp.add_argument("--quick", action="store_true", help="shorter runs")
+    _add_set_arg(exp, "set a value in every scenario of the experiment (YAML syntax)")
+    console.add_output_options(exp)
+    _add_limit_args(exp)
+    _add_figure_args(exp)
+    exp.set_defaults(func="experiment")
+
     swp = sub.add_parser("sweep", **console.command_options("sweep"))
     swp.add_argument(
         "sweep", help="sweep YAML file (base: scenario, grid: {key.path: [values]})"

@@ -71,6 +71,13 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "scenario of every run.",
         "jtfsim reproduce --quick --out runs/reproduce\njtfsim reproduce --design-from-identified --json",
     ),
+    "experiment": (
+        "run one experiment and write its report",
+        "Run a named experiment (a section of the reproduction, or one of its own) and write "
+        "report.md with its computed claims, summary.json, figures, data files and the resolved "
+        "scenario of every run, as reproduce does.",
+        "jtfsim experiment --list\njtfsim experiment dynamic-load --quick --out runs/dyn",
+    ),
     "sweep": (
         "run a grid / Monte Carlo sweep of scenarios (resumable)",
         "Run every case of a sweep file and find the stability boundaries along one axis; an "

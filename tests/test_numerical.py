@@ -9,7 +9,7 @@ from cli_helpers import run_cli, strict_json
 from conftest import SCENARIOS
 
 from jtfsim import results, scenario, setup
-from jtfsim.controller import DiscreteFilter
+from jtfsim.controller import DiscreteFilter, PidJtf
 from jtfsim.sim import lockstep, single
 from jtfsim.sim.result import VERDICTS
 
@@ -60,7 +60,8 @@ def test_mujoco_warnings_are_named_in_the_divergence(failing_runs):
 def test_a_nan_filter_output_ends_the_run_at_its_tick():
     compiled = setup.compile(scenario.from_dict({"duration_s": 0.2}))
     nan_q = DiscreteFilter((math.nan,), (1.0,), compiled.torque_filter.dt)
-    broken = dataclasses.replace(compiled, torque_filter=nan_q)
+    limit = compiled.scenario.actuator.torque_limit
+    broken = dataclasses.replace(compiled, torque_filter=nan_q, law=PidJtf(compiled.pid, nan_q, limit))
     one, (lane,) = single.run(broken), lockstep.run_batch([broken])
     assert one.metrics.verdict == "non_finite" and one.metrics.final_time_s == 0.0
     assert lane.metrics == one.metrics

@@ -74,6 +74,7 @@ class RampExperiment:
 
     name = "ramp"
     steps = ("ramp, no JTF", "ramp, unity", "ramp, H-inf")
+    files_note = ("Per-case S_t estimates: `st_none.csv`, `st_unity.csv`, `st_hinf.csv`",)
 
     def run(self, context: Context) -> Section:
         durations, overrides = context.durations, context.overrides
@@ -133,6 +134,12 @@ class RampExperiment:
                 {k: c.estimates["st"] for k, c in ramp.items()}, st_models, COHERENCE_MIN
             ),
         }
+
+
+    def write_files(self, section: Section, directory) -> None:
+        """The S_t estimate of each case: st_none.csv, st_unity.csv, st_hinf.csv."""
+        for case in CASES:
+            section.cases[case].estimates["st"].write_csv(directory / f"st_{case}.csv")
 
 
 def st_model_curves(ramp: dict[str, Case], grid: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:

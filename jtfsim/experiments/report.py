@@ -10,7 +10,7 @@ from pathlib import Path
 
 from jtfsim import plots, results
 from jtfsim.experiments.cases import yes
-from jtfsim.experiments.reproduce import CASES, EXPERIMENTS, Reproduction
+from jtfsim.experiments.reproduce import EXPERIMENTS, Reproduction
 
 
 def write(
@@ -19,19 +19,21 @@ def write(
     """All files of a reproduction inside `directory` (`video`: a video file there to link)."""
     options = figures or plots.FigureOptions()
     made = {}
-    for experiment in EXPERIMENTS:
+    for experiment in rep.experiments:
         made.update(experiment.figures(rep.sections[experiment.name], rep.sections))
     made = dict(sorted(made.items()))  # figures in the paper's order
     plots.save_all(made, directory, options)
-    for case in CASES:
-        rep.ramp[case].estimates["st"].write_csv(directory / f"st_{case}.csv")
+    for experiment in rep.experiments:
+        write_files = getattr(experiment, "write_files", None)
+        if write_files is not None:
+            write_files(rep.sections[experiment.name], directory)
     scenarios = directory / "scenarios"
     scenarios.mkdir()
     for c in rep.cases():
         results.write_yaml(scenarios / f"{c.scenario.name}.yaml", c.scenario.to_dict())
     results.write_json(directory / "summary.json", rep.summary)
     (directory / "report.md").write_text(
-        markdown(rep.summary, [f"{n}.{options.preferred}" for n in made], video)
+        markdown(rep.summary, [f"{n}.{options.preferred}" for n in made], video, rep.experiments)
     )
 
 
@@ -40,17 +42,29 @@ def failed_claims(summary: dict) -> list[dict]:
     return [c for c in summary["claims"] if not c["holds"]]
 
 
-def markdown(summary: dict, figures: list[str], video: str | None = None) -> str:
-    """The report text: every number from `summary`, each claim of the paper checked against it."""
+def markdown(summary: dict, figures: list[str], video: str | None = None, experiments=EXPERIMENTS) -> str:
+    """The report text: every number from `summary`, each claim of the paper checked against it,
+    then each of `experiments`' own lines (the paper's reproduction by default)."""
     claims = summary["claims"]
     held = sum(c["holds"] for c in claims)
     overrides = summary.get("overrides") or {}
+    paper = tuple(experiments) == EXPERIMENTS
+    title = (
+        "jtfsim reproduction of Aghili, Buehler & Hollerbach (H∞ positive joint torque feedback)"
+        if paper
+        else "jtfsim experiment: " + ", ".join(e.name for e in experiments)
+    )
     lines = [
-        "# jtfsim reproduction of Aghili, Buehler & Hollerbach (H∞ positive joint torque feedback)",
+        f"# {title}",
         "",
-        f"Mode: {'quick' if summary['quick'] else 'full'}; H∞ disturbance filter designed from the "
-        + ("identified" if summary["design_from_identified_actuator"] else "true")
-        + " actuator"
+        f"Mode: {'quick' if summary['quick'] else 'full'}"
+        + (
+            "; H∞ disturbance filter designed from the "
+            + ("identified" if summary["design_from_identified_actuator"] else "true")
+            + " actuator"
+            if paper
+            else ""
+        )
         + (f"; overrides in every scenario: `{overrides}`" if overrides else "")
         + ". Every number below was computed by this run; a claim holds only if its criterion,"
         " evaluated on those numbers, is met.",
@@ -64,7 +78,7 @@ def markdown(summary: dict, figures: list[str], video: str | None = None) -> str
         lines.append(
             f"| ({c['id']}) | {c['paper']} | {c['where']} | {c['quantity']} | {c['criterion']} | {yes(c['holds'])} |"
         )
-    for experiment in EXPERIMENTS:
+    for experiment in experiments:
         lines += ["", *experiment.report_lines(summary)]
     lines += [
         "",
@@ -78,10 +92,6 @@ def markdown(summary: dict, figures: list[str], video: str | None = None) -> str
             f"Video: [{video}]({video}), the 1.9 kg m² dynamic-load runs side by side (none | unity | H∞), "
             "slowed down, tracking errors drawn magnified about the reference (both factors on the overlay).",
         ]
-    lines += [
-        "",
-        "Per-case S_t estimates: `st_none.csv`, `st_unity.csv`, `st_hinf.csv`; the resolved scenario of "
-        "every run: `scenarios/`.",
-        "",
-    ]
+    files = [line for e in experiments for line in getattr(e, "files_note", ())]
+    lines += ["", "; ".join([*files, "the resolved scenario of every run: `scenarios/`."]), ""]
     return "\n".join(lines)

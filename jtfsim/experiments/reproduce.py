@@ -25,6 +25,7 @@ __all__ = [
     "COHERENCE_MIN",
     "EXPERIMENTS",
     "FULL",
+    "NAMED",
     "QUICK",
     "STEPS",
     "Case",
@@ -32,6 +33,7 @@ __all__ = [
     "Reproduction",
     "load_case",
     "reproduce",
+    "run_experiments",
     "true_actuator_response",
 ]
 
@@ -41,6 +43,13 @@ EXPERIMENTS: tuple[Experiment, ...] = (RampExperiment(), DynamicLoadExperiment()
 # what `reproduce` reports to its `progress` callback, in order
 STEPS = tuple(step for experiment in EXPERIMENTS for step in experiment.steps)
 
+# `jtfsim experiment NAME`: each name runs these experiments in order, into one report
+NAMED: dict[str, tuple[Experiment, ...]] = {
+    "paper": EXPERIMENTS,
+    "ramp": (EXPERIMENTS[0],),
+    "dynamic-load": (EXPERIMENTS[1],),
+}
+
 
 @dataclass
 class Reproduction:
@@ -48,6 +57,7 @@ class Reproduction:
 
     sections: dict[str, Section]
     summary: dict[str, Any]
+    experiments: tuple[Experiment, ...] = EXPERIMENTS
 
     @property
     def ramp(self) -> dict[str, Case]:
@@ -82,10 +92,21 @@ def reproduce(
     `overrides`: dotted-key values set in every scenario of the reproduction (for example
     ``{"controller.pid.setpoint_weight.d": 0.0}``), recorded in the summary.
     """
+    return run_experiments(EXPERIMENTS, quick, design_from_identified, overrides, progress)
+
+
+def run_experiments(
+    experiments: tuple[Experiment, ...],
+    quick: bool = False,
+    design_from_identified: bool = False,
+    overrides: dict | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Reproduction:
+    """Run `experiments` in order into one summary: their sections' keys, the overrides, every claim."""
     context = Context(
         QUICK if quick else FULL, dict(overrides or {}), design_from_identified, progress or (lambda step: None)
     )
-    for experiment in EXPERIMENTS:
+    for experiment in experiments:
         context.sections[experiment.name] = experiment.run(context)
     summary: dict[str, Any] = {"quick": quick, "design_from_identified_actuator": design_from_identified}
     for section in context.sections.values():
@@ -93,4 +114,4 @@ def reproduce(
     summary["overrides"] = dict(overrides or {})
     claims = sorted((c for s in context.sections.values() for c in s.claims), key=lambda c: c.id)
     summary["claims"] = [c.to_json() for c in claims]
-    return Reproduction(context.sections, summary)
+    return Reproduction(context.sections, summary, tuple(experiments))

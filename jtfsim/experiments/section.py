@@ -4,8 +4,9 @@ An experiment (``name``, ``steps``) runs through ``run(context)``, which returns
 `Section`: the typed cases it ran, its part of ``summary.json`` (``summary``: top-level keys
 to plain data) and its claims, each a `Claim` computed from that summary. It also renders its
 part of ``report.md`` from a summary alone (``report_lines(summary)``: a report can be
-re-rendered from ``summary.json``) and draws its figures (``figures(section, sections)``,
-name to Figure; ``sections`` holds the sections run before it). `reproduce` is a list of
+re-rendered from ``summary.json``), draws its figures (``figures(section, sections)``,
+name to Figure; ``sections`` holds the sections run before it) and may write data files
+(``write_files(section, directory)``). `reproduce` is a list of
 experiments (`jtfsim.experiments.reproduce.EXPERIMENTS`); a later experiment reads an
 earlier one's section through the `Context` (the Lambda identification uses the actuator
 fitted by the ramp experiment).
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any, Protocol
 
 from jtfsim.experiments.cases import Case, Durations
@@ -70,3 +72,6 @@ class Experiment(Protocol):
     def report_lines(self, summary: dict[str, Any]) -> list[str]: ...
 
     def figures(self, section: Section, sections: dict[str, Section]) -> dict: ...
+
+    def write_files(self, section: Section, directory: Path) -> None:
+        """Data files beside the report (CSVs of estimates); optional."""
