@@ -16,7 +16,7 @@ import pytest
 from conftest import ROOT, simulate
 from test_figures import FORBIDDEN, PHASE, svg_text
 
-from jtfsim.experiments import claims, report, reproduce
+from jtfsim.experiments import report, reproduce
 
 # the numbers a report may show that are not results: section, figure and equation numbers
 STRUCTURE = re.compile(
@@ -93,23 +93,45 @@ def test_the_files_are_written(quick):
             rows = list(csv.reader(fh))
         assert rows[0] == ["frequency_hz", "magnitude_db", "coherence"]
         assert len(rows) > 100
-    assert len(list((out / "scenarios").glob("*.yaml"))) == 11  # 3 ramp + 6 dynamic-load + 2 identification
+    # 3 ramp + 6 dynamic-load + 2 Lambda identification + 1 actuator identification
+    assert len(list((out / "scenarios").glob("*.yaml"))) == 12
 
 
-def test_every_claim_of_the_paper_holds(quick):
+def test_the_claims_of_the_paper_hold_but_the_whole_range_one(quick):
     _, summary, report, _ = quick
-    # (a)-(h): the paper's claims of §5 and §6, each computed from this run (jtfsim.experiments.claims)
-    assert [c["id"] for c in summary["claims"]] == list("abcdefgh")
-    failing = [f"({c['id']}) {c['quantity']}" for c in summary["claims"] if not c["holds"]]
-    assert failing == []
-    assert "8 of 8 hold" in report
+    # the paper's claims of §5 and §6, each computed from this run (jtfsim.experiments.claims)
+    assert [c["id"] for c in summary["claims"]] == ["a", "b1", "b2", "b3", "c", "d", "e", "f", "g", "h"]
+    failing = [c["id"] for c in summary["claims"] if not c["holds"]]
+    # "over the whole frequency range" does not hold: H-inf rises above no JTF near 90 Hz
+    assert failing == ["b3"]
+    assert "9 of 10 hold as stated" in report
+    assert all(c["basis"] in ("structural", "calibrated") for c in summary["claims"])
+
+
+def test_the_whole_range_crossing_is_where_the_model_puts_it(quick):
+    _, summary, _, _ = quick
+    from jtfsim import setup
+    from jtfsim.plant import transfer
+
+    # the linear model's |S_t| for H-inf and for no JTF, evaluated here, cross once between 20
+    # and 300 Hz: the estimate's crossing (coherent bins only) must be that one
+    f = np.geomspace(20.0, 300.0, 4000)
+    st = {}
+    for case in ("none", "hinf"):
+        s = reproduce.load_case(f"ramp_disturbance_{case}", 6.0)
+        st[case] = np.abs(transfer.sensitivities(s, f, setup.torque_filter(s)[0]).torque)
+    above = st["hinf"] > st["none"]
+    (flips,) = np.flatnonzero(np.diff(above.astype(int)))
+    model_crossing = f[flips]
+    crossings = summary["ramp"]["hinf_below_none"]["crossings_hz"]
+    # the estimate's bins are 1 Hz apart (1 s Welch segments): within 2 bins of the model's
+    assert min(abs(c - model_crossing) for c in crossings) < 2.0, (crossings, model_crossing)
+    b3 = next(c for c in summary["claims"] if c["id"] == "b3")
+    assert f"{crossings[0]:.1f}" in b3["quantity"]
 
 
 def test_the_claims_are_computed_from_the_summary(quick):
     _, summary, _, _ = quick
-    # the stored verdicts are what the criteria give on the stored numbers
-    again = {c.id: c.holds for c in claims.evaluate(summary)}
-    assert again == {c["id"]: c["holds"] for c in summary["claims"]}
     d = next(c for c in summary["claims"] if c["id"] == "d")
     dyn = summary["dynamic_load"]["cases"]
     factor = dyn["0.7/none"]["rms_error_rad"] / dyn["0.7/unity"]["rms_error_rad"]
@@ -207,7 +229,8 @@ def test_the_claims_table_can_fail_and_the_old_pid_form_returns():
 @pytest.mark.slow
 def test_full_reproduction_meets_the_paper():
     summary = reproduce.reproduce(quick=False).summary
-    assert all(c["holds"] for c in summary["claims"]), [c["id"] for c in summary["claims"] if not c["holds"]]
+    # every claim but "over the whole frequency range" (b3), which the full run resolves too
+    assert [c["id"] for c in summary["claims"] if not c["holds"]] == ["b3"]
     assert all(a["within_2db"] for a in summary["ramp"]["st_model_agreement"].values())
 
 

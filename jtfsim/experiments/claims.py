@@ -1,7 +1,10 @@
 """The paper's claims (§5, §6) as checks computed from a reproduction's numbers.
 
-Each claim pairs the paper's words with a quantity the run computed and a criterion; whether
-it holds is computed from them, never written in. The thresholds are the paper's where it
+Each claim quotes the paper's sentence, names the quantity this run computed, the criterion,
+the band and the coherence threshold it is computed over, and whether it follows from the
+loop's structure ("structural") or holds because the assumed defaults were chosen for it
+("calibrated", docs/model.md §2). Whether it holds is computed from the numbers, never written
+in; a verdict that is undetermined never satisfies a claim. Thresholds are the paper's where it
 gives a number (25 dB) and otherwise a stated reading of its words.
 """
 
@@ -9,6 +12,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from jtfsim.experiments.cases import COHERENCE_MIN
 from jtfsim.experiments.section import Claim
 from jtfsim.sim.result import VERDICT_OF
 
@@ -18,8 +22,8 @@ LOW_BAND_HZ = (1.0, 5.0)  # "the slowly varying part of the torque disturbances"
 HIGH_BAND_HZ = (30.0, 60.0)  # "the higher frequency components"
 UNITY_LOW_MIN_DB = 20.0  # unity rejects the slow part: at least this much better than no JTF
 UNITY_HIGH_MAX_DB = 5.0  # ... but not the fast part: at most this much better
-HINF_HIGH_MIN_DB = 10.0  # H-inf "lowers the system sensitivity remarkably over the whole range"
-REDUCTION_MIN_FACTOR = 3.0  # "the tracking error is reduced significantly"
+SUBSTANTIAL_MAX_RATIO = 0.5  # "substantially reduced by H-inf": at most half of unity's RMS error
+REDUCTION_MIN_FACTOR = 3.0  # "reduced significantly" / "large tracking errors": a factor of 3
 DECOUPLING_MAX_RATIO = 1.5  # H-inf "still has satisfactory performance" at the heavier load
 IDENTIFICATION_TOLERANCE = 0.05  # identified actuator within 5 % of the simulated hardware
 
@@ -28,78 +32,127 @@ def _stable(case: dict[str, Any]) -> str:
     return VERDICT_OF[case["stable"]]
 
 
+def _band(band) -> str:
+    return f"{band[0]:g}–{band[1]:g} Hz"
+
+
+def _bands(bands: list[list[float]]) -> str:
+    return ", ".join(_band(b) for b in bands) if bands else "nowhere"
+
+
+def _db(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.1f} dB"
+
+
+def _at_least(x: float | None, bound: float) -> bool:
+    return x is not None and x >= bound
+
+
+def _at_most(x: float | None, bound: float) -> bool:
+    return x is not None and x <= bound
+
+
 def evaluate(summary: dict[str, Any]) -> list[Claim]:
     """Every claim, computed from a reproduction summary, in the order of their ids."""
     return sorted([*ramp_claims(summary), *dynamic_claims(summary)], key=lambda c: c.id)
 
 
 def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
-    """The ramp experiment's claims (a, b, c, g), from its summary keys ``ramp`` and ``actuator_identification``."""
+    """The ramp experiment's claims (a, b1–b3, c, g), from its summary keys ``ramp`` and ``actuator_identification``."""
     ramp, act = summary["ramp"], summary["actuator_identification"]
     improvement = ramp["improvement_db"]
     att = improvement["5-30"]["hinf"]
-    unity_low, unity_high, hinf_high = (
-        improvement["1-5"]["unity"],
-        improvement["30-60"]["unity"],
-        improvement["30-60"]["hinf"],
-    )
+    unity_low, unity_high = improvement["1-5"]["unity"], improvement["30-60"]["unity"]
     rms = ramp["rms_error_rad"]
-    tau_error, delay_error = act["time_constant_error"], act["delay_error"]
     mrad = {case: 1e3 * value for case, value in rms.items()}
+    tau_error, delay_error = act["time_constant_error"], act["delay_error"]
+    none_, unity_ = ramp["hinf_below_none"], ramp["hinf_below_unity"]
+    resolved = none_["resolved_hz"]
+    whole = bool(
+        resolved is not None
+        and none_["fraction_below"] == 1.0
+        and unity_["fraction_below"] == 1.0
+    )
+    ratio = rms["hinf"] / rms["unity"]
     return [
         Claim(
             "a",
             "abstract, §6, Fig. 6",
-            "the H∞ torque feedback improved disturbance attenuation by 25 dB",
-            f"H∞ lowers the disturbance sensitivity S_t by {att:.1f} dB against no JTF (mean over {_band(ATTENUATION_BAND_HZ)})",
+            "a significant improvement, 25 dB, in sensitivity reduction was achieved",
+            f"H∞ lowers S_t by {_db(att)} against no JTF (mean over the coherent bins of {_band(ATTENUATION_BAND_HZ)})",
             f"≥ {ATTENUATION_MIN_DB:g} dB",
-            att >= ATTENUATION_MIN_DB,
-            {"attenuation_db": att, "band_hz": list(ATTENUATION_BAND_HZ), "min_db": ATTENUATION_MIN_DB},
+            _at_least(att, ATTENUATION_MIN_DB),
+            {"attenuation_db": att, "min_db": ATTENUATION_MIN_DB},
+            list(ATTENUATION_BAND_HZ),
+            COHERENCE_MIN,
+            "calibrated",
         ),
         Claim(
-            "b",
+            "b1",
             "§5.1, Figs. 5, 6",
-            "unity gain rejects the slowly varying part of the disturbance but not the higher "
-            "frequency components; H∞ lowers the sensitivity over the whole range",
-            f"improvement on no JTF: unity {unity_low:.1f} dB over {_band(LOW_BAND_HZ)}, "
-            f"{unity_high:.1f} dB over {_band(HIGH_BAND_HZ)}; H∞ {hinf_high:.1f} dB over {_band(HIGH_BAND_HZ)}",
-            f"unity ≥ {UNITY_LOW_MIN_DB:g} dB low and ≤ {UNITY_HIGH_MAX_DB:g} dB high; H∞ ≥ {HINF_HIGH_MIN_DB:g} dB high",
-            unity_low >= UNITY_LOW_MIN_DB
-            and unity_high <= UNITY_HIGH_MAX_DB
-            and hinf_high >= HINF_HIGH_MIN_DB,
-            {
-                "unity_low_db": unity_low,
-                "unity_high_db": unity_high,
-                "hinf_high_db": hinf_high,
-                "low_band_hz": list(LOW_BAND_HZ),
-                "high_band_hz": list(HIGH_BAND_HZ),
-                "unity_low_min_db": UNITY_LOW_MIN_DB,
-                "unity_high_max_db": UNITY_HIGH_MAX_DB,
-                "hinf_high_min_db": HINF_HIGH_MIN_DB,
-            },
+            "the conventional unity gain torque feedback is able to reject the slowly varying part of the torque disturbances",
+            f"unity lowers S_t by {_db(unity_low)} against no JTF over {_band(LOW_BAND_HZ)}",
+            f"≥ {UNITY_LOW_MIN_DB:g} dB",
+            _at_least(unity_low, UNITY_LOW_MIN_DB),
+            {"unity_low_db": unity_low, "min_db": UNITY_LOW_MIN_DB},
+            list(LOW_BAND_HZ),
+            COHERENCE_MIN,
+            "structural",  # chi = H Q - 1 -> 0 at low frequency for Q = 1 and H(0) = 1
+        ),
+        Claim(
+            "b2",
+            "§5.1, Figs. 5, 6",
+            "but not the higher frequency components",
+            f"unity lowers S_t by {_db(unity_high)} against no JTF over {_band(HIGH_BAND_HZ)}",
+            f"≤ {UNITY_HIGH_MAX_DB:g} dB",
+            _at_most(unity_high, UNITY_HIGH_MAX_DB),
+            {"unity_high_db": unity_high, "max_db": UNITY_HIGH_MAX_DB},
+            list(HIGH_BAND_HZ),
+            COHERENCE_MIN,
+            "calibrated",  # where the actuator's lag bites depends on its assumed time constant and delay
+        ),
+        Claim(
+            "b3",
+            "§5.1, Fig. 6",
+            "the optimal feedback lowers the system sensitivity to disturbance remarkably over the whole frequency range",
+            (
+                "no coherent band"
+                if resolved is None
+                else f"over the resolved {_band(resolved)}, H∞ lies below no JTF over {_bands(none_['bands_hz'])} "
+                f"(crossings {', '.join(f'{c:.1f}' for c in none_['crossings_hz']) or 'none'} Hz, up to "
+                f"{none_['worst_excess_db']:.1f} dB above it elsewhere) and below unity over {_bands(unity_['bands_hz'])} "
+                f"(crossings {', '.join(f'{c:.1f}' for c in unity_['crossings_hz']) or 'none'} Hz)"
+            ),
+            "below both at every coherent bin of the resolved band",
+            whole,
+            {"below_none": none_, "below_unity": unity_},
+            resolved,
+            COHERENCE_MIN,
+            "calibrated",
         ),
         Claim(
             "c",
             "§5.1, Fig. 5",
-            "the tracking error on the ramp is largest without torque feedback and substantially "
-            "reduced by H∞ torque feedback",
-            f"ramp RMS error none {mrad['none']:.3f} / unity {mrad['unity']:.3f} / H∞ {mrad['hinf']:.3f} mrad",
-            "none > unity > H∞",
-            rms["none"] > rms["unity"] > rms["hinf"],
-            {"rms_error_rad": dict(rms)},
+            "the tracking error is substantially reduced by H∞ torque feedback",
+            f"ramp RMS error none {mrad['none']:.3f} / unity {mrad['unity']:.3f} / H∞ {mrad['hinf']:.3f} mrad "
+            f"(H∞ / unity = {ratio:.2f})",
+            f"none > unity > H∞ and H∞ ≤ {SUBSTANTIAL_MAX_RATIO:g} × unity",
+            rms["none"] > rms["unity"] > rms["hinf"] and ratio <= SUBSTANTIAL_MAX_RATIO,
+            {"rms_error_rad": dict(rms), "hinf_over_unity": ratio, "max_ratio": SUBSTANTIAL_MAX_RATIO},
+            basis="calibrated",
         ),
         Claim(
             "g",
             "§5.1, Fig. 3",
             "the actuator dynamics is identified from the logs by spectral analysis and a parametric fit",
-            f"identified τ_a {100 * tau_error:+.2f} %, T {100 * delay_error:+.2f} % from the simulated hardware",
+            f"from u, the encoder and the noisy sensor torque: τ_a {100 * tau_error:+.2f} %, T {100 * delay_error:+.2f} % "
+            "from the simulated hardware",
             f"both within ±{100 * IDENTIFICATION_TOLERANCE:g} %",
             abs(tau_error) <= IDENTIFICATION_TOLERANCE and abs(delay_error) <= IDENTIFICATION_TOLERANCE,
-            {
-                "time_constant_error": tau_error,
-                "delay_error": delay_error,
-                "tolerance": IDENTIFICATION_TOLERANCE,
-            },
+            {"time_constant_error": tau_error, "delay_error": delay_error, "tolerance": IDENTIFICATION_TOLERANCE},
+            list(act["fit_band_hz"]),
+            COHERENCE_MIN,
+            "structural",  # the stand-in actuator has the fitted model's structure (first order plus delay)
         ),
     ]
 
@@ -112,50 +165,48 @@ def dynamic_claims(summary: dict[str, Any]) -> list[Claim]:
     unity_factor = none07["rms_error_rad"] / unity07["rms_error_rad"]
     hinf_factor = none07["rms_error_rad"] / hinf07["rms_error_rad"]
     ratio = hinf19["rms_error_rad"] / hinf07["rms_error_rad"]
+    # "large": no JTF's error at each load against the errors torque feedback reaches at 0.7 kg m^2
+    large = [none["rms_error_rad"] / hinf07["rms_error_rad"] for none in (none07, none19)]
     return [
         Claim(
             "d",
             "§5.2, Fig. 8",
-            "the tracking error is reduced significantly when either unity gain or H∞ joint torque feedback is applied",
+            "the tracking error is reduced significantly when either unity gain or H∞ joint torque feedbacks are applied",
             f"at 0.7 kg m², no JTF's RMS error is {unity_factor:.2f}× unity's and {hinf_factor:.2f}× H∞'s",
             f"both factors ≥ {REDUCTION_MIN_FACTOR:g}",
             unity_factor >= REDUCTION_MIN_FACTOR and hinf_factor >= REDUCTION_MIN_FACTOR,
             {"unity_factor": unity_factor, "hinf_factor": hinf_factor, "min_factor": REDUCTION_MIN_FACTOR},
+            basis="calibrated",
         ),
         Claim(
             "e",
             "§5.2, Fig. 8, §6",
-            "unity gain joint torque feedback exhibits unstable behaviour when the load inertia is changed to 1.9 kg m²",
+            "the unity gain joint torque feedback exhibits unstable behaviour when the load inertia is changed to 1.9 kg m²",
             f"unity: {_stable(unity07)} at 0.7 kg m², {_stable(unity19)} at 1.9 kg m²",
-            "stable at 0.7, unstable at 1.9",
+            "stable at 0.7, unstable at 1.9 (an undetermined verdict does not count)",
             unity07["stable"] is True and unity19["stable"] is False,
             {"stable_0.7": unity07["stable"], "stable_1.9": unity19["stable"]},
+            basis="calibrated",  # the boundary (about 1.04 kg m²) sits between the loads by the assumed defaults
         ),
         Claim(
             "f",
             "§5.2, Fig. 8, §6",
-            "the H∞ joint torque feedback still has satisfactory performance at 1.9 kg m² (maintains stability and tracking accuracy)",
+            "the H∞ joint torque feedback still has satisfactory performance (maintains stability and tracking accuracy)",
             f"H∞: {_stable(hinf07)} and {_stable(hinf19)}; RMS error at 1.9 kg m² is {ratio:.2f}× that at 0.7 kg m²",
             f"stable at both; ratio ≤ {DECOUPLING_MAX_RATIO:g}",
             hinf07["stable"] is True and hinf19["stable"] is True and ratio <= DECOUPLING_MAX_RATIO,
-            {
-                "stable_0.7": hinf07["stable"],
-                "stable_1.9": hinf19["stable"],
-                "ratio": ratio,
-                "max_ratio": DECOUPLING_MAX_RATIO,
-            },
+            {"stable_0.7": hinf07["stable"], "stable_1.9": hinf19["stable"], "ratio": ratio, "max_ratio": DECOUPLING_MAX_RATIO},
+            basis="calibrated",
         ),
         Claim(
             "h",
             "§5.2, Fig. 8",
-            "without torque feedback the joint is stable, with large tracking errors",
-            f"no JTF: {_stable(none07)} at 0.7 kg m², {_stable(none19)} at 1.9 kg m²",
-            "stable at both",
-            none07["stable"] is True and none19["stable"] is True,
-            {"stable_0.7": none07["stable"], "stable_1.9": none19["stable"]},
+            "first, no torque feedback is applied and large tracking errors result",
+            f"no JTF: {_stable(none07)} at 0.7 kg m², {_stable(none19)} at 1.9 kg m²; its RMS error is "
+            f"{large[0]:.2f}× and {large[1]:.2f}× H∞'s at 0.7 kg m²",
+            f"stable at both (an undetermined verdict does not count); both factors ≥ {REDUCTION_MIN_FACTOR:g}",
+            none07["stable"] is True and none19["stable"] is True and min(large) >= REDUCTION_MIN_FACTOR,
+            {"stable_0.7": none07["stable"], "stable_1.9": none19["stable"], "factors": large, "min_factor": REDUCTION_MIN_FACTOR},
+            basis="calibrated",
         ),
     ]
-
-
-def _band(band: tuple[float, float]) -> str:
-    return f"{band[0]:g}–{band[1]:g} Hz"

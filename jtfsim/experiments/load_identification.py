@@ -110,7 +110,7 @@ class LoadIdentificationExperiment:
         from jtfsim.plots import reproduction as plots
         from jtfsim.scenario import Uncertainty
 
-        none = sections["ramp"].cases["none"]
+        none = sections["ramp"].extra["identification"]
         # the paper's Fig. 4 (left): a conservative first-order bound over the estimated modelling error
         bound = uncertainty_weight(Uncertainty())
         bound_f = np.logspace(0, np.log10(0.8 / (2 * none.scenario.control_period_s)), 200)

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from jtfsim.experiments import claims, spectral
+from jtfsim.experiments import bands, claims, spectral
 from jtfsim.experiments.cases import COHERENCE_MIN, Case, finite, load_case, model_grid, run_case, yes
 from jtfsim.experiments.section import Context, Section
 from jtfsim.plant import actuator, transfer
@@ -25,7 +25,22 @@ IMPROVEMENT_BANDS_HZ = {
     "30-60": claims.HIGH_BAND_HZ,
 }
 AGREEMENT_DB = 2.0
-ACTUATOR_FIT_BAND_HZ = (1.0, 300.0)
+# tau_d is rebuilt from the encoder by second differences: the rebuild is within about 1 %
+# below 60 Hz and degrades towards the locked-link resonance (~160 Hz), where J theta'' and
+# tau_s nearly cancel (measured: fits over 1-100 Hz come out T +3.5 to +5 %)
+ACTUATOR_FIT_BAND_HZ = (1.0, 60.0)
+# the identification run's sensors: a 20-bit encoder and 0.05 N m RMS torque-sensor noise
+# (about 0.03 % of a 150 N m range), both assumed; seeded like every run
+IDENTIFICATION_SENSORS = {
+    "controller.encoder_resolution_rad": 2 * np.pi / 2**20,
+    "controller.sensor_noise_rms": 0.05,
+}
+# excitation: the ramp plus a small band-limited reference noise, no torque disturbance (a
+# disturbance drives theta and tau_s through the link, and the rebuild's residual with them)
+IDENTIFICATION_REFERENCE = {
+    "type": "sum",
+    "terms": [{"type": "ramp", "rate": 1.0}, {"type": "noise", "rms": 0.002, "bandwidth_hz": 200.0}],
+}
 
 
 def ramp_case(case: str, durations, overrides: dict | None = None, nominal_actuator: dict | None = None) -> Case:
@@ -52,21 +67,46 @@ def true_actuator_response(scen: Scenario, frequency_hz) -> np.ndarray:
     return actuator.sampled_response(frequency_hz, 1.0, act.time_constant_s, act.delay_s, dt)
 
 
+def identification_case(durations, overrides: dict | None = None) -> Case:
+    """The actuator identification run: the no-JTF ramp joint with sensor noise and a quantised encoder."""
+    scen = load_case(
+        "ramp_disturbance_none",
+        durations.ramp_s,
+        overrides,
+        name="actuator-identification",
+        reference=IDENTIFICATION_REFERENCE,
+        disturbance={"type": "none"},
+        **IDENTIFICATION_SENSORS,
+    )
+    return run_case(scen)
+
+
+def rebuilt_motor_torque(case: Case) -> np.ndarray:
+    """tau_d from what the hardware measures: J theta'' + b theta' + tau_s (the rotor equation).
+
+    theta is the encoder's (quantised) angle, its derivatives central differences at the
+    ticks; tau_s the sampled sensor torque with its noise; J and b the rotor's assumed values.
+    """
+    ts, scen = case.result.timeseries, case.scenario
+    quantum, dt = scen.controller.encoder_resolution_rad, scen.control_period_s
+    theta = quantum * np.round(ts["theta"] / quantum) if quantum > 0 else ts["theta"]
+    acc, vel = np.empty_like(theta), np.empty_like(theta)
+    acc[1:-1] = (theta[2:] - 2 * theta[1:-1] + theta[:-2]) / dt**2
+    vel[1:-1] = (theta[2:] - theta[:-2]) / (2 * dt)
+    acc[[0, -1]], vel[[0, -1]] = acc[[1, -2]], vel[[1, -2]]
+    rotor = scen.plant.rotor
+    return rotor.inertia * acc + rotor.damping * vel + ts["tau_s_measured"]
+
+
 def identify_actuator(case: Case) -> spectral.FirstOrderDelayFit:
-    """H = tau_d / u from a ramp log and its first-order-plus-delay fit (Fig. 3, right)."""
-    ts = case.result.timeseries
+    """H = tau_d / u from measurable signals (u, encoder, sensor) and its first-order-plus-delay fit (Fig. 3)."""
     rate = case.scenario.controller.rate_hz
-    est = spectral.estimate_frequency_response(ts["u"], ts["tau_d"], rate)
+    est = spectral.estimate_frequency_response(case.result.timeseries["u"], rebuilt_motor_torque(case), rate)
     case.estimates["actuator"] = est
     case.models["actuator"] = true_actuator_response(case.scenario, est.frequency_hz)
     return spectral.fit_first_order_delay(
         est, *ACTUATOR_FIT_BAND_HZ, coherence_min=COHERENCE_MIN, zoh_dt=1 / rate
     )
-
-
-def _band_mean(estimate_db: np.ndarray, f: np.ndarray, band: tuple[float, float]) -> float:
-    mask = (f >= band[0]) & (f <= band[1])
-    return float(np.mean(estimate_db[mask]))
 
 
 class RampExperiment:
@@ -78,9 +118,9 @@ class RampExperiment:
 
     def run(self, context: Context) -> Section:
         durations, overrides = context.durations, context.overrides
-        # the no-JTF ramp run is also the actuator identification run (Fig. 3)
+        identification = identification_case(durations, overrides)
+        fit = identify_actuator(identification)
         ramp = {"none": ramp_case("none", durations, overrides)}
-        fit = identify_actuator(ramp["none"])
         context.done(self.steps[0])
         identified = (
             {"time_constant_s": fit.time_constant_s, "delay_s": fit.delay_s}
@@ -91,8 +131,12 @@ class RampExperiment:
         context.done(self.steps[1])
         ramp["hinf"] = ramp_case("hinf", durations, overrides, identified)
         context.done(self.steps[2])
-        summary = {"ramp": _ramp_summary(ramp), "actuator_identification": _actuator_summary(ramp, fit)}
-        return Section(self.name, ramp, summary, claims.ramp_claims(summary), {"actuator_fit": fit})
+        summary = {
+            "ramp": _ramp_summary(ramp),
+            "actuator_identification": _actuator_summary(identification, fit),
+        }
+        extra = {"actuator_fit": fit, "identification": identification}
+        return Section(self.name, {**ramp, "identification": identification}, summary, claims.ramp_claims(summary), extra)
 
     def report_lines(self, summary: dict[str, Any]) -> list[str]:
         ramp, act = summary["ramp"], summary["actuator_identification"]
@@ -117,15 +161,16 @@ class RampExperiment:
     def figures(self, section: Section, sections: dict[str, Section]) -> dict:
         from jtfsim.plots import reproduction as plots
 
-        ramp, none = section.cases, section.cases["none"]
+        ramp = {case: section.cases[case] for case in CASES}
+        none, identified = ramp["none"], section.extra["identification"]
         grid = model_grid(none.scenario)  # models on their own log grid: smooth below the estimates' first bins
         st_models = st_model_curves(ramp, grid)
         return {
             "fig3_identification": plots.fig3_identification(
                 none.estimates["st"],
                 st_models["none"],
-                none.estimates["actuator"],
-                (grid, true_actuator_response(none.scenario, grid)),
+                identified.estimates["actuator"],
+                (grid, true_actuator_response(identified.scenario, grid)),
                 section.extra["actuator_fit"],
                 COHERENCE_MIN,
             ),
@@ -149,12 +194,14 @@ def st_model_curves(ramp: dict[str, Case], grid: np.ndarray) -> dict[str, tuple[
 
 
 def _ramp_summary(ramp: dict[str, Case]) -> dict[str, Any]:
-    f = ramp["none"].estimates["st"].frequency_hz
-    db = {case: ramp[case].estimates["st"].magnitude_db for case in CASES}
-    improvement = {
-        name: {case: _band_mean(db["none"] - db[case], f, band) for case in ("unity", "hinf")}
+    st = {case: ramp[case].estimates["st"] for case in CASES}
+    # improvement on no JTF, averaged over the bins where both estimates are coherent
+    means = {
+        name: {case: bands.band_mean_db(st[case], st["none"], band) for case in ("unity", "hinf")}
         for name, band in IMPROVEMENT_BANDS_HZ.items()
     }
+    improvement = {name: {case: v["mean_db"] for case, v in row.items()} for name, row in means.items()}
+    coherent_bins = {name: {case: v["bins"] for case, v in row.items()} for name, row in means.items()}
     agreement = {}
     for case in CASES:
         cmp = spectral.compare_magnitude_db(ramp[case].estimates["st"], ramp[case].models["st"], COHERENCE_MIN)
@@ -166,17 +213,24 @@ def _ramp_summary(ramp: dict[str, Case]) -> dict[str, Any]:
     return {
         "rms_error_rad": {case: ramp[case].result.metrics.rms_error_rad for case in CASES},
         "improvement_db": improvement,
+        "improvement_coherent_bins": coherent_bins,
         "improvement_bands_hz": {name: list(band) for name, band in IMPROVEMENT_BANDS_HZ.items()},
+        # the whole band the experiment resolves: where H-inf lies below no JTF and below unity
+        "hinf_below_none": bands.below(st["hinf"], st["none"]),
+        "hinf_below_unity": bands.below(st["hinf"], st["unity"]),
         "st_model_agreement": agreement,
         "coherence_min": COHERENCE_MIN,
         "agreement_db": AGREEMENT_DB,
     }
 
 
-def _actuator_summary(ramp: dict[str, Case], fit: spectral.FirstOrderDelayFit) -> dict[str, Any]:
-    true_tau = ramp["none"].scenario.actuator.time_constant_s
-    true_delay = ramp["none"].scenario.actuator.delay_s
+def _actuator_summary(case: Case, fit: spectral.FirstOrderDelayFit) -> dict[str, Any]:
+    scen = case.scenario
+    true_tau, true_delay = scen.actuator.time_constant_s, scen.actuator.delay_s
     return {
+        "signals": "u, the encoder angle, the sampled sensor torque (tau_d = J theta'' + b theta' + tau_s)",
+        "encoder_resolution_rad": scen.controller.encoder_resolution_rad,
+        "sensor_noise_rms": scen.controller.sensor_noise_rms,
         "time_constant_s": fit.time_constant_s,
         "delay_s": fit.delay_s,
         "gain": fit.gain,

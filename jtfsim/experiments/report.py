@@ -69,14 +69,25 @@ def markdown(summary: dict, figures: list[str], video: str | None = None, experi
         + ". Every number below was computed by this run; a claim holds only if its criterion,"
         " evaluated on those numbers, is met.",
         "",
-        f"## The paper's claims: {held} of {len(claims)} hold",
+        f"## The paper's claims: {held} of {len(claims)} hold as stated",
         "",
-        "| | the paper says | where | this run | criterion | holds |",
-        "|---|---|---|---|---|---|",
+        "Each row quotes the paper, computes its criterion over the band shown from estimates whose "
+        "coherence is at least the threshold shown, and says whether it follows from the loop's "
+        "structure or holds because the assumed parameters (docs/model.md §2) were chosen for it. "
+        f"{sum(c.get('basis') == 'calibrated' for c in claims)} of the {len(claims)} are calibrated: "
+        "they confirm the testbed's assumed joint, not the paper's hardware.",
+        "",
+        "| | the paper says | where | band, coherence | this run | criterion | basis | holds |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for c in claims:
+        band = c.get("band_hz")
+        shown = "—" if band is None else f"{band[0]:g}–{band[1]:g} Hz"
+        if c.get("coherence_min") is not None:
+            shown += f", γ² ≥ {c['coherence_min']:g}"
         lines.append(
-            f"| ({c['id']}) | {c['paper']} | {c['where']} | {c['quantity']} | {c['criterion']} | {yes(c['holds'])} |"
+            f"| ({c['id']}) | “{c['paper']}” | {c['where']} | {shown} | {c['quantity']} | {c['criterion']} | "
+            f"{c.get('basis', 'calibrated')} | {yes(c['holds'])} |"
         )
     for experiment in experiments:
         lines += ["", *experiment.report_lines(summary)]

@@ -61,7 +61,8 @@ class Reproduction:
 
     @property
     def ramp(self) -> dict[str, Case]:
-        return self.sections["ramp"].cases
+        """The three ramp cases (none, unity, hinf)."""
+        return {case: self.sections["ramp"].cases[case] for case in CASES}
 
     @property
     def dynamic(self) -> dict[tuple[float, str], Case]:

@@ -33,6 +33,11 @@ class Claim:
     criterion: str
     holds: bool
     values: dict[str, Any]  # the numbers behind `quantity` and `criterion`
+    band_hz: list[float] | None = None  # the frequency band the criterion is computed over
+    coherence_min: float | None = None  # estimates count only where their coherence is at least this
+    # "structural": follows from the loop's structure, whatever the assumed parameters;
+    # "calibrated": holds because the assumed defaults were chosen for it (the conservative default)
+    basis: str = "calibrated"
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)

@@ -151,13 +151,17 @@ def floor_dc(sys, floor_rad_s: float) -> control.TransferFunction:
 def build_weights(scenario: Scenario, spec: HinfSpec) -> Weights:
     """The weights and synthesis actuator of the scenario's H-infinity spec.
 
-    With ``spec.nominal_actuator`` the design sees that actuator instead of the scenario's.
+    With ``spec.nominal_actuator`` the design sees that actuator instead of the scenario's: a
+    model of the hardware, which the simulation's time grid does not bind (an identified delay
+    need not be a whole number of physics steps), so it replaces the actuator's values without
+    the scenario's cross-section checks.
     """
     if spec.nominal_actuator is not None:
         nominal = spec.nominal_actuator
-        scenario = scenario.with_values(
-            {"actuator.time_constant_s": nominal.time_constant_s, "actuator.delay_s": nominal.delay_s}
+        actuator = scenario.actuator.model_copy(
+            update={"time_constant_s": nominal.time_constant_s, "delay_s": nominal.delay_s}
         )
+        scenario = scenario.model_copy(update={"actuator": actuator})
     dt = scenario.control_period_s
     extra = dt / 2  # sample-and-hold as half a period of delay
     h = control.ss(transfer.actuator_tf(scenario, spec.pade_order, extra))
