@@ -383,7 +383,9 @@ class Stability(Strict):
         0.5, description="tracking-error envelope beyond which the run is declared diverged"
     )
     growth_threshold_per_s: Positive = Field(
-        0.5, description="fitted envelope growth rate above which a run is called unstable"
+        0.05,
+        description="tolerance [1/s] on the dominant free mode's growth rate: stable when growth + "
+        "its uncertainty is within it, unstable when growth - uncertainty exceeds it, else undetermined",
     )
     max_saturated_s: Positive = Field(
         1.0,

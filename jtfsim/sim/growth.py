@@ -32,6 +32,14 @@ MODE_SPAN_S = 1.0
 MODE_LAGS = 60
 MODE_MAX_ORDER = 16
 MODE_RANK_TOLERANCE = 1e-6  # singular values below this fraction of the largest are round-off
+# a pole within max(EXCITATION_TOLERANCE_HZ, EXCITATION_TOLERANCE x f) of an excitation
+# frequency f or one of its first EXCITATION_HARMONICS harmonics (gravity's sin makes odd
+# ones), growing or decaying slower than EXCITATION_GROWTH_PER_S, is the forcing, not the loop
+EXCITATION_TOLERANCE_HZ = 0.05
+EXCITATION_TOLERANCE = 0.01
+EXCITATION_HARMONICS = 20
+EXCITATION_GROWTH_PER_S = 0.1
+FREE_MODE_FLOOR = 1e-3  # a free mode below this fraction of the forcing at the end has decayed
 
 
 def highpass(cutoff_hz: float, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
@@ -90,16 +98,24 @@ def _oscillation(x: np.ndarray, rate_hz: float) -> np.ndarray:
 
 
 def measure(
-    t: np.ndarray, error: np.ndarray, tau_s: np.ndarray, u: np.ndarray, torque_limit: float, rate_hz: float
-) -> tuple[float | None, DominantMode | None]:
-    """(envelope growth rate, dominant mode) of a run, both on its longest unsaturated stretch."""
+    t: np.ndarray,
+    error: np.ndarray,
+    tau_s: np.ndarray,
+    u: np.ndarray,
+    torque_limit: float,
+    rate_hz: float,
+    excitation_hz: tuple[float, ...] = (),
+) -> tuple[float | None, float | None, DominantMode | str]:
+    """(envelope growth rate, its uncertainty, dominant free mode) of a run, on its longest
+    unsaturated stretch; in place of the mode, "decayed" (only the known forcing is left in the
+    fitted second) or "none"."""
     stretch = unsaturated_stretch(u, torque_limit)
     if stretch.stop - stretch.start < 3:
-        return None, None
+        return None, None, "none"
     error_oscillation = _oscillation(error[stretch], rate_hz)  # filtered once, used by both
-    growth = _envelope_slope(t[stretch], error_oscillation, rate_hz)
-    mode = _mode([error_oscillation, _oscillation(tau_s[stretch], rate_hz)], rate_hz)
-    return growth, mode
+    growth, uncertainty = _envelope_fit(t[stretch], error_oscillation, rate_hz)
+    mode = _mode([error_oscillation, _oscillation(tau_s[stretch], rate_hz)], rate_hz, excitation_hz)
+    return growth, uncertainty, mode
 
 
 def envelope_growth_rate(
@@ -113,16 +129,23 @@ def envelope_growth_rate(
 
 
 def _envelope_slope(t: np.ndarray, oscillation: np.ndarray, rate_hz: float) -> float | None:
-    """The growth rate of a stretch's high-passed error.
+    """The growth rate of a stretch's high-passed error (`_envelope_fit` without its uncertainty)."""
+    return _envelope_fit(t, oscillation, rate_hz)[0]
+
+
+def _envelope_fit(t: np.ndarray, oscillation: np.ndarray, rate_hz: float) -> tuple[float | None, float | None]:
+    """The growth rate of a stretch's high-passed error, and two standard errors of it.
 
     The signal is split into windows of 0.1 s, and log(max |e|) per window over the later half
-    is fitted by a straight line. None when the stretch holds fewer than three windows, or the
-    signal is not finite or identically zero: there is nothing to fit.
+    is fitted by a straight line; the uncertainty is twice the slope's standard error from the
+    fit's residuals (None with fewer than four windows fitted). (None, None) when the stretch
+    holds fewer than three windows, or the signal is not finite or identically zero: there is
+    nothing to fit.
     """
     per_window = max(1, round(_WINDOW_S * rate_hz))
     n = oscillation.size
     if n < MIN_ENVELOPE_WINDOWS * per_window:
-        return None
+        return None, None
     skip = round(_SKIP_S * rate_hz)
     if n - skip < MIN_ENVELOPE_WINDOWS * per_window:
         skip = 0
@@ -130,12 +153,18 @@ def _envelope_slope(t: np.ndarray, oscillation: np.ndarray, rate_hz: float) -> f
     span = slice(skip, skip + n_windows * per_window)
     peak = np.abs(oscillation[span]).reshape(n_windows, per_window).max(axis=1)
     if not np.all(np.isfinite(peak)) or not peak.max() > 0:
-        return None
+        return None, None
     floor = peak.max() * 1e-12  # keeps log finite for a signal that decays to round-off
     centres = t[span].reshape(n_windows, per_window).mean(axis=1)
     # the later half: faster modes excited at the start of the stretch have died out by then
     half = slice(n_windows // 2 if n_windows >= 6 else 0, None)
-    return float(np.polyfit(centres[half], np.log(np.maximum(peak[half], floor)), 1)[0])
+    x, y = centres[half], np.log(np.maximum(peak[half], floor))
+    slope, intercept = np.polyfit(x, y, 1)
+    if x.size < 4:
+        return float(slope), None
+    residual = y - (slope * x + intercept)
+    standard_error = math.sqrt(float(np.sum(residual**2)) / (x.size - 2) / float(np.sum((x - x.mean()) ** 2)))
+    return float(slope), 2.0 * standard_error
 
 
 def _signal_order(singular: np.ndarray) -> int:
@@ -151,32 +180,16 @@ def _signal_order(singular: np.ndarray) -> int:
     return int(np.argmax(drops)) + 1
 
 
-def _mode(oscillations: list[np.ndarray], rate_hz: float) -> DominantMode | None:
-    """The dominant mode of a stretch's high-passed channels.
+def _poles(data: np.ndarray, lags: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """The signal poles of unit-RMS channels (rows of `data`) and each one's amplitude at the end.
 
-    On the last `MODE_SPAN_S` of the stretch, each channel is scaled to unit RMS; the left
-    singular vectors of their stacked Hankel matrices span the signal's modes, whose poles the
-    shift invariance of that subspace gives (ESPRIT); the subspace's dimension is where the
-    singular values drop most. Each pole's amplitude comes from a least-squares fit of the
-    channels; the dominant mode is the one with the largest amplitude at the end of the
-    stretch: in an unstable run the growing mode, in a settled stable one the slowest-decaying
-    or forced motion. None when the stretch is too short or the signal is empty.
+    The left singular vectors of the channels' stacked Hankel matrices span the signal's
+    modes, whose poles the shift invariance of that subspace gives (ESPRIT); the subspace's
+    dimension is where the singular values drop most. Each pole's amplitude comes from a
+    least-squares fit of the channels, then is carried to the end of the span. None when
+    nothing can be fitted.
     """
-    n = oscillations[0].size
-    lags = min(MODE_LAGS, n // 3)
-    if lags < 8:
-        return None
-    skip = round(_SKIP_S * rate_hz) if n - round(_SKIP_S * rate_hz) >= 3 * MODE_LAGS else 0
-    span = min(n - skip, round(MODE_SPAN_S * rate_hz))
-    rows = []
-    for oscillation in oscillations:
-        y = oscillation[n - span :]
-        rms = float(np.sqrt(np.mean(y**2))) if y.size else 0.0
-        if math.isfinite(rms) and rms > 0:
-            rows.append(y / rms)
-    if not rows:
-        return None
-    data = np.vstack(rows)
+    span = data.shape[1]
     hankel = np.hstack([sliding_window_view(y, lags).T for y in data])  # lags x (channels * windows)
     power, vectors = np.linalg.eigh(hankel @ hankel.T)  # ascending: squared singular values
     singular = np.sqrt(np.maximum(power[::-1], 0.0))
@@ -187,8 +200,6 @@ def _mode(oscillations: list[np.ndarray], rate_hz: float) -> DominantMode | None
     shift = np.linalg.lstsq(basis[:-1], basis[1:], rcond=None)[0]
     poles = np.linalg.eigvals(shift)
     poles = poles[np.abs(poles) > 0]
-    # each pole's share of the data: amplitudes by least squares on the Vandermonde matrix, then
-    # the amplitude each reaches at the end of the stretch, where the dominant mode dominates
     k = np.arange(span)[:, None]
     with np.errstate(over="ignore", invalid="ignore"):
         vandermonde = np.exp(k * np.log(poles.astype(complex))[None, :])
@@ -202,6 +213,84 @@ def _mode(oscillations: list[np.ndarray], rate_hz: float) -> DominantMode | None
     final[poles.imag < 0] = 0.0  # one of each conjugate pair
     if not np.any(final > 0) or not np.all(np.isfinite(final)):
         return None
-    pole = poles[np.argmax(final)]
-    dt = 1.0 / rate_hz
-    return DominantMode(float(abs(np.angle(pole)) / (2 * math.pi * dt)), float(math.log(abs(pole)) / dt))
+    return poles, final
+
+
+def _continuous(pole: complex, rate_hz: float) -> tuple[float, float]:
+    """(frequency [Hz], growth rate [1/s]) of a z-plane pole at `rate_hz`."""
+    return float(abs(np.angle(pole)) * rate_hz / (2 * math.pi)), float(math.log(abs(pole)) * rate_hz)
+
+
+def _is_excitation(frequency_hz: float, growth_per_s: float, excitation_hz: tuple[float, ...]) -> bool:
+    """A pole that is the known forcing: at an excitation frequency or a harmonic of it, and
+    neither growing nor decaying (a persistent sine)."""
+    if abs(growth_per_s) > EXCITATION_GROWTH_PER_S:
+        return False
+    return any(
+        abs(frequency_hz - k * f) <= max(EXCITATION_TOLERANCE_HZ, EXCITATION_TOLERANCE * k * f)
+        for f in excitation_hz
+        for k in range(1, EXCITATION_HARMONICS + 1)
+    )
+
+
+def _free_pole(data: np.ndarray, lags: int, rate_hz: float, excitation_hz) -> complex | str:
+    """The dominant free pole of `data` (excitation removed); else why not: "decayed" (only the
+    forcing is left) or "none" (nothing could be fitted)."""
+    fitted = _poles(data, lags)
+    if fitted is None:
+        return "none"
+    poles, final = fitted
+    free = np.array([not _is_excitation(*_continuous(p, rate_hz), excitation_hz) for p in poles])
+    candidates = np.where(free, final, 0.0)
+    best = int(np.argmax(candidates))
+    # a free mode far below the forcing at the end of the span has died out: none dominates
+    if not candidates[best] > FREE_MODE_FLOOR * final.max():
+        return "decayed"
+    return poles[best]
+
+
+def _mode(
+    oscillations: list[np.ndarray], rate_hz: float, excitation_hz: tuple[float, ...] = ()
+) -> DominantMode | str:
+    """The dominant free mode of a stretch's high-passed channels, with its growth's uncertainty.
+
+    On the last `MODE_SPAN_S` of the stretch, each channel is scaled to unit RMS and its
+    poles fitted (`_poles`). Poles at the known excitation frequencies (a sine reference or
+    disturbance, which the high-pass does not remove) are the forcing, not the loop, and are
+    set aside; of the others, the one with the largest amplitude at the end of the span
+    dominates (in an unstable run the growing mode). A free mode whose end amplitude is below
+    `FREE_MODE_FLOOR` of the forcing's has decayed: "decayed"; "none" when the stretch is too
+    short or the signal is empty. The uncertainty is half the spread of the growth rates refitted on
+    each half of the span (the pole nearest in frequency), inf if a half cannot be fitted.
+    """
+    n = oscillations[0].size
+    lags = min(MODE_LAGS, n // 3)
+    if lags < 8:
+        return "none"
+    skip = round(_SKIP_S * rate_hz) if n - round(_SKIP_S * rate_hz) >= 3 * MODE_LAGS else 0
+    span = min(n - skip, round(MODE_SPAN_S * rate_hz))
+    rows = []
+    for oscillation in oscillations:
+        y = oscillation[n - span :]
+        rms = float(np.sqrt(np.mean(y**2))) if y.size else 0.0
+        if math.isfinite(rms) and rms > 0:
+            rows.append(y / rms)
+    if not rows:
+        return "none"
+    data = np.vstack(rows)
+    pole = _free_pole(data, lags, rate_hz, excitation_hz)
+    if isinstance(pole, str):
+        return pole
+    frequency, growth = _continuous(pole, rate_hz)
+    half = span // 2
+    spread = []
+    for part in (data[:, :half], data[:, half:]):
+        part_lags = min(lags, part.shape[1] // 3)
+        fitted = _poles(part, part_lags) if part_lags >= 8 else None
+        if fitted is None:
+            spread.append(math.inf)
+            continue
+        poles = fitted[0][fitted[0].imag >= 0] if np.any(fitted[0].imag >= 0) else fitted[0]
+        nearest = poles[np.argmin(np.abs(np.abs(np.angle(poles)) * rate_hz / (2 * math.pi) - frequency))]
+        spread.append(abs(_continuous(nearest, rate_hz)[1] - growth))
+    return DominantMode(frequency, growth, float(max(spread)))

@@ -61,6 +61,7 @@ class Monitor:
     rate_hz: float
     block_ticks: int  # ticks per saturation block
     blocks_to_limit_cycle: int  # consecutive saturated blocks that make a limit cycle
+    excitation_hz: tuple[float, ...] = ()  # the reference's and disturbance's sine frequencies
 
     @classmethod
     def for_scenario(cls, scenario: Scenario) -> Monitor:
@@ -74,6 +75,7 @@ class Monitor:
             rate_hz=rate,
             block_ticks=max(1, round(SATURATION_BLOCK_S * rate)),
             blocks_to_limit_cycle=_blocks(rules.max_saturated_s),
+            excitation_hz=excitation_frequencies(scenario),
         )
 
     def error_exit(self, k: int, theta: float, u: float) -> Ending:
@@ -110,8 +112,11 @@ class Monitor:
         """
         error = ts["reference"] - ts["theta"]
         u = ts["u"]
-        growth, mode = measure(ts["t"], error, ts["tau_s"], u, self.torque_limit, self.rate_hz)
-        stable, note = self._verdict(ending, growth, mode)
+        growth, spread, found = measure(
+            ts["t"], error, ts["tau_s"], u, self.torque_limit, self.rate_hz, self.excitation_hz
+        )
+        mode = found if isinstance(found, DominantMode) else None
+        stable, note = self._verdict(ending, found, growth, spread)
         n = error.size
         return RunMetrics(
             stable=stable,
@@ -129,19 +134,50 @@ class Monitor:
         )
 
     def _verdict(
-        self, ending: Ending, growth: float | None, mode: DominantMode | None
+        self, ending: Ending, found: DominantMode | str, growth: float | None, spread: float | None
     ) -> tuple[bool | None, str]:
+        """Ended early: unstable. Else the best growth estimate with its uncertainty u decides:
+        stable if growth + u is within the tolerance, unstable if growth - u exceeds it. The
+        dominant free mode first; if it cannot tell (or there is none), the envelope; with no
+        free mode left above the forcing, stable; otherwise undetermined."""
         if ending.reason:
             return False, ""
-        if growth is not None:
-            return growth <= self.growth_threshold_per_s, ""
-        if mode is not None:
-            return (
-                mode.growth_rate_per_s <= self.growth_threshold_per_s,
-                "growth not measurable from the envelope (under 0.3 s off the torque limit): "
-                "verdict from the dominant-mode estimate",
+        estimates = []
+        if isinstance(found, DominantMode):
+            u = found.growth_uncertainty_per_s
+            estimates.append((f"the dominant mode ({found.frequency_hz:.2f} Hz)", found.growth_rate_per_s, u))
+        if growth is not None and spread is not None:
+            estimates.append(("the error envelope", growth, spread))
+        notes = []
+        for what, sigma, u in estimates:
+            u = math.inf if u is None else u
+            decided = self._decide(sigma, u)
+            if decided is not None:
+                return decided, "; ".join(notes)
+            notes.append(f"{what} grows at {sigma:+.3g} ± {u:.2g} /s, not decided")
+        if found == "decayed":
+            return True, "no free mode left above the forcing: every mode of the loop decayed"
+        if notes:
+            return None, (
+                "; ".join(notes) + f" against the tolerance {self.growth_threshold_per_s:g} /s (a longer run narrows it)"
             )
-        return (
-            None,
-            "growth not measurable: too little of the log is off the torque limit, or nothing oscillates",
-        )
+        return None, "growth not measurable: too little of the log is off the torque limit, or nothing oscillates"
+
+    def _decide(self, sigma: float, u: float) -> bool | None:
+        """Stable if sigma + u is within the tolerance, unstable if sigma - u exceeds it, else None."""
+        tolerance = self.growth_threshold_per_s
+        if sigma - u > tolerance:
+            return False
+        if sigma + u <= tolerance:
+            return True
+        return None
+
+
+def excitation_frequencies(scenario: Scenario) -> tuple[float, ...]:
+    """The sine frequencies the scenario drives the loop with (reference terms and disturbance) [Hz]."""
+    ref = scenario.reference
+    terms = ref.terms if getattr(ref, "type", None) == "sum" else [ref]
+    found = [t.frequency_hz for t in terms if getattr(t, "type", None) == "sine"]
+    if getattr(scenario.disturbance, "type", None) == "sine":
+        found.append(scenario.disturbance.frequency_hz)
+    return tuple(found)

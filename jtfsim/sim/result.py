@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -19,10 +20,14 @@ VERDICT_OF = {True: "stable", False: "unstable", None: "undetermined"}  # by `st
 
 @dataclass(frozen=True)
 class DominantMode:
-    """The mode that dominates a logged run, as a continuous-time pole."""
+    """The free mode that dominates a logged run, as a continuous-time pole (the known
+    excitation, a reference or disturbance sine, removed before it is picked)."""
 
     frequency_hz: float
     growth_rate_per_s: float  # > 0 grows, < 0 decays
+    # half the spread of the growth rate refitted on each half of the fitted span (inf: a half
+    # could not be fitted): the estimate's own uncertainty, which the verdict weighs
+    growth_uncertainty_per_s: float = math.inf
 
 
 @dataclass(frozen=True)
