@@ -28,12 +28,12 @@ PUBLIC_SCRIPT = textwrap.dedent(
     import control, numpy as np
     import jtfsim
 
-    s = jtfsim.load_scenario("dynamic_load_0.7_unity", {"duration_s": 0.3})
+    s = jtfsim.load_scenario("dynamic_load_0.7_unity", {"duration_s": 1.0})
     assert isinstance(s, jtfsim.Scenario) and "ramp_disturbance_hinf" in jtfsim.shipped_scenarios()
     assert jtfsim.load_scenario("duration_s: 0.3\\nseed: 2").seed == 2
     r = jtfsim.simulate(s)
     assert isinstance(r, jtfsim.RunResult) and isinstance(r.metrics, jtfsim.RunMetrics)
-    assert r.metrics.stable and r["theta"].shape == (300,)
+    assert r.metrics.stable and r["theta"].shape == (1000,)
     assert list(r.to_dataframe().columns) == list(r.timeseries)
     r.save(sys.argv[1] + "/run", ["npz", "csv", "mat", "parquet"])
     many = jtfsim.simulate_many([s, s.with_values({"plant.link.load_inertia": 1.9})], threads=2)
