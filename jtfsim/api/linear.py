@@ -74,7 +74,8 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
 
 
 def pid_loop(scenario: ScenarioLike):
-    """The paper's position loop L(z) = C(z) H M broken at the error, as a discrete ``control.StateSpace``.
+    """The paper's position loop L(z) = C(z) H M broken at the error (input the error, output theta),
+    as a discrete ``control.StateSpace``.
 
     Sampled PID C(z), hold, exact delay, actuator lag and the rigid rotor M = 1/(J_r s^2 + b s):
     the loop whose margins `jtfsim analyze` prints.
@@ -107,8 +108,9 @@ class PaperTransferFunctions:
 
     M = theta/tau_n, the rotor (eq. 7); H = tau_d/u, the actuator with a Padé delay; C, the
     continuous PID; Q, the torque filter; S_d = -M/(1 + C H M), the disturbance sensitivity
-    of the position loop (eq. 3); chi = H Q - 1 (eq. 4); S_t = S_d chi, the disturbance
-    sensitivity with torque feedback (eq. 8); Lambda = tau_s/tau_n, the rotor-load transfer
+    of the position loop (eq. 3); chi = H Q - 1 (eq. 4); S_t = theta/tau_s = -S_d chi, the
+    disturbance sensitivity with torque feedback (the paper's eq. 8 defines S_t = theta/tau_s
+    and writes S_d chi: with its own eq. 3 the sign is lost there; docs/model.md §1); Lambda = tau_s/tau_n, the rotor-load transfer
     function (eq. 9).
     """
 
@@ -176,7 +178,7 @@ def transfer_functions(
         Q=qs,
         S_d=s_d,
         chi=chi,
-        S_t=s_d * chi,
+        S_t=-s_d * chi,
         Lambda=transfer.load_tf(s, load_inertia),
     )
 

@@ -188,9 +188,8 @@ class RampExperiment:
 
 
 def st_model_curves(ramp: dict[str, Case], grid: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """The model of what the logs measure, theta/tau_s, per case: with the rotor equation's signs
-    (docs/model.md §1) that is -S_d chi, the magnitude of S_t with the phase 180° away."""
-    return {k: (grid, -transfer.sensitivities(c.scenario, grid, c.q).torque) for k, c in ramp.items()}
+    """The model of what the logs measure, S_t = theta/tau_s, per case (docs/model.md §1)."""
+    return {k: (grid, transfer.sensitivities(c.scenario, grid, c.q).torque) for k, c in ramp.items()}
 
 
 def _ramp_summary(ramp: dict[str, Case]) -> dict[str, Any]:

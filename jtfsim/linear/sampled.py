@@ -123,7 +123,7 @@ def rotor_plant(p: JointParameters):
 
 
 def pid_loop(scenario: Scenario):
-    """The loop broken at the PID output, L(z) = C(z) P(z): sampled PID, hold, delay, lag, rigid rotor."""
+    """The position loop broken at the error, L(z) = C(z) P(z): sampled PID, hold, delay, lag, rigid rotor."""
     import control
 
     pid = PidGains.from_scenario(scenario).transfer_function()

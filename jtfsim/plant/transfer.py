@@ -2,7 +2,7 @@
 
 Rotor ``M(s) = 1/(J_r s^2 + b s)``, actuator ``H(s) = e^{-sT}/(tau_a s + 1)`` (a Padé
 approximant as a python-control object, the exact delay in every numpy response),
-``S_d = -M/(1 + C H M)``, ``chi = H Q - 1``, ``S_t = S_d chi`` and the rotor-load transfer
+``S_d = -M/(1 + C H M)``, ``chi = H Q - 1``, ``S_t = theta/tau_s = -S_d chi`` and the rotor-load transfer
 function ``Lambda = tau_s/tau_n`` of the rotor-sensor-link model. Signs in docs/model.md.
 """
 
@@ -101,13 +101,13 @@ class SensitivityResponse:
     frequency_hz: np.ndarray
     disturbance: np.ndarray  # S_d = -M/(1 + C H M)
     chi: np.ndarray  # chi = H Q - 1
-    torque: np.ndarray  # S_t = S_d chi
+    torque: np.ndarray  # S_t = theta/tau_s = -S_d chi (docs/model.md §1: the paper's eq. 8 drops the sign)
 
 
 def sensitivities(
     scenario: Scenario, frequency_hz, torque_filter: DiscreteFilter | None = None, sampled: bool = True
 ) -> SensitivityResponse:
-    """S_d, chi and S_t of the sampled controller with the exact delay, on a frequency grid.
+    """S_d, chi and S_t = theta/tau_s of the sampled controller with the exact delay, on a frequency grid.
 
     C and Q are evaluated at z = e^{jw dt}; with ``sampled`` the zero-order hold enters as its
     baseband response (1 - e^{-jw dt})/(jw dt) (aliasing neglected, accurate well below Nyquist).
@@ -122,4 +122,4 @@ def sensitivities(
     q = np.zeros_like(h) if torque_filter is None else torque_filter.frequency_response(f)
     s_d = -m / (1 + c * h * m)
     chi = h * q - 1
-    return SensitivityResponse(f, s_d, chi, s_d * chi)
+    return SensitivityResponse(f, s_d, chi, -s_d * chi)

@@ -34,6 +34,10 @@ def loop_bode(scenario: Scenario, frequency_hz=None) -> Figure:
     mag, ph = bode_axes(fig, magnitude_label="$|L| = |C H M|$ [dB]")
     mag.semilogx(f, db(response), color="k", label="$L(e^{j\\omega\\Delta})$")
     phase = phase_deg(response)
+    # the branch on which the lowest frequency's phase lies in (-360, 0]: a type-k loop starts
+    # at -90 k degrees, not 360 degrees above it as the unwrapped angle would
+    if np.isfinite(phase).any():
+        phase = phase - 360.0 * np.ceil(phase[np.flatnonzero(np.isfinite(phase))[0]] / 360.0)
     ph.semilogx(f, phase, color="k")
     mag.axhline(0, color="0.5", lw=0.6)
     # the -180 deg line on the branch the unwrapped phase crosses
@@ -49,7 +53,7 @@ def loop_bode(scenario: Scenario, frequency_hz=None) -> Figure:
         if np.isfinite(at_hz):
             mag.axvline(at_hz, color=shade, ls=style, lw=0.8, label=f"{text} at {at_hz:.3g} Hz")
             ph.axvline(at_hz, color=shade, ls=style, lw=0.8)
-    mag.set_title("position loop broken at the PID output")
+    mag.set_title("position loop L = C H M, broken at the error")
     legend_outside(mag)
     return fig
 

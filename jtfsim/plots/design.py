@@ -74,7 +74,7 @@ def sensitivity_figure(scenario: Scenario, filters: dict[str, DiscreteFilter | N
         st_mag.semilogx(f, db(resp.torque), **style)
         st_ph.semilogx(f, phase_deg(resp.torque), color=style["color"])
     chi_mag.set_title(f"{CHI} (eq. 4)")
-    st_mag.set_title("disturbance sensitivity $S_t = S_d\\,\\chi$ (eq. 8)")
+    st_mag.set_title("disturbance sensitivity $S_t = \\theta/\\tau_s = -S_d\\,\\chi$")
     legend_outside(st_mag)
     return fig
 
