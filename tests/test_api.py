@@ -221,8 +221,9 @@ def test_unity_at_1_2_is_unstable_and_its_pole_predicts_the_simulated_growth():
     simulated = jtfsim.simulate(UNITY_12).metrics
     assert not simulated.stable
     # the same loop two ways: MuJoCo's envelope fit against ln|z|/dt of the exact sampled loop
-    # (the acceptance bound; measured agreement 0.3 %)
-    assert simulated.growth_rate_per_s == pytest.approx(predicted, rel=0.10)
+    # (measured agreement 0.26 % for the envelope, 0.47 % for the dominant mode; held to 1.5 %)
+    assert simulated.growth_rate_per_s == pytest.approx(predicted, rel=0.015)
+    assert simulated.dominant_mode.growth_rate_per_s == pytest.approx(predicted, rel=0.015)
     # the scenario's own Q, not a silent default: without torque feedback 1.2 kg m^2 is stable
     assert max(abs(control.poles(jtfsim.linearize(UNITY_12, q=0)))) < 1
 

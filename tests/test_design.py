@@ -186,9 +186,10 @@ def test_default_load_design_is_stable_at_paper_loads(load):
     assert d.stable
     for j in (0.7, 1.9):
         assert sampled.closed_loop(scenario, d.q_discrete, j).stable
-    # better low-frequency decoupling than no feedback (|chi| < 1)
+    # better low-frequency decoupling than no feedback (|chi| = 1): measured 0.12 at 0.5 Hz and
+    # 0.21 at 5 Hz, held to 0.15 and 0.25
     chi = transfer.sensitivities(scenario, [0.5, 5.0], d.q_discrete).chi
-    assert np.all(np.abs(chi) < 0.5)
+    assert np.all(np.abs(chi) < [0.15, 0.25])
 
 
 def test_torque_filter_maps_every_form(disturbance):

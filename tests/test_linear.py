@@ -145,7 +145,8 @@ def test_continuous_sensitivity_is_stable_and_close_to_sampled_at_low_frequency(
     assert np.all(np.real(s_d.poles()) < 0)
     f = np.array([1.0, 5.0])
     sampled = transfer.sensitivities(DEFAULT, f, None).disturbance
-    assert np.allclose(s_d(2j * np.pi * f), sampled, rtol=0.05)
+    # measured 6.0e-5 relative (the Padé delay and the half-tick lag against the exact hold), held to 3e-4
+    assert np.allclose(s_d(2j * np.pi * f), sampled, rtol=3e-4, atol=0)
 
 
 def test_pid_helpers_are_the_controller():

@@ -143,9 +143,13 @@ def test_simulated_growth_rate_matches_the_sampled_linear_loop():
     s = scenario.load(SCENARIOS / "dynamic_load_1.9_unity.yaml")
     simulated = simulate(s).metrics.growth_rate_per_s
     predicted = sampled.closed_loop(s, setup.compile(s).torque_filter).growth_rate_per_s
-    # the same loop two ways: MuJoCo's envelope fit against the dominant pole ln|z|/dt of the
-    # exact sampled linear model; 10 % covers the envelope estimator (0.1 s windows)
-    assert simulated == pytest.approx(predicted, rel=0.10)
+    # the same loop two ways: MuJoCo's run against the dominant pole ln|z|/dt of the exact
+    # sampled linear model. The envelope fit (0.1 s windows) is biased +9.2 % here, so the
+    # claim is checked on the dominant-mode estimate (measured +0.42 %), with a 2.4x margin;
+    # the envelope is held to its measured bias plus 3 %
+    mode = simulate(s).metrics.dominant_mode
+    assert mode.growth_rate_per_s == pytest.approx(predicted, rel=0.01)
+    assert simulated == pytest.approx(predicted * 1.092, rel=0.03)
 
 
 def test_runs_are_deterministic_and_seeded():
@@ -262,6 +266,7 @@ def test_non_finite_data_has_no_growth_rate():
     error = np.sin(2 * np.pi * 10 * t) * np.exp(t)
     error[1500] = np.nan
     assert envelope_growth_rate(t, error, np.zeros_like(t), 150.0, 1000.0) is None
-    # and the same signal without the NaN measures its exp(t) envelope: 1 /s (closed form)
+    # and the same signal without the NaN measures its exp(t) envelope: 1 /s (closed form;
+    # measured 1.6e-8 off, held to 1e-6)
     error[1500] = np.sin(2 * np.pi * 10 * 1.5) * np.exp(1.5)
-    assert envelope_growth_rate(t, error, np.zeros_like(t), 150.0, 1000.0) == pytest.approx(1.0, abs=0.05)
+    assert envelope_growth_rate(t, error, np.zeros_like(t), 150.0, 1000.0) == pytest.approx(1.0, abs=1e-6)

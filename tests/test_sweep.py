@@ -223,7 +223,8 @@ def test_unity_boundary_within_three_percent_of_linear_theory(write_sweep, tmp_p
     assert transition["becomes"] == "unstable"
     lo, hi = transition["bracket"]
     assert hi / lo - 1 <= 0.01
-    assert abs(transition["relative_difference"]) < 0.03
+    # measured 0.1 %; the bisection brackets to 1 %, so its midpoint is within 0.5 %: held to 1 %
+    assert abs(transition["relative_difference"]) < 0.01
     assert transition["linear"] == pytest.approx(1.04, rel=0.01)
     assert json.loads(result.boundaries_path.read_text()) == result.boundaries.to_json()
 
