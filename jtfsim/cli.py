@@ -49,6 +49,17 @@ def _count(text: str) -> int:
     return int(value)
 
 
+MAX_ROBUSTNESS_SETS = 1000  # a few hours of 2-core work at most
+
+
+def _sets(text: str) -> int:
+    """How many parameter sets a robustness study draws: a whole number from 1 to MAX_ROBUSTNESS_SETS."""
+    value = _count(text)
+    if not 1 <= value <= MAX_ROBUSTNESS_SETS:
+        raise argparse.ArgumentTypeError(f"{value} parameter sets: give 1 to {MAX_ROBUSTNESS_SETS}")
+    return value
+
+
 def _finite(text: str) -> float:
     try:
         value = float(text)
@@ -168,6 +179,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--design-from-identified",
         action="store_true",
         help="design the H-inf disturbance filter from the identified actuator (the paper's workflow)",
+    )
+    rep.add_argument(
+        "--robustness",
+        type=_sets,
+        default=0,
+        metavar="N",
+        help="also redraw the unpublished parameters N times (seeded, ±30 %%) and report how often each claim holds",
     )
     rep.add_argument(
         "--video",

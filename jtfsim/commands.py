@@ -80,7 +80,12 @@ def reproduce(args: argparse.Namespace) -> int:
         from jtfsim.viz import video
 
         video.require_encoder()  # before minutes of simulation, not after
-    with console.progress_bar(args, "reproduce", len(reproduce.STEPS)) as bar:
+    extra = ()
+    if args.robustness:
+        from jtfsim.experiments.robustness import RobustnessExperiment
+
+        extra = (RobustnessExperiment(args.robustness),)
+    with console.progress_bar(args, "reproduce", len(reproduce.STEPS) + len(extra)) as bar:
 
         def step(name: str) -> None:
             bar.set_postfix_str(name, refresh=False)
@@ -91,6 +96,7 @@ def reproduce(args: argparse.Namespace) -> int:
             design_from_identified=args.design_from_identified,
             overrides=overrides,
             progress=step,
+            extra=extra,
         )
     with outputs.writing(target, "reproduce") as stage:
         if args.video:

@@ -48,7 +48,7 @@ def markdown(summary: dict, figures: list[str], video: str | None = None, experi
     claims = summary["claims"]
     held = sum(c["holds"] for c in claims)
     overrides = summary.get("overrides") or {}
-    paper = tuple(experiments) == EXPERIMENTS
+    paper = tuple(experiments)[: len(EXPERIMENTS)] == EXPERIMENTS
     title = (
         "jtfsim reproduction of Aghili, Buehler & Hollerbach (H∞ positive joint torque feedback)"
         if paper

@@ -87,13 +87,15 @@ def reproduce(
     design_from_identified: bool = False,
     overrides: dict | None = None,
     progress: Callable[[str], None] | None = None,
+    extra: tuple[Experiment, ...] = (),
 ) -> Reproduction:
     """Run every experiment and assemble the summary and the claims; `progress(step)` after each of STEPS.
 
     `overrides`: dotted-key values set in every scenario of the reproduction (for example
-    ``{"controller.pid.setpoint_weight.d": 0.0}``), recorded in the summary.
+    ``{"controller.pid.setpoint_weight.d": 0.0}``), recorded in the summary. `extra`:
+    experiments run after the paper's, into the same report (the robustness study).
     """
-    return run_experiments(EXPERIMENTS, quick, design_from_identified, overrides, progress)
+    return run_experiments(EXPERIMENTS + tuple(extra), quick, design_from_identified, overrides, progress)
 
 
 def run_experiments(
