@@ -36,7 +36,7 @@ def test_the_cli_refuses_a_silly_count(tmp_path):
 @pytest.mark.slow
 def test_robustness_section_and_csv(tmp_path):
     out = tmp_path / "rep"
-    code, _, err = run_cli("reproduce", "--quick", "--robustness", "2", "--out", out, "--no-plots")
+    code, _, err = run_cli("reproduce", "--quick", "--robustness", "2", "--out", out)
     assert code == 0, err
     summary = json.loads((out / "summary.json").read_text())
     rob = summary["robustness"]
