@@ -206,8 +206,9 @@ def test_allow_large_lifts_the_limits(monkeypatch):
     monkeypatch.setattr(limits, "run_bytes", lambda scenario, lanes=0: 1e30)  # every run looks huge
     with pytest.raises(jtfsim.JtfsimError, match="allow_large=True"):
         jtfsim.simulate(small)
-    assert jtfsim.simulate(small, allow_large=True).metrics.stable
-    assert [r.metrics.stable for r in jtfsim.simulate_many([small], allow_large=True)] == [True]
+    # lifted: the run is made, to its full 50 ticks (a 50 ms run is too short to be judged stable)
+    assert jtfsim.simulate(small, allow_large=True).metrics.final_time_s == pytest.approx(0.05)
+    assert [r.metrics.final_time_s for r in jtfsim.simulate_many([small], allow_large=True)] == [pytest.approx(0.05)]
 
 
 # --- linearize against the simulation --------------------------------------------------------

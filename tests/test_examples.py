@@ -14,6 +14,7 @@ EXPECTED = {
     "02_design_inspect": ["PID loop: gain margin", "unity at 1.9 kg m²: max |z|"],
     "03_inertia_sweep": ["unity: becomes unstable at", "none: becomes unstable at"],
     "04_fig6_sensitivity": ["hinf:", "dB below no JTF in 5-30 Hz"],
+    "05_custom_law": ["PID + H-inf (built in)", "PD + gravity feed-forward", "has no linear realisation"],
 }
 
 

@@ -205,7 +205,9 @@ def test_failing_cases_are_recorded_and_the_sweep_goes_on(write_sweep, tmp_path)
     assert "below the payload's own inertia" in errors[0] and "below the payload's own inertia" in errors[1]
     assert errors[2] == ""
     assert "history buffer" in errors[3]
-    assert result.rows[2]["stable"] is not None and result.rows[3]["stable"] is None
+    # the case that ran has its metrics (a 0.3 s run may be undetermined), the failed one none
+    assert result.rows[2]["rms_error_rad"] is not None and result.rows[3]["rms_error_rad"] is None
+    assert result.rows[3]["stable"] is None
     assert result.failed == 3
 
 
