@@ -280,7 +280,7 @@ def render(args: argparse.Namespace) -> int:
     from jtfsim.viz import replay, video
 
     bounds = limits.Limits.of(args.allow_large)
-    target = video.check_target(args.out, args.overwrite)
+    target = video.check_target(args.out, args.overwrite, args.fps)
     inputs = [args.input, *args.side_by_side]
     with console.working(args, f"loading {len(inputs)} run(s)"):
         runs = [replay.load(path, args.overrides, run_limits=bounds) for path in inputs]

@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from jtfsim.errors import JtfsimError, one_line
+from jtfsim.files import is_regular, read_regular
 from jtfsim.formats import json_text, write_text_atomic
 from jtfsim.renames import exchange, rename_no_replace
 from jtfsim.version import __version__
@@ -48,6 +49,7 @@ MARKER = ".jtfsim-output.json"
 STAGING = ".jtfsim-staging-"
 RUNS = Path("runs")  # default outputs go in here, under a slug of their name
 MAX_SLUG = 64  # characters of a default directory name
+MAX_MANIFEST_BYTES = 4 * 1024 * 1024  # a manifest lists a few dozen files in a few kB
 # what follows STAGING in a staging directory's name: the writer's pid, a random tag, and
 # "-old" on the tree a two-rename replacement moved aside
 _STAGING_TAIL = re.compile(r"(\d+)-[0-9a-f]{8}(?:-old)?")
@@ -86,10 +88,10 @@ def make_directory(path: Path) -> list[Path]:
 
 
 def read_marker(directory: Path) -> dict[str, Any] | None:
-    """The manifest of a directory jtfsim wrote, or None."""
+    """The manifest of a directory jtfsim wrote, or None (also for a link, FIFO, device or huge file)."""
     try:
-        data = json.loads((directory / MARKER).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        data = json.loads(read_regular(directory / MARKER, MAX_MANIFEST_BYTES).decode("utf-8"))
+    except (OSError, ValueError, RecursionError):
         return None
     return data if isinstance(data, dict) and data.get("written_by") == "jtfsim" else None
 
@@ -101,7 +103,10 @@ def is_complete(directory: str | Path) -> bool:
     if manifest is None or not isinstance(manifest.get("files"), dict):
         return False
     try:
-        return all((directory / name).stat().st_size == size for name, size in manifest["files"].items())
+        return all(
+            is_regular(directory / name) and (directory / name).lstat().st_size == size
+            for name, size in manifest["files"].items()
+        )
     except OSError:
         return False
 
@@ -174,14 +179,13 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
         _check_writable(absolute, where)  # an empty directory is written in place
         return Target(absolute, "empty", kind)
     manifest = read_marker(absolute)
-    if manifest is None and kind == "sweep" and {"cases.jsonl", "sweep.yaml"} <= set(entries):
-        manifest = {"kind": "sweep"}  # a sweep directory an earlier jtfsim wrote without a marker
     if manifest is None:
         raise JtfsimError(
             f"{where}: is not empty and jtfsim did not write it; choose a new or empty directory"
         )
     if reuse:
         if manifest.get("kind") == kind:
+            _refuse_planted(absolute, entries, where)
             _check_writable(absolute, where)
             return Target(absolute, "ours", kind)
         raise JtfsimError(
@@ -204,6 +208,19 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
         )
     _check_writable(absolute.parent, where)
     return Target(absolute, "ours", kind)
+
+
+def _refuse_planted(directory: Path, entries: list[str], where: str) -> None:
+    """A directory written in place (a sweep) holds only jtfsim's regular files and directories:
+    a symbolic link, FIFO, device or hard-linked file there would be written through, so refuse it."""
+    for name in sorted(entries):
+        st = (directory / name).lstat()
+        if stat.S_ISDIR(st.st_mode) or stat.S_ISREG(st.st_mode) and st.st_nlink == 1:
+            continue
+        what = "a symbolic link" if stat.S_ISLNK(st.st_mode) else "not a regular file, or hard-linked"
+        raise JtfsimError(
+            f"{where}: {one_line(name, 80)} is {what}, which jtfsim did not write; remove it or choose another --out"
+        )
 
 
 def _unlisted(directory: Path, manifest: dict[str, Any]) -> list[str]:

@@ -11,7 +11,7 @@ from conftest import SCENARIOS
 from jtfsim import results
 from jtfsim.errors import JtfsimError, JtfsimWarning
 from jtfsim.plots import sweep as sweepplots
-from jtfsim.sim.result import RunMetrics
+from jtfsim.sim.result import VERDICT_OF, RunMetrics
 from jtfsim.sweep import load_sweep, run_sweep
 from jtfsim.sweep.boundaries import boundaries
 from jtfsim.sweep.cases import expand
@@ -243,7 +243,7 @@ class FakeLoop:
             self.runs += 1
             x = scenario.plant.link.load_inertia
             stable = self.stable(x)
-            metrics = RunMetrics(stable, False, str(stable), "", 0.0, 0.0, 0.0, None, "", 0.0, 0.0, 0.0)
+            metrics = RunMetrics(stable, False, VERDICT_OF[stable], "", 0.0, 0.0, 0.0, None, "", 0.0, 0.0, 0.0)
             done(key, CaseRecord(key, metrics))
 
 

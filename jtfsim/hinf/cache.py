@@ -18,6 +18,7 @@ from pathlib import Path
 import platformdirs
 
 from jtfsim.errors import JtfsimError
+from jtfsim.files import read_regular
 from jtfsim.formats import write_text_atomic
 from jtfsim.hinf.result import TorqueFilterDesign
 from jtfsim.scenario import Hinf, HinfSpec, Scenario
@@ -26,6 +27,7 @@ from jtfsim.version import __version__
 ALGORITHM_VERSION = "2"  # part of every key: bump when the design procedure changes
 CACHE_DIR_VARIABLE = "JTFSIM_CACHE_DIR"
 NO_CACHE_VARIABLE = "JTFSIM_NO_CACHE"  # set (to anything but "" or "0"): no disk cache
+MAX_ENTRY_BYTES = 1024 * 1024  # an entry of a design of order 40 is a few kB
 
 
 def hinf_spec(scenario: Scenario) -> HinfSpec:
@@ -82,8 +84,9 @@ class DesignCache:
         if self.directory is None:
             return None
         try:
-            design = TorqueFilterDesign.from_json(json.loads(self._path(key).read_text()))
-        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            raw = read_regular(self._path(key), MAX_ENTRY_BYTES)  # no link, FIFO or device
+            design = TorqueFilterDesign.from_json(json.loads(raw.decode("utf-8")))
+        except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
             return None
         self._memory[key] = design
         return design

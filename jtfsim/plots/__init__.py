@@ -7,11 +7,13 @@ resolution the user asked for (`FigureOptions`: PNG, PDF, SVG; 200 dpi by defaul
 
 from __future__ import annotations
 
+import contextlib
+import os
 from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from jtfsim.formats import DEFAULT_DPI, FIGURE_FORMATS, FigureOptions
+from jtfsim.formats import DEFAULT_DPI, FIGURE_FORMATS, FigureOptions, temporary_sibling
 from jtfsim.plots.style import RC, finish, style
 
 
@@ -30,7 +32,15 @@ def save(fig: Figure, path: str | Path, options: FigureOptions | None = None) ->
         finish(fig)
         for fmt in options.formats:
             target = path.with_suffix(f".{fmt}")
-            fig.savefig(target, dpi=options.dpi, format=fmt, metadata=_metadata(fmt))
+            # a new file renamed onto the name: a link planted there is replaced, never written through
+            tmp = temporary_sibling(target)
+            try:
+                fig.savefig(tmp, dpi=options.dpi, format=fmt, metadata=_metadata(fmt))
+                os.replace(tmp, target)
+            except BaseException:
+                with contextlib.suppress(OSError):
+                    tmp.unlink()
+                raise
             written.append(target)
     return written
 

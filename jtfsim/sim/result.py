@@ -94,12 +94,54 @@ class RunMetrics:
         Raises
         ------
         TypeError
-            `data` is not such a mapping.
+            `data` is not such a mapping: a key missing or unknown, or a value of the wrong type
+            (a number where text belongs, text where a number does, a verdict not in VERDICTS).
         """
         if not isinstance(data, dict):
             raise TypeError(f"metrics must be a mapping, not {type(data).__name__}")
-        mode = data.get("dominant_mode")
+        if set(data) != set(_METRIC_TYPES):
+            raise TypeError("metrics must have exactly the fields of RunMetrics")
+        for name, kind in _METRIC_TYPES.items():
+            if not _is(data[name], kind):
+                raise TypeError(f"metrics {name}: expected {kind}, found {type(data[name]).__name__}")
+        if data["verdict"] not in VERDICTS:
+            raise TypeError(f"metrics verdict: expected one of {', '.join(VERDICTS)}")
+        mode = data["dominant_mode"]
+        if mode is not None and (
+            set(mode) != {"frequency_hz", "growth_rate_per_s"}
+            or not all(_is(v, "number") for v in mode.values())
+        ):
+            raise TypeError("metrics dominant_mode: expected frequency_hz and growth_rate_per_s")
         return cls(**{**data, "dominant_mode": None if mode is None else DominantMode(**mode)})
+
+
+# what each metric holds as JSON: a non-finite number is written as null, so numbers may be null
+_METRIC_TYPES = {
+    "stable": "flag or null",
+    "diverged": "flag",
+    "verdict": "text",
+    "divergence": "text",
+    "rms_error_rad": "number",
+    "max_abs_error_rad": "number",
+    "growth_rate_per_s": "number",
+    "dominant_mode": "mapping or null",
+    "stability_note": "text",
+    "final_time_s": "number",
+    "saturated_fraction": "number",
+    "rms_motor_torque": "number",
+}
+
+
+def _is(value: Any, kind: str) -> bool:
+    if kind == "flag":
+        return isinstance(value, bool)
+    if kind == "flag or null":
+        return value is None or isinstance(value, bool)
+    if kind == "text":
+        return isinstance(value, str)
+    if kind == "mapping or null":
+        return value is None or isinstance(value, dict)
+    return value is None or isinstance(value, int | float) and not isinstance(value, bool)
 
 
 @dataclass(eq=False)

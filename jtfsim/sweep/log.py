@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from jtfsim.errors import JtfsimError, JtfsimWarning, one_line
+from jtfsim.files import open_in_place, read_regular
 from jtfsim.formats import json_safe
 from jtfsim.hinf.result import TorqueFilterDesign
 from jtfsim.sim.result import RunMetrics
@@ -52,8 +53,10 @@ class CaseRecord:
             error is None or isinstance(error, str)
         ):
             raise TypeError("metrics must be a mapping or null, error a string or null")
-        if not (design is None or isinstance(design, dict)):
-            raise TypeError("design must be a mapping or null")
+        if not (design is None or isinstance(design, dict)) or any(
+            isinstance(v, bool) or not isinstance(v, int | float) for v in (design or {}).values()
+        ):
+            raise TypeError("design must be a mapping of numbers or null")
         return cls(
             data["key"],
             None if metrics is None else RunMetrics.from_json(metrics),
@@ -67,22 +70,26 @@ def design_columns(design: TorqueFilterDesign | None) -> dict[str, float] | None
     return None if design is None else {"gamma": design.gamma, "achieved_norm": design.achieved_norm}
 
 
+# a case's line is a few hundred bytes: this holds far more than the largest sweep allowed
+MAX_LOG_BYTES = 1024**3
+
+
 class CaseLog:
     """One JSON line per finished run, appended and synced as each completes."""
 
     def __init__(self, path: Path):
         self.path = path
         self.records: dict[str, CaseRecord] = {}
-        if path.exists():
+        if os.path.lexists(path):
             self._read()
-        self._file = open(path, "a", encoding="utf-8")  # noqa: SIM115 (closed in close())
+        self._file = open_in_place(path, "a")  # never through a link (closed in close())
 
     def _read(self) -> None:
-        raw = self.path.read_bytes()
+        raw = read_regular(self.path, MAX_LOG_BYTES)
         # a kill mid-write leaves a partial last line: drop it, so the next append starts clean
         complete = raw[: raw.rfind(b"\n") + 1]
         if len(complete) != len(raw):
-            with open(self.path, "r+b") as f:
+            with open_in_place(self.path, "r+") as f:
                 f.truncate(len(complete))
         damaged = []
         for number, line in enumerate(complete.splitlines(), 1):
@@ -111,7 +118,7 @@ class CaseLog:
         # strict JSON (non-finite numbers as null), and kept as it will read back on resume
         text = json.dumps(json_safe(record.to_json()), sort_keys=True, allow_nan=False)
         self.records[record.key] = CaseRecord.from_json(json.loads(text))
-        self._file.write(text + "\n")
+        self._file.write(text.encode("utf-8") + b"\n")
         self._file.flush()
         os.fsync(self._file.fileno())
 
@@ -127,7 +134,7 @@ def exclusive(directory: Path) -> Iterator[None]:
     except ImportError:  # not POSIX: no lock
         yield
         return
-    with open(directory / ".lock", "w") as handle:
+    with open_in_place(directory / ".lock", "a") as handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

@@ -7,7 +7,9 @@ or before t (no interpolated states). Angles can be drawn magnified about the re
 
 from __future__ import annotations
 
+import io
 import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,13 +17,16 @@ import numpy as np
 
 from jtfsim import limits, setup
 from jtfsim import scenario as scenario_io
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
+from jtfsim.files import is_regular, read_regular
 from jtfsim.plots.style import PLAIN_LABELS, scenario_kind
 from jtfsim.scenario import Scenario
 from jtfsim.sim import single
-from jtfsim.sim.result import RunResult
+from jtfsim.sim.result import RunMetrics, RunResult
 
 RUN_FILES = ("scenario.yaml", "timeseries.npz", "metrics.json")
+CHANNELS = ("t", "reference", "theta", "theta_link", "tau_s")  # what a replay shows
+MAX_METRICS_BYTES = 1024 * 1024  # metrics.json is a few hundred bytes
 
 
 @dataclass(frozen=True)
@@ -72,23 +77,54 @@ class Replay:
         return cls._make(result.scenario, ts, m.verdict, m.divergence, label)
 
     @classmethod
-    def from_directory(cls, directory: str | Path, label: str | None = None) -> Replay:
-        """A run directory written by `jtfsim run` (scenario.yaml, timeseries.npz, metrics.json)."""
+    def from_directory(
+        cls, directory: str | Path, label: str | None = None, run_limits: limits.Limits = limits.DEFAULT
+    ) -> Replay:
+        """A run directory written by `jtfsim run` (scenario.yaml, timeseries.npz, metrics.json).
+
+        Each file must be a regular file (no link, FIFO or device), timeseries.npz within the
+        run-length limit, and what they hold of the right shape; JtfsimError otherwise.
+        """
         directory = Path(directory)
-        missing = [name for name in RUN_FILES if not (directory / name).is_file()]
+        missing = [name for name in RUN_FILES if not is_regular(directory / name)]
         if missing:
-            raise JtfsimError(f"{directory}: not a run directory (missing {', '.join(missing)})")
+            raise JtfsimError(
+                f"{directory}: not a run directory ({', '.join(missing)} missing, or not a regular file)"
+            )
         scen = scenario_io.load(directory / "scenario.yaml")
         try:
-            with np.load(directory / "timeseries.npz", allow_pickle=False) as data:
-                ts = {name: np.asarray(data[name], float) for name in data.files}
-            metrics = json.loads((directory / "metrics.json").read_text())
-        except (OSError, ValueError, KeyError) as err:
-            raise JtfsimError(f"{directory}: unreadable run ({err})") from None
-        needed = {"t", "reference", "theta", "theta_link", "tau_s"} - set(ts)
+            raw = read_regular(directory / "timeseries.npz", int(min(run_limits.run_bytes, 2**62)))
+            with np.load(io.BytesIO(raw), allow_pickle=False) as data:
+                ts = {name: np.asarray(data[name], float) for name in CHANNELS if name in data.files}
+            metrics = json.loads(read_regular(directory / "metrics.json", MAX_METRICS_BYTES).decode("utf-8"))
+        except (
+            OSError,
+            ValueError,
+            KeyError,
+            TypeError,
+            RecursionError,
+            EOFError,
+            zipfile.BadZipFile,
+        ) as err:
+            text = err.strerror if isinstance(err, OSError) and err.strerror else type(err).__name__
+            raise JtfsimError(f"{directory}: unreadable run ({one_line(text, 80)})") from None
+        needed = set(CHANNELS) - set(ts)
         if needed:
             raise JtfsimError(f"{directory}/timeseries.npz: missing {', '.join(sorted(needed))}")
-        return cls._make(scen, ts, metrics.get("verdict", ""), metrics.get("divergence", ""), label)
+        shapes = {name: ts[name].shape for name in CHANNELS}
+        if any(len(shape) != 1 or shape != shapes["t"] for shape in shapes.values()):
+            raise JtfsimError(
+                f"{directory}/timeseries.npz: {', '.join(CHANNELS)} must be 1-D arrays of one length"
+            )
+        if not (np.all(np.isfinite(ts["t"])) and np.all(np.diff(ts["t"]) > 0)):
+            raise JtfsimError(f"{directory}/timeseries.npz: t must be finite and increasing")
+        try:
+            m = RunMetrics.from_json(metrics)
+        except TypeError as err:
+            raise JtfsimError(
+                f"{directory}/metrics.json: not a run's metrics ({one_line(err, 100)})"
+            ) from None
+        return cls._make(scen, ts, m.verdict, m.divergence, label)
 
     @classmethod
     def _make(cls, scen: Scenario, ts, verdict: str, divergence: str, label: str | None) -> Replay:
@@ -134,7 +170,7 @@ def load(
     if path.is_dir():
         if overrides:
             raise JtfsimError(f"{path}: --set applies to scenario files, not to a finished run")
-        return Replay.from_directory(path, label)
+        return Replay.from_directory(path, label, run_limits)
     if not path.is_file():
         raise JtfsimError(f"{path}: no such run directory or scenario file")
     scen = scenario_io.load(path, overrides)

@@ -1,8 +1,9 @@
-"""Videos of runs: frame times for a playback speed, and H.264 encoding through imageio-ffmpeg.
+"""Videos of runs: frame times for a playback speed, and H.264 encoding with the ffmpeg of imageio-ffmpeg.
 
 imageio-ffmpeg ships its own ffmpeg binary (no system ffmpeg needed); it is the optional
 ``video`` extra. The file is written under a temporary name beside the target and renamed
-into place when complete, so an interrupted render leaves nothing half-written.
+into place only when the encoder exited cleanly and the file holds every frame, so an interrupted
+render or a full disk leaves nothing half-written and replaces nothing (`encode`).
 """
 
 from __future__ import annotations
@@ -16,25 +17,19 @@ import numpy as np
 
 from jtfsim import limits
 from jtfsim.errors import JtfsimError
+from jtfsim.files import is_regular
 from jtfsim.formats import temporary_sibling
 from jtfsim.renames import rename_no_replace
-from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH
+from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH, encode
 from jtfsim.viz.frames import FrameMaker
 from jtfsim.viz.replay import Replay
 
 SUFFIXES = (".mp4", ".mkv", ".mov")
-# the container's comment tag: --overwrite replaces only a video that carries it
-SIGNATURE = b"written by jtfsim"
-SIGNATURE_SPAN = 8 * 1024 * 1024  # the tag sits in the header (faststart), well inside this
 
 
 def written_by_jtfsim(path: Path) -> bool:
-    """True if the video file at `path` carries jtfsim's comment tag in its header."""
-    try:
-        with path.open("rb") as file:
-            return SIGNATURE in file.read(SIGNATURE_SPAN)
-    except OSError:
-        return False
+    """True if `path` is a regular file holding a video whose container metadata carries jtfsim's tag."""
+    return is_regular(path) and encode.tagged(path)
 
 
 @dataclass(frozen=True)
@@ -83,14 +78,21 @@ def _writer():
     return imageio_ffmpeg
 
 
-def check_target(path: str | Path, overwrite: bool = False) -> Path:
-    """The video path, refused before any work if its suffix is unknown or it exists (unless `overwrite`)."""
+def check_target(path: str | Path, overwrite: bool = False, fps: float = DEFAULT_FPS) -> Path:
+    """The video path, refused before any work if its suffix is unknown or it exists (unless `overwrite`),
+    or if `fps` is outside what the encoder takes."""
+    if not encode.MIN_FPS <= fps <= encode.MAX_FPS:
+        raise JtfsimError(
+            f"--fps {fps:g}: expected {encode.MIN_FPS:g} to {encode.MAX_FPS:g} frames per second"
+        )
     path = Path(path)
     if path.suffix.lower() not in SUFFIXES:
         raise JtfsimError(f"{path}: a video file needs one of the suffixes {', '.join(SUFFIXES)}")
+    if path.is_symlink():
+        raise JtfsimError(f"{path}: is a symbolic link; give the video file itself")
     if path.is_dir():
         raise JtfsimError(f"{path}: is a directory, not a video file")
-    if path.exists() and not overwrite:
+    if os.path.lexists(path) and not overwrite:
         raise JtfsimError(f"{path}: exists; pass --overwrite to replace it")
     _refuse_foreign(path)
     _writer()
@@ -114,8 +116,7 @@ def render_video(
     Refused (JtfsimError) before any frame is rendered if the video would have more than
     `max_frames` frames.
     """
-    path = check_target(path, overwrite)
-    ffmpeg = _writer()
+    path = check_target(path, overwrite, fps)
     maker = FrameMaker(replays, width, magnification, speed)
     try:
         span = maker.duration_s if duration_s is None else duration_s
@@ -125,21 +126,10 @@ def render_video(
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = temporary_sibling(path, suffix=path.suffix)  # ffmpeg picks the container by suffix
         try:
-            writer = ffmpeg.write_frames(
-                partial,
-                (maker.width, maker.height),
-                fps=fps,
-                codec="libx264",
-                pix_fmt_out="yuv420p",
-                quality=7,
-                macro_block_size=1,
-                ffmpeg_log_level="error",
-                output_params=["-movflags", "+faststart", "-metadata", f"comment={SIGNATURE.decode()}"],
-            )
-            writer.send(None)
-            for t in times:
-                writer.send(np.ascontiguousarray(maker.frame(float(t))))
-            writer.close()
+            frames = (maker.frame(float(t)) for t in times)
+            encode.encode(frames, partial, (maker.width, maker.height), fps)
+            if encode.frame_count(partial) != len(times):  # a disk that filled up, a truncated file
+                raise JtfsimError(f"{path}: the video written is incomplete; nothing replaced")
             _place(partial, path, overwrite)
         except BaseException:
             partial.unlink(missing_ok=True)
@@ -162,7 +152,7 @@ def _place(partial: Path, path: Path, overwrite: bool) -> None:
 
 
 def _refuse_foreign(path: Path) -> None:
-    if path.exists() and not written_by_jtfsim(path):
+    if os.path.lexists(path) and not written_by_jtfsim(path):
         raise JtfsimError(f"{path}: exists and jtfsim did not write it; choose another --out")
 
 

@@ -1,0 +1,95 @@
+"""Opening jtfsim's own files without following links into what is not jtfsim's.
+
+Every file jtfsim reads back (a manifest, a design-cache entry, a sweep's log and table, a
+run directory for `render` or `view`) is read with `read_regular`: a regular file reached
+without a symbolic link as its last component, opened without blocking (a FIFO cannot
+hang the reader) and read within a size cap (a link to /dev/zero cannot fill memory). A
+file written or appended in place (a sweep's log and lock) is opened with `open_in_place`:
+never through a link, never a FIFO or device, never a file with a second hard link. Both
+refuse with `NotOurFile`, an OSError, so whoever already treats an unreadable file as
+missing or damaged does the same with these.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import stat
+from pathlib import Path
+
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
+_NONBLOCK = getattr(os, "O_NONBLOCK", 0)
+_CLOEXEC = getattr(os, "O_CLOEXEC", 0)
+
+
+class NotOurFile(OSError):
+    """A path that is a link, a FIFO, a device or too large, where jtfsim expects its own regular file."""
+
+
+def _refuse(path: str | Path, why: str, code: int = errno.EINVAL) -> NotOurFile:
+    return NotOurFile(code, why, str(path))
+
+
+def _open(path: str | Path, flags: int) -> int:
+    try:
+        return os.open(path, flags | _NOFOLLOW | _NONBLOCK | _CLOEXEC, 0o666)
+    except OSError as err:
+        if err.errno == errno.ELOOP:  # O_NOFOLLOW met a symbolic link
+            raise _refuse(path, "is a symbolic link, not a file jtfsim wrote") from None
+        if err.errno == errno.ENXIO:  # a FIFO without a reader, a socket
+            raise _refuse(path, "is not a regular file") from None
+        raise
+
+
+def _check_regular(fd: int, path: str | Path, single_link: bool) -> os.stat_result:
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode):
+        raise _refuse(path, "is not a regular file (a FIFO, device or directory)")
+    if single_link and st.st_nlink > 1:
+        raise _refuse(path, "has another hard link; jtfsim does not write through it")
+    return st
+
+
+def read_regular(path: str | Path, limit: int) -> bytes:
+    """The bytes of the regular file at `path` (no link, FIFO or device), at most `limit` of them.
+
+    NotOurFile (an OSError) if `path` is not such a file or holds more than `limit` bytes;
+    the other OSErrors of open and read as they come (FileNotFoundError, ...).
+    """
+    fd = _open(path, os.O_RDONLY)
+    try:
+        _check_regular(fd, path, single_link=False)
+        chunks, size = [], 0
+        while size <= limit:
+            chunk = os.read(fd, min(1 << 20, limit + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    finally:
+        os.close(fd)
+    if size > limit:
+        raise _refuse(path, f"larger than {limit} bytes; not a file jtfsim wrote", errno.EFBIG)
+    return b"".join(chunks)
+
+
+def open_in_place(path: str | Path, mode: str = "a"):
+    """A binary file object on `path` for appending ("a") or reading and writing ("r+"), created
+    if missing; NotOurFile if it is a link, not a regular file, or hard-linked elsewhere."""
+    flags = {"a": os.O_WRONLY | os.O_APPEND | os.O_CREAT, "r+": os.O_RDWR}[mode]
+    fd = _open(path, flags)
+    try:
+        _check_regular(fd, path, single_link=True)
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "ab" if mode == "a" else "r+b")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def is_regular(path: str | Path) -> bool:
+    """True if `path` itself (not a link's target) is a regular file."""
+    try:
+        return stat.S_ISREG(os.lstat(path).st_mode)
+    except OSError:
+        return False
