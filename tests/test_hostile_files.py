@@ -158,7 +158,9 @@ def test_a_special_manifest_is_not_read_and_the_directory_is_refused(root, speci
     marker = out / outputs.MARKER
     _fifo(marker) if special == "fifo" else marker.symlink_to(special)
     for extra in ([], ["--overwrite"]):
-        code, _, err = _within(20, lambda: run_cli("run", "s.yaml", "--out", "out", *extra, cwd=root))
+        code, _, err = _within(
+            20, lambda extra=extra: run_cli("run", "s.yaml", "--out", "out", *extra, cwd=root)
+        )
         assert_one_error_line(code, err, "--out out", "jtfsim did not write it")
 
 

@@ -243,7 +243,9 @@ class FakeLoop:
             self.runs += 1
             x = scenario.plant.link.load_inertia
             stable = self.stable(x)
-            metrics = RunMetrics(stable, False, VERDICT_OF[stable], "", 0.0, 0.0, 0.0, None, "", 0.0, 0.0, 0.0)
+            metrics = RunMetrics(
+                stable, False, VERDICT_OF[stable], "", 0.0, 0.0, 0.0, None, "", 0.0, 0.0, 0.0
+            )
             done(key, CaseRecord(key, metrics))
 
 

@@ -58,11 +58,13 @@ def _last_line(log) -> str:
     return one_line(lines[-1], 120) if lines else "no message"
 
 
-def encode(frames: Iterable[np.ndarray], path: Path, size: tuple[int, int], fps: float) -> None:
+def encode(
+    frames: Iterable[np.ndarray], path: Path, size: tuple[int, int], fps: float, label: str = ""
+) -> None:
     """H.264 of the RGB frames (each `size` = (width, height)) into `path`, tagged as jtfsim's.
 
     JtfsimError (with ffmpeg's last message, e.g. "No space left on device") if the encoder
-    does not finish cleanly; the encoder is stopped whatever happens.
+    does not finish cleanly, naming `label` (default: the path); the encoder is stopped whatever happens.
     """
     rate = str(Fraction(fps).limit_denominator())  # as imageio-ffmpeg passed it
     command = [_exe(), "-y", "-f", "rawvideo", "-vcodec", "rawvideo", "-s", f"{size[0]}x{size[1]}"]
@@ -113,7 +115,7 @@ def encode(frames: Iterable[np.ndarray], path: Path, size: tuple[int, int], fps:
             with contextlib.suppress(OSError):
                 process.stdin.close()
         if status != 0:
-            raise JtfsimError(f"{path.name}: the video encoder failed ({_last_line(log)}); nothing written")
+            raise JtfsimError(f"{one_line(label or path, 120)}: the video encoder failed ({_last_line(log)}); nothing written")
 
 
 def _probe(command: list[str]) -> tuple[int, str]:

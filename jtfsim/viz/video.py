@@ -127,7 +127,7 @@ def render_video(
         partial = temporary_sibling(path, suffix=path.suffix)  # ffmpeg picks the container by suffix
         try:
             frames = (maker.frame(float(t)) for t in times)
-            encode.encode(frames, partial, (maker.width, maker.height), fps)
+            encode.encode(frames, partial, (maker.width, maker.height), fps, label=str(path))
             if encode.frame_count(partial) != len(times):  # a disk that filled up, a truncated file
                 raise JtfsimError(f"{path}: the video written is incomplete; nothing replaced")
             _place(partial, path, overwrite)
