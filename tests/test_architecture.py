@@ -20,6 +20,7 @@ LAYERS = [
         "jtfsim.formats",
         "jtfsim.outputs",
         "jtfsim.renames",
+        "jtfsim.files",
     },
     {"jtfsim.scenario"},
     {"jtfsim.controller"},

@@ -51,9 +51,15 @@ class _BudgetLoader(yaml.SafeLoader):
             self._depth -= 1
 
     def construct_mapping(self, node, deep=False):
+        if not isinstance(node, yaml.MappingNode):  # !!map [1, 2]
+            raise yaml.YAMLError(f"!!map on a {node.id} (line {node.start_mark.line + 1})")
         seen = set()
+        merges = 0
         for key_node, _ in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge":
+                merges += 1
+                if merges > 1:  # a second << would silently win over the first
+                    raise yaml.YAMLError(f"duplicate key '<<' (line {key_node.start_mark.line + 1})")
                 continue
             key = self.construct_object(key_node, deep=True)
             if isinstance(key, list | dict):
@@ -126,8 +132,9 @@ def parse_yaml(text: str, source: str) -> Any:
     """Plain data from YAML text, within the budget; JtfsimError naming `source` otherwise."""
     if len(text) > MAX_YAML_BYTES:
         raise JtfsimError(f"{source}: {len(text)} characters of YAML; the limit is {MAX_YAML_BYTES}")
-    loader = _BudgetLoader(text)
+    loader = None
     try:
+        loader = _BudgetLoader(text)  # the reader refuses control characters here already
         root = loader.get_single_node()
         _check_expanded_size(root)
         return None if root is None else loader.construct_document(root)
@@ -136,8 +143,15 @@ def parse_yaml(text: str, source: str) -> Any:
         raise JtfsimError(f"{source}: not valid YAML ({one_line(first, 160)})") from None
     except RecursionError:
         raise JtfsimError(f"{source}: not valid YAML (nested too deeply)") from None
+    except (ValueError, TypeError, KeyError, OverflowError, AttributeError) as err:
+        # a value its tag cannot take (!!int abc, !!bool x) or an integer of more digits than
+        # Python converts (4300): the constructors fail outside YAMLError
+        digits = isinstance(err, ValueError) and "digits" in str(err)
+        why = "an integer of more than 4300 digits" if digits else "a value its tag cannot take"
+        raise JtfsimError(f"{source}: not valid YAML ({why})") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:

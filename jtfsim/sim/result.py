@@ -141,7 +141,14 @@ def _is(value: Any, kind: str) -> bool:
         return isinstance(value, str)
     if kind == "mapping or null":
         return value is None or isinstance(value, dict)
-    return value is None or isinstance(value, int | float) and not isinstance(value, bool)
+    if value is None:
+        return True
+    if not isinstance(value, int | float) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(float(value))  # an integer of 400 digits is no metric
+    except OverflowError:
+        return False
 
 
 @dataclass(eq=False)

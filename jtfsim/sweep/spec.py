@@ -183,7 +183,7 @@ class SweepFile(_Strict):
                     raise ValueError(f"grid.{key}: empty list")
                 seen = set()
                 for v in values:
-                    text = canonical(v)
+                    text = canonical(_as_float(v))  # 1 and 1.0 are one case
                     if text in seen:
                         raise ValueError(f"grid.{key}: value {v!r} appears twice")
                     seen.add(text)
@@ -196,6 +196,13 @@ class SweepFile(_Strict):
         if len(set(keys)) != len(keys):
             dup = next(k for k in keys if keys.count(k) > 1)
             raise ValueError(f"{dup}: swept both by the grid and by monte_carlo")
+        axis = self.boundaries.axis
+        along = self.grid.get(axis) if self.boundaries.enabled else None
+        if isinstance(along, list) and not all(_number(v) for v in along):
+            # checked now: the boundaries come after every case has run
+            raise ValueError(
+                f"boundaries.axis: {axis} is swept by values that are not numbers; the axis needs numbers"
+            )
         return self
 
     def sampled_keys(self) -> list[str]:
@@ -205,6 +212,20 @@ class SweepFile(_Strict):
     def swept_keys(self) -> list[str]:
         """Every key that varies between cases: the grid's, then the sampled ones."""
         return list(self.grid) + self.sampled_keys()
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _as_float(value: Any) -> Any:
+    """A number as the float a scenario field holds (an integer too large for one stays as it is)."""
+    if not _number(value):
+        return value
+    try:
+        return float(value)
+    except OverflowError:
+        return value
 
 
 def canonical(value: Any) -> str:
