@@ -87,7 +87,7 @@ def test_a_link_planted_at_any_name_of_a_reproduction_reaches_nothing(root):
     # any work: a directory with a manifest of kind reproduce and these files
     made = root / "out"
     (made / "scenarios").mkdir(parents=True)
-    names = ["report.md", "summary.json", "st_hinf.csv", "fig3_identification.png", "scenarios/a.yaml"]
+    names = ["report.md", "summary.json", "st_hinf.csv", "fig3_identification.png", "scenarios/" + "ramp.yaml"]
     for name in names:
         (made / name).write_text("x")
     outputs._write_manifest(made, "reproduce", "reproduce", outputs._listing(made))
