@@ -14,6 +14,7 @@ from pathlib import Path
 
 from jtfsim import console, formats, limits, outputs, results, scenario, setup
 from jtfsim.errors import JtfsimError
+from jtfsim.scenario.strict import INERTIA_RANGE
 from jtfsim.sim import single
 
 
@@ -190,8 +191,9 @@ def analyze(args: argparse.Namespace) -> int:
     figures = _figure_options(args)
     scen = _checked_scenario(args, args.scenario)
     lo, hi = args.inertia_range
-    if not 0 < lo < hi:
-        raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need 0 < LO < HI")
+    low, high = INERTIA_RANGE  # the load inertias a scenario may have
+    if not low <= lo < hi <= high:
+        raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need {low:g} <= LO < HI <= {high:g} kg m^2")
     limits.check_grid_points(args.grid_points, limits.Limits.of(args.allow_large))
     target = None if args.out is None else outputs.check(args.out, kind="analyze", overwrite=args.overwrite)
     q = setup.torque_filter(scen)[0]
@@ -219,8 +221,8 @@ def analyze(args: argparse.Namespace) -> int:
         f"growing {report['growth_rate_per_s']:+.3g} /s"
     )
     print(
-        f"PID loop (C H M): gain margin {m['gain_margin_db']:.3g} dB, phase margin {m['phase_margin_deg']:.3g} deg "
-        f"at {m['crossover_hz']:.3g} Hz"
+        f"PID loop (C H M): gain margin {_number(m['gain_margin_db'])} dB, "
+        f"phase margin {_number(m['phase_margin_deg'])} deg at {_number(m['crossover_hz'])} Hz"
     )
     transitions = report["critical_load_inertia"] or [{"load_inertia": None}]
     for t in transitions:
@@ -231,6 +233,11 @@ def analyze(args: argparse.Namespace) -> int:
                 f"becomes {t['becomes']} at {t['load_inertia']:.4g} kg m^2 ({t['dominant_frequency_hz']:.2f} Hz mode)"
             )
     return 0
+
+
+def _number(value: float | None) -> str:
+    """A margin to 3 digits, or n/a where there is none (no crossover, an infinite margin)."""
+    return "n/a" if value is None else f"{value:.3g}"
 
 
 def sweep(args: argparse.Namespace) -> int:

@@ -6,6 +6,7 @@ estimate and the limit on one line.
 
 - run length: a run logs every channel at every tick; its memory is estimated from
   ticks x channels (`run_bytes`), and a sweep's lockstep batches are sized to stay within it;
+  and its work is counted in physics steps (duration / simulation.timestep_s);
 - sweep size: the number of cases, counted from the grid before any case is built;
 - `analyze --grid-points`: closed-loop evaluations before bisection;
 - `hinf.order`: the order Q is reduced to;
@@ -37,6 +38,8 @@ class Limits:
     grid_points: float = 2_000  # analyze --grid-points
     design_order: float = 40  # hinf.order
     video_frames: float = 54_000  # frames of one video: half an hour at 30 fps
+    # MuJoCo steps of one run: 2e7 is 2000 s at the default 0.1 ms step, some 10 s of work
+    physics_steps: float = 2e7
 
     @classmethod
     def of(cls, allow_large: bool) -> Limits:
@@ -59,6 +62,11 @@ def run_bytes(scenario: Scenario, lanes: int = 0) -> float:
     return float(run_ticks(scenario)) * per_tick
 
 
+def physics_steps(scenario: Scenario) -> float:
+    """MuJoCo steps of a run: its duration over the physics step."""
+    return scenario.duration_s / scenario.simulation.timestep_s
+
+
 def _size(n: float) -> str:
     for unit, scale in (("TiB", 1024**4), ("GiB", 1024**3), ("MiB", 1024**2)):
         if n >= scale:
@@ -75,6 +83,13 @@ def check_scenario(scenario: Scenario, limits: Limits = DEFAULT, where: str = ""
             f"{prefix}duration_s: {scenario.duration_s:g} s at {scenario.controller.rate_hz:g} Hz is "
             f"{run_ticks(scenario):.3g} ticks, an estimated {_size(estimate)} of memory; the limit is "
             f"{_size(limits.run_bytes)} ({HINT})"
+        )
+    steps = physics_steps(scenario)
+    if steps > limits.physics_steps:
+        raise JtfsimError(
+            f"{prefix}simulation.timestep_s: {scenario.duration_s:g} s in steps of "
+            f"{scenario.simulation.timestep_s:g} s is {steps:.3g} physics steps; the limit is "
+            f"{limits.physics_steps:.3g} ({HINT})"
         )
     feedback = scenario.controller.torque_feedback
     if (

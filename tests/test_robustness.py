@@ -147,7 +147,7 @@ def test_hostile_scenario_files_are_refused(content, fragments, tmp_path):
     ("args", "fragments"),
     [
         (["--inertia-range", "0.1", "inf"], ["--inertia-range", "finite"]),
-        (["--inertia-range", "2", "1"], ["--inertia-range", "0 < LO < HI"]),
+        (["--inertia-range", "2", "1"], ["--inertia-range", "LO < HI"]),
         (["--grid-points", "0"], ["--grid-points 0", "at least 2"]),
         (["--grid-points", "1e8"], ["--grid-points 100000000", "--allow-large"]),
         (["--grid-points", "2.5"], ["--grid-points", "whole number"]),
@@ -183,7 +183,7 @@ def test_output_and_figure_options_are_checked_before_any_work(args, fragments, 
         # the message names the rule of the form given, not the other union members
         ("controller.torque_feedback.hinf.w1={num: [1, 0, 0], den: [1, 1]}", ["hinf.w1", "not proper"]),
         ("controller.torque_feedback.hinf.w1={num: [.nan], den: [1, 1]}", ["hinf.w1.num.0", "finite"]),
-        ("controller.torque_feedback.hinf.load_inertias=[1e-300]", ["load_inertias", "payload"]),
+        ("controller.torque_feedback.hinf.load_inertias=[1e-300]", ["load_inertias", "greater than or equal"]),
         ("controller.torque_feedback.hinf.order=100", ["hinf.order", "--allow-large"]),
         ("controller.torque_feedback.hinf.order=1000000", ["hinf.order", "less than or equal to 1000"]),
     ],
@@ -194,12 +194,13 @@ def test_design_refuses_bad_specs_before_slicot(override, fragments, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_an_infeasible_design_respects_its_timeout():
-    # load inertias far beyond the envelope make SLICOT work without end; the bound ends it
+def test_a_design_longer_than_its_timeout_is_ended():
+    # load inertias of 1e300 once made SLICOT work without end (now beyond the documented bound
+    # of 1e4 kg m^2, refused at load); a design that takes ~0.5 s under a 0.01 s bound is ended
     s = scenario.load(
         HINF,
         [
-            "controller.torque_feedback.hinf={w1: load, load_inertias: [1.0e300], timeout_s: 1}",
+            "controller.torque_feedback.hinf={w1: load, load_inertias: [1.0e4], timeout_s: 0.01}",
             "plant.link={mass: 1.0, payload_inertia: 0.01, load_inertia: 0.05}",
         ],
     )

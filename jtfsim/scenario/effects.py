@@ -10,7 +10,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from jtfsim.scenario.strict import Positive, Strict
+from jtfsim.scenario.strict import INERTIA, Strict
 from jtfsim.scenario.unions import by_type
 
 
@@ -18,7 +18,7 @@ class Armature(Strict):
     """Reflected inertia on the rotor joint (MuJoCo's native joint armature: exact, linear)."""
 
     type: Literal["armature"]
-    inertia: Positive = Field(description="added to the rotor's inertia about its axis [kg m^2]")
+    inertia: INERTIA = Field(description="added to the rotor's inertia about its axis [kg m^2]")
 
 
 # a new effect adds its model to this union (and its builder to jtfsim.plant.effects.BUILDERS)

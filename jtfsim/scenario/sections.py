@@ -10,6 +10,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
+from jtfsim.scenario import strict as q  # the quantities and their bounds
 from jtfsim.scenario.effects import Armature, PlantEffect
 from jtfsim.scenario.strict import NonNegative, Positive, Strict
 from jtfsim.scenario.timing import DEFAULT_TIMESTEP_S
@@ -60,33 +61,30 @@ __all__ = [
 DEFAULT_LOAD_INERTIA = 0.7  # kg m^2: the paper's lighter load
 
 
-
-
-
 # --- plant -------------------------------------------------------------------------------
 
 
 class Rotor(Strict):
-    inertia: Positive = Field(0.2, description="rotor inertia J_r about the axis [kg m^2]")
-    damping: NonNegative = Field(0.5, description="viscous friction b [N m s/rad]")
+    inertia: q.INERTIA = Field(0.2, description="rotor inertia J_r about the axis [kg m^2]")
+    damping: q.between(0.0, 1e5) = Field(0.5, description="viscous friction b [N m s/rad]")
 
 
 class Sensor(Strict):
-    stiffness: Positive = Field(2.0e5, description="torque-sensor stiffness k_s [N m/rad]")
-    damping: NonNegative = Field(8.0, description="torque-sensor damping c_s [N m s/rad]")
+    stiffness: q.between(1.0, 1e9) = Field(2.0e5, description="torque-sensor stiffness k_s [N m/rad]")
+    damping: q.between(0.0, 1e6) = Field(8.0, description="torque-sensor damping c_s [N m s/rad]")
 
 
 class Link(Strict):
-    mass: Positive = Field(7.2, description="payload mass [kg]")
-    payload_inertia: Positive = Field(
+    mass: q.MASS = Field(7.2, description="payload mass [kg]")
+    payload_inertia: q.between(1e-9, 1e4) = Field(
         1.0e-3, description="payload's own inertia about its centre of mass [kg m^2]"
     )
-    load_inertia: Positive | None = Field(
+    load_inertia: q.INERTIA | None = Field(
         None,
         description="link inertia about the joint axis [kg m^2]; or give payload_radius "
         "(neither: 0.7 kg m^2, written out in the resolved scenario)",
     )
-    payload_radius: NonNegative | None = Field(
+    payload_radius: q.between(0.0, 100.0) | None = Field(
         None, description="distance of the payload from the axis [m]; or give load_inertia"
     )
 
@@ -138,9 +136,9 @@ class Plant(Strict):
 
 
 class Actuator(Strict):
-    time_constant_s: Positive = Field(0.0015, description="first-order lag tau_a [s]")
-    delay_s: NonNegative = Field(0.0005, description="pure delay T [s]")
-    torque_limit: Positive = Field(150.0, description="symmetric torque limit [N m]")
+    time_constant_s: q.between(1e-6, 10.0) = Field(0.0015, description="first-order lag tau_a [s]")
+    delay_s: q.between(0.0, 1.0) = Field(0.0005, description="pure delay T [s]")
+    torque_limit: q.between(1e-3, 1e7) = Field(150.0, description="symmetric torque limit [N m]")
 
 
 # --- controller ----------------------------------------------------------------------------
@@ -149,8 +147,8 @@ class Actuator(Strict):
 class SetpointWeight(Strict):
     """Two-degree-of-freedom PID setpoint weights (Åström-Hägglund; MATLAB's pid2)."""
 
-    p: NonNegative = Field(1.0, description="b: the proportional term acts on b r - y")
-    d: NonNegative = Field(
+    p: q.between(0.0, 100.0) = Field(1.0, description="b: the proportional term acts on b r - y")
+    d: q.between(0.0, 100.0) = Field(
         1.0, description="c: the derivative acts on c r - y (1: on the error; 0: on the measurement only)"
     )
 
@@ -158,25 +156,28 @@ class SetpointWeight(Strict):
 class Pid(Strict):
     """u = kp (b r - y) + ki integral(r - y) + kd D(c r - y), D a first-order filtered derivative."""
 
-    kp: NonNegative = 789.6
-    ki: NonNegative = 4961.0
-    kd: NonNegative = 25.13
-    derivative_filter_hz: Positive = Field(50.0, description="first-order derivative filter pole")
+    kp: q.between(0.0, 1e9) = 789.6
+    ki: q.between(0.0, 1e9) = 4961.0
+    kd: q.between(0.0, 1e9) = 25.13
+    derivative_filter_hz: q.FREQUENCY = Field(50.0, description="first-order derivative filter pole")
     setpoint_weight: SetpointWeight = SetpointWeight()
 
 
 class Gain(Strict):
-    gain: float = Field(description="constant positive torque feedback gain")
+    gain: q.GAIN = Field(description="constant torque feedback gain")
 
 
 MAX_COEFFICIENTS = 21  # of a transfer function's num or den: order 20
+# a coefficient is 0 or of magnitude 1e-15 to 1e15: s^20 at 2 pi 1 MHz is 1e136, within floats
+COEFFICIENT_RANGE = 1e15
+COEFFICIENT = q.between(-COEFFICIENT_RANGE, COEFFICIENT_RANGE)
 
 
 class TransferFunction(Strict):
-    num: list[float] = Field(
+    num: list[COEFFICIENT] = Field(
         min_length=1, max_length=MAX_COEFFICIENTS, description="continuous numerator, highest power first"
     )
-    den: list[float] = Field(
+    den: list[COEFFICIENT] = Field(
         min_length=1, max_length=MAX_COEFFICIENTS, description="continuous denominator, highest power first"
     )
 
@@ -184,6 +185,8 @@ class TransferFunction(Strict):
     def _proper(self) -> TransferFunction:
         if all(c == 0 for c in self.den):
             raise ValueError("den must not be all zeros")
+        if any(0 < abs(c) < 1 / COEFFICIENT_RANGE for c in [*self.num, *self.den]):
+            raise ValueError(f"a nonzero coefficient must be at least {1 / COEFFICIENT_RANGE:g} in magnitude")
         if _degree(self.num) > _degree(self.den):
             raise ValueError(
                 f"num has degree {_degree(self.num)} > den degree {_degree(self.den)}: not proper"
@@ -205,24 +208,24 @@ class RollOff(Strict):
     designs stable well beyond the paper's loads (`jtfsim analyze` reports the range).
     """
 
-    low_gain: Positive = Field(0.005, description="|W2| at low frequency")
-    high_gain: Positive = Field(0.0075, description="|W2| at high frequency")
-    crossover_hz: Positive = Field(400.0, description="frequency where |W2| starts to rise")
+    low_gain: q.WEIGHT_GAIN = Field(0.005, description="|W2| at low frequency")
+    high_gain: q.WEIGHT_GAIN = Field(0.0075, description="|W2| at high frequency")
+    crossover_hz: q.FREQUENCY = Field(400.0, description="frequency where |W2| starts to rise")
 
 
 class Uncertainty(Strict):
     """First-order multiplicative bound Delta_H(s) = (s/w + low)/(s/(w high) + 1), w = 2 pi crossover_hz (§4)."""
 
-    low: Positive = Field(0.05, description="|Delta_H| at low frequency")
-    high: Positive = Field(2.0, description="|Delta_H| at high frequency")
-    crossover_hz: Positive = Field(100.0, description="frequency where |Delta_H| reaches about 1")
+    low: q.WEIGHT_GAIN = Field(0.05, description="|Delta_H| at low frequency")
+    high: q.WEIGHT_GAIN = Field(2.0, description="|Delta_H| at high frequency")
+    crossover_hz: q.FREQUENCY = Field(100.0, description="frequency where |Delta_H| reaches about 1")
 
 
 class NominalActuator(Strict):
     """The actuator model a design assumes, e.g. one identified from logs (§5.1)."""
 
-    time_constant_s: Positive = Field(description="first-order lag tau_a [s]")
-    delay_s: NonNegative = Field(description="pure delay T [s]")
+    time_constant_s: q.between(1e-6, 10.0) = Field(description="first-order lag tau_a [s]")
+    delay_s: q.between(0.0, 1.0) = Field(description="pure delay T [s]")
 
 
 _TF_KEYS = {"num": "TransferFunction", "den": "TransferFunction"}
@@ -247,7 +250,7 @@ class HinfSpec(Strict):
     w1: W1 = "disturbance"
     w2: W2 | None = RollOff()
     robust: Uncertainty | None = Field(None, description="add W1*H*Delta_H to the second block")
-    load_inertias: list[Positive] = Field(
+    load_inertias: list[q.INERTIA] = Field(
         [0.7, 1.9],
         min_length=1,
         max_length=MAX_LOAD_INERTIAS,
@@ -285,11 +288,13 @@ LawName = Literal["pid_jtf"]
 
 class Controller(Strict):
     law: LawName = Field("pid_jtf", description="control law: pid_jtf = 2-DOF PID + torque feedback Q")
-    rate_hz: Positive = Field(1000.0, description="control rate")
+    rate_hz: q.between(1.0, 1e6) = Field(1000.0, description="control rate [Hz]")
     pid: Pid = Pid()
     torque_feedback: TorqueFeedback = "none"
-    sensor_noise_rms: NonNegative = Field(0.0, description="torque-sensor noise added at sampling [N m]")
-    encoder_resolution_rad: NonNegative = Field(0.0, description="encoder quantum; 0 = ideal")
+    sensor_noise_rms: q.between(0.0, 1e6) = Field(
+        0.0, description="torque-sensor noise added at sampling [N m]"
+    )
+    encoder_resolution_rad: q.between(0.0, 1.0) = Field(0.0, description="encoder quantum; 0 = ideal")
 
     @model_validator(mode="after")
     def _below_nyquist(self) -> Controller:
@@ -307,31 +312,31 @@ class Controller(Strict):
 
 class SineRef(Strict):
     type: Literal["sine"]
-    amplitude: float = 0.3
-    frequency_hz: Positive = 0.5
-    phase_rad: float = 0.0
-    offset: float = 0.0
-    fade_in_s: NonNegative = Field(0.0, description="amplitude eased in over this time (raised cosine)")
+    amplitude: q.ANGLE = 0.3
+    frequency_hz: q.FREQUENCY = 0.5
+    phase_rad: q.ANGLE = 0.0
+    offset: q.ANGLE = 0.0
+    fade_in_s: q.TIME = Field(0.0, description="amplitude eased in over this time (raised cosine)")
 
 
 class RampRef(Strict):
     type: Literal["ramp"]
-    rate: float = Field(1.0, description="rad/s")
-    start_s: NonNegative = 0.0
+    rate: q.ANGLE = Field(1.0, description="rad/s")
+    start_s: q.TIME = 0.0
 
 
 class StepRef(Strict):
     type: Literal["step"]
-    amplitude: float = 0.1
-    time_s: NonNegative = 0.0
+    amplitude: q.ANGLE = 0.1
+    time_s: q.TIME = 0.0
 
 
 class NoiseRef(Strict):
     """Seeded band-limited noise on the reference: excites every mode for identification (§5.2)."""
 
     type: Literal["noise"]
-    rms: NonNegative = Field(0.002, description="rad")
-    bandwidth_hz: Positive = 200.0
+    rms: q.between(0.0, 1e3) = Field(0.002, description="rad")
+    bandwidth_hz: q.FREQUENCY = 200.0
 
 
 class SumRef(Strict):
@@ -348,21 +353,21 @@ class NoDisturbance(Strict):
 
 class NoiseDisturbance(Strict):
     type: Literal["noise"]
-    rms: NonNegative = Field(5.0, description="N m")
-    bandwidth_hz: Positive = 100.0
-    start_s: NonNegative = 0.0
+    rms: q.between(0.0, 1e6) = Field(5.0, description="N m")
+    bandwidth_hz: q.FREQUENCY = 100.0
+    start_s: q.TIME = 0.0
 
 
 class SineDisturbance(Strict):
     type: Literal["sine"]
-    amplitude: float = 1.0
-    frequency_hz: Positive = 5.0
+    amplitude: q.TORQUE = 1.0
+    frequency_hz: q.FREQUENCY = 5.0
 
 
 class StepDisturbance(Strict):
     type: Literal["step"]
-    amplitude: float = 1.0
-    time_s: NonNegative = 0.0
+    amplitude: q.TORQUE = 1.0
+    time_s: q.TIME = 0.0
 
 
 Disturbance = _by_type(NoDisturbance, NoiseDisturbance, SineDisturbance, StepDisturbance)
@@ -371,7 +376,7 @@ Disturbance = _by_type(NoDisturbance, NoiseDisturbance, SineDisturbance, StepDis
 class Simulation(Strict):
     """How the plant is integrated (the control period is the controller's)."""
 
-    timestep_s: Positive = Field(
+    timestep_s: q.between(1e-7, 0.1) = Field(
         DEFAULT_TIMESTEP_S,
         description="MuJoCo physics step [s]; the control period and the actuator delay must be whole "
         "multiples of it. Smaller steps resolve fast lightly damped modes (jtfsim analyze warns)",
@@ -379,15 +384,15 @@ class Simulation(Strict):
 
 
 class Stability(Strict):
-    max_error_rad: Positive = Field(
+    max_error_rad: q.between(1e-9, 1e3) = Field(
         0.5, description="tracking-error envelope beyond which the run is declared diverged"
     )
-    growth_threshold_per_s: Positive = Field(
+    growth_threshold_per_s: q.between(1e-6, 1e6) = Field(
         0.05,
         description="tolerance [1/s] on the dominant free mode's growth rate: stable when growth + "
         "its uncertainty is within it, unstable when growth - uncertainty exceeds it, else undetermined",
     )
-    max_saturated_s: Positive = Field(
+    max_saturated_s: q.between(1e-3, 1e6) = Field(
         1.0,
         description="a torque limit cycle: the command hits the limit in every 0.1 s block "
         "for this long, and the run is declared diverged",

@@ -121,6 +121,8 @@ class MonteCarlo(_Strict):
             for key, (lo, hi) in ranges.items():
                 if not lo < hi:
                     raise ValueError(f"{kind}.{key}: need low < high (found [{lo}, {hi}])")
+                if not math.isfinite(hi - lo):  # [-1e308, 1e308]: the draws would overflow
+                    raise ValueError(f"{kind}.{key}: high - low must be a finite number (found [{lo}, {hi}])")
                 if kind == "loguniform" and lo <= 0:
                     raise ValueError(f"loguniform.{key}: need low > 0 (found {lo})")
         both = set(self.uniform) & set(self.loguniform)

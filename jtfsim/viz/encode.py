@@ -115,7 +115,9 @@ def encode(
             with contextlib.suppress(OSError):
                 process.stdin.close()
         if status != 0:
-            raise JtfsimError(f"{one_line(label or path, 120)}: the video encoder failed ({_last_line(log)}); nothing written")
+            raise JtfsimError(
+                f"{one_line(label or path, 120)}: the video encoder failed ({_last_line(log)}); nothing written"
+            )
 
 
 def _probe(command: list[str]) -> tuple[int, str]:
