@@ -117,7 +117,7 @@ def hinf_design(scenario: Scenario, cache: DesignCache | None = None) -> TorqueF
     """The scenario's H-infinity design, from the cache or synthesised (and then cached)."""
     cache = default_cache() if cache is None else cache
     key = design_key(scenario)
-    found = cache.get(key)
+    found = cache.get(key, scenario)
     if found is not None:
         return found
     # synthesis pulls in python-control and slycot (about a second to import): only on a miss

@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
+import warnings
 from pathlib import Path
 
 import platformdirs
 
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, JtfsimWarning
 from jtfsim.files import read_regular
 from jtfsim.formats import write_text_atomic
 from jtfsim.hinf.result import TorqueFilterDesign
@@ -77,16 +79,29 @@ class DesignCache:
     def _path(self, key: str) -> Path:
         return self.directory / f"hinf-{key}.json"
 
-    def get(self, key: str) -> TorqueFilterDesign | None:
-        """The design stored under `key`, or None (a damaged disk entry counts as none)."""
+    def get(self, key: str, scenario: Scenario | None = None) -> TorqueFilterDesign | None:
+        """The design stored under `key`, or None (a damaged disk entry counts as none).
+
+        With `scenario` (whose `design_key` is `key`), a disk entry must also be the design of
+        that scenario (`check_entry`); one that is not is ignored, with one warning, and rebuilt.
+        """
         if key in self._memory:
             return self._memory[key]
         if self.directory is None:
             return None
         try:
             raw = read_regular(self._path(key), MAX_ENTRY_BYTES)  # no link, FIFO or device
-            design = TorqueFilterDesign.from_json(json.loads(raw.decode("utf-8")))
+            data = json.loads(raw.decode("utf-8"))
+            design = TorqueFilterDesign.from_json(data)
         except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
+            return None
+        problem = check_entry(data, design, key, scenario)
+        if problem:
+            warnings.warn(
+                f"design cache entry {self._path(key).name}: {problem}; designing again",
+                JtfsimWarning,
+                stacklevel=3,
+            )
             return None
         self._memory[key] = design
         return design
@@ -103,7 +118,7 @@ class DesignCache:
             return
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
-            write_text_atomic(self._path(key), json.dumps(design.to_json()))
+            write_text_atomic(self._path(key), json.dumps({**design.to_json(), "key": key}))
         except OSError:
             pass  # a cache is an optimisation: a read-only or full disk only costs a redesign
 
@@ -114,6 +129,43 @@ class DesignCache:
     def clear(self) -> None:
         """Forget what this process holds in memory (disk entries stay)."""
         self._memory.clear()
+
+
+MAX_ORDER = 1000  # of a stored Q: the schema's bound on hinf.order
+
+
+def check_entry(data: dict, design: TorqueFilterDesign, key: str, scenario: Scenario | None) -> str:
+    """What is wrong with a disk entry read under `key` ("" if nothing): the key it was written
+    under, the spec and control period of `scenario`, the filter's shape, finiteness and stability."""
+    if data.get("key") != key:
+        return "written under another key (or by an older jtfsim)"
+    if scenario is not None:
+        if design.spec != hinf_spec(scenario).model_dump(mode="json"):
+            return "its spec is not the scenario's"
+        if design.q_discrete.dt != scenario.control_period_s:
+            return "its control period is not the scenario's"
+    qd = design.q_discrete
+    numbers = [*design.q_num, *design.q_den, *qd.num, *qd.den, *(x for row in qd.sections or () for x in row)]
+    if not all(math.isfinite(x) for x in numbers):
+        return "it holds non-finite numbers"
+    if not (1 <= len(qd.den) <= MAX_ORDER + 1 and len(qd.num) <= len(qd.den) and qd.den[0] == 1.0):
+        return "its filter has the wrong shape"
+    sections = qd.sections
+    if sections is not None and not (
+        1 <= len(sections) <= max(1, math.ceil((len(qd.den) - 1) / 2))
+        and all(len(row) == 6 for row in sections)
+    ):
+        return "its second-order sections do not match its order"
+    if not _stable(qd.den) or sections is not None and not all(_stable(row[3:]) for row in sections):
+        return "its filter is not stable"
+    return ""
+
+
+def _stable(den) -> bool:
+    """All roots of the discrete denominator strictly inside the unit circle."""
+    import numpy as np
+
+    return bool(np.all(np.abs(np.roots(np.asarray(den, float))) < 1.0)) if len(den) > 1 else True
 
 
 _default: DesignCache | None = None

@@ -110,10 +110,22 @@ class Monitor:
         it cannot be measured, the dominant-mode estimate; where neither can, the verdict is
         undetermined (`stable` None), never stable by default.
         """
+        spoilt = [name for name in CHANNELS if not np.all(np.isfinite(ts[name]))]
+        if spoilt:  # a channel the tests do not watch (a measured torque, a command) overflowed
+            reason = ending.reason or f"non-finite values logged in {', '.join(spoilt)}"
+            ending = Ending(reason, ending.ticks, True)
+        with np.errstate(all="ignore"):  # huge values make inf, never a numpy warning
+            return self._metrics(
+                ts, ending, measurable=not {"reference", "theta", "tau_s", "u"} & set(spoilt)
+            )
+
+    def _metrics(self, ts: dict[str, np.ndarray], ending: Ending, measurable: bool) -> RunMetrics:
         error = ts["reference"] - ts["theta"]
         u = ts["u"]
-        growth, spread, found = measure(
-            ts["t"], error, ts["tau_s"], u, self.torque_limit, self.rate_hz, self.excitation_hz
+        growth, spread, found = (
+            measure(ts["t"], error, ts["tau_s"], u, self.torque_limit, self.rate_hz, self.excitation_hz)
+            if measurable
+            else (None, None, "none")
         )
         mode = found if isinstance(found, DominantMode) else None
         stable, note = self._verdict(ending, found, growth, spread)
@@ -159,9 +171,13 @@ class Monitor:
             return True, "no free mode left above the forcing: every mode of the loop decayed"
         if notes:
             return None, (
-                "; ".join(notes) + f" against the tolerance {self.growth_threshold_per_s:g} /s (a longer run narrows it)"
+                "; ".join(notes)
+                + f" against the tolerance {self.growth_threshold_per_s:g} /s (a longer run narrows it)"
             )
-        return None, "growth not measurable: too little of the log is off the torque limit, or nothing oscillates"
+        return (
+            None,
+            "growth not measurable: too little of the log is off the torque limit, or nothing oscillates",
+        )
 
     def _decide(self, sigma: float, u: float) -> bool | None:
         """Stable if sigma + u is within the tolerance, unstable if sigma - u exceeds it, else None."""

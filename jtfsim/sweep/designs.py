@@ -71,7 +71,7 @@ def plan(items: Sequence[Item], cache: DesignCache | None = None) -> Designs:
         if isinstance(scenario.controller.torque_feedback, Hinf):
             key = design_key(scenario)
             out.keys[case_key] = key
-            if key not in out.missing and cache.get(key) is None:
+            if key not in out.missing and cache.get(key, scenario) is None:
                 out.missing[key] = scenario
     return out
 
