@@ -7,7 +7,8 @@ hang the reader) and read within a size cap (a link to /dev/zero cannot fill mem
 file written or appended in place (a sweep's log and lock) is opened with `open_in_place`:
 never through a link, never a FIFO or device, never a file with a second hard link. Both
 refuse with `NotOurFile`, an OSError, so whoever already treats an unreadable file as
-missing or damaged does the same with these.
+missing or damaged does the same with these. `check_name_room` refuses, before any work, a
+target whose name leaves no room for the temporary name jtfsim creates beside it.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import errno
 import os
 import stat
 from pathlib import Path
+
+from jtfsim.errors import JtfsimError, one_line
 
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
 _NONBLOCK = getattr(os, "O_NONBLOCK", 0)
@@ -93,3 +96,37 @@ def is_regular(path: str | Path) -> bool:
         return stat.S_ISREG(os.lstat(path).st_mode)
     except OSError:
         return False
+
+
+def check_name_room(path: Path, extra: int, where: str) -> None:
+    """Refuse, before any work, a target whose name leaves no room for the `extra` characters of
+    the temporary sibling jtfsim creates beside it (most file systems take 255 bytes a name)."""
+    try:
+        most = os.pathconf(_existing_ancestor(path.parent), "PC_NAME_MAX")
+    except (OSError, ValueError):
+        most = 255
+    size = len(os.fsencode(path.name))
+    if size + extra > most:
+        raise JtfsimError(
+            f"{where}: a name of {size} bytes leaves no room for jtfsim's temporary name beside it "
+            f"(at most {most - extra} bytes here); choose a shorter name"
+        )
+
+
+def _existing_ancestor(path: Path) -> Path:
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path
+
+
+def refuse_planted(directory: Path, entries: list[str], where: str) -> None:
+    """A directory written in place (a sweep) holds only jtfsim's regular files and directories:
+    a symbolic link, FIFO, device or hard-linked file there would be written through, so refuse it."""
+    for name in sorted(entries):
+        st = (directory / name).lstat()
+        if stat.S_ISDIR(st.st_mode) or stat.S_ISREG(st.st_mode) and st.st_nlink == 1:
+            continue
+        what = "a symbolic link" if stat.S_ISLNK(st.st_mode) else "not a regular file, or hard-linked"
+        raise JtfsimError(
+            f"{where}: {one_line(name, 80)} is {what}, which jtfsim did not write; remove it or choose another --out"
+        )

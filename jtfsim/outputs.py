@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from jtfsim.errors import JtfsimError, one_line
-from jtfsim.files import is_regular, read_regular
+from jtfsim.files import check_name_room, is_regular, read_regular, refuse_planted
 from jtfsim.formats import json_text, write_text_atomic
 from jtfsim.renames import exchange, rename_no_replace
 from jtfsim.version import __version__
@@ -55,12 +55,35 @@ MAX_MANIFEST_BYTES = 4 * 1024 * 1024  # a manifest lists a few dozen files in a 
 _STAGING_TAIL = re.compile(r"(\d+)-[0-9a-f]{8}(?:-old)?")
 
 
+# what a staging directory's name adds to the target's: ".", STAGING, a pid, "-", 8 hex, "-old"
+STAGING_EXTRA = 1 + len(STAGING) + 10 + 1 + 8 + 4
+
+
 def staging_pid(name: str, prefix: str = STAGING) -> int | None:
     """The writer's pid if `name` is exactly a staging directory's name after `prefix`, else None."""
     if not name.startswith(prefix):
         return None
     tail = _STAGING_TAIL.fullmatch(name[len(prefix) :])
     return int(tail.group(1)) if tail else None
+
+
+STAGING_MARK = ".jtfsim-staging"  # written first into every staging directory, removed before the manifest
+
+
+def is_staging(directory: Path, name: str, prefix: str = STAGING) -> int | None:
+    """The writer's pid if `directory`/`name` is a staging directory jtfsim made: the name, and inside
+    it the mark written first or, from the moment it is complete (and as the old tree an exchange
+    moved aside), its manifest; or empty (killed before the mark: nothing in it to lose). None
+    for a look-alike that holds anything else."""
+    pid = staging_pid(name, prefix)
+    if pid is None:
+        return None
+    inside = directory / name
+    try:
+        empty = stat.S_ISDIR(inside.lstat().st_mode) and not os.listdir(inside)
+    except OSError:
+        empty = False
+    return pid if empty or is_regular(inside / STAGING_MARK) or read_marker(inside) is not None else None
 
 
 def slug(name: str, fallback: str = "run") -> str:
@@ -169,10 +192,11 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
             raise JtfsimError(f"{where}: is a symbolic link; give the directory itself")
         if not absolute.exists():
             _check_creatable(absolute, where)
+            check_name_room(absolute, STAGING_EXTRA, where)  # the staging directory beside it
             return Target(absolute, "missing", kind)
         if not absolute.is_dir():
             raise JtfsimError(f"{where}: is a file, not a directory")
-        entries = [e for e in os.listdir(absolute) if staging_pid(e) is None]
+        entries = [e for e in os.listdir(absolute) if is_staging(absolute, e) is None]
     except OSError as err:
         raise JtfsimError(f"{where}: cannot be used ({err.strerror or type(err).__name__})") from None
     if not entries:
@@ -185,7 +209,7 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
         )
     if reuse:
         if manifest.get("kind") == kind:
-            _refuse_planted(absolute, entries, where)
+            refuse_planted(absolute, entries, where)
             _check_writable(absolute, where)
             return Target(absolute, "ours", kind)
         raise JtfsimError(
@@ -207,20 +231,8 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
             f"{where}: contains the working directory, which cannot be replaced; choose another --out"
         )
     _check_writable(absolute.parent, where)
+    check_name_room(absolute, STAGING_EXTRA, where)
     return Target(absolute, "ours", kind)
-
-
-def _refuse_planted(directory: Path, entries: list[str], where: str) -> None:
-    """A directory written in place (a sweep) holds only jtfsim's regular files and directories:
-    a symbolic link, FIFO, device or hard-linked file there would be written through, so refuse it."""
-    for name in sorted(entries):
-        st = (directory / name).lstat()
-        if stat.S_ISDIR(st.st_mode) or stat.S_ISREG(st.st_mode) and st.st_nlink == 1:
-            continue
-        what = "a symbolic link" if stat.S_ISLNK(st.st_mode) else "not a regular file, or hard-linked"
-        raise JtfsimError(
-            f"{where}: {one_line(name, 80)} is {what}, which jtfsim did not write; remove it or choose another --out"
-        )
 
 
 def _unlisted(directory: Path, manifest: dict[str, Any]) -> list[str]:
@@ -231,7 +243,7 @@ def _unlisted(directory: Path, manifest: dict[str, Any]) -> list[str]:
     holding = {parent.as_posix() for name in listed for parent in Path(name).parents}
     others = []
     for rel, st in _entries(directory):
-        if staging_pid(rel.split("/", 1)[0]) is not None:
+        if is_staging(directory, rel.split("/", 1)[0]) is not None:
             continue
         if stat.S_ISREG(st.st_mode) and rel in listed or stat.S_ISDIR(st.st_mode) and rel in holding:
             continue
@@ -270,7 +282,7 @@ def clean_stale_staging(target: Path) -> None:
         except OSError:
             continue
         for name in names:
-            pid = staging_pid(name, prefix)
+            pid = is_staging(directory, name, prefix)
             if pid is not None and not _alive(pid):
                 shutil.rmtree(directory / name, ignore_errors=True)
 
@@ -302,8 +314,11 @@ def writing(target: Target, command: str = "") -> Iterator[Path]:
         staging = target.path.parent / f".{target.path.name}{STAGING}{os.getpid()}-{secrets.token_hex(4)}"
     staging.mkdir()  # the umask applies
     try:
+        (staging / STAGING_MARK).touch(exist_ok=False)  # first: what makes it recognisably jtfsim's
         yield staging
-        _write_manifest(staging, target.kind, command, _listing(staging))
+        listing = _listing(staging)
+        del listing[STAGING_MARK]
+        _write_manifest(staging, target.kind, command, listing)
         _commit(staging, target)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
@@ -319,6 +334,7 @@ def _commit(staging: Path, target: Target) -> None:
         raise JtfsimError(
             f"--out {target.label}: jtfsim results appeared there while writing; results not written"
         )
+    (staging / STAGING_MARK).unlink()  # checked with it (in place, it is what tells it apart)
     if _in_place(now):
         for entry in sorted(os.listdir(staging), key=lambda e: e == MARKER):  # the marker last
             try:

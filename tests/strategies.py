@@ -121,6 +121,9 @@ HOSTILE_NAMES = [
     ".hidden",
     "CON",
     "$\\bad{$ x^_",  # mathtext in a plot title
+    "bell\x07 and esc\x1b[2J",  # C0 controls
+    "c1\x85nel\x9fapc",  # C1 controls (NEL is allowed, APC not)
+    "non\ufffecharacter\uffff",
 ]
 
 
@@ -135,12 +138,25 @@ def _valid_number(leaf: Leaf) -> st.SearchStrategy:
     return st.floats(max(lo, -1.0), min(hi, 1.0), allow_nan=False)
 
 
+def edges(leaf: Leaf) -> list[float]:
+    """The field's documented bounds (docs/model.md §7, "Bounds") and the floats just past them."""
+    out = []
+    for bound, outward in (("minimum", -math.inf), ("maximum", math.inf)):
+        if bound in leaf.rule and leaf.kind == "number":
+            edge = float(leaf.rule[bound])
+            out += [edge, math.nextafter(edge, outward)]
+    return out
+
+
 def leaf_value(leaf: Leaf, mutate: bool) -> st.SearchStrategy:
-    """A value for one field: valid for its rule, or (mutate) a wrong type, non-finite or extreme."""
+    """A value for one field: valid for its rule, or (mutate) a wrong type, non-finite or extreme
+    (among them the field's bounds and the values just past them)."""
     if mutate:
         if leaf.kind == "array":
             return st.sampled_from(BAD_LISTS)
-        return st.sampled_from(NOT_NUMBERS + EXTREME if leaf.numeric else NOT_NUMBERS + HOSTILE_NAMES)
+        if leaf.numeric:
+            return st.sampled_from(NOT_NUMBERS + EXTREME + edges(leaf) * 2)
+        return st.sampled_from(NOT_NUMBERS + HOSTILE_NAMES)
     if leaf.numeric:
         return _valid_number(leaf)
     if leaf.kind == "boolean":

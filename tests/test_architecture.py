@@ -55,11 +55,7 @@ def tracked_files() -> list[Path]:
 
 
 TRACKED = tracked_files()
-MODULES = {
-    module_name(p): p
-    for p in sorted(TRACKED)
-    if p.suffix == ".py" and p.is_relative_to(PACKAGE)
-}
+MODULES = {module_name(p): p for p in sorted(TRACKED) if p.suffix == ".py" and p.is_relative_to(PACKAGE)}
 
 
 def imported_modules(path: Path) -> list[tuple[str, bool]]:

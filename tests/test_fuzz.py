@@ -191,3 +191,157 @@ def test_kill_during_a_real_overwrite_leaves_one_complete_result(tmp_path):
         proc.wait()
         assert outputs.is_complete(out), trial
         assert len([p for p in tmp_path.iterdir() if outputs.STAGING in p.name]) <= 1
+
+
+# -- hostile text: control characters, huge integers, wrong tags (issue 23) -------------------
+
+CONTROL_CHARS = [
+    chr(c) for c in (*range(0, 9), 11, 12, *range(14, 32), 127, *range(0x80, 0x85), *range(0x86, 0xA0))
+]
+
+
+@st.composite
+def hostile_text(draw):
+    """(a scenario file's text, --set arguments): valid lines with one hostile fragment."""
+    fragment = draw(
+        st.sampled_from(
+            [
+                "control-comment",
+                "control-value",
+                "control-key",
+                "huge-int",
+                "tag",
+                "merge",
+                "extreme",
+            ]
+        )
+    )
+    char = draw(st.sampled_from(CONTROL_CHARS + ["\ufffe", "\uffff"]))
+    digits = draw(st.integers(4290, 4400))
+    extreme = draw(
+        st.sampled_from(["1e-324", "-0.0", "1e309", "-1e309", "4.9e-324", "1.7976931348623157e308"])
+    )
+    key = draw(st.sampled_from(["seed", "duration_s", "plant.rotor.inertia", "controller.rate_hz", "name"]))
+    line = {
+        "control-comment": f"# note{char}\n",
+        "control-value": f"name: a{char}b\n",
+        "control-key": f"k{char}: 1\n",
+        "huge-int": f"seed: {'7' * digits}\n",
+        "tag": draw(st.sampled_from(["plant: !!map [1, 2]\n", "seed: !!int x\n", "seed: !!float x\n"])),
+        "merge": "a: &a {inertia: 0.2}\nb: &b {damping: 0.5}\nplant:\n  rotor:\n    <<: *a\n    <<: *b\n",
+        "extreme": f"{key.split('.')[0]}: {extreme}\n" if "." not in key else "",
+    }[fragment]
+    text = "duration_s: 0.02\n" + line if not line.startswith("duration_s") else line
+    sets = []
+    if draw(st.booleans()):
+        value = {"huge-int": "7" * digits, "extreme": extreme}.get(fragment, f"a{char}b")
+        sets = ["--set", f"{key}={value}"]
+    return text, sets
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_hostile_text(profile):
+    @PROFILES[profile]
+    @given_(hostile_text(), st.sampled_from(["out", None]))
+    def check(case, out):
+        text, sets = case
+        root = _sandbox()
+        try:
+            (root / "s.yaml").write_text(text, encoding="utf-8", errors="surrogatepass")
+            args = ["run", "s.yaml", "--no-plots", *sets] + (["--out", out] if out else [])
+            code, err = check_invocation(root, args, out)
+            assert not any(c in err for c in CONTROL_CHARS if c not in "\t\n")
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+# -- special files where jtfsim reads or writes its own (issue 23) ---------------------------
+
+SPECIALS = ["fifo", "/dev/zero", "/dev/urandom", "/dev/null", "link-to-victim", "hardlink-to-victim"]
+
+
+def _place_special(path: Path, special: str, victim: Path) -> None:
+    if path.is_dir():
+        shutil.rmtree(path)
+    elif os.path.lexists(path):
+        path.unlink()
+    if special == "fifo":
+        os.mkfifo(path)
+    elif special == "link-to-victim":
+        path.symlink_to(victim)
+    elif special == "hardlink-to-victim":
+        path.hardlink_to(victim)
+    else:
+        path.symlink_to(special)
+
+
+def _in_time(seconds: float, call):
+    """call() in a thread that must end within `seconds` (no FIFO may hang jtfsim)."""
+    import threading
+
+    found = {}
+    thread = threading.Thread(target=lambda: found.setdefault("result", call()), daemon=True)
+    thread.start()
+    thread.join(seconds)
+    assert not thread.is_alive(), "hung on a special file"
+    return found["result"]
+
+
+@st.composite
+def special_file(draw):
+    kind = draw(st.sampled_from(["run", "sweep", "render"]))
+    names = {
+        "run": [outputs.MARKER, "metrics.json", "timeseries.npz", "scenario.yaml"],
+        "sweep": [outputs.MARKER, "cases.jsonl", ".lock", "sweep.csv", "sweep.yaml", "boundaries.json"],
+        "render": ["metrics.json", "timeseries.npz", "scenario.yaml"],
+    }[kind]
+    return kind, draw(st.sampled_from(names)), draw(st.sampled_from(SPECIALS))
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_special_files(profile):
+    @PROFILES[profile]
+    @given_(special_file())
+    def check(case):
+        kind, name, special = case
+        root = _sandbox()
+        try:
+            shutil.copy(SCENARIOS / "dynamic_load_0.7_unity.yaml", root / "s.yaml")
+            (root / "sweep.yaml").write_text(
+                _yaml(
+                    {
+                        "base": "s.yaml",
+                        "set": {"duration_s": 0.02},
+                        "grid": {"seed": [1]},
+                        "boundaries": {"enabled": False},
+                    }
+                )
+            )
+            if kind == "sweep":
+                first = ["sweep", "sweep.yaml", "--out", "out", "--no-plots", "--workers", "1"]
+            else:
+                first = ["run", "s.yaml", "--set", "duration_s=0.02", "--out", "out", "--no-plots"]
+            assert run_cli(*first, cwd=root)[0] == 0
+            victim = root / "keep.txt"
+            _place_special(root / "out" / name, special, victim)
+            again = {
+                "run": [*first, "--overwrite"],
+                "sweep": first,
+                "render": ["render", "out", "--out", "v.mp4"],
+            }
+            before = victim.read_bytes()
+            code, _, err = _in_time(60, lambda: run_cli(*again[kind], cwd=root))
+            assert code in (0, 2), err
+            if code == 2:
+                lines = err.splitlines()
+                assert (
+                    len(lines) == 1 and lines[0].startswith("error: ") and len(lines[0]) <= MAX_ERROR_LINE
+                ), err
+            assert victim.read_bytes() == before
+            event(f"{kind} {special}: exit {code}")
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()

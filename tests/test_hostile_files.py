@@ -87,7 +87,13 @@ def test_a_link_planted_at_any_name_of_a_reproduction_reaches_nothing(root):
     # any work: a directory with a manifest of kind reproduce and these files
     made = root / "out"
     (made / "scenarios").mkdir(parents=True)
-    names = ["report.md", "summary.json", "st_hinf.csv", "fig3_identification.png", "scenarios/" + "ramp.yaml"]
+    names = [
+        "report.md",
+        "summary.json",
+        "st_hinf.csv",
+        "fig3_identification.png",
+        "scenarios/" + "ramp.yaml",
+    ]
     for name in names:
         (made / name).write_text("x")
     outputs._write_manifest(made, "reproduce", "reproduce", outputs._listing(made))
@@ -265,3 +271,54 @@ def test_render_from_a_damaged_run_directory_is_refused_in_one_line(root, damage
     code, _, err = _within(30, lambda: run_cli("render", "r", "--out", "v.mp4", cwd=root))
     assert_one_error_line(code, err, "r")
     assert not (root / "v.mp4").exists()
+
+
+# -- names that leave no room, look-alikes of jtfsim's own (items 14 and 16) ----------------
+
+
+def test_an_out_name_without_room_for_the_staging_name_is_refused_before_any_work(root, monkeypatch):
+    # issue 23 item 14: 230-255 characters passed the check and failed after the simulation
+    from jtfsim import setup
+
+    monkeypatch.setattr(setup, "compile", lambda *a: pytest.fail("work started"))
+    for name, args in (
+        ("o" * 240, ["run", "s.yaml", "--no-plots"]),
+        ("v" * 240 + ".mp4", ["render", "s.yaml"]),
+    ):
+        code, _, err = run_cli(*args, "--out", name, cwd=root)
+        assert_one_error_line(code, err, "leaves no room", "choose a shorter name")
+    assert sorted(p.name for p in root.iterdir()) == ["s.yaml", "sw.yaml", "victim.txt"]
+    monkeypatch.undo()
+    assert (
+        run_cli("run", "s.yaml", "--set", "duration_s=0.02", "--no-plots", "--out", "o" * 200, cwd=root)[0]
+        == 0
+    )
+
+
+def _dead_pid() -> int:
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def test_a_users_directory_with_a_staging_like_name_is_neither_deleted_nor_ignored(root):
+    # issue 23 item 16: it was deleted as a dead process's staging, and hid a non-empty target
+    pid = _dead_pid()
+    beside = root / f".out{outputs.STAGING}{pid}-abcd1234"
+    beside.mkdir()
+    (beside / "notes.txt").write_text("mine")
+    inside = root / "target"
+    (inside / f"{outputs.STAGING}{pid}-abcd1234").mkdir(parents=True)
+    (inside / f"{outputs.STAGING}{pid}-abcd1234" / "notes.txt").write_text("mine too")
+    assert (
+        run_cli("run", "s.yaml", "--set", "duration_s=0.02", "--no-plots", "--out", "out", cwd=root)[0] == 0
+    )
+    assert (beside / "notes.txt").read_text() == "mine"
+    code, _, err = run_cli(
+        "run", "s.yaml", "--set", "duration_s=0.02", "--no-plots", "--out", "target", cwd=root
+    )
+    assert_one_error_line(code, err, "--out target", "jtfsim did not write it")
+    assert (inside / f"{outputs.STAGING}{pid}-abcd1234" / "notes.txt").read_text() == "mine too"

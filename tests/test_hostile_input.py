@@ -4,13 +4,19 @@ exit status 2, nothing written; in Python a one-line JtfsimError."""
 from __future__ import annotations
 
 import json
+import math
 import re
 import shutil
 
+import numpy as np
 import pytest
 import yaml
 from cli_helpers import assert_one_error_line, run_cli
 from conftest import SCENARIOS
+from strategies import NUMERIC, set_dotted
+
+from jtfsim import scenario
+from jtfsim.errors import JtfsimError
 
 UNITY = SCENARIOS / "dynamic_load_0.7_unity.yaml"
 HUGE = "9" * 5000  # more digits than Python converts (4300)
@@ -116,3 +122,103 @@ def test_a_boundary_axis_of_words_is_refused_before_any_case_runs(root):
         boundaries={"axis": "controller.torque_feedback"},
     )
     _refused(root, "sweep", sweep, "--out", "o", fragments=["boundaries.axis", "not numbers"])
+
+
+# -- bounds on physical quantities (item 6) --------------------------------------------------
+
+BOUNDED = [
+    leaf for leaf in NUMERIC if leaf.kind == "number" and ("minimum" in leaf.rule or "maximum" in leaf.rule)
+]
+
+
+def _with(leaf, value) -> dict:
+    data: dict = {}
+    for key, selector in leaf.context.items():
+        set_dotted(data, key, selector)
+    parent = leaf.path.rsplit(".", 1)[0]
+    if parent.endswith("nominal_actuator"):  # its two fields have no defaults
+        set_dotted(data, parent, {"time_constant_s": 0.001, "delay_s": 0.0})
+    set_dotted(data, leaf.path, value)
+    return data
+
+
+def test_every_physical_quantity_has_a_documented_finite_range():
+    # the schema's minimum and maximum (docs/model.md §7, "Bounds"): no float field is unbounded
+    # but the duration (bounded by the size limits) and the seed-like integers
+    unbounded = [
+        leaf.path
+        for leaf in NUMERIC
+        if leaf.kind == "number" and not (math.isfinite(leaf.bounds()[0]) and math.isfinite(leaf.bounds()[1]))
+    ]
+    assert unbounded == ["duration_s"]
+    assert len(BOUNDED) >= 45  # 50 float fields when this was written
+
+
+@pytest.mark.parametrize("leaf", BOUNDED, ids=lambda leaf: leaf.path)
+def test_each_bound_is_accepted_and_just_past_it_refused(leaf):
+    for bound, outward in (("minimum", -math.inf), ("maximum", math.inf)):
+        if bound not in leaf.rule:
+            continue
+        edge = leaf.rule[bound]
+        try:
+            scenario.from_dict(_with(leaf, edge))
+        except JtfsimError as err:  # a rule across fields may refuse the edge, never the bound
+            assert "Input should be" not in str(err), (leaf.path, edge, err)
+        past = float(np.nextafter(edge, outward))
+        with pytest.raises(
+            JtfsimError, match=rf"{re.escape(leaf.path.rsplit('.', 1)[-1])}.*(greater|less) than"
+        ):
+            scenario.from_dict(_with(leaf, past))
+
+
+@pytest.mark.parametrize(
+    ("override", "field"),
+    [
+        ("reference={type: noise, bandwidth_hz: 5e-324}", "reference.bandwidth_hz"),
+        ("simulation.timestep_s=1e-300", "simulation.timestep_s"),
+        ("controller.torque_feedback={num: [1e300], den: [1e-300, 1]}", "controller.torque_feedback.num"),
+        ("controller.torque_feedback={num: [1], den: [1e-300, 1]}", "nonzero coefficient"),
+        ("plant.sensor.stiffness=1e300", "plant.sensor.stiffness"),
+        ("plant.link.mass=1e300", "plant.link.mass"),
+        ("plant.rotor.inertia=1e308", "plant.rotor.inertia"),
+        ("controller.rate_hz=1e-3", "controller.rate_hz"),
+    ],
+)
+def test_the_values_that_crashed_later_are_refused_at_load(root, override, field):
+    _refused(root, "run", "s.yaml", "--set", override, "--out", "o", fragments=[field])
+
+
+def test_analyze_takes_load_inertias_within_the_bound(root):
+    _refused(
+        root,
+        "analyze",
+        "s.yaml",
+        "--inertia-range",
+        "1e-300",
+        "1e300",
+        fragments=["--inertia-range", "1e-06"],
+    )
+
+
+def test_monte_carlo_ranges_must_have_a_finite_width(root):
+    sweep = _sweep(root, monte_carlo={"samples": 2, "uniform": {"plant.sensor.stiffness": [-1e308, 1e308]}})
+    _refused(root, "sweep", sweep, "--out", "o", fragments=["uniform.plant.sensor.stiffness", "finite"])
+
+
+def test_the_nominal_actuator_is_bounded_at_load_under_its_own_name(root):
+    shutil.copy(SCENARIOS / "dynamic_load_0.7_hinf.yaml", root / "h.yaml")
+    override = "controller.torque_feedback.hinf.nominal_actuator={time_constant_s: 0.001, delay_s: 1e308}"
+    _refused(
+        root, "run", "h.yaml", "--set", override, "--out", "o", fragments=["hinf.nominal_actuator.delay_s"]
+    )
+
+
+def test_physics_steps_count_in_the_size_limits(root):
+    # issue 23 item 12: 1e8 physics steps ran for minutes; refused before any work
+    args = ["run", "s.yaml", "--set", "simulation.timestep_s=1e-7", "--set", "duration_s=3", "--out", "o"]
+    _refused(root, *args, fragments=["simulation.timestep_s", "physics steps", "--allow-large"])
+    from jtfsim import limits
+
+    s = scenario.load(root / "s.yaml", ["simulation.timestep_s=1e-7", "duration_s=3"])
+    limits.check_scenario(s, limits.Limits.of(True))  # --allow-large lifts it
+    assert limits.physics_steps(s) == pytest.approx(3e7)

@@ -155,6 +155,7 @@ def test_stale_staging_of_a_dead_process_is_cleaned(tmp_path):
     dead.wait()
     stale = tmp_path / f".out{outputs.STAGING}{dead.pid}-abcd1234"  # the form writing() makes
     stale.mkdir()
+    (stale / outputs.STAGING_MARK).touch()  # written first into every staging directory
     (stale / "half.txt").write_text("x")
     with outputs.output_directory(tmp_path / "out", kind="test") as stage:
         (stage / "f.txt").write_text("x")
@@ -223,6 +224,7 @@ def test_kill_at_random_instants_leaves_one_complete_result(tmp_path):
     dead.wait()
     stale = tmp_path / f".out{outputs.STAGING}{dead.pid}-abcd1234"
     stale.mkdir()
+    (stale / outputs.STAGING_MARK).touch()
     for i in range(FILES):
         (stale / f"f{i:05d}.txt").write_text("z" * 20)
     duration = max(_replace(target, "b"), 0.05)

@@ -183,7 +183,10 @@ def test_output_and_figure_options_are_checked_before_any_work(args, fragments, 
         # the message names the rule of the form given, not the other union members
         ("controller.torque_feedback.hinf.w1={num: [1, 0, 0], den: [1, 1]}", ["hinf.w1", "not proper"]),
         ("controller.torque_feedback.hinf.w1={num: [.nan], den: [1, 1]}", ["hinf.w1.num.0", "finite"]),
-        ("controller.torque_feedback.hinf.load_inertias=[1e-300]", ["load_inertias", "greater than or equal"]),
+        (
+            "controller.torque_feedback.hinf.load_inertias=[1e-300]",
+            ["load_inertias", "greater than or equal"],
+        ),
         ("controller.torque_feedback.hinf.order=100", ["hinf.order", "--allow-large"]),
         ("controller.torque_feedback.hinf.order=1000000", ["hinf.order", "less than or equal to 1000"]),
     ],

@@ -44,7 +44,10 @@ def test_payload_placement(link, radius, inertia):
     [
         ({"foo": 1}, r"^foo: unknown key"),
         ({"plant": {"rotor": {"inertai": 1}}}, r"^plant\.rotor\.inertai: unknown key"),
-        ({"plant": {"rotor": {"inertia": -1}}}, r"^plant\.rotor\.inertia: .*greater than or equal to 0\.000001"),
+        (
+            {"plant": {"rotor": {"inertia": -1}}},
+            r"^plant\.rotor\.inertia: .*greater than or equal to 0\.000001",
+        ),
         (
             {"plant": {"link": {"load_inertia": 1e-4}}},
             r"plant\.link: load_inertia = 0\.0001 .* below .* payload_inertia",

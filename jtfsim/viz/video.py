@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from jtfsim import limits
-from jtfsim.errors import JtfsimError
-from jtfsim.files import is_regular
+from jtfsim.errors import JtfsimError, one_line
+from jtfsim.files import check_name_room, is_regular
 from jtfsim.formats import temporary_sibling
 from jtfsim.renames import rename_no_replace
 from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH, encode
@@ -92,6 +92,7 @@ def check_target(path: str | Path, overwrite: bool = False, fps: float = DEFAULT
         raise JtfsimError(f"{path}: is a symbolic link; give the video file itself")
     if path.is_dir():
         raise JtfsimError(f"{path}: is a directory, not a video file")
+    check_name_room(path, 1 + 1 + 10 + 1 + 8 + len(path.suffix), one_line(str(path), 120))  # the partial video
     if os.path.lexists(path) and not overwrite:
         raise JtfsimError(f"{path}: exists; pass --overwrite to replace it")
     _refuse_foreign(path)
