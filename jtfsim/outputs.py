@@ -297,18 +297,12 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def _in_place(target: Target) -> bool:
-    # an existing empty directory is the user's (and the working directory cannot be renamed
-    # onto): it is kept and filled in place
-    return target.state == "empty"
-
-
 @contextlib.contextmanager
 def writing(target: Target, command: str = "") -> Iterator[Path]:
     """A staging directory for `target`'s files; on success it replaces the target whole (see module doc)."""
     clean_stale_staging(target.path)
     created = make_directory(target.path.parent)
-    if _in_place(target):
+    if target.state == "empty":  # the user's (or the working directory): kept, filled in place
         staging = target.path / f"{STAGING}{os.getpid()}-{secrets.token_hex(4)}"
     else:
         staging = target.path.parent / f".{target.path.name}{STAGING}{os.getpid()}-{secrets.token_hex(4)}"
@@ -320,11 +314,16 @@ def writing(target: Target, command: str = "") -> Iterator[Path]:
         del listing[STAGING_MARK]
         _write_manifest(staging, target.kind, command, listing)
         _commit(staging, target)
-    except BaseException:
+    except BaseException as err:
         shutil.rmtree(staging, ignore_errors=True)
         for directory in reversed(created):  # parents made for this output, if still empty
             with contextlib.suppress(OSError):
                 directory.rmdir()
+        if isinstance(err, OSError):  # a full disk: say where, and that nothing was put in place
+            why = err.strerror or type(err).__name__
+            raise JtfsimError(
+                f"--out {target.label}: results could not be written ({why}); nothing replaced"
+            ) from None
         raise
 
 
@@ -335,7 +334,7 @@ def _commit(staging: Path, target: Target) -> None:
             f"--out {target.label}: jtfsim results appeared there while writing; results not written"
         )
     (staging / STAGING_MARK).unlink()  # checked with it (in place, it is what tells it apart)
-    if _in_place(now):
+    if now.state == "empty":
         for entry in sorted(os.listdir(staging), key=lambda e: e == MARKER):  # the marker last
             try:
                 rename_no_replace(staging / entry, target.path / entry)

@@ -322,3 +322,34 @@ def test_a_users_directory_with_a_staging_like_name_is_neither_deleted_nor_ignor
     )
     assert_one_error_line(code, err, "--out target", "jtfsim did not write it")
     assert (inside / f"{outputs.STAGING}{pid}-abcd1234" / "notes.txt").read_text() == "mine too"
+
+
+def test_a_full_disk_while_writing_results_names_the_output_and_replaces_nothing(root):
+    # issue 23 item 19: "error: output: No space left on device" did not say where
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    args = ["run", "s.yaml", "--set", "duration_s=0.5", "--no-plots", "--out", "o"]
+    assert run_cli(*args, cwd=root)[0] == 0
+    before = {p.name: p.read_bytes() for p in (root / "o").iterdir()}
+
+    def full_disk():  # files stop at 20 kB, as on a full disk (Python ignores SIGXFSZ: EFBIG)
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))
+
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run(
+        [sys.executable, "-m", "jtfsim", *args, "--overwrite", "--set", "seed=3"],
+        cwd=root,
+        env=env,
+        preexec_fn=full_disk,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert_one_error_line(proc.returncode, proc.stderr, "--out", "/o:", "File too large", "nothing replaced")
+    assert {p.name: p.read_bytes() for p in (root / "o").iterdir()} == before
+    assert sorted(p.name for p in root.iterdir()) == ["o", "s.yaml", "sw.yaml", "victim.txt"]

@@ -92,7 +92,9 @@ def check_target(path: str | Path, overwrite: bool = False, fps: float = DEFAULT
         raise JtfsimError(f"{path}: is a symbolic link; give the video file itself")
     if path.is_dir():
         raise JtfsimError(f"{path}: is a directory, not a video file")
-    check_name_room(path, 1 + 1 + 10 + 1 + 8 + len(path.suffix), one_line(str(path), 120))  # the partial video
+    check_name_room(
+        path, 1 + 1 + 10 + 1 + 8 + len(path.suffix), one_line(str(path), 120)
+    )  # the partial video
     if os.path.lexists(path) and not overwrite:
         raise JtfsimError(f"{path}: exists; pass --overwrite to replace it")
     _refuse_foreign(path)
