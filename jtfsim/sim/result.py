@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -107,8 +107,9 @@ class RunMetrics:
         if data["verdict"] not in VERDICTS:
             raise TypeError(f"metrics verdict: expected one of {', '.join(VERDICTS)}")
         mode = data["dominant_mode"]
+        known = {f.name for f in fields(DominantMode)}
         if mode is not None and (
-            set(mode) != {"frequency_hz", "growth_rate_per_s"}
+            not {"frequency_hz", "growth_rate_per_s"} <= set(mode) <= known
             or not all(_is(v, "number") for v in mode.values())
         ):
             raise TypeError("metrics dominant_mode: expected frequency_hz and growth_rate_per_s")
