@@ -67,7 +67,7 @@ def staging_pid(name: str, prefix: str = STAGING) -> int | None:
     return int(tail.group(1)) if tail else None
 
 
-STAGING_MARK = ".jtfsim-staging"  # written first into every staging directory, removed before the manifest
+STAGING_MARK = ".jtfsim-staging"  # written first into every staging directory, removed as it is committed
 
 
 def is_staging(directory: Path, name: str, prefix: str = STAGING) -> int | None:

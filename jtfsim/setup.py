@@ -53,9 +53,7 @@ class Setup:
 
     def with_law(self, law: Any) -> Setup:
         """This setup running a user's law object (`jtfsim.controller.UserLaw` adapts it)."""
-        return replace(
-            self, law=UserLaw(law, self.scenario.actuator.torque_limit, self.scenario.control_period_s)
-        )
+        return replace(self, law=UserLaw(law, self.scenario.actuator.torque_limit, self.scenario.control_period_s))
 
 
 def _pid_jtf(scenario: Scenario, q: DiscreteFilter) -> PidJtf:

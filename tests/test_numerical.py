@@ -15,7 +15,9 @@ from jtfsim.sim.result import VERDICTS
 
 BASE = SCENARIOS / "dynamic_load_0.7_unity.yaml"
 
-# numerical failures a run must not call "stable": MuJoCo would reset the state, or the command is NaN
+# numerical failures a run must not call "stable": MuJoCo would reset the state, or the command is NaN.
+# Values beyond the documented bounds (docs/model.md §7) are refused at load; these runs put them
+# past validation (`unchecked`), as a bug upstream could, to test the engines' own defences.
 FAILING = {
     # a 1e12 N m step on the link: MuJoCo flags the acceleration (its reset would hide it)
     "huge_step_disturbance": {"disturbance": {"type": "step", "amplitude": 1e12, "time_s": 0.05}},
@@ -33,9 +35,34 @@ FAILING = {
 }
 
 
+def unchecked(data: dict):
+    """A scenario with `data` set without validation (values beyond the bounds included)."""
+    model = scenario.from_dict({"duration_s": 0.5})
+
+    def put(node, values):
+        update = {}
+        for key, value in values.items():
+            if isinstance(value, dict) and "type" in value:  # a union member, chosen by its type
+                update[key] = _member(node, key, value)
+            elif isinstance(value, dict):
+                update[key] = put(getattr(node, key), value)
+            else:
+                update[key] = value
+        return node.model_copy(update=update)
+
+    return put(model, data)
+
+
+def _member(node, key, value):
+    """The union member `value` selects for field `key` of `node`, built without validation."""
+    valid = {k: (0.0 if isinstance(v, float) else v) for k, v in value.items()}
+    built = getattr(type(node).model_validate({**node.model_dump(), key: valid}), key)
+    return built.model_copy(update=value)
+
+
 @pytest.fixture(scope="module")
 def failing_runs():
-    setups = [setup.compile(scenario.from_dict({"duration_s": 0.5, **data})) for data in FAILING.values()]
+    setups = [setup.compile(unchecked(data)) for data in FAILING.values()]
     return setups, [single.run(s) for s in setups], lockstep.run_batch(setups)
 
 
@@ -71,7 +98,7 @@ def test_no_mujoco_log_and_strict_metrics_json(tmp_path):
     out = tmp_path / "run"
     code, _, err = run_cli(
         "run", BASE, "--out", out, "--set", "duration_s=0.2", "--set",
-        "disturbance={type: step, amplitude: 1.0e12, time_s: 0.05}", cwd=tmp_path,
+        "plant.rotor.inertia=1e-6", cwd=tmp_path,
     )  # fmt: skip
     assert code == 0, err
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
@@ -95,9 +122,8 @@ def test_a_limit_cycle_rule_longer_than_any_run_never_fires():
     # max_saturated_s = 1e308 must not overflow the count of saturated control periods
     from conftest import simulate
 
-    from jtfsim import scenario
 
-    s = scenario.from_dict({"duration_s": 0.3, "stability": {"max_saturated_s": 1e308}})
+    s = unchecked({"duration_s": 0.3, "stability": {"max_saturated_s": 1e308}})  # beyond its bound
     m = simulate(s).metrics
     assert m.final_time_s == pytest.approx(0.3) and m.divergence == ""
 
@@ -107,9 +133,8 @@ def test_a_huge_finite_disturbance_ends_in_a_verdict(capfd):
     # pole whose powers overflow the mode fit's Vandermonde matrix; the fit must give up, not raise
     from conftest import simulate
 
-    from jtfsim import scenario
 
-    s = scenario.from_dict(
+    s = unchecked(  # beyond the bounds of both
         {
             "duration_s": 0.3,
             "disturbance": {"type": "step", "amplitude": 1e12, "time_s": 0.05},

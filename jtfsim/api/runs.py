@@ -81,11 +81,7 @@ def _within_limits(scenario, allow_large: bool):
 
 
 def simulate_many(
-    scenarios: Iterable[ScenarioLike],
-    threads: int | None = None,
-    *,
-    law: Any = None,
-    allow_large: bool = False,
+    scenarios: Iterable[ScenarioLike], threads: int | None = None, *, law: Any = None, allow_large: bool = False
 ) -> list[RunResult]:
     """Simulate many scenarios together with the lockstep engine (`mujoco.batch`).
 

@@ -82,9 +82,7 @@ class DynamicLoadExperiment:
             growth = "n/a" if c["growth_rate_per_s"] is None else f"{c['growth_rate_per_s']:+.2f} /s"
             mode = c["dominant_mode"]
             shown = (
-                "n/a"
-                if mode is None
-                else f"{mode['frequency_hz']:.1f} Hz, {mode['growth_rate_per_s']:+.2f} /s"
+                "n/a" if mode is None else f"{mode['frequency_hz']:.1f} Hz, {mode['growth_rate_per_s']:+.2f} /s"
             )
             lines.append(
                 f"| {key} | {VERDICT_OF[c['stable']]} | {1e3 * c['rms_error_rad']:.2f} mrad | {growth} | {shown} | "

@@ -20,9 +20,7 @@ from jtfsim.plant import actuator, transfer
 LAMBDA_FLAT_BAND_HZ = (5.0, 30.0)  # between the gravity pendulum mode and the sensor resonance
 
 
-def identify_load(
-    durations, fit: spectral.FirstOrderDelayFit, overrides: dict | None = None
-) -> dict[float, Case]:
+def identify_load(durations, fit: spectral.FirstOrderDelayFit, overrides: dict | None = None) -> dict[float, Case]:
     """|Lambda| per load from a no-JTF run with noise on the reference (Fig. 4)."""
     cases = {}
     for load in LOADS:

@@ -38,11 +38,7 @@ __all__ = [
 ]
 
 # the reproduction, in order: a later experiment may read an earlier one's section
-EXPERIMENTS: tuple[Experiment, ...] = (
-    RampExperiment(),
-    DynamicLoadExperiment(),
-    LoadIdentificationExperiment(),
-)
+EXPERIMENTS: tuple[Experiment, ...] = (RampExperiment(), DynamicLoadExperiment(), LoadIdentificationExperiment())
 
 # what `reproduce` reports to its `progress` callback, in order
 STEPS = tuple(step for experiment in EXPERIMENTS for step in experiment.steps)
@@ -111,10 +107,7 @@ def run_experiments(
 ) -> Reproduction:
     """Run `experiments` in order into one summary: their sections' keys, the overrides, every claim."""
     context = Context(
-        QUICK if quick else FULL,
-        dict(overrides or {}),
-        design_from_identified,
-        progress or (lambda step: None),
+        QUICK if quick else FULL, dict(overrides or {}), design_from_identified, progress or (lambda step: None)
     )
     for experiment in experiments:
         context.sections[experiment.name] = experiment.run(context)

@@ -45,10 +45,7 @@ def law_realisation(scenario: Scenario, torque_filter: DiscreteFilter | None, la
     """The realisation of `law` (a built law), or of the scenario's law with Q = `torque_filter`
     (None: no torque feedback); a one-line JtfsimError for a law that has none."""
     if law is None:
-        if (
-            torque_filter is not None
-            and abs(torque_filter.dt - scenario.control_period_s) > 1e-12 * scenario.control_period_s
-        ):
+        if torque_filter is not None and abs(torque_filter.dt - scenario.control_period_s) > 1e-12 * scenario.control_period_s:
             raise JtfsimError(
                 f"torque filter dt = {torque_filter.dt} s differs from the control period {scenario.control_period_s} s"
             )

@@ -43,9 +43,7 @@ class LaneEffects:
 
     def record(self, k: int, theta: np.ndarray, rate: np.ndarray) -> None:
         """Tick k's logged values of every lane."""
-        for lane, (effects, th, om) in enumerate(
-            zip(self.logged, theta.tolist(), rate.tolist(), strict=True)
-        ):
+        for lane, (effects, th, om) in enumerate(zip(self.logged, theta.tolist(), rate.tolist(), strict=True)):
             for name, value in zip(self.log, channel_values(effects, th, om), strict=True):
                 self.log[name][k, lane] = value
 

@@ -274,9 +274,7 @@ class _LockstepRun:
                     link_torque[:] = dist[k]
                 # the whole control period: one call (or one per physics step, with effects' torques)
                 if (
-                    effects.period(
-                        call, step, ids, steps, (rotor_angle, rotor_rate, rotor_force), self.failed
-                    )
+                    effects.period(call, step, ids, steps, (rotor_angle, rotor_rate, rotor_force), self.failed)
                     if stepping
                     else call(step, ids, nstep=steps)
                 ):
@@ -341,3 +339,4 @@ class _LockstepRun:
         timeseries.update(self.effects.columns(i, ticks))
         metrics = monitor.metrics(timeseries, ending)
         return RunResult(setup.scenario, setup.joint.xml, timeseries if self.keep_timeseries else {}, metrics)
+

@@ -171,13 +171,9 @@ class Monitor:
             return True, "no free mode left above the forcing: every mode of the loop decayed"
         if notes:
             return None, (
-                "; ".join(notes)
-                + f" against the tolerance {self.growth_threshold_per_s:g} /s (a longer run narrows it)"
+                "; ".join(notes) + f" against the tolerance {self.growth_threshold_per_s:g} /s (a longer run narrows it)"
             )
-        return (
-            None,
-            "growth not measurable: too little of the log is off the torque limit, or nothing oscillates",
-        )
+        return None, "growth not measurable: too little of the log is off the torque limit, or nothing oscillates"
 
     def _decide(self, sigma: float, u: float) -> bool | None:
         """Stable if sigma + u is within the tolerance, unstable if sigma - u exceeds it, else None."""

@@ -122,3 +122,4 @@ def run(
     if logged_effects:
         timeseries.update(channel_columns(logged_effects, effect_log, ending.ticks))
     return RunResult(scenario, joint.xml, timeseries, monitor.metrics(timeseries, ending))
+

@@ -31,7 +31,7 @@ from jtfsim.sweep.cases import count, expand
 from jtfsim.sweep.executors import EXECUTORS, DaskRunner, run_batched, run_serial
 from jtfsim.sweep.log import CaseLog, CaseRecord, exclusive
 from jtfsim.sweep.session import Session
-from jtfsim.sweep.spec import SweepFile, load_sweep, with_overrides
+from jtfsim.sweep.spec import SweepFile, is_number, load_sweep, with_overrides
 from jtfsim.sweep.table import csv_text, table
 
 LOG_NAME, TABLE_NAME, BOUNDARIES_NAME = "cases.jsonl", "sweep.csv", "boundaries.json"
@@ -88,6 +88,13 @@ def run_sweep(
     check_cases(count(spec), limits, where=f"{one_line(str(sweep_path), 120)}: grid")
     try:
         cases = expand(spec, base)
+        axis = spec.boundaries.axis
+        if spec.boundaries.enabled and any(
+            c.scenario is not None and axis in c.values and not is_number(c.values[axis]) for c in cases
+        ):  # checked now: the boundaries come after every case has run
+            raise JtfsimError(
+                f"boundaries.axis: {axis} takes values that are not numbers; the axis needs numbers"
+            )
         for case in cases:
             if case.scenario is not None:
                 check_scenario(case.scenario, limits, where=f"grid: case {one_line(case.values, 120)}")

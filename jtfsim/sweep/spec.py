@@ -198,13 +198,6 @@ class SweepFile(_Strict):
         if len(set(keys)) != len(keys):
             dup = next(k for k in keys if keys.count(k) > 1)
             raise ValueError(f"{dup}: swept both by the grid and by monte_carlo")
-        axis = self.boundaries.axis
-        along = self.grid.get(axis) if self.boundaries.enabled else None
-        if isinstance(along, list) and not all(_number(v) for v in along):
-            # checked now: the boundaries come after every case has run
-            raise ValueError(
-                f"boundaries.axis: {axis} is swept by values that are not numbers; the axis needs numbers"
-            )
         return self
 
     def sampled_keys(self) -> list[str]:
@@ -216,13 +209,14 @@ class SweepFile(_Strict):
         return list(self.grid) + self.sampled_keys()
 
 
-def _number(value: Any) -> bool:
+def is_number(value: Any) -> bool:
+    """An int or float (not a bool)."""
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def _as_float(value: Any) -> Any:
     """A number as the float a scenario field holds (an integer too large for one stays as it is)."""
-    if not _number(value):
+    if not is_number(value):
         return value
     try:
         return float(value)
