@@ -109,9 +109,7 @@ def test_pid_jtf_realisation_reproduces_its_kernel(feedback):
 
 def test_realisation_shapes_are_checked():
     with pytest.raises(JtfsimError, match="do not fit"):
-        jtfsim.controller.Realisation(
-            np.zeros((1, 1)), np.zeros((1, 2)), np.zeros((1, 1)), np.zeros((1, 3)), 1e-3
-        )
+        jtfsim.controller.Realisation(np.zeros((1, 1)), np.zeros((1, 2)), np.zeros((1, 1)), np.zeros((1, 3)), 1e-3)
 
 
 def test_pid_polynomials_keep_their_length_with_zero_gains():

@@ -98,7 +98,5 @@ def test_filter_realisation_is_scipys_tf2ss():
     pid = PidGains.from_scenario(scenario.from_dict({})).transfer_function()
     lead = DiscreteFilter.from_continuous([0.01, 1.0], [0.001, 1.0], 1e-3)
     for filt in (pid, lead):
-        for got, ref in zip(
-            realisation.filter_realisation(filt), signal.tf2ss(filt.num, filt.den), strict=True
-        ):
+        for got, ref in zip(realisation.filter_realisation(filt), signal.tf2ss(filt.num, filt.den), strict=True):
             assert np.array_equal(got, ref)
