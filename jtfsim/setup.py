@@ -17,9 +17,11 @@ import mujoco
 import numpy as np
 
 from jtfsim.controller import DiscreteFilter, PidGains, PidJtf, UserLaw
+from jtfsim.controller.observer import PidCompensated
 from jtfsim.errors import JtfsimError
 from jtfsim.hinf.cache import DesignCache, default_cache, design_key
 from jtfsim.hinf.result import TorqueFilterDesign
+from jtfsim.plant import observers
 from jtfsim.plant.mjcf import JointModel, build
 from jtfsim.scenario import Gain, Hinf, Scenario, TransferFunction, signals
 
@@ -60,10 +62,24 @@ def _pid_jtf(scenario: Scenario, q: DiscreteFilter) -> PidJtf:
     return PidJtf(PidGains.from_scenario(scenario), q, scenario.actuator.torque_limit)
 
 
+def _pid_dob(scenario: Scenario, q: DiscreteFilter) -> PidCompensated:
+    """PID + disturbance observer (uses u and the encoder only; Q is not used)."""
+    pid = PidGains.from_scenario(scenario)
+    return PidCompensated(pid, observers.dob_compensator(scenario), scenario.actuator.torque_limit, "pid_dob")
+
+
+def _pid_kalman(scenario: Scenario, q: DiscreteFilter) -> PidCompensated:
+    """PID + the Kalman filter's estimate of the rotor-side disturbance (Q is not used)."""
+    pid = PidGains.from_scenario(scenario)
+    return PidCompensated(pid, observers.kalman_compensator(scenario), scenario.actuator.torque_limit, "pid_kalman")
+
+
 # the built-in laws by `controller.law`, each built from the scenario and its torque filter Q:
 # a new law is one module in controller/ and one line here
 LAWS: dict[str, Callable[[Scenario, DiscreteFilter], Any]] = {
     "pid_jtf": _pid_jtf,
+    "pid_dob": _pid_dob,
+    "pid_kalman": _pid_kalman,
 }
 
 

@@ -93,3 +93,22 @@ def sampled_loop(p: JointParameters, law: Realisation, inputs: bool = True) -> S
 def closed_loop_matrix(p: JointParameters, law: Realisation) -> np.ndarray:
     """State matrix of the sampled loop [plant x; past inputs; the law's states]."""
     return sampled_loop(p, law, inputs=False).a
+
+
+def frequency_response(loop: SampledLoop, source: str, target: str, frequency_hz) -> np.ndarray:
+    """The loop's response from input `source` to output `target` at z = exp(j 2 pi f dt)."""
+    f = np.atleast_1d(np.asarray(frequency_hz, float))
+    i, o = loop.inputs.index(source), loop.outputs.index(target)
+    n = loop.a.shape[0]
+    z = np.exp(2j * np.pi * f * loop.dt)
+    # one solve per frequency: (z I - A) x = b_i
+    x = np.linalg.solve(z[:, None, None] * np.eye(n) - loop.a, np.broadcast_to(loop.b[:, i], (f.size, n))[..., None])
+    return (loop.c[o] @ x)[..., 0] + loop.d[o, i]
+
+
+def torque_sensitivity(loop: SampledLoop, frequency_hz) -> np.ndarray:
+    """theta / tau_s under an external link torque: what the ramp experiment's H1 estimate measures
+    (the ratio of the tau_ext -> theta and tau_ext -> tau_s responses), for any law."""
+    return frequency_response(loop, "tau_ext", "theta", frequency_hz) / frequency_response(
+        loop, "tau_ext", "tau_s", frequency_hz
+    )

@@ -12,6 +12,7 @@ from pydantic import Field, model_validator
 
 from jtfsim.scenario import strict as q  # the quantities and their bounds
 from jtfsim.scenario.effects import Armature, PlantEffect
+from jtfsim.scenario.observers import ObserverKeys
 from jtfsim.scenario.strict import NonNegative, Positive, Strict
 from jtfsim.scenario.timing import DEFAULT_TIMESTEP_S
 from jtfsim.scenario.unions import by_type as _by_type
@@ -59,7 +60,6 @@ __all__ = [
 ]
 
 DEFAULT_LOAD_INERTIA = 0.7  # kg m^2: the paper's lighter load
-
 
 # --- plant -------------------------------------------------------------------------------
 
@@ -283,11 +283,11 @@ TorqueFeedback = _one_of(
 
 
 # the built-in control laws by name (jtfsim.setup.LAWS builds each); a new law adds its name here
-LawName = Literal["pid_jtf"]
+LawName = Literal["pid_jtf", "pid_dob", "pid_kalman"]
 
 
-class Controller(Strict):
-    law: LawName = Field("pid_jtf", description="control law: pid_jtf = 2-DOF PID + torque feedback Q")
+class Controller(ObserverKeys):  # dob, kalman, model_inertia_scale: scenario/observers.py
+    law: LawName = Field("pid_jtf", description="pid_jtf: PID + torque feedback Q; pid_dob, pid_kalman: + observer")
     rate_hz: q.between(1.0, 1e6) = Field(1000.0, description="control rate [Hz]")
     pid: Pid = Pid()
     torque_feedback: TorqueFeedback = "none"
