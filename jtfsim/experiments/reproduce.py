@@ -16,6 +16,7 @@ from typing import Any
 
 from jtfsim.experiments.cases import COHERENCE_MIN, FULL, QUICK, Case, Durations, load_case
 from jtfsim.experiments.dynamic import DynamicLoadExperiment
+from jtfsim.experiments.inner_loops import InnerLoopsExperiment
 from jtfsim.experiments.load_identification import LoadIdentificationExperiment
 from jtfsim.experiments.ramp import CASES, RampExperiment, true_actuator_response
 from jtfsim.experiments.section import Context, Experiment, Section
@@ -48,6 +49,7 @@ NAMED: dict[str, tuple[Experiment, ...]] = {
     "paper": EXPERIMENTS,
     "ramp": (EXPERIMENTS[0],),
     "dynamic-load": (EXPERIMENTS[1],),
+    "inner-loops": (InnerLoopsExperiment(),),
 }
 
 

@@ -24,7 +24,7 @@ class DobNominal(Strict):
 class Dob(Strict):
     """d_hat = Q_d [u - (J_n s^2 + b_n s) theta], Q_d = (w/(s + w))^order, w = 2 pi bandwidth_hz."""
 
-    bandwidth_hz: between(0.0, 1e6) = Field(20.0, description="Q_d's corner frequency; 0 disables the observer")
+    bandwidth_hz: between(0.0, 1e6) = Field(10.0, description="Q_d's corner frequency; 0 disables the observer")
     order: Annotated[int, Field(ge=2, le=MAX_DOB_ORDER)] = Field(
         2, description="Q_d's order (at least 2, so Q_d (J_n s^2 + b_n s) is proper)"
     )

@@ -1,0 +1,99 @@
+"""The inner-loop comparison's findings as claims computed from its summary (`inner_loops` key).
+
+Each states a proposition a reader of the comparison would ask about (issue 19: "why not a
+disturbance observer, which needs no sensor?") and whether this run's numbers bear it out; the
+thresholds are stated readings, evaluated on the numbers, never written in.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from jtfsim.experiments.section import Claim
+
+WITHIN_DB = 3.0  # "about as good as": band-mean attenuation within this of unity JTF's
+OBSERVERS = ("dob", "kalman")
+NAMES = {"none": "no JTF", "unity": "unity JTF", "hinf": "H∞ JTF", "dob": "DOB", "kalman": "Kalman"}
+
+
+def inner_loop_claims(summary: dict[str, Any]) -> list[Claim]:
+    """The comparison's claims i1..i5."""
+    s = summary["inner_loops"]
+    ramp, att = s["ramp"], s["ramp"]["attenuation_db"]
+    agreement = ramp["st_model_agreement"]
+    band = "–".join(f"{x:g}" for x in ramp["st_band_hz"])
+    out = [
+        Claim(
+            "i1",
+            "issue 19, acceptance",
+            "each observer law's S_t estimated from the ramp logs agrees with its sampled-loop S_t",
+            "; ".join(
+                f"{NAMES[law]} max {_db(agreement[law]['max_abs_difference_db'])} over "
+                f"{agreement[law]['bins_compared']} bins" for law in OBSERVERS
+            ),
+            f"≤ {ramp['agreement_db']:g} dB over {band} Hz where coherence ≥ {ramp['coherence_min']:g}",
+            all(agreement[law]["within"] for law in OBSERVERS),
+            {law: agreement[law] for law in OBSERVERS},
+        ),
+        _boundary_claim(s),
+    ]
+    for i, law in enumerate(OBSERVERS):
+        gap = att["5-30"][law] - att["5-30"]["unity"]
+        out.append(
+            Claim(
+                f"i{3 + i}",
+                "Fig. 6 band, ramp experiment",
+                f"the {NAMES[law]}'s disturbance attenuation at 5–30 Hz is within {WITHIN_DB:g} dB of unity JTF's",
+                f"{NAMES[law]} {att['5-30'][law]:.1f} dB, unity {att['5-30']['unity']:.1f} dB, "
+                f"H∞ {att['5-30']['hinf']:.1f} dB below no JTF (difference {gap:+.1f} dB)",
+                f"|difference| ≤ {WITHIN_DB:g} dB",
+                abs(gap) <= WITHIN_DB,
+                {"attenuation_db": att["5-30"][law], "unity_db": att["5-30"]["unity"], "difference_db": gap},
+            )
+        )
+    dyn = s["dynamic_load"]
+    stable = {law: [load for load in ("0.7", "1.9") if dyn[f"{load}/{law}"]["stable"]] for law in s["laws"]}
+    both = [law for law in s["laws"] if len(stable[law]) == 2]
+    out.append(
+        Claim(
+            "i5",
+            "Fig. 8 loads, dynamic-load experiment",
+            "an observer law keeps both the 0.7 and the 1.9 kg m² link stable, as H∞ JTF does",
+            "stable at both loads: " + (", ".join(NAMES[law] for law in both) or "none of the laws"),
+            "DOB or Kalman among them",
+            any(law in both for law in OBSERVERS),
+            {"stable_loads": stable},
+        )
+    )
+    return out
+
+
+def _boundary_claim(s: dict[str, Any]) -> Claim:
+    limit = s["boundary_agreement"]
+    parts, values, holds = [], {}, True
+    for law in OBSERVERS:
+        found = s["boundaries"][law]
+        diffs = [t["relative_difference"] for t in found]
+        values[law] = diffs
+        holds = holds and bool(found) and all(d is not None and abs(d) <= limit for d in diffs)
+        parts.append(
+            f"{NAMES[law]}: "
+            + (", ".join(f"{t['linear']:.3g} → {_pct(t['relative_difference'])}" for t in found) or "no transition")
+        )
+    return Claim(
+        "i2",
+        "issue 19, acceptance",
+        "each observer law's linear load-inertia stability boundary agrees with the boundary bisected in simulation",
+        "; ".join(parts) + " (linear kg m² → simulation's difference)",
+        f"every transition within ±{100 * limit:g} %",
+        holds,
+        values,
+    )
+
+
+def _db(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.2f} dB"
+
+
+def _pct(x: float | None) -> str:
+    return "n/a" if x is None else f"{100 * x:+.2f} %"

@@ -1,0 +1,84 @@
+"""Figures of the inner-loop comparison: one per quantity, one colour per law in all of them."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from jtfsim.plots.reproduction import _estimate, _model
+from jtfsim.plots.style import KG_M2, TAU_S, WIDTH_IN, bode_axes, legend_outside, styled
+
+# Okabe-Ito, the torque-feedback colours of style.COLOURS for the pid_jtf laws
+LAW_COLOURS = {"none": "#4D4D4D", "unity": "#E69F00", "hinf": "#0072B2", "dob": "#D55E00", "kalman": "#CC79A7"}
+LAW_LABELS = {"none": "no JTF", "unity": "unity JTF", "hinf": "H$_\\infty$ JTF", "dob": "DOB", "kalman": "Kalman"}
+
+
+@styled
+def sensitivity(estimates: dict, models: dict, coherence_min: float) -> Figure:
+    """|S_t| per law: the sampled loop's (line) and the ramp logs' estimate (dashed, where trusted)."""
+    fig = Figure(figsize=(WIDTH_IN, 4.4), layout="constrained")
+    mag, ph = bode_axes(fig, magnitude_label=f"$|\\theta/{TAU_S[1:-1]}|$ [dB rad/(N m)]")
+    for law, est in estimates.items():
+        colour, label = LAW_COLOURS[law], LAW_LABELS[law]
+        _model(mag, ph, models[law], color=colour, lw=1.3, label=f"{label}: sampled loop")
+        _estimate(mag, ph, est, coherence_min, models[law], color=colour, label=f"{label}: estimate")
+    mag.set_title(f"disturbance sensitivity per inner loop (estimates where coherence > {coherence_min:g})")
+    legend_outside(mag)
+    return fig
+
+
+@styled
+def attenuation(bands: dict) -> Figure:
+    """Band-mean attenuation of S_t on no JTF, per law and band."""
+    fig = Figure(figsize=(WIDTH_IN / 2, 2.8), layout="constrained")
+    ax = fig.add_subplot()
+    names = list(bands)
+    laws = list(bands[names[0]])
+    width = 0.8 / len(laws)
+    for i, law in enumerate(laws):
+        ax.bar(np.arange(len(names)) + (i - (len(laws) - 1) / 2) * width, [bands[b][law] for b in names], width,
+               color=LAW_COLOURS[law], label=LAW_LABELS[law])
+    ax.set_xticks(range(len(names)), [f"{b} Hz" for b in names])
+    ax.set_ylabel("attenuation on no JTF [dB]")
+    ax.grid(axis="x", visible=False)
+    legend_outside(ax)
+    return fig
+
+
+@styled
+def dynamic_errors(cases: dict, loads) -> Figure:
+    """RMS tracking error per law at each load; unstable runs hatched."""
+    fig = Figure(figsize=(WIDTH_IN / 2, 2.8), layout="constrained")
+    ax = fig.add_subplot()
+    laws = list(dict.fromkeys(key.split("/", 1)[1] for key in cases))
+    width = 0.8 / len(laws)
+    for i, law in enumerate(laws):
+        for j, load in enumerate(loads):
+            c = cases[f"{load}/{law}"]
+            ax.bar(j + (i - (len(laws) - 1) / 2) * width, 1e3 * c["rms_error_rad"], width, color=LAW_COLOURS[law],
+                   hatch=None if c["stable"] else "///", edgecolor="white", label=LAW_LABELS[law] if j == 0 else None)
+    ax.set_yscale("log")
+    ax.set_xticks(range(len(loads)), [f"{load:g} {KG_M2}" for load in loads])
+    ax.set_ylabel("RMS tracking error [mrad] (hatched: unstable)")
+    ax.grid(axis="x", visible=False)
+    legend_outside(ax)
+    return fig
+
+
+@styled
+def boundaries(found: dict, span) -> Figure:
+    """Each law's stability transitions in load inertia: linear (circle) and simulated (cross)."""
+    fig = Figure(figsize=(WIDTH_IN / 2, 2.8), layout="constrained")
+    ax = fig.add_subplot()
+    laws = list(found)
+    for i, law in enumerate(laws):
+        ax.plot(span, [i, i], color=LAW_COLOURS[law], lw=0.6, alpha=0.5)
+        for t in found[law]:
+            ax.plot(t["linear"], i, "o", mfc="none", color=LAW_COLOURS[law])
+            if t["simulation"] is not None:
+                ax.plot(t["simulation"], i, "x", color=LAW_COLOURS[law])
+            ax.annotate(t["becomes"][0], (t["linear"], i), xytext=(0, 5), textcoords="offset points", fontsize=7, ha="center")
+    ax.set_xscale("log")
+    ax.set_yticks(range(len(laws)), [LAW_LABELS[law] for law in laws])
+    ax.set_xlabel(f"load inertia [{KG_M2}] (o linear, x simulation; u/s: becomes unstable/stable)")
+    return fig
