@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 from matplotlib.figure import Figure
 
 from jtfsim.plots.reproduction import _estimate, _model
@@ -27,41 +26,43 @@ def sensitivity(estimates: dict, models: dict, coherence_min: float) -> Figure:
     return fig
 
 
-@styled
-def attenuation(bands: dict) -> Figure:
-    """Band-mean attenuation of S_t on no JTF, per law and band."""
+def _grouped_bars(groups: list[str], laws: list[str], value, ylabel: str, hatched=lambda law, group: False) -> Figure:
+    """One bar per law in each group, `value(law, group)` high, the laws side by side in their colours."""
     fig = Figure(figsize=(WIDTH_IN / 2, 2.8), layout="constrained")
     ax = fig.add_subplot()
-    names = list(bands)
-    laws = list(bands[names[0]])
     width = 0.8 / len(laws)
     for i, law in enumerate(laws):
-        ax.bar(np.arange(len(names)) + (i - (len(laws) - 1) / 2) * width, [bands[b][law] for b in names], width,
-               color=LAW_COLOURS[law], label=LAW_LABELS[law])
-    ax.set_xticks(range(len(names)), [f"{b} Hz" for b in names])
-    ax.set_ylabel("attenuation on no JTF [dB]")
+        for j, group in enumerate(groups):
+            ax.bar(j + (i - (len(laws) - 1) / 2) * width, value(law, group), width, color=LAW_COLOURS[law],
+                   hatch="///" if hatched(law, group) else None, edgecolor="white",
+                   label=LAW_LABELS[law] if j == 0 else None)
+    ax.set_xticks(range(len(groups)), groups)
+    ax.set_ylabel(ylabel)
     ax.grid(axis="x", visible=False)
     legend_outside(ax)
     return fig
 
 
 @styled
+def attenuation(bands: dict) -> Figure:
+    """Band-mean attenuation of S_t on no JTF, per law and band."""
+    names = list(bands)
+    return _grouped_bars([f"{b} Hz" for b in names], list(bands[names[0]]),
+                         lambda law, band: bands[band.removesuffix(" Hz")][law], "attenuation on no JTF [dB]")
+
+
+@styled
 def dynamic_errors(cases: dict, loads) -> Figure:
-    """RMS tracking error per law at each load; unstable runs hatched."""
-    fig = Figure(figsize=(WIDTH_IN / 2, 2.8), layout="constrained")
-    ax = fig.add_subplot()
+    """RMS tracking error per law at each load (log scale); unstable runs hatched."""
     laws = list(dict.fromkeys(key.split("/", 1)[1] for key in cases))
-    width = 0.8 / len(laws)
-    for i, law in enumerate(laws):
-        for j, load in enumerate(loads):
-            c = cases[f"{load}/{law}"]
-            ax.bar(j + (i - (len(laws) - 1) / 2) * width, 1e3 * c["rms_error_rad"], width, color=LAW_COLOURS[law],
-                   hatch=None if c["stable"] else "///", edgecolor="white", label=LAW_LABELS[law] if j == 0 else None)
-    ax.set_yscale("log")
-    ax.set_xticks(range(len(loads)), [f"{load:g} {KG_M2}" for load in loads])
-    ax.set_ylabel("RMS tracking error [mrad] (hatched: unstable)")
-    ax.grid(axis="x", visible=False)
-    legend_outside(ax)
+    by_label = {f"{load:g} {KG_M2}": load for load in loads}
+
+    def case(law, group):
+        return cases[f"{by_label[group]}/{law}"]
+
+    fig = _grouped_bars(list(by_label), laws, lambda law, g: 1e3 * case(law, g)["rms_error_rad"],
+                        "RMS error [mrad], hatched: unstable", lambda law, g: not case(law, g)["stable"])
+    fig.axes[0].set_yscale("log")
     return fig
 
 
