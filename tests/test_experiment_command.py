@@ -12,6 +12,7 @@ def test_list_names_every_experiment_and_its_sections():
         "paper: ramp, dynamic_load, lambda_identification",
         "ramp: ramp",
         "dynamic-load: dynamic_load",
+        "inner-loops: inner_loops",
     ]
 
 
