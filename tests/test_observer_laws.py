@@ -144,3 +144,31 @@ def test_the_kernel_clips_and_remembers_the_applied_command():
     kernel.update(1.0, 0.0, 0.0)  # the state after this tick saw u_{k-1} = 1.0, not 789.6
     second = unrolled_step(built.compensator)(1.0, 0.0, 0.0, *np.zeros(built.compensator.a.shape[0]))
     assert list(kernel._s) == list(second[1:])
+
+
+def test_lanes_are_bit_identical_to_their_kernels_across_laws_and_sizes():
+    """A DOB of order 2, a DOB of order 4, a Kalman law and a switched-off law as lanes of one
+    vectorised object, against each one's own kernel on random inputs, clipping included."""
+    values = [
+        {"controller.law": "pid_dob"},
+        {"controller.law": "pid_dob", "controller.dob.order": 4, "controller.dob.bandwidth_hz": 30.0},
+        {"controller.law": "pid_kalman"},
+        {"controller.law": "pid_dob", "controller.dob.bandwidth_hz": 0.0},
+    ]
+    laws = [
+        PidCompensated(law.pid, law.compensator, 40.0, law.name)
+        for law in (setup.control_law(scenario.from_dict({}).with_values(v)) for v in values)
+    ]
+    kernels = [law.kernel() for law in laws]
+    lanes = PidCompensated.lanes(laws)
+    for i, k in enumerate(kernels):
+        k.preset(0.1, 0.1, 0.5, 0.0)
+        lanes.preset(i, 0.1, 0.1, 0.5, 0.0)
+    rng = np.random.default_rng(11)
+    clipped = 0
+    for r, theta, tau in rng.standard_normal((300, 3, len(laws))) * [[0.05], [0.05], [5.0]]:
+        expected = np.array([k.update(*x) for k, x in zip(kernels, zip(r, theta, tau, strict=True), strict=True)])
+        assert_array_equal(lanes.update(r, theta, tau), expected)
+        assert_array_equal(lanes.at_limit, np.abs(expected) >= 40.0)
+        clipped += int(lanes.at_limit.sum())
+    assert clipped > 50  # the clipping path was exercised

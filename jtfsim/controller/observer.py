@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from jtfsim.controller.filters import DiscreteFilter
-from jtfsim.controller.joint import JointController
-from jtfsim.controller.law import LoopedLanes, Realisation
+from jtfsim.controller.joint import JointController, VectorController
+from jtfsim.controller.law import Realisation
 from jtfsim.controller.pid import PidGains
 from jtfsim.controller.pid_jtf import PidJtf
 
@@ -118,11 +118,11 @@ class PidCompensated:
 
     @classmethod
     def lanes(cls, laws: Sequence[PidCompensated]):
-        """Lanes of per-tick kernels, each the kernel itself (bit-identical by construction); laws
+        """Many laws as array lanes (`CompensatedLanes`), each bit-identical to its `kernel()`; laws
         without a compensator run as pid_jtf's vectorised lanes."""
         if all(law.compensator is None for law in laws):
             return PidJtf.lanes([law._bare() for law in laws])
-        return LoopedLanes([law.kernel() for law in laws])
+        return CompensatedLanes(laws)
 
     def realisation(self) -> Realisation:
         """States: the PID's, the compensator's, then u_{k-1}; inputs (r, theta, tau_s)."""
@@ -147,3 +147,54 @@ class PidCompensated:
         a[iu], b[iu] = c_u[0], d_u[0]
         states = (*bare.states, *(f"{self.name}[{i}]" for i in range(n_s)), "u[k-1]")
         return Realisation(a, b, c_u, d_u, self.pid.dt, states)
+
+
+class CompensatedLanes:
+    """`CompensatedKernel` over arrays: one lane per law, compensators padded to one size.
+
+    Each lane's output and next state are summed in the generated kernel's order (inputs, then
+    states, one column at a time), so each lane is bit-identical to its kernel; padded entries are
+    zeros that add exact zeros, and a lane without a compensator is one of zeros (d_hat = 0, the
+    value its bare kernel adds with Q = 0). The PID is `VectorController` with unity Q fed d_hat.
+    """
+
+    def __init__(self, laws: Sequence[PidCompensated]):
+        comps = [law.compensator for law in laws]
+        width = max((c.a.shape[0] for c in comps if c is not None), default=0)
+        table = np.zeros((len(laws), width + 1, 3 + width))  # rows: d_hat, states; columns: w, states
+        for lane, c in enumerate(comps):
+            if c is not None:
+                n = c.a.shape[0]
+                table[lane, 0, :3], table[lane, 0, 3 : 3 + n] = c.d.reshape(-1), c.c.reshape(-1)
+                table[lane, 1 : 1 + n, :3], table[lane, 1 : 1 + n, 3 : 3 + n] = c.b, c.a
+        self._columns = [table[:, :, j].copy() for j in range(3 + width)]
+        self._comps = comps
+        self._pid = VectorController(
+            [law.pid for law in laws], [DiscreteFilter.gain(1.0, law.pid.dt) for law in laws],
+            [law.torque_limit for law in laws],
+        )
+        self.limit = self._pid.limit
+        self._s = np.zeros((len(laws), width))
+        self._u = np.zeros(len(laws))
+        self.at_limit = np.zeros(len(laws), bool)
+
+    def preset(self, lane: int, reference: float, theta: float, integral: float, derivative: float) -> None:
+        """Lane `lane`'s bumpless start (`CompensatedKernel.preset`)."""
+        self._pid.preset(lane, reference, theta, integral, derivative)
+        comp = self._comps[lane]
+        if comp is not None:
+            self._s[lane, : comp.a.shape[0]] = comp.rest_state(theta)
+
+    def update(self, reference: np.ndarray, theta: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
+        """One tick for every lane: d_hat and the next states, then the PID with d_hat, clipped."""
+        columns, s = self._columns, self._s
+        acc = columns[0] * self._u[:, None]
+        acc = acc + columns[1] * theta[:, None]
+        acc = acc + columns[2] * tau_s[:, None]
+        for j in range(s.shape[1]):
+            acc = acc + columns[3 + j] * s[:, j : j + 1]
+        self._s = acc[:, 1:]
+        u = self._pid.update(reference, theta, acc[:, 0].copy())
+        self.at_limit = self._pid.at_limit
+        self._u = u.copy()
+        return u

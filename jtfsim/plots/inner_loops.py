@@ -9,6 +9,7 @@ from jtfsim.plots.style import KG_M2, TAU_S, WIDTH_IN, bode_axes, legend_outside
 
 # Okabe-Ito, the torque-feedback colours of style.COLOURS for the pid_jtf laws
 LAW_COLOURS = {"none": "#4D4D4D", "unity": "#E69F00", "hinf": "#0072B2", "dob": "#D55E00", "kalman": "#CC79A7"}
+OBSERVER_KEYS = {"pid_dob": "dob", "pid_kalman": "kalman"}  # controller.law -> the comparison's key
 LAW_LABELS = {"none": "no JTF", "unity": "unity JTF", "hinf": "H$_\\infty$ JTF", "dob": "DOB", "kalman": "Kalman"}
 
 
