@@ -90,7 +90,7 @@ def test_inner_loops_quick_meets_the_acceptance_numbers(tmp_path):
         assert agreement["within"] and agreement["bins_compared"] >= 50
         assert summary["boundaries"][law]
         for t in summary["boundaries"][law]:
-            # issue 19: within 3 % (quick brackets are 4 % wide; measured +0.68 %)
+            # issue 19: within 3 % (quick brackets are about 4 % wide; measured +1.94 %, the bracket's middle)
             assert abs(t["relative_difference"]) <= 0.03
     assert {p.name for p in out.glob("inner_loops_*.png")} == {
         f"inner_loops_{name}.png" for name in ("st", "attenuation", "dynamic", "boundaries")

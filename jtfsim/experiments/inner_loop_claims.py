@@ -38,17 +38,18 @@ def inner_loop_claims(summary: dict[str, Any]) -> list[Claim]:
         _boundary_claim(s),
     ]
     for i, law in enumerate(OBSERVERS):
-        gap = att["5-30"][law] - att["5-30"]["unity"]
+        mine, unity = att["5-30"][law], att["5-30"]["unity"]
+        gap = None if mine is None or unity is None else mine - unity  # None: no coherent bins
         out.append(
             Claim(
                 f"i{3 + i}",
                 "Fig. 6 band, ramp experiment",
                 f"the {NAMES[law]}'s disturbance attenuation at 5–30 Hz is within {WITHIN_DB:g} dB of unity JTF's",
-                f"{NAMES[law]} {att['5-30'][law]:.1f} dB, unity {att['5-30']['unity']:.1f} dB, "
-                f"H∞ {att['5-30']['hinf']:.1f} dB below no JTF (difference {gap:+.1f} dB)",
+                f"{NAMES[law]} {_db(mine, 1)}, unity {_db(unity, 1)}, H∞ {_db(att['5-30']['hinf'], 1)} below no JTF "
+                f"(difference {'n/a' if gap is None else f'{gap:+.1f} dB'})",
                 f"|difference| ≤ {WITHIN_DB:g} dB",
-                abs(gap) <= WITHIN_DB,
-                {"attenuation_db": att["5-30"][law], "unity_db": att["5-30"]["unity"], "difference_db": gap},
+                gap is not None and abs(gap) <= WITHIN_DB,
+                {"attenuation_db": mine, "unity_db": unity, "difference_db": gap},
             )
         )
     dyn = s["dynamic_load"]
@@ -91,8 +92,8 @@ def _boundary_claim(s: dict[str, Any]) -> Claim:
     )
 
 
-def _db(x: float | None) -> str:
-    return "n/a" if x is None else f"{x:.2f} dB"
+def _db(x: float | None, digits: int = 2) -> str:
+    return "n/a" if x is None else f"{x:.{digits}f} dB"
 
 
 def _pct(x: float | None) -> str:

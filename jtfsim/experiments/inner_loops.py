@@ -18,6 +18,7 @@ import numpy as np
 
 from jtfsim import setup
 from jtfsim.experiments import boundary_refinement, spectral
+from jtfsim.experiments.bands import band_mean_db as bands_of
 from jtfsim.experiments.cases import COHERENCE_MIN, QUICK, Case, finite, load_case, model_grid, run_case, yes
 from jtfsim.experiments.inner_loop_claims import inner_loop_claims
 from jtfsim.experiments.ramp import IMPROVEMENT_BANDS_HZ
@@ -66,11 +67,12 @@ def ramp_cases(durations, overrides) -> dict[str, Case]:
 
 def _ramp_summary(ramp: dict[str, Case]) -> dict[str, Any]:
     f = ramp["none"].estimates["st"].frequency_hz
-    db = {law: ramp[law].estimates["st"].magnitude_db for law in LAWS}
-    bands = {}
-    for name, (lo, hi) in IMPROVEMENT_BANDS_HZ.items():
-        mask = (f >= lo) & (f <= hi)
-        bands[name] = {law: float(np.mean(db["none"][mask] - db[law][mask])) for law in LAWS if law != "none"}
+    none = ramp["none"].estimates["st"]
+    # the ramp experiment's measure: mean of |S_t none| / |S_t law| in dB over the bins coherent in both
+    bands = {
+        name: {law: bands_of(ramp[law].estimates["st"], none, band)["mean_db"] for law in LAWS if law != "none"}
+        for name, band in IMPROVEMENT_BANDS_HZ.items()
+    }
     agreement = {}
     for law in LAWS:
         cmp = spectral.compare_magnitude_db(ramp[law].estimates["st"], ramp[law].models["st"], COHERENCE_MIN, *ST_BAND_HZ)
@@ -114,7 +116,9 @@ class InnerLoopsExperiment:
                           **({"controller.kalman.load_inertia": NOMINAL_LOAD} if law == "kalman" else {}))
             for law in LAWS
         }
-        searches = boundary_refinement.refine(bases, *BOUNDARY_RANGE, tolerance=0.04 if quick else 0.005)
+        # quick: +-4 % brackets halved once (about 4 % wide); full: +-8 % halved to 0.5 %
+        bracket, tolerance = (0.04, 0.045) if quick else (0.08, 0.005)
+        searches = boundary_refinement.refine(bases, *BOUNDARY_RANGE, bracket, tolerance)
         context.done(self.steps[2])
         summary = {
             "inner_loops": {
@@ -168,7 +172,7 @@ class InnerLoopsExperiment:
             f"## Inner loops: load-inertia stability boundaries ({s['boundary_range'][0]:g}–{s['boundary_range'][1]:g} kg m²,"
             f" dynamic-load scenario; the Kalman model's link fixed at {s['kalman_model_load_inertia']:g} kg m²)",
             "",
-            "| law | becomes | linear | simulation | difference | runs |",
+            "| law | becomes | linear | simulation (bracket) | difference | runs |",
             "|---|---|---|---|---|---|",
         ]
         for law in laws:
@@ -176,9 +180,11 @@ class InnerLoopsExperiment:
             if not found:
                 lines.append(f"| {law} | stable throughout | — | — | — | 0 |")
             for t in found:
-                sim = "n/a" if t["simulation"] is None else f"{t['simulation']:.4g}"
+                lo, hi = t["bracket"]
+                sim = "n/a" if t["simulation"] is None else f"{t['simulation']:.4g} ({lo:.4g}–{hi:.4g})"
                 rel = "n/a" if t["relative_difference"] is None else f"{100 * t['relative_difference']:+.2f} %"
-                lines.append(f"| {law} | {t['becomes']} | {t['linear']:.4g} | {sim} | {rel} | {t['runs']} |")
+                note = f" ({t['note']})" if t["note"] else ""
+                lines.append(f"| {law} | {t['becomes']} | {t['linear']:.4g} | {sim}{note} | {rel} | {t['runs']} |")
         return lines + ["", f"Not included: {s['not_included']}."]
 
     def figures(self, section: Section, sections: dict[str, Section]) -> dict:

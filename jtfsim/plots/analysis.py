@@ -132,15 +132,14 @@ def analysis_figures(scenario: Scenario, torque_filter: DiscreteFilter, inertia_
 
 @styled
 def _add_law_sensitivity(fig: Figure, scenario: Scenario, frequency_hz) -> None:
-    """An observer law has no chi = HQ - 1: its S_t joins the S_t panel beside no JTF's, from the
-    sampled loop (`jtfsim.linear.loop.torque_sensitivity` gives theta/tau_s, which with the rotor
-    equation's signs is -S_d chi: negated here to the panel's sign, as ramp.st_model_curves notes)."""
+    """An observer law has no chi = HQ - 1: its S_t = theta/tau_s joins the S_t panel beside no
+    JTF's, from the sampled loop (`jtfsim.linear.loop.torque_sensitivity`)."""
     from jtfsim.linear.loop import sampled_loop, torque_sensitivity
     from jtfsim.plant.parameters import joint_parameters
     from jtfsim.plots.inner_loops import LAW_COLOURS, OBSERVER_KEYS
 
     law = scenario.controller.law
-    st = -torque_sensitivity(sampled_loop(joint_parameters(scenario), sampled.law_realisation(scenario, None)), frequency_hz)
+    st = torque_sensitivity(sampled_loop(joint_parameters(scenario), sampled.law_realisation(scenario, None)), frequency_hz)
     st_mag, st_ph = fig.axes[2], fig.axes[3]
     style = {"color": LAW_COLOURS[OBSERVER_KEYS[law]], "label": f"{law} (sampled loop)"}
     st_mag.semilogx(frequency_hz, db(st), **style)

@@ -44,12 +44,16 @@ def _grouped_bars(groups: list[str], laws: list[str], value, ylabel: str, hatche
     return fig
 
 
+def _number(x: float | None) -> float:
+    return float("nan") if x is None else x  # a band with no coherent bins is left empty
+
+
 @styled
 def attenuation(bands: dict) -> Figure:
     """Band-mean attenuation of S_t on no JTF, per law and band."""
     names = list(bands)
     return _grouped_bars([f"{b} Hz" for b in names], list(bands[names[0]]),
-                         lambda law, band: bands[band.removesuffix(" Hz")][law], "attenuation on no JTF [dB]")
+                         lambda law, band: _number(bands[band.removesuffix(" Hz")][law]), "attenuation on no JTF [dB]")
 
 
 @styled
