@@ -172,3 +172,14 @@ def test_lanes_are_bit_identical_to_their_kernels_across_laws_and_sizes():
         assert_array_equal(lanes.at_limit, np.abs(expected) >= 40.0)
         clipped += int(lanes.at_limit.sum())
     assert clipped > 50  # the clipping path was exercised
+
+
+def test_a_built_observer_law_pickles_after_running():
+    """Sweeps may send compiled laws to worker processes: the law holds arrays, not generated code."""
+    import pickle
+
+    law = setup.control_law(scenario.from_dict({"controller": {"law": "pid_kalman"}}))
+    law.kernel()
+    copy = pickle.loads(pickle.dumps(law))
+    first, second = law.kernel(), copy.kernel()
+    assert [first.update(0.1, 0.0, 1.0) for _ in range(5)] == [second.update(0.1, 0.0, 1.0) for _ in range(5)]

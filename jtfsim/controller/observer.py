@@ -14,7 +14,7 @@ run is the no-torque-feedback run bit for bit. numpy only.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -103,7 +103,6 @@ class PidCompensated:
     compensator: Compensator | None
     torque_limit: float
     name: str = "pid_dob"
-    _step: object = field(default=None, init=False, repr=False)
 
     def _bare(self) -> PidJtf:
         return PidJtf(self.pid, DiscreteFilter.gain(0.0, self.pid.dt), self.torque_limit)
@@ -112,9 +111,9 @@ class PidCompensated:
         """A fresh per-tick law (plain floats)."""
         if self.compensator is None:
             return self._bare().kernel()
-        if self._step is None:  # generated once per law, shared by its kernels (they keep their own state)
-            object.__setattr__(self, "_step", unrolled_step(self.compensator))
-        return CompensatedKernel(self.pid, self.compensator, self.torque_limit, self._step)
+        # the step is generated afresh (well under a millisecond), so the law holds only arrays and
+        # pickles to a worker process like any other
+        return CompensatedKernel(self.pid, self.compensator, self.torque_limit)
 
     @classmethod
     def lanes(cls, laws: Sequence[PidCompensated]):
