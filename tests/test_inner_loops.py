@@ -54,6 +54,7 @@ def _summary(dob_5_30=-1.0, boundary_difference=0.01, dob_stable_19=False):
                 "attenuation_db": {"5-30": {"unity": 12.0, "hinf": 27.0, "dob": dob_5_30, "kalman": 14.0}},
                 "st_model_agreement": {law: agreement for law in laws},
                 "st_band_hz": [2.0, 60.0],
+                "bands_hz": {"5-30": [5.0, 30.0]},
                 "agreement_db": 1.0,
                 "coherence_min": 0.9,
             },

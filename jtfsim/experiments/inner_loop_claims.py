@@ -34,6 +34,9 @@ def inner_loop_claims(summary: dict[str, Any]) -> list[Claim]:
             f"≤ {ramp['agreement_db']:g} dB over {band} Hz where coherence ≥ {ramp['coherence_min']:g}",
             all(agreement[law]["within"] for law in OBSERVERS),
             {law: agreement[law] for law in OBSERVERS},
+            band_hz=list(ramp["st_band_hz"]),
+            coherence_min=ramp["coherence_min"],
+            basis="structural",  # the sampled loop is exact for the linear plant, whatever its parameters
         ),
         _boundary_claim(s),
     ]
@@ -50,6 +53,9 @@ def inner_loop_claims(summary: dict[str, Any]) -> list[Claim]:
                 f"|difference| ≤ {WITHIN_DB:g} dB",
                 gap is not None and abs(gap) <= WITHIN_DB,
                 {"attenuation_db": mine, "unity_db": unity, "difference_db": gap},
+                band_hz=list(s["ramp"]["bands_hz"]["5-30"]),
+                coherence_min=ramp["coherence_min"],
+                basis="calibrated",  # the gap depends on the assumed actuator, loads and DOB bandwidth
             )
         )
     dyn = s["dynamic_load"]
@@ -89,6 +95,7 @@ def _boundary_claim(s: dict[str, Any]) -> Claim:
         f"every transition within ±{100 * limit:g} %",
         holds,
         values,
+        basis="structural",  # exact sampling against simulation, whatever the parameters
     )
 
 
