@@ -100,3 +100,16 @@ def test_inner_loops_quick_meets_the_acceptance_numbers(tmp_path):
     scenarios = sorted(p.name for p in (out / "scenarios").iterdir())
     assert "ramp-disturbance-dob.yaml" in scenarios and "dynamic-load-1.9-kalman.yaml" in scenarios
     assert "Not included: ripple and friction" in (out / "report.md").read_text()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("law", "expected"), [("pid_dob", "becomes unstable at 0.81"), ("pid_kalman", "becomes unstable at 1.2")])
+def test_analyze_runs_an_observer_law_and_draws_its_sensitivity(tmp_path, law, expected):
+    path = tmp_path / "s.yaml"
+    path.write_text(f"name: {law}\ncontroller: {{law: {law}, kalman: {{load_inertia: 0.7}}}}\n")
+    code, out, err = run_cli("analyze", path, "--out", tmp_path / "a")
+    assert code == 0, err
+    # the dynamic-load defaults: DOB 0.8107, Kalman 1.211 kg m^2 (docs/model.md §8, bisected in
+    # simulation to within 0.31 % and 0.05 % by the inner-loops experiment)
+    assert expected in out
+    assert (tmp_path / "a" / "sensitivity.png").is_file()

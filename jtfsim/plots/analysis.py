@@ -96,7 +96,8 @@ def stability_vs_inertia(
     """Largest closed-loop pole magnitude against load inertia, with the transitions found
     (`transitions`: the `critical_load_inertia` entries of `jtfsim.linear.analysis.analyze`)."""
     grid = np.geomspace(*inertia_range, n)
-    top = [sampled.closed_loop(scenario, torque_filter, j).max_pole_magnitude for j in grid]
+    law = sampled.law_realisation(scenario, torque_filter)  # once: a Kalman law's is a Riccati solution
+    top = [sampled.closed_loop(scenario, None, j, realisation=law).max_pole_magnitude for j in grid]
     fig = Figure(figsize=(WIDTH_IN, 2.8), layout="constrained")
     ax = fig.subplots()
     ax.semilogx(grid, top, color=colour(scenario_kind(scenario)), label="max $|z|$")
