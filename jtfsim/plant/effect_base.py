@@ -22,9 +22,20 @@ class Effect:
         """Torque on the rotor at the physics step [N m]."""
         return 0.0
 
+    def torque_at(self, theta: float, omega: float, tau_a: float) -> float:
+        """Torque on the rotor at the physics step [N m], given also the delivered actuator torque tau_a.
+
+        What the engines call; an effect that depends on tau_a (torque ripple) overrides it.
+        """
+        return self.rotor_torque(theta, omega)
+
     def log(self, theta: float, omega: float) -> tuple[float, ...]:
         """The values of `channels` at the tick."""
         return ()
+
+    def log_at(self, theta: float, omega: float, tau_a: float) -> tuple[float, ...]:
+        """The values of `channels` at the tick, given also tau_a (what the engines call)."""
+        return self.log(theta, omega)
 
     def linear(self, p: Any) -> Any:
         """The joint's linear parameters (`JointParameters`) with this effect's linear part."""

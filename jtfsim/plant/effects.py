@@ -7,7 +7,9 @@ An effect may do any of four things, each optional:
   both engines, exactly;
 - ``rotor_torque(theta, omega)``: a torque on the rotor [N m] as a function of the rotor's
   state, evaluated at every physics step from the state at the start of that step (set
-  ``steps_torque = True``). The engines then step the control period one physics step at a
+  ``steps_torque = True``); an effect that also depends on the delivered actuator torque
+  tau_a (the actuator's state at that step) overrides ``torque_at(theta, omega, tau_a)``
+  instead, which is what the engines call (and ``log_at`` likewise for ``log``). The engines then step the control period one physics step at a
   time and write the summed torque into ``qfrc_applied``: the torque is held over each step
   (explicit in the torque, the integrator's own order otherwise), an error of order
   h |d tau/dt| per step, which the physics step's convergence study bounds;
@@ -30,7 +32,8 @@ from typing import Any
 import mujoco
 
 from jtfsim.plant.effect_base import Effect
-from jtfsim.scenario import Armature, Scenario
+from jtfsim.plant.rotor_effects import CoggingEffect, FrictionEffect, RippleEffect
+from jtfsim.scenario import Armature, Cogging, Friction, Ripple, Scenario
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,9 @@ class ArmatureEffect(Effect):
 
 # scenario section type -> the effect it builds
 BUILDERS: dict[type, Callable[[Any], Effect]] = {
+    Cogging: CoggingEffect,
+    Ripple: RippleEffect,
+    Friction: FrictionEffect,
     Armature: lambda s: ArmatureEffect(s.inertia),
 }
 

@@ -23,6 +23,7 @@ from jtfsim.scenario.sections import (
     Actuator,
     Controller,
     Disturbance,
+    Friction,
     Hinf,
     NoDisturbance,
     NoiseDisturbance,
@@ -118,6 +119,21 @@ class Scenario(Strict):
                 raise ValueError(
                     f"{where}.bandwidth_hz = {item.bandwidth_hz} must be below the "
                     f"Nyquist frequency controller.rate_hz/2 = {nyquist}"
+                )
+        return self
+
+    @model_validator(mode="after")
+    def _friction_band_resolved(self) -> Scenario:
+        # the friction torque is held over each physics step h (explicit): inside its band it is
+        # a viscous slope F_s/omega_r on the rotor, which a step resolves without overshooting
+        # zero speed while h F_s / (omega_r J_r) <= 1 (explicit Euler on J w' = -F_s w / omega_r)
+        h, inertia = self.simulation.timestep_s, self.plant.rotor.inertia
+        for i, effect in enumerate(self.plant.effects):
+            if isinstance(effect, Friction) and h * effect.static > effect.regularisation_velocity * inertia:
+                least = h * effect.static / inertia
+                raise ValueError(
+                    f"plant.effects.{i}.regularisation_velocity = {effect.regularisation_velocity:g} rad/s must be at "
+                    f"least simulation.timestep_s x static / plant.rotor.inertia = {least:g} rad/s"
                 )
         return self
 

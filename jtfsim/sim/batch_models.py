@@ -27,6 +27,7 @@ def layout(jm: JointModel) -> tuple:
         m.nq,
         m.nv,
         m.nu,
+        m.nactuator,  # passive actuators (cogging) take no control
         m.na,
         m.nbody,
         m.nsensordata,

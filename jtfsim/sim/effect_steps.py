@@ -3,7 +3,8 @@
 The single engine calls the scalar helpers on plain floats; the lockstep engine calls the
 same helpers lane by lane (`LaneEffects`), so each lane's effect torques and logged values
 are the single engine's, bit for bit. An effect's torque is written into the rotor's
-``qfrc_applied`` before each physics step, from the state at that step.
+``qfrc_applied`` before each physics step, from the state at that step (the rotor's angle
+and rate and the actuator's state, the delivered torque tau_a).
 """
 
 from __future__ import annotations
@@ -11,17 +12,17 @@ from __future__ import annotations
 import numpy as np
 
 
-def summed_torque(effects, theta: float, omega: float) -> float:
-    """The summed rotor torque of the effects that act at every physics step [N m]."""
+def summed_torque(effects, theta: float, omega: float, tau_a: float) -> float:
+    """The summed rotor torque of the effects that act at every physics step [N m] (tau_a: the actuator's state)."""
     total = 0.0
     for effect in effects:
-        total += effect.rotor_torque(theta, omega)
+        total += effect.torque_at(theta, omega, tau_a)
     return total
 
 
-def channel_values(effects, theta: float, omega: float) -> tuple[float, ...]:
+def channel_values(effects, theta: float, omega: float, tau_a: float) -> tuple[float, ...]:
     """The effects' logged values at a tick, in channel order."""
-    return tuple(value for effect in effects for value in effect.log(theta, omega))
+    return tuple(value for effect in effects for value in effect.log_at(theta, omega, tau_a))
 
 
 def channel_columns(effects, rows: list[tuple[float, ...]], ticks: int) -> dict[str, np.ndarray]:
@@ -41,25 +42,29 @@ class LaneEffects:
         names = [name for e in self.logged[0] for name in e.channels] if per_lane else []
         self.log = {name: np.zeros((horizon, len(per_lane))) for name in names}
 
-    def record(self, k: int, theta: np.ndarray, rate: np.ndarray) -> None:
+    def record(self, k: int, theta: np.ndarray, rate: np.ndarray, tau_a: np.ndarray) -> None:
         """Tick k's logged values of every lane."""
-        for lane, (effects, th, om) in enumerate(zip(self.logged, theta.tolist(), rate.tolist(), strict=True)):
-            for name, value in zip(self.log, channel_values(effects, th, om), strict=True):
+        rows = zip(self.logged, theta.tolist(), rate.tolist(), tau_a.tolist(), strict=True)
+        for lane, (effects, th, om, ta) in enumerate(rows):
+            for name, value in zip(self.log, channel_values(effects, th, om, ta), strict=True):
                 self.log[name][k, lane] = value
 
     def period(self, call, step, ids, steps: int, rotor, failed: np.ndarray) -> bool:
         """One control period one physics step at a time; True if MuJoCo raised for some lanes.
 
-        `rotor` = (angle, rate, applied force) views of the batch; `call(step, ids, nstep=1)`
-        marks the lanes MuJoCo raised for in `failed`, which then step no further.
+        `rotor` = (angle, rate, applied force, actuator state) views of the batch;
+        `call(step, ids, nstep=1)` marks the lanes MuJoCo raised for in `failed`, which then
+        step no further.
         """
-        angle, rate, force = rotor
+        angle, rate, force, actuator = rotor
         active = np.arange(failed.size, dtype=np.int32) if ids is None else ids
         raised = False
         for _ in range(steps):
             force[:] = [
-                summed_torque(effects, th, om)
-                for effects, th, om in zip(self.stepped, angle.tolist(), rate.tolist(), strict=True)
+                summed_torque(effects, th, om, ta)
+                for effects, th, om, ta in zip(
+                    self.stepped, angle.tolist(), rate.tolist(), actuator.tolist(), strict=True
+                )
             ]
             if call(step, active if raised else ids, nstep=1):
                 raised = True

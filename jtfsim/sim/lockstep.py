@@ -249,7 +249,7 @@ class _LockstepRun:
                 log_u[k] = u
                 log_tau_d[k] = motor_state
                 if logging:
-                    effects.record(k, theta, rotor_rate)
+                    effects.record(k, theta, rotor_rate, motor_state)
                 # divergence: one vector test; the lanes it flags are sorted out one by one
                 ok = (np.abs(ref_k - theta) <= bound) & (u == u)  # a NaN angle or command fails too
                 check = not (ok | ended).all() if any_ended else not ok.all()
@@ -274,7 +274,9 @@ class _LockstepRun:
                     link_torque[:] = dist[k]
                 # the whole control period: one call (or one per physics step, with effects' torques)
                 if (
-                    effects.period(call, step, ids, steps, (rotor_angle, rotor_rate, rotor_force), self.failed)
+                    effects.period(
+                        call, step, ids, steps, (rotor_angle, rotor_rate, rotor_force, motor_state), self.failed
+                    )
                     if stepping
                     else call(step, ids, nstep=steps)
                 ):

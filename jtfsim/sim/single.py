@@ -78,7 +78,7 @@ def run(
         u = update(ref[k], theta_m, tau_m)
         append((theta, deflection, tau_s, tau_m, u, act.item(act_adr)))
         if logged_effects:
-            effect_log.append(channel_values(logged_effects, theta, qvel.item(rotor_dof)))
+            effect_log.append(channel_values(logged_effects, theta, qvel.item(rotor_dof), act.item(act_adr)))
         if not abs(ref[k] - theta) <= bound or u != u:  # a NaN angle or command fails too
             ending = monitor.error_exit(k, theta, u)
             break
@@ -87,7 +87,7 @@ def run(
             xfrc[link, 4] = dist[k]
         if stepped:
             for _ in range(steps):  # each effect's torque from the state at the physics step
-                qfrc[rotor_dof] = summed_torque(stepped, qpos.item(ri), qvel.item(rotor_dof))
+                qfrc[rotor_dof] = summed_torque(stepped, qpos.item(ri), qvel.item(rotor_dof), act.item(act_adr))
                 step(m, d)
         else:
             step(m, d, steps)
