@@ -123,3 +123,28 @@ def sensitivities(
     s_d = -m / (1 + c * h * m)
     chi = h * q - 1
     return SensitivityResponse(f, s_d, chi, -s_d * chi)
+
+
+def rotor_torque_response(
+    scenario: Scenario, frequency_hz, torque_filter: DiscreteFilter | None = None
+) -> np.ndarray:
+    """Tracking error r - theta per unit torque acting on the rotor (cogging, ripple), on a frequency grid.
+
+    The full joint, not the paper's rigid rotor: the link behind the sensor spring loads the
+    rotor with the sensor torque tau_s = L(s) theta, L = k(s)(J_l s^2 + K_g)/(J_l s^2 + K_g + k(s)),
+    k(s) = c_s s + k_s, and the law feeds Q tau_s back, so
+    ``e/tau = -1/(J_r s^2 + b s + H C + L (1 - H Q))`` with H the actuator behind the hold
+    (C, Q at z = e^{jw dt}; aliasing neglected, as in `sensitivities`). With H Q = 1 (chi = 0)
+    the link drops out and this is the paper's S_d = -M/(1 + C H M); without torque feedback
+    the rotor carries the link's inertia too. The effects' linear parts (armature) are included.
+    """
+    f = np.asarray(frequency_hz, float)
+    p = joint_parameters(scenario)
+    s = 2j * np.pi * f
+    h = actuator_response(scenario, f) * zoh_response(f, scenario.control_period_s)
+    c = PidGains.from_scenario(scenario).transfer_function().frequency_response(f)
+    q = np.zeros_like(h) if torque_filter is None else torque_filter.frequency_response(f)
+    k = p.sensor_damping * s + p.sensor_stiffness
+    link = p.load_inertia * s**2 + p.gravity_stiffness
+    sensor_load = k * link / (link + k)
+    return -1.0 / (p.rotor_inertia * s**2 + p.rotor_damping * s + h * c + sensor_load * (1.0 - h * q))
