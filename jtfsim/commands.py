@@ -232,6 +232,12 @@ def analyze(args: argparse.Namespace) -> int:
             print(
                 f"becomes {t['becomes']} at {t['load_inertia']:.4g} kg m^2 ({t['dominant_frequency_hz']:.2f} Hz mode)"
             )
+    for h in report.get("harmonics", []):
+        shown = ", ".join(f"{name} {db:+.1f} dB" for name, db in h["attenuation_db"].items() if name != "none")
+        print(
+            f"{h['effect']} n = {h['periods_per_rev']} at {h['speed_rad_s']:g} rad/s: {h['frequency_hz']:.2f} Hz, "
+            f"predicted attenuation against no torque feedback: {shown}"
+        )
     return 0
 
 

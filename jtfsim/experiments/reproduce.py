@@ -19,6 +19,7 @@ from jtfsim.experiments.dynamic import DynamicLoadExperiment
 from jtfsim.experiments.inner_loops import InnerLoopsExperiment
 from jtfsim.experiments.load_identification import LoadIdentificationExperiment
 from jtfsim.experiments.ramp import CASES, RampExperiment, true_actuator_response
+from jtfsim.experiments.ripple import RippleExperiment
 from jtfsim.experiments.section import Context, Experiment, Section
 
 __all__ = [
@@ -50,6 +51,7 @@ NAMED: dict[str, tuple[Experiment, ...]] = {
     "ramp": (EXPERIMENTS[0],),
     "dynamic-load": (EXPERIMENTS[1],),
     "inner-loops": (InnerLoopsExperiment(),),
+    "ripple": (RippleExperiment(),),
 }
 
 

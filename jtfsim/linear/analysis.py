@@ -8,6 +8,7 @@ from typing import Any
 from jtfsim import setup
 from jtfsim.controller import DiscreteFilter
 from jtfsim.linear import sampled
+from jtfsim.linear.harmonics import harmonic_predictions
 from jtfsim.plant.parameters import nonlinear_effects
 from jtfsim.scenario import Scenario
 
@@ -44,7 +45,9 @@ def analyze(
     left_out = nonlinear_effects(scenario)
     if left_out:
         messages.append(f"the linear model leaves out the nonlinear plant effects {', '.join(left_out)}")
-    return {
+    # cogging and ripple harmonics at the reference's constant speed (only with those effects)
+    harmonics = harmonic_predictions(scenario, torque_filter) if law is None else []
+    report = {
         "load_inertia": scenario.plant.link.inertia,
         "stable": loop.stable,
         "max_pole_magnitude": loop.max_pole_magnitude,
@@ -74,3 +77,6 @@ def analyze(
         "inertia_range": list(inertia_range),
         "grid_points": grid_points,
     }
+    if harmonics:
+        report["harmonics"] = harmonics
+    return report
