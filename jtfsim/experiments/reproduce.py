@@ -16,6 +16,7 @@ from typing import Any
 
 from jtfsim.experiments.cases import COHERENCE_MIN, FULL, QUICK, Case, Durations, load_case
 from jtfsim.experiments.dynamic import DynamicLoadExperiment
+from jtfsim.experiments.friction import FrictionExperiment
 from jtfsim.experiments.inner_loops import InnerLoopsExperiment
 from jtfsim.experiments.load_identification import LoadIdentificationExperiment
 from jtfsim.experiments.ramp import CASES, RampExperiment, true_actuator_response
@@ -52,6 +53,7 @@ NAMED: dict[str, tuple[Experiment, ...]] = {
     "dynamic-load": (EXPERIMENTS[1],),
     "inner-loops": (InnerLoopsExperiment(),),
     "ripple": (RippleExperiment(),),
+    "friction": (FrictionExperiment(),),
 }
 
 

@@ -1,0 +1,178 @@
+"""Experiment `friction`: Stribeck bearing friction through velocity reversals, none / unity / H-inf.
+
+Two references per law (scenarios ``friction_{none,unity,hinf}``): the shipped slow sine,
+whose reversals cross the friction's jump (its error there is the quadrant glitch of motion
+control), and a slow ramp inside the Stribeck region's falling friction, where a soft loop
+sticks and slips. Near each reversal of the reference (``REVERSAL_WINDOW_S``) the RMS and
+peak tracking error and the time the rotor sticks (``|omega| < omega_r``, the friction's
+regularisation band) are measured after the start-up (``SETTLE_S``). The window matters: the
+error peaks after the reversal, once the PID has built up the breakaway torque.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from jtfsim.experiments.cases import load_case, run_case
+from jtfsim.experiments.section import Claim, Context, Section
+from jtfsim.scenario import Friction
+
+LAWS = ("none", "unity", "hinf")
+DURATION_S = 6.0
+SETTLE_S = 1.0
+# from before to after each reversal of the reference: the error peaks about 0.15 s after
+# one, once the PID has built up the torque to break the rotor away
+REVERSAL_WINDOW_S = (0.05, 0.3)
+SLOW_RAMP_RAD_S = 0.01  # a fifth of the Stribeck velocity
+REFERENCES = {"sine": {}, "slow_ramp": {"reference": {"type": "ramp", "rate": SLOW_RAMP_RAD_S}}}
+
+
+def _band(scen) -> float:
+    return next(e.regularisation_velocity for e in scen.plant.effects if isinstance(e, Friction))
+
+
+def reversal_measures(ts: dict, band: float) -> dict[str, Any]:
+    """RMS and peak error near the reference's reversals, stick time, over the record after SETTLE_S."""
+    t, ref, theta = ts["t"], ts["reference"], ts["theta"]
+    dt = float(t[1] - t[0])
+    error = ref - theta
+    rate = np.gradient(theta, dt)
+    ref_rate = np.gradient(ref, dt)
+    after = t >= SETTLE_S
+    turns = t[1:][(np.sign(ref_rate[1:]) != np.sign(ref_rate[:-1])) & (t[1:] >= SETTLE_S)]
+    near = np.zeros(t.size, bool)
+    for turn in turns:
+        near |= (t >= turn - REVERSAL_WINDOW_S[0]) & (t <= turn + REVERSAL_WINDOW_S[1])
+    near &= after
+    stuck = (np.abs(rate) < band) & after
+    measured = {
+        "finite": bool(np.all(np.isfinite(error))),
+        "rms_error_rad": float(np.sqrt(np.mean(error[after] ** 2))),
+        "peak_error_rad": float(np.max(np.abs(error[after]))),
+        "reversals": int(turns.size),
+        "stick_time_s": float(stuck.sum() * dt),
+        "peak_friction_nm": float(np.max(np.abs(ts["friction_torque"][after]))),
+    }
+    if turns.size:
+        measured |= {
+            "rms_error_near_reversals_rad": float(np.sqrt(np.mean(error[near] ** 2))),
+            "peak_error_near_reversals_rad": float(np.max(np.abs(error[near]))),
+            "stick_time_per_reversal_s": float((stuck & near).sum() * dt / turns.size),
+        }
+    return measured
+
+
+class FrictionExperiment:
+    """Friction through reversals and on a slow ramp: errors near reversals and stick time per law."""
+
+    name = "friction"
+    steps = ("friction runs",)
+
+    def run(self, context: Context) -> Section:
+        cases = {
+            (ref, law): run_case(
+                load_case(f"friction_{law}", DURATION_S, context.overrides, **{**values, "name": f"friction-{law}-{ref}"})
+            )
+            for ref, values in REFERENCES.items()
+            for law in LAWS
+        }
+        context.done(self.steps[0])
+        measured = {
+            f"{ref}/{law}": {
+                "verdict": c.result.metrics.verdict,
+                **reversal_measures(c.result.timeseries, _band(c.scenario)),
+            }
+            for (ref, law), c in cases.items()
+        }
+        sine = {law: measured[f"sine/{law}"] for law in LAWS}
+        reduction = {
+            law: 20 * np.log10(sine["none"]["rms_error_near_reversals_rad"] / sine[law]["rms_error_near_reversals_rad"])
+            for law in LAWS[1:]
+        }
+        summary = {
+            "friction": {
+                "window_s": list(REVERSAL_WINDOW_S),
+                "settle_s": SETTLE_S,
+                "slow_ramp_rad_s": SLOW_RAMP_RAD_S,
+                "cases": measured,
+                "reversal_error_reduction_db": {law: float(v) for law, v in reduction.items()},
+            }
+        }
+        return Section(self.name, cases, summary, friction_claims(summary))
+
+    def report_lines(self, summary: dict[str, Any]) -> list[str]:
+        fr = summary["friction"]
+        lines = [
+            "## Bearing friction through velocity reversals",
+            "",
+            f"Errors after {fr['settle_s']:g} s; *near reversals*: from {fr['window_s'][0]:g} s before to {fr['window_s'][1]:g} s after "
+            f"each reversal of the reference; *stick*: the rotor slower than the friction's regularisation band. Slow ramp: "
+            f"{fr['slow_ramp_rad_s']:g} rad/s, in the Stribeck region's falling friction.",
+            "",
+            "| reference / Q | verdict | RMS error | peak error | RMS near reversals | peak near reversals | "
+            "stick per reversal | stick time |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for key, c in fr["cases"].items():
+            near = (
+                f"{1e3 * c['rms_error_near_reversals_rad']:.3g} mrad | {1e3 * c['peak_error_near_reversals_rad']:.3g} mrad"
+                f" | {1e3 * c['stick_time_per_reversal_s']:.3g} ms"
+                if "rms_error_near_reversals_rad" in c
+                else "– | – | –"
+            )
+            lines.append(
+                f"| {key} | {c['verdict']} | {1e3 * c['rms_error_rad']:.3g} mrad | {1e3 * c['peak_error_rad']:.3g} mrad | "
+                f"{near} | {c['stick_time_s']:.3g} s |"
+            )
+        red = fr["reversal_error_reduction_db"]
+        lines += [
+            "",
+            f"RMS error near reversals against no JTF: unity {red['unity']:+.1f} dB, H∞ {red['hinf']:+.1f} dB "
+            "(positive: smaller). Friction acts on the rotor, before the torque sensor, so Q does not measure it.",
+        ]
+        return lines
+
+    def figures(self, section: Section, sections: dict[str, Section]) -> dict:
+        from jtfsim.plots import effects as plots
+
+        runs = {law: section.cases[("sine", law)].result.timeseries for law in LAWS}
+        velocities = {law: np.gradient(ts["theta"], float(ts["t"][1] - ts["t"][0])) for law, ts in runs.items()}
+        return {
+            "friction_time": plots.friction_time(runs),
+            "friction_velocity": plots.friction_velocity(runs, velocities),
+        }
+
+
+def friction_claims(summary: dict[str, Any]) -> list[Claim]:
+    """Stable and finite with friction on; does torque feedback lower the error near reversals?"""
+    fr = summary["friction"]
+    cases = fr["cases"]
+    sound = [key for key, c in cases.items() if c["verdict"] == "stable" and c["finite"]]
+    claims = [
+        Claim(
+            "f1",
+            "friction experiment",
+            "every run with Stribeck friction on stays stable and finite at the default physics step",
+            f"{len(sound)} of {len(cases)} runs stable and finite",
+            "all",
+            len(sound) == len(cases),
+            {"sound": sound, "runs": len(cases)},
+        )
+    ]
+    for i, law in enumerate(LAWS[1:]):
+        label = "unity" if law == "unity" else "H∞"
+        red = fr["reversal_error_reduction_db"][law]
+        claims.append(
+            Claim(
+                f"f{i + 2}",
+                "issue 18",
+                f"{label} JTF lowers the tracking error near velocity reversals against no JTF",
+                f"RMS error near reversals {red:+.1f} dB against no JTF (sine)",
+                "> 0 dB",
+                red > 0,
+                {"reduction_db": red},
+            )
+        )
+    return claims
