@@ -13,6 +13,8 @@ def test_list_names_every_experiment_and_its_sections():
         "ramp: ramp",
         "dynamic-load: dynamic_load",
         "inner-loops: inner_loops",
+        "ripple: ripple",
+        "friction: friction",
     ]
 
 

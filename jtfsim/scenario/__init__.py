@@ -4,6 +4,8 @@ Everything downstream takes a `Scenario` (frozen, fully resolved); plain data be
 only through `from_dict` / `load` / `with_values`, which raise a one-line `JtfsimError`.
 """
 
+from jtfsim.scenario.effects import *  # noqa: F403 - the effect sections too
+from jtfsim.scenario.effects import __all__ as _effects
 from jtfsim.scenario.loading import (
     apply_overrides,
     json_schema,
@@ -30,4 +32,5 @@ __all__ = [
     "set_path",
     "with_values",
     *_sections,
+    *(name for name in _effects if name not in _sections),
 ]

@@ -20,6 +20,8 @@ from pydantic import Field, model_validator
 from jtfsim.scenario.strict import ANGLE, INERTIA, TORQUE, NonNegative, Positive, Strict
 from jtfsim.scenario.unions import by_type
 
+__all__ = ["Armature", "Cogging", "CoggingHarmonic", "Friction", "PlantEffect", "Ripple", "RippleHarmonic"]
+
 MAX_HARMONICS = 32
 PeriodsPerRev = Annotated[int, Field(ge=1, le=10000, description="n: periods per rotor revolution (an integer)")]
 

@@ -17,13 +17,13 @@ from typing import Annotated, Any
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from jtfsim.errors import JtfsimError, one_line
-from jtfsim.scenario import sections
+from jtfsim.scenario import effects, sections
+from jtfsim.scenario.effects import Friction
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
     Actuator,
     Controller,
     Disturbance,
-    Friction,
     Hinf,
     NoDisturbance,
     NoiseDisturbance,
@@ -208,7 +208,7 @@ def describe_validation_error(err: ValidationError) -> str:
 
 
 # the tags jtfsim gives union members (class names), which pydantic puts into locations
-_UNION_TAGS = frozenset(sections.__all__) | {"Named"}
+_UNION_TAGS = frozenset(sections.__all__) | frozenset(effects.__all__) | {"Named"}
 
 
 def _is_union_tag(part: Any) -> bool:
