@@ -295,6 +295,9 @@ class Controller(ObserverKeys):  # dob, kalman, model_inertia_scale: scenario/ob
         0.0, description="torque-sensor noise added at sampling [N m]"
     )
     encoder_resolution_rad: q.between(0.0, 1.0) = Field(0.0, description="encoder quantum; 0 = ideal")
+    sensor_resolution_nm: q.between(0.0, 1e6) = Field(0.0, description="torque-sensor quantum [N m]; 0 = ideal")
+    sensor_offset_nm: q.TORQUE = Field(0.0, description="torque-sensor offset at t = 0 [N m]")
+    sensor_drift_nm_per_s: q.TORQUE = Field(0.0, description="torque-sensor offset drift [N m/s]")
 
     @model_validator(mode="after")
     def _below_nyquist(self) -> Controller:

@@ -33,7 +33,7 @@ from jtfsim.sim.batch_models import layout, per_simulation_models
 from jtfsim.sim.effect_steps import LaneEffects
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import CaseFailure, RunResult
-from jtfsim.sim.sensing import LaneSampler, SensorTorque
+from jtfsim.sim.sensing import LaneSampler, SensorErrors, SensorTorque
 
 _VEL = mujoco.mjtStage.mjSTAGE_VEL.value
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -191,6 +191,7 @@ class _LockstepRun:
             np.array([s.scenario.controller.encoder_resolution_rad for s in setups]),
             _padded([x.sensor_noise for x in starts], horizon),
             np.array([x.sensor_noise is not None for x in starts]),
+            [SensorErrors.of(s.scenario) for s in setups],
         )
         self.bound = np.array([m.max_error_rad for m in self.monitors])
         self.block = self.monitors[0].block_ticks  # one rate per group
@@ -224,7 +225,7 @@ class _LockstepRun:
         )
         update, bound, sample = controller.update, self.bound, self.sampler.sample
         ref, dist = self.ref, self.dist
-        sampling = self.sampler.any_quantised or self.sampler.any_noisy
+        sampling = self.sampler.any_quantised or self.sampler.any_noisy or self.sampler.any_torque_error
         push_disturbance = bool(np.any(dist != 0))  # the applied force starts at zero
         block = self.block
         last_ticks = set((self.n_ticks - 1).tolist())

@@ -3,8 +3,9 @@
 The MJCF `torque` sensor is computed in MuJoCo's acceleration stage, after the command must
 already be set, so both engines form the identical value from the state at the tick: the
 sensor hinge's spring-damper torque ``-k q - c q'``, exactly as MuJoCo forms
-``qfrc_passive`` (tests check both against the MJCF sensor). Sampling then adds the seeded
-sensor noise and quantises the encoder angle. The scalar and lane forms sit together so
+``qfrc_passive`` (tests check both against the MJCF sensor). Sampling then quantises the
+encoder angle and forms the measured torque: the seeded sensor noise, the offset and its
+linear drift (``offset + drift t``) added, then quantised to the sensor's resolution. The scalar and lane forms sit together so
 their arithmetic stays the same operation for operation.
 """
 
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from jtfsim.plant.mjcf import JointModel
+from jtfsim.scenario import Scenario
 
 
 @dataclass(frozen=True)
@@ -32,17 +34,41 @@ class SensorTorque:
         )
 
 
+@dataclass(frozen=True)
+class SensorErrors:
+    """The torque sensor's imperfections: resolution (0: ideal), offset and its drift, on the tick grid dt."""
+
+    quantum: float = 0.0  # N m
+    offset: float = 0.0  # N m at t = 0
+    drift: float = 0.0  # N m/s
+    dt: float = 1.0  # s, the control period
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> SensorErrors:
+        c = scenario.controller
+        return cls(c.sensor_resolution_nm, c.sensor_offset_nm, c.sensor_drift_nm_per_s, scenario.control_period_s)
+
+    @property
+    def biased(self) -> bool:
+        return self.offset != 0 or self.drift != 0
+
+
+IDEAL = SensorErrors()
+
+
 class Sampler:
-    """Measured (theta, tau_s) for one joint: encoder quantisation, then seeded sensor noise."""
+    """Measured (theta, tau_s) for one joint: encoder quantisation; noise, offset and drift, torque quantisation."""
 
-    __slots__ = ("_noise", "_quantum", "_k", "active")
+    __slots__ = ("_noise", "_quantum", "_k", "_errors", "active")
 
-    def __init__(self, noise: np.ndarray | None, encoder_resolution: float):
+    def __init__(self, noise: np.ndarray | None, encoder_resolution: float, errors: SensorErrors = IDEAL):
         """`noise`: the sensor noise of each tick [N m] (None: none); 0 resolution: an ideal encoder."""
         self._noise = None if noise is None else noise.tolist()
         self._quantum = encoder_resolution
         self._k = 0
-        self.active = noise is not None or encoder_resolution > 0  # False: sampling is the identity
+        self._errors = errors if errors.biased or errors.quantum > 0 else None
+        # False: sampling is the identity
+        self.active = noise is not None or encoder_resolution > 0 or self._errors is not None
 
     def sample(self, theta: float, tau_s: float) -> tuple[float, float]:
         """Measured (theta, tau_s) for the next tick."""
@@ -52,6 +78,14 @@ class Sampler:
                 theta = self._quantum * round(steps)
         if self._noise is not None:
             tau_s = tau_s + self._noise[self._k]
+        errors = self._errors
+        if errors is not None:
+            if errors.biased:
+                tau_s = tau_s + (errors.offset + errors.drift * (self._k * errors.dt))
+            if errors.quantum > 0:
+                steps = tau_s / errors.quantum
+                if steps - steps == 0:
+                    tau_s = errors.quantum * round(steps)
         self._k += 1
         return theta, tau_s
 
@@ -59,12 +93,21 @@ class Sampler:
 class LaneSampler:
     """`Sampler` over array lanes: per-lane quanta (0: ideal) and noise (rows: ticks, None: none)."""
 
-    def __init__(self, quanta: np.ndarray, noise: np.ndarray, noisy: np.ndarray):
+    def __init__(self, quanta: np.ndarray, noise: np.ndarray, noisy: np.ndarray, errors: list[SensorErrors] | None = None):
         self.quantised = quanta > 0
         self.all_quantised, self.any_quantised = bool(self.quantised.all()), bool(self.quantised.any())
         self.quantum = np.where(self.quantised, quanta, 1.0)
         self.noise, self.noisy = noise, noisy
         self.all_noisy, self.any_noisy = bool(noisy.all()), bool(noisy.any())
+        errors = errors or [IDEAL] * quanta.size
+        self.biased = np.array([e.biased for e in errors])
+        self.any_biased = bool(self.biased.any())
+        self.offset, self.drift = np.array([e.offset for e in errors]), np.array([e.drift for e in errors])
+        self.dt = np.array([e.dt for e in errors])
+        self.torque_quantised = np.array([e.quantum > 0 for e in errors])
+        self.any_torque_quantised = bool(self.torque_quantised.any())
+        self.torque_quantum = np.where(self.torque_quantised, [e.quantum for e in errors], 1.0)
+        self.any_torque_error = self.any_biased or self.any_torque_quantised
 
     def sample(self, k: int, theta: np.ndarray, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Measured (theta, tau_s) of every lane at tick k."""
@@ -75,8 +118,27 @@ class LaneSampler:
         if self.any_noisy:
             noisy = tau_s + self.noise[k]
             tau_s = noisy if self.all_noisy else np.where(self.noisy, noisy, tau_s)
+        if self.any_torque_error:
+            tau_s = self._torque_errors(tau_s, k, self.biased, self.torque_quantised, self.offset, self.drift, self.dt,
+                                        self.torque_quantum)
         return theta, tau_s
 
+    @staticmethod
+    def _torque_errors(tau_s, k, biased, quantised, offset, drift, dt, quantum):
+        """Offset and drift, then quantisation, lane by lane (or tick by tick): the scalar `Sampler`'s operations."""
+        if np.any(biased):
+            tau_s = np.where(biased, tau_s + (offset + drift * (k * dt)), tau_s)
+        if np.any(quantised):
+            steps = tau_s / quantum
+            tau_s = np.where(quantised & np.isfinite(steps), quantum * np.rint(steps), tau_s)
+        return tau_s
+
     def measured_torque(self, lane: int, tau_s: np.ndarray) -> np.ndarray:
-        """The sampled tau_s of one lane's whole log: the same addition the ticks made."""
-        return tau_s + self.noise[: tau_s.size, lane] if self.noisy[lane] else tau_s
+        """The sampled tau_s of one lane's whole log: the same operations the ticks made."""
+        measured = tau_s + self.noise[: tau_s.size, lane] if self.noisy[lane] else tau_s
+        if self.biased[lane] or self.torque_quantised[lane]:
+            measured = self._torque_errors(
+                measured, np.arange(tau_s.size), self.biased[lane], self.torque_quantised[lane], self.offset[lane],
+                self.drift[lane], self.dt[lane], self.torque_quantum[lane],
+            )
+        return measured

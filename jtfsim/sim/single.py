@@ -12,7 +12,7 @@ from jtfsim.setup import Setup
 from jtfsim.sim.effect_steps import channel_columns, channel_values, summed_torque
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import RunResult
-from jtfsim.sim.sensing import Sampler, SensorTorque
+from jtfsim.sim.sensing import Sampler, SensorErrors, SensorTorque
 
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
 
@@ -34,7 +34,7 @@ def run(
     m = joint.model
     d = mujoco.MjData(m)
     mujoco.mj_setState(m, d, start.state, _INTEGRATION)
-    sampler = Sampler(start.sensor_noise, scenario.controller.encoder_resolution_rad)
+    sampler = Sampler(start.sensor_noise, scenario.controller.encoder_resolution_rad, SensorErrors.of(scenario))
     ref, dist = start.reference.tolist(), start.disturbance.tolist()
     n_ticks = len(ref)
 
