@@ -65,16 +65,17 @@ def _sine_phasor(amplitude, phase):
 COMPLEX_TOLERANCE = 0.06
 
 
-@pytest.mark.parametrize("feedback", ["none", "unity"])
+@pytest.mark.parametrize("feedback", ["none", "unity", {"hinf": {"w1": "disturbance"}}])
 def test_cogging_error_matches_the_linear_loop(feedback):
-    # acceptance: within 0.5 dB for harmonics between 1 and 100 Hz (measured: 0.04 dB none, 0.10 dB unity)
+    # acceptance: within 0.5 dB for harmonics between 1 and 100 Hz (measured: 0.04 dB none, 0.10 dB unity,
+    # 0.07 dB H-inf); with torque feedback the ripple experiment's attenuations follow from these
     f = np.array(PERIODS) * SPEED / (2 * math.pi)
     assert f.min() > 1.0 and f.max() < 100.0
     measured, gain = _error_amplitudes(_constant_speed(feedback, [_cogging()]), f)
     expected = gain * _sine_phasor(AMPLITUDE, 0.3 * np.arange(len(PERIODS)))
     misfit_db = 20 * np.log10(np.abs(measured / expected))
     assert np.all(np.abs(misfit_db) < 0.5), misfit_db
-    # phase too (measured complex misfit: 0.02 % at 1.3 Hz to 2.3 % at 100 Hz)
+    # phase too (measured complex misfit: 0.02 % at 1.3 Hz to 2.6 % at 100 Hz)
     assert np.all(np.abs(measured / expected - 1) < COMPLEX_TOLERANCE), np.abs(measured / expected - 1)
 
 

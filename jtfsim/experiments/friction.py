@@ -41,7 +41,11 @@ def reversal_measures(ts: dict, band: float) -> dict[str, Any]:
     rate = np.gradient(theta, dt)
     ref_rate = np.gradient(ref, dt)
     after = t >= SETTLE_S
-    turns = t[1:][(np.sign(ref_rate[1:]) != np.sign(ref_rate[:-1])) & (t[1:] >= SETTLE_S)]
+    # a reversal: the reference's rate changes sign between its non-zero samples (a sample of
+    # exactly zero at the turn must not count it twice)
+    moving = np.flatnonzero(ref_rate != 0)
+    flips = moving[1:][np.sign(ref_rate[moving[1:]]) != np.sign(ref_rate[moving[:-1]])]
+    turns = t[flips][t[flips] >= SETTLE_S]
     near = np.zeros(t.size, bool)
     for turn in turns:
         near |= (t >= turn - REVERSAL_WINDOW_S[0]) & (t <= turn + REVERSAL_WINDOW_S[1])

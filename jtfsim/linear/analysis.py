@@ -45,6 +45,9 @@ def analyze(
     left_out = nonlinear_effects(scenario)
     if left_out:
         messages.append(f"the linear model leaves out the nonlinear plant effects {', '.join(left_out)}")
+    c = scenario.controller
+    if c.sensor_resolution_nm or c.sensor_offset_nm or c.sensor_drift_nm_per_s:
+        messages.append("the linear model leaves out the torque sensor's resolution, offset and drift")
     # cogging and ripple harmonics at the reference's constant speed (only with those effects)
     harmonics = harmonic_predictions(scenario, torque_filter) if law is None else []
     report = {
