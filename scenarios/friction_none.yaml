@@ -1,4 +1,4 @@
-# Bearing friction through velocity reversals (jtfsim experiment friction; docs/model.md §8).
+# Bearing friction through velocity reversals (jtfsim experiment friction; docs/model.md §9).
 # The paper's rotor and sensor with the 0.7 kg m^2 link on a vertical axis (no gravity
 # torque); the rotor tracks a slow 0.05 rad, 0.5 Hz sine (peak speed 0.16 rad/s), reversing
 # twice a second. Friction on the rotor: Coulomb 1.0 N m rising to 1.5 N m breakaway below

@@ -1,4 +1,4 @@
-# Motor cogging and torque ripple at constant speed (jtfsim experiment ripple; docs/model.md §8).
+# Motor cogging and torque ripple at constant speed (jtfsim experiment ripple; docs/model.md §9).
 # The paper's rotor and sensor with the 0.7 kg m^2 link on a vertical axis (no gravity torque),
 # holding a 20 N m load torque on the link while the rotor follows a 0.5 rad/s ramp.
 # Motor: a frameless direct-drive torque motor of the paper's class (150 N m peak), 16 pole

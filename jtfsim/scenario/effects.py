@@ -1,7 +1,7 @@
 """The scenario sections of plant effects (``plant.effects``), each built by jtfsim.plant.effects.
 
 Physics beyond the nominal joint; every effect is off unless listed, so a scenario without
-``plant.effects`` is the nominal joint. The motor and bearing effects (docs/model.md §8):
+``plant.effects`` is the nominal joint. The motor and bearing effects (docs/model.md §9):
 
 - ``{type: cogging, harmonics: [{periods_per_rev: n, amplitude: A, phase_rad: phi}, ...]}``:
   the torque ``sum A sin(n theta + phi)`` on the rotor [N m];
