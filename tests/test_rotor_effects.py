@@ -220,3 +220,26 @@ def test_bad_effects_name_the_field_and_rule(effect, message):
     with pytest.raises(JtfsimError, match=message) as info:
         scenario.from_dict({"plant": {"effects": [effect]}})
     assert "\n" not in str(info.value)
+
+
+def test_nonlinear_effects_share_the_design_of_the_joint_without_them():
+    # the H-inf design sees only linear parts: cogging, ripple and friction reuse the plain joint's design
+    from jtfsim.hinf.cache import design_key
+
+    with_effects = scenario.load(setup_file("ripple_hinf"))
+    plain = with_effects.with_values({"plant.effects": []})
+    assert design_key(with_effects) == design_key(plain)
+    armature = plain.with_values({"plant.effects": [{"type": "armature", "inertia": 0.01}]})
+    assert design_key(armature) != design_key(plain)
+
+
+def test_analyze_prints_each_harmonic():
+    from cli_helpers import run_cli
+
+    code, out, err = run_cli("analyze", setup_file("ripple_unity"), "--grid-points", "4")
+    assert code == 0, err
+    lines = [line for line in out.splitlines() if "predicted attenuation" in line]
+    # one cogging and two ripple harmonics at the ramp's 0.5 rad/s: 288 x 0.5 / 2 pi = 22.92 Hz
+    assert len(lines) == 3
+    assert lines[0].startswith("cogging n = 288 at 0.5 rad/s: 22.92 Hz")
+    assert "nonlinear plant effects cogging, ripple" in err  # named as left out of the linear model

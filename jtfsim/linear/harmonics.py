@@ -18,7 +18,7 @@ import numpy as np
 
 from jtfsim.controller import DiscreteFilter
 from jtfsim.plant.transfer import rotor_torque_response
-from jtfsim.scenario import Cogging, RampRef, Ripple, Scenario, SumRef
+from jtfsim.scenario import Cogging, Hinf, RampRef, Ripple, Scenario, SumRef
 
 
 def constant_speeds(scenario: Scenario) -> list[float]:
@@ -29,12 +29,12 @@ def constant_speeds(scenario: Scenario) -> list[float]:
 
 
 def laws(scenario: Scenario, torque_filter: DiscreteFilter | None) -> dict[str, DiscreteFilter | None]:
-    """The torque feedbacks compared: none, unity and the scenario's own Q (if it is neither)."""
+    """The torque feedbacks compared: none, unity and the scenario's own Q (if it is neither: "hinf" or "scenario")."""
     dt = scenario.control_period_s
     out: dict[str, DiscreteFilter | None] = {"none": None, "unity": DiscreteFilter.gain(1.0, dt)}
     feedback = scenario.controller.torque_feedback
     if feedback not in ("none", "unity") and torque_filter is not None:
-        out["scenario"] = torque_filter
+        out["hinf" if isinstance(feedback, Hinf) else "scenario"] = torque_filter
     return out
 
 
