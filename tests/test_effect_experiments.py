@@ -37,7 +37,9 @@ def test_friction_experiment_is_stable_and_reports_the_reversal_errors(tmp_path)
     assert code == 0, err
     summary = json.loads((tmp_path / "f" / "summary.json").read_text())
     fr = summary["friction"]
-    assert all(c["verdict"] == "stable" and c["finite"] for c in fr["cases"].values())
+    # bounded: finite, never diverged, the last reversal's error peak within 1 % of the first (measured 1e-4)
+    assert all(c["finite"] and c["verdict"] not in ("unstable", "non_finite") for c in fr["cases"].values())
+    assert all(abs(c["peak_growth_ratio"] - 1) < 0.01 for key, c in fr["cases"].items() if key.startswith("sine"))
     assert _claims(summary)["f1"]["holds"]
     for law in ("none", "unity", "hinf"):
         sine = fr["cases"][f"sine/{law}"]

@@ -26,6 +26,7 @@ SETTLE_S = 1.0
 # one, once the PID has built up the torque to break the rotor away
 REVERSAL_WINDOW_S = (0.05, 0.3)
 SLOW_RAMP_RAD_S = 0.01  # a fifth of the Stribeck velocity
+PEAK_GROWTH_TOLERANCE = 0.01  # the last reversal's error peak against the first: no growth
 REFERENCES = {"sine": {}, "slow_ramp": {"reference": {"type": "ramp", "rate": SLOW_RAMP_RAD_S}}}
 
 
@@ -59,6 +60,10 @@ def reversal_measures(ts: dict, band: float) -> dict[str, Any]:
         "stick_time_s": float(stuck.sum() * dt),
         "peak_friction_nm": float(np.max(np.abs(ts["friction_torque"][after]))),
     }
+    # no growth: the error's peak in the last reversal window against the first (1: a periodic steady state)
+    if turns.size >= 2:
+        peaks = [np.max(np.abs(error[(t >= turn - REVERSAL_WINDOW_S[0]) & (t <= turn + REVERSAL_WINDOW_S[1])])) for turn in turns]
+        measured["peak_growth_ratio"] = float(peaks[-1] / peaks[0])
     if turns.size:
         measured |= {
             "rms_error_near_reversals_rad": float(np.sqrt(np.mean(error[near] ** 2))),
@@ -135,6 +140,9 @@ class FrictionExperiment:
             "",
             f"RMS error near reversals against no JTF: unity {red['unity']:+.1f} dB, H∞ {red['hinf']:+.1f} dB "
             "(positive: smaller). Friction acts on the rotor, before the torque sensor, so Q does not measure it.",
+            "The sine runs' verdicts are undetermined: friction drives a periodic response that the growth "
+            "estimate cannot separate from a free mode; claim (f1) decides boundedness from the error's peaks "
+            "at successive reversals instead.",
         ]
         return lines
 
@@ -153,16 +161,24 @@ def friction_claims(summary: dict[str, Any]) -> list[Claim]:
     """Stable and finite with friction on; does torque feedback lower the error near reversals?"""
     fr = summary["friction"]
     cases = fr["cases"]
-    sound = [key for key, c in cases.items() if c["verdict"] == "stable" and c["finite"]]
+    # bounded, not growing: finite, never diverged, and through the reversals a repeating error
+    # (the verdict's growth estimate cannot decide a friction-driven periodic response: it
+    # says undetermined, so the periodicity of the error's peaks decides here)
+    def sound(c: dict) -> bool:
+        repeats = abs(c.get("peak_growth_ratio", 1.0) - 1.0) <= PEAK_GROWTH_TOLERANCE
+        return c["finite"] and c["verdict"] not in ("unstable", "non_finite") and repeats
+
+    good = [key for key, c in cases.items() if sound(c)]
     claims = [
         Claim(
             "f1",
             "friction experiment",
-            "every run with Stribeck friction on stays stable and finite at the default physics step",
-            f"{len(sound)} of {len(cases)} runs stable and finite",
+            "every run with Stribeck friction on stays bounded and finite at the default physics step",
+            f"{len(good)} of {len(cases)} runs finite, not diverged, their error peaks at the last reversal "
+            f"within {100 * PEAK_GROWTH_TOLERANCE:g} % of the first",
             "all",
-            len(sound) == len(cases),
-            {"sound": sound, "runs": len(cases)},
+            len(good) == len(cases),
+            {"sound": good, "runs": len(cases), "peak_growth_tolerance": PEAK_GROWTH_TOLERANCE},
         )
     ]
     for i, law in enumerate(LAWS[1:]):

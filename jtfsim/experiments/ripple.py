@@ -211,6 +211,8 @@ def ripple_claims(summary: dict[str, Any]) -> list[Claim]:
                 f"≤ {TOLERANCE_DB:g} dB",
                 bool(misfit) and worst <= TOLERANCE_DB,
                 {"max_misfit_db": worst, "harmonics": len(rows), "tolerance_db": TOLERANCE_DB},
+                band_hz=list(BAND_HZ),
+                basis="structural",  # a linear response to a small torque: any parameters
             )
         )
         cogging = [r for r in rows if r["effect"] == "cogging"]
@@ -226,6 +228,8 @@ def ripple_claims(summary: dict[str, Any]) -> list[Claim]:
                 "≤ 0 dB",
                 bool(short) and shortfall <= 0,
                 {"max_shortfall_db": shortfall, "harmonics": len(cogging)},
+                band_hz=list(BAND_HZ),
+                basis="structural",  # Q never measures a torque on the rotor
             )
         )
     return claims
