@@ -221,7 +221,7 @@ def ripple_claims(summary: dict[str, Any]) -> list[Claim]:
         claims.append(
             Claim(
                 f"r{2 * i + 2}",
-                "issue 18 (paper §2.3: S_t = S_d χ)",
+                "issue 18 (paper §2.3: S_t = −S_d χ)",
                 f"{label} JTF attenuates a cogging harmonic at f by at least the paper's |S_t/S_d| ratio minus 1 dB",
                 f"largest shortfall of the simulated attenuation below −20 log10 |χ| − 1 dB: {shortfall:+.1f} dB "
                 f"over {len(cogging)} cogging harmonics",
