@@ -95,12 +95,12 @@ def test_ripple_error_matches_the_linear_loop():
     torque = s.plant.rotor.damping * SPEED - load
     expected = gain * _sine_phasor(fraction * torque, 0.2)
     misfit = np.abs(measured / expected - 1)
-    assert np.all(misfit < COMPLEX_TOLERANCE), misfit  # measured 0.2 %
+    assert np.all(misfit < COMPLEX_TOLERANCE), misfit  # measured 0.06 % and 0.18 %
 
 
 def test_coulomb_friction_is_the_mean_command_beyond_the_viscous_part():
     # acceptance: gravity off, ramp: mean command at constant speed - b w = F_c within 1 %
-    # (2 rad/s is 40 v_s: the Stribeck rise is e^-1600 of F_s - F_c; measured error 1e-6 relative)
+    # (2 rad/s is 40 v_s: the Stribeck rise is e^-1600 of F_s - F_c; measured error 1e-9 relative)
     friction = {"type": "friction", "coulomb": 1.2, "static": 1.8, "stribeck_velocity": 0.05}
     s = _constant_speed("none", [friction])
     ts = simulate(s).timeseries
