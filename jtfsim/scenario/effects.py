@@ -17,7 +17,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from jtfsim.scenario.strict import ANGLE, INERTIA, TORQUE, NonNegative, Positive, Strict
+from jtfsim.scenario.strict import INERTIA, NonNegative, Positive, Strict
 from jtfsim.scenario.unions import by_type
 
 __all__ = ["Armature", "Cogging", "CoggingHarmonic", "Friction", "PlantEffect", "Ripple", "RippleHarmonic"]

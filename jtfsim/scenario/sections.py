@@ -291,9 +291,7 @@ class Controller(ObserverKeys):  # dob, kalman, model_inertia_scale: scenario/ob
     rate_hz: q.between(1.0, 1e6) = Field(1000.0, description="control rate [Hz]")
     pid: Pid = Pid()
     torque_feedback: TorqueFeedback = "none"
-    sensor_noise_rms: q.between(0.0, 1e6) = Field(
-        0.0, description="torque-sensor noise added at sampling [N m]"
-    )
+    sensor_noise_rms: q.between(0.0, 1e6) = Field(0.0, description="torque-sensor noise added at sampling [N m]")
     encoder_resolution_rad: q.between(0.0, 1.0) = Field(0.0, description="encoder quantum; 0 = ideal")
     sensor_resolution_nm: q.between(0.0, 1e6) = Field(0.0, description="torque-sensor quantum [N m]; 0 = ideal")
     sensor_offset_nm: q.TORQUE = Field(0.0, description="torque-sensor offset at t = 0 [N m]")
