@@ -317,7 +317,7 @@ def test_paper_transfer_functions_against_their_closed_forms():
         # paper eqs. 3, 4, 8 evaluated here; the 3rd-order Padé delay is good to 1e-6 below 20 Hz
         assert complex(tf.M(x)) == pytest.approx(m, rel=1e-12)
         assert complex(tf.chi(x)) == pytest.approx(chi, rel=1e-6)
-        assert complex(tf.S_t(x)) == pytest.approx(s_d * chi, rel=1e-5)
+        assert complex(tf.S_t(x)) == pytest.approx(-s_d * chi, rel=1e-5)  # S_t = theta/tau_s = -S_d chi (docs/model.md §1)
     assert complex(tf.Q(1j)) == pytest.approx(0.8)
     with pytest.raises(jtfsim.JtfsimError, match="no continuous form"):
         jtfsim.transfer_functions(s, q=control.tf([1.0], [1.0], 0.001))
