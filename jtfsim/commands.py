@@ -216,7 +216,7 @@ def analyze(args: argparse.Namespace) -> int:
     print(
         f"{scen.name} at {report['load_inertia']:.4g} kg m^2: {'stable' if report['stable'] else 'UNSTABLE'}, "
         f"max |z| {report['max_pole_magnitude']:.6f}, dominant {report['dominant_frequency_hz']:.2f} Hz "
-        f"growing {report['growth_rate_per_s']:+.3g} /s"
+        + _growth_words(report["growth_rate_per_s"])
     )
     print(
         f"PID loop (C H M): gain margin {m['gain_margin_db']:.3g} dB, phase margin {m['phase_margin_deg']:.3g} deg "
@@ -231,6 +231,13 @@ def analyze(args: argparse.Namespace) -> int:
                 f"becomes {t['becomes']} at {t['load_inertia']:.4g} kg m^2 ({t['dominant_frequency_hz']:.2f} Hz mode)"
             )
     return 0
+
+
+def _growth_words(rate: float) -> str:
+    """A growth rate as a reader says it: growing at 3 /s, decaying at 8 /s."""
+    if rate == 0:
+        return "neither growing nor decaying"
+    return f"{'growing' if rate > 0 else 'decaying'} at {abs(rate):.3g} /s"
 
 
 def sweep(args: argparse.Namespace) -> int:
@@ -262,6 +269,7 @@ def sweep(args: argparse.Namespace) -> int:
                 "boundaries_file": str(result.boundaries_path),
                 "cases": len(result.rows),
                 "computed": result.computed,
+                "probe_runs": result.probe_runs,
                 "reused": result.reused,
                 "failed": result.failed,
                 "designed": result.designs_computed,
@@ -270,8 +278,9 @@ def sweep(args: argparse.Namespace) -> int:
         )
     console.summary(
         args,
-        f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed) "
-        f"-> {result.table_path}, {result.boundaries_path}",
+        f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed"
+        + (f"; {result.probe_runs} probe and bisection runs" if result.probe_runs else "")
+        + f") -> {result.table_path}, {result.boundaries_path}",
     )
     return 0
 

@@ -51,7 +51,10 @@ def test_payload_placement(link, radius, inertia):
         ),
         ({"plant": {"link": {"load_inertia": 1, "payload_radius": 0.3}}}, r"not both"),
         ({"actuator": {"delay_s": "soon"}}, r"^actuator\.delay_s: .*valid number"),
-        ({"controller": {"torque_feedback": "bogus"}}, r"^controller\.torque_feedback: .*'none' or 'unity'"),
+        (
+            {"controller": {"torque_feedback": "bogus"}},
+            r"^controller\.torque_feedback: 'bogus' is not an accepted form .*none, unity",
+        ),
         (
             {"controller": {"torque_feedback": {"gian": 1}}},
             r"^controller\.torque_feedback: expected none, unity",

@@ -17,8 +17,30 @@ def get_path(data: Any, dotted: str) -> Any:
     return node
 
 
+# keys that are alternatives to each other: setting one to a value clears the other, so that
+# `payload_radius: 0.3` over a file that gives `load_inertia` replaces it rather than clashing
+ALTERNATIVES = {
+    "plant.link.load_inertia": "plant.link.payload_radius",
+    "plant.link.payload_radius": "plant.link.load_inertia",
+}
+
+
 def set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
-    """Set `value` at a dotted key path (``plant.link.load_inertia``), creating mappings on the way."""
+    """Set `value` at a dotted key path (``plant.link.load_inertia``), creating mappings on the way.
+
+    A value for one of two alternatives (``ALTERNATIVES``: load_inertia or payload_radius)
+    clears the other where it is set.
+    """
+    _set(data, dotted, value)
+    other = ALTERNATIVES.get(dotted)
+    if other is not None and value is not None:
+        parent, _, last = other.rpartition(".")
+        holder = get_path(data, parent)
+        if isinstance(holder, dict) and holder.get(last) is not None:
+            holder[last] = None
+
+
+def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
     parts = dotted.split(".")
     node = data
     for part in parts[:-1]:

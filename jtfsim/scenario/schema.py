@@ -10,6 +10,7 @@ import copy
 import hashlib
 import json
 import math
+import re
 import reprlib
 import unicodedata
 from typing import Annotated, Any
@@ -17,7 +18,7 @@ from typing import Annotated, Any
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from jtfsim.errors import JtfsimError, one_line
-from jtfsim.scenario import sections
+from jtfsim.scenario import sections, suggest, unions
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
     Actuator,
@@ -183,8 +184,17 @@ def describe_validation_error(err: ValidationError) -> str:
     kind = first["type"]
     value = first.get("input")
     if kind == "extra_forbidden":
-        return one_line(f"{location}: unknown key (allowed keys are listed by `jtfsim schema`)")
+        return one_line(suggest.unknown_key(Scenario, first["loc"], location))
     message = first["msg"].removeprefix("Value error, ")
+    if kind == "literal_error":
+        names = re.findall(r"'([^']*)'", str(first.get("ctx", {}).get("expected", "")))
+        forms = unions.FORMS.get(frozenset(names))
+        hint = suggest.did_you_mean(value, names, quote=True)
+        return one_line(
+            f"{location}: {_SHOWN.repr(value)} is not an accepted form{hint} ({forms or message})"
+        )
+    if kind == "unknown_type" and isinstance(value, dict):
+        message += suggest.did_you_mean(value.get("type"), re.findall(r"'([^']*)'", message), quote=True)
     shown = "" if isinstance(value, dict) else f" (found {_SHOWN.repr(value)})"
     if not location:  # a rule across sections: its message names the fields
         return one_line(f"{message}{shown}")

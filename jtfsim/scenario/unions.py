@@ -14,6 +14,10 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Discriminator, Tag
 
+# the literal names of a union -> the message listing all its forms (names and mappings), so that
+# an error on a mistyped name can list the mapping forms too
+FORMS: dict[frozenset[str], str] = {}
+
 
 def one_of(message: str, names: tuple[str, ...], *models: type[BaseModel], keys: dict[str, str], other=None):
     """A union of literal names and models, told apart by the value's form: a name, or the keys it has.
@@ -33,6 +37,7 @@ def one_of(message: str, names: tuple[str, ...], *models: type[BaseModel], keys:
 
     tagged = [Annotated[m, Tag(m.__name__)] for m in models]
     if names:
+        FORMS[frozenset(names)] = message
         tagged.insert(0, Annotated[Literal[names], Tag("Named")])
     members = functools.reduce(operator.or_, tagged)
     return Annotated[members, Discriminator(pick, custom_error_type="form", custom_error_message=message)]

@@ -46,12 +46,13 @@ class SweepResult:
     columns: list[str]
     rows: list[dict[str, Any]]
     boundaries: BoundaryReport
-    computed: int = 0  # runs made by this call (cases and bisection)
+    computed: int = 0  # cases run by this call
     reused: int = 0  # cases found finished in the log
     failed: int = 0  # cases recorded with an error
     sampled: list[str] = field(default_factory=list)  # the Monte Carlo keys
     swept: list[str] = field(default_factory=list)  # every key that varies: the grid's, then the sampled
     designs_computed: int = 0  # H-infinity syntheses run by this call (each distinct design once)
+    probe_runs: int = 0  # probe and bisection runs made by this call for the boundaries (not cases)
 
     @property
     def table_path(self) -> Path:
@@ -135,6 +136,7 @@ def run_sweep(
                     if case.invalid and case.key not in log:
                         log.append(CaseRecord(case.key, error=case.invalid))
                 session.run([c.item for c in cases if not c.invalid], "cases")
+                case_runs = session.computed
                 columns, rows = table(spec, cases, log)
                 write_text_atomic(out / TABLE_NAME, csv_text(columns, rows))
                 found = (
@@ -154,12 +156,13 @@ def run_sweep(
         columns,
         rows,
         found,
-        computed=session.computed,
+        computed=case_runs,
         reused=reused,
         failed=failed,
         sampled=spec.sampled_keys(),
         swept=spec.swept_keys(),
         designs_computed=session.designs_computed,
+        probe_runs=session.computed - case_runs,
     )
 
 

@@ -42,6 +42,7 @@ from pydantic import (
 
 from jtfsim import scenario as sc
 from jtfsim.errors import JtfsimError, one_line
+from jtfsim.scenario import suggest
 
 AXIS = "plant.link.load_inertia"
 
@@ -219,7 +220,7 @@ def _format_validation(err: ValidationError) -> str:
     first = err.errors()[0]
     location = ".".join(str(p) for p in first["loc"] if p not in ("list", "range") and "[" not in str(p))
     if first["type"] == "extra_forbidden":
-        return f"{location}: unknown key"
+        return suggest.unknown_key(SweepFile, first["loc"], location)
     value = first.get("input")
     shown = "" if isinstance(value, dict) else f" (found {one_line(repr(value), 60)})"
     return f"{location or 'sweep'}: {first['msg'].removeprefix('Value error, ')}{shown}"

@@ -113,11 +113,14 @@ class FrameMaker:
         except BaseException:
             self.close()
             raise
-        errors = np.concatenate([np.abs(r.error) for r in replays])
-        finite = errors[np.isfinite(errors)]
-        self.error_scale = float(finite.max()) if finite.size and finite.max() > 0 else 1e-3
         self.duration_s = max(r.end_s for r in replays)
+        self.error_scale = error_scale(replays, self.duration_s)
         self._finished: dict[int, np.ndarray] = {}
+
+    def show_until(self, span_s: float) -> None:
+        """Draw the error strip over [0, span_s] only: its time axis and its scale from that span."""
+        self.duration_s = span_s
+        self.error_scale = error_scale([p.replay for p in self.panels], span_s)
 
     def frame(self, t: float) -> np.ndarray:
         """The whole frame at time t (height x width x 3 uint8)."""
@@ -175,7 +178,7 @@ class FrameMaker:
         return np.asarray(picture)
 
     def _strip(self, draw, replay: Replay, t: float, top: int, w: int, h: int, colour, font) -> None:
-        """The tracking error from 0 to t, full run length across, one scale for every panel."""
+        """The tracking error from 0 to t, the span shown across, one scale for every panel."""
         draw.rectangle([0, top, w, h], fill=(255, 255, 255, 215))
         mid = (top + h) / 2
         half = (h - top) / 2 * 0.85
@@ -193,6 +196,13 @@ class FrameMaker:
         for panel in self.panels:
             panel.close()
         self.panels = []
+
+
+def error_scale(replays: Sequence[Replay], until_s: float) -> float:
+    """The error strip's half-height [rad]: the largest finite |r - theta| of any run up to `until_s`."""
+    errors = np.concatenate([np.abs(r.error[r.t <= until_s]) for r in replays])
+    finite = errors[np.isfinite(errors)]
+    return float(finite.max()) if finite.size and finite.max() > 0 else 1e-3
 
 
 def _rgb(hex_colour: str) -> tuple[int, int, int]:

@@ -121,6 +121,8 @@ def render_video(
         span = maker.duration_s if duration_s is None else duration_s
         if span <= 0:
             raise JtfsimError(f"--duration {span:g}: need a positive span of simulated time")
+        if duration_s is not None and duration_s < maker.duration_s:
+            maker.show_until(duration_s)  # the strip on the span shown, not the whole run's
         times = frame_times(span, speed, fps, max_frames)
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = temporary_sibling(path, suffix=path.suffix)  # ffmpeg picks the container by suffix
