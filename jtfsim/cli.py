@@ -90,9 +90,11 @@ def _add_limit_args(parser: argparse.ArgumentParser, overwrite: bool = True) -> 
 
 
 def _add_scenario_args(
-    parser: argparse.ArgumentParser, name: str = "scenario", text: str = "scenario YAML file"
+    parser: argparse.ArgumentParser,
+    name: str = "scenario",
+    text: str = "scenario YAML file, or a shipped scenario's name (`jtfsim scenarios`)",
 ) -> None:
-    parser.add_argument(name, help=text).complete = console.FILE
+    parser.add_argument(name, help=text).complete = console.SCENARIO
     _add_set_arg(parser, "override a scenario value (YAML syntax), e.g. --set plant.link.load_inertia=1.9")
 
 
@@ -226,6 +228,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_viz_parsers(sub)
 
+    listing = sub.add_parser("scenarios", **console.command_options("scenarios"))
+    listing.add_argument("--show", metavar="NAME", help="print this shipped scenario's file")
+    listing.add_argument("--json", action="store_true", help="print the list as one JSON object")
+    listing.set_defaults(func="scenarios")
+
     schema = sub.add_parser("schema", **console.command_options("schema"))
     schema.add_argument("--json", action="store_true", help="accepted for symmetry: the schema is JSON")
     schema.set_defaults(func="schema")
@@ -236,7 +243,7 @@ def _add_viz_parsers(sub) -> None:
     from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH, MAX_WIDTH
 
     ren = sub.add_parser("render", **console.command_options("render"))
-    _add_scenario_args(ren, "input", "run directory or scenario YAML file")
+    _add_scenario_args(ren, "input", "run directory, scenario YAML file or shipped scenario name")
     ren.add_argument("--out", type=_path, required=True, help="video file to write (.mp4)")
     ren.add_argument(
         "--side-by-side", nargs="+", default=[], metavar="RUN", help="more runs in the same frame"
@@ -269,7 +276,7 @@ def _add_viz_parsers(sub) -> None:
     ren.set_defaults(func="render")
 
     view = sub.add_parser("view", **console.command_options("view"))
-    _add_scenario_args(view, "input", "run directory or scenario YAML file")
+    _add_scenario_args(view, "input", "run directory, scenario YAML file or shipped scenario name")
     view.add_argument("--speed", type=_positive, default=1.0, help="playback speed (default 1: real time)")
     view.add_argument(
         "--magnify", type=_positive, default=1.0, help="draw angles at r + M (angle - r) (default 1)"

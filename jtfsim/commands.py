@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     figures = _figure_options(args)
     scen = _checked_scenario(args, args.scenario)
     # everything that can reject the input happens before the output directory exists
-    out = outputs.default_directory(scen.name) if args.out is None else Path(args.out)
+    out = _default_run_directory(scen, args.overrides) if args.out is None else Path(args.out)
     target = outputs.check(out, kind="run", overwrite=args.overwrite)
     with console.working(args, f"{scen.name}: building the model and Q"):
         compiled = setup.compile(scen)
@@ -67,6 +67,15 @@ def run(args: argparse.Namespace) -> int:
         + f", {m.final_time_s:g} s -> {out}",
     )
     return 0
+
+
+def _default_run_directory(scen: scenario.Scenario, overrides: list[str]) -> Path:
+    """runs/<slug of the name>, and with --set a short hash of the resolved scenario after it,
+    so that each variant of a scenario gets a directory of its own."""
+    if not overrides:
+        return outputs.default_directory(scen.name)
+    tag = f"-set-{scen.digest()[:8]}"
+    return outputs.RUNS / (outputs.slug(scen.name)[: outputs.MAX_SLUG - len(tag)].rstrip("-._") + tag)
 
 
 def reproduce(args: argparse.Namespace) -> int:
@@ -336,6 +345,41 @@ def view(args: argparse.Namespace) -> int:
     else:
         viewer.live(setup.compile(_checked_scenario(args, args.input)), speed=args.speed)
     return 0
+
+
+def scenarios(args: argparse.Namespace) -> int:
+    from jtfsim import resources
+    from jtfsim.scenario import suggest
+
+    stems = resources.scenario_stems()
+    if args.show is not None:
+        stem = resources.shipped_stem(args.show)
+        if stem is None:
+            raise JtfsimError(
+                f"--show {args.show!r}: not a shipped scenario{suggest.did_you_mean(args.show, stems)} "
+                "(`jtfsim scenarios` lists them)"
+            )
+        sys.stdout.write(resources.scenario_file(stem).read_text(encoding="utf-8"))
+        return 0
+    about = {
+        stem: _first_comment(resources.scenario_file(stem).read_text(encoding="utf-8")) for stem in stems
+    }
+    if args.json:
+        console.print_json({"scenarios": [{"name": stem, "about": about[stem]} for stem in stems]})
+        return 0
+    width = max(map(len, stems))
+    for stem in stems:
+        print(f"{stem:<{width}}  {about[stem]}".rstrip())
+    return 0
+
+
+def _first_comment(text: str) -> str:
+    """What a shipped file is for: sweep or scenario, and where in the paper (its first comment, to a colon)."""
+    kind = "sweep file" if "\ngrid:" in text else "scenario"
+    for line in text.splitlines():
+        if line.startswith("#"):
+            return f"{kind}: {line.lstrip('# ').split(':')[0].strip()}"
+    return kind
 
 
 def schema(args: argparse.Namespace) -> int:

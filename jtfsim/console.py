@@ -101,6 +101,15 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "replayed in a loop.",
         "jtfsim view scenarios/dynamic_load_1.9_unity.yaml\njtfsim view runs/unity19 --speed 0.25 --magnify 20",
     ),
+    "scenarios": (
+        "list the shipped scenarios, or print one to copy and edit",
+        "List the scenario and sweep files shipped with jtfsim (the paper's experiments); every "
+        "command that takes a scenario file also takes one of these names. --show NAME prints "
+        "the file, to copy and edit.",
+        "jtfsim scenarios\n"
+        "jtfsim scenarios --show dynamic_load_1.9_unity > my.yaml\n"
+        "jtfsim run dynamic_load_1.9_unity --out runs/unity19",
+    ),
     "schema": (
         "print the JSON Schema of scenario files",
         "Print the JSON Schema of scenario files (every key, its default and its rule), for "
@@ -115,6 +124,9 @@ COMPLETION_HELP = (
     "jtfsim --print-completion bash > ~/.local/share/bash-completion/completions/jtfsim"
 )
 FILE = {"bash": "_shtab_compgen_files", "zsh": "_files", "tcsh": "f"}  # shtab's completion hints
+# a scenario argument: files, and the shipped scenarios' names (functions in `completion_preamble`;
+# tcsh completes files only)
+SCENARIO = {"bash": "_jtfsim_scenario_files", "zsh": "_jtfsim_scenario_files", "tcsh": "f"}
 DIRECTORY = {"bash": "_shtab_compgen_dirs", "zsh": "_files -/", "tcsh": "d"}
 
 
@@ -166,11 +178,23 @@ def add_format_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def completion_preamble(shell: str) -> str:
+    """The shell functions behind `SCENARIO`: file names, then the shipped scenarios' names."""
+    from jtfsim import resources
+
+    names = " ".join(stem for stem in resources.scenario_stems() if not stem.startswith("sweep"))
+    if shell == "bash":
+        return f'_jtfsim_scenario_files() {{\n  compgen -f -- "$1"\n  compgen -W "{names}" -- "$1"\n}}\n'
+    if shell == "zsh":
+        return f"_jtfsim_scenario_files() {{\n  _files\n  compadd -- {names}\n}}\n"
+    return ""
+
+
 def print_completion(parser: argparse.ArgumentParser, shell: str) -> int:
     """--print-completion: the shell's completion script for `parser` on stdout (shtab)."""
     import shtab
 
-    print(shtab.complete(parser, shell=shell))
+    print(shtab.complete(parser, shell=shell, preamble=completion_preamble(shell)))
     return 0
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from importlib import resources
 from importlib.resources.abc import Traversable
+from pathlib import Path
 
 MODEL_FILE = "joint.xml"
 
@@ -31,3 +32,35 @@ def scenario_stems() -> list[str]:
         for p in resources.files("jtfsim.scenarios").iterdir()
         if p.name.endswith(".yaml")
     )
+
+
+def shipped_stem(text: str) -> str | None:
+    """The shipped scenario that `text` names (``dynamic_load_1.9_unity``, with or without
+    ``.yaml``; not a path), or None."""
+    if not text or "/" in text or "\\" in text:
+        return None
+    stem = text.removesuffix(".yaml")
+    return stem if stem in scenario_stems() else None
+
+
+def scenario_source(text: str | Path) -> tuple[Path | Traversable, str | None]:
+    """Where a scenario argument is read from, and a note when a file and a shipped name compete.
+
+    A file at the path given wins; otherwise a shipped scenario of that name is used (so
+    ``jtfsim run dynamic_load_1.9_unity`` works after a plain install, from any directory);
+    otherwise the path is returned as it is, for the reader's own error.
+    """
+    path = Path(text)
+    stem = shipped_stem(str(text))
+    if stem is None:
+        return path, None
+    if path.is_file():
+        return path, (
+            f"{text}: read the file {path}, not the shipped scenario {stem} "
+            f"(`jtfsim scenarios --show {stem}` prints that one)"
+        )
+    local = Path(f"{stem}.yaml")
+    note = None
+    if local.is_file() and local != path:
+        note = f"{text}: read the shipped scenario {stem}, not the file {local} (give ./{local} to read it)"
+    return scenario_file(stem), note

@@ -160,3 +160,112 @@ def test_the_error_strip_is_scaled_on_the_span_shown():
     shown = frames.error_scale(replays, 1.0)
     assert shown == pytest.approx(np.max(np.abs(0.002 * np.sin(20 * t[t <= 1.0]))))
     assert frames.error_scale(replays, 6.0) == pytest.approx(0.05)
+
+
+# item 4: shipped scenario names wherever a scenario path is accepted
+
+
+def test_run_takes_a_shipped_name_from_any_directory(tmp_path):
+    code, stdout, stderr = run_cli(
+        "run", "dynamic_load_1.9_unity", "--set", "duration_s=0.2", "--no-plots", "--out", "x", cwd=tmp_path
+    )
+    assert code == 0, stderr
+    written = (tmp_path / "x" / "scenario.yaml").read_text()
+    assert "name: dynamic-load-1.9-unity" in written and "load_inertia: 1.9" in written
+    assert stderr == ""  # no file of that name competes here
+
+
+@pytest.mark.parametrize("command", [["design"], ["analyze", "--grid-points", "10"]])
+def test_design_and_analyze_take_a_shipped_name(command, tmp_path):
+    code, stdout, stderr = run_cli(*command, "ramp_disturbance_hinf", "--json", cwd=tmp_path)
+    assert code == 0, stderr
+    assert json.loads(stdout)
+
+
+def test_a_file_of_the_same_name_is_read_and_the_choice_is_said(tmp_path):
+    (tmp_path / "dynamic_load_1.9_unity").write_text("name: mine\nduration_s: 0.2\n")
+    code, stdout, stderr = run_cli("run", "dynamic_load_1.9_unity", "--no-plots", "--out", "x", cwd=tmp_path)
+    assert code == 0, stderr
+    assert "name: mine" in (tmp_path / "x" / "scenario.yaml").read_text()
+    assert stderr.startswith("warning: dynamic_load_1.9_unity: read the file")
+    (tmp_path / "dynamic_load_1.9_unity").unlink()
+    (tmp_path / "dynamic_load_1.9_unity.yaml").write_text("name: mine\nduration_s: 0.2\n")
+    code, stdout, stderr = run_cli(
+        "run", "dynamic_load_1.9_unity", "--set", "duration_s=0.2", "--no-plots", "--out", "y", cwd=tmp_path
+    )
+    assert code == 0 and "read the shipped scenario dynamic_load_1.9_unity, not the file" in stderr
+
+
+def test_an_unknown_name_is_refused_in_one_line(tmp_path):
+    code, _, stderr = run_cli("run", "dynamic_load_9_unity", "--out", "x", cwd=tmp_path)
+    assert_one_error_line(code, stderr, "dynamic_load_9_unity")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_sweep_base_may_be_a_shipped_name(tmp_path):
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text(
+        "base: dynamic_load_0.7_unity\nset: {duration_s: 0.2}\n"
+        "grid: {plant.link.load_inertia: [0.5]}\nboundaries: {enabled: false}\n"
+    )
+    code, stdout, stderr = run_cli("sweep", sweep, "--out", tmp_path / "out", "--json", "--no-plots")
+    assert code == 0, stderr
+    assert "name: dynamic-load-0.7-unity" in (tmp_path / "out" / "base_scenario.yaml").read_text()
+
+
+def test_scenarios_lists_every_shipped_file_and_shows_one(tmp_path):
+    code, stdout, _ = run_cli("scenarios")
+    listed = [line.split()[0] for line in stdout.splitlines()]
+    assert code == 0 and listed == sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
+    code, stdout, _ = run_cli("scenarios", "--show", "dynamic_load_1.9_unity")
+    assert code == 0 and stdout == (SCENARIOS / "dynamic_load_1.9_unity.yaml").read_text()
+    # what is shown is a scenario file a user can save and run
+    (tmp_path / "my.yaml").write_text(stdout)
+    assert scenario.load(tmp_path / "my.yaml") == jtfsim.load_scenario("dynamic_load_1.9_unity")
+    code, _, stderr = run_cli("scenarios", "--show", "dynamic_load_19_unity")
+    assert_one_error_line(code, stderr, "did you mean dynamic_load_1.9_unity?")
+
+
+def test_bash_completion_offers_the_shipped_names(tmp_path):
+    import shutil
+    import subprocess
+
+    if shutil.which("bash") is None:
+        pytest.skip("no bash")
+    code, script, _ = run_cli("--print-completion", "bash")
+    (tmp_path / "jtfsim.bash").write_text(script)
+    (tmp_path / "dynamic_notes.txt").write_text("")
+    shell = (
+        f"source {tmp_path / 'jtfsim.bash'}; COMP_WORDS=(jtfsim run dynamic_load_1.9_u); COMP_CWORD=2; "
+        "COMP_LINE='jtfsim run dynamic_load_1.9_u'; COMP_POINT=${#COMP_LINE}; _shtab_jtfsim; "
+        "printf '%s\\n' \"${COMPREPLY[@]}\"; COMP_WORDS=(jtfsim run dyn); COMP_LINE='jtfsim run dyn'; "
+        "COMP_POINT=${#COMP_LINE}; COMPREPLY=(); _shtab_jtfsim; printf '%s\\n' \"${COMPREPLY[@]}\""
+    )
+    proc = subprocess.run(["bash", "-c", shell], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    offered = proc.stdout.split()
+    assert "dynamic_load_1.9_unity" in offered, proc
+    assert "dynamic_notes.txt" in offered  # files are still completed
+    assert "sweep_hinf_w2" not in offered
+
+
+# item 5: each --set variant gets a default directory of its own
+
+
+def test_set_variants_get_distinct_default_directories(tmp_path):
+    runs = []
+    for value in ("0.2", "0.3"):
+        code, stdout, stderr = run_cli(
+            "run", UNITY, "--set", f"duration_s={value}", "--no-plots", cwd=tmp_path
+        )
+        assert code == 0, stderr
+        runs.append(stdout.strip().rsplit(" -> ", 1)[1])
+    assert runs[0] != runs[1]
+    for out, value in zip(runs, ("0.2", "0.3"), strict=True):
+        assert out.startswith("runs/dynamic-load-0.7-unity-set-")
+        assert f"duration_s: {value}" in (tmp_path / out / "scenario.yaml").read_text()
+    code, stdout, _ = run_cli("run", UNITY, "--set", "duration_s=0.2", "--no-plots", "--json", cwd=tmp_path)
+    assert code == 2  # the same variant again: its own directory, which jtfsim wrote
+    code, stdout, _ = run_cli(
+        "run", UNITY, "--no-plots", "--set", "duration_s=0.2", "--overwrite", cwd=tmp_path
+    )
+    assert code == 0 and stdout.strip().endswith(runs[0])

@@ -17,6 +17,7 @@ from typing import Any
 
 import yaml
 
+from jtfsim import resources
 from jtfsim.errors import JtfsimError, JtfsimWarning, one_line
 from jtfsim.scenario.paths import get_path, set_path
 from jtfsim.scenario.schema import Scenario, from_dict
@@ -196,8 +197,14 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
 
 
 def load(path: str | Path, overrides: list[str] | None = None) -> Scenario:
-    """Load, override and validate a scenario file."""
-    return from_dict(apply_overrides(read_yaml(path), overrides or []))
+    """Load, override and validate a scenario file, or a shipped scenario by name (`resources.scenario_source`).
+
+    When a file and a shipped scenario of the same name compete, a JtfsimWarning says which was read.
+    """
+    source, note = resources.scenario_source(path)
+    if note is not None:
+        warnings.warn(note, JtfsimWarning, stacklevel=2)
+    return from_dict(apply_overrides(read_yaml(source), overrides or []))
 
 
 def json_schema() -> dict[str, Any]:

@@ -31,7 +31,7 @@ from jtfsim.sweep.cases import count, expand
 from jtfsim.sweep.executors import EXECUTORS, DaskRunner, run_batched, run_serial
 from jtfsim.sweep.log import CaseLog, CaseRecord, exclusive
 from jtfsim.sweep.session import Session
-from jtfsim.sweep.spec import SweepFile, load_sweep, with_overrides
+from jtfsim.sweep.spec import SweepFile, base_file, load_sweep, with_overrides
 from jtfsim.sweep.table import csv_text, table
 
 LOG_NAME, TABLE_NAME, BOUNDARIES_NAME = "cases.jsonl", "sweep.csv", "boundaries.json"
@@ -168,5 +168,5 @@ def run_sweep(
 
 def _resolved_sweep(spec: SweepFile, path: str | Path) -> dict[str, Any]:
     data = spec.model_dump(mode="json")
-    data["base"] = str((Path(path).parent / spec.base).resolve())
+    data["base"] = str(base_file(path, spec.base))
     return data

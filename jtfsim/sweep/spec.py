@@ -40,6 +40,7 @@ from pydantic import (
     model_validator,
 )
 
+from jtfsim import resources
 from jtfsim import scenario as sc
 from jtfsim.errors import JtfsimError, one_line
 from jtfsim.scenario import suggest
@@ -236,10 +237,11 @@ def load_sweep(path: str | Path) -> tuple[SweepFile, dict[str, Any]]:
         raise JtfsimError(one_line(f"{path}: {_format_validation(err)}")) from None
     if "\0" in spec.base:
         raise JtfsimError(f"{path}: base: not a usable file name")
-    base_path = (path.parent / spec.base).resolve()
+    base_path = base_file(path, spec.base)
     if not base_path.is_file():
         raise JtfsimError(
-            f"{path}: base: no scenario file {spec.base!r} next to the sweep file ({base_path})"
+            f"{path}: base: no scenario file {spec.base!r} next to the sweep file ({base_path}), "
+            "nor a shipped scenario of that name"
         )
     base = sc.read_yaml(base_path)
     try:
@@ -253,6 +255,15 @@ def load_sweep(path: str | Path) -> tuple[SweepFile, dict[str, Any]]:
         except JtfsimError as err:
             raise JtfsimError(f"{path}: boundaries.set: {err}") from None
     return spec, base
+
+
+def base_file(sweep_path: str | Path, base: str) -> Path:
+    """The base scenario's file: relative to the sweep file, else a shipped scenario of that name."""
+    beside = (Path(sweep_path).parent / base).resolve()
+    stem = resources.shipped_stem(base)
+    if beside.is_file() or stem is None:
+        return beside
+    return Path(str(resources.scenario_file(stem)))
 
 
 def with_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from jtfsim import limits, setup
+from jtfsim import limits, resources, setup
 from jtfsim import scenario as scenario_io
 from jtfsim.errors import JtfsimError
 from jtfsim.plots.style import PLAIN_LABELS, scenario_kind
@@ -135,8 +135,8 @@ def load(
         if overrides:
             raise JtfsimError(f"{path}: --set applies to scenario files, not to a finished run")
         return Replay.from_directory(path, label)
-    if not path.is_file():
-        raise JtfsimError(f"{path}: no such run directory or scenario file")
+    if not Path(resources.scenario_source(path)[0]).is_file():
+        raise JtfsimError(f"{path}: no such run directory, scenario file or shipped scenario")
     scen = scenario_io.load(path, overrides)
     limits.check_scenario(scen, run_limits)
     return Replay.from_result(single.run(setup.compile(scen)), label)
