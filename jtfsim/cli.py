@@ -221,8 +221,15 @@ def build_parser() -> argparse.ArgumentParser:
     ).complete = console.DIRECTORY
     swp.add_argument("--workers", type=_count, help="design processes and batch threads, or Dask workers")
     swp.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
+    swp.add_argument(
+        "--scheduler-timeout",
+        type=_positive,
+        default=30.0,
+        metavar="SECONDS",
+        help="how long to wait for a worker at a scheduler address before failing (default 30)",
+    )
     console.add_output_options(swp)
-    _add_limit_args(swp, overwrite=False)
+    _add_limit_args(swp)
     _add_figure_args(swp, no_plots=True)
     swp.set_defaults(func="sweep")
 

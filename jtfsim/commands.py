@@ -70,9 +70,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _default_run_directory(scen: scenario.Scenario, overrides: list[str]) -> Path:
-    """runs/<slug of the name>, and with --set a short hash of the resolved scenario after it,
-    so that each variant of a scenario gets a directory of its own."""
-    if not overrides:
+    """runs/<slug of the name>; with --set, unless it names the variant (--set name=...), a short hash
+    of the resolved scenario after it, so that each variant of a scenario gets a directory of its own."""
+    if not overrides or "name" in scenario.parse_overrides(overrides):
         return outputs.default_directory(scen.name)
     tag = f"-set-{scen.digest()[:8]}"
     return outputs.RUNS / (outputs.slug(scen.name)[: outputs.MAX_SLUG - len(tag)].rstrip("-._") + tag)
@@ -254,6 +254,16 @@ def sweep(args: argparse.Namespace) -> int:
 
     figures = _figure_options(args)
     out = outputs.default_directory(Path(args.sweep).stem, "sweep") if args.out is None else Path(args.out)
+
+    def write_figures(result) -> None:
+        from jtfsim import plots
+        from jtfsim.plots import sweep as sweep_plots
+
+        made = sweep_plots.figures(
+            result.rows, result.boundaries.to_json(), result.swept, sampled=result.sampled
+        )
+        plots.save_all(made, result.out_dir, figures)
+
     result = run_sweep(
         args.sweep,
         out,
@@ -261,15 +271,11 @@ def sweep(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         progress=console.shows_progress(args),
         limits=limits.Limits.of(args.allow_large),
+        overwrite=args.overwrite,
+        scheduler_timeout_s=args.scheduler_timeout,
+        notify=None if args.quiet else console.message,
+        finish=None if figures is None else write_figures,
     )
-    if figures is not None:
-        from jtfsim import plots
-        from jtfsim.plots import sweep as sweep_plots
-
-        made = sweep_plots.figures(
-            result.rows, result.boundaries.to_json(), result.swept, sampled=result.sampled
-        )
-        plots.save_all(made, out, figures)
     if args.json:
         console.print_json(
             {

@@ -90,7 +90,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "Replay run directories (or scenario files, simulated first) with MuJoCo's offscreen "
         "renderer and encode an H.264 video with an overlay of time, tracking error and sensor "
         "torque. Slow motion and angle magnification are on by default and stated on every frame; "
-        "videos need the video extra: pip install 'jtfsim[video]'.",
+        "videos need imageio-ffmpeg: pip install imageio-ffmpeg (or, in the checkout, pip install -e '.[video]').",
         "jtfsim render runs/unity19 --out unity19.mp4\n"
         "jtfsim render runs/none19 --side-by-side runs/unity19 runs/hinf19 --out load_1.9.mp4 --speed 0.1",
     ),
@@ -215,6 +215,11 @@ def summary(args: argparse.Namespace, line: str) -> None:
     """The human summary line on stdout, unless --json or --quiet replaced it."""
     if not getattr(args, "json", False) and not getattr(args, "quiet", False):
         print(line)
+
+
+def message(line: str) -> None:
+    """A message for the user on stderr (what a command is doing or reusing), not a result."""
+    print(line, file=sys.stderr, flush=True)
 
 
 def stderr_is_terminal() -> bool:

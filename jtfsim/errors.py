@@ -24,3 +24,13 @@ def one_line(text: object, limit: int = MESSAGE_LIMIT) -> str:
     text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
     text = text.encode("utf-8", "backslashreplace").decode("utf-8")
     return text[: limit - 3] + "..." if cut or len(text) > limit else text
+
+
+def expect(value: object, types: type | tuple[type, ...], name: str, expected: str) -> None:
+    """Refuse a value of the wrong type with a one-line JtfsimError: ``name: expected ..., found T``.
+
+    A bool is not taken for a number (``True`` is an int to Python, not to a scenario).
+    """
+    types = types if isinstance(types, tuple) else (types,)
+    if (isinstance(value, bool) and bool not in types) or not isinstance(value, types):
+        raise JtfsimError(f"{name}: expected {expected}, found {type(value).__name__}")

@@ -25,7 +25,18 @@ from jtfsim.errors import JtfsimError
 
 TABLE_FORMATS = ("npz", "csv", "mat", "parquet")
 DEFAULT_TABLE_FORMATS = ("npz", "csv")
-_NEEDS = {"parquet": ("pyarrow", "pip install 'jtfsim[data]'")}
+_NEEDS = {"parquet": ("pyarrow", "pip install pyarrow, or in the checkout pip install -e '.[data]'")}
+
+
+def pandas(what: str):
+    """The pandas module, for `what` (``"to_dataframe"``); a one-line JtfsimError if it is not installed."""
+    try:
+        import pandas as pd
+    except ImportError:
+        raise JtfsimError(
+            f"{what} needs pandas: pip install pandas (or, in the checkout, pip install -e '.[data]')"
+        ) from None
+    return pd
 
 
 FIGURE_FORMATS = ("png", "pdf", "svg")

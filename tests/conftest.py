@@ -1,19 +1,38 @@
 """Shared test helpers."""
 
-import os
-import tempfile
+import sys
 from pathlib import Path
 
 import pytest
 
-# designs are cached on disk: keep the tests' cache out of the user's (subprocesses inherit it)
-os.environ["JTFSIM_CACHE_DIR"] = tempfile.mkdtemp(prefix="jtfsim-test-cache-")
-
-from jtfsim import scenario, setup  # noqa: E402
-from jtfsim.sim import single  # noqa: E402
+from jtfsim import scenario, setup
+from jtfsim.hinf import cache
+from jtfsim.sim import single
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _scratch_directories(tmp_path_factory):
+    """The design cache and Dask's scratch space inside pytest's own temporary directory, which
+    pytest prunes: nothing is left in the system's temporary directory or the user's cache
+    (processes the tests start inherit both through the environment)."""
+    places = {
+        cache.CACHE_DIR_VARIABLE: tmp_path_factory.mktemp("jtfsim-cache"),
+        "DASK_TEMPORARY_DIRECTORY": tmp_path_factory.mktemp("dask-scratch"),
+    }
+    patch = pytest.MonkeyPatch()
+    for name, path in places.items():
+        patch.setenv(name, str(path))
+    cache.set_default_cache(None)  # rebuilt from the environment on first use
+    if "dask" in sys.modules:  # imported already (at collection): its config read the environment then
+        import dask
+
+        patch.setitem(dask.config.config, "temporary-directory", str(places["DASK_TEMPORARY_DIRECTORY"]))
+    yield places
+    patch.undo()
+    cache.set_default_cache(None)
 
 
 def simulate(s):

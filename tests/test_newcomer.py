@@ -269,3 +269,219 @@ def test_set_variants_get_distinct_default_directories(tmp_path):
         "run", UNITY, "--no-plots", "--set", "duration_s=0.2", "--overwrite", cwd=tmp_path
     )
     assert code == 0 and stdout.strip().endswith(runs[0])
+
+
+# item 6: a sweep resumes only its own sweep file, says so, and --overwrite starts afresh
+
+
+def _sweep_file(path, loads="[0.5, 1.0]"):
+    path.write_text(
+        f"base: {UNITY}\nset: {{duration_s: 0.2}}\n"
+        f"grid: {{plant.link.load_inertia: {loads}}}\nboundaries: {{enabled: false}}\n"
+    )
+    return path
+
+
+def test_a_sweep_into_its_finished_directory_says_it_resumes_and_what_it_reuses(tmp_path):
+    sweep = _sweep_file(tmp_path / "sweep.yaml")
+    code, _, stderr = run_cli("sweep", sweep, "--out", tmp_path / "out", "--no-plots")
+    assert code == 0 and "resuming" not in stderr
+    code, stdout, stderr = run_cli("sweep", sweep, "--out", tmp_path / "out", "--no-plots")
+    assert code == 0
+    assert stderr.splitlines() == [
+        f"resuming the sweep in {tmp_path / 'out'}: 2 of 2 cases are already in cases.jsonl and reused, 0 to run"
+    ]
+    assert stdout.startswith("2 cases (0 run, 2 reused, 0 failed)")
+
+
+def test_a_sweep_directory_of_another_sweep_file_is_refused_without_overwrite(tmp_path):
+    from cli_helpers import snapshot
+
+    run_cli("sweep", _sweep_file(tmp_path / "a.yaml"), "--out", tmp_path / "out", "--no-plots")
+    before = snapshot(tmp_path / "out")
+    other = _sweep_file(tmp_path / "b.yaml", "[0.5, 1.5]")
+    code, _, stderr = run_cli("sweep", other, "--out", tmp_path / "out", "--no-plots")
+    assert_one_error_line(code, stderr, "sweep.yaml differs in grid", "--overwrite")
+    assert snapshot(tmp_path / "out") == before
+    code, stdout, stderr = run_cli("sweep", other, "--out", tmp_path / "out", "--json")
+    assert code == 2  # --json changes nothing: still refused
+
+
+def test_sweep_overwrite_starts_afresh_and_replaces_only_what_jtfsim_wrote(tmp_path):
+    from cli_helpers import snapshot
+
+    out = tmp_path / "out"
+    run_cli("sweep", _sweep_file(tmp_path / "a.yaml"), "--out", out)  # with figures
+    other = _sweep_file(tmp_path / "b.yaml", "[0.5, 1.5, 2.0]")
+    code, stdout, stderr = run_cli("sweep", other, "--out", out, "--overwrite", "--json")
+    assert code == 0, stderr
+    result = json.loads(stdout)
+    assert (result["cases"], result["computed"], result["reused"]) == (3, 3, 0)
+    rows = (out / "sweep.csv").read_text().splitlines()[1:]
+    assert sorted(float(r.split(",")[2]) for r in rows) == [0.5, 1.5, 2.0]
+    assert len((out / "cases.jsonl").read_text().splitlines()) == 3  # the old cases are gone
+    assert "resuming" not in stderr
+    (out / "notes.txt").write_text("mine")
+    before = snapshot(out)
+    code, _, stderr = run_cli("sweep", other, "--out", out, "--overwrite")
+    assert_one_error_line(code, stderr, "notes.txt")
+    assert snapshot(out) == before
+
+
+def test_sweep_overwrite_refuses_a_directory_jtfsim_did_not_write(tmp_path):
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "data.csv").write_text("1,2\n")
+    code, _, stderr = run_cli(
+        "sweep", _sweep_file(tmp_path / "a.yaml"), "--out", tmp_path / "out", "--overwrite"
+    )
+    assert_one_error_line(code, stderr, "jtfsim did not write it")
+    assert [p.name for p in (tmp_path / "out").iterdir()] == ["data.csv"]
+
+
+# item 7: a scheduler without workers fails in one line within --scheduler-timeout
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_a_scheduler_without_workers_fails_in_one_line_within_the_timeout(tmp_path):
+    import os
+    import subprocess
+    import sys
+    import time
+
+    port = _free_port()
+    scheduler = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "distributed.cli.dask_scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--no-dashboard",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while "Scheduler at" not in (line := scheduler.stderr.readline()):
+            assert line and time.monotonic() < deadline, "the scheduler did not start"
+        sweep = _sweep_file(tmp_path / "sweep.yaml")
+        start = time.monotonic()
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "jtfsim",
+                "sweep",
+                str(sweep),
+                "--out",
+                str(tmp_path / "out"),
+                "--scheduler",
+                f"tcp://127.0.0.1:{port}",
+                "--scheduler-timeout",
+                "2",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            env={**os.environ, "PYTHONWARNINGS": "default"},
+        )
+        elapsed = time.monotonic() - start
+    finally:
+        scheduler.terminate()
+        scheduler.wait(30)
+    lines = proc.stderr.splitlines()
+    assert proc.returncode == 2, proc.stderr
+    assert lines[0] == f"waiting up to 2 s for a Dask worker to join the scheduler at tcp://127.0.0.1:{port}"
+    assert lines[1:] == [
+        f"error: --scheduler tcp://127.0.0.1:{port}: no Dask worker joined within 2 s "
+        "(start one with `dask worker ADDRESS`, or raise --scheduler-timeout)"
+    ]
+    # the 2 s wait, plus starting Python with Dask and connecting (a few seconds on a busy machine)
+    assert elapsed < 2 + 15
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("address", ["lcoal", "127.0.0.1", "local host"])
+def test_a_mistyped_scheduler_is_refused_in_one_line_with_the_accepted_forms(address, tmp_path):
+    code, _, stderr = run_cli(
+        "sweep", _sweep_file(tmp_path / "s.yaml"), "--out", tmp_path / "o", "--scheduler", address
+    )
+    line = assert_one_error_line(code, stderr, "expected 'local' or an address such as tcp://127.0.0.1:8786")
+    assert ("did you mean 'local'?" in line) == (address != "127.0.0.1")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_local_cluster_prints_no_third_party_warnings(tmp_path):
+    import socket
+
+    # Dask's default dashboard port taken, as by another cluster
+    with socket.socket() as busy:
+        try:
+            busy.bind(("127.0.0.1", 8787))
+            busy.listen()
+        except OSError:
+            pass  # already taken by something else: the case this test is about
+        code, stdout, stderr = run_cli(
+            "sweep",
+            _sweep_file(tmp_path / "s.yaml"),
+            "--out",
+            tmp_path / "o",
+            "--scheduler",
+            "local",
+            "--workers",
+            "1",
+            "--no-plots",
+        )
+    assert code == 0, stderr
+    assert stderr == ""
+
+
+def test_a_variant_named_by_set_keeps_its_name_as_the_default_directory(tmp_path):
+    code, stdout, _ = run_cli(
+        "run", UNITY, "--set", "name=mine", "--set", "duration_s=0.2", "--no-plots", cwd=tmp_path
+    )
+    assert code == 0 and stdout.strip().endswith("-> runs/mine")
+
+
+# item 14: the suite leaves no temporary directories behind
+
+
+def test_the_suite_leaves_nothing_in_the_temporary_directory(tmp_path):
+    import getpass
+    import os
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    chosen = [
+        "tests/test_sweep.py::test_dask_executor_on_a_local_cluster",  # Dask workers in threads
+        "tests/test_newcomer.py::test_a_local_cluster_prints_no_third_party_warnings",  # in processes
+        "tests/test_sweep_designs.py::test_each_distinct_design_is_computed_once_in_worker_processes",
+    ]
+    env = {k: v for k, v in os.environ.items() if k not in ("JTFSIM_CACHE_DIR", "DASK_TEMPORARY_DIRECTORY")}
+    proc = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *chosen],
+        cwd=ROOT,
+        env={**env, "TMPDIR": str(scratch)},
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert "3 passed" in proc.stdout
+    # pytest's own directory (it keeps the last three runs) and nothing else
+    assert [p.name for p in scratch.iterdir()] == [f"pytest-of-{getpass.getuser()}"]

@@ -166,8 +166,10 @@ def design_q(scenario: ScenarioLike, cache: bool | DesignCache = True) -> Design
         chosen = default_cache()
     elif cache is False:
         chosen = DesignCache(None)
-    else:
+    elif isinstance(cache, DesignCache):
         chosen = cache
+    else:
+        raise JtfsimError(f"cache: expected True, False or a DesignCache, found {type(cache).__name__}")
     return Design(s, setup.hinf_design(s, chosen))
 
 

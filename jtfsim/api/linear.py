@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from jtfsim.api.designs import continuous_q, torque_filter_of
-from jtfsim.api.scenarios import ScenarioLike, load_scenario
+from jtfsim.api.scenarios import ScenarioLike, check_arguments, load_scenario
 from jtfsim.linear import analysis, models
 from jtfsim.plant import transfer
 
@@ -68,6 +68,7 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
     >>> bool(max(abs(control.poles(sys))) > 1)  # unity gain at 1.2 kg m^2 is unstable
     True
     """
+    check_arguments(load_inertia=load_inertia)
     s = load_scenario(scenario)
     built = _built_law(s, law)
     return models.closed_loop_system(s, None if built else torque_filter_of(s, q), load_inertia, law=built)
@@ -149,7 +150,10 @@ def transfer_functions(
     -------
     PaperTransferFunctions
         Attributes ``M, H, C, Q, S_d, chi, S_t, Lambda``; units: M and S_d, S_t rad/(N m),
-        Lambda, H, chi and Q N m/N m, C N m/rad.
+        Lambda, H, chi and Q N m/N m, C N m/rad. Each is named (``tf.S_t.name == "S_t"``) and
+        has named signals, input -> output: M tau_n -> theta, H u -> tau_d, C error -> u,
+        Q tau_s -> u_q, S_d and S_t tau_s -> theta, chi tau_s -> tau_n, Lambda tau_n -> tau_s
+        (tau_n = tau_d - tau_s, the net torque on the rotor).
 
     Raises
     ------
@@ -165,22 +169,43 @@ def transfer_functions(
     """
     import control
 
+    check_arguments(load_inertia=load_inertia, pade_order=pade_order)
     s = load_scenario(scenario)
     num, den = continuous_q(s, q)
     h = transfer.actuator_tf(s, pade_order)
     qs = control.tf(num, den)
     s_d = transfer.sensitivity_tf(s, pade_order)
     chi = h * qs - 1
+    made = {
+        "M": transfer.rotor_tf(s),
+        "H": h,
+        "C": transfer.pid_continuous(s),
+        "Q": qs,
+        "S_d": s_d,
+        "chi": chi,
+        "S_t": -s_d * chi,
+        "Lambda": transfer.load_tf(s, load_inertia),
+    }
     return PaperTransferFunctions(
-        M=transfer.rotor_tf(s),
-        H=h,
-        C=transfer.pid_continuous(s),
-        Q=qs,
-        S_d=s_d,
-        chi=chi,
-        S_t=-s_d * chi,
-        Lambda=transfer.load_tf(s, load_inertia),
+        **{
+            key: control.tf(sys, inputs=SIGNALS[key][0], outputs=SIGNALS[key][1], name=key)
+            for key, sys in made.items()
+        }
     )
+
+
+# each transfer function's input and output (docs/model.md §1): tau_n = tau_d - tau_s is the net
+# torque on the rotor, u_q = Q tau_s the torque feedback's part of the command
+SIGNALS = {
+    "M": ("tau_n", "theta"),
+    "H": ("u", "tau_d"),
+    "C": ("error", "u"),
+    "Q": ("tau_s", "u_q"),
+    "S_d": ("tau_s", "theta"),
+    "chi": ("tau_s", "tau_n"),
+    "S_t": ("tau_s", "theta"),
+    "Lambda": ("tau_n", "tau_s"),
+}
 
 
 def analyze(
@@ -225,7 +250,8 @@ def analyze(
     >>> [round(t["load_inertia"], 2) for t in report["critical_load_inertia"]]  # docs/model.md §3
     [1.04]
     """
+    check_arguments(inertia_range=inertia_range, grid_points=grid_points)
     s = load_scenario(scenario)
     built = _built_law(s, law)
     q_filter = None if built else torque_filter_of(s, q)
-    return analysis.analyze(s, q_filter, inertia_range, grid_points, law=built)
+    return analysis.analyze(s, q_filter, tuple(inertia_range), grid_points, law=built)

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Iterable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from jtfsim import limits, setup
 from jtfsim.api.scenarios import ScenarioLike, load_scenario
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, expect, one_line
+from jtfsim.scenario import Scenario
 from jtfsim.sim import lockstep, single
 from jtfsim.sim.result import CaseFailure, RunResult
 
@@ -76,13 +79,19 @@ def _compiled(scenario, law: Any, allow_large: bool):
 
 
 def _within_limits(scenario, allow_large: bool):
+    expect(allow_large, bool, "allow_large", "True or False")
     limits.check_scenario(scenario, limits.Limits.of(allow_large))
     return scenario
 
 
 def simulate_many(
-    scenarios: Iterable[ScenarioLike], threads: int | None = None, *, law: Any = None, allow_large: bool = False
-) -> list[RunResult]:
+    scenarios: Iterable[ScenarioLike],
+    threads: int | None = None,
+    *,
+    law: Any = None,
+    allow_large: bool = False,
+    errors: str = "raise",
+) -> list[RunResult | CaseFailure]:
     """Simulate many scenarios together with the lockstep engine (`mujoco.batch`).
 
     Each result is bit for bit what `simulate` gives for that scenario; scenarios may differ in
@@ -99,17 +108,22 @@ def simulate_many(
         a law without a vectorised lane form runs lane by lane, each as it runs alone.
     allow_large : bool, optional
         Lift the size limits on each scenario, as ``--allow-large`` does.
+    errors : {"raise", "return"}, optional
+        What a scenario that fails does (one that cannot be read or built, is over the size
+        limits, or that MuJoCo failed on). ``"raise"`` (default): a JtfsimError naming it, after
+        the others ran. ``"return"``: its place in the list holds a ``CaseFailure`` with
+        ``.scenario`` (None if it could not be read) and ``.error`` (one line), and every other
+        scenario's result is returned as usual.
 
     Returns
     -------
-    list of RunResult
+    list of RunResult (or CaseFailure, with ``errors="return"``)
         One per scenario, in the order given.
 
     Raises
     ------
     JtfsimError
-        A scenario that cannot be built or is over the size limits, or one that MuJoCo failed
-        on (the others still ran).
+        With ``errors="raise"``, the first scenario that failed; bad arguments either way.
 
     Examples
     --------
@@ -117,14 +131,39 @@ def simulate_many(
     >>> runs = simulate_many([base.with_values({"plant.link.load_inertia": j}) for j in (0.7, 1.9)])
     >>> [r.scenario.plant.link.load_inertia for r in runs]
     [0.7, 1.9]
+    >>> mixed = simulate_many([base, {"duration_s": -1}], errors="return")
+    >>> [type(r).__name__ for r in mixed], mixed[1].error
+    (['RunResult', 'CaseFailure'], 'duration_s: Input should be greater than 0 (found -1)')
     """
-    if threads is not None and threads < 1:
-        raise JtfsimError(f"threads = {threads}: need at least 1")
-    setups = [_compiled(load_scenario(s), law, allow_large) for s in scenarios]
-    results = lockstep.run_batch(setups, nthread=threads)
-    for result in results:
-        if isinstance(result, CaseFailure):
-            raise JtfsimError(f"scenario {result.scenario.name!r}: {result.error}")
+    if isinstance(scenarios, Scenario | dict | str | Path) or not isinstance(scenarios, Iterable):
+        raise JtfsimError(
+            f"scenarios: expected a list of scenarios (for one, use simulate), found {type(scenarios).__name__}"
+        )
+    if errors not in ("raise", "return"):
+        raise JtfsimError(f"errors = {errors!r}: expected 'raise' or 'return'")
+    if threads is not None:
+        expect(threads, numbers.Integral, "threads", "a whole number or None")
+        if threads < 1:
+            raise JtfsimError(f"threads = {threads}: need at least 1")
+    expect(allow_large, bool, "allow_large", "True or False")
+    results: list[RunResult | CaseFailure | None] = []
+    setups = []
+    for source in scenarios:
+        scenario = None
+        try:
+            scenario = load_scenario(source)
+            setups.append(_compiled(scenario, law, allow_large))
+            results.append(None)
+        except JtfsimError as err:
+            if errors == "raise":
+                raise
+            results.append(CaseFailure(scenario, one_line(err)))
+    ran = iter(lockstep.run_batch(setups, nthread=threads) if setups else [])
+    results = [next(ran) if r is None else r for r in results]
+    if errors == "raise":
+        for result in results:
+            if isinstance(result, CaseFailure):
+                raise JtfsimError(f"scenario {result.scenario.name!r}: {result.error}")
     return results  # type: ignore[return-value]
 
 
@@ -166,5 +205,12 @@ def estimate_frequency_response(
     # scipy.signal costs about half a second to import: simulate() alone does not pay it
     from jtfsim.experiments import spectral
 
+    expect(rate_hz, numbers.Real, "rate_hz", "a number of Hz")
+    if segment_s is not None:
+        expect(segment_s, numbers.Real, "segment_s", "a number of seconds or None")
+    try:
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    except (TypeError, ValueError):
+        raise JtfsimError("x, y: expected arrays of numbers, one value per tick") from None
     segment = spectral.DEFAULT_SEGMENT_S if segment_s is None else segment_s
     return spectral.estimate_frequency_response(x, y, rate_hz, segment)

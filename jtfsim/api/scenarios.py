@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import numbers
 from pathlib import Path
 from typing import Any
 
 from jtfsim import resources
 from jtfsim import scenario as sc
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, expect
 from jtfsim.scenario import Scenario
 
 ScenarioLike = Scenario | dict | str | Path
@@ -43,7 +44,28 @@ def load_scenario(source: ScenarioLike, values: dict[str, Any] | None = None) ->
     (0.7, 2.0)
     """
     scenario = _resolve(source)
+    if values is not None:
+        expect(values, dict, "values", "a mapping of dotted keys to values")
     return scenario.with_values(values) if values else scenario
+
+
+def check_arguments(**numbers_given: Any) -> None:
+    """Refuse a number argument of the API of the wrong type in one line (None passes: a default).
+
+    Keyword names are the arguments' names; one ending in ``_points`` or ``_order`` must be whole.
+    """
+    for name, value in numbers_given.items():
+        if value is None:
+            continue
+        if name.endswith(("_points", "_order")):
+            expect(value, numbers.Integral, name, "a whole number")
+        elif name.endswith("_range"):
+            if not (isinstance(value, tuple | list) and len(value) == 2):
+                raise JtfsimError(f"{name}: expected (low, high), found {type(value).__name__}")
+            for part in value:
+                expect(part, numbers.Real, name, "(low, high) numbers")
+        else:
+            expect(value, numbers.Real, name, "a number")
 
 
 def _resolve(source: ScenarioLike) -> Scenario:
@@ -57,7 +79,7 @@ def _resolve(source: ScenarioLike) -> Scenario:
         raise JtfsimError(
             f"scenario: expected a path, a name, YAML text or a mapping, found {type(source).__name__}"
         )
-    if "\n" not in source and Path(source).is_file():
+    if "\n" not in source and _is_file(source):
         return sc.load(source)
     if source in shipped_scenarios():
         return sc.load(resources.scenario_file(source))
@@ -66,6 +88,13 @@ def _resolve(source: ScenarioLike) -> Scenario:
     raise JtfsimError(
         f"scenario {source!r}: no such file or shipped scenario (shipped: {', '.join(shipped_scenarios())})"
     )
+
+
+def _is_file(text: str) -> bool:
+    try:
+        return Path(text).is_file()
+    except (OSError, ValueError):  # a name too long for a path, or a NUL in it: YAML text or nothing
+        return False
 
 
 def shipped_scenarios() -> list[str]:

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import numbers
 from pathlib import Path
 
+from jtfsim.errors import expect
 from jtfsim.limits import Limits
 from jtfsim.sweep import SweepResult
 from jtfsim.sweep import run_sweep as _run_sweep
+from jtfsim.sweep.executors import DEFAULT_SCHEDULER_TIMEOUT_S
 
 
 def run_sweep(
@@ -18,6 +21,8 @@ def run_sweep(
     executor: str | None = None,
     progress: bool = False,
     allow_large: bool = False,
+    overwrite: bool = False,
+    scheduler_timeout_s: float = DEFAULT_SCHEDULER_TIMEOUT_S,
 ) -> SweepResult:
     """Run (or resume) a sweep file: a base scenario over a grid and Monte Carlo draws.
 
@@ -38,6 +43,11 @@ def run_sweep(
         A tqdm progress bar on stderr.
     allow_large : bool, optional
         Lift the size limits (cases, run length, design order), as ``--allow-large`` does.
+    overwrite : bool, optional
+        Start afresh in a directory jtfsim wrote (as ``--overwrite``): needed when `out_dir`
+        holds a sweep of another sweep file, which is otherwise refused.
+    scheduler_timeout_s : float, optional
+        How long to wait for a worker at a scheduler address before failing [s] (default 30).
 
     Returns
     -------
@@ -56,6 +66,16 @@ def run_sweep(
     >>> result = run_sweep("sweep.yaml", "runs/sweep")  # doctest: +SKIP
     >>> [row["stable"] for row in result.rows]  # doctest: +SKIP
     """
+    expect(sweep_file, str | Path, "sweep_file", "the path of a sweep YAML file")
+    expect(out_dir, str | Path, "out_dir", "a directory path")
+    if workers is not None:
+        expect(workers, numbers.Integral, "workers", "a whole number or None")
+    for name, value in (("scheduler", scheduler), ("executor", executor)):
+        if value is not None:
+            expect(value, str, name, "a string or None")
+    for name, value in (("progress", progress), ("allow_large", allow_large), ("overwrite", overwrite)):
+        expect(value, bool, name, "True or False")
+    expect(scheduler_timeout_s, numbers.Real, "scheduler_timeout_s", "a number of seconds")
     return _run_sweep(
         sweep_file,
         out_dir,
@@ -64,4 +84,6 @@ def run_sweep(
         progress=progress,
         executor=executor,
         limits=Limits.of(allow_large),
+        overwrite=overwrite,
+        scheduler_timeout_s=float(scheduler_timeout_s),
     )

@@ -144,18 +144,19 @@ def parse_yaml(text: str, source: str) -> Any:
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """Read a YAML mapping from a file, as plain data, within the budget."""
     path = Path(path)
+    shown = one_line(str(path), 160)  # a path is one line in a message, whatever it holds
     try:
         with open(path, "rb") as handle:
             raw = handle.read(MAX_YAML_BYTES + 1)
     except OSError as err:
-        raise JtfsimError(f"{path}: cannot read ({err.strerror or type(err).__name__})") from None
+        raise JtfsimError(f"{shown}: cannot read ({err.strerror or type(err).__name__})") from None
     if len(raw) > MAX_YAML_BYTES:
-        raise JtfsimError(f"{path}: larger than {MAX_YAML_BYTES} bytes; not a scenario or sweep file")
+        raise JtfsimError(f"{shown}: larger than {MAX_YAML_BYTES} bytes; not a scenario or sweep file")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as err:
-        raise JtfsimError(f"{path}: not UTF-8 text (byte {err.start})") from None
-    return parse_mapping(text, str(path))
+        raise JtfsimError(f"{shown}: not UTF-8 text (byte {err.start})") from None
+    return parse_mapping(text, shown)
 
 
 def parse_mapping(text: str, source: str) -> dict[str, Any]:

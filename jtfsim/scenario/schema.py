@@ -17,7 +17,7 @@ from typing import Annotated, Any
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from jtfsim.errors import JtfsimError, one_line
+from jtfsim.errors import JtfsimError, expect, one_line
 from jtfsim.scenario import sections, suggest, unions
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
@@ -222,7 +222,11 @@ def from_dict(data: dict[str, Any]) -> Scenario:
 
 def with_values(base: Scenario | dict[str, Any], values: dict[str, Any]) -> Scenario:
     """A scenario (or plain scenario data) with dotted-key values set, validated."""
+    expect(values, dict, "values", "a mapping of dotted keys to values")
     data = copy.deepcopy(base) if isinstance(base, dict) else base.to_dict()
     for key, value in values.items():
+        expect(
+            key, str, f"values key {one_line(repr(key), 60)}", "a dotted key such as plant.link.load_inertia"
+        )
         set_path(data, key, value)
     return from_dict(data)

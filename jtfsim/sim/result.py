@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from jtfsim import formats, outputs
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, expect
 from jtfsim.scenario import Scenario
 
 VERDICTS = ("stable", "unstable", "undetermined", "non_finite")
@@ -150,13 +150,11 @@ class RunResult:
         Raises
         ------
         JtfsimError
-            pandas is not installed (``pip install 'jtfsim[data]'``).
+            pandas is not installed (``pip install pandas``).
         """
-        try:
-            import pandas as pd
-        except ImportError:
-            raise JtfsimError("to_dataframe needs pandas: pip install 'jtfsim[data]'") from None
-        return pd.DataFrame({name: np.asarray(v) for name, v in self.timeseries.items()})
+        return formats.pandas("to_dataframe").DataFrame(
+            {name: np.asarray(v) for name, v in self.timeseries.items()}
+        )
 
     def write(
         self, directory: str | Path, table_formats: Iterable[str] = formats.DEFAULT_TABLE_FORMATS
@@ -179,7 +177,11 @@ class RunResult:
         formats.write_json(directory / "metrics.json", self.metrics.to_json())
 
     def save(
-        self, directory: str | Path, table_formats: Iterable[str] = formats.DEFAULT_TABLE_FORMATS
+        self,
+        directory: str | Path,
+        table_formats: Iterable[str] = formats.DEFAULT_TABLE_FORMATS,
+        *,
+        overwrite: bool = False,
     ) -> Path:
         """Write what ``jtfsim run`` writes, but the figures, all files or none.
 
@@ -190,6 +192,9 @@ class RunResult:
         table_formats : iterable of str, optional
             Time series formats among ``"npz"``, ``"csv"``, ``"mat"``, ``"parquet"``
             (default npz and csv).
+        overwrite : bool, optional
+            Replace a run directory jtfsim wrote before (as ``--overwrite``); anything else is
+            never replaced.
 
         Returns
         -------
@@ -201,8 +206,19 @@ class RunResult:
         JtfsimError
             A directory holding anything jtfsim did not write, or an unknown format.
         """
+        expect(directory, str | Path, "directory", "a directory path")
+        expect(overwrite, bool, "overwrite", "True or False")
+        if not isinstance(table_formats, str):
+            expect(table_formats, Iterable, "table_formats", "format names such as ('npz', 'csv')")
+            for name in table_formats:
+                expect(name, str, "table_formats", "format names such as ('npz', 'csv')")
         table_formats = formats.table_formats(table_formats)
-        with outputs.output_directory(directory, kind="run", command="RunResult.save") as stage:
+        try:
+            target = outputs.check(directory, kind="run", overwrite=overwrite)
+        except JtfsimError as err:  # the rules' messages name the command line's options
+            text = str(err).replace("--out ", "directory ", 1).replace("--overwrite", "overwrite=True")
+            raise JtfsimError(text.replace("another --out", "another directory")) from None
+        with outputs.writing(target, "RunResult.save") as stage:
             self.write(stage, table_formats)
         return Path(directory)
 

@@ -11,11 +11,14 @@ from __future__ import annotations
 
 import concurrent.futures
 import math
+import re
+import warnings
 from collections.abc import Callable, Sequence
 
 from jtfsim import setup
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
 from jtfsim.hinf.cache import default_cache
+from jtfsim.scenario.suggest import did_you_mean
 from jtfsim.sim import lockstep, single
 from jtfsim.sim.result import CaseFailure
 from jtfsim.sweep.cases import Item
@@ -106,29 +109,78 @@ def _known_designs(items: Sequence[Item]) -> dict:
     return {key: design for key, design in found.items() if design is not None}
 
 
+DEFAULT_SCHEDULER_TIMEOUT_S = 30.0  # --scheduler-timeout: how long a sweep waits for a Dask worker
+_ADDRESS = re.compile(r"[a-z][a-z0-9+.-]*://\S+|[^\s/:]+:\d{1,5}")  # scheme://..., or host:port
+
+
+def check_scheduler(scheduler: str) -> None:
+    """'local' or a scheduler address (``tcp://host:port``, any ``scheme://...``, or ``host:port``);
+    a one-line JtfsimError otherwise."""
+    if scheduler == "local" or _ADDRESS.fullmatch(scheduler):
+        return
+    raise JtfsimError(
+        f"--scheduler {one_line(repr(scheduler), 80)}: expected 'local' or an address such as "
+        f"tcp://127.0.0.1:8786{did_you_mean(scheduler, ['local'], quote=True)}"
+    )
+
+
 class DaskRunner:
-    """Chunks of cases as tasks on a Dask cluster: a LocalCluster ('local') or a scheduler address."""
+    """Chunks of cases as tasks on a Dask cluster: a LocalCluster ('local') or a scheduler address.
+
+    At an address, it waits up to `timeout_s` for a worker (`notify` is told what it waits for)
+    and fails in one line if none joins: a scheduler without workers would run nothing, forever.
+    """
 
     connect_timeout = "10s"
 
-    def __init__(self, scheduler: str, workers: int | None = None, chunk_size: int = 32):
+    def __init__(
+        self,
+        scheduler: str,
+        workers: int | None = None,
+        chunk_size: int = 32,
+        *,
+        timeout_s: float = DEFAULT_SCHEDULER_TIMEOUT_S,
+        notify: Callable[[str], None] | None = None,
+    ):
+        check_scheduler(scheduler)
+        if not (math.isfinite(timeout_s) and timeout_s > 0):
+            raise JtfsimError(f"--scheduler-timeout {timeout_s:g}: need a positive number of seconds")
         from dask.distributed import Client, LocalCluster  # Dask only for --scheduler
 
         self.chunk_size = chunk_size
         self._cluster = None
         if scheduler == "local":
-            self._cluster = LocalCluster(
-                n_workers=workers or lockstep.default_threads(),
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-            )
-            self.client = Client(self._cluster)
-        else:
+            with warnings.catch_warnings():
+                # Dask's probes of a busy dashboard port leave sockets to the collector and warn of
+                # the port: no dashboard is asked for, so neither is the user's concern
+                warnings.simplefilter("ignore", ResourceWarning)
+                warnings.filterwarnings("ignore", message=r"Port \d+ is already in use")
+                self._cluster = LocalCluster(
+                    n_workers=workers or lockstep.default_threads(),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    scheduler_kwargs={"dashboard": False},
+                )
+                self.client = Client(self._cluster)
+            return
+        try:
+            self.client = Client(scheduler, timeout=self.connect_timeout)
+        except (OSError, TimeoutError, ValueError) as err:
+            raise JtfsimError(f"--scheduler {scheduler}: cannot connect ({one_line(err, 120)})") from None
+        if not self.client.scheduler_info().get("workers"):
+            if notify is not None:
+                notify(
+                    f"waiting up to {timeout_s:g} s for a Dask worker to join the scheduler at {scheduler}"
+                )
             try:
-                self.client = Client(scheduler, timeout=self.connect_timeout)
-            except (OSError, TimeoutError, ValueError) as err:
-                raise JtfsimError(f"--scheduler {scheduler}: cannot connect ({err})") from None
+                self.client.wait_for_workers(1, timeout=timeout_s)
+            except (TimeoutError, OSError):
+                self.client.close()
+                raise JtfsimError(
+                    f"--scheduler {scheduler}: no Dask worker joined within {timeout_s:g} s "
+                    "(start one with `dask worker ADDRESS`, or raise --scheduler-timeout)"
+                ) from None
 
     def __call__(self, items: Sequence[Item], done: Done) -> None:
         from dask.distributed import as_completed

@@ -14,13 +14,15 @@ Outputs in the sweep directory:
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from jtfsim import outputs
+from jtfsim import formats, outputs, resources
 from jtfsim import scenario as sc
 from jtfsim.errors import JtfsimError, one_line
 from jtfsim.formats import json_text, write_text_atomic
@@ -28,7 +30,13 @@ from jtfsim.limits import DEFAULT, Limits, check_cases, check_scenario, lanes_wi
 from jtfsim.sim import lockstep
 from jtfsim.sweep.boundaries import BoundaryReport, boundaries
 from jtfsim.sweep.cases import count, expand
-from jtfsim.sweep.executors import EXECUTORS, DaskRunner, run_batched, run_serial
+from jtfsim.sweep.executors import (
+    DEFAULT_SCHEDULER_TIMEOUT_S,
+    EXECUTORS,
+    DaskRunner,
+    run_batched,
+    run_serial,
+)
 from jtfsim.sweep.log import CaseLog, CaseRecord, exclusive
 from jtfsim.sweep.session import Session
 from jtfsim.sweep.spec import SweepFile, base_file, load_sweep, with_overrides
@@ -62,6 +70,16 @@ class SweepResult:
     def boundaries_path(self) -> Path:
         return self.out_dir / BOUNDARIES_NAME
 
+    def to_dataframe(self):
+        """The table as a pandas DataFrame: one row per case, the columns of sweep.csv.
+
+        Raises
+        ------
+        JtfsimError
+            pandas is not installed (``pip install pandas``).
+        """
+        return formats.pandas("to_dataframe").DataFrame(self.rows, columns=self.columns)
+
 
 def run_sweep(
     sweep_path: str | Path,
@@ -73,19 +91,29 @@ def run_sweep(
     executor: str | None = None,
     batch_size: int = 128,
     limits: Limits = DEFAULT,
+    overwrite: bool = False,
+    scheduler_timeout_s: float = DEFAULT_SCHEDULER_TIMEOUT_S,
+    notify: Callable[[str], None] | None = None,
+    finish: Callable[[SweepResult], None] | None = None,
 ) -> SweepResult:
     """Run (or resume) a sweep into `out_dir`: sweep.csv, boundaries.json and the case log.
 
     executor: 'serial', 'batch' (default; `workers` threads) or 'dask' (default when
     `scheduler` is given: 'local' starts a LocalCluster of `workers` processes, anything
-    else is an existing scheduler's address). Bad sweep files raise JtfsimError before
-    anything is written, and so do `out_dir`s that break the output rules (jtfsim.outputs:
-    a sweep resumes only in a sweep directory) and sweeps beyond `limits`. Interrupted, it
-    leaves every finished case in the log; the same call again computes only the rest and
-    ends with the same table.
+    else is an existing scheduler's address, which must have a worker within
+    `scheduler_timeout_s`). Bad sweep files raise JtfsimError before anything is written, and
+    so do `out_dir`s that break the output rules (jtfsim.outputs) and sweeps beyond `limits`.
+    A sweep directory of the same sweep file is resumed (`notify` is told what is reused): the
+    same call again computes only what the log lacks and ends with the same table. One whose
+    sweep.yaml differs is refused unless `overwrite`, which starts afresh in a staging
+    directory that replaces the old one whole (the rules of every command's ``--overwrite``).
+    `finish(result)` writes more files into ``result.out_dir`` (the figures) before the
+    directory's manifest lists what was written.
     """
+    sweep_path = resources.scenario_source(sweep_path)[0]  # a file, else a shipped sweep by name
     spec, base = load_sweep(sweep_path)
-    outputs.check(out_dir, kind="sweep", reuse=True)
+    resolved = _resolved_sweep(spec, sweep_path)
+    target = _checked_target(out_dir, resolved, overwrite)
     check_cases(count(spec), limits, where=f"{one_line(str(sweep_path), 120)}: grid")
     try:
         cases = expand(spec, base)
@@ -116,22 +144,71 @@ def run_sweep(
             return run_batched(items, done, nthread=workers, batch_size=batch_size)
 
     else:  # connect first: an unreachable scheduler is bad input, and nothing is written
-        runner = dask_runner = DaskRunner(scheduler, workers)
+        runner = dask_runner = DaskRunner(scheduler, workers, timeout_s=scheduler_timeout_s, notify=notify)
+    job = _Job(spec, base, resolved, cases, runner, progress, workers or lockstep.default_threads(), finish)
     try:
+        if overwrite and target.state == "ours":
+            with outputs.writing(target, "sweep") as stage:
+                result = job.run(stage, None)
+            result.out_dir = Path(out_dir)
+            return result
         outputs.claim_in_place(out_dir, kind="sweep", command="sweep")
-        out = Path(out_dir)
-        with exclusive(out):
-            write_text_atomic(
-                out / "sweep.yaml", yaml.safe_dump(_resolved_sweep(spec, sweep_path), sort_keys=False)
+        return job.run(Path(out_dir), notify if target.state == "ours" else None)
+    finally:
+        if dask_runner is not None:
+            dask_runner.close()
+
+
+def _checked_target(out_dir: str | Path, resolved: dict[str, Any], overwrite: bool) -> outputs.Target:
+    """The output rules for a sweep: a sweep directory of the same sweep file is resumed, one of
+    another file only replaced with `overwrite`, anything else as for every command."""
+    if overwrite:
+        return outputs.check(out_dir, kind="sweep", overwrite=True)
+    target = outputs.check(out_dir, kind="sweep", reuse=True)
+    stored_path = target.path / "sweep.yaml"
+    if target.state == "ours" and stored_path.is_file():
+        stored = sc.read_yaml(stored_path)
+        given = sc.parse_mapping(yaml.safe_dump(resolved, sort_keys=False), "sweep file")
+        if stored != given:
+            key = next(k for k in [*given, *stored] if given.get(k) != stored.get(k))
+            raise JtfsimError(
+                f"--out {target.label}: holds a sweep of another sweep file (its sweep.yaml differs in "
+                f"{key}); pass --overwrite to start afresh, or choose another --out"
             )
+    return target
+
+
+@dataclass
+class _Job:
+    """One sweep's cases and how to run them, ready to run into a directory."""
+
+    spec: SweepFile
+    base: dict[str, Any]
+    resolved: dict[str, Any]
+    cases: list
+    runner: Any
+    progress: bool
+    design_workers: int
+    finish: Callable[[SweepResult], None] | None
+
+    def run(self, out: Path, notify: Callable[[str], None] | None) -> SweepResult:
+        """Run what the log in `out` lacks, write the table and the boundaries (resuming: `notify`)."""
+        spec, cases = self.spec, self.cases
+        with exclusive(out):
+            write_text_atomic(out / "sweep.yaml", yaml.safe_dump(self.resolved, sort_keys=False))
             write_text_atomic(
-                out / "base_scenario.yaml", yaml.safe_dump(sc.from_dict(base).to_dict(), sort_keys=False)
+                out / "base_scenario.yaml", yaml.safe_dump(sc.from_dict(self.base).to_dict(), sort_keys=False)
             )
             log = CaseLog(out / LOG_NAME)
             try:
-                reused = sum(1 for key in {c.key for c in cases} if key in log)
-                design_workers = workers or lockstep.default_threads()
-                session = Session(log, runner, progress, design_workers)
+                keys = {c.key for c in cases}
+                reused = sum(1 for key in keys if key in log)
+                if notify is not None:
+                    notify(
+                        f"resuming the sweep in {one_line(str(out), 120)}: {reused} of {len(keys)} cases "
+                        f"are already in {LOG_NAME} and reused, {len(keys) - reused} to run"
+                    )
+                session = Session(log, self.runner, self.progress, self.design_workers)
                 for case in cases:  # invalid scenarios are failed cases, recorded without running
                     if case.invalid and case.key not in log:
                         log.append(CaseRecord(case.key, error=case.invalid))
@@ -147,23 +224,25 @@ def run_sweep(
                 write_text_atomic(out / BOUNDARIES_NAME, json_text(found.to_json()) + "\n")
             finally:
                 log.close()
-    finally:
-        if dask_runner is not None:
-            dask_runner.close()
-    failed = sum(1 for r in rows if r["error"])
-    return SweepResult(
-        out,
-        columns,
-        rows,
-        found,
-        computed=case_runs,
-        reused=reused,
-        failed=failed,
-        sampled=spec.sampled_keys(),
-        swept=spec.swept_keys(),
-        designs_computed=session.designs_computed,
-        probe_runs=session.computed - case_runs,
-    )
+        result = SweepResult(
+            out,
+            columns,
+            rows,
+            found,
+            computed=case_runs,
+            reused=reused,
+            failed=sum(1 for r in rows if r["error"]),
+            sampled=spec.sampled_keys(),
+            swept=spec.swept_keys(),
+            designs_computed=session.designs_computed,
+            probe_runs=session.computed - case_runs,
+        )
+        before = set(os.listdir(out))
+        if self.finish is not None:
+            self.finish(result)
+        written = {LOG_NAME, TABLE_NAME, BOUNDARIES_NAME, "sweep.yaml", "base_scenario.yaml", ".lock"}
+        outputs.list_files(out, written | (set(os.listdir(out)) - before), kind="sweep", command="sweep")
+        return result
 
 
 def _resolved_sweep(spec: SweepFile, path: str | Path) -> dict[str, Any]:

@@ -229,7 +229,7 @@ def _format_validation(err: ValidationError) -> str:
 
 def load_sweep(path: str | Path) -> tuple[SweepFile, dict[str, Any]]:
     """The validated sweep file and its base scenario's data, or a one-line JtfsimError."""
-    path = Path(path)
+    path = Path(resources.scenario_source(path)[0])  # a file, else a shipped sweep by name
     data = sc.read_yaml(path)
     try:
         spec = SweepFile.model_validate(data)

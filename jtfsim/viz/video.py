@@ -78,7 +78,7 @@ def _writer():
         import imageio_ffmpeg
     except ImportError:
         raise JtfsimError(
-            "writing a video needs imageio-ffmpeg: pip install 'jtfsim[video]' (or pip install imageio-ffmpeg)"
+            "writing a video needs imageio-ffmpeg: pip install imageio-ffmpeg (or, in the checkout, pip install -e '.[video]')"
         ) from None
     return imageio_ffmpeg
 
