@@ -35,7 +35,8 @@ EPILOG = """examples:
   jtfsim reproduce --quick                       # the paper's experiments, report in runs/reproduce
   jtfsim run scenarios/dynamic_load_1.9_hinf.yaml --set plant.link.load_inertia=2.5
   jtfsim analyze scenarios/dynamic_load_0.7_unity.yaml --json
-  jtfsim --print-completion bash > ~/.local/share/bash-completion/completions/jtfsim
+  jtfsim scenarios                               # the shipped scenarios, usable by name
+  mkdir -p ~/.local/share/bash-completion/completions && jtfsim --print-completion bash > ~/.local/share/bash-completion/completions/jtfsim
 
 `jtfsim COMMAND --help` shows each command's options and examples."""
 
@@ -120,7 +121,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
 
 SHELLS = ("bash", "zsh", "tcsh")
 COMPLETION_HELP = (
-    "print a completion script for SHELL (bash, zsh, tcsh), e.g. "
+    "print a completion script for SHELL (bash, zsh, tcsh; not fish), e.g. "
+    "mkdir -p ~/.local/share/bash-completion/completions && "
     "jtfsim --print-completion bash > ~/.local/share/bash-completion/completions/jtfsim"
 )
 FILE = {"bash": "_shtab_compgen_files", "zsh": "_files", "tcsh": "f"}  # shtab's completion hints

@@ -485,3 +485,209 @@ def test_the_suite_leaves_nothing_in_the_temporary_directory(tmp_path):
     assert "3 passed" in proc.stdout
     # pytest's own directory (it keeps the last three runs) and nothing else
     assert [p.name for p in scratch.iterdir()] == [f"pytest-of-{getpass.getuser()}"]
+
+
+# item 10: every public function refuses bad input, a wrong type included, in one line
+
+
+def _short():
+    return jtfsim.load_scenario({"duration_s": 0.2, "controller": {"torque_feedback": "unity"}})
+
+
+WRONG_TYPES = [
+    ("load_scenario", lambda s: jtfsim.load_scenario(5), "scenario: expected"),
+    ("load_scenario values", lambda s: jtfsim.load_scenario(s, values=[1]), "values: expected a mapping"),
+    ("with_values", lambda s: s.with_values([("duration_s", 1)]), "values: expected a mapping"),
+    ("with_values key", lambda s: s.with_values({1: 2}), "values key 1: expected a dotted key"),
+    ("simulate", lambda s: jtfsim.simulate(5), "scenario: expected"),
+    (
+        "simulate allow_large",
+        lambda s: jtfsim.simulate(s, allow_large="yes"),
+        "allow_large: expected True or False",
+    ),
+    ("simulate_many", lambda s: jtfsim.simulate_many(5), "scenarios: expected a list"),
+    ("simulate_many one", lambda s: jtfsim.simulate_many(s), "scenarios: expected a list"),
+    (
+        "simulate_many threads",
+        lambda s: jtfsim.simulate_many([s], threads="2"),
+        "threads: expected a whole number",
+    ),
+    ("simulate_many errors", lambda s: jtfsim.simulate_many([s], errors="ignore"), "errors = 'ignore'"),
+    ("estimate", lambda s: jtfsim.estimate_frequency_response("a", "b", 1000.0), "x, y: expected arrays"),
+    (
+        "estimate rate",
+        lambda s: jtfsim.estimate_frequency_response(np.ones(4000), np.ones(4000), "1000"),
+        "rate_hz: expected a number",
+    ),
+    ("design_q", lambda s: jtfsim.design_q(5), "scenario: expected"),
+    ("design_q cache", lambda s: jtfsim.design_q("ramp_disturbance_hinf", 5), "cache: expected True, False"),
+    ("linearize", lambda s: jtfsim.linearize(5), "scenario: expected"),
+    ("linearize load", lambda s: jtfsim.linearize(s, load_inertia="x"), "load_inertia: expected a number"),
+    ("pid_loop", lambda s: jtfsim.pid_loop(5), "scenario: expected"),
+    (
+        "transfer_functions",
+        lambda s: jtfsim.transfer_functions(s, pade_order="3"),
+        "pade_order: expected a whole",
+    ),
+    (
+        "transfer_functions load",
+        lambda s: jtfsim.transfer_functions(s, load_inertia="x"),
+        "load_inertia: expected",
+    ),
+    ("analyze range", lambda s: jtfsim.analyze(s, inertia_range=5), "inertia_range: expected (low, high)"),
+    ("analyze grid", lambda s: jtfsim.analyze(s, grid_points="x"), "grid_points: expected a whole number"),
+    ("run_sweep dict", lambda s: jtfsim.run_sweep({"base": "x"}, "out"), "sweep_file: expected the path"),
+    ("run_sweep out", lambda s: jtfsim.run_sweep("s.yaml", 5), "out_dir: expected a directory path"),
+    (
+        "run_sweep workers",
+        lambda s: jtfsim.run_sweep("s.yaml", "out", workers="2"),
+        "workers: expected a whole",
+    ),
+    (
+        "run_sweep scheduler",
+        lambda s: jtfsim.run_sweep("s.yaml", "out", scheduler=5),
+        "scheduler: expected a string",
+    ),
+    (
+        "run_sweep overwrite",
+        lambda s: jtfsim.run_sweep("s.yaml", "out", overwrite="y"),
+        "overwrite: expected True",
+    ),
+    ("save", lambda s: jtfsim.simulate(s).save(5), "directory: expected a directory path"),
+    ("save formats", lambda s: jtfsim.simulate(s).save("out", table_formats=[1]), "table_formats: expected"),
+    ("save overwrite", lambda s: jtfsim.simulate(s).save("out", overwrite="y"), "overwrite: expected True"),
+]
+
+
+@pytest.mark.parametrize(
+    "call, expected", [(c, e) for _, c, e in WRONG_TYPES], ids=[n for n, _, _ in WRONG_TYPES]
+)
+def test_public_functions_refuse_a_wrong_type_in_one_line(call, expected, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(JtfsimError) as err:
+        call(_short())
+    message = str(err.value)
+    assert expected in message and "\n" not in message, message
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_path_holding_a_line_break_is_refused_in_one_line():
+    from pathlib import Path
+
+    with pytest.raises(JtfsimError) as err:
+        jtfsim.load_scenario(Path("a: b\nc: d"))
+    assert "\n" not in str(err.value) and "cannot read" in str(err.value)
+    with pytest.raises(JtfsimError):  # a name too long for a path is YAML text or nothing, not an OSError
+        jtfsim.load_scenario("x" * 5000)
+
+
+def test_save_into_a_finished_run_names_overwrite_and_replaces_with_it(tmp_path):
+    first = jtfsim.simulate(_short())
+    first.save(tmp_path / "run")
+    with pytest.raises(JtfsimError) as err:
+        first.save(tmp_path / "run")
+    message = str(err.value)
+    assert "pass overwrite=True" in message and "--" not in message
+    second = jtfsim.simulate(_short().with_values({"duration_s": 0.3}))
+    second.save(tmp_path / "run", overwrite=True)
+    assert "duration_s: 0.3" in (tmp_path / "run" / "scenario.yaml").read_text()
+
+
+# item 11: simulate_many keeps the finished results when one scenario fails
+
+
+def test_simulate_many_returns_a_failure_in_place_and_the_other_results():
+    base = _short()
+    bad = {"duration_s": 0.2, "plant": {"link": {"load_inertai": 1.0}}}
+    results = jtfsim.simulate_many(
+        [base, bad, base.with_values({"plant.link.load_inertia": 1.5})], errors="return"
+    )
+    assert [type(r).__name__ for r in results] == ["RunResult", "CaseFailure", "RunResult"]
+    assert results[1].scenario is None and "load_inertai: unknown key" in results[1].error
+    # each finished result is what simulate gives for that scenario
+    alone = jtfsim.simulate(base.with_values({"plant.link.load_inertia": 1.5}))
+    assert np.array_equal(results[2]["theta"], alone["theta"])
+    with pytest.raises(JtfsimError, match="load_inertai: unknown key"):
+        jtfsim.simulate_many([base, bad])
+
+
+def test_simulate_many_returns_a_scenario_mujoco_failed_on(monkeypatch):
+    from jtfsim.sim import lockstep
+    from jtfsim.sim.result import CaseFailure
+
+    real = lockstep.run_batch
+
+    def one_fails(setups, **kwargs):
+        results = real(setups, **kwargs)
+        return [CaseFailure(results[0].scenario, "MuJoCo: simulated failure"), *results[1:]]
+
+    monkeypatch.setattr(lockstep, "run_batch", one_fails)
+    base = _short()
+    results = jtfsim.simulate_many([base, base.with_values({"duration_s": 0.3})], errors="return")
+    assert results[0].error == "MuJoCo: simulated failure" and results[
+        1
+    ].metrics.final_time_s == pytest.approx(0.3)
+    with pytest.raises(JtfsimError, match="simulated failure"):
+        jtfsim.simulate_many([base, base])
+
+
+# item 12: names on the paper's transfer functions, and a sweep as a DataFrame
+
+
+def test_transfer_functions_carry_the_papers_signal_names():
+    tf = jtfsim.transfer_functions(_short())
+    # docs/model.md §1: M = theta/tau_n, H = tau_d/u, S_t = theta/tau_s, Lambda = tau_s/tau_n
+    expected = {
+        "M": ("tau_n", "theta"),
+        "H": ("u", "tau_d"),
+        "C": ("error", "u"),
+        "Q": ("tau_s", "u_q"),
+        "S_d": ("tau_s", "theta"),
+        "chi": ("tau_s", "tau_n"),
+        "S_t": ("tau_s", "theta"),
+        "Lambda": ("tau_n", "tau_s"),
+    }
+    for name, (signal_in, signal_out) in expected.items():
+        sys = getattr(tf, name)
+        assert (sys.name, sys.input_labels, sys.output_labels) == (name, [signal_in], [signal_out])
+    # naming leaves the responses as they were: chi = H Q - 1 with unity Q
+    w = 2j * np.pi * 3.0
+    assert complex(tf.chi(w)) == pytest.approx(complex(tf.H(w)) * complex(tf.Q(w)) - 1)
+
+
+def test_a_sweep_result_gives_its_table_as_a_dataframe(tmp_path):
+    pd = pytest.importorskip("pandas")
+    result = jtfsim.run_sweep(_sweep_file(tmp_path / "s.yaml"), tmp_path / "out")
+    frame = result.to_dataframe()
+    table = pd.read_csv(result.table_path)
+    assert list(frame.columns) == list(table.columns) and len(frame) == 2
+    assert (
+        frame["plant.link.load_inertia"].tolist() == table["plant.link.load_inertia"].tolist() == [0.5, 1.0]
+    )
+
+
+def test_render_and_view_read_a_shipped_name():
+    from jtfsim.viz import replay
+
+    shown = replay.load("dynamic_load_0.7_unity", ["duration_s=0.1"])
+    assert shown.scenario.name == "dynamic-load-0.7-unity" and shown.t.size == 100  # 0.1 s at 1 kHz
+    with pytest.raises(JtfsimError, match="no such run directory, scenario file or shipped scenario"):
+        replay.load("dynamic_load_0.7_untiy")
+
+
+def test_an_interrupted_sweep_may_be_started_afresh_with_overwrite(tmp_path, monkeypatch):
+    from jtfsim.sweep.log import CaseLog
+
+    sweep = _sweep_file(tmp_path / "s.yaml")
+    real = CaseLog.append
+
+    def interrupt(self, record):
+        real(self, record)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(CaseLog, "append", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        jtfsim.run_sweep(sweep, tmp_path / "out")
+    monkeypatch.setattr(CaseLog, "append", real)
+    result = jtfsim.run_sweep(sweep, tmp_path / "out", overwrite=True)
+    assert (result.computed, result.reused) == (2, 0)

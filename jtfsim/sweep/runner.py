@@ -44,6 +44,8 @@ from jtfsim.sweep.table import csv_text, table
 
 LOG_NAME, TABLE_NAME, BOUNDARIES_NAME = "cases.jsonl", "sweep.csv", "boundaries.json"
 MAX_WORKERS = 256  # threads or Dask workers one sweep may start
+# what a sweep writes into its directory besides the figures (.lock: `log.exclusive`)
+_WRITTEN = {LOG_NAME, TABLE_NAME, BOUNDARIES_NAME, "sweep.yaml", "base_scenario.yaml", ".lock"}
 
 
 @dataclass
@@ -200,6 +202,8 @@ class _Job:
                 out / "base_scenario.yaml", yaml.safe_dump(sc.from_dict(self.base).to_dict(), sort_keys=False)
             )
             log = CaseLog(out / LOG_NAME)
+            # listed from the start, so that an interrupted sweep may be replaced with overwrite
+            outputs.list_files(out, _WRITTEN, kind="sweep", command="sweep")
             try:
                 keys = {c.key for c in cases}
                 reused = sum(1 for key in keys if key in log)
@@ -240,8 +244,7 @@ class _Job:
         before = set(os.listdir(out))
         if self.finish is not None:
             self.finish(result)
-        written = {LOG_NAME, TABLE_NAME, BOUNDARIES_NAME, "sweep.yaml", "base_scenario.yaml", ".lock"}
-        outputs.list_files(out, written | (set(os.listdir(out)) - before), kind="sweep", command="sweep")
+        outputs.list_files(out, _WRITTEN | (set(os.listdir(out)) - before), kind="sweep", command="sweep")
         return result
 
 
