@@ -457,6 +457,7 @@ def test_a_variant_named_by_set_keeps_its_name_as_the_default_directory(tmp_path
 # item 14: the suite leaves no temporary directories behind
 
 
+@pytest.mark.slow  # a pytest of its own over three Dask and design-worker tests
 def test_the_suite_leaves_nothing_in_the_temporary_directory(tmp_path):
     import getpass
     import os

@@ -39,11 +39,11 @@ def test_the_docs_give_install_lines_and_none_needs_a_package_index():
 
 @pytest.mark.parametrize("command", commands.install_commands())
 def test_each_install_line_of_the_docs_resolves_from_the_checkout(command):
-    # as written, run by pip without installing anything, fetching anything or building in
-    # isolation (CI runs every line for real: .ci/run)
+    # as written, run by pip without installing anything, fetching anything, building in
+    # isolation or taking the installed jtfsim for it (CI runs every line for real: .ci/run)
     assert command.startswith("pip install ")
     rest = command.removeprefix("pip install ")
-    pip = f'"{sys.executable}" -m pip install --dry-run --quiet --no-deps --no-index --no-build-isolation'
+    pip = f'"{sys.executable}" -m pip install --dry-run --quiet --no-deps --no-index --no-build-isolation --ignore-installed'
     proc = subprocess.run(f"{pip} {rest}", shell=True, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
 

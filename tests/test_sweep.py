@@ -433,7 +433,19 @@ def test_a_date_in_a_grid_is_a_failed_case_not_a_traceback(write_sweep, tmp_path
     assert result.rows[1]["error"] == ""
 
 
-@pytest.mark.parametrize("bad", ["x", "2024-01-01", "'0.5'", "[1]"])
+# one form in the default run, the others (about 9 CPU-seconds each) with -m slow
+SLOW = pytest.mark.slow
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        "x",
+        pytest.param("2024-01-01", marks=SLOW),
+        pytest.param("'0.5'", marks=SLOW),
+        pytest.param("[1]", marks=SLOW),
+    ],
+)
 def test_a_value_that_is_no_number_on_the_boundary_axis_is_a_failed_case(write_sweep, tmp_path, bad):
     path = tmp_path / "axis.yaml"
     path.write_text(

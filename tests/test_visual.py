@@ -168,6 +168,7 @@ def test_payload_radius_changes_the_picture(rendering):
     assert different > 1.0
 
 
+@pytest.mark.slow  # the longest test of the default run; the other render tests stay in it
 def test_a_2_second_video_decodes_to_its_frame_count(rendering, tmp_path):
     pytest.importorskip("imageio_ffmpeg")
     run_dir = tmp_path / "run"
