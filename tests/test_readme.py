@@ -115,9 +115,9 @@ def test_the_readme_states_the_default_runs_duration_and_ci_enforces_its_bound()
     stated = re.search(r"`pytest` takes about (\d+(?:\.\d+)?) min on a quiet 2-core machine", README)
     assert stated, "the README states the default run's duration"
     assert float(stated.group(1)) <= 5  # issue 22: under 5 min quiet
-    bound = re.search(r"JTFSIM_SUITE_LIMIT_S:-(\d+)", (ROOT / ".ci" / "run").read_text())
+    bound = re.search(r'"JTFSIM_SUITE_CPU_LIMIT_S", "(\d+)"', (ROOT / ".ci" / "run").read_text())
     assert bound, ".ci/run times the default run"
-    assert f"over {int(bound.group(1)) // 60} min" in README
+    assert f"over {int(bound.group(1)) // 60} CPU-minutes" in README
 
 
 # item 3: the numbers the README quotes are what scripts/readme_numbers.py prints

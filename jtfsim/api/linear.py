@@ -93,10 +93,9 @@ def pid_loop(scenario: ScenarioLike):
 
     Examples
     --------
-    >>> import control, warnings
-    >>> with warnings.catch_warnings():
-    ...     warnings.simplefilter("ignore")  # python-control notes its switch to the frequency-response method
-    ...     gm, pm, *_ = control.stability_margins(pid_loop({}))
+    >>> import control
+    >>> # "frd": the default method would warn that its polynomial form is inaccurate here and fall back to it
+    >>> gm, pm, *_ = control.stability_margins(pid_loop({}), method="frd")
     >>> round(float(pm))  # docs/model.md §3: about 38 degrees
     38
     """
