@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     figures = _figure_options(args)
     scen = _checked_scenario(args, args.scenario)
     # everything that can reject the input happens before the output directory exists
-    out = outputs.default_directory(scen.name) if args.out is None else Path(args.out)
+    out = _default_run_directory(scen, args.overrides) if args.out is None else Path(args.out)
     target = outputs.check(out, kind="run", overwrite=args.overwrite)
     with console.working(args, f"{scen.name}: building the model and Q"):
         compiled = setup.compile(scen)
@@ -68,6 +68,15 @@ def run(args: argparse.Namespace) -> int:
         + f", {m.final_time_s:g} s -> {out}",
     )
     return 0
+
+
+def _default_run_directory(scen: scenario.Scenario, overrides: list[str]) -> Path:
+    """runs/<slug of the name>; with --set, unless it names the variant (--set name=...), a short hash
+    of the resolved scenario after it, so that each variant of a scenario gets a directory of its own."""
+    if not overrides or "name" in scenario.parse_overrides(overrides):
+        return outputs.default_directory(scen.name)
+    tag = f"-set-{scen.digest()[:8]}"
+    return outputs.RUNS / (outputs.slug(scen.name)[: outputs.MAX_SLUG - len(tag)].rstrip("-._") + tag)
 
 
 def reproduce(args: argparse.Namespace) -> int:
@@ -218,11 +227,11 @@ def analyze(args: argparse.Namespace) -> int:
     print(
         f"{scen.name} at {report['load_inertia']:.4g} kg m^2: {'stable' if report['stable'] else 'UNSTABLE'}, "
         f"max |z| {report['max_pole_magnitude']:.6f}, dominant {report['dominant_frequency_hz']:.2f} Hz "
-        f"growing {report['growth_rate_per_s']:+.3g} /s"
+        + console.growth_words(report["growth_rate_per_s"])
     )
     print(
-        f"PID loop (C H M): gain margin {_number(m['gain_margin_db'])} dB, "
-        f"phase margin {_number(m['phase_margin_deg'])} deg at {_number(m['crossover_hz'])} Hz"
+        f"PID loop (C H M): gain margin {console.margin_text(m['gain_margin_db'])} dB, "
+        f"phase margin {console.margin_text(m['phase_margin_deg'])} deg at {console.margin_text(m['crossover_hz'])} Hz"
     )
     transitions = report["critical_load_inertia"] or [{"load_inertia": None}]
     for t in transitions:
@@ -241,16 +250,21 @@ def analyze(args: argparse.Namespace) -> int:
     return 0
 
 
-def _number(value: float | None) -> str:
-    """A margin to 3 digits, or n/a where there is none (no crossover, an infinite margin)."""
-    return "n/a" if value is None else f"{value:.3g}"
-
-
 def sweep(args: argparse.Namespace) -> int:
     from jtfsim.sweep import run_sweep
 
     figures = _figure_options(args)
     out = outputs.default_directory(Path(args.sweep).stem, "sweep") if args.out is None else Path(args.out)
+
+    def write_figures(result) -> None:
+        from jtfsim import plots
+        from jtfsim.plots import sweep as sweep_plots
+
+        made = sweep_plots.figures(
+            result.rows, result.boundaries.to_json(), result.swept, sampled=result.sampled
+        )
+        plots.save_all(made, result.out_dir, figures)
+
     result = run_sweep(
         args.sweep,
         out,
@@ -258,15 +272,11 @@ def sweep(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         progress=console.shows_progress(args),
         limits=limits.Limits.of(args.allow_large),
+        overwrite=args.overwrite,
+        scheduler_timeout_s=args.scheduler_timeout,
+        notify=None if args.quiet else console.message,
+        finish=None if figures is None else write_figures,
     )
-    if figures is not None:
-        from jtfsim import plots
-        from jtfsim.plots import sweep as sweep_plots
-
-        made = sweep_plots.figures(
-            result.rows, result.boundaries.to_json(), result.swept, sampled=result.sampled
-        )
-        plots.save_all(made, out, figures)
     if args.json:
         console.print_json(
             {
@@ -275,6 +285,7 @@ def sweep(args: argparse.Namespace) -> int:
                 "boundaries_file": str(result.boundaries_path),
                 "cases": len(result.rows),
                 "computed": result.computed,
+                "probe_runs": result.probe_runs,
                 "reused": result.reused,
                 "failed": result.failed,
                 "designed": result.designs_computed,
@@ -283,8 +294,9 @@ def sweep(args: argparse.Namespace) -> int:
         )
     console.summary(
         args,
-        f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed) "
-        f"-> {result.table_path}, {result.boundaries_path}",
+        f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed"
+        + (f"; {result.probe_runs} probe and bisection runs" if result.probe_runs else "")
+        + f") -> {result.table_path}, {result.boundaries_path}",
     )
     return 0
 
@@ -340,6 +352,41 @@ def view(args: argparse.Namespace) -> int:
     else:
         viewer.live(setup.compile(_checked_scenario(args, args.input)), speed=args.speed)
     return 0
+
+
+def scenarios(args: argparse.Namespace) -> int:
+    from jtfsim import resources
+    from jtfsim.scenario import suggest
+
+    stems = resources.scenario_stems()
+    if args.show is not None:
+        stem = resources.shipped_stem(args.show)
+        if stem is None:
+            raise JtfsimError(
+                f"--show {args.show!r}: not a shipped scenario{suggest.did_you_mean(args.show, stems)} "
+                "(`jtfsim scenarios` lists them)"
+            )
+        sys.stdout.write(resources.scenario_file(stem).read_text(encoding="utf-8"))
+        return 0
+    about = {
+        stem: _first_comment(resources.scenario_file(stem).read_text(encoding="utf-8")) for stem in stems
+    }
+    if args.json:
+        console.print_json({"scenarios": [{"name": stem, "about": about[stem]} for stem in stems]})
+        return 0
+    width = max(map(len, stems))
+    for stem in stems:
+        print(f"{stem:<{width}}  {about[stem]}".rstrip())
+    return 0
+
+
+def _first_comment(text: str) -> str:
+    """What a shipped file is for: sweep or scenario, and where in the paper (its first comment, to a colon)."""
+    kind = "sweep file" if "\ngrid:" in text else "scenario"
+    for line in text.splitlines():
+        if line.startswith("#"):
+            return f"{kind}: {line.lstrip('# ').split(':')[0].strip()}"
+    return kind
 
 
 def schema(args: argparse.Namespace) -> int:

@@ -35,7 +35,8 @@ EPILOG = """examples:
   jtfsim reproduce --quick                       # the paper's experiments, report in runs/reproduce
   jtfsim run scenarios/dynamic_load_1.9_hinf.yaml --set plant.link.load_inertia=2.5
   jtfsim analyze scenarios/dynamic_load_0.7_unity.yaml --json
-  jtfsim --print-completion bash > ~/.local/share/bash-completion/completions/jtfsim
+  jtfsim scenarios                               # the shipped scenarios, usable by name
+  mkdir -p ~/.local/share/bash-completion/completions && jtfsim --print-completion bash > ~/.local/share/bash-completion/completions/jtfsim
 
 `jtfsim COMMAND --help` shows each command's options and examples."""
 
@@ -90,7 +91,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "Replay run directories (or scenario files, simulated first) with MuJoCo's offscreen "
         "renderer and encode an H.264 video with an overlay of time, tracking error and sensor "
         "torque. Slow motion and angle magnification are on by default and stated on every frame; "
-        "videos need the video extra: pip install 'jtfsim[video]'.",
+        "videos need imageio-ffmpeg: pip install imageio-ffmpeg (or, in the checkout, pip install -e '.[video]').",
         "jtfsim render runs/unity19 --out unity19.mp4\n"
         "jtfsim render runs/none19 --side-by-side runs/unity19 runs/hinf19 --out load_1.9.mp4 --speed 0.1",
     ),
@@ -100,6 +101,15 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "fixed-rate loop in real time (perturbations act on the joint), a run directory is "
         "replayed in a loop.",
         "jtfsim view scenarios/dynamic_load_1.9_unity.yaml\njtfsim view runs/unity19 --speed 0.25 --magnify 20",
+    ),
+    "scenarios": (
+        "list the shipped scenarios, or print one to copy and edit",
+        "List the scenario and sweep files shipped with jtfsim (the paper's experiments); every "
+        "command that takes a scenario file also takes one of these names. --show NAME prints "
+        "the file, to copy and edit.",
+        "jtfsim scenarios\n"
+        "jtfsim scenarios --show dynamic_load_1.9_unity > my.yaml\n"
+        "jtfsim run dynamic_load_1.9_unity --out runs/unity19",
     ),
     "schema": (
         "print the JSON Schema of scenario files",
@@ -111,10 +121,14 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
 
 SHELLS = ("bash", "zsh", "tcsh")
 COMPLETION_HELP = (
-    "print a completion script for SHELL (bash, zsh, tcsh), e.g. "
+    "print a completion script for SHELL (bash, zsh, tcsh; not fish), e.g. "
+    "mkdir -p ~/.local/share/bash-completion/completions && "
     "jtfsim --print-completion bash > ~/.local/share/bash-completion/completions/jtfsim"
 )
 FILE = {"bash": "_shtab_compgen_files", "zsh": "_files", "tcsh": "f"}  # shtab's completion hints
+# a scenario argument: files, and the shipped scenarios' names (functions in `completion_preamble`;
+# tcsh completes files only)
+SCENARIO = {"bash": "_jtfsim_scenario_files", "zsh": "_jtfsim_scenario_files", "tcsh": "f"}
 DIRECTORY = {"bash": "_shtab_compgen_dirs", "zsh": "_files -/", "tcsh": "d"}
 
 
@@ -166,11 +180,23 @@ def add_format_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def completion_preamble(shell: str) -> str:
+    """The shell functions behind `SCENARIO`: file names, then the shipped scenarios' names."""
+    from jtfsim import resources
+
+    names = " ".join(stem for stem in resources.scenario_stems() if not stem.startswith("sweep"))
+    if shell == "bash":
+        return f'_jtfsim_scenario_files() {{\n  compgen -f -- "$1"\n  compgen -W "{names}" -- "$1"\n}}\n'
+    if shell == "zsh":
+        return f"_jtfsim_scenario_files() {{\n  _files\n  compadd -- {names}\n}}\n"
+    return ""
+
+
 def print_completion(parser: argparse.ArgumentParser, shell: str) -> int:
     """--print-completion: the shell's completion script for `parser` on stdout (shtab)."""
     import shtab
 
-    print(shtab.complete(parser, shell=shell))
+    print(shtab.complete(parser, shell=shell, preamble=completion_preamble(shell)))
     return 0
 
 
@@ -191,6 +217,11 @@ def summary(args: argparse.Namespace, line: str) -> None:
     """The human summary line on stdout, unless --json or --quiet replaced it."""
     if not getattr(args, "json", False) and not getattr(args, "quiet", False):
         print(line)
+
+
+def message(line: str) -> None:
+    """A message for the user on stderr (what a command is doing or reusing), not a result."""
+    print(line, file=sys.stderr, flush=True)
 
 
 def stderr_is_terminal() -> bool:
@@ -253,3 +284,15 @@ def working(args: argparse.Namespace, description: str, after_s: float = 1.0) ->
         if shown.is_set():
             bar.clear()  # tqdm's close erases only what it drew itself, not the ticker's refreshes
         bar.close()
+
+
+def margin_text(value: float | None) -> str:
+    """A margin to 3 digits, or n/a where there is none (no crossover, an infinite margin)."""
+    return "n/a" if value is None else f"{value:.3g}"
+
+
+def growth_words(rate: float) -> str:
+    """A growth rate as a reader says it: growing at 3 /s, decaying at 8 /s."""
+    if rate == 0:
+        return "neither growing nor decaying"
+    return f"{'growing' if rate > 0 else 'decaying'} at {abs(rate):.3g} /s"

@@ -10,14 +10,15 @@ import copy
 import hashlib
 import json
 import math
+import re
 import reprlib
 import unicodedata
 from typing import Annotated, Any
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from jtfsim.errors import JtfsimError, one_line
-from jtfsim.scenario import effects, sections
+from jtfsim.errors import JtfsimError, expect, one_line
+from jtfsim.scenario import effects, sections, suggest, unions
 from jtfsim.scenario.effects import Friction
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
@@ -199,8 +200,17 @@ def describe_validation_error(err: ValidationError) -> str:
     kind = first["type"]
     value = first.get("input")
     if kind == "extra_forbidden":
-        return one_line(f"{location}: unknown key (allowed keys are listed by `jtfsim schema`)")
+        return one_line(suggest.unknown_key(Scenario, first["loc"], location))
     message = first["msg"].removeprefix("Value error, ")
+    if kind == "literal_error":
+        names = re.findall(r"'([^']*)'", str(first.get("ctx", {}).get("expected", "")))
+        forms = unions.FORMS.get(frozenset(names))
+        hint = suggest.did_you_mean(value, names, quote=True)
+        return one_line(
+            f"{location}: {_SHOWN.repr(value)} is not an accepted form{hint} ({forms or message})"
+        )
+    if kind == "unknown_type" and isinstance(value, dict):
+        message += suggest.did_you_mean(value.get("type"), re.findall(r"'([^']*)'", message), quote=True)
     shown = "" if isinstance(value, dict) else f" (found {_SHOWN.repr(value)})"
     if not location:  # a rule across sections: its message names the fields
         return one_line(f"{message}{shown}")
@@ -228,7 +238,11 @@ def from_dict(data: dict[str, Any]) -> Scenario:
 
 def with_values(base: Scenario | dict[str, Any], values: dict[str, Any]) -> Scenario:
     """A scenario (or plain scenario data) with dotted-key values set, validated."""
+    expect(values, dict, "values", "a mapping of dotted keys to values")
     data = copy.deepcopy(base) if isinstance(base, dict) else base.to_dict()
     for key, value in values.items():
+        expect(
+            key, str, f"values key {one_line(repr(key), 60)}", "a dotted key such as plant.link.load_inertia"
+        )
         set_path(data, key, value)
     return from_dict(data)

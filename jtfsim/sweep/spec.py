@@ -40,8 +40,10 @@ from pydantic import (
     model_validator,
 )
 
+from jtfsim import resources
 from jtfsim import scenario as sc
 from jtfsim.errors import JtfsimError, one_line
+from jtfsim.scenario import suggest
 
 AXIS = "plant.link.load_inertia"
 
@@ -236,7 +238,7 @@ def _format_validation(err: ValidationError) -> str:
     first = err.errors()[0]
     location = ".".join(str(p) for p in first["loc"] if p not in ("list", "range") and "[" not in str(p))
     if first["type"] == "extra_forbidden":
-        return f"{location}: unknown key"
+        return suggest.unknown_key(SweepFile, first["loc"], location)
     value = first.get("input")
     shown = "" if isinstance(value, dict) else f" (found {one_line(repr(value), 60)})"
     return f"{location or 'sweep'}: {first['msg'].removeprefix('Value error, ')}{shown}"
@@ -244,7 +246,7 @@ def _format_validation(err: ValidationError) -> str:
 
 def load_sweep(path: str | Path) -> tuple[SweepFile, dict[str, Any]]:
     """The validated sweep file and its base scenario's data, or a one-line JtfsimError."""
-    path = Path(path)
+    path = Path(resources.scenario_source(path)[0])  # a file, else a shipped sweep by name
     data = sc.read_yaml(path)
     try:
         spec = SweepFile.model_validate(data)
@@ -252,10 +254,11 @@ def load_sweep(path: str | Path) -> tuple[SweepFile, dict[str, Any]]:
         raise JtfsimError(one_line(f"{path}: {_format_validation(err)}")) from None
     if "\0" in spec.base:
         raise JtfsimError(f"{path}: base: not a usable file name")
-    base_path = (path.parent / spec.base).resolve()
+    base_path = base_file(path, spec.base)
     if not base_path.is_file():
         raise JtfsimError(
-            f"{path}: base: no scenario file {spec.base!r} next to the sweep file ({base_path})"
+            f"{path}: base: no scenario file {spec.base!r} next to the sweep file ({base_path}), "
+            "nor a shipped scenario of that name"
         )
     base = sc.read_yaml(base_path)
     try:
@@ -269,6 +272,15 @@ def load_sweep(path: str | Path) -> tuple[SweepFile, dict[str, Any]]:
         except JtfsimError as err:
             raise JtfsimError(f"{path}: boundaries.set: {err}") from None
     return spec, base
+
+
+def base_file(sweep_path: str | Path, base: str) -> Path:
+    """The base scenario's file: relative to the sweep file, else a shipped scenario of that name."""
+    beside = (Path(sweep_path).parent / base).resolve()
+    stem = resources.shipped_stem(base)
+    if beside.is_file() or stem is None:
+        return beside
+    return Path(str(resources.scenario_file(stem)))
 
 
 def with_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:

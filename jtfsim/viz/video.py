@@ -73,7 +73,7 @@ def _writer():
         import imageio_ffmpeg
     except ImportError:
         raise JtfsimError(
-            "writing a video needs imageio-ffmpeg: pip install 'jtfsim[video]' (or pip install imageio-ffmpeg)"
+            "writing a video needs imageio-ffmpeg: pip install imageio-ffmpeg (or, in the checkout, pip install -e '.[video]')"
         ) from None
     return imageio_ffmpeg
 
@@ -125,6 +125,8 @@ def render_video(
         span = maker.duration_s if duration_s is None else duration_s
         if span <= 0:
             raise JtfsimError(f"--duration {span:g}: need a positive span of simulated time")
+        if duration_s is not None and duration_s < maker.duration_s:
+            maker.show_until(duration_s)  # the strip on the span shown, not the whole run's
         times = frame_times(span, speed, fps, max_frames)
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = temporary_sibling(path, suffix=path.suffix)  # ffmpeg picks the container by suffix
