@@ -19,6 +19,7 @@ LAYERS = [
         "jtfsim.scenarios",
         "jtfsim.formats",
         "jtfsim.outputs",
+        "jtfsim.inplace",
         "jtfsim.renames",
         "jtfsim.files",
     },

@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from jtfsim import formats, outputs, resources
+from jtfsim import formats, inplace, outputs, resources
 from jtfsim import scenario as sc
 from jtfsim.errors import JtfsimError, one_line
 from jtfsim.formats import json_text, write_text_atomic
@@ -161,7 +161,7 @@ def run_sweep(
                 result = job.run(stage, None)
             result.out_dir = Path(out_dir)
             return result
-        outputs.claim_in_place(out_dir, kind="sweep", command="sweep")
+        inplace.claim_in_place(out_dir, kind="sweep", command="sweep")
         return job.run(Path(out_dir), notify if target.state == "ours" else None)
     finally:
         if dask_runner is not None:
@@ -210,7 +210,7 @@ class _Job:
             )
             log = CaseLog(out / LOG_NAME)
             # listed from the start, so that an interrupted sweep may be replaced with overwrite
-            outputs.list_files(out, _WRITTEN, kind="sweep", command="sweep")
+            inplace.list_files(out, _WRITTEN, kind="sweep", command="sweep")
             try:
                 keys = {c.key for c in cases}
                 reused = sum(1 for key in keys if key in log)
@@ -251,7 +251,7 @@ class _Job:
         before = set(os.listdir(out))
         if self.finish is not None:
             self.finish(result)
-        outputs.list_files(out, _WRITTEN | (set(os.listdir(out)) - before), kind="sweep", command="sweep")
+        inplace.list_files(out, _WRITTEN | (set(os.listdir(out)) - before), kind="sweep", command="sweep")
         return result
 
 
