@@ -54,6 +54,7 @@ def markdown(summary: dict, figures: list[str], video: str | None = None, experi
         if paper
         else "jtfsim experiment: " + ", ".join(e.name for e in experiments)
     )
+    heading = "The paper's claims" if paper else "Claims"
     lines = [
         f"# {title}",
         "",
@@ -69,7 +70,7 @@ def markdown(summary: dict, figures: list[str], video: str | None = None, experi
         + ". Every number below was computed by this run; a claim holds only if its criterion,"
         " evaluated on those numbers, is met.",
         "",
-        f"## The paper's claims: {held} of {len(claims)} hold as stated",
+        f"## {heading}: {held} of {len(claims)} hold as stated",
         "",
         "Each row quotes the paper, computes its criterion over the band shown from estimates whose "
         "coherence is at least the threshold shown, and says whether it follows from the loop's "
