@@ -110,7 +110,7 @@ class Monitor:
         it cannot be measured, the dominant-mode estimate; where neither can, the verdict is
         undetermined (`stable` None), never stable by default.
         """
-        spoilt = [name for name in CHANNELS if not np.all(np.isfinite(ts[name]))]
+        spoilt = [name for name in CHANNELS if name in ts and not np.all(np.isfinite(ts[name]))]
         if spoilt:  # a channel the tests do not watch (a measured torque, a command) overflowed
             reason = ending.reason or f"non-finite values logged in {', '.join(spoilt)}"
             ending = Ending(reason, ending.ticks, True)
