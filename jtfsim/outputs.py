@@ -348,12 +348,12 @@ def _commit(staging: Path, target: Target) -> None:
     if now.state == "ours":
         _keep_mode_and_group(target.path, staging)
         if exchange(staging, target.path):
-            shutil.rmtree(staging)  # now the old tree
+            _remove_old_tree(staging)  # now the old tree
             return
         old = staging.with_name(staging.name + "-old")
         os.rename(target.path, old)
         os.rename(staging, target.path)
-        shutil.rmtree(old)
+        _remove_old_tree(old)
         return
     try:
         os.rename(staging, target.path)  # onto a missing or empty directory: atomic
@@ -363,6 +363,16 @@ def _commit(staging: Path, target: Target) -> None:
                 f"--out {target.label}: became non-empty while jtfsim was writing; results not written"
             ) from None
         raise
+
+
+def _remove_old_tree(tree: Path) -> None:
+    """Delete a replaced result, its manifest last: a kill midway leaves a tree still marked jtfsim's."""
+    for entry in sorted(os.listdir(tree), key=lambda e: e == MARKER):
+        if (tree / entry).is_dir() and not (tree / entry).is_symlink():
+            shutil.rmtree(tree / entry)
+        else:
+            (tree / entry).unlink()
+    tree.rmdir()
 
 
 def _keep_mode_and_group(old: Path, new: Path) -> None:
