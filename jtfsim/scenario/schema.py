@@ -116,6 +116,11 @@ class Scenario(Strict):
         terms = self.reference.terms if isinstance(self.reference, SumRef) else [self.reference]
         noises = [("disturbance", self.disturbance)] + [("reference", t) for t in terms]
         for where, item in noises:
+            if isinstance(item, sections.MultisineRef) and item.f_max_hz >= nyquist:
+                raise ValueError(
+                    f"{where}.f_max_hz = {item.f_max_hz} must be below the "
+                    f"Nyquist frequency controller.rate_hz/2 = {nyquist}"
+                )
             if isinstance(item, NoiseDisturbance | NoiseRef) and item.bandwidth_hz >= nyquist:
                 raise ValueError(
                     f"{where}.bandwidth_hz = {item.bandwidth_hz} must be below the "

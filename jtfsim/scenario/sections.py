@@ -12,6 +12,7 @@ from pydantic import Field, model_validator
 
 from jtfsim.scenario import strict as q  # the quantities and their bounds
 from jtfsim.scenario.effects import Armature, PlantEffect
+from jtfsim.scenario.multisine import MultisineRef
 from jtfsim.scenario.observers import ObserverKeys
 from jtfsim.scenario.strict import NonNegative, Positive, Strict
 from jtfsim.scenario.timing import DEFAULT_TIMESTEP_S
@@ -29,6 +30,7 @@ __all__ = [
     "HinfSpec",
     "LawName",
     "Link",
+    "MultisineRef",
     "NoDisturbance",
     "NoiseDisturbance",
     "NoiseRef",
@@ -342,10 +344,10 @@ class NoiseRef(Strict):
 
 class SumRef(Strict):
     type: Literal["sum"]
-    terms: list[_by_type(SineRef, RampRef, StepRef, NoiseRef)] = Field(min_length=1, max_length=20)
+    terms: list[_by_type(SineRef, RampRef, StepRef, NoiseRef, MultisineRef)] = Field(min_length=1, max_length=20)
 
 
-Reference = _by_type(SineRef, RampRef, StepRef, NoiseRef, SumRef)
+Reference = _by_type(SineRef, RampRef, StepRef, NoiseRef, MultisineRef, SumRef)
 
 
 class NoDisturbance(Strict):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from jtfsim.scenario import sections as sc
+from jtfsim.scenario.multisine import multisine
 
 
 def reference(ref: sc.Reference, t: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
@@ -24,6 +25,8 @@ def reference(ref: sc.Reference, t: np.ndarray, rng: np.random.Generator | None 
         rate_hz = 1.0 / (t[1] - t[0]) if t.size > 1 else 1.0
         rng = np.random.default_rng(0) if rng is None else rng
         return band_limited_noise(t.size, ref.rms, ref.bandwidth_hz, rate_hz, rng) if t.size > 1 else t * 0
+    if isinstance(ref, sc.MultisineRef):
+        return multisine(t, ref.rms, ref.f_min_hz, ref.f_max_hz, ref.period_s)
     return sum((reference(term, t, rng) for term in ref.terms), np.zeros_like(t))
 
 
