@@ -1,0 +1,204 @@
+"""`identify`: logs in, the identified joint out (values, intervals, fit quality, scenarios, time-domain check).
+
+The steps: read and check every log (`logs`), estimate theta/u and tau_s/u with coherence
+(`spectra`), fit the sampled joint model (`fit`), build the identified scenario in the log's
+loop and its H-inf variant (`scenarios`), then simulate the identified scenario with the
+engine `jtfsim run` uses and compare its theta with the log's: the residual RMS is the
+time-domain measure of the fit (no parameter is refitted on it).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from jtfsim.errors import JtfsimError, JtfsimWarning
+from jtfsim.identify import fit as fitting
+from jtfsim.identify import logs as logfiles
+from jtfsim.identify import spectra as spectral
+from jtfsim.identify.model import NAMES, UNITS, parametrisation, sampled_response
+from jtfsim.identify.scenarios import identified, rounded_delay, with_hinf
+from jtfsim.plant.parameters import joint_parameters
+from jtfsim.resources import scenario_file
+from jtfsim.scenario import MultisineRef, Scenario, SumRef
+from jtfsim.scenario import load as load_scenario
+from jtfsim.scenario.multisine import lines_hz
+
+# the allowance for what the model leaves out, a fraction of each value, added in quadrature to
+# the statistical 95 % half-width. Measured on the stand-in: its 0.1 ms physics step alone shifts
+# the actuator lag and delay by 0.5 to 1.6 % (tests/test_identify.py), 20 to 35 covariance sigmas.
+MODEL_ERROR = 0.02
+SCENARIO_KEYS = {
+    "rotor_inertia": "plant.rotor.inertia",
+    "rotor_damping": "plant.rotor.damping",
+    "sensor_stiffness": "plant.sensor.stiffness",
+    "sensor_damping": "plant.sensor.damping",
+    "load_inertia": "plant.link.load_inertia (with gravity: payload_radius and mass)",
+    "gravity_stiffness": "m g r of plant.link",
+    "time_constant": "actuator.time_constant_s",
+    "delay": "actuator.delay_s (rounded to the physics step)",
+}
+
+
+@dataclass(frozen=True, eq=False)
+class Identification:
+    """Everything `identify` found: the fit, the scenarios, the time-domain check."""
+
+    sources: list[str]
+    base: Scenario
+    spectra: spectral.Spectra
+    fit: fitting.Fit
+    model_error: float
+    scenario: Scenario  # identified.yaml: the identified joint in the log's loop
+    hinf_scenario: Scenario  # identified_hinf.yaml: the same joint under H-inf JTF
+    t: np.ndarray
+    theta_log: np.ndarray  # of the first log
+    theta_model: np.ndarray  # identified.yaml simulated
+    residual_rms_rad: float  # theta_model - theta_log after the settling time
+    log_rms_rad: float  # RMS of the log's theta about its mean after the settling time
+
+    def model_response(self) -> np.ndarray:
+        """(2, F): the identified model's theta/u and tau_s/u on the estimate's bins."""
+        return sampled_response(self.fit.parameters, self.spectra.frequency_hz)
+
+    def to_json(self) -> dict[str, Any]:
+        """identification.json."""
+        params = {}
+        for name in NAMES:
+            value = getattr(self.fit.parameters, name)
+            entry: dict[str, Any] = {"value": value, "unit": UNITS[name], "scenario_key": SCENARIO_KEYS[name]}
+            if name in self.fit.parametrisation.free:
+                entry["interval_95"] = list(self.fit.interval(name, self.model_error))
+                entry["statistical_interval_95"] = list(self.fit.statistical_interval(name))
+                entry["standard_error"] = self.fit.standard_error(name)
+            else:
+                entry["fixed"] = "no gravity in the base scenario"
+            params[name] = entry
+        params["delay"]["in_scenario"] = self.scenario.actuator.delay_s
+        sp = self.spectra
+        return {
+            "logs": self.sources,
+            "base_scenario": self.base.name,
+            "parameters": params,
+            "model_error_fraction": self.model_error,
+            "fit": {
+                "method": "weighted least squares of the exactly sampled model on Welch H1 estimates",
+                "chi2_reduced": self.fit.chi2_reduced,
+                "residuals": self.fit.n_residuals,
+                "bins": int(sp.frequency_hz.size),
+                "band_hz": [float(sp.frequency_hz.min()), float(sp.frequency_hz.max())],
+                "segments": sp.n_segments,
+                "segment_s": sp.segment_samples * self.scenario.control_period_s,
+                "periodic": sp.periodic,
+                "settle_s": spectral.SETTLE_S,
+                "quantum_theta_rad": sp.quanta[0],
+                "quantum_tau_s_nm": sp.quanta[1],
+                "median_coherence": [float(np.median(c)) for c in sp.coherence],
+                "converged": self.fit.success,
+            },
+            "time_domain": {
+                "what": "identified.yaml simulated (jtfsim run's engine) against the log's theta, after settle_s",
+                "theta_residual_rms_rad": self.residual_rms_rad,
+                "theta_log_rms_rad": self.log_rms_rad,
+                "relative": self.residual_rms_rad / self.log_rms_rad if self.log_rms_rad > 0 else None,
+            },
+            "scenarios": {"identified": "identified.yaml", "hinf": "identified_hinf.yaml"},
+        }
+
+
+def base_scenario(logs: list[logfiles.Log], path: str | None, overrides: list[str]) -> Scenario:
+    """The loop the logs were taken in: --scenario, else the run directory's scenario.yaml, else identification.yaml."""
+    if path is not None:
+        return load_scenario(path, overrides)
+    if logs[0].run_directory is not None:
+        return load_scenario(logs[0].run_directory / "scenario.yaml", overrides)
+    with scenario_file("identification").open() as fh:
+        text = fh.read()
+    from jtfsim.scenario import apply_overrides, from_dict, parse_mapping
+
+    return from_dict(apply_overrides(parse_mapping(text, "identification.yaml"), overrides))
+
+
+def _excitation(base: Scenario) -> MultisineRef | None:
+    ref = base.reference
+    terms = ref.terms if isinstance(ref, SumRef) else [ref]
+    found = [t for t in terms if isinstance(t, MultisineRef)]
+    return found[0] if len(found) == 1 else None
+
+
+def identify(
+    sources: list[str],
+    columns: dict[str, str] | None = None,
+    scenario: str | None = None,
+    overrides: list[str] | None = None,
+    model_error: float = MODEL_ERROR,
+    max_rows: float = logfiles.MAX_ROWS,
+) -> Identification:
+    """Identify the joint from `sources` (module doc); JtfsimError for a log or scenario that cannot be used."""
+    if not sources:
+        raise JtfsimError("identify: no log given")
+    logs = [logfiles.read_log(s, columns, max_rows) for s in sources]
+    base = base_scenario(logs, scenario, overrides or [])
+    dt = base.control_period_s
+    for log in logs:
+        if abs(log.dt / dt - 1) > 1e-6:
+            raise JtfsimError(
+                f"{log.source}: sampled every {log.dt:.6g} s, the scenario's control period is {dt:.6g} s "
+                f"(controller.rate_hz = {base.controller.rate_hz:g}); the model needs one sample per tick"
+            )
+    multisine = _excitation(base)
+    if multisine is not None:
+        length = round(multisine.period_s / dt)
+        lines = lines_hz(multisine.f_min_hz, multisine.f_max_hz, multisine.period_s)
+        spectra = spectral.estimate(logs, length, True, (0, np.inf), lines)
+    else:
+        spectra = spectral.estimate(logs, round(1.0 / dt), False, (1.0, 0.45 / dt))
+    nominal = joint_parameters(base)
+    pz = parametrisation(dt, base.plant.gravity)
+    result = fitting.fit(spectra, pz, nominal)
+    p = result.parameters
+    for name in ("rotor_inertia", "sensor_stiffness", "load_inertia", "time_constant"):
+        if getattr(p, name) <= 0 or not np.isfinite(getattr(p, name)):
+            raise JtfsimError(f"identify: the fit found {name} = {getattr(p, name):.3g}; the logs do not determine it")
+    duration = logs[0].u.size * dt
+    ident = identified(p, base, duration, f"{base.name}-identified")
+    if abs(rounded_delay(p.delay, base) - p.delay) > 0.05 * max(p.delay, base.simulation.timestep_s):
+        warnings.warn(
+            f"identify: delay {p.delay * 1e3:.4g} ms rounded to {ident.actuator.delay_s * 1e3:.4g} ms, the physics "
+            f"step {base.simulation.timestep_s:g} s in identified.yaml (identified_hinf.yaml designs for the estimate)",
+            JtfsimWarning,
+            stacklevel=2,
+        )
+    hinf = with_hinf(ident, p, base)
+    t, theta_model = _simulate(ident)
+    theta_log = logs[0].theta
+    n = min(theta_log.size, theta_model.size)
+    settled = slice(min(int(round(spectral.SETTLE_S / dt)), n - 1), n)
+    residual = theta_model[:n][settled] - theta_log[:n][settled]
+    return Identification(
+        sources=[str(Path(s)) for s in sources],
+        base=base,
+        spectra=spectra,
+        fit=result,
+        model_error=model_error,
+        scenario=ident,
+        hinf_scenario=hinf,
+        t=t[:n],
+        theta_log=theta_log[:n],
+        theta_model=theta_model[:n],
+        residual_rms_rad=float(np.sqrt(np.mean(residual**2))),
+        log_rms_rad=float(np.std(theta_log[:n][settled])),
+    )
+
+
+def _simulate(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """theta of the identified scenario, simulated as `jtfsim run` does."""
+    from jtfsim import setup
+    from jtfsim.sim import single
+
+    result = single.run(setup.compile(scenario))
+    return result.timeseries["t"], result.timeseries["theta"]

@@ -1,0 +1,103 @@
+"""Welch H1 estimates of theta/u and tau_s/u with coherence, pooled over the segments of every log.
+
+With a periodic excitation (the multisine) the segments are whole periods under a rectangular
+window, so the excited lines carry no leakage and the sampled plant's response is estimated
+bin for bin; otherwise Hann segments overlapping by half. The first SETTLE_S (at least one
+segment) of each log is dropped: the loop's start-up transient. Each bin carries the standard deviation of its
+estimate: the H1 random error ``|H| sqrt((1 - coh) / (2 n coh))`` (Bendat and Piersol) and,
+where the log's values sit on a grid (an encoder's or an ADC's quantum q), the quantisation
+error ``q / sqrt(12)`` carried through the segment's DFT, which a periodic excitation repeats
+in every period instead of averaging it away. numpy only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from jtfsim.errors import JtfsimError
+
+# the start-up transient dropped: the loop's slowest modes (a few per second) decay by e^-10 or more
+SETTLE_S = 3.0
+MIN_LINES = 20  # bins with coherence above 0.9 in both channels: fewer is too little excitation
+
+
+@dataclass(frozen=True, eq=False)
+class Spectra:
+    """H1 of (theta, tau_s) over u on the chosen bins: rows theta, tau_s."""
+
+    frequency_hz: np.ndarray  # (F,)
+    response: np.ndarray  # (2, F) complex
+    coherence: np.ndarray  # (2, F)
+    sigma: np.ndarray  # (2, F) standard deviation of each estimate (complex, per real and imaginary part)
+    n_segments: int
+    segment_samples: int
+    periodic: bool
+    quanta: tuple[float, float]  # the grids theta and tau_s sit on (0: none found)
+
+
+def quantum(x: np.ndarray) -> float:
+    """The grid step the values sit on (an encoder's quantum), or 0 when they do not sit on one."""
+    levels = np.unique(x)
+    if levels.size < 3 or levels.size > x.size / 4:  # nearly every value distinct: no grid
+        return 0.0
+    step = float(np.min(np.diff(levels)))
+    units = (x - levels[0]) / step
+    return step if np.max(np.abs(units - np.round(units))) < 1e-3 else 0.0
+
+
+def _segments(x: np.ndarray, length: int, periodic: bool, skip: int) -> np.ndarray:
+    hop = length if periodic else length // 2
+    starts = np.arange(skip, x.size - length + 1, hop)  # what comes before `skip` is the start-up transient
+    return np.stack([x[s : s + length] for s in starts]) if starts.size else np.zeros((0, length))
+
+
+def estimate(logs, segment_samples: int, periodic: bool, band_hz: tuple[float, float], lines_hz=None) -> Spectra:
+    """Pooled H1 of every log (module doc) on the bins in `band_hz` (or exactly `lines_hz`)."""
+    window = np.ones(segment_samples) if periodic else np.hanning(segment_samples)
+    spectra = {"u": [], "theta": [], "tau_s": []}
+    dts = {round(log.dt, 12) for log in logs}
+    if len(dts) != 1:
+        raise JtfsimError(f"logs: sampled at different rates ({sorted(dts)} s); give logs of one rate")
+    for log in logs:
+        for key in spectra:
+            skip = segment_samples * max(1, int(np.ceil(SETTLE_S / (segment_samples * log.dt))))
+            seg = _segments(getattr(log, key), segment_samples, periodic, skip)
+            seg = seg - seg.mean(axis=1, keepdims=True)
+            spectra[key].append(np.fft.rfft(seg * window, axis=1))
+    u, y1, y2 = (np.concatenate(spectra[k]) for k in ("u", "theta", "tau_s"))
+    n = u.shape[0]
+    if n < 2:
+        raise JtfsimError(
+            f"logs: {n} usable segment(s) of {segment_samples} samples after the first {SETTLE_S:g} s; "
+            "need at least 2 (log longer: 20 s of the excitation)"
+        )
+    f = np.fft.rfftfreq(segment_samples, logs[0].dt)
+    if lines_hz is not None:
+        keep = np.isin(np.round(f * segment_samples * logs[0].dt), np.round(np.asarray(lines_hz) * segment_samples * logs[0].dt))
+    else:
+        keep = (f >= band_hz[0]) & (f <= band_hz[1]) & (f > 0)
+    puu = np.mean(np.abs(u) ** 2, axis=0)
+    keep &= puu > 0
+    q = (max((quantum(log.theta) for log in logs), default=0.0), max((quantum(log.tau_s) for log in logs), default=0.0))
+    response, coherence, sigma = [], [], []
+    for y, qy in ((y1, q[0]), (y2, q[1])):
+        pxy = np.mean(np.conj(u) * y, axis=0)
+        pyy = np.mean(np.abs(y) ** 2, axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h = pxy / puu
+            coh = np.clip(np.nan_to_num(np.abs(pxy) ** 2 / (puu * pyy)), 0.0, 1.0)
+            random = np.abs(h) * np.sqrt(np.maximum(1.0 - coh, 1e-12) / (2 * n * np.maximum(coh, 1e-12)))
+            floor = qy / np.sqrt(12.0) * np.sqrt(np.sum(window**2)) / np.sqrt(puu)
+        response.append(h[keep])
+        coherence.append(coh[keep])
+        sigma.append(np.sqrt(random**2 + floor**2)[keep])
+    coherence = np.array(coherence)
+    good = int(np.sum((coherence > 0.9).all(axis=0)))
+    if good < MIN_LINES:
+        raise JtfsimError(
+            f"logs: too little excitation: {good} frequency bins with coherence above 0.9 in both "
+            f"theta and tau_s, need {MIN_LINES} (run the excitation: jtfsim excitation)"
+        )
+    return Spectra(f[keep], np.array(response), coherence, np.array(sigma), n, segment_samples, periodic, q)
