@@ -234,6 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.set_defaults(func="sweep")
 
     _add_viz_parsers(sub)
+    _add_joint_parsers(sub)
 
     listing = sub.add_parser("scenarios", **console.command_options("scenarios"))
     listing.add_argument("--show", metavar="NAME", help="print this shipped scenario's file")
@@ -290,6 +291,46 @@ def _add_viz_parsers(sub) -> None:
     )
     _add_limit_args(view, overwrite=False)
     view.set_defaults(func="view")
+
+
+def _add_joint_parsers(sub) -> None:
+    ide = sub.add_parser("identify", **console.command_options("identify"))
+    ide.add_argument("logs", nargs="+", metavar="LOG", help="log files (csv, npz, mat, parquet) or run directories")
+    ide.add_argument("--out", type=_path, required=True, help="output directory").complete = console.DIRECTORY
+    ide.add_argument("--columns", metavar="NAME=COLUMN,...", help="column names of t, u, theta, tau_s, reference")
+    ide.add_argument("--scenario", type=_path, help="the loop the logs were taken in (default: the run "
+                     "directory's scenario.yaml, else the shipped identification scenario)").complete = console.FILE
+    _add_set_arg(ide, "override a value of that scenario (YAML syntax)")
+    ide.add_argument("--model-error", type=_finite, default=0.02,
+                     help="model-error allowance, a fraction of each value added to the 95%% intervals (default 0.02)")
+    console.add_output_options(ide)
+    _add_limit_args(ide)
+    _add_figure_args(ide, no_plots=True)
+    ide.set_defaults(func="identify")
+
+    exc = sub.add_parser("excitation", **console.command_options("excitation"))
+    exc.add_argument("--out", type=_path, required=True, help="CSV file to write (t, reference)")
+    exc.add_argument("--scenario", type=_path, help="the loop it is checked in (default: the shipped "
+                     "identification scenario)").complete = console.FILE
+    _add_set_arg(exc, "override a value of that scenario (YAML syntax)")
+    exc.add_argument("--rms", type=_positive, help="RMS over a period [rad] (default: the scenario's)")
+    exc.add_argument("--f-min", type=_positive, help="lowest line [Hz]")
+    exc.add_argument("--f-max", type=_positive, help="highest line [Hz]")
+    exc.add_argument("--period", type=_positive, help="period [s]: the lines are its harmonics")
+    exc.add_argument("--duration", type=_positive, help="length [s] (default: the scenario's duration_s)")
+    exc.add_argument("--overwrite", action="store_true", help="replace a file jtfsim excitation wrote")
+    console.add_output_options(exc)
+    exc.set_defaults(func="excitation")
+
+    sheet = sub.add_parser("datasheet", **console.command_options("datasheet"))
+    _add_scenario_args(sheet)
+    sheet.add_argument("--out", type=_path, required=True, help="output directory").complete = console.DIRECTORY
+    sheet.add_argument("--inertia-range", nargs=2, type=_finite, default=(0.05, 5.0), metavar=("LO", "HI"),
+                       help="load inertias of the boundaries and the bandwidth curve [kg m^2] (default 0.05 5.0)")
+    sheet.add_argument("--grid-points", type=_count, default=60, help="log-spaced grid before bisection (as analyze)")
+    console.add_output_options(sheet)
+    _add_limit_args(sheet)
+    sheet.set_defaults(func="datasheet")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -392,3 +392,21 @@ def _first_comment(text: str) -> str:
 def schema(args: argparse.Namespace) -> int:
     print(results.json_text(scenario.json_schema()))
     return 0
+
+
+def identify(args: argparse.Namespace) -> int:
+    from jtfsim import joint_commands
+
+    return joint_commands.identify(args)
+
+
+def excitation(args: argparse.Namespace) -> int:
+    from jtfsim import joint_commands
+
+    return joint_commands.excitation(args)
+
+
+def datasheet(args: argparse.Namespace) -> int:
+    from jtfsim import joint_commands
+
+    return joint_commands.datasheet(args)

@@ -111,6 +111,34 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "jtfsim scenarios --show dynamic_load_1.9_unity > my.yaml\n"
         "jtfsim run dynamic_load_1.9_unity --out runs/unity19",
     ),
+    "identify": (
+        "identify a joint's scenario from its logs",
+        "Read logs (csv, npz, mat, parquet with t, u, theta, tau_s; or run directories), check "
+        "them, estimate theta/u and tau_s/u (Welch H1 with coherence), fit the sampled joint model "
+        "(rotor, sensor, link, gravity, actuator lag and delay) with 95% intervals, and write "
+        "identified.yaml (the joint in the log's loop, runnable by jtfsim run), identified_hinf.yaml "
+        "(the same joint under H-inf JTF), identification.json and figures.",
+        "jtfsim excitation --out signal.csv   # run it on the bench, log t,u,theta,tau_s\n"
+        "jtfsim identify bench.csv --columns u=cmd,theta=enc --out runs/my_joint\n"
+        "jtfsim run scenarios/identification.yaml --out runs/rehearsal && jtfsim identify runs/rehearsal "
+        "--columns tau_s=tau_s_measured --out runs/ident",
+    ),
+    "excitation": (
+        "write the identification excitation as a CSV file",
+        "Write the documented multisine (equal lines on a period's harmonics, Schroeder phases) "
+        "as t, reference [rad] at the control rate, after checking with the scenario's linear loop "
+        "that the command it takes stays within 80% of the torque limit. The shipped "
+        "identification scenario runs the same signal.",
+        "jtfsim excitation --out signal.csv\njtfsim excitation --out wide.csv --rms 0.0005 --f-max 400 --json",
+    ),
+    "datasheet": (
+        "write a one-page datasheet of a joint (PDF, PNG, JSON)",
+        "A one-page datasheet of the scenario's joint under none, unity and H-inf torque feedback: "
+        "parameters, S_t, torque bandwidth against load-to-rotor inertia ratio, PID-loop margins, "
+        "stability boundaries in load inertia, the H-inf design's gamma and Q, the smallest "
+        "resolvable disturbance. Its numbers are those of jtfsim analyze and jtfsim design.",
+        "jtfsim datasheet scenarios/dynamic_load_0.7_hinf.yaml --out runs/sheet",
+    ),
     "schema": (
         "print the JSON Schema of scenario files",
         "Print the JSON Schema of scenario files (every key, its default and its rule), for "

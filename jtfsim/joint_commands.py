@@ -1,0 +1,124 @@
+"""What `jtfsim identify`, `jtfsim excitation` and `jtfsim datasheet` do (cli.py builds their parsers).
+
+Like commands.py: each checks everything that can reject the input before it writes, writes
+all or nothing (`jtfsim.outputs`), prints one summary line or, with --json, one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from jtfsim import console, formats, outputs, results
+from jtfsim.errors import JtfsimError
+
+EXCITATION_HEADER = "t,reference"
+
+
+def identify(args: argparse.Namespace) -> int:
+    from jtfsim.identify import logs
+    from jtfsim.identify.run import identify as run_identify
+
+    figures = None if args.no_plots else formats.FigureOptions.parse(args.figure_format, args.dpi)
+    if not 0 <= args.model_error <= 1:
+        raise JtfsimError(f"--model-error {args.model_error:g}: expected a fraction from 0 to 1")
+    columns = logs.parse_columns(args.columns)
+    out = Path(args.out)
+    target = outputs.check(out, kind="identify", overwrite=args.overwrite)
+    with console.working(args, f"identifying from {len(args.logs)} log(s)"):
+        found = run_identify(
+            args.logs,
+            columns,
+            args.scenario,
+            args.overrides,
+            args.model_error,
+            float("inf") if args.allow_large else logs.MAX_ROWS,
+        )
+    report = found.to_json()
+    with outputs.writing(target, "identify") as stage:
+        results.write_yaml(stage / "identified.yaml", found.scenario.to_dict())
+        results.write_yaml(stage / "identified_hinf.yaml", found.hinf_scenario.to_dict())
+        results.write_yaml(stage / "base_scenario.yaml", found.base.to_dict())
+        results.write_json(stage / "identification.json", report)
+        if figures is not None:
+            from jtfsim import plots
+            from jtfsim.plots import identification as figs
+
+            sp, model = found.spectra, found.model_response()
+            made = {
+                "bode": figs.bode(sp.frequency_hz, sp.response, model, sp.coherence),
+                "time_domain": figs.time_overlay(found.t, found.theta_log, found.theta_model),
+                "residuals": figs.residuals(sp.frequency_hz, sp.response, model, sp.sigma),
+            }
+            plots.save_all(made, stage, figures)
+    if args.json:
+        console.print_json({"out": str(out), **report})
+    p = report["parameters"]
+    console.summary(
+        args,
+        f"J_r {p['rotor_inertia']['value']:.4g} kg m^2, k_s {p['sensor_stiffness']['value']:.4g} N m/rad, "
+        f"J_l {p['load_inertia']['value']:.4g} kg m^2, tau_a {1e3 * p['time_constant']['value']:.4g} ms, "
+        f"T {1e3 * p['delay']['value']:.4g} ms; theta residual "
+        f"{report['time_domain']['theta_residual_rms_rad']:.3g} rad RMS -> {out}",
+    )
+    return 0
+
+
+def excitation(args: argparse.Namespace) -> int:
+    from jtfsim.identify.excitation import excitation as make
+    from jtfsim.identify.run import base_scenario
+    from jtfsim.scenario import MultisineRef, load
+
+    scen = load(args.scenario, args.overrides) if args.scenario else base_scenario([_NoLog()], None, args.overrides)
+    shipped = scen.reference if isinstance(scen.reference, MultisineRef) else MultisineRef(type="multisine")
+    values = {
+        "rms": args.rms if args.rms is not None else shipped.rms,
+        "f_min_hz": args.f_min if args.f_min is not None else shipped.f_min_hz,
+        "f_max_hz": args.f_max if args.f_max is not None else shipped.f_max_hz,
+        "period_s": args.period if args.period is not None else shipped.period_s,
+    }
+    try:
+        spec = MultisineRef(type="multisine", **values)
+    except ValueError as err:
+        raise JtfsimError(f"excitation: {formats.json_text(values, None)}: {str(err).splitlines()[-1]}") from None
+    duration = args.duration if args.duration is not None else scen.duration_s
+    out = Path(args.out)
+    _check_signal_target(out, args.overwrite)
+    signal = make(scen, spec, duration)
+    tmp = formats.temporary_sibling(out)
+    try:
+        formats.write_table(tmp.parent, tmp.name, {"t": signal.t, "reference": signal.reference}, ["csv"])
+        os.replace(tmp.with_name(tmp.name + ".csv"), out)
+    finally:
+        for leftover in (tmp, tmp.with_name(tmp.name + ".csv")):
+            leftover.unlink(missing_ok=True)
+    report = signal.to_json()
+    if args.json:
+        console.print_json({"out": str(out), **report})
+    console.summary(
+        args,
+        f"multisine {report['band_hz'][0]:g}-{report['band_hz'][1]:g} Hz, {report['lines']} lines, "
+        f"{spec.rms:g} rad RMS, {report['duration_s']:g} s; predicted peak command "
+        f"{report['predicted_peak_command_nm']:.3g} of {report['torque_limit_nm']:g} N m -> {out}",
+    )
+    return 0
+
+
+class _NoLog:
+    run_directory = None
+
+
+def _check_signal_target(out: Path, overwrite: bool) -> None:
+    """A missing file, or one `jtfsim excitation` wrote (its header) with --overwrite; nothing else."""
+    if out.is_symlink() or (out.exists() and not out.is_file()):
+        raise JtfsimError(f"--out {out}: exists and is not a regular file; choose a new file name")
+    if not out.parent.is_dir():
+        raise JtfsimError(f"--out {out}: the directory {out.parent} does not exist")
+    if out.exists():
+        with open(out, encoding="utf-8", errors="replace") as fh:
+            first = fh.readline().strip()
+        if first != EXCITATION_HEADER:
+            raise JtfsimError(f"--out {out}: exists and was not written by jtfsim excitation; not replaced")
+        if not overwrite:
+            raise JtfsimError(f"--out {out}: exists (pass --overwrite to replace it)")
