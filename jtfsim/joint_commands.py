@@ -122,3 +122,34 @@ def _check_signal_target(out: Path, overwrite: bool) -> None:
             raise JtfsimError(f"--out {out}: exists and was not written by jtfsim excitation; not replaced")
         if not overwrite:
             raise JtfsimError(f"--out {out}: exists (pass --overwrite to replace it)")
+
+
+def datasheet(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from jtfsim import limits, plots, scenario
+    from jtfsim.datasheet import numbers
+    from jtfsim.plots import datasheet as sheet_plots
+
+    scen = scenario.load(args.scenario, args.overrides)
+    lo, hi = args.inertia_range
+    if not 0 < lo < hi:
+        raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need 0 < LO < HI")
+    bounds = limits.Limits.of(args.allow_large)
+    limits.check_grid_points(args.grid_points, bounds)
+    target = outputs.check(args.out, kind="datasheet", overwrite=args.overwrite)
+    with console.working(args, f"{scen.name}: analysing three laws and designing Q"):
+        sheet = numbers.compute(scen, (lo, hi), args.grid_points)
+        f = np.geomspace(0.5, 0.45 * scen.controller.rate_hz, 400)
+        fig = sheet_plots.page(sheet, f, numbers.sensitivity_curves(scen, f), numbers.q_response(scen, f))
+    with outputs.writing(target, "datasheet") as stage:
+        results.write_yaml(stage / "scenario.yaml", scen.to_dict())
+        results.write_json(stage / "datasheet.json", sheet)
+        plots.save(fig, stage / "datasheet", formats.FigureOptions(("pdf", "png"), 150))
+    if args.json:
+        console.print_json({"out": str(args.out), **sheet})
+    d = sheet["design"]
+    console.summary(
+        args, f"{scen.name}: datasheet (gamma {d['gamma']:.4g}) -> {Path(args.out) / 'datasheet.pdf'}"
+    )
+    return 0
