@@ -20,6 +20,7 @@ from jtfsim.identify.model import LOGARITHMIC, Parametrisation, sampled_response
 from jtfsim.identify.spectra import Spectra
 from jtfsim.plant.parameters import JointParameters
 
+MAX_EVALUATIONS = 600  # per start: a start that wanders is cut short, the best start kept
 Z95 = 1.959963984540054  # two-sided 95 % quantile of the normal distribution
 
 
@@ -145,7 +146,7 @@ def fit(spectra: Spectra, pz: Parametrisation, base: JointParameters) -> Fit:
             (origin.delay + origin.time_constant / 2, origin.time_constant / 2),
             (base.delay, base.time_constant),
         )
-    ]
+    ] + [base]
     scale = np.array([1.0 if n in LOGARITHMIC else max(abs(getattr(origin, n)), pz.dt / 10) for n in pz.free])
     best = None
     from threadpoolctl import threadpool_limits
@@ -154,7 +155,8 @@ def fit(spectra: Spectra, pz: Parametrisation, base: JointParameters) -> Fit:
     with threadpool_limits(1):
         for start in starts:
             sol = optimize.least_squares(
-                lambda x: _residual(pz, spectra, x), pz.to_vector(start), method="lm", x_scale=scale, xtol=1e-10
+                lambda x: _residual(pz, spectra, x), pz.to_vector(start), method="lm", x_scale=scale, xtol=1e-10,
+                max_nfev=MAX_EVALUATIONS,
             )
             if best is None or sol.cost < best.cost:
                 best = sol

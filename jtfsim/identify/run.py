@@ -169,11 +169,11 @@ def identify(
     if abs(rounded_delay(p.delay, base) - p.delay) > 0.05 * max(p.delay, base.simulation.timestep_s):
         warnings.warn(
             f"identify: delay {p.delay * 1e3:.4g} ms rounded to {ident.actuator.delay_s * 1e3:.4g} ms, the physics "
-            f"step {base.simulation.timestep_s:g} s in identified.yaml (identified_hinf.yaml designs for the estimate)",
+            f"step {base.simulation.timestep_s:g} s in identified.yaml and identified_hinf.yaml",
             JtfsimWarning,
             stacklevel=2,
         )
-    hinf = with_hinf(ident, p, base)
+    hinf = with_hinf(ident, base)
     t, theta_model = _simulate(ident)
     theta_log = logs[0].theta
     n = min(theta_log.size, theta_model.size)

@@ -7,7 +7,8 @@ segment) of each log is dropped: the loop's start-up transient. Each bin carries
 estimate: the H1 random error ``|H| sqrt((1 - coh) / (2 n coh))`` (Bendat and Piersol) and,
 where the log's values sit on a grid (an encoder's or an ADC's quantum q), the quantisation
 error ``q / sqrt(12)`` carried through the segment's DFT, which a periodic excitation repeats
-in every period instead of averaging it away. numpy only.
+in every period instead of averaging it away; and a floor of RELATIVE_FLOOR of the value.
+numpy only.
 """
 
 from __future__ import annotations
@@ -20,6 +21,9 @@ from jtfsim.errors import JtfsimError
 
 # the start-up transient dropped: the loop's slowest modes (a few per second) decay by e^-10 or more
 SETTLE_S = 3.0
+# no bin is trusted beyond 1 % of its value: the model's own error (the stand-in's integration shifts
+# a lightly damped resonance by a fraction of its width), not the noise, bounds agreement there
+RELATIVE_FLOOR = 0.01
 MIN_LINES = 20  # bins with coherence above 0.9 in both channels: fewer is too little excitation
 
 
@@ -92,7 +96,7 @@ def estimate(logs, segment_samples: int, periodic: bool, band_hz: tuple[float, f
             floor = qy / np.sqrt(12.0) * np.sqrt(np.sum(window**2)) / np.sqrt(puu)
         response.append(h[keep])
         coherence.append(coh[keep])
-        sigma.append(np.sqrt(random**2 + floor**2)[keep])
+        sigma.append(np.sqrt(random**2 + floor**2 + (RELATIVE_FLOOR * np.abs(h)) ** 2)[keep])
     coherence = np.array(coherence)
     good = int(np.sum((coherence > 0.9).all(axis=0)))
     if good < MIN_LINES:

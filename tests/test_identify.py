@@ -1,0 +1,91 @@
+"""jtfsim identify on logs of joints it has not seen, bad logs, and the sampled model it fits."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from cli_helpers import assert_one_error_line, run_cli
+from identify_helpers import ACCEPTANCE, bench_log, true_values, unseen
+
+import jtfsim
+from jtfsim.identify import run as identify_run
+
+
+def _identify(log, out):
+    code, stdout, stderr = run_cli("identify", log, "--out", out, "--json", "--no-plots")
+    assert code == 0, stderr
+    return json.loads(stdout)
+
+
+def test_identify_recovers_an_unseen_joint_and_its_scenarios_reproduce_and_design(tmp_path):
+    true = unseen(0)
+    log = bench_log(true, tmp_path)
+    report = _identify(log, tmp_path / "ident")
+    expected = true_values(true)
+    for name in ACCEPTANCE:
+        entry = report["parameters"][name]
+        # acceptance: within 5 % (measured over 20 draws: at most 1.6 %, tests marked slow)
+        assert entry["value"] == pytest.approx(expected[name], rel=0.05), name
+        lo, hi = entry["interval_95"]
+        assert lo <= expected[name] <= hi, (name, expected[name], lo, hi)
+    # jtfsim run identified.yaml: the same theta the report's residual was measured on
+    code, _, stderr = run_cli("run", tmp_path / "ident" / "identified.yaml", "--out", tmp_path / "rerun", "--no-plots")
+    assert code == 0, stderr
+    rerun = np.load(tmp_path / "rerun" / "timeseries.npz")["theta"]
+    logged = np.loadtxt(log, delimiter=",", skiprows=1)[:, 2]
+    settled = slice(3000, None)  # SETTLE_S at 1 kHz
+    residual = float(np.sqrt(np.mean((rerun[settled] - logged[settled]) ** 2)))
+    assert residual == pytest.approx(report["time_domain"]["theta_residual_rms_rad"], rel=1e-9)
+    # measured 2.5e-6 rad against a 2e-4 rad motion: a few encoder quanta (6e-6 rad)
+    assert residual < 0.05 * report["time_domain"]["theta_log_rms_rad"]
+    # the H-inf design from the identified joint, closed around the true stand-in's linear loop
+    hinf = jtfsim.load_scenario(tmp_path / "ident" / "identified_hinf.yaml")
+    q = jtfsim.design_q(hinf)
+    on_true = jtfsim.analyze(true.with_values({"controller.torque_feedback": "unity"}), q=q)
+    assert on_true["stable"] and on_true["max_pole_magnitude"] < 1
+
+
+@pytest.mark.parametrize("seed", [1])
+def test_identify_few_unseen_trials(tmp_path, seed):
+    # the fast version of the 20-trial test below
+    true = unseen(seed)
+    report = _identify(bench_log(true, tmp_path), tmp_path / "ident")
+    for name, value in true_values(true).items():
+        entry = report["parameters"][name]
+        assert entry["value"] == pytest.approx(value, rel=0.05), name
+        assert entry["interval_95"][0] <= value <= entry["interval_95"][1], name
+
+
+@pytest.mark.slow
+def test_identify_twenty_unseen_trials(tmp_path):
+    hits = {name: 0 for name in ACCEPTANCE}
+    worst = {name: 0.0 for name in ACCEPTANCE}
+    for seed in range(20):
+        true = unseen(100 + seed)
+        found = identify_run.identify([str(bench_log(true, tmp_path, f"log{seed}"))])
+        for name, value in true_values(true).items():
+            estimate = getattr(found.fit.parameters, name)
+            worst[name] = max(worst[name], abs(estimate / value - 1))
+            lo, hi = found.fit.interval(name, found.model_error)
+            hits[name] += lo <= value <= hi
+    assert all(w < 0.05 for w in worst.values()), worst
+    assert all(h >= 18 for h in hits.values()), hits  # at least 90 % of 20
+
+
+def test_sampled_model_matches_scipy_zoh(tmp_path):
+    # independent of jtfsim.plant.discrete: scipy's ZOH of the continuous plant, the delay a whole tick
+    from scipy import signal
+
+    from jtfsim.identify.model import sampled_response
+    from jtfsim.plant.discrete import continuous_plant
+    from jtfsim.plant.parameters import joint_parameters
+
+    p = joint_parameters(unseen(3).with_values({"actuator.delay_s": 0.001}))
+    a, b, c = continuous_plant(p)
+    ad, bd, cd, _, _ = signal.cont2discrete((a, b, c, np.zeros((2, 1))), p.dt, method="zoh")
+    f = np.array([1.0, 17.0, 150.0, 420.0])
+    z = np.exp(2j * np.pi * f * p.dt)
+    expected = np.array([cd @ np.linalg.solve(zk * np.eye(5) - ad, bd)[:, 0] / zk for zk in z]).T
+    np.testing.assert_allclose(sampled_response(p, f), expected, rtol=1e-9)
