@@ -30,9 +30,9 @@ LAYERS = [
     {"jtfsim.setup"},
     {"jtfsim.sim", "jtfsim.linear", "jtfsim.limits"},
     {"jtfsim.results", "jtfsim.plots", "jtfsim.viz"},
-    {"jtfsim.experiments", "jtfsim.sweep"},
+    {"jtfsim.experiments", "jtfsim.sweep", "jtfsim.identify", "jtfsim.datasheet"},
     {"jtfsim.api"},
-    {"jtfsim.cli", "jtfsim.commands", "jtfsim.console", "jtfsim.__main__", "jtfsim"},
+    {"jtfsim.cli", "jtfsim.commands", "jtfsim.joint_commands", "jtfsim.console", "jtfsim.__main__", "jtfsim"},
 ]
 
 
