@@ -70,6 +70,7 @@ def test_identify_twenty_unseen_trials(tmp_path):
             worst[name] = max(worst[name], abs(estimate / value - 1))
             lo, hi = found.fit.interval(name, found.model_error)
             hits[name] += lo <= value <= hi
+    print(f"worst relative error {worst}; true value inside the interval in {hits} of 20")
     assert all(w < 0.05 for w in worst.values()), worst
     assert all(h >= 18 for h in hits.values()), hits  # at least 90 % of 20
 
