@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from cli_helpers import assert_one_error_line, run_cli
+from cli_helpers import run_cli
 from identify_helpers import ACCEPTANCE, bench_log, true_values, unseen
 
 import jtfsim
