@@ -118,10 +118,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "(rotor, sensor, link, gravity, actuator lag and delay) with 95% intervals, and write "
         "identified.yaml (the joint in the log's loop, runnable by jtfsim run), identified_hinf.yaml "
         "(the same joint under H-inf JTF), identification.json and figures.",
-        "jtfsim excitation --out signal.csv   # run it on the bench, log t,u,theta,tau_s\n"
         "jtfsim identify bench.csv --columns u=cmd,theta=enc --out runs/my_joint\n"
-        "jtfsim run scenarios/identification.yaml --out runs/rehearsal && jtfsim identify runs/rehearsal "
-        "--columns tau_s=tau_s_measured --out runs/ident",
+        "jtfsim identify runs/rehearsal --columns tau_s=tau_s_measured --out runs/ident --json",
     ),
     "excitation": (
         "write the identification excitation as a CSV file",

@@ -45,6 +45,13 @@ def test_identify_recovers_an_unseen_joint_and_its_scenarios_reproduce_and_desig
     q = jtfsim.design_q(hinf)
     on_true = jtfsim.analyze(true.with_values({"controller.torque_feedback": "unity"}), q=q)
     assert on_true["stable"] and on_true["max_pole_magnitude"] < 1
+    # and in MuJoCo: the true stand-in under that Q, with the heavier of the paper's loads
+    num, den = q.record.q_num, q.record.q_den
+    heavy = true.with_values(
+        {"controller.torque_feedback": {"num": list(num), "den": list(den)}, "plant.link.load_inertia": 1.9,
+         "duration_s": 3.0, "reference": {"type": "sine", "amplitude": 0.3, "frequency_hz": 0.5, "fade_in_s": 1.0}}
+    )
+    assert jtfsim.simulate(heavy).metrics.verdict == "stable"
 
 
 @pytest.mark.parametrize("seed", [1])
