@@ -19,6 +19,9 @@ from pydantic import Field, model_validator
 from jtfsim.scenario.strict import Positive, Strict
 
 
+MAX_LINES = 10_000  # each line is summed over every tick
+
+
 def lines_hz(f_min_hz: float, f_max_hz: float, period_s: float) -> np.ndarray:
     """The excited frequencies [Hz]: the period's harmonics within [f_min_hz, f_max_hz]."""
     first = max(1, math.ceil(f_min_hz * period_s - 1e-9))
@@ -56,6 +59,9 @@ class MultisineRef(Strict):
     def _band(self) -> MultisineRef:
         if not self.f_min_hz <= self.f_max_hz:
             raise ValueError(f"f_min_hz = {self.f_min_hz} must not exceed f_max_hz = {self.f_max_hz}")
-        if self.f_max_hz * self.period_s > 100_000:
-            raise ValueError(f"f_max_hz x period_s = {self.f_max_hz * self.period_s:g} lines; at most 100000")
+        if (self.f_max_hz - self.f_min_hz) * self.period_s > MAX_LINES:
+            raise ValueError(
+                f"(f_max_hz - f_min_hz) x period_s = {(self.f_max_hz - self.f_min_hz) * self.period_s:g} lines; "
+                f"at most {MAX_LINES}"
+            )
         return self
