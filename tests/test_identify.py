@@ -26,7 +26,7 @@ def test_identify_recovers_an_unseen_joint_and_its_scenarios_reproduce_and_desig
     expected = true_values(true)
     for name in ACCEPTANCE:
         entry = report["parameters"][name]
-        # acceptance: within 5 % (measured over 20 draws: at most 1.6 %, tests marked slow)
+        # acceptance: within 5 % (measured over 20 draws: at most 2.4 %, the slow test below)
         assert entry["value"] == pytest.approx(expected[name], rel=0.05), name
         lo, hi = entry["interval_95"]
         assert lo <= expected[name] <= hi, (name, expected[name], lo, hi)
@@ -79,7 +79,8 @@ def test_identify_twenty_unseen_trials(tmp_path):
             hits[name] += lo <= value <= hi
     print(f"worst relative error {worst}; true value inside the interval in {hits} of 20")
     assert all(w < 0.05 for w in worst.values()), worst
-    assert all(h >= 18 for h in hits.values()), hits  # at least 90 % of 20
+    # at least 90 % of 20 (measured: 20, 20, 20, 20 and 19; errors at most 0.50, 0.47, 0.41, 1.9 and 2.4 %)
+    assert all(h >= 18 for h in hits.values()), hits
 
 
 def test_sampled_model_matches_scipy_zoh(tmp_path):

@@ -10,6 +10,7 @@ every interval); 95 % intervals from it, in logarithms for the LOGARITHMIC param
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,7 +69,10 @@ def _residual(pz: Parametrisation, spectra: Spectra, x: np.ndarray) -> np.ndarra
     keep = slice(None)
     f = spectra.frequency_hz
     try:
-        model = sampled_response(pz.to_parameters(x), f)
+        # a start that wanders tries parameters whose matrix exponentials overflow: a large residual, no warning
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            model = sampled_response(pz.to_parameters(x), f)
     except (np.linalg.LinAlgError, ValueError, OverflowError):
         return np.full(4 * f.size, 1e6)
     r = (model - spectra.response[:, keep]) / spectra.sigma[:, keep]

@@ -30,7 +30,8 @@ from jtfsim.scenario.multisine import lines_hz
 
 # the allowance for what the model leaves out, a fraction of each value, added in quadrature to
 # the statistical 95 % half-width. Measured on the stand-in: its 0.1 ms physics step alone shifts
-# the actuator lag and delay by 0.5 to 1.6 % (tests/test_identify.py), 20 to 35 covariance sigmas.
+# the actuator lag and delay by up to 2.4 % over 20 draws (tests/test_identify.py, slow), many
+# covariance sigmas; with this allowance 19 or 20 of the 20 intervals hold the true value.
 MODEL_ERROR = 0.02
 SCENARIO_KEYS = {
     "rotor_inertia": "plant.rotor.inertia",

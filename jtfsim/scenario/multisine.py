@@ -18,7 +18,6 @@ from pydantic import Field, model_validator
 
 from jtfsim.scenario.strict import Positive, Strict
 
-
 MAX_LINES = 10_000  # each line is summed over every tick
 
 
