@@ -49,8 +49,9 @@ def test_identify_recovers_an_unseen_joint_and_its_scenarios_reproduce_and_desig
     num, den = q.record.q_num, q.record.q_den
     heavy = true.with_values(
         {"controller.torque_feedback": {"num": list(num), "den": list(den)}, "plant.link.load_inertia": 1.9,
-         "duration_s": 3.0, "reference": {"type": "sine", "amplitude": 0.3, "frequency_hz": 0.5, "fade_in_s": 1.0}}
+         "duration_s": 6.0, "reference": {"type": "sine", "amplitude": 0.3, "frequency_hz": 0.5, "fade_in_s": 1.0}}
     )
+    # 6 s as the shipped dynamic-load scenarios run: the verdict rule needs that long to decide
     assert jtfsim.simulate(heavy).metrics.verdict == "stable"
 
 
