@@ -16,7 +16,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from jtfsim.scenario.strict import Positive, Strict
+from jtfsim.scenario.strict import FREQUENCY, Strict, between
 
 MAX_LINES = 10_000  # each line is summed over every tick
 
@@ -49,10 +49,10 @@ class MultisineRef(Strict):
     the identification excitation `jtfsim excitation` writes."""
 
     type: Literal["multisine"]
-    rms: Positive = Field(0.001, description="RMS over a period [rad]")
-    f_min_hz: Positive = Field(1.0, description="lowest excited line [Hz]")
-    f_max_hz: Positive = Field(450.0, description="highest excited line [Hz], below Nyquist")
-    period_s: Positive = Field(1.0, description="period [s]; the lines are its harmonics")
+    rms: between(1e-9, 1e3) = Field(0.001, description="RMS over a period [rad]")
+    f_min_hz: FREQUENCY = Field(1.0, description="lowest excited line [Hz]")
+    f_max_hz: FREQUENCY = Field(450.0, description="highest excited line [Hz], below Nyquist")
+    period_s: between(1e-3, 1e4) = Field(1.0, description="period [s]; the lines are its harmonics")
 
     @model_validator(mode="after")
     def _band(self) -> MultisineRef:
