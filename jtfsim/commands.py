@@ -14,6 +14,7 @@ from pathlib import Path
 
 from jtfsim import console, formats, limits, outputs, results, scenario, setup
 from jtfsim.errors import JtfsimError
+from jtfsim.joint_commands import datasheet, excitation, identify  # noqa: F401 - cli runs commands by name
 from jtfsim.scenario.strict import INERTIA_RANGE
 from jtfsim.sim import single
 
@@ -392,21 +393,3 @@ def _first_comment(text: str) -> str:
 def schema(args: argparse.Namespace) -> int:
     print(results.json_text(scenario.json_schema()))
     return 0
-
-
-def identify(args: argparse.Namespace) -> int:
-    from jtfsim import joint_commands
-
-    return joint_commands.identify(args)
-
-
-def excitation(args: argparse.Namespace) -> int:
-    from jtfsim import joint_commands
-
-    return joint_commands.excitation(args)
-
-
-def datasheet(args: argparse.Namespace) -> int:
-    from jtfsim import joint_commands
-
-    return joint_commands.datasheet(args)

@@ -29,8 +29,7 @@ __all__ = [
     "Hinf",
     "HinfSpec",
     "LawName",
-    "Link",
-    "MultisineRef",
+    "Link", "MultisineRef",
     "NoDisturbance",
     "NoiseDisturbance",
     "NoiseRef",
@@ -64,7 +63,6 @@ __all__ = [
 DEFAULT_LOAD_INERTIA = 0.7  # kg m^2: the paper's lighter load
 
 # --- plant -------------------------------------------------------------------------------
-
 
 class Rotor(Strict):
     inertia: q.INERTIA = Field(0.2, description="rotor inertia J_r about the axis [kg m^2]")
