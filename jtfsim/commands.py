@@ -14,6 +14,7 @@ from pathlib import Path
 
 from jtfsim import console, formats, limits, outputs, results, scenario, setup
 from jtfsim.errors import JtfsimError
+from jtfsim.joint_commands import datasheet, excitation, identify  # noqa: F401 - cli runs commands by name
 from jtfsim.scenario.strict import INERTIA_RANGE
 from jtfsim.sim import single
 

@@ -12,6 +12,7 @@ from pydantic import Field, model_validator
 
 from jtfsim.scenario import strict as q  # the quantities and their bounds
 from jtfsim.scenario.effects import Armature, PlantEffect
+from jtfsim.scenario.multisine import MultisineRef
 from jtfsim.scenario.observers import ObserverKeys
 from jtfsim.scenario.strict import NonNegative, Positive, Strict
 from jtfsim.scenario.timing import DEFAULT_TIMESTEP_S
@@ -28,7 +29,7 @@ __all__ = [
     "Hinf",
     "HinfSpec",
     "LawName",
-    "Link",
+    "Link", "MultisineRef",
     "NoDisturbance",
     "NoiseDisturbance",
     "NoiseRef",
@@ -62,7 +63,6 @@ __all__ = [
 DEFAULT_LOAD_INERTIA = 0.7  # kg m^2: the paper's lighter load
 
 # --- plant -------------------------------------------------------------------------------
-
 
 class Rotor(Strict):
     inertia: q.INERTIA = Field(0.2, description="rotor inertia J_r about the axis [kg m^2]")
@@ -342,10 +342,10 @@ class NoiseRef(Strict):
 
 class SumRef(Strict):
     type: Literal["sum"]
-    terms: list[_by_type(SineRef, RampRef, StepRef, NoiseRef)] = Field(min_length=1, max_length=20)
+    terms: list[_by_type(SineRef, RampRef, StepRef, NoiseRef, MultisineRef)] = Field(min_length=1, max_length=20)
 
 
-Reference = _by_type(SineRef, RampRef, StepRef, NoiseRef, SumRef)
+Reference = _by_type(SineRef, RampRef, StepRef, NoiseRef, MultisineRef, SumRef)
 
 
 class NoDisturbance(Strict):
