@@ -60,6 +60,13 @@ def _sets(text: str) -> int:
     return value
 
 
+def _scheduler(text: str) -> str:
+    """A scheduler address: not empty (an empty one would silently mean the batch engine)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty address: give tcp://HOST:PORT or local")
+    return text
+
+
 def _finite(text: str) -> float:
     try:
         value = float(text)
@@ -220,7 +227,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=_path, help="output directory (default runs/<sweep file name>)"
     ).complete = console.DIRECTORY
     swp.add_argument("--workers", type=_count, help="design processes and batch threads, or Dask workers")
-    swp.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
+    swp.add_argument(
+        "--scheduler", type=_scheduler, help="Dask scheduler address, or 'local' for a local cluster"
+    )
     swp.add_argument(
         "--scheduler-timeout",
         type=_positive,

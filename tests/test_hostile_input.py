@@ -222,3 +222,19 @@ def test_physics_steps_count_in_the_size_limits(root):
     s = scenario.load(root / "s.yaml", ["simulation.timestep_s=1e-7", "duration_s=3"])
     limits.check_scenario(s, limits.Limits.of(True))  # --allow-large lifts it
     assert limits.physics_steps(s) == pytest.approx(3e7)
+
+
+def test_a_file_that_is_no_scenario_is_not_echoed_in_the_error(tmp_path):
+    # a password-like file: its first line parses as a mapping whose key is that line
+    secret = "rootsecret:x:0:0:hidden-words-here"
+    (tmp_path / "passwd.yaml").write_text(f"{secret}: 1\n")
+    code, _, err = run_cli("run", tmp_path / "passwd.yaml", "--out", tmp_path / "out")
+    assert code == 2 and err.count("\n") == 1
+    assert "rootsecret" not in err and "hidden" not in err and "not a name" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_empty_scheduler_is_refused_not_taken_for_the_batch_engine(tmp_path):
+    code, _, err = run_cli("sweep", SCENARIOS / "sweep_unity_inertia.yaml", "--scheduler", "", "--out", tmp_path / "s")
+    assert code == 2 and "--scheduler" in err and err.count("\n") == 1
+    assert not (tmp_path / "s").exists()

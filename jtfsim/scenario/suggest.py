@@ -8,6 +8,7 @@ the command line (``--scheduler``), so a mistyped ``load_inertai`` is answered w
 from __future__ import annotations
 
 import difflib
+import re
 import types
 import typing
 from collections.abc import Iterable, Sequence
@@ -15,6 +16,8 @@ from typing import Any
 
 from pydantic import BaseModel
 
+# what a key looks like; anything else is not echoed back (it may be a file's content)
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 MAX_LISTED = 12  # accepted keys named in one message; more are left to `jtfsim schema`
 
 
@@ -80,6 +83,12 @@ def keys_at(model: type[BaseModel], location: Sequence[Any]) -> list[str] | None
 def unknown_key(model: type[BaseModel], loc: Sequence[Any], shown_location: str) -> str:
     """The message for an unknown key at `loc`: the nearest accepted key and the accepted ones."""
     allowed = keys_at(model, loc[:-1])
+    key = loc[-1] if loc else ""
+    if isinstance(key, str) and not _NAME.fullmatch(key):
+        # not a name: a file that is no scenario (a password file, a log); its text is not echoed
+        parent = ".".join(str(p) for p in loc[:-1])
+        shown_location = f"{parent}: a key" if parent else "a top-level key"
+        return f"{shown_location} that is not a name ({len(key)} characters): not a scenario's key"
     if not allowed:
         return f"{shown_location}: unknown key (allowed keys are listed by `jtfsim schema`)"
     listed = ", ".join(allowed[:MAX_LISTED]) + (", ..." if len(allowed) > MAX_LISTED else "")
