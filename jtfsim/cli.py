@@ -8,11 +8,11 @@ What each command does is in commands.py.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import warnings
 
+from jtfsim import cli_types as argtypes
 from jtfsim import console
 from jtfsim.console import REPRODUCTION_VIDEO
 from jtfsim.errors import JtfsimError, one_line
@@ -29,59 +29,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         raise JtfsimError(f"{message} (see `{self.prog} --help`)")
-
-
-def _path(text: str) -> str:
-    """A path given on the command line: not empty (an empty one would mean the working directory)."""
-    if not text:
-        raise argparse.ArgumentTypeError("an empty path")
-    return text
-
-
-def _count(text: str) -> int:
-    """A whole number, also written as 1e4."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value) or value != int(value):
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}")
-    return int(value)
-
-
-MAX_ROBUSTNESS_SETS = 1000  # a few hours of 2-core work at most
-
-
-def _sets(text: str) -> int:
-    """How many parameter sets a robustness study draws: a whole number from 1 to MAX_ROBUSTNESS_SETS."""
-    value = _count(text)
-    if not 1 <= value <= MAX_ROBUSTNESS_SETS:
-        raise argparse.ArgumentTypeError(f"{value} parameter sets: give 1 to {MAX_ROBUSTNESS_SETS}")
-    return value
-
-
-def _scheduler(text: str) -> str:
-    """A scheduler address: not empty (an empty one would silently mean the batch engine)."""
-    if not text.strip():
-        raise argparse.ArgumentTypeError("an empty address: give tcp://HOST:PORT or local")
-    return text
-
-
-def _finite(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
-    return value
-
-
-def _positive(text: str) -> float:
-    value = _finite(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"not a positive number: {text!r}")
-    return value
 
 
 def _add_limit_args(parser: argparse.ArgumentParser, overwrite: bool = True) -> None:
@@ -137,7 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", **console.command_options("run"))
     _add_scenario_args(run)
     run.add_argument(
-        "--out", type=_path, help="output directory (default runs/<scenario name>)"
+        "--out", type=argtypes.path, help="output directory (default runs/<scenario name>)"
     ).complete = console.DIRECTORY
     console.add_format_option(run)
     console.add_output_options(run)
@@ -148,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     des = sub.add_parser("design", **console.command_options("design"))
     _add_scenario_args(des)
     des.add_argument(
-        "--out", type=_path, help="write design.json, q_sos.json, q_filter.h and plots here"
+        "--out", type=argtypes.path, help="write design.json, q_sos.json, q_filter.h and plots here"
     ).complete = console.DIRECTORY
     console.add_output_options(des)
     _add_limit_args(des)
@@ -161,14 +108,14 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument(
         "--inertia-range",
         nargs=2,
-        type=_finite,
+        type=argtypes.finite,
         default=(0.05, 5.0),
         metavar=("LO", "HI"),
         help="load inertias searched for stability transitions [kg m^2] (default 0.05 5.0)",
     )
-    ana.add_argument("--grid-points", type=_count, default=60, help="log-spaced grid before bisection")
+    ana.add_argument("--grid-points", type=argtypes.count, default=60, help="log-spaced grid before bisection")
     ana.add_argument(
-        "--out", type=_path, help="write analysis.json and figures (loop Bode plot, poles, stability) here"
+        "--out", type=argtypes.path, help="write analysis.json and figures (loop Bode plot, poles, stability) here"
     )
     _add_limit_args(ana)
     _add_figure_args(ana)
@@ -176,7 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", **console.command_options("reproduce"))
     rep.add_argument(
-        "--out", type=_path, default="runs/reproduce", help="output directory (default runs/reproduce)"
+        "--out", type=argtypes.path, default="runs/reproduce", help="output directory (default runs/reproduce)"
     ).complete = console.DIRECTORY
     rep.add_argument("--quick", action="store_true", help="shorter runs (under a minute)")
     _add_set_arg(
@@ -191,7 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument(
         "--robustness",
-        type=_sets,
+        type=argtypes.sets,
         default=0,
         metavar="N",
         help="also redraw the unpublished parameters N times (seeded, ±30 %%) and report how often each claim holds",
@@ -210,7 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("name", nargs="?", help="the experiment to run (--list names them)")
     exp.add_argument("--list", action="store_true", help="name every experiment and what it runs, then exit")
     exp.add_argument(
-        "--out", type=_path, help="output directory (default runs/<name>)"
+        "--out", type=argtypes.path, help="output directory (default runs/<name>)"
     ).complete = console.DIRECTORY
     exp.add_argument("--quick", action="store_true", help="shorter runs")
     _add_set_arg(exp, "set a value in every scenario of the experiment (YAML syntax)")
@@ -224,15 +171,15 @@ def build_parser() -> argparse.ArgumentParser:
         "sweep", help="sweep YAML file (base: scenario, grid: {key.path: [values]})"
     ).complete = console.FILE
     swp.add_argument(
-        "--out", type=_path, help="output directory (default runs/<sweep file name>)"
+        "--out", type=argtypes.path, help="output directory (default runs/<sweep file name>)"
     ).complete = console.DIRECTORY
-    swp.add_argument("--workers", type=_count, help="design processes and batch threads, or Dask workers")
+    swp.add_argument("--workers", type=argtypes.count, help="design processes and batch threads, or Dask workers")
     swp.add_argument(
-        "--scheduler", type=_scheduler, help="Dask scheduler address, or 'local' for a local cluster"
+        "--scheduler", type=argtypes.scheduler, help="Dask scheduler address, or 'local' for a local cluster"
     )
     swp.add_argument(
         "--scheduler-timeout",
-        type=_positive,
+        type=argtypes.positive,
         default=30.0,
         metavar="SECONDS",
         help="how long to wait for a worker at a scheduler address before failing (default 30)",
@@ -261,32 +208,32 @@ def _add_viz_parsers(sub) -> None:
 
     ren = sub.add_parser("render", **console.command_options("render"))
     _add_scenario_args(ren, "input", "run directory, scenario YAML file or shipped scenario name")
-    ren.add_argument("--out", type=_path, required=True, help="video file to write (.mp4)")
+    ren.add_argument("--out", type=argtypes.path, required=True, help="video file to write (.mp4)")
     ren.add_argument(
         "--side-by-side", nargs="+", default=[], metavar="RUN", help="more runs in the same frame"
     )
     ren.add_argument(
         "--speed",
-        type=_positive,
+        type=argtypes.positive,
         default=DEFAULT_SPEED,
         help=f"playback speed (default {DEFAULT_SPEED:g}: slow motion)",
     )
     ren.add_argument(
         "--magnify",
-        type=_positive,
+        type=argtypes.positive,
         default=DEFAULT_MAGNIFICATION,
         help=f"draw angles at r + M (angle - r), stated on the overlay (default {DEFAULT_MAGNIFICATION:g})",
     )
     ren.add_argument(
         "--width",
-        type=_count,
+        type=argtypes.count,
         default=DEFAULT_WIDTH,
         help=f"frame width in pixels (default {DEFAULT_WIDTH}, at most {MAX_WIDTH})",
     )
     ren.add_argument(
-        "--fps", type=_positive, default=DEFAULT_FPS, help=f"frames per second (default {DEFAULT_FPS:g})"
+        "--fps", type=argtypes.positive, default=DEFAULT_FPS, help=f"frames per second (default {DEFAULT_FPS:g})"
     )
-    ren.add_argument("--duration", type=_positive, help="simulated seconds to show (default: the whole run)")
+    ren.add_argument("--duration", type=argtypes.positive, help="simulated seconds to show (default: the whole run)")
     ren.add_argument("--overwrite", action="store_true", help="replace a video file jtfsim wrote before")
     console.add_output_options(ren)
     _add_limit_args(ren, overwrite=False)
@@ -294,9 +241,9 @@ def _add_viz_parsers(sub) -> None:
 
     view = sub.add_parser("view", **console.command_options("view"))
     _add_scenario_args(view, "input", "run directory, scenario YAML file or shipped scenario name")
-    view.add_argument("--speed", type=_positive, default=1.0, help="playback speed (default 1: real time)")
+    view.add_argument("--speed", type=argtypes.positive, default=1.0, help="playback speed (default 1: real time)")
     view.add_argument(
-        "--magnify", type=_positive, default=1.0, help="draw angles at r + M (angle - r) (default 1)"
+        "--magnify", type=argtypes.positive, default=1.0, help="draw angles at r + M (angle - r) (default 1)"
     )
     _add_limit_args(view, overwrite=False)
     view.set_defaults(func="view")
@@ -305,12 +252,12 @@ def _add_viz_parsers(sub) -> None:
 def _add_joint_parsers(sub) -> None:
     ide = sub.add_parser("identify", **console.command_options("identify"))
     ide.add_argument("logs", nargs="+", metavar="LOG", help="log files (csv, npz, mat, parquet) or run directories")
-    ide.add_argument("--out", type=_path, required=True, help="output directory").complete = console.DIRECTORY
+    ide.add_argument("--out", type=argtypes.path, required=True, help="output directory").complete = console.DIRECTORY
     ide.add_argument("--columns", metavar="NAME=COLUMN,...", help="column names of t, u, theta, tau_s, reference")
-    ide.add_argument("--scenario", type=_path, help="the loop the logs were taken in (default: the run "
+    ide.add_argument("--scenario", type=argtypes.path, help="the loop the logs were taken in (default: the run "
                      "directory's scenario.yaml, else the shipped identification scenario)").complete = console.FILE
     _add_set_arg(ide, "override a value of that scenario (YAML syntax)")
-    ide.add_argument("--model-error", type=_finite, default=0.02,
+    ide.add_argument("--model-error", type=argtypes.finite, default=0.02,
                      help="model-error allowance, a fraction of each value added to the 95%% intervals (default 0.02)")
     console.add_output_options(ide)
     _add_limit_args(ide)
@@ -318,25 +265,25 @@ def _add_joint_parsers(sub) -> None:
     ide.set_defaults(func="identify")
 
     exc = sub.add_parser("excitation", **console.command_options("excitation"))
-    exc.add_argument("--out", type=_path, required=True, help="CSV file to write (t, reference)")
-    exc.add_argument("--scenario", type=_path, help="the loop it is checked in (default: the shipped "
+    exc.add_argument("--out", type=argtypes.path, required=True, help="CSV file to write (t, reference)")
+    exc.add_argument("--scenario", type=argtypes.path, help="the loop it is checked in (default: the shipped "
                      "identification scenario)").complete = console.FILE
     _add_set_arg(exc, "override a value of that scenario (YAML syntax)")
-    exc.add_argument("--rms", type=_positive, help="RMS over a period [rad] (default: the scenario's)")
-    exc.add_argument("--f-min", type=_positive, help="lowest line [Hz]")
-    exc.add_argument("--f-max", type=_positive, help="highest line [Hz]")
-    exc.add_argument("--period", type=_positive, help="period [s]: the lines are its harmonics")
-    exc.add_argument("--duration", type=_positive, help="length [s] (default: the scenario's duration_s)")
+    exc.add_argument("--rms", type=argtypes.positive, help="RMS over a period [rad] (default: the scenario's)")
+    exc.add_argument("--f-min", type=argtypes.positive, help="lowest line [Hz]")
+    exc.add_argument("--f-max", type=argtypes.positive, help="highest line [Hz]")
+    exc.add_argument("--period", type=argtypes.positive, help="period [s]: the lines are its harmonics")
+    exc.add_argument("--duration", type=argtypes.positive, help="length [s] (default: the scenario's duration_s)")
     exc.add_argument("--overwrite", action="store_true", help="replace a file jtfsim excitation wrote")
     console.add_output_options(exc)
     exc.set_defaults(func="excitation")
 
     sheet = sub.add_parser("datasheet", **console.command_options("datasheet"))
     _add_scenario_args(sheet)
-    sheet.add_argument("--out", type=_path, required=True, help="output directory").complete = console.DIRECTORY
-    sheet.add_argument("--inertia-range", nargs=2, type=_finite, default=(0.05, 5.0), metavar=("LO", "HI"),
+    sheet.add_argument("--out", type=argtypes.path, required=True, help="output directory").complete = console.DIRECTORY
+    sheet.add_argument("--inertia-range", nargs=2, type=argtypes.finite, default=(0.05, 5.0), metavar=("LO", "HI"),
                        help="load inertias of the boundaries and the bandwidth curve [kg m^2] (default 0.05 5.0)")
-    sheet.add_argument("--grid-points", type=_count, default=60, help="log-spaced grid before bisection (as analyze)")
+    sheet.add_argument("--grid-points", type=argtypes.count, default=60, help="log-spaced grid before bisection (as analyze)")
     console.add_output_options(sheet)
     _add_limit_args(sheet)
     sheet.set_defaults(func="datasheet")

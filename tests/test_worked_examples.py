@@ -2,7 +2,7 @@
 
 Each example's new modules are written into a copy of the package, its diffs applied to the
 existing files (the lines a diff adds or changes are counted against the doc's own limits:
-3 for a law, 4 for an effect, 2 for an experiment), and the result is run in a fresh
+3 for a law, 3 for an effect, 2 for an experiment), and the result is run in a fresh
 interpreter with the copy first on the path.
 """
 
@@ -105,7 +105,7 @@ def test_adding_a_control_law(tmp_path):
 
 def test_adding_a_plant_effect(tmp_path):
     root, changed = _package_with(tmp_path, "Adding a plant effect")
-    assert changed <= 4
+    assert changed <= 3
     out = _run(
         root,
         """

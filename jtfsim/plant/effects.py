@@ -19,8 +19,9 @@ An effect may do any of four things, each optional:
   True``, and the analysis says the linear model leaves it out.
 
 The scenario lists effects under ``plant.effects`` (jtfsim.scenario.sections.PlantEffect);
-`BUILDERS` turns each section into its object. A new effect is one model in that union, one
-class here or in its own module, and one line in `BUILDERS`.
+each Effect subclass with a ``kind`` (its section's ``type``) is built from that section
+(`builders`): a new effect is one model in that union, one class in its own module, and the
+import that defines it.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ import mujoco
 
 from jtfsim.plant.effect_base import Effect
 from jtfsim.plant.rotor_effects import CoggingEffect, FrictionEffect, RippleEffect
-from jtfsim.scenario import Armature, Cogging, Friction, Ripple, Scenario
+from jtfsim.scenario import Scenario
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,11 @@ class ArmatureEffect(Effect):
 
     inertia: float
     name = "armature"
+    kind = "armature"
+
+    @classmethod
+    def build(cls, section: Any) -> ArmatureEffect:
+        return cls(section.inertia)
 
     def edit(self, spec: mujoco.MjSpec) -> None:
         joint = spec.joint("rotor")
@@ -51,18 +57,26 @@ class ArmatureEffect(Effect):
         return replace(p, rotor_inertia=p.rotor_inertia + self.inertia)
 
 
-# scenario section type -> the effect it builds
-BUILDERS: dict[type, Callable[[Any], Effect]] = {
-    Cogging: CoggingEffect,
-    Ripple: RippleEffect,
-    Friction: FrictionEffect,
-    Armature: lambda s: ArmatureEffect(s.inertia),
-}
+BUILT_IN = (ArmatureEffect, CoggingEffect, RippleEffect, FrictionEffect)  # imported, so registered
+
+
+def builders() -> dict[str, Callable[[Any], Effect]]:
+    """Section `type` -> the effect's builder, for every Effect subclass with a `kind` (imported anywhere)."""
+    found, pending = {}, list(Effect.__subclasses__())
+    while pending:
+        cls = pending.pop()
+        pending += cls.__subclasses__()
+        if cls.__dict__.get("kind"):
+            found[cls.kind] = cls.build
+    return found
 
 
 def effects_of(scenario: Scenario) -> tuple[Effect, ...]:
     """The scenario's plant effects as objects, in the scenario's order."""
-    return tuple(BUILDERS[type(section)](section) for section in scenario.plant.effects)
+    if not scenario.plant.effects:
+        return ()
+    found = builders()
+    return tuple(found[section.type](section) for section in scenario.plant.effects)
 
 
 def linear_parameters(p: Any, effects: tuple[Effect, ...]) -> tuple[Any, list[str]]:

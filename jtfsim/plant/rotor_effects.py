@@ -40,6 +40,7 @@ class CoggingEffect(Effect):
     """Cogging torque on the rotor: MuJoCo's dcmotor cogging, one passive actuator per harmonic."""
 
     name = "cogging"
+    kind = "cogging"
     channels = ("cogging_torque",)
     nonlinear = True
 
@@ -67,6 +68,7 @@ class RippleEffect(Effect):
     """Torque ripple proportional to the delivered torque, at every physics step."""
 
     name = "ripple"
+    kind = "ripple"
     steps_torque = True
     channels = ("ripple_torque",)
     nonlinear = True
@@ -85,6 +87,7 @@ class FrictionEffect(Effect):
     """Stribeck bearing friction on the rotor, regularised in a linear band about zero speed."""
 
     name = "friction"
+    kind = "friction"
     steps_torque = True
     channels = ("friction_torque",)
     nonlinear = True

@@ -89,5 +89,5 @@ class Friction(Strict):
         return self
 
 
-# a new effect adds its model to this union (and its builder to jtfsim.plant.effects.BUILDERS)
+# a new effect adds its model to this union (and its Effect subclass, with that model's `type` as its kind)
 PlantEffect = by_type(Armature, Cogging, Ripple, Friction)

@@ -1,0 +1,59 @@
+"""The command line's argument types: each turns one option's text into a value or says in one line why not."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+
+def path(text: str) -> str:
+    """A path given on the command line: not empty (an empty one would mean the working directory)."""
+    if not text:
+        raise argparse.ArgumentTypeError("an empty path")
+    return text
+
+
+def count(text: str) -> int:
+    """A whole number, also written as 1e4."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value) or value != int(value):
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}")
+    return int(value)
+
+
+MAX_ROBUSTNESS_SETS = 1000  # a few hours of 2-core work at most
+
+
+def sets(text: str) -> int:
+    """How many parameter sets a robustness study draws: a whole number from 1 to MAX_ROBUSTNESS_SETS."""
+    value = count(text)
+    if not 1 <= value <= MAX_ROBUSTNESS_SETS:
+        raise argparse.ArgumentTypeError(f"{value} parameter sets: give 1 to {MAX_ROBUSTNESS_SETS}")
+    return value
+
+
+def scheduler(text: str) -> str:
+    """A scheduler address: not empty (an empty one would silently mean the batch engine)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty address: give tcp://HOST:PORT or local")
+    return text
+
+
+def finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def positive(text: str) -> float:
+    value = finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"not a positive number: {text!r}")
+    return value
