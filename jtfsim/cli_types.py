@@ -13,12 +13,16 @@ def path(text: str) -> str:
     return text
 
 
-def count(text: str) -> int:
-    """A whole number, also written as 1e4."""
+def _number(text: str) -> float:
     try:
-        value = float(text)
+        return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def count(text: str) -> int:
+    """A whole number, also written as 1e4."""
+    value = _number(text)
     if not math.isfinite(value) or value != int(value):
         raise argparse.ArgumentTypeError(f"not a whole number: {text!r}")
     return int(value)
@@ -43,16 +47,15 @@ def scheduler(text: str) -> str:
 
 
 def finite(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    """A finite number."""
+    value = _number(text)
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
     return value
 
 
 def positive(text: str) -> float:
+    """A finite number above zero."""
     value = finite(text)
     if value <= 0:
         raise argparse.ArgumentTypeError(f"not a positive number: {text!r}")
