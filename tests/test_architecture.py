@@ -177,3 +177,12 @@ def test_the_repository_references_only_files_it_contains():
         for p in texts
         if p.name != "test_architecture.py"
     )
+
+
+def test_every_package_is_in_the_wheel():
+    # a package left out of pyproject's list installs editable but not from the wheel
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    packages = {name for name, path in MODULES.items() if path.name == "__init__.py"}
+    assert packages - listed == set()

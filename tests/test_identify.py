@@ -55,6 +55,7 @@ def test_identify_recovers_an_unseen_joint_and_its_scenarios_reproduce_and_desig
     assert jtfsim.simulate(heavy).metrics.verdict == "stable"
 
 
+@pytest.mark.slow  # a second full draw; the end-to-end test above keeps one in the default run
 @pytest.mark.parametrize("seed", [1])
 def test_identify_few_unseen_trials(tmp_path, seed):
     # the fast version of the 20-trial test below

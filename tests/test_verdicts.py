@@ -71,6 +71,7 @@ def test_the_forcing_is_not_the_loops_mode():
     assert m.dominant_mode is None and m.verdict == "stable"
 
 
+@pytest.mark.slow  # a sweep with its bisection (about 30 s)
 def test_no_sweep_case_beyond_its_own_boundary_is_stable(tmp_path):
     base = "dynamic_load_0.7_unity.yaml"
     (tmp_path / base).write_text((SCENARIOS / base).read_text())
