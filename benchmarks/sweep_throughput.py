@@ -35,7 +35,7 @@ sys.path.insert(0, str(ROOT))
 from jtfsim import scenario as sc  # noqa: E402
 from jtfsim import setup  # noqa: E402
 from jtfsim.plant import mjcf as joint_model  # noqa: E402
-from jtfsim.sim import lockstep, single  # noqa: E402
+from jtfsim.sim import batch_models, lockstep, single  # noqa: E402
 from jtfsim.sweep import run_sweep  # noqa: E402
 
 BASE = ROOT / "scenarios" / "dynamic_load_0.7_unity.yaml"
@@ -71,7 +71,7 @@ def bare_mj_step(jm: joint_model.JointModel, n_steps: int) -> float:
 def bare_batch(models: list[joint_model.JointModel], n_ticks: int, threads: int, per_tick: bool) -> float:
     """The 64 models stepped with no controller: one call per tick, or one for the whole run."""
     b = mujoco.batch.Batch(models[0].model, len(models), nthread=threads, persistent=True)
-    lockstep._per_simulation_models(b, models)
+    batch_models.per_simulation_models(b, models)
     b.forward(stage=_VEL)
     steps = models[0].steps_per_tick
 
