@@ -15,9 +15,9 @@ from pathlib import Path
 MODEL_FILE = "joint.xml"
 
 
-def model_file() -> Traversable:
-    """The joint's MJCF model."""
-    return resources.files("jtfsim.models") / MODEL_FILE
+def model_file(name: str = MODEL_FILE) -> Traversable:
+    """A shipped MJCF model: the joint's (default) or the two-link arm's (``arm2.xml``)."""
+    return resources.files("jtfsim.models") / name
 
 
 def scenario_file(stem: str) -> Traversable:

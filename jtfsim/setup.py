@@ -16,6 +16,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from jtfsim.arm_setup import ArmSetup, bumpless_preset, compile_arm
 from jtfsim.controller import DiscreteFilter, PidGains, PidJtf, UserLaw
 from jtfsim.controller.observer import PidCompensated
 from jtfsim.errors import JtfsimError
@@ -90,15 +91,23 @@ def control_law(scenario: Scenario, q: DiscreteFilter | None = None, cache: Desi
     return LAWS[scenario.controller.law](scenario, q)
 
 
-def compile(scenario: Scenario, *, cache: DesignCache | None = None) -> Setup:  # noqa: A001 - the verb
+def compile(scenario: Scenario, *, cache: DesignCache | None = None) -> Setup | ArmSetup:  # noqa: A001 - the verb
     """Everything a run of `scenario` needs; JtfsimError for anything that cannot be built.
+
+    An arm scenario (`arm` set) compiles to an `ArmSetup` (jtfsim.arm_setup), one law per joint.
 
     `cache`: where H-infinity designs are looked up and stored (None: the default cache).
     """
+    if scenario.arm is not None:
+        return compile_arm(scenario, lambda own: _law_of(own, cache))
     joint = build(scenario)
-    q, design = torque_filter(scenario, cache)
-    law = LAWS[scenario.controller.law](scenario, q)
+    q, design, law = _law_of(scenario, cache)
     return Setup(scenario, joint, PidGains.from_scenario(scenario), q, design, start(scenario, joint), law)
+
+
+def _law_of(scenario: Scenario, cache: DesignCache | None):
+    q, design = torque_filter(scenario, cache)
+    return q, design, LAWS[scenario.controller.law](scenario, q)
 
 
 def torque_filter(
@@ -169,11 +178,7 @@ def start(scenario: Scenario, joint: JointModel) -> Start:
         rate0 = signals.reference_rate(scenario.reference, 0.0)
         d.qpos[joint.rotor_qpos] = reference[0]
         d.qvel[joint.rotor_dof] = rate0
-        pid = scenario.controller.pid
-        r0, weight = float(reference[0]), pid.setpoint_weight
-        derivative = pid.kd * (weight.d - 1.0) * rate0
-        integral = scenario.plant.rotor.damping * rate0 - derivative - pid.kp * (weight.p - 1.0) * r0
-        preset = (r0, r0, integral, derivative)
+        preset = bumpless_preset(scenario, float(reference[0]), rate0)
     mujoco.mj_forward(m, d)
     # a consistent (all-zero) command history: the actuator has been idle before t = 0
     history = m.actuator_history[joint.motor]

@@ -22,7 +22,8 @@ from jtfsim.scenario.timing import history_samples, whole_steps
 _DELAY_GUARD = 1e-3
 
 
-def _find(spec: mujoco.MjSpec, kind: str, name: str):
+def find(spec: mujoco.MjSpec, kind: str, name: str):
+    """The spec's element of `kind` called `name`, or a JtfsimError naming both."""
     element = getattr(spec, kind)(name)
     if element is None:
         raise JtfsimError(f"{kind.capitalize()} '{name}' not found in spec {spec.modelname!r}")
@@ -35,17 +36,17 @@ def build_spec(scenario: Scenario, path: str | Path | None = None) -> mujoco.MjS
         spec = mujoco.MjSpec.from_string(resources.model_file().read_text())
     else:
         spec = mujoco.MjSpec.from_file(str(path))
-    plant, actuator = scenario.plant, scenario.actuator
+    plant = scenario.plant
 
-    rotor_body = _find(spec, "body", "rotor")
+    rotor_body = find(spec, "body", "rotor")
     rotor_body.inertia = [plant.rotor.inertia] * 3
-    _find(spec, "joint", "rotor").damping[0] = plant.rotor.damping
+    find(spec, "joint", "rotor").damping[0] = plant.rotor.damping
 
-    sensor = _find(spec, "joint", "sensor")
+    sensor = find(spec, "joint", "sensor")
     sensor.stiffness[0] = plant.sensor.stiffness
     sensor.damping[0] = plant.sensor.damping
 
-    payload = _find(spec, "body", "payload")
+    payload = find(spec, "body", "payload")
     payload.mass = plant.link.mass
     payload.inertia = [plant.link.payload_inertia] * 3
     payload.pos = [0.0, 0.0, -plant.link.radius]  # theta_l = 0 hangs straight down
@@ -56,10 +57,18 @@ def build_spec(scenario: Scenario, path: str | Path | None = None) -> mujoco.MjS
     # a numerical failure must stay visible to the run, not be reset away (jtfsim.plant.mjwarnings)
     spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
 
+    spec.option.timestep = scenario.simulation.timestep_s
+    write_actuator(find(spec, "actuator", "motor"), scenario)
+    for effect in effects_of(scenario):
+        effect.edit(spec)
+    return spec
+
+
+def write_actuator(motor, scenario: Scenario) -> None:
+    """The scenario's actuator (lag, delay, torque limit) written into a motor of the spec."""
+    actuator = scenario.actuator
     # the scenario checked that the control period and the delay nest in the step (timing.py)
     timestep = scenario.simulation.timestep_s
-    spec.option.timestep = timestep
-    motor = _find(spec, "actuator", "motor")
     motor.nsample = history_samples(timestep)
     # MuJoCo reads the delayed command from a time-stamped buffer (zero-order hold); with
     # round-off accumulated in d.time a read at exactly t - delay can land on either side of
@@ -68,9 +77,6 @@ def build_spec(scenario: Scenario, path: str | Path | None = None) -> mujoco.MjS
     motor.dynprm[0] = actuator.time_constant_s
     motor.ctrlrange = [-actuator.torque_limit, actuator.torque_limit]
     motor.forcerange = [-actuator.torque_limit, actuator.torque_limit]
-    for effect in effects_of(scenario):
-        effect.edit(spec)
-    return spec
 
 
 def _follow_payload(spec: mujoco.MjSpec, radius: float) -> None:

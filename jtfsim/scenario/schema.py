@@ -19,6 +19,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from jtfsim.errors import JtfsimError, expect, one_line
 from jtfsim.scenario import effects, sections, suggest, unions
+from jtfsim.scenario.arm import Arm
 from jtfsim.scenario.effects import Friction
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
@@ -67,6 +68,7 @@ class Scenario(Strict):
     disturbance: Disturbance = NoDisturbance(type="none")
     stability: Stability = Stability()
     simulation: Simulation = Simulation()
+    arm: Arm | None = Field(None, description="a two-link arm of two such joints (scenario/arm.py); None: one joint")
     start_on_reference: bool = Field(
         True,
         description="joint starts at the reference's angle and rate (no start-up jolt); "
@@ -144,6 +146,20 @@ class Scenario(Strict):
         return self
 
     @model_validator(mode="after")
+    def _arm_resolved(self) -> Scenario:
+        if self.arm is None:
+            return self
+        if self.plant.effects:
+            raise ValueError("plant.effects: the arm takes no plant effects yet (give an empty list)")
+        if self.controller.law != "pid_jtf":
+            raise ValueError(f"controller.law: the arm runs pid_jtf on each joint, not {self.controller.law}")
+        pick_up = self.arm.payload.pick_up_s
+        if pick_up is not None and not 0.0 < pick_up < self.duration_s:
+            raise ValueError(f"arm.payload.pick_up_s = {pick_up:g} s must lie inside the run (0, duration_s = {self.duration_s:g} s)")
+        object.__setattr__(self, "arm", self.arm.resolved(self.plant.rotor.inertia))  # frozen: resolved once, here
+        return self
+
+    @model_validator(mode="after")
     def _time_grid_nests(self) -> Scenario:
         check_time_grid(self.simulation.timestep_s, self.control_period_s, self.actuator.delay_s)
         return self
@@ -159,8 +175,9 @@ class Scenario(Strict):
         return round(self.duration_s * self.controller.rate_hz)
 
     def to_dict(self) -> dict[str, Any]:
-        """Fully resolved scenario as plain data (every default written out)."""
-        return self.model_dump(mode="json")
+        """Fully resolved scenario as plain data (every default written out; a one-joint
+        scenario has no `arm` key, so its files and digests are those from before the arm)."""
+        return self.model_dump(mode="json", exclude={"arm"} if self.arm is None else None)
 
     def digest(self) -> str:
         """Stable hash of the resolved scenario, for caches and file names."""

@@ -181,6 +181,8 @@ class RunResult:
     model_xml: str
     timeseries: dict[str, np.ndarray]  # CHANNELS (jtfsim.sim.monitor) -> one value per logged tick
     metrics: RunMetrics
+    # an arm's per-joint metrics (its `metrics` are the worse joint's); empty for one joint
+    joint_metrics: tuple[RunMetrics, ...] = ()
 
     def __getitem__(self, channel: str) -> np.ndarray:
         """One logged channel by name (KeyError naming the channels there are)."""
@@ -225,6 +227,11 @@ class RunResult:
         (directory / "model.xml").write_text(self.model_xml)
         formats.write_table(directory, "timeseries", self.timeseries, table_formats)
         formats.write_json(directory / "metrics.json", self.metrics.to_json())
+        if self.joint_metrics:
+            formats.write_json(
+                directory / "joint_metrics.json",
+                {f"joint_{i}": m.to_json() for i, m in enumerate(self.joint_metrics, start=1)},
+            )
 
     def save(
         self,

@@ -28,10 +28,12 @@ class SensorTorque:
 
     @classmethod
     def of(cls, joint: JointModel) -> SensorTorque:
-        m = joint.model
-        return cls(
-            -float(m.jnt_stiffness[m.dof_jntid[joint.sensor_dof]]), float(m.dof_damping[joint.sensor_dof])
-        )
+        return cls.at(joint.model, joint.sensor_dof)
+
+    @classmethod
+    def at(cls, m, sensor_dof: int) -> SensorTorque:
+        """The sensor hinge at dof `sensor_dof` of the compiled model `m`."""
+        return cls(-float(m.jnt_stiffness[m.dof_jntid[sensor_dof]]), float(m.dof_damping[sensor_dof]))
 
 
 @dataclass(frozen=True)

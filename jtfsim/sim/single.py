@@ -7,8 +7,10 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from jtfsim.arm_setup import ArmSetup
 from jtfsim.plant import mjwarnings
 from jtfsim.setup import Setup
+from jtfsim.sim import arm
 from jtfsim.sim.effect_steps import channel_columns, channel_values, summed_torque
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import RunResult
@@ -18,7 +20,7 @@ _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 def run(
-    setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None
+    setup: Setup | ArmSetup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None
 ) -> RunResult:
     """Simulate a compiled scenario to its duration or to divergence; never raises for an unstable loop.
 
@@ -26,6 +28,8 @@ def run(
     loop to the wall clock); it may raise to abandon the run. Forces it applies through
     `data.xfrc_applied` (a viewer's mouse perturbation) act on the run like any disturbance.
     """
+    if isinstance(setup, ArmSetup):
+        return arm.run(setup, observe)
     scenario, joint, start = setup.scenario, setup.joint, setup.start
     controller = setup.law.kernel()
     if start.preset is not None:

@@ -1,0 +1,129 @@
+"""Compile an arm scenario: the arm's model, one control law per joint, signals and start state.
+
+Each joint's law is built from a one-joint scenario derived from the arm's (`joint_scenario`):
+the same rotor, sensor, actuator and controller, the joint's own reference, and, for an
+H-infinity Q, the load-inertia range the arm section resolved for that joint (the
+load-decoupling design, `w1: load`). So every joint gets exactly the law, design cache and
+design the one-joint testbed builds; `jtfsim.setup.compile` hands an arm scenario here with
+its way of building a law (no import back into jtfsim.setup).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from jtfsim.plant.arm import JOINTS, ArmModel, build
+from jtfsim.scenario import Hinf, Scenario, from_dict, signals
+from jtfsim.scenario.arm import elbow_load, shoulder_load
+
+_INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+@dataclass(frozen=True, eq=False)
+class ArmJointSetup:
+    """One joint's compiled controller: its one-joint scenario, Q, its design and its law."""
+
+    scenario: Scenario
+    torque_filter: Any  # DiscreteFilter
+    design: Any  # TorqueFilterDesign or None
+    law: Any
+    reference: np.ndarray  # per tick [rad]
+    sensor_noise: np.ndarray | None  # per tick [N m]
+    preset: tuple[float, float, float, float] | None
+
+
+@dataclass(frozen=True, eq=False)
+class ArmSetup:
+    """A compiled arm scenario (the arm's counterpart of `jtfsim.setup.Setup`)."""
+
+    scenario: Scenario
+    arm: ArmModel
+    joints: tuple[ArmJointSetup, ...]
+    state: np.ndarray  # MuJoCo integration state at t = 0
+
+    @property
+    def design(self):
+        """Joint 1's H-infinity design (the one `Setup.design` readers look for), or None."""
+        return self.joints[0].design
+
+
+def start_angles(scenario: Scenario) -> tuple[float, float]:
+    """The joints' reference angles at t = 0 (where the arm starts) [rad]."""
+    t0 = np.zeros(1)
+    refs = (scenario.reference, scenario.arm.elbow_reference)
+    return tuple(float(signals.reference(r, t0, np.random.default_rng(0))[0]) for r in refs)
+
+
+def joint_scenario(scenario: Scenario, joint: int, elbow: float | None = None) -> Scenario:
+    """The one-joint scenario whose law joint `joint` (1 or 2) runs.
+
+    Its link inertia is the load behind the joint's sensor at the elbow angle `elbow` (None:
+    the start) with the payload carried, gravity off (the arm's gravity is the arm model's);
+    an H-infinity Q is the load-decoupling design over the arm's resolved range.
+    """
+    arm = scenario.arm
+    data = scenario.to_dict()
+    data.pop("arm")
+    if elbow is None:
+        elbow = start_angles(scenario)[1]
+    if joint == 1:
+        load = shoulder_load(arm, scenario.plant.rotor.inertia, elbow, arm.payload.mass)
+        data["reference"] = scenario.reference.model_dump(mode="json")
+    else:
+        load = elbow_load(arm, arm.payload.mass)
+        data["reference"] = arm.elbow_reference.model_dump(mode="json")
+    data["name"] = f"{scenario.name} (joint {joint})"
+    data["plant"]["link"] = {"load_inertia": load, "payload_inertia": min(1e-3, load)}
+    data["plant"]["gravity"] = False
+    feedback = scenario.controller.torque_feedback
+    if isinstance(feedback, Hinf):
+        hinf = data["controller"]["torque_feedback"]["hinf"]
+        hinf["load_inertias"] = list(arm.load_inertias[joint - 1])
+    return from_dict(data)
+
+
+def compile_arm(scenario: Scenario, law_of: Callable[[Scenario], tuple[Any, Any, Any]]) -> ArmSetup:
+    """Everything an arm run needs; `law_of(one_joint_scenario)` gives (Q, design, law)."""
+    model = build(scenario)
+    n_ticks = scenario.n_ticks
+    t_ticks = np.arange(n_ticks) / scenario.controller.rate_hz
+    # one seeded stream per joint and signal, so a joint's noise does not shift the other's
+    streams = [np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2 * len(JOINTS))]
+    m = model.model
+    d = mujoco.MjData(m)
+    joints = []
+    rms = scenario.controller.sensor_noise_rms
+    for i, addresses in zip(JOINTS, model.joints, strict=True):
+        own = joint_scenario(scenario, i)
+        q, design, law = law_of(own)
+        reference = signals.reference(own.reference, t_ticks, streams[2 * i - 2])
+        noise = streams[2 * i - 1].standard_normal(n_ticks) * rms if rms > 0 else None
+        preset = None
+        if scenario.start_on_reference and n_ticks:
+            rate0 = signals.reference_rate(own.reference, 0.0)
+            d.qpos[addresses.rotor_qpos] = reference[0]
+            d.qvel[addresses.rotor_dof] = rate0
+            preset = bumpless_preset(own, float(reference[0]), rate0)
+        joints.append(ArmJointSetup(own, q, design, law, reference, noise, preset))
+    mujoco.mj_forward(m, d)
+    for addresses in model.joints:  # an idle actuator before t = 0
+        history = m.actuator_history[addresses.motor]
+        mujoco.mj_initCtrlHistory(m, d, addresses.motor, None, np.zeros((history[0], 1)))
+    state = np.empty(mujoco.mj_stateSize(m, _INTEGRATION))
+    mujoco.mj_getState(m, d, state, _INTEGRATION)
+    return ArmSetup(scenario, model, tuple(joints), state)
+
+
+def bumpless_preset(scenario: Scenario, r0: float, rate0: float) -> tuple[float, float, float, float]:
+    """The PID state of a joint that has been tracking r0 at rate0 (no gravity model: the
+    integrator holds only what the setpoint weights and the rotor friction need)."""
+    pid = scenario.controller.pid
+    weight = pid.setpoint_weight
+    derivative = pid.kd * (weight.d - 1.0) * rate0
+    integral = scenario.plant.rotor.damping * rate0 - derivative - pid.kp * (weight.p - 1.0) * r0
+    return (r0, r0, integral, derivative)
