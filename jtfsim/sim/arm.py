@@ -100,12 +100,23 @@ def run(setup: ArmSetup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData],
     ending = monitor.numerical(ending, mjwarnings.counts(d))
     width = len(JOINT_CHANNELS)
     logged = np.array(log[: ending.ticks], dtype=float).reshape(-1, width * len(JOINTS))
-    timeseries = {"t": np.arange(ending.ticks) / monitor.rate_hz}
-    for j, joint in enumerate(JOINTS):
-        for c, name in enumerate(columns(joint)):
-            timeseries[name] = logged[:, j * width + c].copy()
+    named = {name: logged[:, j * width + c] for j, joint in enumerate(JOINTS) for c, name in enumerate(columns(joint))}
+    return result(setup, monitor, ending, named)
+
+
+def result(
+    setup: ArmSetup, monitor: Monitor, ending: Ending, logged: dict[str, np.ndarray], keep_timeseries: bool = True
+) -> RunResult:
+    """An arm run's result from its logged columns (each at least `ending.ticks` long): the
+    time series, each joint's metrics and the arm's (both engines end here)."""
+    ticks = ending.ticks
+    timeseries = {"t": np.arange(ticks) / monitor.rate_hz}
+    for joint in JOINTS:
+        for name in columns(joint):
+            timeseries[name] = np.array(logged[name][:ticks], dtype=float)
     per_joint = tuple(monitor.metrics(joint_view(timeseries, joint), ending) for joint in JOINTS)
-    return RunResult(scenario, arm.xml, timeseries, combined(per_joint), joint_metrics=per_joint)
+    kept = timeseries if keep_timeseries else {}
+    return RunResult(setup.scenario, setup.arm.xml, kept, combined(per_joint), joint_metrics=per_joint)
 
 
 def joint_view(timeseries: dict[str, np.ndarray], joint: int) -> dict[str, np.ndarray]:
