@@ -20,6 +20,7 @@ from dataclasses import dataclass, fields
 
 from jtfsim.errors import JtfsimError
 from jtfsim.scenario import Hinf, Scenario
+from jtfsim.sim.arm import JOINT_CHANNELS
 from jtfsim.sim.monitor import CHANNELS
 
 # peak bytes per tick and logged channel: the single engine keeps a Python log and the
@@ -56,9 +57,14 @@ def run_ticks(scenario: Scenario) -> int:
     return scenario.n_ticks
 
 
+def logged_channels(scenario: Scenario) -> int:
+    """Channels a run logs per tick: the joint's, or the arm's time and two joints' channels."""
+    return len(CHANNELS) if scenario.arm is None else 1 + 2 * len(JOINT_CHANNELS)
+
+
 def run_bytes(scenario: Scenario, lanes: int = 0) -> float:
     """Estimated peak memory of one run (lanes=0), or of `lanes` runs of this length in lockstep."""
-    per_tick = len(CHANNELS) * (lanes * LANE_BYTES_PER_TICK_CHANNEL if lanes else BYTES_PER_TICK_CHANNEL)
+    per_tick = logged_channels(scenario) * (lanes * LANE_BYTES_PER_TICK_CHANNEL if lanes else BYTES_PER_TICK_CHANNEL)
     return float(run_ticks(scenario)) * per_tick
 
 
@@ -127,10 +133,9 @@ def check_frames(frames: float, limits: Limits = DEFAULT) -> None:
 
 def lanes_within(scenarios: list[Scenario], limits: Limits, most: int) -> int:
     """Lanes per lockstep batch (at most `most`) whose estimated memory stays within the run limit."""
-    longest = max(scenarios, key=run_ticks, default=None)
-    if longest is None:
+    if not scenarios:
         return most
-    per_lane = run_bytes(longest, lanes=1)
+    per_lane = max(run_bytes(s, lanes=1) for s in scenarios)
     if not per_lane or math.isinf(limits.run_bytes):
         return most
     return max(1, min(most, int(limits.run_bytes // per_lane)))

@@ -33,6 +33,8 @@ FEEDBACK = "controller.torque_feedback"
 _AXIS_LABELS = {
     AXIS: f"load inertia $J_l$ [{KG_M2}]",
     "plant.sensor.stiffness": "sensor stiffness $k_s$ [N m/rad]",
+    "arm.payload.mass": "tip payload mass [kg]",
+    "arm.elbow_reference.offset": "elbow angle $q_2$ [rad]",
 }
 
 
@@ -113,7 +115,8 @@ def _boundary_marks(
             continue
         y = float(values[sampled[0]]) if sampled else None
         sim += [(t["simulation"], y) for t in group.get("transitions", []) if t.get("simulation") is not None]
-        lin += [(t["load_inertia"], y) for t in group.get("linear_transitions", [])]
+        # a joint's linear transitions are at a load inertia, an arm's at a value of the axis
+        lin += [(t.get("value", t.get("load_inertia")), y) for t in group.get("linear_transitions", [])]
     return sim, lin
 
 

@@ -1,5 +1,5 @@
 """Stability boundaries along one swept axis: found on the grid, refined by bisection in simulation,
-set beside the linear model's prediction.
+set beside the linear model's prediction (an arm's: `jtfsim.sweep.arm_linear`, along any axis).
 
 Per group of the other swept values, every neighbouring pair of grid points with different
 verdicts is a transition. detect: probe (default) judges the grid points with the bisection
@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from jtfsim import setup
+from jtfsim.sweep.arm_linear import arm_transitions, points_for
 from jtfsim.sweep.cases import Case, Item, varied
 from jtfsim.sweep.log import CaseLog, CaseRecord, error_text
 from jtfsim.sweep.session import Session
@@ -50,7 +51,7 @@ class Transition:
     @property
     def relative_difference(self) -> float | None:
         """Simulation against the linear model, relative (None where either is missing)."""
-        if self.simulation is None or self.linear is None:
+        if self.simulation is None or self.linear is None or self.linear == 0:
             return None
         return self.simulation / self.linear - 1
 
@@ -274,7 +275,8 @@ def boundaries(spec: SweepFile, cases: Sequence[Case], log: CaseLog, session: Se
         report.groups.append(group)
 
     _refine(searches, session)
-    if cfg.linear and axis == AXIS:
+    arm = any(c.scenario is not None and c.scenario.arm is not None for c in cases)
+    if cfg.linear and (axis == AXIS or arm):
         for group, members in zip(report.groups, groups.values(), strict=True):
             _add_linear(group, members, axis)
     elif cfg.linear:
@@ -307,28 +309,33 @@ def _add_linear(group: Group, members: list[Case], axis: str) -> None:
     valid = [c for c in members if c.scenario is not None]
     if not valid:
         return
-    from jtfsim.linear.sampled import critical_load_inertias  # scipy.linalg: only with a comparison to make
-
     xs = sorted(float(c.values[axis]) for c in valid)
+    scenario = valid[0].scenario
     try:
-        scenario = valid[0].scenario
-        q, _ = setup.torque_filter(scenario)
-        found = critical_load_inertias(scenario, q, xs[0], xs[-1], max(60, 4 * len(xs)))
+        if scenario.arm is not None:
+            arm_found = arm_transitions(scenario, axis, xs[0], xs[-1], points_for(len(xs)))
+            entries = [t.to_json() for t in arm_found]
+            located = [(t.value, t.becomes) for t in arm_found]
+        else:
+            # scipy.linalg: only with a comparison to make
+            from jtfsim.linear.sampled import critical_load_inertias
+
+            q, _ = setup.torque_filter(scenario)
+            found = critical_load_inertias(scenario, q, xs[0], xs[-1], max(60, 4 * len(xs)))
+            entries = [
+                {"load_inertia": t.load_inertia, "becomes": t.becomes, "dominant_frequency_hz": t.dominant_frequency_hz}
+                for t in found
+            ]
+            located = [(t.load_inertia, t.becomes) for t in found]
     except Exception as err:  # recorded beside the simulation's result
         group.linear_error = error_text(err)
         return
-    group.linear_transitions = [
-        {
-            "load_inertia": t.load_inertia,
-            "becomes": t.becomes,
-            "dominant_frequency_hz": t.dominant_frequency_hz,
-        }
-        for t in found
-    ]
+    group.linear_transitions = entries
     for transition in group.transitions:
-        same = [t for t in found if t.becomes == transition.becomes]
+        same = [x for x, becomes in located if becomes == transition.becomes]
         transition.compared = True
         if not same:
             continue
         mid = transition.simulation if transition.simulation is not None else _between(*transition.between)
-        transition.linear = min(same, key=lambda t: abs(math.log(t.load_inertia / mid))).load_inertia
+        ratio = mid > 0 and all(x > 0 for x in same)  # in ratio along a positive axis, else in difference
+        transition.linear = min(same, key=lambda x: abs(math.log(x / mid)) if ratio else abs(x - mid))

@@ -3,7 +3,9 @@
 Cases whose scenarios share a design (the same `design_key`: a grid over the load, the
 reference or the disturbance leaves Q alone) share one computation, and a design already in
 the cache (this process's memory, or the disk cache every process shares) is not computed
-again. The rest are designed in worker processes, not threads: SLICOT holds the GIL. Workers
+again. An arm case needs one design per joint with an H-infinity Q, each that joint's
+one-joint scenario's (`jtfsim.arm_setup.joint_scenario`), which is what compiling the arm looks
+up. The rest are designed in worker processes, not threads: SLICOT holds the GIL. Workers
 store what they compute in the disk cache and return it as plain data, which the calling
 process keeps in its cache's memory; compiling the cases afterwards designs nothing.
 """
@@ -17,8 +19,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from jtfsim import setup
+from jtfsim.arm_setup import joint_scenario
 from jtfsim.hinf.cache import DesignCache, default_cache, design_key
 from jtfsim.hinf.result import TorqueFilterDesign
+from jtfsim.plant.arm import JOINTS
 from jtfsim.scenario import Hinf, Scenario
 from jtfsim.sweep.cases import Item
 from jtfsim.sweep.log import error_text
@@ -28,15 +32,18 @@ from jtfsim.sweep.log import error_text
 class Designs:
     """The designs of a batch of cases: which case needs which, and which could not be made."""
 
-    keys: dict[str, str] = field(default_factory=dict)  # case key -> design key (H-infinity cases)
+    keys: dict[str, tuple[str, ...]] = field(default_factory=dict)  # case key -> its design keys (H-infinity)
     failed: dict[str, str] = field(default_factory=dict)  # design key -> why it could not be made
     missing: dict[str, Scenario] = field(default_factory=dict)  # design key -> a scenario needing it
     computed: int = 0  # syntheses run for this batch (cache misses), in whichever process
 
     def error(self, case_key: str) -> str | None:
         """Why the case's design failed, or None (no H-infinity Q, or a design that exists)."""
-        key = self.keys.get(case_key)
-        return None if key is None else self.failed.get(key)
+        return next((self.failed[key] for key in self.keys.get(case_key, ()) if key in self.failed), None)
+
+    def all_keys(self) -> set[str]:
+        """Every design key some case needs."""
+        return {key for keys in self.keys.values() for key in keys}
 
 
 Outcome = tuple[TorqueFilterDesign | None, str | None, int]  # design, or why not; syntheses run
@@ -68,12 +75,23 @@ def plan(items: Sequence[Item], cache: DesignCache | None = None) -> Designs:
     cache = default_cache() if cache is None else cache
     out = Designs()
     for case_key, scenario in items:
-        if isinstance(scenario.controller.torque_feedback, Hinf):
-            key = design_key(scenario)
-            out.keys[case_key] = key
-            if key not in out.missing and cache.get(key, scenario) is None:
-                out.missing[key] = scenario
+        if not isinstance(scenario.controller.torque_feedback, Hinf):
+            continue
+        keys = []
+        for designed in designed_scenarios(scenario):
+            key = design_key(designed)
+            keys.append(key)
+            if key not in out.missing and cache.get(key, designed) is None:
+                out.missing[key] = designed
+        out.keys[case_key] = tuple(keys)
     return out
+
+
+def designed_scenarios(scenario: Scenario) -> list[Scenario]:
+    """The scenarios whose H-infinity designs a run of `scenario` uses: itself, or each arm joint's."""
+    if scenario.arm is None:
+        return [scenario]
+    return [joint_scenario(scenario, joint) for joint in JOINTS]
 
 
 def make(

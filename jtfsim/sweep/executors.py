@@ -105,7 +105,7 @@ def run_chunk(items: list[Item], nthread: int = 1, designs: dict | None = None) 
 def _known_designs(items: Sequence[Item]) -> dict:
     """The H-infinity designs of `items` this process's cache holds (a sweep designs before it runs)."""
     cache = default_cache()
-    found = {key: cache.get(key) for key in set(plan_designs(items, cache).keys.values())}
+    found = {key: cache.get(key) for key in plan_designs(items, cache).all_keys()}
     return {key: design for key, design in found.items() if design is not None}
 
 
