@@ -170,11 +170,8 @@ class ArmLockstepRun(LaneRun):
                     column[:] = u
                 if call(step, state.ids, nstep=steps) and state.end(self.failed):  # the whole control period
                     break
-                # limit cycles and full durations end after the tick's physics (as in the single engine)
-                if (block_end and state.cycle.any()) or k in last_ticks:
-                    stop = [i for i in state.running() if self._late_ends(i, k, state.cycle)]
-                    if stop and state.end(stop):
-                        break
+                if self._after_physics(k, state, block_end, last_ticks):
+                    break
         self._report_failures()
 
     def _error_ends(self, i: int, k: int, thetas, us) -> bool:

@@ -75,6 +75,14 @@ class LaneRun:
             return True
         return False
 
+    def _after_physics(self, k: int, lanes: Lanes, block_end: bool, last_ticks: set[int]) -> bool:
+        """Limit cycles and full durations end after tick k's physics (as in the single engines);
+        True once every lane has ended."""
+        if not ((block_end and lanes.cycle.any()) or k in last_ticks):
+            return False
+        stop = [i for i in lanes.running() if self._late_ends(i, k, lanes.cycle)]
+        return bool(stop) and lanes.end(stop)
+
     def _late_ends(self, i: int, k: int, cycle) -> bool:
         """The single engine's tests after tick k's physics for lane i (limit cycle, full duration)."""
         if cycle[i]:

@@ -202,11 +202,8 @@ class _LockstepRun(LaneRun):
                     else call(step, lanes.ids, nstep=steps)
                 ) and lanes.end(self.failed):
                     break
-                # limit cycles and full durations end after the tick's physics (as in the single engine)
-                if (block_end and lanes.cycle.any()) or k in last_ticks:
-                    stop = [i for i in lanes.running() if self._late_ends(i, k, lanes.cycle)]
-                    if stop and lanes.end(stop):
-                        break
+                if self._after_physics(k, lanes, block_end, last_ticks):
+                    break
         self._report_failures()
 
     def _error_ends(self, i: int, k: int, theta, u, ref_k) -> bool:
