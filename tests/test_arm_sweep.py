@@ -56,6 +56,15 @@ def test_an_arm_sweep_gives_the_same_table_through_each_executor(write_arm_sweep
         dask = run_sweep(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
     assert batched.computed == 4 and batched.failed == 0
     assert batched.table_path.read_bytes() == serial.table_path.read_bytes() == dask.table_path.read_bytes()
+    # each joint's verdict and errors beside the arm's (the worse joint's)
+    header = batched.table_path.read_text().splitlines()[0].split(",")
+    for joint in (1, 2):
+        for name in ("stable", "rms_error_rad", "max_abs_error_rad", "growth_rate_per_s"):
+            assert f"{name}_{joint}" in header
+    for row in batched.rows:
+        assert row["rms_error_rad"] == max(row["rms_error_rad_1"], row["rms_error_rad_2"])
+        flags = [row["stable_1"], row["stable_2"]]
+        assert row["stable"] == (False if False in flags else True if all(flags) else None)
     # the cases really differ: payload and configuration reach the runs
     assert len({row["rms_error_rad"] for row in batched.rows}) == 4
     assert [(r["arm.payload.mass"], r["arm.elbow_reference.offset"]) for r in batched.rows] == [

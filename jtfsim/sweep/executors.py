@@ -16,11 +16,12 @@ import warnings
 from collections.abc import Callable, Sequence
 
 from jtfsim import setup
+from jtfsim.arm_setup import ArmSetup
 from jtfsim.errors import JtfsimError, one_line
 from jtfsim.hinf.cache import default_cache
 from jtfsim.scenario.suggest import did_you_mean
 from jtfsim.sim import lockstep, single
-from jtfsim.sim.result import CaseFailure
+from jtfsim.sim.result import CaseFailure, RunResult
 from jtfsim.sweep.cases import Item
 from jtfsim.sweep.designs import plan as plan_designs
 from jtfsim.sweep.log import CaseRecord, design_columns, error_text
@@ -30,22 +31,27 @@ Executor = Callable[[Sequence[Item], Done], None]
 EXECUTORS = ("serial", "batch", "dask")
 
 
+def record_of(key: str, result: RunResult, compiled: setup.Setup | ArmSetup) -> CaseRecord:
+    """The record of a finished run: its metrics (an arm's also each joint's) and its design's columns."""
+    return CaseRecord(key, result.metrics, design=design_columns(compiled.design), joints=result.joint_metrics)
+
+
 def run_serial(items: Sequence[Item], done: Done) -> None:
     """The reference path: the single-run engine per case, one after another."""
     for key, scenario in items:
         try:
             compiled = setup.compile(scenario)
-            metrics = single.run(compiled).metrics
+            result = single.run(compiled)
         except Exception as err:  # a failing case is recorded and the sweep goes on
             done(key, CaseRecord(key, error=error_text(err)))
             continue
-        done(key, CaseRecord(key, metrics, design=design_columns(compiled.design)))
+        done(key, record_of(key, result, compiled))
 
 
 def run_batched(items: Sequence[Item], done: Done, nthread: int | None = None, batch_size: int = 128) -> None:
     """Chunks of cases stepped in lockstep, each reported as it ends."""
 
-    def compiled(item: Item) -> setup.Setup | str:
+    def compiled(item: Item) -> setup.Setup | ArmSetup | str:
         try:
             return setup.compile(item[1])
         except Exception as err:  # cannot be built (or its filter cannot be designed)
@@ -59,7 +65,7 @@ def run_batched(items: Sequence[Item], done: Done, nthread: int | None = None, b
                 setups = list(pool.map(compiled, chunk))
         else:
             setups = [compiled(item) for item in chunk]
-        ready: list[tuple[str, setup.Setup]] = []
+        ready: list[tuple[str, setup.Setup | ArmSetup]] = []
         for (key, _), built in zip(chunk, setups, strict=True):
             if isinstance(built, str):
                 done(key, CaseRecord(key, error=built))
@@ -75,7 +81,7 @@ def run_batched(items: Sequence[Item], done: Done, nthread: int | None = None, b
             if isinstance(result, CaseFailure):
                 done(key, CaseRecord(key, error=result.error))
             else:
-                done(key, CaseRecord(key, result.metrics, design=design_columns(built.design)))
+                done(key, record_of(key, result, built))
 
         try:
             lockstep.run_batch(

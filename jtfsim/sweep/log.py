@@ -27,20 +27,24 @@ def error_text(err: BaseException) -> str:
 @dataclass(frozen=True)
 class CaseRecord:
     """One finished run: its key, and its metrics or why it failed; with an H-infinity Q, its design's
-    `gamma` and `achieved_norm`."""
+    `gamma` and `achieved_norm`; an arm's run also each joint's metrics (`joints`, joint 1 first)."""
 
     key: str
     metrics: RunMetrics | None = None
     error: str | None = None
     design: dict[str, float] | None = None
+    joints: tuple[RunMetrics, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        out = {
             "key": self.key,
             "metrics": None if self.metrics is None else self.metrics.to_json(),
             "error": self.error,
             "design": self.design,
         }
+        if self.joints:  # only an arm's: a joint's record reads as before
+            out["joint_metrics"] = [m.to_json() for m in self.joints]
+        return out
 
     @classmethod
     def from_json(cls, data: Any) -> CaseRecord:
@@ -49,6 +53,9 @@ class CaseRecord:
             raise TypeError("not a case record")
         metrics, error = data["metrics"], data["error"]
         design = data.get("design")  # logs older than the design columns lack it
+        joints = data.get("joint_metrics", [])  # an arm's
+        if not isinstance(joints, list) or not all(isinstance(m, dict) for m in joints):
+            raise TypeError("joint_metrics must be a list of mappings")
         if not (metrics is None or isinstance(metrics, dict)) or not (
             error is None or isinstance(error, str)
         ):
@@ -62,6 +69,7 @@ class CaseRecord:
             None if metrics is None else RunMetrics.from_json(metrics),
             error,
             None if design is None else {k: float(v) for k, v in design.items()},
+            tuple(RunMetrics.from_json(m) for m in joints),
         )
 
 

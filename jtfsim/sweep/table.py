@@ -1,5 +1,6 @@
 """sweep.csv: one row per case, in grid order, with the swept values, the run's metrics and, for an
-H-infinity Q, its design's gamma and achieved norm (exact delay)."""
+H-infinity Q, its design's gamma and achieved norm (exact delay); a sweep over the arm also has
+each joint's verdict and errors (`JOINT_METRICS` with the joint's suffix _1, _2)."""
 
 from __future__ import annotations
 
@@ -14,12 +15,22 @@ from jtfsim.sweep.spec import SweepFile, canonical
 
 TABLE_METRICS = ("stable", "rms_error_rad", "max_abs_error_rad", "growth_rate_per_s", "divergence")
 TABLE_DESIGN = ("gamma", "achieved_norm")  # empty without an H-infinity Q
+JOINT_METRICS = ("stable", "rms_error_rad", "max_abs_error_rad", "growth_rate_per_s")
+ARM_JOINTS = (1, 2)
+
+
+def joint_columns(cases: Sequence[Case]) -> list[str]:
+    """The per-joint columns of a sweep over the arm (none for the joint's)."""
+    if not any(c.scenario is not None and c.scenario.arm is not None for c in cases):
+        return []
+    return [f"{name}_{joint}" for joint in ARM_JOINTS for name in JOINT_METRICS]
 
 
 def table(spec: SweepFile, cases: Sequence[Case], log: CaseLog) -> tuple[list[str], list[dict[str, Any]]]:
     """One row per case, in grid order: case, key, swept values, verdict and error metrics."""
     swept = spec.swept_keys()
-    columns = ["case", "key", *swept, *TABLE_METRICS, *TABLE_DESIGN, "error"]
+    per_joint = joint_columns(cases)
+    columns = ["case", "key", *swept, *TABLE_METRICS, *per_joint, *TABLE_DESIGN, "error"]
     rows = []
     for case in cases:
         record = log.get(case.key)
@@ -28,6 +39,10 @@ def table(spec: SweepFile, cases: Sequence[Case], log: CaseLog) -> tuple[list[st
         row = {"case": case.index, "key": case.key, **{k: case.values[k] for k in swept}}
         for name in TABLE_METRICS:
             row[name] = metrics.get(name)
+        joints = [m.to_json() for m in record.joints] if record is not None else []
+        for column in per_joint:
+            name, _, joint = column.rpartition("_")
+            row[column] = joints[int(joint) - 1].get(name) if len(joints) >= int(joint) else None
         for name in TABLE_DESIGN:
             row[name] = design.get(name)
         row["error"] = "not run" if record is None else record.error or ""
