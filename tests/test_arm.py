@@ -1,0 +1,111 @@
+"""The two-link arm: its mass matrix, design ranges, linear loop and engine against independent answers."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from jtfsim import setup
+from jtfsim.errors import JtfsimError
+from jtfsim.linear import arm as linear_arm
+from jtfsim.plant import arm as arm_model
+from jtfsim.scenario import from_dict
+from jtfsim.sim import single
+
+
+def _closed_form_mass_matrix(s, q):
+    """M(q) of the arm in MuJoCo's coordinates [theta_1, delta_1, theta_2, delta_2] from the
+    kinetic energy of each body, written out here (no jtfsim code): rotor 1 turns at theta_1';
+    link 1 and the elbow motor at a_1' = theta_1' + delta_1'; rotor 2 at a_1' + theta_2'; link
+    2 and the payload at a_2' = a_1' + theta_2' + delta_2', their centres moving with the
+    elbow. q_2 = theta_2 + delta_2 is the angle between the links."""
+    arm, jr = s.arm, s.plant.rotor.inertia
+    up, fore, mp = arm.upper, arm.fore, arm.payload.mass
+    w_r1, w_1, w_r2, w_2 = (np.array(v, float) for v in ([1, 0, 0, 0], [1, 1, 0, 0], [1, 1, 1, 0], [1, 1, 1, 1]))
+    cos2 = math.cos(q[2] + q[3])
+    own_payload = 0.4 * mp * 0.03**2  # a 0.03 m sphere
+    m = jr * np.outer(w_r1, w_r1) + jr * np.outer(w_r2, w_r2)
+    m += (up.inertia + up.mass * up.com**2 + arm.elbow_mass * up.length**2) * np.outer(w_1, w_1)
+    m += (fore.inertia + own_payload) * np.outer(w_2, w_2)
+    for mass, r in ((fore.mass, fore.com), (mp, fore.length)):
+        # |v|^2 = l1^2 a1'^2 + r^2 a2'^2 + 2 l1 r cos(q2) a1' a2'
+        m += mass * (
+            up.length**2 * np.outer(w_1, w_1)
+            + r**2 * np.outer(w_2, w_2)
+            + up.length * r * cos2 * (np.outer(w_1, w_2) + np.outer(w_2, w_1))
+        )
+    return m
+
+
+@pytest.mark.parametrize("payload", [0.0, 1.3])
+def test_mass_matrix_equals_the_closed_form_at_20_configurations(payload):
+    s = from_dict({"arm": {"payload": {"mass": payload}}})
+    built = arm_model.build(s)
+    m, d = built.model, mujoco.MjData(built.model)
+    rng = np.random.default_rng(20)
+    worst = 0.0
+    for _ in range(20):
+        q = np.concatenate([rng.uniform(-math.pi, math.pi, 1), rng.uniform(-0.01, 0.01, 1),
+                            rng.uniform(-math.pi, math.pi, 1), rng.uniform(-0.01, 0.01, 1)])
+        d.qpos[:] = q
+        mujoco.mj_forward(m, d)
+        full = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, full)
+        worst = max(worst, np.abs(full - _closed_form_mass_matrix(s, q)).max())
+    # measured: 9e-16 kg m^2 (round-off); the issue's bound 1e-9
+    assert worst <= 1e-9
+
+
+def test_design_ranges_are_the_extremes_of_mujocos_load_behind_each_sensor():
+    s = from_dict({"arm": {"elbow_range_rad": [-2.0, 1.5]}})
+    loads = {1: [], 2: []}
+    for payload in (0.0, s.arm.payload.capacity):
+        built = arm_model.build(s.with_values({"arm.payload.mass": payload}))
+        m, d = built.model, mujoco.MjData(built.model)
+        for q2 in np.linspace(-2.0, 1.5, 351):
+            d.qpos[:] = [0.0, 0.0, q2, 0.0]
+            mujoco.mj_forward(m, d)
+            full = np.zeros((m.nv, m.nv))
+            mujoco.mj_fullM(m, d, full)
+            loads[1].append(full[1, 1])  # the sensor-1 coordinate moves everything behind it
+            loads[2].append(full[3, 3])
+    for joint in (1, 2):
+        # the grid here includes q2 = 0 (the largest load) and the bounds (the least)
+        assert_allclose(s.arm.load_inertias[joint - 1], [min(loads[joint]), max(loads[joint])], rtol=1e-12)
+
+
+def _unity_arm(payload, duration=4.0, **arm):
+    return from_dict(
+        {
+            "duration_s": duration,
+            "arm": {"payload": {"mass": payload, "capacity": 3.0}, **arm},
+            "reference": {"type": "step", "amplitude": 0.001, "time_s": 0.05},
+            "controller": {"torque_feedback": "unity"},
+        }
+    )
+
+
+@pytest.mark.parametrize("payload", [1.0, 2.0])
+def test_linear_loop_predicts_the_simulated_mode(payload):
+    compiled = setup.compile(_unity_arm(payload))
+    loop = linear_arm.closed_loop(compiled)
+    mode = single.run(compiled).joint_metrics[0].dominant_mode
+    # measured: 1e-7 /s and 1e-9 Hz at 1 kg; a delay off by one physics step moves the growth by ~0.5 /s
+    assert mode.growth_rate_per_s == pytest.approx(loop.growth_rate_per_s, abs=1e-3)
+    assert mode.frequency_hz == pytest.approx(loop.dominant_frequency_hz, abs=1e-3)
+
+
+def test_arm_refuses_what_it_does_not_model():
+    with pytest.raises(JtfsimError, match="plant.effects"):
+        from_dict({"arm": {}, "plant": {"effects": [{"type": "armature", "inertia": 0.01}]}})
+    with pytest.raises(JtfsimError, match="payload.mass"):
+        from_dict({"arm": {"payload": {"mass": 3.0, "capacity": 2.0}}})
+    with pytest.raises(JtfsimError, match="pick_up_s"):
+        from_dict({"duration_s": 1.0, "arm": {"payload": {"mass": 1.0, "pick_up_s": 2.0}}})
+
+
+def test_one_joint_scenarios_have_no_arm_key():
+    assert "arm" not in from_dict({}).to_dict()
+    assert from_dict({"arm": {}}).to_dict()["arm"]["load_inertias"] is not None
