@@ -49,14 +49,12 @@ def run(args: argparse.Namespace) -> int:
         if figures is not None:
             from jtfsim import plots
             from jtfsim.plots import runs as run_plots
+            from jtfsim.sim.arm import joint_series
 
-            plots.save(
-                run_plots.tracking_error(result.timeseries, scen.name, m.verdict),
-                stage / "tracking_error",
-                figures,
-            )
-            torques = run_plots.torques(result.timeseries, scen.name, scen.actuator.torque_limit)
-            plots.save(torques, stage / "torques", figures)
+            for suffix, title, ts, verdict in joint_series(result):
+                plots.save(run_plots.tracking_error(ts, title, verdict), stage / f"tracking_error{suffix}", figures)
+                torques = run_plots.torques(ts, title, scen.actuator.torque_limit)
+                plots.save(torques, stage / f"torques{suffix}", figures)
     growth = m.growth_rate_per_s
     if args.json:
         console.print_json({"scenario": scen.name, "out": str(out), "metrics": m.to_json()})

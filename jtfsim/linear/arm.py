@@ -72,53 +72,86 @@ def tick_map(a: np.ndarray, b: np.ndarray, steps: int, delay_steps: int):
     return phi, g
 
 
-def closed_loop(setup: ArmSetup, configuration: tuple[float, float] | None = None) -> ArmLoop:
+@dataclass(frozen=True)
+class ArmSampledLoop:
+    """x_{k+1} = a x_k + b r_k, theta_k = c x_k at the ticks: inputs the joints' references,
+    outputs their rotor angles; ``command`` maps x to the commands u_k (one row per joint)."""
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    command: np.ndarray
+    command_from_reference: np.ndarray
+    dt: float
+    plant_states: int  # z: MuJoCo's [dq, qvel, act], first in x
+
+
+def sampled_loop(setup: ArmSetup, configuration: tuple[float, float] | None = None) -> ArmSampledLoop:
     """The arm's sampled closed loop with each joint's law (its realisation), at `configuration`."""
     scenario = setup.scenario
     a_h, b_h, m = step_jacobians(scenario, configuration)
     h = float(m.opt.timestep)
     steps = setup.arm.steps_per_tick
-    delay_steps = round(scenario.actuator.delay_s / h)
-    phi, g = tick_map(a_h, b_h, steps, delay_steps)
+    phi, g = tick_map(a_h, b_h, steps, round(scenario.actuator.delay_s / h))
     nz, nu, lags = phi.shape[0], len(JOINTS), len(g) - 1
     laws = [realisation_of(j.law) for j in setup.joints]
     sizes = [law.a.shape[0] for law in laws]
     total = nz + nu * lags + sum(sizes)
     # measured rows over z: theta_i and tau_s_i = -k dq_sensor - c v_sensor
-    nv = m.nv
     rows = []
     for i in JOINTS:
         rotor, sensor = m.joint(f"rotor_{i}").dofadr[0], m.joint(f"sensor_{i}").dofadr[0]
         theta, tau = np.zeros(nz), np.zeros(nz)
         theta[rotor] = 1.0
         tau[sensor] = -m.jnt_stiffness[m.dof_jntid[sensor]]
-        tau[nv + sensor] = -m.dof_damping[sensor]
+        tau[m.nv + sensor] = -m.dof_damping[sensor]
         rows.append((theta, tau))
-    # u_k = K x_k: joint i's command from its law's state and its measurements at the tick
-    k = np.zeros((nu, total))
+    # u_k = K x_k + K_r r_k: joint i's command from its law's state, its measurements and reference
+    k, k_r = np.zeros((nu, total)), np.zeros((nu, nu))
     law_at = nz + nu * lags
     for i, (law, (theta, tau)) in enumerate(zip(laws, rows, strict=True)):
         k[i, :nz] = law.d[0, 1] * theta + law.d[0, 2] * tau
         k[i, law_at : law_at + sizes[i]] = law.c[0]
+        k_r[i, i] = law.d[0, 0]
         law_at += sizes[i]
-    big = np.zeros((total, total))
-    big[:nz, :nz] = phi
-    big[:nz] += g[0] @ k
+    a, b = np.zeros((total, total)), np.zeros((total, nu))
+    a[:nz, :nz] = phi
+    a[:nz] += g[0] @ k
+    b[:nz] = g[0] @ k_r
     for lag in range(1, lags + 1):  # the delay line holds u_{k-1} .. u_{k-lags}
         at = nz + nu * (lag - 1)
-        big[:nz, at : at + nu] += g[lag]
+        a[:nz, at : at + nu] += g[lag]
     if lags:
-        big[nz : nz + nu] = k
+        a[nz : nz + nu], b[nz : nz + nu] = k, k_r
         for lag in range(2, lags + 1):
             at = nz + nu * (lag - 1)
-            big[at : at + nu, at - nu : at] = np.eye(nu)
+            a[at : at + nu, at - nu : at] = np.eye(nu)
     law_at = nz + nu * lags
-    for law, size, (theta, tau) in zip(laws, sizes, rows, strict=True):
+    for i, (law, size, (theta, tau)) in enumerate(zip(laws, sizes, rows, strict=True)):
         block = slice(law_at, law_at + size)
-        big[block, :nz] = np.outer(law.b[:, 1], theta) + np.outer(law.b[:, 2], tau)
-        big[block, block] = law.a
+        a[block, :nz] = np.outer(law.b[:, 1], theta) + np.outer(law.b[:, 2], tau)
+        a[block, block] = law.a
+        b[block, i] = law.b[:, 0]
         law_at += size
-    return _summarise(big, steps * h)
+    c = np.zeros((nu, total))
+    for i, (theta, _) in enumerate(rows):
+        c[i, :nz] = theta
+    return ArmSampledLoop(a, b, c, k, k_r, steps * h, nz)
+
+
+def closed_loop(setup: ArmSetup, configuration: tuple[float, float] | None = None) -> ArmLoop:
+    """Poles and dominant mode of the arm's sampled closed loop at `configuration`."""
+    loop = sampled_loop(setup, configuration)
+    return _summarise(loop.a, loop.dt)
+
+
+def reference_response(loop: ArmSampledLoop, source: int, target: int, frequency_hz) -> np.ndarray:
+    """theta_target / r_source of the sampled loop at z = exp(j 2 pi f dt) (joints 1 and 2)."""
+    f = np.atleast_1d(np.asarray(frequency_hz, float))
+    z = np.exp(2j * np.pi * f * loop.dt)
+    n = loop.a.shape[0]
+    x = np.linalg.solve(z[:, None, None] * np.eye(n) - loop.a, np.broadcast_to(loop.b[:, source - 1], (f.size, n))[..., None])
+    return (loop.c[target - 1] @ x)[..., 0]
 
 
 def _summarise(a: np.ndarray, dt: float) -> ArmLoop:

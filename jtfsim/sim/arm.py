@@ -116,6 +116,17 @@ def joint_view(timeseries: dict[str, np.ndarray], joint: int) -> dict[str, np.nd
     return {name: view[name] for name in CHANNELS}
 
 
+def joint_series(result: RunResult) -> list[tuple[str, str, dict[str, np.ndarray], str]]:
+    """(file suffix, title, one-joint time series, verdict) per joint: one for a joint's run, two for an arm's."""
+    name, ts = result.scenario.name, result.timeseries
+    if not result.joint_metrics:
+        return [("", name, ts, result.metrics.verdict)]
+    return [
+        (f"_joint{i}", f"{name}, joint {i}", joint_view(ts, i), m.verdict)
+        for i, m in enumerate(result.joint_metrics, start=1)
+    ]
+
+
 def combined(per_joint: tuple[RunMetrics, ...]) -> RunMetrics:
     """The arm's metrics: the worse joint's. Unstable if either is, stable only if both are,
     else undetermined; the errors, growth and torques are the larger joint's."""

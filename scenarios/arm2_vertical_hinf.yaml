@@ -1,0 +1,14 @@
+# The two-link direct-drive arm in a vertical plane (jtfsim experiment arm2; docs/model.md §10):
+# link 1 horizontal, the elbow at 0.5 rad, a 1 kg tip payload; the arm starts at rest with the
+# integrators empty and no gravity model anywhere, so gravity (33 N m on joint 1) is a load
+# torque each joint must reject (hinf torque feedback).
+name: arm2-vertical-hinf
+duration_s: 3.0
+seed: 20
+arm:
+  plane: vertical
+  payload: {mass: 1.0, capacity: 2.0}
+  elbow_reference: {type: sine, amplitude: 0.0, offset: 0.5}
+reference: {type: sine, amplitude: 0.0}
+controller:
+  torque_feedback: {hinf: {w1: load}}   # load-decoupling design over each joint's resolved range
