@@ -51,6 +51,11 @@ class ArmSetup:
         """Joint 1's H-infinity design (the one `Setup.design` readers look for), or None."""
         return self.joints[0].design
 
+    @property
+    def torque_filter(self):
+        """Joint 1's Q (the one `Setup.torque_filter` readers look for)."""
+        return self.joints[0].torque_filter
+
 
 def start_angles(scenario: Scenario) -> tuple[float, float]:
     """The joints' reference angles at t = 0 (where the arm starts) [rad]."""

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from jtfsim.experiments.arm2 import Arm2Experiment
 from jtfsim.experiments.cases import COHERENCE_MIN, FULL, QUICK, Case, Durations, load_case
 from jtfsim.experiments.dynamic import DynamicLoadExperiment
 from jtfsim.experiments.friction import FrictionExperiment
@@ -54,6 +55,7 @@ NAMED: dict[str, tuple[Experiment, ...]] = {
     "inner-loops": (InnerLoopsExperiment(),),
     "ripple": (RippleExperiment(),),
     "friction": (FrictionExperiment(),),
+    "arm2": (Arm2Experiment(),),
 }
 
 

@@ -1,0 +1,40 @@
+"""`jtfsim experiment arm2 --quick`: its acceptance numbers, computed against independent estimates."""
+
+import pytest
+
+from jtfsim.experiments import reproduce
+
+
+@pytest.fixture(scope="module")
+def arm():
+    rep = reproduce.run_experiments(reproduce.NAMED["arm2"], quick=True)
+    return rep.summary["arm2"], {c["id"]: c for c in rep.summary["claims"]}
+
+
+def test_unity_boundaries_linear_against_bisection_in_simulation(arm):
+    summary, _ = arm
+    for key in ("elbow", "payload"):
+        b = summary["boundaries"][key]
+        # measured 0.02 % (elbow) and 0.04 % (payload); the issue's bound 3 %
+        assert b["linear"] is not None and b["simulated"] is not None
+        assert abs(b["simulated"] - b["linear"]) <= 0.03 * abs(b["linear"])
+    # unity loses stability as the elbow extends (stable folded, unstable stretched out)
+    assert summary["boundaries"]["elbow"]["becomes"] == "stable"
+
+
+def test_coupling_reduction_agrees_with_the_linear_prediction(arm):
+    summary, claims = arm
+    hinf = summary["coupling"]["cases"]["hinf"]
+    # measured 6.28 simulated against 6.12 linear (2.6 %); the issue's bound 20 %
+    assert hinf["reduction"] > 1
+    assert hinf["reduction"] == pytest.approx(hinf["predicted_reduction"], rel=0.2)
+    assert claims["arm1"]["holds"]
+
+
+def test_claims_follow_their_numbers(arm):
+    summary, claims = arm
+    inv = summary["invariance"]["laws"]
+    assert claims["arm2b"]["holds"] == (inv["hinf"]["peak_sensitivity_spread_db"] < inv["none"]["peak_sensitivity_spread_db"])
+    assert claims["arm6"]["holds"] == (summary["boundaries"]["hinf_map"]["stable_fraction"] == 1.0)
+    grav = summary["gravity"]["cases"]
+    assert claims["arm5"]["holds"] == (grav["hinf"]["peak_sag_1_rad"] <= 0.5 * grav["none"]["peak_sag_1_rad"])
