@@ -198,6 +198,10 @@ def analyze(args: argparse.Namespace) -> int:
 
     figures = _figure_options(args)
     scen = _checked_scenario(args, args.scenario)
+    if scen.arm is not None:
+        from jtfsim.arm_commands import analyze_arm
+
+        return analyze_arm(args, scen, figures)
     lo, hi = args.inertia_range
     low, high = INERTIA_RANGE  # the load inertias a scenario may have
     if not low <= lo < hi <= high:

@@ -80,8 +80,9 @@ class ArmSampledLoop:
     a: np.ndarray
     b: np.ndarray
     c: np.ndarray
-    command: np.ndarray
-    command_from_reference: np.ndarray
+    command: np.ndarray  # K: u_k = K x_k + K_r r_k
+    command_from_reference: np.ndarray  # K_r
+    command_input: np.ndarray  # how u_k enters x_{k+1}: a = (the loop open at the commands) + command_input K
     dt: float
     plant_states: int  # z: MuJoCo's [dq, qvel, act], first in x
 
@@ -136,7 +137,20 @@ def sampled_loop(setup: ArmSetup, configuration: tuple[float, float] | None = No
     c = np.zeros((nu, total))
     for i, (theta, _) in enumerate(rows):
         c[i, :nz] = theta
-    return ArmSampledLoop(a, b, c, k, k_r, steps * h, nz)
+    command_input = np.zeros((total, nu))
+    command_input[:nz] = g[0]
+    if lags:
+        command_input[nz : nz + nu] = np.eye(nu)
+    return ArmSampledLoop(a, b, c, k, k_r, command_input, steps * h, nz)
+
+
+def broken_at(loop: ArmSampledLoop, joint: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C) of the loop opened at joint `joint`'s command: input the command the actuator
+    receives, output the one the law computes; the other joint's loop stays closed."""
+    i = joint - 1
+    b = loop.command_input[:, i : i + 1]
+    c = loop.command[i : i + 1]
+    return loop.a - b @ c, b, c
 
 
 def closed_loop(setup: ArmSetup, configuration: tuple[float, float] | None = None) -> ArmLoop:

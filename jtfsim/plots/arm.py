@@ -24,23 +24,35 @@ def coupling(runs: dict, spectra: dict, settle_s: float) -> Figure:
     return fig
 
 
+def _map(grid: dict, key: str, title: str):
+    elbows, payloads = np.asarray(grid["elbow_rad"]), np.asarray(grid["payload_kg"])
+    growth = np.asarray(grid[key])
+    fig = Figure(figsize=(WIDTH_IN, 3.6), layout="constrained")
+    ax = fig.subplots()
+    # a symmetric scale clipped at 20 /s, so a fast-growing corner does not wash out the boundary
+    scale = min(max(float(np.max(np.abs(growth))), 1e-9), 20.0)
+    shown = ax.pcolormesh(np.degrees(elbows), payloads, growth, cmap="RdBu_r", vmin=-scale, vmax=scale, shading="nearest")
+    if growth.min() < 0 < growth.max():
+        ax.contour(np.degrees(elbows), payloads, growth, levels=[0.0], colors="k", linewidths=0.8)
+    fig.colorbar(shown, ax=ax, label="linear growth rate [1/s] (> 0: unstable)")
+    ax.set(xlabel="elbow angle q2 [deg]", ylabel="tip payload [kg]", title=title)
+    return fig, ax
+
+
+@styled
+def growth_map(grid: dict, title: str) -> Figure:
+    """The arm's linear growth rate over elbow angle and payload (black: |z| = 1)."""
+    return _map(grid, "growth_rate_per_s", title)[0]
+
+
 @styled
 def stability_map(bounds: dict) -> Figure:
     """Unity gain's linear growth rate over elbow angle and payload, its boundaries (linear, simulated)."""
-    grid = bounds["map"]
-    elbows, payloads = np.asarray(grid["elbow_rad"]), np.asarray(grid["payload_kg"])
-    growth = np.asarray(grid["linear_growth_per_s"])
-    fig = Figure(figsize=(WIDTH_IN, 3.6), layout="constrained")
-    ax = fig.subplots()
-    scale = max(float(np.max(np.abs(growth))), 1e-9)
-    shown = ax.pcolormesh(np.degrees(elbows), payloads, growth, cmap="RdBu_r", vmin=-scale, vmax=scale, shading="nearest")
-    ax.contour(np.degrees(elbows), payloads, growth, levels=[0.0], colors="k", linewidths=0.8)
-    fig.colorbar(shown, ax=ax, label="linear growth rate [1/s] (> 0: unstable)")
+    fig, ax = _map(bounds["map"], "linear_growth_per_s", "Unity gain on both joints: stability (black: |z| = 1)")
     e, p = bounds["elbow"], bounds["payload"]
     if e.get("simulated") is not None:
         ax.plot(np.degrees(e["simulated"]), bounds["payload_for_elbow_kg"], "o", mfc="none", mec="k", label="simulated boundary")
     if p.get("simulated") is not None:
         ax.plot(0.0, p["simulated"], "o", mfc="none", mec="k")
-    ax.set(xlabel="elbow angle q2 [deg]", ylabel="tip payload [kg]", title="Unity gain on both joints: stability (black: |z| = 1)")
     ax.legend(loc="upper right", fontsize=7)
     return fig
