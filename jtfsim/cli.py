@@ -160,6 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=argtypes.path, help="output directory (default runs/<name>)"
     ).complete = console.DIRECTORY
     exp.add_argument("--quick", action="store_true", help="shorter runs")
+    exp.add_argument("--video", action="store_true", help="add the experiment's video (arm2: coupling, none | H-inf)")
     _add_set_arg(exp, "set a value in every scenario of the experiment (YAML syntax)")
     console.add_output_options(exp)
     _add_limit_args(exp)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from jtfsim import console, formats, limits, outputs, results, scenario, setup
 from jtfsim.errors import JtfsimError
+from jtfsim.experiment_command import experiment  # noqa: F401 - cli runs commands by name
 from jtfsim.joint_commands import datasheet, excitation, identify  # noqa: F401 - cli runs commands by name
 from jtfsim.scenario.strict import INERTIA_RANGE
 from jtfsim.sim import single
@@ -123,39 +124,6 @@ def reproduce(args: argparse.Namespace) -> int:
             args,
             f"claim ({claim['id']}) does not hold: {claim['paper']}: {claim['quantity']} (criterion {claim['criterion']})",
         )
-    return 0
-
-
-def experiment(args: argparse.Namespace) -> int:
-    from jtfsim.experiments import report, reproduce
-
-    if args.list:
-        for name, experiments in reproduce.NAMED.items():
-            print(f"{name}: " + ", ".join(e.name for e in experiments))
-        return 0
-    if args.name not in reproduce.NAMED:
-        given = "no experiment given" if args.name is None else f"unknown experiment {args.name!r}"
-        raise JtfsimError(f"{given}: choose one of {', '.join(reproduce.NAMED)} (jtfsim experiment --list)")
-    experiments = reproduce.NAMED[args.name]
-    figures = _figure_options(args)
-    overrides = scenario.parse_overrides(args.overrides)
-    out = Path(args.out if args.out is not None else f"runs/{args.name}")
-    target = outputs.check(out, kind="experiment", overwrite=args.overwrite)
-    steps = [step for e in experiments for step in e.steps]
-    with console.progress_bar(args, args.name, len(steps)) as bar:
-
-        def step(name: str) -> None:
-            bar.set_postfix_str(name, refresh=False)
-            bar.update(1)
-
-        rep = reproduce.run_experiments(experiments, quick=args.quick, overrides=overrides, progress=step)
-    with outputs.writing(target, "experiment") as stage:
-        report.write(rep, stage, figures)
-    claims = rep.summary["claims"]
-    failed = report.failed_claims(rep.summary)
-    if args.json:
-        console.print_json({"out": str(out), "report": str(out / "report.md"), "summary": rep.summary})
-    console.summary(args, f"{args.name}: {len(claims) - len(failed)} of {len(claims)} claims hold -> {out / 'report.md'}")
     return 0
 
 

@@ -32,7 +32,7 @@ LAYERS = [
     {"jtfsim.results", "jtfsim.plots", "jtfsim.viz"},
     {"jtfsim.experiments", "jtfsim.sweep", "jtfsim.identify", "jtfsim.datasheet"},
     {"jtfsim.api"},
-    {"jtfsim.cli", "jtfsim.cli_types", "jtfsim.commands", "jtfsim.joint_commands", "jtfsim.arm_commands", "jtfsim.console", "jtfsim.__main__", "jtfsim"},
+    {"jtfsim.cli", "jtfsim.cli_types", "jtfsim.commands", "jtfsim.joint_commands", "jtfsim.arm_commands", "jtfsim.experiment_command", "jtfsim.console", "jtfsim.__main__", "jtfsim"},
 ]
 
 

@@ -164,6 +164,16 @@ class Arm2Experiment:
         body = {"arm2": summary}
         return Section(self.name, cases, body, arm_claims(body))
 
+    video_name = "arm2_coupling.mp4"  # what `jtfsim experiment arm2 --video` adds to its report
+    video_caption = "the coupling runs side by side (no JTF | H∞): joint 2 swings while joint 1 holds."
+
+    def video(self, section: Section, path) -> None:
+        """The coupling runs side by side, none | H-infinity, both joints in each panel."""
+        from jtfsim.viz import video
+
+        runs = [section.cases[("coupling", law)].result for law in ("none", "hinf")]
+        video.arm_comparison_video(runs, [LABEL["none"], LABEL["hinf"]], path)
+
     def report_lines(self, summary: dict[str, Any]) -> list[str]:
         from jtfsim.experiments.arm2_report import report_lines
 

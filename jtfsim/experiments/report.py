@@ -99,11 +99,12 @@ def markdown(summary: dict, figures: list[str], video: str | None = None, experi
     ]
     lines += [f"![{name.rsplit('.', 1)[0]}]({name})" for name in figures]
     if video:
-        lines += [
-            "",
-            f"Video: [{video}]({video}), the 1.9 kg m² dynamic-load runs side by side (none | unity | H∞), "
-            "slowed down, tracking errors drawn magnified about the reference (both factors on the overlay).",
-        ]
+        caption = next(
+            (e.video_caption for e in experiments if getattr(e, "video_name", None) == video),
+            "the 1.9 kg m² dynamic-load runs side by side (none | unity | H∞), slowed down, tracking errors "
+            "drawn magnified about the reference (both factors on the overlay).",
+        )
+        lines += ["", f"Video: [{video}]({video}), {caption}"]
     files = [line for e in experiments for line in getattr(e, "files_note", ())]
     lines += ["", "; ".join([*files, "the resolved scenario of every run: `scenarios/`."]), ""]
     return "\n".join(lines)
