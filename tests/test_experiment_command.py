@@ -15,6 +15,7 @@ def test_list_names_every_experiment_and_its_sections():
         "inner-loops: inner_loops",
         "ripple: ripple",
         "friction: friction",
+        "arm2: arm2",
     ]
 
 
