@@ -35,6 +35,18 @@ def _scratch_directories(tmp_path_factory):
     cache.set_default_cache(None)
 
 
+@pytest.fixture(scope="module")
+def rendering():
+    """Skip where no headless OpenGL backend renders (no EGL, no OSMesa, MUJOCO_GL off)."""
+    from jtfsim.errors import JtfsimError
+    from jtfsim.viz import backend
+
+    try:
+        backend.choose_backend()
+    except JtfsimError as err:
+        pytest.skip(str(err))
+
+
 def simulate(s):
     """The single-run engine on a compiled scenario."""
     return single.run(setup.compile(s))

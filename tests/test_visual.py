@@ -113,14 +113,6 @@ def test_the_cli_refuses_a_bad_mujoco_gl_in_one_line(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.fixture(scope="module")
-def rendering():
-    try:
-        backend.choose_backend()
-    except JtfsimError as err:
-        pytest.skip(str(err))
-
-
 def _replay(angle: float) -> Replay:
     """A two-tick log holding the joint at `angle`, tracking it exactly."""
     scen = scenario.from_dict({"duration_s": 0.002})

@@ -20,6 +20,7 @@ from jtfsim.errors import JtfsimError, one_line
 from jtfsim.files import check_name_room, is_regular
 from jtfsim.formats import temporary_sibling
 from jtfsim.renames import rename_no_replace
+from jtfsim.sim.result import RunResult
 from jtfsim.viz import DEFAULT_FPS, DEFAULT_MAGNIFICATION, DEFAULT_SPEED, DEFAULT_WIDTH, encode
 from jtfsim.viz.frames import FrameMaker
 from jtfsim.viz.replay import Replay
@@ -189,4 +190,27 @@ def reproduction_video(dynamic: dict, path: str | Path, load: float = 1.9, **opt
     """The dynamic-load runs at `load` side by side, none | unity | H∞ (`dynamic`: (load, case) -> Case)."""
     cases = [case for case in ("none", "unity", "hinf") if (load, case) in dynamic]
     replays = [Replay.from_result(dynamic[(load, case)].result) for case in cases]
+    return render_video(replays, path, **options)
+
+
+def arm_comparison_video(
+    results: Sequence[RunResult], labels: Sequence[str], path: str | Path, **options
+) -> VideoInfo:
+    """Arm runs side by side in one video, one labelled panel each (e.g. none | H∞), both joints in each.
+
+    `results` are arm runs in memory (`RunResult`s of scenarios with an `arm` section, typically one
+    scenario under different torque feedback), `labels` one panel title per run, in the same order.
+    Each panel shows the whole arm from its front camera, each joint's tracking error and sensor
+    torque, and an error strip per joint on one scale per joint across the panels. `options` are
+    `render_video`'s (speed, fps, width, magnification, duration_s, overwrite, max_frames); the file is
+    written as `render_video` writes it (refused if it exists unless `overwrite`, replaced only when
+    complete). JtfsimError, before any frame is rendered, if a result is not an arm run or the labels
+    do not match the runs.
+    """
+    if len(labels) != len(results):
+        raise JtfsimError(f"labels: {len(labels)} given for {len(results)} run(s); need one per run")
+    for result, label in zip(results, labels, strict=True):
+        if result.scenario.arm is None:
+            raise JtfsimError(f"{label}: not an arm run (its scenario has no arm section)")
+    replays = [Replay.from_result(result, label) for result, label in zip(results, labels, strict=True)]
     return render_video(replays, path, **options)

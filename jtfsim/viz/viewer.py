@@ -5,7 +5,7 @@ The viewer needs a display that GLFW can open; without one `require_display` ref
 one line before anything is simulated (MuJoCo's own failure would abort the process and
 leave MUJOCO_LOG.TXT behind). Live, the single-run engine steps the loop and the viewer paces each
 tick to the wall clock (mouse perturbations act on the joint); when the run ends its last
-state stays on screen. A replay loops until the window is closed, showing the last logged
+state stays on screen. An arm scenario is shown the same way, from the arm model's camera. A replay loops until the window is closed, showing the last logged
 tick at or before the wall-clock time.
 """
 
@@ -18,11 +18,11 @@ import warnings
 
 import mujoco
 
+from jtfsim.arm_setup import ArmSetup
 from jtfsim.errors import JtfsimError
-from jtfsim.plant import mjcf
 from jtfsim.setup import Setup
 from jtfsim.sim import single
-from jtfsim.viz import CAMERA
+from jtfsim.viz import scene
 from jtfsim.viz.replay import Replay
 
 FRAME_S = 1 / 60  # the viewer's refresh period
@@ -65,12 +65,12 @@ class _Closed(Exception):
     """The window was closed: abandon the live run."""
 
 
-def _follow(window, model: mujoco.MjModel) -> None:
+def _follow(window, model: mujoco.MjModel, camera: str) -> None:
     window.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
-    window.cam.fixedcamid = model.camera(CAMERA).id
+    window.cam.fixedcamid = model.camera(camera).id
 
 
-def _launch(model: mujoco.MjModel, data: mujoco.MjData):
+def _launch(model: mujoco.MjModel, data: mujoco.MjData, camera: str):
     import mujoco.viewer
 
     try:
@@ -79,22 +79,24 @@ def _launch(model: mujoco.MjModel, data: mujoco.MjData):
         raise JtfsimError(
             f"jtfsim view: MuJoCo's viewer did not start ({str(err).splitlines()[0]})"
         ) from None
-    _follow(window, model)
+    _follow(window, model, camera)
     return window
 
 
-def live(compiled: Setup, speed: float = 1.0) -> None:
-    """Step a compiled scenario's loop with the single-run engine, paced to the wall clock in the viewer."""
+def live(compiled: Setup | ArmSetup, speed: float = 1.0) -> None:
+    """Step a compiled scenario's loop (the joint's or the arm's) with the single-run engine, paced to
+    the wall clock in the viewer."""
     require_display()
     if speed <= 0:
         raise JtfsimError(f"--speed {speed:g} must be positive")
     period = compiled.scenario.control_period_s
+    camera = scene.camera(compiled.scenario)
     state: dict = {"window": None}
 
     def observe(k: int, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         window = state.get("window")
         if window is None:
-            window = state["window"] = _launch(model, data)
+            window = state["window"] = _launch(model, data, camera)
             state["start"] = state["synced"] = time.perf_counter()
         if not window.is_running():
             raise _Closed
@@ -123,14 +125,13 @@ def view(replay: Replay, speed: float = 1.0, magnification: float = 1.0) -> None
     require_display()
     if speed <= 0 or magnification <= 0:
         raise JtfsimError(f"--speed {speed:g} and --magnify {magnification:g} must be positive")
-    model = mjcf.build_spec(replay.scenario).compile()
+    model = scene.build_spec(replay.scenario).compile()
     data = mujoco.MjData(model)
-    rotor, sensor = (int(model.joint(name).qposadr[0]) for name in ("rotor", "sensor"))
-    with _launch(model, data) as window:
+    hinges = scene.hinges(model, replay.scenario)
+    with _launch(model, data, scene.camera(replay.scenario)) as window:
         start = time.perf_counter()
         while window.is_running():
             t = ((time.perf_counter() - start) * speed) % replay.end_s
-            data.qpos[rotor], data.qpos[sensor] = replay.pose(t, magnification).qpos
-            mujoco.mj_forward(model, data)
+            scene.set_pose(model, data, hinges, replay.pose(t, magnification).qpos)
             window.sync()
             time.sleep(FRAME_S)
