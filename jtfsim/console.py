@@ -90,7 +90,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "render a run (or a scenario, run first) to a video, offscreen",
         "Replay run directories (or scenario files, simulated first) with MuJoCo's offscreen "
         "renderer and encode an H.264 video with an overlay of time, tracking error and sensor "
-        "torque. Slow motion and angle magnification are on by default and stated on every frame; "
+        "torque (of each joint, for a run of the two-link arm). Slow motion and angle magnification "
+        "are on by default and stated on every frame; "
         "videos need imageio-ffmpeg: pip install imageio-ffmpeg (or, in the checkout, pip install -e '.[video]').",
         "jtfsim render runs/unity19 --out unity19.mp4\n"
         "jtfsim render runs/none19 --side-by-side runs/unity19 runs/hinf19 --out load_1.9.mp4 --speed 0.1",
@@ -99,7 +100,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "step a scenario live, or replay a run, in MuJoCo's viewer",
         "Open MuJoCo's passive viewer (needs a display): a scenario file is stepped live by its "
         "fixed-rate loop in real time (perturbations act on the joint), a run directory is "
-        "replayed in a loop.",
+        "replayed in a loop. An arm scenario or run is shown from the arm's front camera.",
         "jtfsim view scenarios/dynamic_load_1.9_unity.yaml\njtfsim view runs/unity19 --speed 0.25 --magnify 20",
     ),
     "scenarios": (
