@@ -27,15 +27,13 @@ def test_every_scenario_smoke_runs(path, tmp_path):
     out = tmp_path / "run"
     proc = jtfsim("run", str(path), "--out", str(out), "--set", "duration_s=0.3")
     assert proc.returncode == 0, proc.stderr
-    for name in (
-        "scenario.yaml",
-        "model.xml",
-        "timeseries.npz",
-        "timeseries.csv",
-        "metrics.json",
-        "tracking_error.png",
-        "torques.png",
-    ):
+    # an arm's run has its figures per joint, and each joint's metrics beside the arm's
+    figures = (
+        ("tracking_error_joint1.png", "tracking_error_joint2.png", "torques_joint1.png", "torques_joint2.png", "joint_metrics.json")
+        if path.stem.startswith("arm2")
+        else ("tracking_error.png", "torques.png")
+    )
+    for name in ("scenario.yaml", "model.xml", "timeseries.npz", "timeseries.csv", "metrics.json", *figures):
         assert (out / name).is_file(), name
     metrics = json.loads((out / "metrics.json").read_text())
     assert METRIC_KEYS <= set(metrics)
