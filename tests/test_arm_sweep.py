@@ -133,20 +133,23 @@ def test_a_payload_boundary_is_bisected_and_set_beside_the_linear_model(write_ar
     assert json.loads(again.boundaries_path.read_text()) == again.boundaries.to_json()
 
 
-@pytest.mark.slow  # a sweep with its probes and bisection (about 16 s, more on a loaded machine)
+# a sweep with its probes and bisection: about 10 s (16 s on a loaded machine)
 def test_no_arm_case_beyond_its_own_boundary_is_stable(write_arm_sweep, tmp_path):
     """As for the joint (tests/test_verdicts.py): the cases past the payload the bisection found,
-    each judged on its own run, are unstable or undetermined, never stable."""
+    each judged on its own run, are unstable or undetermined, never stable; the boundary is where
+    the arm's linear model puts it."""
     spec = {
         "set": {"duration_s": 3.0},
         "grid": {"arm.payload.mass": [0.8, 1.0, 1.1, 1.3, 1.6]},
-        "boundaries": {"axis": "arm.payload.mass", "tolerance": 0.01, "linear": False},
+        "boundaries": {"axis": "arm.payload.mass", "tolerance": 0.01},
     }
     result = run_sweep(write_arm_sweep(spec), tmp_path / "out", workers=2, progress=False)
     (group,) = result.boundaries.to_json()["groups"]
     (transition,) = group["transitions"]
     edge = transition["simulation"]
     assert transition["becomes"] == "unstable" and 1.0 < edge < 1.1
+    # and the arm's linear model (jtfsim.linear.arm.closed_loop, the hook) agrees within the issue's 3 %
+    assert abs(transition["relative_difference"]) < 0.03
     beyond = [row for row in result.rows if row["arm.payload.mass"] > edge]
     assert len(beyond) == 3
     for row in beyond:
