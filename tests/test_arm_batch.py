@@ -123,3 +123,19 @@ def test_arms_of_other_law_kinds_or_rates_run_in_their_own_batches(arm_setups):
     fast = setup.compile(arm_case(controller__rate_hz=2000.0))
     keys = {arm_lockstep.group_key(s) for s in [*arm_setups, fast]}
     assert len(keys) == 2
+
+
+def test_the_memory_estimates_cover_an_arm_run_and_batch():
+    """limits.run_bytes counts the arm's 15 channels: not below what a run or a batch of arms takes."""
+    from test_limits import peak_bytes
+
+    from jtfsim import limits
+
+    busy = {"duration_s": 3.0, "controller__sensor_noise_rms": 0.1, "controller__encoder_resolution_rad": 1e-6}
+    s = arm_case({"payload": {"mass": 0.5}}, **busy)
+    compiled = setup.compile(s)
+    assert peak_bytes(lambda: single.run(compiled)) <= limits.run_bytes(s)
+    lanes = [setup.compile(arm_case({"payload": {"mass": 0.5}}, seed=i, **busy)) for i in range(8)]
+    measured = peak_bytes(lambda: lockstep.run_batch(lanes, nthread=1, keep_timeseries=False))
+    assert measured <= limits.run_bytes(s, lanes=8), measured
+    assert limits.run_bytes(s) > limits.run_bytes(scenario.from_dict({"duration_s": 3.0}))
