@@ -38,3 +38,22 @@ def test_claims_follow_their_numbers(arm):
     assert claims["arm6"]["holds"] == (summary["boundaries"]["hinf_map"]["stable_fraction"] == 1.0)
     grav = summary["gravity"]["cases"]
     assert claims["arm5"]["holds"] == (grav["hinf"]["peak_sag_1_rad"] <= 0.5 * grav["none"]["peak_sag_1_rad"])
+
+
+@pytest.mark.slow
+def test_experiment_video_shows_none_and_hinf_side_by_side(tmp_path):
+    import imageio_ffmpeg
+
+    from cli_helpers import run_cli
+
+    out = tmp_path / "arm2"
+    code, _, err = run_cli("experiment", "arm2", "--quick", "--video", "--out", out)
+    assert code == 0, err
+    video = out / "arm2_coupling.mp4"
+    frames, _ = imageio_ffmpeg.count_frames_and_secs(str(video))
+    reader = imageio_ffmpeg.read_frames(str(video))
+    meta = next(reader)
+    width, height = meta["size"]
+    # two panels (none | H-inf) of 640 px: 2 s at half speed and 30 frames/s of video
+    assert (width, frames) == (1280, 120)
+    assert "arm2_coupling.mp4" in (out / "report.md").read_text()

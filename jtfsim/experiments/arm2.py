@@ -35,6 +35,7 @@ PREDICTION_TOLERANCE = 0.2  # the issue's: simulated reduction within 20 % of th
 ELBOWS_DEG = (0.0, 60.0, 120.0)
 INVARIANCE_PAYLOAD_KG = 1.0
 PICK_UP = {"s": 2.0, "kg": 2.0, "elbow_rad": 0.5}
+VIDEO_S = 2.0  # simulated seconds the --video shows
 SAG_FACTOR = 0.5  # our criterion for "rejected": H-infinity's peak sag at most half of no JTF's
 
 
@@ -172,7 +173,8 @@ class Arm2Experiment:
         from jtfsim.viz import video
 
         runs = [section.cases[("coupling", law)].result for law in ("none", "hinf")]
-        video.arm_comparison_video(runs, [LABEL["none"], LABEL["hinf"]], path)
+        # 2 s at half speed: three swings of the elbow in 120 frames (a full-length video takes minutes)
+        video.arm_comparison_video(runs, [LABEL["none"], LABEL["hinf"]], path, duration_s=VIDEO_S, speed=0.5)
 
     def report_lines(self, summary: dict[str, Any]) -> list[str]:
         from jtfsim.experiments.arm2_report import report_lines
