@@ -43,7 +43,6 @@ def test_claims_follow_their_numbers(arm):
 @pytest.mark.slow
 def test_experiment_video_shows_none_and_hinf_side_by_side(tmp_path):
     import imageio_ffmpeg
-
     from cli_helpers import run_cli
 
     out = tmp_path / "arm2"
