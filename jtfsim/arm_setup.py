@@ -110,10 +110,7 @@ def compile_arm(scenario: Scenario, law_of: Callable[[Scenario], tuple[Any, Any,
         noise = streams[2 * i - 1].standard_normal(n_ticks) * rms if rms > 0 else None
         preset = None
         if scenario.start_on_reference and n_ticks:
-            rate0 = signals.reference_rate(own.reference, 0.0)
-            d.qpos[addresses.rotor_qpos] = reference[0]
-            d.qvel[addresses.rotor_dof] = rate0
-            preset = bumpless_preset(own, float(reference[0]), rate0)
+            preset = place_on_reference(d, addresses.rotor_qpos, addresses.rotor_dof, own, float(reference[0]))
         joints.append(ArmJointSetup(own, q, design, law, reference, noise, preset))
     mujoco.mj_forward(m, d)
     for addresses in model.joints:  # an idle actuator before t = 0
@@ -122,6 +119,14 @@ def compile_arm(scenario: Scenario, law_of: Callable[[Scenario], tuple[Any, Any,
     state = np.empty(mujoco.mj_stateSize(m, _INTEGRATION))
     mujoco.mj_getState(m, d, state, _INTEGRATION)
     return ArmSetup(scenario, model, tuple(joints), state)
+
+
+def place_on_reference(d: mujoco.MjData, rotor_qpos: int, rotor_dof: int, scenario: Scenario, r0: float):
+    """Put a rotor on its reference's angle r0 and rate at t = 0; the PID preset that goes with it."""
+    rate0 = signals.reference_rate(scenario.reference, 0.0)
+    d.qpos[rotor_qpos] = r0
+    d.qvel[rotor_dof] = rate0
+    return bumpless_preset(scenario, r0, rate0)
 
 
 def bumpless_preset(scenario: Scenario, r0: float, rate0: float) -> tuple[float, float, float, float]:

@@ -16,7 +16,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from jtfsim.arm_setup import ArmSetup, bumpless_preset, compile_arm
+from jtfsim.arm_setup import ArmSetup, compile_arm, place_on_reference
 from jtfsim.controller import DiscreteFilter, PidGains, PidJtf, UserLaw
 from jtfsim.controller.observer import PidCompensated
 from jtfsim.errors import JtfsimError
@@ -175,10 +175,7 @@ def start(scenario: Scenario, joint: JointModel) -> Start:
     d = mujoco.MjData(m)
     preset = None
     if scenario.start_on_reference and n_ticks:
-        rate0 = signals.reference_rate(scenario.reference, 0.0)
-        d.qpos[joint.rotor_qpos] = reference[0]
-        d.qvel[joint.rotor_dof] = rate0
-        preset = bumpless_preset(scenario, float(reference[0]), rate0)
+        preset = place_on_reference(d, joint.rotor_qpos, joint.rotor_dof, scenario, float(reference[0]))
     mujoco.mj_forward(m, d)
     # a consistent (all-zero) command history: the actuator has been idle before t = 0
     history = m.actuator_history[joint.motor]
