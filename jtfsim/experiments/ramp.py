@@ -16,6 +16,8 @@ from jtfsim.experiments import bands, claims, spectral
 from jtfsim.experiments.cases import COHERENCE_MIN, Case, finite, load_case, model_grid, run_case, yes
 from jtfsim.experiments.section import Context, Section
 from jtfsim.plant import actuator, transfer
+from jtfsim.plant.discrete import delivered_torque_response
+from jtfsim.plant.parameters import joint_parameters
 from jtfsim.scenario import Scenario
 
 CASES = ("none", "unity", "hinf")
@@ -62,8 +64,11 @@ def ramp_case(case: str, durations, overrides: dict | None = None, nominal_actua
 
 
 def true_actuator_response(scen: Scenario, frequency_hz) -> np.ndarray:
-    """The simulated hardware's u_k -> tau_d(t_k): exact for a command held over each tick."""
+    """The simulated hardware's u_k -> delivered torque at t_k: exact for a command held over each tick
+    (with `actuator.unmodelled`, through its current loop too)."""
     act, dt = scen.actuator, scen.control_period_s
+    if act.unmodelled is not None:
+        return delivered_torque_response(joint_parameters(scen), frequency_hz)
     return actuator.sampled_response(frequency_hz, 1.0, act.time_constant_s, act.delay_s, dt)
 
 

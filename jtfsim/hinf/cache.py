@@ -23,7 +23,7 @@ from jtfsim.errors import JtfsimError, JtfsimWarning
 from jtfsim.files import read_regular
 from jtfsim.formats import write_text_atomic
 from jtfsim.hinf.result import TorqueFilterDesign
-from jtfsim.plant.effects import effects_of
+from jtfsim.plant.effects import plant_effects
 from jtfsim.scenario import Hinf, HinfSpec, Scenario
 from jtfsim.version import __version__
 
@@ -56,9 +56,11 @@ def design_key(scenario: Scenario) -> str:
     # no weight depends on the link: W1 = load builds Lambda at the listed load_inertias without
     # gravity (weights.load_weight_rows), so cases that differ only in their load share a design
     data["plant"].pop("link")
+    # the design's actuator model is the nominal one: the unmodelled current loop is what it lacks
+    data["actuator"].pop("unmodelled")
     # only the effects' linear parts enter a design: the nonlinear ones (cogging, ripple,
     # friction) share the design of the joint without them
-    built = effects_of(scenario)
+    built = plant_effects(scenario)
     data["plant"]["effects"] = [e for e, b in zip(data["plant"]["effects"], built, strict=True) if not b.nonlinear]
     if not data["plant"]["effects"]:  # no effects: the key every earlier design was stored under
         data["plant"].pop("effects")

@@ -23,6 +23,10 @@ class Effect:
         """The effect of its scenario section (default: the section is the constructor's argument)."""
         return cls(section)
 
+    def for_run(self) -> Effect:
+        """The object one run uses: this one, or a fresh copy for an effect with state (at rest)."""
+        return self
+
     def edit(self, spec: mujoco.MjSpec) -> None:
         """Change the model spec at compile time."""
 

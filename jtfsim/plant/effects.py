@@ -16,7 +16,9 @@ An effect may do any of four things, each optional:
 - ``channels`` and ``log(theta, omega)``: named values logged at every tick beside the
   run's own channels;
 - ``linear(p)``: its linear part, as the `JointParameters` it changes; or ``nonlinear =
-  True``, and the analysis says the linear model leaves it out.
+  True``, and the analysis says the linear model leaves it out;
+- ``for_run()``: an effect with state (the actuator's current loop) gives each run a fresh
+  copy; the engines call it at the start of every run, lane by lane.
 
 The scenario lists effects under ``plant.effects`` (jtfsim.scenario.sections.PlantEffect);
 each Effect subclass with a ``kind`` (its section's ``type``) is built from that section
@@ -32,6 +34,7 @@ from typing import Any
 
 import mujoco
 
+from jtfsim.plant.current_loop import CurrentLoopEffect
 from jtfsim.plant.effect_base import Effect
 from jtfsim.plant.rotor_effects import CoggingEffect, FrictionEffect, RippleEffect
 from jtfsim.scenario import Scenario
@@ -71,12 +74,19 @@ def builders() -> dict[str, Callable[[Any], Effect]]:
     return found
 
 
-def effects_of(scenario: Scenario) -> tuple[Effect, ...]:
-    """The scenario's plant effects as objects, in the scenario's order."""
+def plant_effects(scenario: Scenario) -> tuple[Effect, ...]:
+    """The effects listed under ``plant.effects``, as objects, in the scenario's order."""
     if not scenario.plant.effects:
         return ()
     found = builders()
     return tuple(found[section.type](section) for section in scenario.plant.effects)
+
+
+def effects_of(scenario: Scenario) -> tuple[Effect, ...]:
+    """Every plant effect of the scenario: the actuator's unmodelled dynamics (if any), then `plant_effects`."""
+    unmodelled = scenario.actuator.unmodelled
+    first = () if unmodelled is None else (CurrentLoopEffect(unmodelled, scenario.simulation.timestep_s),)
+    return first + plant_effects(scenario)
 
 
 def linear_parameters(p: Any, effects: tuple[Effect, ...]) -> tuple[Any, list[str]]:

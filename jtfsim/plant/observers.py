@@ -115,7 +115,7 @@ def kalman_design(scenario: Scenario) -> KalmanDesign:
     p = joint_parameters(scenario, spec.load_inertia)
     scale = scenario.controller.model_inertia_scale
     p = dataclasses.replace(p, rotor_inertia=p.rotor_inertia * scale, load_inertia=p.load_inertia * scale)
-    a5, b5, c5 = continuous_plant(p)
+    a5, b5, c5 = continuous_plant(p, current_loop=False)  # nominal: no unmodelled current loop
     a = np.zeros((7, 7))
     a[:5, :5] = a5
     a[1, 5], a[3, 6] = 1.0 / p.rotor_inertia, 1.0 / p.load_inertia

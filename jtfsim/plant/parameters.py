@@ -24,6 +24,8 @@ class JointParameters:
     time_constant: float
     delay: float
     dt: float
+    current_loop_hz: float = 0.0  # the actuator's unmodelled current loop (0: none; jtfsim.plant.current_loop)
+    current_loop_damping: float = 0.0
 
 
 def joint_parameters(scenario: Scenario, load_inertia: float | None = None) -> JointParameters:
@@ -52,7 +54,8 @@ def joint_parameters(scenario: Scenario, load_inertia: float | None = None) -> J
         delay=scenario.actuator.delay_s,
         dt=scenario.control_period_s,
     )
-    return linear_parameters(nominal, effects_of(scenario))[0] if scenario.plant.effects else nominal
+    effects = effects_of(scenario)
+    return linear_parameters(nominal, effects)[0] if effects else nominal
 
 
 def nonlinear_effects(scenario: Scenario) -> list[str]:

@@ -16,6 +16,7 @@ import numpy as np
 
 from jtfsim.controller import DiscreteFilter, PidGains
 from jtfsim.plant.actuator import first_order_delay_response, zoh_response
+from jtfsim.plant.current_loop import current_loop_response
 from jtfsim.plant.parameters import joint_parameters
 from jtfsim.scenario import Scenario
 
@@ -45,15 +46,20 @@ def pade_delay(delay_s: float, order: int) -> control.TransferFunction:
 def actuator_tf(
     scenario: Scenario, pade_order: int = 3, extra_delay_s: float = 0.0
 ) -> control.TransferFunction:
-    """H(s) = e^{-s(T + extra)}/(tau_a s + 1) with the delay replaced by a Padé approximant."""
+    """The nominal H(s) = e^{-s(T + extra)}/(tau_a s + 1), the delay by a Padé approximant (no
+    unmodelled current loop: the model the designs assume)."""
     lag = control.tf([1.0], [scenario.actuator.time_constant_s, 1.0])
     return lag * pade_delay(scenario.actuator.delay_s + extra_delay_s, pade_order)
 
 
 def actuator_response(scenario: Scenario, frequency_hz, extra_delay_s: float = 0.0) -> np.ndarray:
-    """H(jw) with the exact delay."""
+    """H(jw) of the simulated actuator with the exact delay, its unmodelled current loop included
+    (`actuator_tf`, what the designs use, is the nominal H without it)."""
     act = scenario.actuator
-    return first_order_delay_response(frequency_hz, 1.0, act.time_constant_s, act.delay_s + extra_delay_s)
+    h = first_order_delay_response(frequency_hz, 1.0, act.time_constant_s, act.delay_s + extra_delay_s)
+    if act.unmodelled is None:
+        return h
+    return h * current_loop_response(frequency_hz, act.unmodelled.bandwidth_hz, act.unmodelled.damping)
 
 
 def rotor_response(scenario: Scenario, frequency_hz) -> np.ndarray:

@@ -9,6 +9,9 @@ Physics beyond the nominal joint; every effect is off unless listed, so a scenar
   delivered torque becomes ``tau_a (1 + sum f sin(n theta + phi))``;
 - ``{type: friction, coulomb: F_c, static: F_s, stribeck_velocity: v_s}``: bearing friction
   on the rotor with a Stribeck curve (viscous friction stays ``plant.rotor.damping``).
+
+The actuator's unmodelled dynamics (``actuator.unmodelled``, `UnmodelledActuator`) are an
+effect too (jtfsim.plant.current_loop), off unless given.
 """
 
 from __future__ import annotations
@@ -17,10 +20,14 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
+from jtfsim.scenario import strict as q
 from jtfsim.scenario.strict import INERTIA, NonNegative, Positive, Strict
 from jtfsim.scenario.unions import by_type
 
-__all__ = ["Armature", "Cogging", "CoggingHarmonic", "Friction", "PlantEffect", "Ripple", "RippleHarmonic"]
+__all__ = [
+    "Armature", "Cogging", "CoggingHarmonic", "Friction", "PlantEffect", "Ripple", "RippleHarmonic",
+    "UnmodelledActuator",
+]
 
 MAX_HARMONICS = 32
 PeriodsPerRev = Annotated[int, Field(ge=1, le=10000, description="n: periods per rotor revolution (an integer)")]
@@ -87,6 +94,17 @@ class Friction(Strict):
         if self.static < self.coulomb:
             raise ValueError(f"static = {self.static:g} N m must be at least coulomb = {self.coulomb:g} N m")
         return self
+
+
+class UnmodelledActuator(Strict):
+    """A second-order current loop in series with the actuator, which its nominal model lacks.
+
+    G(s) = w^2/(s^2 + 2 zeta w s + w^2), w = 2 pi bandwidth_hz: unit DC gain, between the
+    first-order-plus-delay stage (MuJoCo's actuator) and the rotor (docs/model.md §4).
+    """
+
+    bandwidth_hz: q.FREQUENCY = Field(300.0, description="natural frequency of the current loop [Hz]")
+    damping: q.between(0.01, 100.0) = Field(0.7, description="damping ratio zeta of the current loop")
 
 
 # a new effect adds its model to this union (and its Effect subclass, with that model's `type` as its kind)

@@ -11,7 +11,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, model_validator
 
 from jtfsim.scenario import strict as q  # the quantities and their bounds
-from jtfsim.scenario.effects import Armature, PlantEffect
+from jtfsim.scenario.effects import Armature, PlantEffect, UnmodelledActuator
 from jtfsim.scenario.multisine import MultisineRef
 from jtfsim.scenario.observers import ObserverKeys
 from jtfsim.scenario.strict import NonNegative, Positive, Strict
@@ -20,44 +20,12 @@ from jtfsim.scenario.unions import by_type as _by_type
 from jtfsim.scenario.unions import one_of as _one_of
 
 __all__ = [
-    "Actuator",
-    "Armature",
-    "Controller",
-    "DEFAULT_LOAD_INERTIA",
-    "Disturbance",
-    "Gain",
-    "Hinf",
-    "HinfSpec",
-    "LawName",
-    "Link", "MultisineRef",
-    "NoDisturbance",
-    "NoiseDisturbance",
-    "NoiseRef",
-    "NominalActuator",
-    "NonNegative",
-    "Pid",
-    "Plant",
-    "PlantEffect",
-    "Positive",
-    "RampRef",
-    "Reference",
-    "RollOff",
-    "Rotor",
-    "Sensor",
-    "SetpointWeight",
-    "Simulation",
-    "SineDisturbance",
-    "SineRef",
-    "Stability",
-    "StepDisturbance",
-    "StepRef",
-    "Strict",
-    "SumRef",
-    "TorqueFeedback",
-    "TransferFunction",
-    "Uncertainty",
-    "W1",
-    "W2",
+    "Actuator", "Armature", "Controller", "DEFAULT_LOAD_INERTIA", "Disturbance", "Gain", "Hinf", "HinfSpec",
+    "LawName", "Link", "MultisineRef", "NoDisturbance", "NoiseDisturbance", "NoiseRef", "NominalActuator",
+    "NonNegative", "Pid", "Plant", "PlantEffect", "Positive", "RampRef", "Reference", "RollOff", "Rotor",
+    "Sensor", "SetpointWeight", "Simulation", "SineDisturbance", "SineRef", "Stability", "StepDisturbance",
+    "StepRef", "Strict", "SumRef", "TorqueFeedback", "TransferFunction", "Uncertainty", "UnmodelledActuator",
+    "W1", "W2",
 ]
 
 DEFAULT_LOAD_INERTIA = 0.7  # kg m^2: the paper's lighter load
@@ -139,6 +107,9 @@ class Actuator(Strict):
     time_constant_s: q.between(1e-6, 10.0) = Field(0.0015, description="first-order lag tau_a [s]")
     delay_s: q.between(0.0, 1.0) = Field(0.0005, description="pure delay T [s]")
     torque_limit: q.between(1e-3, 1e7) = Field(150.0, description="symmetric torque limit [N m]")
+    unmodelled: UnmodelledActuator | None = Field(
+        None, description="a current loop the nominal model lacks, in series (null: none; docs/model.md §4)"
+    )
 
 
 # --- controller ----------------------------------------------------------------------------

@@ -32,10 +32,16 @@ def channel_columns(effects, rows: list[tuple[float, ...]], ticks: int) -> dict[
     return {name: values[:, i].copy() for i, name in enumerate(names)}
 
 
+def for_run(effects) -> list:
+    """The effect objects one run uses (a fresh copy of each effect with state)."""
+    return [effect.for_run() for effect in effects]
+
+
 class LaneEffects:
     """The effects of each lane of a lockstep batch (the lanes share their channel names)."""
 
     def __init__(self, per_lane: list[tuple], horizon: int):
+        per_lane = [for_run(effects) for effects in per_lane]
         self.stepped = [[e for e in effects if e.steps_torque] for effects in per_lane]
         self.logged = [[e for e in effects if e.channels] for effects in per_lane]
         self.stepping = any(self.stepped)
