@@ -137,6 +137,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="design the H-inf disturbance filter from the identified actuator (the paper's workflow)",
     )
     rep.add_argument(
+        "--hardware-like",
+        action="store_true",
+        help="give the stand-in's actuator an unmodelled 500 Hz current loop, design from the identified actuator, "
+        "fit the uncertainty bound and compare the nominal with the robust H-inf design",
+    )
+    rep.add_argument(
         "--robustness",
         type=argtypes.sets,
         default=0,

@@ -92,11 +92,15 @@ def reproduce(args: argparse.Namespace) -> int:
 
         video.require_encoder()  # before minutes of simulation, not after
     extra = ()
+    if args.hardware_like:  # the stand-in with unmodelled actuator dynamics (--set wins), designs from identification
+        from jtfsim.experiments import hardware_like
+
+        overrides, extra = {**hardware_like.OVERRIDES, **overrides}, (hardware_like.HardwareLikeExperiment(),)
     if args.robustness:
         from jtfsim.experiments.robustness import RobustnessExperiment
 
-        extra = (RobustnessExperiment(args.robustness),)
-    with console.progress_bar(args, "reproduce", len(reproduce.STEPS) + len(extra)) as bar:
+        extra += (RobustnessExperiment(args.robustness),)
+    with console.progress_bar(args, "reproduce", len(reproduce.STEPS) + sum(len(e.steps) for e in extra)) as bar:
 
         def step(name: str) -> None:
             bar.set_postfix_str(name, refresh=False)
@@ -104,7 +108,7 @@ def reproduce(args: argparse.Namespace) -> int:
 
         rep = reproduce.reproduce(
             quick=args.quick,
-            design_from_identified=args.design_from_identified,
+            design_from_identified=args.design_from_identified or args.hardware_like,
             overrides=overrides,
             progress=step,
             extra=extra,

@@ -137,3 +137,20 @@ def test_lockstep_equals_single_runs_with_the_current_loop_on():
 def test_bad_current_loops_name_the_field_and_rule(unmodelled, message):
     with pytest.raises(JtfsimError, match=message):
         scenario.from_dict({"actuator": {"unmodelled": unmodelled}})
+
+
+def test_the_sampled_delivered_torque_response_is_the_transform_of_the_held_step_response():
+    # u_k held over each tick -> the torque on the rotor at the ticks: the pulse response is the
+    # closed-form step response's first difference at the ticks, y(k dt) - y((k-1) dt), and its
+    # z-transform (summed over 400 ticks; the slowest pole decays as e^{-k dt/tau}) is the exact
+    # sampled response. Measured agreement 1e-15; held to 1e-12
+    from jtfsim.plant.discrete import delivered_torque_response
+    from jtfsim.plant.parameters import joint_parameters
+
+    s = _with_loop(scenario.from_dict({}), 400.0, 0.6)
+    dt, k = s.control_period_s, np.arange(400)
+    step = closed_form_step(k * dt, 400.0, 0.6)
+    pulse = np.diff(np.r_[0.0, step])
+    f = np.array([0.5, 7.0, 60.0, 230.0, 480.0])
+    expected = np.exp(-2j * np.pi * np.outer(f, k) * dt) @ pulse
+    np.testing.assert_allclose(delivered_torque_response(joint_parameters(s), f), expected, rtol=1e-12, atol=1e-14)

@@ -14,6 +14,7 @@ from scipy import signal
 from jtfsim.experiments import spectral
 from jtfsim.experiments.cases import COHERENCE_MIN, Case, finite, load_case, model_grid, run_case
 from jtfsim.experiments.dynamic import LOADS
+from jtfsim.experiments.ramp import true_actuator_response
 from jtfsim.experiments.section import Context, Section
 from jtfsim.plant import actuator, transfer
 
@@ -105,26 +106,36 @@ class LoadIdentificationExperiment:
         ]
 
     def figures(self, section: Section, sections: dict[str, Section]) -> dict:
+        from jtfsim.experiments.hardware_like import rebuilt_actuator_model
         from jtfsim.hinf import frequency
         from jtfsim.hinf.weights import uncertainty_weight
         from jtfsim.plots import reproduction as plots
         from jtfsim.scenario import Uncertainty
 
         none = sections["ramp"].extra["identification"]
-        # the paper's Fig. 4 (left): a conservative first-order bound over the estimated modelling error
-        bound = uncertainty_weight(Uncertainty())
         bound_f = np.logspace(0, np.log10(0.8 / (2 * none.scenario.control_period_s)), 200)
         grid = model_grid(none.scenario)
+        hardware = sections.get("hardware_like")
+        if hardware is None:
+            # a conservative first-order bound over the estimated error of the true actuator's model
+            nominal, bound, true_delta, seen = none.models["actuator"], Uncertainty(), None, None
+        else:  # the paper's §4: the identified nominal actuator's error, and the bound fitted to it
+            fit = hardware.extra["fit"]
+            nominal, bound = fit.sampled_response(none.estimates["actuator"].frequency_hz), hardware.extra["bound"]
+            true_delta = (grid, true_actuator_response(none.scenario, grid) / fit.sampled_response(grid) - 1)
+            seen = rebuilt_actuator_model(none.scenario, grid) / fit.sampled_response(grid) - 1
         return {
             "fig4_uncertainty_lambda": plots.fig4_uncertainty_and_load(
                 none.estimates["actuator"],
-                none.models["actuator"],  # the true actuator, sampled as the log is
+                nominal,
                 bound_f,
-                np.abs(frequency.response(bound, bound_f)),
+                np.abs(frequency.response(uncertainty_weight(bound), bound_f)),
                 COHERENCE_MIN,
                 {
                     load: (c.estimates["lambda"], (grid, transfer.load_response(c.scenario, grid)))
                     for load, c in section.cases.items()
                 },
+                true_delta,
+                None if seen is None else (grid, seen),
             )
         }

@@ -122,11 +122,13 @@ def fig3_identification(st, st_model, actuator, actuator_model, actuator_fit, co
 
 @styled
 def fig4_uncertainty_and_load(
-    actuator, nominal, bound_f, bound_mag, coherence_min: float, loads: dict
+    actuator, nominal, bound_f, bound_mag, coherence_min: float, loads: dict, true_delta=None, seen_delta=None
 ) -> Figure:
     """Fig. 4: uncertainty |H_est/H − 1| with its bound (left); Bode plot of Λ per load (right).
 
-    `nominal`: the nominal actuator on the estimate's bins; `loads`: load -> (estimate, (f, model)).
+    `nominal`: the nominal actuator on the estimate's bins; `loads`: load -> (estimate, (f, model));
+    `true_delta`: (f, Δ) of the stand-in's actual modelling error, `seen_delta` the model of what the
+    estimate measures (Δ through the τ_d rebuild), each drawn if given.
     """
     fig = Figure(figsize=(WIDTH_IN, 3.8), layout="constrained")
     left, right = fig.add_gridspec(1, 2, wspace=0.12)
@@ -142,6 +144,10 @@ def fig4_uncertainty_and_load(
             lw=0.9,
             label="estimate",
         )
+    if true_delta is not None:
+        ax.semilogx(true_delta[0], db(true_delta[1]), color="#E69F00", lw=1.0, label="stand-in's true $|\\Delta|$")
+    if seen_delta is not None:
+        ax.semilogx(seen_delta[0], db(seen_delta[1]), color="#56B4E9", lw=1.0, ls="-.", label="model of the estimate (via the rebuild)")
     ax.semilogx(bound_f, db(bound_mag), "k", lw=1.2, label="first-order bound $|\\Delta_H|$")
     ax.set(xlabel="frequency [Hz]", ylabel="$|H_{est}/H - 1|$ [dB]", title="actuator uncertainty")
     mag, ph = bode_axes(fig, right, f"$|{LAMBDA[1:-1]}| = |\\tau_s/\\tau_n|$ [dB]")

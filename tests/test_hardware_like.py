@@ -1,0 +1,106 @@
+"""`reproduce --hardware-like` (jtfsim.experiments.hardware_like): Δ, the fitted bound, nominal against robust.
+
+Expected values come from elsewhere than the code under test: the bound's magnitude from
+python-control's frequency response of `uncertainty_weight`, the stand-in's true Δ from its
+exactly sampled model (tests/test_current_loop.py checks that against a closed form), the
+designs' stability on the stand-in from the simulation as well as from the linear loop.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from jtfsim.experiments import hardware_like as hw
+from jtfsim.experiments.cases import QUICK
+from jtfsim.experiments.ramp import RampExperiment
+from jtfsim.experiments.section import Context
+from jtfsim.hinf import frequency
+from jtfsim.hinf.weights import uncertainty_weight
+from jtfsim.plant.current_loop import current_loop_response
+
+
+@pytest.fixture(scope="module")
+def section():
+    context = Context(QUICK, dict(hw.OVERRIDES), True, lambda step: None)
+    context.sections["ramp"] = RampExperiment().run(context)
+    context.sections[hw.HardwareLikeExperiment.name] = hw.HardwareLikeExperiment().run(context)
+    return context.sections[hw.HardwareLikeExperiment.name]
+
+
+def _weight_magnitude(bound, f):
+    return np.abs(frequency.response(uncertainty_weight(bound), f))
+
+
+def test_the_fitted_bound_envelopes_the_estimated_error_and_is_tight(section):
+    delta, bound = section.extra["delta"], section.extra["bound"]
+    f, magnitude = delta["frequency_hz"], np.abs(delta["estimate"])
+    assert f.size > 100  # the resolved band, quick run: 250 bins over 3-264 Hz
+    ratio = _weight_magnitude(bound, f) / magnitude
+    # |Delta_H| >= margin |Delta| at every resolved bin, touching at one (the fit's tightest
+    # crossover); measured min ratio 1.25 to 1e-15, held to 1e-9 against the weight's response
+    assert ratio.min() == pytest.approx(hw.BOUND_MARGIN, rel=1e-9)
+    assert section.summary["hardware_like"]["bound_envelopes"]
+
+
+def test_fit_bound_on_a_known_error():
+    # the error of a nominal model that lacks a 500 Hz, zeta 0.7 loop: |G - 1| in closed form
+    f = np.geomspace(1.0, 300.0, 200)
+    magnitude = np.abs(current_loop_response(f, 500.0, 0.7) - 1)
+    bound = hw.fit_bound(f, magnitude, margin=1.5)
+    ratio = _weight_magnitude(bound, f) / magnitude
+    assert ratio.min() == pytest.approx(1.5, rel=1e-9)
+    # |G - 1| ~ 2 zeta f/f_n at low frequency: the bound's own slope, so it crosses 1 near
+    # f_n/(2 zeta) = 357 Hz / margin; measured 240 Hz
+    assert 150.0 < bound.crossover_hz < 360.0
+    assert bound.low == pytest.approx(1.5 * magnitude[f < 5.0].max())
+
+
+def test_the_estimated_error_is_the_stand_ins_seen_through_the_rebuild(section):
+    delta = section.extra["delta"]
+    f, noise = delta["frequency_hz"], delta["random_error"]
+    band = f >= 30.0  # below, |Delta| (-60 dB) is under the estimate's random error
+    misfit = np.abs(delta["estimate"] - delta["rebuilt"])[band] / noise[band]
+    # the estimate against the sampled loop's model of what it measures: measured RMS misfit
+    # 1.50 random errors (Bendat & Piersol's, which 50 % overlap makes optimistic) over 30-264 Hz;
+    # held to 2.5. Without the current loop in that model the misfit is the loop's own |Delta|
+    # (0.03-0.07 above 100 Hz, 5-10 random errors)
+    assert np.sqrt(np.mean(misfit**2)) < 2.5
+    # the current loop's own error is above twice the estimate's noise over most of 100-264 Hz (measured 90 %)
+    high = f >= 100.0
+    assert np.mean(np.abs(delta["true"][high]) > 2 * noise[high]) > 0.75
+    # ...and it is not all of the estimate: the rebuild's error is of its size there (measured 0.15)
+    assert 0.05 < section.summary["hardware_like"]["rebuild_error_max"] < 0.3
+
+
+def test_the_robust_design_keeps_the_stand_in_stable_where_the_nominal_does_not(section):
+    designs = section.summary["hardware_like"]["designs"]
+    nominal, robust = designs["nominal"], designs["robust"]
+    # the nominal design is stable on the model it was made for and not on the stand-in,
+    # in the sampled loop and in the simulation alike (two methods)
+    assert nominal["nominal_model"]["stable"] and not nominal["stand_in"]["stable"]
+    assert nominal["run_verdict"] == "unstable"
+    assert robust["stand_in"]["stable"] and robust["run_verdict"] != "unstable"
+    # the robust design's attenuation, model against its run's estimate: measured 25.1 / 24.6 dB
+    assert robust["attenuation_db_estimate"] == pytest.approx(robust["attenuation_db_model"], abs=1.5)
+    assert nominal["attenuation_db_estimate"] is None  # an ended run's estimate is not used
+
+
+def test_the_report_says_what_the_numbers_say(section):
+    summary = {**section.summary, "design_from_identified_actuator": True}
+    text = "\n".join(hw.HardwareLikeExperiment().report_lines(summary))
+    assert "the robust design keeps the stand-in stable where the nominal design does not" in text
+    h = summary["hardware_like"]
+    assert f"{h['bound']['crossover_hz']:.4g} Hz" in text and f"{h['designs']['robust']['gamma']:.3g}" in text
+    flipped = {
+        "hardware_like": {
+            **h,
+            "designs": {**h["designs"], "nominal": {**h["designs"]["nominal"], "stand_in": h["designs"]["robust"]["stand_in"]}},
+        }
+    }
+    assert "both designs are stable on the stand-in" in "\n".join(hw.HardwareLikeExperiment().report_lines(flipped))
+
+
+def test_the_assumed_bandwidth_leaves_unity_at_0_7_stable(section):
+    unity = section.summary["hardware_like"]["unity_0_7_stand_in"]
+    assert unity["stable"] and not math.isnan(unity["growth_rate_per_s"])
