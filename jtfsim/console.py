@@ -70,7 +70,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "Run both experiments of the paper, estimate from the logs what the authors estimated "
         "from their hardware, and write report.md, summary.json, figures and the resolved "
         "scenario of every run.",
-        "jtfsim reproduce --quick --out runs/reproduce\njtfsim reproduce --design-from-identified --json",
+        "jtfsim reproduce --quick --out runs/reproduce\njtfsim reproduce --design-from-identified --json\n"
+        "jtfsim reproduce --hardware-like --quick --out runs/hardware-like",
     ),
     "experiment": (
         "run one experiment and write its report",

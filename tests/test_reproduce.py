@@ -257,3 +257,29 @@ def test_report_links_the_reproduction_video(quick):
     assert "[dynamic_load_1.9.mp4](dynamic_load_1.9.mp4)" in text
     assert "![fig8_dynamic_errors](fig8_dynamic_errors.svg)" in text
     assert ".mp4" not in report.markdown(summary, [], None)
+
+
+def test_no_coherent_lambda_bin_below_2_hz_is_the_reference_sine(quick):
+    # issue 17: a coherent |Lambda| flat at ~16 dB below 2 Hz was the 0.5 Hz reference leaking
+    # through the window; with the sine removed, no coherent bin is left there in the quick run
+    # (measured: the lowest coherent bin is 5 Hz for both loads)
+    _, summary, _, _ = quick
+    for load, v in summary["lambda_identification"].items():
+        assert v["coherent_bins_below_low_hz"] == 0, load
+
+
+def test_the_low_frequency_lambda_was_the_reference_leaking_and_is_gone_without_it():
+    # the full run's identification (4 s segments, 0.25 Hz bins; 7 s here), where the issue saw it: with the sine left in,
+    # the coherent bins below 2 Hz lie within 1 dB of Lambda at 0.5 Hz (measured 0.0-0.3 dB in
+    # the main lobe) and over 10 dB off the model (measured 13-15 dB); removed, none is coherent
+    from jtfsim.experiments import load_identification as li
+    from jtfsim.experiments import ramp
+    from jtfsim.experiments.cases import FULL
+
+    fit = ramp.identify_actuator(ramp.identification_case(FULL))
+    for load, c in li.identify_load(FULL, fit).items():
+        v = li._low_frequency(c)
+        assert v["with_reference_coherent_bins_below_low_hz"] >= 3, load
+        assert v["with_reference_min_off_lambda_at_reference_db"] < 1.0, load
+        assert v["with_reference_max_off_model_db"] > 10.0, load
+        assert v["coherent_bins_below_low_hz"] == 0, load
