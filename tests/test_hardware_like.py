@@ -104,3 +104,21 @@ def test_the_report_says_what_the_numbers_say(section):
 def test_the_assumed_bandwidth_leaves_unity_at_0_7_stable(section):
     unity = section.summary["hardware_like"]["unity_0_7_stand_in"]
     assert unity["stable"] and not math.isnan(unity["growth_rate_per_s"])
+
+
+@pytest.mark.slow
+def test_the_cli_flag_runs_the_hardware_like_reproduction(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "hw"
+    proc = subprocess.run(
+        [sys.executable, "-m", "jtfsim", "reproduce", "--quick", "--hardware-like", "--out", str(out), "--json", "--quiet"],
+        capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)["summary"]
+    assert summary["overrides"]["actuator.unmodelled"] == hw.UNMODELLED and summary["design_from_identified_actuator"]
+    assert summary["hardware_like"]["designs"]["robust"]["stand_in"]["stable"]
+    assert "## Hardware-like stand-in" in (out / "report.md").read_text()

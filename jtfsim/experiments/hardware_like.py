@@ -2,7 +2,7 @@
 
 Every scenario of the reproduction gets an actuator with unmodelled dynamics (`UNMODELLED`: a
 500 Hz, ζ 0.7 current loop, assumed) that the nominal first-order-plus-delay model lacks, and
-the H∞ designs are made from the identified actuator. This experiment then follows §4:
+the H∞ designs are made from the identified actuator (the CLI's ``--hardware-like`` sets both). This experiment then follows §4:
 
 1. the modelling error Δ = H_est/H_nominal − 1 of the identified nominal actuator (the ramp
    experiment's fit) over the band the identification resolves (coherence ≥ 0.9, 1 Hz to 0.6
@@ -32,9 +32,9 @@ from jtfsim.experiments.section import Context, Section
 from jtfsim.scenario import Scenario, Uncertainty
 
 # assumed: a current loop of a few hundred hertz (amplifiers of this class close theirs at a few
-# hundred hertz to a few kilohertz); 500 Hz is the lowest round value at which unity feedback at
-# 0.7 kg m² stays stable, as the paper observed it (300 Hz destabilises a 204 Hz mode; the run
-# reports the unity loop's growth on the stand-in)
+# hundred hertz to a few kilohertz). Unity feedback at 0.7 kg m², stable in the paper, turns
+# unstable below 300-350 Hz (300 Hz: a 204 Hz mode at +7.67 /s); 500 Hz keeps it clearly stable
+# (the run reports the unity loop's growth on the stand-in)
 UNMODELLED = {"bandwidth_hz": 500.0, "damping": 0.7}
 OVERRIDES = {"actuator.unmodelled": UNMODELLED}
 BOUND_MARGIN = 1.25  # the fitted |Δ_H| lies at least this factor (1.9 dB) above every resolved |Δ| bin

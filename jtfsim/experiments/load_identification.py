@@ -73,6 +73,8 @@ def _low_frequency(c: Case) -> dict[str, Any]:
     """Below LOW_HZ: the lowest coherent bin of the estimate, and what the estimate with the sine left in showed there."""
     est, raw = c.estimates["lambda"], c.estimates["lambda_with_reference"]
     coherent = est.frequency_hz[est.coherence >= COHERENCE_MIN]
+    kept = (est.frequency_hz < LOW_HZ) & (est.coherence >= COHERENCE_MIN)
+    kept_off = np.abs(est.magnitude_db[kept] - 20 * np.log10(np.abs(transfer.load_response(c.scenario, est.frequency_hz[kept]))))
     low = (raw.frequency_hz < LOW_HZ) & (raw.coherence >= COHERENCE_MIN)
     at_reference = transfer.load_response(c.scenario, [REFERENCE_HZ])[0]
     model = transfer.load_response(c.scenario, raw.frequency_hz[low])
@@ -80,7 +82,8 @@ def _low_frequency(c: Case) -> dict[str, Any]:
     off_reference = np.abs(raw.magnitude_db[low] - 20 * np.log10(abs(at_reference)))
     return {
         "lowest_coherent_hz": float(coherent.min()) if coherent.size else None,
-        "coherent_bins_below_low_hz": int(np.sum(coherent < LOW_HZ)),
+        "coherent_bins_below_low_hz": int(kept.sum()),
+        "max_off_model_below_low_hz_db": finite(float(kept_off.max())) if kept.any() else None,
         "with_reference_coherent_bins_below_low_hz": int(low.sum()),
         "with_reference_max_off_model_db": finite(float(off_model.max())) if low.any() else None,
         "with_reference_min_off_lambda_at_reference_db": finite(float(off_reference.min())) if low.any() else None,
@@ -162,7 +165,9 @@ class LoadIdentificationExperiment:
             )
             lines.append(
                 f"- {load} kg m²: {left_in}. Removed: {v['coherent_bins_below_low_hz']} coherent bins below "
-                f"{LOW_HZ:g} Hz, lowest coherent bin {lowest} (the reference noise does not resolve Λ lower)."
+                f"{LOW_HZ:g} Hz" + ("" if v["max_off_model_below_low_hz_db"] is None else f", at most "
+                f"{_db(v['max_off_model_below_low_hz_db'])} off the model") + f"; lowest coherent bin {lowest} "
+                "(the reference noise does not resolve Λ lower)."
             )
         return lines
 
