@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass, fields
 
 from jtfsim.errors import JtfsimError
+from jtfsim.plant.effects import effects_of
 from jtfsim.scenario import Hinf, Scenario
 from jtfsim.sim.monitor import CHANNELS
 
@@ -57,8 +58,10 @@ def run_ticks(scenario: Scenario) -> int:
 
 
 def run_bytes(scenario: Scenario, lanes: int = 0) -> float:
-    """Estimated peak memory of one run (lanes=0), or of `lanes` runs of this length in lockstep."""
-    per_tick = len(CHANNELS) * (lanes * LANE_BYTES_PER_TICK_CHANNEL if lanes else BYTES_PER_TICK_CHANNEL)
+    """Estimated peak memory of one run (lanes=0), or of `lanes` runs of this length in lockstep
+    (the run's channels and its plant effects' logged ones)."""
+    channels = len(CHANNELS) + sum(len(effect.channels) for effect in effects_of(scenario))
+    per_tick = channels * (lanes * LANE_BYTES_PER_TICK_CHANNEL if lanes else BYTES_PER_TICK_CHANNEL)
     return float(run_ticks(scenario)) * per_tick
 
 

@@ -34,6 +34,15 @@ def test_the_run_estimate_covers_a_single_run():
     assert measured <= limits.run_bytes(s), (measured, limits.run_bytes(s))
 
 
+def test_the_run_estimate_covers_a_run_with_logged_effects():
+    # the current loop logs tau_delivered at every tick beside the run's channels
+    s = scenario.from_dict({**BUSY, "actuator": {"unmodelled": {"bandwidth_hz": 500.0, "damping": 0.7}}})
+    compiled = setup.compile(s)
+    measured = peak_bytes(lambda: single.run(compiled))
+    assert measured <= limits.run_bytes(s), (measured, limits.run_bytes(s))
+    assert limits.run_bytes(s) > limits.run_bytes(scenario.from_dict(BUSY))
+
+
 def test_the_lane_estimate_covers_a_lockstep_batch():
     lanes = 8
     setups = [setup.compile(scenario.from_dict({**BUSY, "seed": i})) for i in range(lanes)]
