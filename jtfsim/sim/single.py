@@ -9,7 +9,7 @@ import numpy as np
 
 from jtfsim.plant import mjwarnings
 from jtfsim.setup import Setup
-from jtfsim.sim.effect_steps import channel_columns, channel_values, for_run, summed_torque
+from jtfsim.sim.effect_steps import channel_columns, channel_values, summed_torque
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import RunResult
 from jtfsim.sim.sensing import Sampler, SensorErrors, SensorTorque
@@ -57,7 +57,7 @@ def run(
     saturated_in_block, saturated_blocks, until_block_end = False, 0, block
     step = mujoco.mj_step
     # plant effects: torques evaluated at every physics step, channels logged at the tick
-    effects = for_run(joint.effects)  # an effect with state gets this run's own
+    effects = [e.for_run() for e in joint.effects]  # an effect with state gets this run's own
     stepped = [e for e in effects if e.steps_torque]
     logged_effects = [e for e in effects if e.channels]
     rotor_dof, qfrc = joint.rotor_dof, d.qfrc_applied
