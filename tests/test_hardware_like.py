@@ -122,3 +122,9 @@ def test_the_cli_flag_runs_the_hardware_like_reproduction(tmp_path):
     assert summary["overrides"]["actuator.unmodelled"] == hw.UNMODELLED and summary["design_from_identified_actuator"]
     assert summary["hardware_like"]["designs"]["robust"]["stand_in"]["stable"]
     assert "## Hardware-like stand-in" in (out / "report.md").read_text()
+
+
+def test_the_report_says_when_the_stand_in_has_nothing_unmodelled(section):
+    h = section.summary["hardware_like"]
+    text = "\n".join(hw.HardwareLikeExperiment().report_lines({"hardware_like": {**h, "unmodelled": None}}))
+    assert "no unmodelled dynamics" in text

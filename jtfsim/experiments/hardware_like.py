@@ -186,7 +186,7 @@ class HardwareLikeExperiment:
                 "rebuild_error_max": _largest(np.abs((1 + delta["rebuilt"]) / (1 + delta["true"]) - 1)),
                 "bound": bound.model_dump(),
                 "bound_margin": BOUND_MARGIN,
-                "bound_min_ratio": -_largest(-ratio) if ratio.size else None,
+                "bound_min_ratio": finite(float(np.min(ratio))) if ratio.size else None,
                 "bound_envelopes": bool(magnitude.size and np.all(ratio >= BOUND_MARGIN * (1 - 1e-9))),
                 "designs": designs,
                 "unity_0_7_stand_in": _loop(unity, setup.torque_filter(unity)[0]),
@@ -199,20 +199,26 @@ class HardwareLikeExperiment:
     def report_lines(self, summary: dict[str, Any]) -> list[str]:
         hw = summary["hardware_like"]
         loop, ident, bound, unity = hw["unmodelled"], hw["identified"], hw["bound"], hw["unity_0_7_stand_in"]
+        described = (
+            "no unmodelled dynamics (`actuator.unmodelled` is not set: the stand-in is the nominal model)"
+            if loop is None
+            else f"a {loop['bandwidth_hz']:g} Hz, ζ {loop['damping']:g} current loop in series (assumed, docs/model.md §6), "
+            "which the nominal first-order-plus-delay model lacks"
+        )
         lo, hi = hw["resolved_hz"] or (math.nan, math.nan)
         lines = [
             "## Hardware-like stand-in: modelling error, fitted bound, robust design (§4)",
             "",
-            f"The stand-in's actuator has a {loop['bandwidth_hz']:g} Hz, ζ {loop['damping']:g} current loop in series "
-            "(assumed, docs/model.md §6), which the nominal first-order-plus-delay model lacks. On it unity feedback "
-            f"at 0.7 kg m² is {_stability(unity)}. The H∞ designs are made from the identified actuator, "
+            f"The stand-in's actuator has {described}. On it unity feedback at 0.7 kg m² is {_stability(unity)}. "
+            "The H∞ designs are made from the identified actuator, "
             f"τ_a = {1e3 * ident['time_constant_s']:.4f} ms, T = {1e3 * ident['delay_s']:.4f} ms.",
             "",
             f"Modelling error Δ = H_est/H_nominal − 1 over {lo:.3g}–{hi:.3g} Hz ({hw['delta_bins']} bins with γ² ≥ "
             f"{COHERENCE_MIN:g}): up to {_num(hw['delta_max_db'], '.1f')} dB; above twice its random error in "
             f"{_percent(hw['delta_above_noise_fraction'])} of the bins. It is the stand-in's Δ as the τ_d rebuild "
-            f"sees it: against that model (the sampled loop) its RMS misfit is {_num(hw['delta_estimate_vs_model_rms_in_random_errors'], '.2g')} "
-            f"random errors, while the rebuild's own error reaches {_num(hw['rebuild_error_max'], '.2g')} at the top of the band "
+            "sees it: against that model (the sampled loop) its RMS misfit is "
+            f"{_num(hw['delta_estimate_vs_model_rms_in_random_errors'], '.2g')} random errors, while the rebuild's "
+            f"own error reaches {_num(hw['rebuild_error_max'], '.2g')} in the band "
             f"(the stand-in's true Δ lies up to {_num(hw['delta_estimate_vs_true_max_abs'], '.3g')} from the estimate); "
             "the bound covers both.",
             "",
