@@ -154,3 +154,18 @@ def test_the_sampled_delivered_torque_response_is_the_transform_of_the_held_step
     f = np.array([0.5, 7.0, 60.0, 230.0, 480.0])
     expected = np.exp(-2j * np.pi * np.outer(f, k) * dt) @ pulse
     np.testing.assert_allclose(delivered_torque_response(joint_parameters(s), f), expected, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize(
+    ("value", "fragments"),
+    [
+        ("{bandwidth_hz: 0}", ["actuator.unmodelled.bandwidth_hz", "greater than or equal to 0.001"]),
+        ("{bandwith_hz: 300}", ["actuator.unmodelled.bandwith_hz", "did you mean bandwidth_hz"]),
+    ],
+)
+def test_the_cli_refuses_a_bad_current_loop_in_one_line(tmp_path, value, fragments):
+    from cli_helpers import assert_one_error_line, run_cli
+
+    code, _, err = run_cli("run", "dynamic_load_0.7_unity", "--set", f"actuator.unmodelled={value}", "--out", "o", cwd=tmp_path)
+    assert_one_error_line(code, err, *fragments)
+    assert not (tmp_path / "o").exists()
