@@ -1,6 +1,6 @@
 """The plant-effect seam: physics beyond the nominal joint, one object per effect.
 
-An effect may do any of four things, each optional:
+An effect may do any of these, each optional:
 
 - ``edit(spec)``: change the MuJoCo model at compile time (a joint's ``armature`` or
   ``frictionloss``, an extra actuator); MuJoCo then evaluates it at every physics step in
