@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass, fields
 
 from jtfsim.errors import JtfsimError
+from jtfsim.plant.effects import effects_of
 from jtfsim.scenario import Hinf, Scenario
 from jtfsim.sim.arm import JOINT_CHANNELS
 from jtfsim.sim.monitor import CHANNELS
@@ -58,8 +59,11 @@ def run_ticks(scenario: Scenario) -> int:
 
 
 def logged_channels(scenario: Scenario) -> int:
-    """Channels a run logs per tick: the joint's, or the arm's time and two joints' channels."""
-    return len(CHANNELS) if scenario.arm is None else 1 + 2 * len(JOINT_CHANNELS)
+    """Channels a run logs per tick: the joint's and its plant effects' logged ones, or the arm's
+    time and two joints' channels (the arm takes no effects)."""
+    if scenario.arm is not None:
+        return 1 + 2 * len(JOINT_CHANNELS)
+    return len(CHANNELS) + sum(len(effect.channels) for effect in effects_of(scenario))
 
 
 def run_bytes(scenario: Scenario, lanes: int = 0) -> float:

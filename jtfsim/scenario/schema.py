@@ -151,6 +151,8 @@ class Scenario(Strict):
             return self
         if self.plant.effects:
             raise ValueError("plant.effects: the arm takes no plant effects yet (give an empty list)")
+        if self.actuator.unmodelled is not None:
+            raise ValueError("actuator.unmodelled: the arm's actuators take no unmodelled dynamics yet (leave it out)")
         if self.controller.law != "pid_jtf":
             raise ValueError(f"controller.law: the arm runs pid_jtf on each joint, not {self.controller.law}")
         pick_up = self.arm.payload.pick_up_s
@@ -176,8 +178,12 @@ class Scenario(Strict):
 
     def to_dict(self) -> dict[str, Any]:
         """Fully resolved scenario as plain data (every default written out; a one-joint
-        scenario has no `arm` key, so its files and digests are those from before the arm)."""
-        return self.model_dump(mode="json", exclude={"arm"} if self.arm is None else None)
+        scenario has no `arm` key and an ideal actuator no `unmodelled` key, so their files and
+        digests are those from before these keys)."""
+        absent = {"arm": True} if self.arm is None else {}
+        if self.actuator.unmodelled is None:  # off: the resolved file and digest from before the key
+            absent["actuator"] = {"unmodelled"}
+        return self.model_dump(mode="json", exclude=absent or None)
 
     def digest(self) -> str:
         """Stable hash of the resolved scenario, for caches and file names."""

@@ -61,8 +61,9 @@ def run(
     saturated_in_block, saturated_blocks, until_block_end = False, 0, block
     step = mujoco.mj_step
     # plant effects: torques evaluated at every physics step, channels logged at the tick
-    stepped = [e for e in joint.effects if e.steps_torque]
-    logged_effects = [e for e in joint.effects if e.channels]
+    effects = [e.for_run() for e in joint.effects]  # an effect with state gets this run's own
+    stepped = [e for e in effects if e.steps_torque]
+    logged_effects = [e for e in effects if e.channels]
     rotor_dof, qfrc = joint.rotor_dof, d.qfrc_applied
     effect_log: list[tuple[float, ...]] = []
     update = controller.update
