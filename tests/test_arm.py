@@ -102,6 +102,10 @@ def test_arm_refuses_what_it_does_not_model():
         from_dict({"arm": {}, "plant": {"effects": [{"type": "armature", "inertia": 0.01}]}})
     with pytest.raises(JtfsimError, match="payload.mass"):
         from_dict({"arm": {"payload": {"mass": 3.0, "capacity": 2.0}}})
+    with pytest.raises(JtfsimError, match="disturbance"):
+        from_dict({"arm": {}, "disturbance": {"type": "step", "amplitude": 1.0}})
+    with pytest.raises(JtfsimError, match="unmodelled"):
+        from_dict({"arm": {}, "actuator": {"unmodelled": {"bandwidth_hz": 500.0, "damping": 0.7}}})
     with pytest.raises(JtfsimError, match="pick_up_s"):
         from_dict({"duration_s": 1.0, "arm": {"payload": {"mass": 1.0, "pick_up_s": 2.0}}})
 

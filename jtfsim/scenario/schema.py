@@ -151,6 +151,8 @@ class Scenario(Strict):
             return self
         if self.plant.effects:
             raise ValueError("plant.effects: the arm takes no plant effects yet (give an empty list)")
+        if not isinstance(self.disturbance, NoDisturbance):
+            raise ValueError("disturbance: the arm takes no external disturbance yet (type: none)")
         if self.actuator.unmodelled is not None:
             raise ValueError("actuator.unmodelled: the arm's actuators take no unmodelled dynamics yet (leave it out)")
         if self.controller.law != "pid_jtf":
