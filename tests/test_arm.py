@@ -143,3 +143,10 @@ def test_analyze_command_reports_the_arm(tmp_path):
     assert grid.shape == (5, 27) and report["stability_map"]["stable_fraction"] == np.mean(grid < 0)
     # joint 2's design is unstable on the joint alone at its lightest load, and analyze says so
     assert any("joint 2" in w for w in report["warnings"]) == (not all(r["stable"] for r in report["one_joint_loops"]["joint_2"]))
+
+
+def test_a_link_given_in_part_keeps_its_other_defaults():
+    s = from_dict({"arm": {"upper": {"mass": 2.5}}})
+    assert (s.arm.upper.mass, s.arm.upper.length) == (2.5, from_dict({"arm": {}}).arm.upper.length)
+    with pytest.raises(JtfsimError, match=r"upper.com = 5 m lies beyond its length"):
+        from_dict({"arm": {"upper": {"com": 5.0}}})

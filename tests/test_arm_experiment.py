@@ -35,7 +35,12 @@ def test_claims_follow_their_numbers(arm):
     summary, claims = arm
     inv = summary["invariance"]["laws"]
     assert claims["arm2b"]["holds"] == (inv["hinf"]["peak_sensitivity_spread_db"] < inv["none"]["peak_sensitivity_spread_db"])
-    assert claims["arm6"]["holds"] == (summary["boundaries"]["hinf_map"]["stable_fraction"] == 1.0)
+    for suffix, key in (("a", "hinf_map"), ("b", "hinf_disturbance_map")):
+        assert claims[f"arm6{suffix}"]["holds"] == (summary["boundaries"][key]["stable_fraction"] == 1.0)
+    # the coupling claim needs both compared loops linearly stable over the swing
+    coupled = summary["coupling"]["cases"]
+    if not (coupled["none"]["linear_stable"] and coupled["hinf"]["linear_stable"]):
+        assert not claims["arm1"]["holds"]
     grav = summary["gravity"]["cases"]
     assert claims["arm5"]["holds"] == (grav["hinf"]["peak_sag_1_rad"] <= 0.5 * grav["none"]["peak_sag_1_rad"])
 

@@ -35,24 +35,34 @@ PREDICTION_TOLERANCE = 0.2  # the issue's: simulated reduction within 20 % of th
 ELBOWS_DEG = (0.0, 60.0, 120.0)
 INVARIANCE_PAYLOAD_KG = 1.0
 PICK_UP = {"s": 2.0, "kg": 2.0, "elbow_rad": 0.5}
+PICK_UP_REFERENCE = {"type": "sine", "amplitude": 0.2, "frequency_hz": 1.0}  # joint 1 tracks this
 VIDEO_S = 2.0  # simulated seconds the --video shows
 SAG_FACTOR = 0.5  # our criterion for "rejected": H-infinity's peak sag at most half of no JTF's
 
 
-def _case(stem: str, context: Context, duration: float, **values):
-    return run_case(load_case(stem, duration, context.overrides, **values))
+def _case(stem: str, part: str, context: Context, duration: float, **values):
+    """A shipped arm scenario run for one part of the experiment, named after the part (so each
+    run's resolved scenario is kept apart in the report's scenarios/)."""
+    name = f"arm2-{part}-{stem.rsplit('_', 1)[1]}"
+    return run_case(load_case(stem, duration, context.overrides, name=name, **values))
 
 
 def coupling(context: Context, quick: bool) -> tuple[dict, dict]:
     duration = 4.0 if quick else 6.0
-    cases = {law: _case(f"arm2_horizontal_{law}", context, duration) for law in LAWS}
+    cases = {law: _case(f"arm2_horizontal_{law}", "coupling", context, duration) for law in LAWS}
     out: dict[str, Any] = {"settle_s": SETTLE_S, "cases": {}}
     for law, c in cases.items():
         elbow, compiled = c.scenario.arm.elbow_reference, c.result
-        loop = linear_arm.sampled_loop(setup.compile(c.scenario), (0.0, elbow.offset))
+        built = setup.compile(c.scenario)
+        loop = linear_arm.sampled_loop(built, (0.0, elbow.offset))
         gain = abs(linear_arm.reference_response(loop, 2, 1, elbow.frequency_hz)[0])
+        swung = [elbow.offset - elbow.amplitude, elbow.offset, elbow.offset + elbow.amplitude]
+        growths = [linear_arm.closed_loop(built, (0.0, q2)).growth_rate_per_s for q2 in swung]
         out["cases"][law] = {
             "verdict": compiled.metrics.verdict,
+            # the linear loop frozen at the swing's two ends and its centre: stable at all three?
+            "linear_growth_per_s": growths,
+            "linear_stable": all(g < 0 for g in growths),
             "joint_verdicts": [m.verdict for m in compiled.joint_metrics],
             "rms_error_1_rad": error_rms(compiled, 1, SETTLE_S),
             "predicted_rms_error_1_rad": gain * elbow.amplitude / math.sqrt(2),
@@ -105,10 +115,16 @@ def pick_up(context: Context) -> tuple[dict, dict]:
         "arm.payload.mass": PICK_UP["kg"],
         "arm.payload.pick_up_s": PICK_UP["s"],
         "arm.elbow_reference": {"type": "sine", "amplitude": 0.0, "offset": PICK_UP["elbow_rad"]},
-        "reference": {"type": "sine", "amplitude": 0.2, "frequency_hz": 1.0},
+        "reference": PICK_UP_REFERENCE,
     }
-    cases = {law: _case(f"arm2_horizontal_{law}", context, 2 * PICK_UP["s"], **values) for law in LAWS}
-    out: dict[str, Any] = {"time_s": PICK_UP["s"], "mass_kg": PICK_UP["kg"], "elbow_rad": PICK_UP["elbow_rad"], "cases": {}}
+    cases = {law: _case(f"arm2_horizontal_{law}", "pick-up", context, 2 * PICK_UP["s"], **values) for law in LAWS}
+    out: dict[str, Any] = {
+        "time_s": PICK_UP["s"],
+        "mass_kg": PICK_UP["kg"],
+        "elbow_rad": PICK_UP["elbow_rad"],
+        "reference": PICK_UP_REFERENCE,
+        "cases": {},
+    }
     for law, c in cases.items():
         ts = c.result.timeseries
         error = ts["reference_1"] - ts["theta_1"]
@@ -126,7 +142,7 @@ def pick_up(context: Context) -> tuple[dict, dict]:
 
 
 def gravity(context: Context) -> tuple[dict, dict]:
-    cases = {law: _case(f"arm2_vertical_{law}", context, 3.0) for law in LAWS}
+    cases = {law: _case(f"arm2_vertical_{law}", "gravity", context, 3.0) for law in LAWS}
     out: dict[str, Any] = {"cases": {}}
     for law, c in cases.items():
         ts = c.result.timeseries
@@ -204,8 +220,11 @@ def _ratio(x: float | None) -> str:
 def arm_claims(summary: dict[str, Any]) -> list[Claim]:
     """The arm's claims, each computed from the summary."""
     arm = summary["arm2"]
-    hinf = arm["coupling"]["cases"]["hinf"]
+    coupled = arm["coupling"]["cases"]
+    hinf = coupled["hinf"]
     off = abs(hinf["reduction"] / hinf["predicted_reduction"] - 1.0)
+    # the comparison means something only for loops that are stable (linear) and did not diverge
+    sound = all(coupled[law]["linear_stable"] and coupled[law]["verdict"] not in ("unstable", "non_finite") for law in ("none", "hinf"))
     inv = arm["invariance"]["laws"]
     spread_h, spread_n = inv["hinf"]["bandwidth_spread"], inv["none"]["bandwidth_spread"]
     peak_h, peak_n = inv["hinf"]["peak_sensitivity_spread_db"], inv["none"]["peak_sensitivity_spread_db"]
@@ -226,8 +245,9 @@ def arm_claims(summary: dict[str, Any]) -> list[Claim]:
             "arm1", "arm2: coupling", quote_load,
             f"joint 1's RMS error: no JTF / H∞ = {hinf['reduction']:.2f} simulated, {hinf['predicted_reduction']:.2f} "
             f"linear ({100 * off:.1f} % apart)",
-            f"reduction > 1 and within {100 * PREDICTION_TOLERANCE:g} % of the linear prediction",
-            hinf["reduction"] > 1.0 and off <= PREDICTION_TOLERANCE,
+            f"reduction > 1 and within {100 * PREDICTION_TOLERANCE:g} % of the linear prediction; both loops "
+            "linearly stable over the swing and neither run diverged",
+            sound and hinf["reduction"] > 1.0 and off <= PREDICTION_TOLERANCE,
             {"reduction": hinf["reduction"], "predicted": hinf["predicted_reduction"], "tolerance": PREDICTION_TOLERANCE},
             basis="calibrated",
         ),
@@ -247,13 +267,20 @@ def arm_claims(summary: dict[str, Any]) -> list[Claim]:
             bool(peak_h is not None and peak_n is not None and peak_h < peak_n),
             {"hinf": peak_h, "none": peak_n},
         ),
-        Claim(
-            "arm6", "arm2: workspace", quote_decouple,
-            f"per-joint H∞ (each designed over its joint's load range) stable at {100 * hinf_map['stable_fraction']:.0f} % "
-            "of the linear map's (elbow angle, payload) points",
-            "stable at every point of the workspace map (elbow 0..2.6 rad, payload 0..2 kg)",
-            hinf_map["stable_fraction"] == 1.0,
-            {"stable_fraction": hinf_map["stable_fraction"]},
+        *(
+            Claim(
+                f"arm6{suffix}", "arm2: workspace", quote_decouple,
+                f"per-joint H∞, {what}, stable at {100 * grid['stable_fraction']:.0f} % of the linear map's "
+                f"{len(grid['elbow_rad']) * len(grid['payload_kg'])} (elbow angle, payload) points",
+                f"stable at every point (elbow {grid['elbow_rad'][0]:g}..{grid['elbow_rad'][-1]:g} rad, "
+                f"payload {grid['payload_kg'][0]:g}..{grid['payload_kg'][-1]:g} kg)",
+                grid["stable_fraction"] == 1.0,
+                {"stable_fraction": grid["stable_fraction"]},
+            )
+            for suffix, what, grid in (
+                ("a", "the load-decoupling design (w1: load, each joint over its load range)", hinf_map),
+                ("b", "the disturbance design (w1: disturbance)", arm["boundaries"]["hinf_disturbance_map"]),
+            )
         ),
         Claim(
             "arm3", "arm2: unity's boundary",

@@ -28,6 +28,10 @@ PROBE_S = 3.0
 STEP = {"type": "step", "amplitude": 0.001, "time_s": 0.05}  # excites the loop's modes
 
 
+# the torque feedback of each mapped form, set on the shipped H-infinity arm (None: as shipped)
+FORMS = {"unity": "unity", "hinf": None, "hinf_disturbance": {"hinf": {"w1": "disturbance"}}}
+
+
 def _scenario(overrides: dict, payload: float, elbow: float, duration: float, law: str = "unity"):
     values = {
         # unity has no design range; H-infinity keeps the shipped design range (capacity)
@@ -35,7 +39,10 @@ def _scenario(overrides: dict, payload: float, elbow: float, duration: float, la
         "arm.elbow_reference": {"type": "sine", "amplitude": 0.0, "offset": elbow},
         "reference": STEP,
     }
-    return load_case(f"arm2_horizontal_{law}", duration, overrides, **values)
+    if FORMS[law] is not None:
+        values["controller.torque_feedback"] = FORMS[law]
+    stem = "arm2_horizontal_unity" if law == "unity" else "arm2_horizontal_hinf"
+    return load_case(stem, duration, overrides, **values)
 
 
 def linear_growth(overrides: dict, payload: float, elbow: float, law: str = "unity") -> float:
@@ -104,16 +111,21 @@ def unity_boundaries(overrides: dict, quick: bool) -> dict[str, Any]:
     )
     elbows, payloads = ELBOWS[::2], PAYLOADS[::5]
     grid = [[linear_growth(overrides, float(p), float(q2)) for q2 in elbows] for p in payloads]
-    # H-infinity over its design range (payload up to the shipped capacity)
-    hinf_payloads = np.linspace(0.0, 2.0, 5)
-    hinf = [[linear_growth(overrides, float(p), float(q2), "hinf") for q2 in elbows] for p in hinf_payloads]
-    return {
-        "hinf_map": {
+    # H-infinity over its design range (payload up to the shipped scenario's capacity)
+    capacity = _scenario(overrides, 0.0, 0.0, 0.1, "hinf").arm.payload.capacity
+    hinf_payloads = np.linspace(0.0, capacity, 5)
+    maps = {}
+    for law in ("hinf", "hinf_disturbance"):
+        grown = [[linear_growth(overrides, float(p), float(q2), law) for q2 in elbows] for p in hinf_payloads]
+        maps[f"{law}_map"] = {
             "elbow_rad": elbows.tolist(),
             "payload_kg": hinf_payloads.tolist(),
-            "linear_growth_per_s": hinf,
-            "stable_fraction": float(np.mean(np.asarray(hinf) < 0)),
-        },
+            "linear_growth_per_s": grown,
+            "stable_fraction": float(np.mean(np.asarray(grown) < 0)),
+        }
+    return {
+        **maps,
+        "step": STEP,
         "payload_for_elbow_kg": PAYLOAD_KG,
         "elbow": elbow,
         "payload": payload,

@@ -24,17 +24,30 @@ def report_lines(summary: dict[str, Any]) -> list[str]:
         f"Joint 1's RMS error after {co['settle_s']:g} s; *linear*: |θ₁/r₂| of the arm's sampled loop at the swing's "
         "mean configuration times the swing's RMS (the coupling's nonlinear terms left out).",
         "",
-        "| Q on each joint | verdict (joints) | joint 1 RMS error | linear | no JTF / this, simulated | linear |",
-        "|---|---|---|---|---|---|",
+        "| Q on each joint | verdict from the log (joints) | linear loop over the swing | joint 1 RMS error | linear | "
+        "no JTF / this, simulated | linear |",
+        "|---|---|---|---|---|---|---|",
     ]
     for law, c in co["cases"].items():
         ratio = (
             f"{c['reduction']:.2f} | {c['predicted_reduction']:.2f}" if "reduction" in c else "– | –"
         )
+        growth = max(c["linear_growth_per_s"])
+        frozen = f"{'stable' if c['linear_stable'] else '**unstable**'} (slowest {growth:+.3g} /s)"
         lines.append(
-            f"| {LABEL[law]} | {c['verdict']} ({', '.join(c['joint_verdicts'])}) | {_mrad(c['rms_error_1_rad'])} | "
+            f"| {LABEL[law]} | {c['verdict']} ({', '.join(c['joint_verdicts'])}) | {frozen} | {_mrad(c['rms_error_1_rad'])} | "
             f"{_mrad(c['predicted_rms_error_1_rad'])} | {ratio} |"
         )
+    disagree = [
+        LABEL[law] for law, c in co["cases"].items() if (c["verdict"] == "unstable") == c["linear_stable"]
+    ]
+    if disagree:
+        lines += [
+            "",
+            f"The log's verdict and the linear loop disagree for {', '.join(disagree)}: the linear loop is frozen at the "
+            "swing's ends and centre, the log's growth estimate fits a forced response whose coupling is nonlinear; "
+            "neither settles the other.",
+        ]
     inv = arm["invariance"]
     lines += [
         "",
@@ -67,23 +80,29 @@ def report_lines(summary: dict[str, Any]) -> list[str]:
             continue
         sim = "not bracketed" if e.get("simulated") is None else f"{e['simulated']:.4g} {unit} ({100 * e['relative_difference']:.2f} % apart)"
         lines.append(f"- {where}: linear {e['linear']:.4g} {unit} (becomes {e['becomes']}), simulation (bisection) {sim}")
-    lines.append(f"- simulation probes: {b['probe_s']:g} s each, a 1 mrad step on joint 1; Fig. arm_stability_map draws the linear map")
-    hm = b["hinf_map"]
-    unstable = [
-        f"{e:.2f} rad at {p:g} kg"
-        for p, row in zip(hm["payload_kg"], hm["linear_growth_per_s"], strict=True)
-        for e, g in zip(hm["elbow_rad"], row, strict=True)
-        if g >= 0
-    ]
+    step = b["step"]
     lines.append(
-        f"- per-joint H∞ (shipped design ranges), linear map over elbow {hm['elbow_rad'][0]:g}..{hm['elbow_rad'][-1]:g} rad and "
-        f"payload {hm['payload_kg'][0]:g}..{hm['payload_kg'][-1]:g} kg: stable at {100 * hm['stable_fraction']:.0f} % of the points"
-        + (f"; unstable at {', '.join(unstable)}" if unstable else "")
+        f"- simulation probes: {b['probe_s']:g} s each, a {1e3 * step['amplitude']:g} mrad step on joint 1 at "
+        f"{step['time_s']:g} s; Fig. arm_stability_map draws the linear map"
     )
+    for key, what in (("hinf_map", "load-decoupling design (w1: load)"), ("hinf_disturbance_map", "disturbance design (w1: disturbance)")):
+        hm = b[key]
+        unstable = [
+            f"{e:.2f} rad at {p:g} kg"
+            for p, row in zip(hm["payload_kg"], hm["linear_growth_per_s"], strict=True)
+            for e, g in zip(hm["elbow_rad"], row, strict=True)
+            if g >= 0
+        ]
+        lines.append(
+            f"- per-joint H∞, {what}, linear map over elbow {hm['elbow_rad'][0]:g}..{hm['elbow_rad'][-1]:g} rad and "
+            f"payload {hm['payload_kg'][0]:g}..{hm['payload_kg'][-1]:g} kg: stable at {100 * hm['stable_fraction']:.0f} % of the points"
+            + (f"; unstable at {', '.join(unstable)}" if unstable else "")
+        )
     pu = arm["pick_up"]
     lines += [
         "",
-        f"### Pick-up: {pu['mass_kg']:g} kg at the tip at {pu['time_s']:g} s, elbow at {pu['elbow_rad']:g} rad, joint 1 tracking 0.2 rad at 1 Hz",
+        f"### Pick-up: {pu['mass_kg']:g} kg at the tip at {pu['time_s']:g} s, elbow at {pu['elbow_rad']:g} rad, joint 1 tracking "
+        f"{pu['reference']['amplitude']:g} rad at {pu['reference']['frequency_hz']:g} Hz",
         "",
         "| Q | verdict | RMS before | RMS from 0.5 s after | after / before |",
         "|---|---|---|---|---|",

@@ -15,7 +15,7 @@ checks them against MuJoCo's mass matrix.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -45,14 +45,18 @@ class Payload(Strict):
     )
 
 
+# assumed (docs/model.md §10): aluminium links of a small direct-drive arm, 0.35 m and 0.30 m
+UPPER = ArmLink(length=0.35, mass=2.0, com=0.175, inertia=0.0204)
+FORE = ArmLink(length=0.30, mass=1.5, com=0.15, inertia=0.01125)
+
+
 class Arm(Strict):
     plane: Literal["vertical", "horizontal"] = Field(
         "horizontal", description="vertical: gravity acts on both joints; horizontal: gravity along the axes"
     )
-    # assumed (docs/model.md §10): aluminium links of a small direct-drive arm, 0.35 m and 0.30 m
-    upper: ArmLink = ArmLink(length=0.35, mass=2.0, com=0.175, inertia=0.0204)
+    upper: ArmLink = Field(UPPER, description="link 1; a key left out keeps its default")
     elbow_mass: q.MASS = Field(3.0, description="the elbow motor (stator and rotor) at the end of link 1 [kg]")
-    fore: ArmLink = ArmLink(length=0.30, mass=1.5, com=0.15, inertia=0.01125)
+    fore: ArmLink = Field(FORE, description="link 2; a key left out keeps its default")
     payload: Payload = Payload()
     elbow_reference: Reference = Field(
         SineRef(type="sine", amplitude=0.0, offset=0.0), description="joint 2's rotor-angle reference [rad]"
@@ -67,6 +71,18 @@ class Arm(Strict):
         description="per joint, the [least, largest] load inertia behind its sensor that its H-infinity "
         "filter is designed for (None: from the geometry over the workspace and payload 0..capacity)",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _links_from_defaults(cls, data: Any) -> Any:
+        """A link given in part (`--set arm.upper.mass=2.5`) keeps its other defaults."""
+        if not isinstance(data, dict):
+            return data
+        out = dict(data)
+        for key, default in (("upper", UPPER), ("fore", FORE)):
+            if isinstance(out.get(key), dict):
+                out[key] = {**default.model_dump(), **out[key]}
+        return out
 
     @model_validator(mode="after")
     def _consistent(self) -> Arm:
