@@ -8,6 +8,14 @@ import pytest
 from conftest import ROOT, SCENARIOS
 
 RUN_FILES = sorted(p for p in SCENARIOS.glob("*.yaml") if not p.name.startswith("sweep"))
+# the arm's six files share one engine: two of them in the default run, the rest with -m slow
+_ARM_SMOKE = {"arm2_horizontal_hinf", "arm2_vertical_none"}
+RUN_CASES = [
+    pytest.param(p, id=p.stem, marks=pytest.mark.slow)
+    if p.stem.startswith("arm2") and p.stem not in _ARM_SMOKE
+    else pytest.param(p, id=p.stem)
+    for p in RUN_FILES
+]
 METRIC_KEYS = {
     "stable",
     "diverged",
@@ -22,7 +30,7 @@ def jtfsim(*args, cwd=ROOT):
     return subprocess.run([sys.executable, "-m", "jtfsim", *args], cwd=cwd, capture_output=True, text=True)
 
 
-@pytest.mark.parametrize("path", RUN_FILES, ids=[p.stem for p in RUN_FILES])
+@pytest.mark.parametrize("path", RUN_CASES)
 def test_every_scenario_smoke_runs(path, tmp_path):
     out = tmp_path / "run"
     proc = jtfsim("run", str(path), "--out", str(out), "--set", "duration_s=0.3")
