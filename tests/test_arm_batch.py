@@ -125,6 +125,7 @@ def test_arms_of_other_law_kinds_or_rates_run_in_their_own_batches(arm_setups):
     assert len(keys) == 2
 
 
+@pytest.mark.slow  # about 10 s: the default run's CPU budget (the arm experiment's test covers the boundary)
 def test_the_memory_estimates_cover_an_arm_run_and_batch():
     """limits.run_bytes counts the arm's 15 channels: not below what a run or a batch of arms takes."""
     from test_limits import peak_bytes

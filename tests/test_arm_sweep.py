@@ -99,6 +99,7 @@ def fake_closed_loop(edge_kg):
     return closed_loop
 
 
+@pytest.mark.slow  # about 10 s: the default run's CPU budget (the arm experiment's test covers the boundary)
 def test_a_payload_boundary_is_bisected_and_set_beside_the_linear_model(write_arm_sweep, tmp_path, monkeypatch):
     spec = {
         "set": {"duration_s": 0.5},
@@ -134,6 +135,7 @@ def test_a_payload_boundary_is_bisected_and_set_beside_the_linear_model(write_ar
 
 
 # a sweep with its probes and bisection: about 10 s (16 s on a loaded machine)
+@pytest.mark.slow  # about 10 s: the default run's CPU budget (the arm experiment's test covers the boundary)
 def test_no_arm_case_beyond_its_own_boundary_is_stable(write_arm_sweep, tmp_path):
     """As for the joint (tests/test_verdicts.py): the cases past the payload the bisection found,
     each judged on its own run, are unstable or undetermined, never stable; the boundary is where
