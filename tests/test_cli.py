@@ -48,7 +48,8 @@ def test_every_scenario_smoke_runs(path, tmp_path):
     assert metrics["final_time_s"] == pytest.approx(0.3)
     # the resolved scenario re-runs to the same result
     again = tmp_path / "again"
-    assert jtfsim("run", str(out / "scenario.yaml"), "--out", str(again)).returncode == 0
+    # (without figures: the first run checked them, this one checks the result)
+    assert jtfsim("run", str(out / "scenario.yaml"), "--out", str(again), "--no-plots").returncode == 0
     assert json.loads((again / "metrics.json").read_text()) == metrics
 
 
@@ -135,6 +136,7 @@ controller: {torque_feedback: unity}
 """
 
 
+@pytest.mark.slow  # about 10 s (the default run's budget)
 def test_analyze_warns_when_the_physics_step_is_too_coarse(tmp_path):
     # docs/model.md §4: a 290 Hz lightly damped mode at 0.1 ms; none for the defaults
     path = tmp_path / "fast.yaml"

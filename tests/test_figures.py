@@ -63,6 +63,7 @@ def test_run_figures(tmp_path):
     assert "torquelimit±150Nm" in text["torques"]  # the ±150 N m lines, labelled
 
 
+@pytest.mark.slow  # about 10 s (the default run's budget)
 def test_design_figures(tmp_path):
     proc = jtfsim(
         "design", str(SCENARIOS / "dynamic_load_0.7_hinf.yaml"), "--out", "d", *FORMAT, cwd=tmp_path
@@ -73,6 +74,7 @@ def test_design_figures(tmp_path):
     assert "∞" in text["sensitivity"] and "Λ" in text["load"] and "χ" in text["sensitivity"]
 
 
+@pytest.mark.slow  # about 10 s (the default run's budget)
 def test_analyze_figures(tmp_path):
     args = ["--out", "a", "--inertia-range", "0.5", "2", "--grid-points", "8", *FORMAT]
     proc = jtfsim("analyze", str(SCENARIOS / "dynamic_load_0.7_unity.yaml"), *args, cwd=tmp_path)

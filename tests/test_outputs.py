@@ -214,6 +214,7 @@ def _replace(target, tag, kill_after=None):
     return time.perf_counter() - start
 
 
+@pytest.mark.slow  # about 17 s of kills and restarts (the default run's budget)
 def test_kill_at_random_instants_leaves_one_complete_result(tmp_path):
     target = tmp_path / "out"
     _replace(target, "a")
