@@ -32,9 +32,12 @@ def jtfsim(*args, cwd=ROOT):
 
 @pytest.mark.parametrize("path", RUN_CASES)
 def test_every_scenario_smoke_runs(path, tmp_path):
+    # in this process (`python -m jtfsim` itself is tested below): no interpreter start-up per file
+    from cli_helpers import run_cli
+
     out = tmp_path / "run"
-    proc = jtfsim("run", str(path), "--out", str(out), "--set", "duration_s=0.3")
-    assert proc.returncode == 0, proc.stderr
+    code, _, err = run_cli("run", str(path), "--out", str(out), "--set", "duration_s=0.3")
+    assert code == 0, err
     # an arm's run has its figures per joint, and each joint's metrics beside the arm's
     figures = (
         ("tracking_error_joint1.png", "tracking_error_joint2.png", "torques_joint1.png", "torques_joint2.png", "joint_metrics.json")
@@ -49,7 +52,7 @@ def test_every_scenario_smoke_runs(path, tmp_path):
     # the resolved scenario re-runs to the same result
     again = tmp_path / "again"
     # (without figures: the first run checked them, this one checks the result)
-    assert jtfsim("run", str(out / "scenario.yaml"), "--out", str(again), "--no-plots").returncode == 0
+    assert run_cli("run", str(out / "scenario.yaml"), "--out", str(again), "--no-plots")[0] == 0
     assert json.loads((again / "metrics.json").read_text()) == metrics
 
 

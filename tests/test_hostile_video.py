@@ -128,6 +128,7 @@ def _cmdline(pid: str) -> str:
         return ""
 
 
+@pytest.mark.slow  # 5-6 s (the default run's five minutes)
 def test_ffmpeg_prints_nothing_and_an_absurd_rate_is_refused_before_any_work(made):
     # issue 23 item 19: --fps 1e-300 printed six ffmpeg lines before the error
     code, _, err = run_cli("render", "r", "--out", "f.mp4", "--fps", "1e-300", cwd=made)

@@ -19,6 +19,7 @@ def _identify(log, out):
     return json.loads(stdout)
 
 
+@pytest.mark.slow  # 5-6 s (the default run's five minutes)
 def test_identify_recovers_an_unseen_joint_and_its_scenarios_reproduce_and_design(tmp_path):
     true = unseen(0)
     log = bench_log(true, tmp_path)

@@ -349,6 +349,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow  # 5-6 s (the default run's five minutes)
 def test_a_scheduler_without_workers_fails_in_one_line_within_the_timeout(tmp_path):
     import os
     import subprocess

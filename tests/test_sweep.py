@@ -286,6 +286,7 @@ def boundary_marks(figure) -> list[tuple[float, float]]:
     ]
 
 
+@pytest.mark.slow  # 5-6 s (the default run's five minutes)
 def test_plots_draw_the_boundaries_found(write_sweep, tmp_path):
     spec = {**SMALL, "boundaries": {"enabled": True, "detect": "table", "linear": False}}
     result = run_sweep(write_sweep(spec), tmp_path / "out", progress=False)
@@ -439,6 +440,7 @@ def test_a_date_in_a_grid_is_a_failed_case_not_a_traceback(write_sweep, tmp_path
 SLOW = pytest.mark.slow
 
 
+@pytest.mark.slow  # 5-6 s (the default run's five minutes)
 @pytest.mark.parametrize(
     "bad",
     [
