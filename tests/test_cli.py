@@ -113,6 +113,7 @@ def test_design_json_and_exports(tmp_path):
     assert (out / "sensitivity.png").is_file() and (out / "weights.png").is_file()
 
 
+@pytest.mark.slow  # about 4-5 s (the default run's five minutes)
 @pytest.mark.parametrize(
     ("override", "cause"),
     [

@@ -22,7 +22,11 @@ def test_every_example_is_listed():
     assert [p.stem for p in EXAMPLES] == sorted(EXPECTED)
 
 
-@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+# the first script in the default run, the others (4-5 s each) with -m slow: the run's five minutes
+@pytest.mark.parametrize(
+    "path",
+    [pytest.param(p, id=p.stem, marks=() if i == 0 else pytest.mark.slow) for i, p in enumerate(EXAMPLES)],
+)
 def test_example_runs(path, tmp_path):
     env = {**os.environ, "MPLBACKEND": "Agg", "JTFSIM_EXAMPLES_QUICK": "1"}
     proc = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env, capture_output=True, text=True)

@@ -47,6 +47,7 @@ def check_vector_files(out, stems, bode):
 FORMAT = ["--figure-format", "pdf,svg", "--dpi", "100"]
 
 
+@pytest.mark.slow  # about 4-5 s (the default run's five minutes)
 def test_run_figures(tmp_path):
     proc = jtfsim(
         "run",
@@ -85,6 +86,7 @@ def test_analyze_figures(tmp_path):
     assert (tmp_path / "a" / "analysis.json").is_file() and (tmp_path / "a" / "scenario.yaml").is_file()
 
 
+@pytest.mark.slow  # about 4-5 s (the default run's five minutes)
 def test_sweep_figures_show_the_sampled_parameter_as_an_axis(tmp_path):
     base = SCENARIOS / "dynamic_load_0.7_unity.yaml"
     (tmp_path / "base.yaml").write_text(base.read_text())

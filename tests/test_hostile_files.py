@@ -75,6 +75,7 @@ def test_a_link_planted_at_any_name_of_a_run_directory_reaches_nothing(root):
     assert _probe(root, root / "out", [*args, "--overwrite"]) >= 7
 
 
+@pytest.mark.slow  # about 4-5 s (the default run's five minutes)
 def test_a_link_planted_at_any_name_of_a_design_directory_reaches_nothing(root):
     shutil.copy(SCENARIOS / "dynamic_load_0.7_hinf.yaml", root / "h.yaml")
     args = ["design", "h.yaml", "--out", "out"]

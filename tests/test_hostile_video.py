@@ -57,6 +57,7 @@ def _jtfsim(root: Path, *args: str, fsize: int | None = None, **popen) -> subpro
     )
 
 
+@pytest.mark.slow  # about 4-5 s (the default run's five minutes)
 def test_a_full_disk_fails_the_render_and_replaces_nothing(made):
     # issue 23 item 2: ffmpeg's "Error writing trailer" went unnoticed; exit 0 and a broken video
     shutil.copy(made / "good.mp4", made / "v.mp4")
@@ -91,6 +92,7 @@ def test_a_text_file_with_the_tag_is_not_a_video_jtfsim_wrote(made):
     assert video.written_by_jtfsim(made / "good.mp4") and not video.written_by_jtfsim(note)
 
 
+@pytest.mark.slow  # about 4-5 s (the default run's five minutes)
 def test_the_encoder_dies_with_a_killed_render(made):
     # issue 23 item 18: after kill -9 of jtfsim its ffmpeg wrote on and finished the file
     args = [

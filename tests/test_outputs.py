@@ -30,6 +30,7 @@ def test_default_directory_is_a_safe_slug_inside_runs(name):
     assert all(c.isalnum() or c in "._-" for c in slug)
 
 
+@pytest.mark.slow  # about 4-5 s (the default run's five minutes)
 def test_hostile_names_stay_inside_runs(tmp_path):
     for name in ['"."', '".."', f'"{tmp_path / "victim"}"', '"../../x"', '"a/b"']:
         code, _, err = run_cli("run", BASE, *SHORT, "--set", f"name={name}", cwd=tmp_path)
