@@ -4,6 +4,8 @@ Every file jtfsim reads back (a manifest, a design-cache entry, a sweep's log an
 run directory for `render` or `view`) is read with `read_regular`: a regular file reached
 without a symbolic link as its last component, opened without blocking (a FIFO cannot
 hang the reader) and read within a size cap (a link to /dev/zero cannot fill memory). A
+user's input (a scenario, a sweep file, a log) is opened with `open_input`, the same check
+with links followed: a regular file, opened without blocking, refused above its size cap. A
 file written or appended in place (a sweep's log and lock) is opened with `open_in_place`:
 never through a link, never a FIFO or device, never a file with a second hard link. Both
 refuse with `NotOurFile`, an OSError, so whoever already treats an unreadable file as
@@ -74,6 +76,40 @@ def read_regular(path: str | Path, limit: int) -> bytes:
     if size > limit:
         raise _refuse(path, f"larger than {limit} bytes; not a file jtfsim wrote", errno.EFBIG)
     return b"".join(chunks)
+
+
+def open_input(path: str | Path, limit: int):
+    """A binary file object on the user's input at `path` (links followed): a regular file of at
+    most `limit` bytes, opened without blocking so that a FIFO cannot hang the reader.
+
+    NotOurFile (an OSError) for a FIFO, device, directory or a file above `limit` bytes; the
+    other OSErrors of open as they come (FileNotFoundError, PermissionError, ...).
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | _NONBLOCK | _CLOEXEC)
+    except OSError as err:
+        if err.errno == errno.ENXIO:  # a socket
+            raise _refuse(path, "is not a regular file") from None
+        raise
+    try:
+        size = _check_regular(fd, path, single_link=False).st_size
+        if size > limit:
+            raise _refuse(path, f"larger than {limit} bytes", errno.EFBIG)
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_input(path: str | Path, limit: int) -> bytes:
+    """The bytes of the user's input at `path`, through `open_input` (a file growing past `limit`
+    while it is read is refused too)."""
+    with open_input(path, limit) as handle:
+        raw = handle.read(limit + 1)
+    if len(raw) > limit:
+        raise _refuse(path, f"larger than {limit} bytes", errno.EFBIG)
+    return raw
 
 
 def open_in_place(path: str | Path, mode: str = "a"):

@@ -10,23 +10,20 @@ anything is read whole.
 
 from __future__ import annotations
 
-import csv
-import io
 import warnings
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from jtfsim.errors import JtfsimError, JtfsimWarning
+from jtfsim.files import NotOurFile, open_input
+from jtfsim.identify import tables
+from jtfsim.identify.tables import MAX_ROWS
 
 REQUIRED = ("t", "u", "theta", "tau_s")
 OPTIONAL = ("reference",)
-MAX_ROWS = 10_000_000  # about 2.8 h at 1 kHz
-MAX_CSV_BYTES = 512 * 1024**2  # a CSV is read whole as text: its size stands for its rows
 JITTER = 0.01  # time steps within 1 % of the median are resampled onto the uniform grid, with a warning
-HINT = "pass --allow-large to lift the limit"
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +56,8 @@ def parse_columns(mapping: str | None) -> dict[str, str]:
             raise JtfsimError(
                 f"--columns {item.strip()!r}: expected NAME=COLUMN with NAME one of {', '.join(REQUIRED + OPTIONAL)}"
             )
+        if key in out:
+            raise JtfsimError(f"--columns: {key} is given twice ({out[key]!r} and {name!r}); give each once")
         out[key] = name
     return out
 
@@ -69,89 +68,48 @@ def _table_path(path: Path) -> Path:
             if (path / f"timeseries.{ext}").is_file():
                 return path / f"timeseries.{ext}"
         raise JtfsimError(f"{path}: a directory without timeseries.npz, .parquet, .mat or .csv")
-    if not path.is_file():
+    if not path.exists() and not path.is_symlink():
         raise JtfsimError(f"{path}: no such log file")
     return path
 
 
-def _rows_npz(path: Path) -> dict[str, tuple[int, ...]]:
-    shapes = {}
-    with zipfile.ZipFile(path) as archive:
-        for name in archive.namelist():
-            with archive.open(name) as member:
-                major, _ = np.lib.format.read_magic(member)
-                read = np.lib.format.read_array_header_1_0 if major == 1 else np.lib.format.read_array_header_2_0
-                shape, _, _ = read(member)
-            shapes[name.removesuffix(".npy")] = shape
-    return shapes
+def _roles(columns: dict[str, str] | None) -> dict[str, str]:
+    """Each role's column; one column in two roles is refused (it would be fitted against itself).
 
-
-def _size_check(path: Path, max_rows: float) -> None:
-    """Refuse a log beyond the limits from its size or header, before it is read."""
-    ext = path.suffix.lower()
-    if ext == ".csv":
-        size = path.stat().st_size
-        if size > MAX_CSV_BYTES * (max_rows / MAX_ROWS):
+    An optional role whose default name was mapped to another role drops out (``u=reference``).
+    """
+    given = columns or {}
+    names = {key: given.get(key, key) for key in REQUIRED + OPTIONAL}
+    for key in OPTIONAL:
+        if key not in given and key in given.values():
+            del names[key]
+    taken: dict[str, str] = {}
+    for key, name in names.items():
+        if name in taken:
             raise JtfsimError(
-                f"{path}: a CSV log of {size / 1024**2:.3g} MiB; the limit is "
-                f"{MAX_CSV_BYTES / 1024**2:.0f} MiB ({HINT})"
+                f"--columns: column {name!r} would be both {taken[name]} and {key}; each needs its own column"
             )
-        return
-    if ext == ".npz":
-        shapes = _rows_npz(path).values()
-    elif ext == ".mat":
-        from scipy import io as sio
-
-        shapes = [shape for _, shape, _ in sio.whosmat(path)]
-    elif ext == ".parquet":
-        import pyarrow.parquet as pq
-
-        shapes = [(pq.read_metadata(path).num_rows,)]
-    else:
-        raise JtfsimError(f"{path}: unknown log format {ext or '(none)'!r}; expected .csv, .npz, .mat or .parquet")
-    rows = max((int(np.prod(s)) for s in shapes), default=0)
-    if rows > max_rows:
-        raise JtfsimError(f"{path}: a log of {rows:.3g} rows; the limit is {MAX_ROWS:.3g} rows ({HINT})")
+        taken[name] = key
+    return names
 
 
-def _read_table(path: Path) -> dict[str, np.ndarray]:
-    ext = path.suffix.lower()
-    if ext == ".csv":
-        text = path.read_text(encoding="utf-8", errors="replace")
-        header = next(csv.reader(io.StringIO(text)), [])
-        names = [h.strip() for h in header]
-        try:
-            data = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1, ndmin=2)
-        except ValueError as err:
-            raise JtfsimError(f"{path}: not a table of numbers below a header row ({err})") from None
-        if data.size and data.shape[1] != len(names):
-            raise JtfsimError(f"{path}: {len(names)} names in the header, {data.shape[1]} columns of numbers")
-        return {name: data[:, i] for i, name in enumerate(names)}
-    if ext == ".npz":
-        with np.load(path, allow_pickle=False) as archive:
-            return {k: np.asarray(archive[k]) for k in archive.files}
-    if ext == ".mat":
-        from scipy import io as sio
-
-        return {k: np.asarray(v) for k, v in sio.loadmat(path).items() if not k.startswith("__")}
-    import pyarrow.parquet as pq
-
-    table = pq.read_table(path)
-    return {name: table.column(name).to_numpy() for name in table.column_names}
+def _read(table_path: Path, names: list[str], max_rows: float) -> dict[str, np.ndarray]:
+    """The named columns of the file, read through the regular-file reader (no FIFO or device)."""
+    try:
+        with open_input(table_path, 2**62) as handle:
+            return tables.read_columns(table_path, handle, names, max_rows)
+    except NotOurFile as err:
+        raise JtfsimError(f"{table_path} {err.strerror}; a log is a file or a run directory") from None
+    except OSError as err:
+        raise JtfsimError(f"{table_path}: cannot read ({err.strerror or type(err).__name__})") from None
 
 
 def read_log(source: str | Path, columns: dict[str, str] | None = None, max_rows: float = MAX_ROWS) -> Log:
     """Read and check one log (module doc); warnings for what it repairs, JtfsimError for what it cannot."""
     path = Path(source)
+    names = _roles(columns)
     table_path = _table_path(path)
-    _size_check(table_path, max_rows)
-    try:
-        table = _read_table(table_path)
-    except (OSError, zipfile.BadZipFile, ValueError) as err:
-        if isinstance(err, JtfsimError):
-            raise
-        raise JtfsimError(f"{table_path}: cannot be read as a log ({type(err).__name__})") from None
-    names = {key: (columns or {}).get(key, key) for key in REQUIRED + OPTIONAL}
+    table = _read(table_path, list(names.values()), max_rows)
     data = {}
     for key, name in names.items():
         if name not in table:
@@ -162,8 +120,7 @@ def read_log(source: str | Path, columns: dict[str, str] | None = None, max_rows
                 f"{table_path}: no column {name!r}{mapped}; a log needs {', '.join(REQUIRED)} "
                 "(--columns NAME=COLUMN maps others)"
             )
-        column = np.asarray(table[name], dtype=float).reshape(-1) if np.size(table[name]) else np.zeros(0)
-        data[key] = column
+        data[key] = np.asarray(table[name], dtype=float).reshape(-1)
     lengths = {k: v.size for k, v in data.items()}
     if len(set(lengths.values())) != 1:
         raise JtfsimError(f"{table_path}: columns of unequal length {lengths}")
@@ -178,8 +135,8 @@ def read_log(source: str | Path, columns: dict[str, str] | None = None, max_rows
                 f"{table_path}: column {names[key]!r} has {int(bad.sum())} NaN or infinite values "
                 f"(first at row {first + 1}); every value must be finite"
             )
-    dt = _time_base(table_path, data["t"], names["t"])
-    if not np.allclose(np.diff(data["t"]), dt, rtol=1e-6, atol=0.0):
+    dt, quantum = _time_base(table_path, data["t"], names["t"])
+    if not np.allclose(np.diff(data["t"]), dt, rtol=1e-6, atol=2 * quantum):
         warnings.warn(
             f"{table_path}: the time base deviates from uniform by up to "
             f"{np.max(np.abs(np.diff(data['t']) - dt)) / dt:.2%} of the step; resampled onto a {dt:g} s grid",
@@ -199,22 +156,42 @@ def read_log(source: str | Path, columns: dict[str, str] | None = None, max_rows
     return Log(str(path), dt, data["u"], data["theta"], data["tau_s"], data.get("reference"), run_dir)
 
 
-def _time_base(path: Path, t: np.ndarray, name: str) -> float:
-    """The median step of a rising time base whose steps stay within JITTER of it; else a one-line error."""
+def _time_base(path: Path, t: np.ndarray, name: str) -> tuple[float, float]:
+    """(the step, the stamps' quantum) of a rising time base whose steps stay within JITTER of
+    the median; else a one-line error.
+
+    Stamps far from zero (Unix time, 1.7e9 s) are quantised: float64 resolves 2.4e-7 s there, so
+    each step is off by up to that and their median with it; the step is then the span over the
+    samples, and deviations within two quanta are the stamps' resolution, not jitter.
+    """
     steps = np.diff(t)
+    quantum = float(np.spacing(np.max(np.abs(t))))
     if not np.all(steps > 0):
         row = int(np.argmax(~(steps > 0))) + 2
-        raise JtfsimError(f"{path}: column {name!r} does not increase at row {row}; the time base must rise")
+        raise JtfsimError(
+            f"{path}: column {name!r} does not increase at row {row}; the time base must rise{_coarse(t)}"
+        )
     dt = float(np.median(steps))
+    if quantum > 1e-9 * dt:
+        dt = float(t[-1] - t[0]) / (t.size - 1)
     worst = float(np.max(np.abs(steps - dt)))
     if worst > JITTER * dt:
         row = int(np.argmax(np.abs(steps - dt))) + 2
         kind = "a gap" if steps[row - 2] > 1.5 * dt else "a non-uniform step"
         raise JtfsimError(
             f"{path}: {kind} in column {name!r} at row {row} ({steps[row - 2]:.6g} s against the median "
-            f"{dt:.6g} s); the time base must be uniform to within {JITTER:.0%}"
+            f"{dt:.6g} s); the time base must be uniform to within {JITTER:.0%}{_coarse(t)}"
         )
-    return dt
+    return dt, quantum
+
+
+def _coarse(t: np.ndarray) -> str:
+    """A hint for stamps whose size leaves too few digits for the step (Unix time in a short format)."""
+    step = float(t[-1] - t[0]) / (t.size - 1)
+    big = float(np.max(np.abs(t)))
+    if step > 0 and big < 1e6 * step:
+        return ""
+    return f" (time stamps near {big:.3g} s lack the resolution for the step: write them from 0, or with more digits)"
 
 
 def _clipping(path: Path, u: np.ndarray, name: str) -> None:

@@ -10,6 +10,7 @@ anything is built from it.
 from __future__ import annotations
 
 import copy
+import errno
 import re
 import warnings
 from pathlib import Path
@@ -19,6 +20,7 @@ import yaml
 
 from jtfsim import resources
 from jtfsim.errors import JtfsimError, JtfsimWarning, one_line
+from jtfsim.files import NotOurFile, read_input
 from jtfsim.scenario.paths import get_path, set_path
 from jtfsim.scenario.schema import Scenario, from_dict
 
@@ -160,12 +162,13 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     shown = one_line(str(path), 160)  # a path is one line in a message, whatever it holds
     try:
-        with open(path, "rb") as handle:
-            raw = handle.read(MAX_YAML_BYTES + 1)
+        raw = read_input(path, MAX_YAML_BYTES)  # a FIFO or device is refused, never waited on
+    except NotOurFile as err:
+        if err.errno == errno.EFBIG:
+            raise JtfsimError(f"{shown}: larger than {MAX_YAML_BYTES} bytes; not a scenario or sweep file") from None
+        raise JtfsimError(f"{shown} {err.strerror}; give a scenario or sweep file") from None
     except OSError as err:
         raise JtfsimError(f"{shown}: cannot read ({err.strerror or type(err).__name__})") from None
-    if len(raw) > MAX_YAML_BYTES:
-        raise JtfsimError(f"{shown}: larger than {MAX_YAML_BYTES} bytes; not a scenario or sweep file")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as err:
