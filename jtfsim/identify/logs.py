@@ -10,6 +10,7 @@ anything is read whole.
 
 from __future__ import annotations
 
+import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -65,7 +66,7 @@ def parse_columns(mapping: str | None) -> dict[str, str]:
 def _table_path(path: Path) -> Path:
     if path.is_dir():
         for ext in ("npz", "parquet", "mat", "csv"):
-            if (path / f"timeseries.{ext}").is_file():
+            if os.path.lexists(path / f"timeseries.{ext}"):  # a FIFO there is refused by the reader
                 return path / f"timeseries.{ext}"
         raise JtfsimError(f"{path}: a directory without timeseries.npz, .parquet, .mat or .csv")
     if not path.exists() and not path.is_symlink():
