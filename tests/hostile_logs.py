@@ -103,6 +103,7 @@ CASES = [
     ("parquet", "rows", "the limit is 1e+07 rows"),
     ("npz", "bytes", "the limit is 381 MiB"),
     ("npz", "directory", "a zip directory of"),
+    ("mat", "inflated", "claims 8388640 bytes of data for 4 values"),
     ("parquet", "footer", "a Parquet footer of"),
     ("npz", "unused-members", "ok"),
     ("mat", "unused-members", "ok"),
@@ -164,6 +165,8 @@ def build(directory: Path, fmt: str, hostility: str, size: str = "small") -> Pat
         _parquet(path, cols)
         raw = path.read_bytes()
         path.write_bytes(raw[:-8] + struct.pack("<L", 1 << 30) + b"PAR1")
+    elif hostility == "inflated":
+        _inflated_mat(path, cols, 800 * 1024**2 if large else 8 * 1024**2)
     elif hostility == "unused-members":
         _unused(path, fmt, cols, BIG if large else 1000)
     elif hostility.startswith("wrong-dtype"):
@@ -207,6 +210,24 @@ def _rows(path: Path, fmt: str) -> None:
         _parquet(path, {"t": pa.array(np.zeros(BIG + 1, np.int8))})  # 10 MB in memory, a few kB on disk
 
 
+def _inflated_mat(path: Path, cols: dict, extra: int) -> None:
+    """A compressed MAT whose variable u has 4 values by its dimensions, and `extra` bytes of zeros
+    by its data tag: a few MB on disk, what the tag claims once read."""
+    import zlib
+
+    element = bytearray(_mat_element("u", np.zeros(4)))
+    data_tag = len(element) - 8 - 32  # the real part's tag, before its 4 doubles
+    element[data_tag + 4 : data_tag + 8] = struct.pack("<I", 32 + extra)
+    element[4:8] = struct.pack("<I", len(element) - 8 + extra)
+    deflate = zlib.compressobj(1)
+    chunks = [deflate.compress(bytes(element))]
+    zeros = bytes(1 << 20)
+    chunks += [deflate.compress(zeros) for _ in range(extra >> 20)]
+    compressed = b"".join(chunks) + deflate.flush()
+    _mat(path, {k: v for k, v in cols.items() if k != "u"}, compress=True)
+    path.write_bytes(path.read_bytes() + struct.pack("<II", 15, len(compressed)) + compressed)
+
+
 def _directory(path: Path, cols: dict, large: bool) -> None:
     """An NPZ whose zip directory is over 1 MiB: claimed in its end record, or 40 000 real members."""
     archive = _npz(path, cols)
@@ -222,7 +243,8 @@ def _directory(path: Path, cols: dict, large: bool) -> None:
 
 
 def _unused(path: Path, fmt: str, cols: dict, rows: int) -> None:
-    """A good log beside 40 (MAT: 30) unused columns of `rows` zeros each: only the four are read."""
+    """A good log beside 40 (MAT: 30) unused columns of `rows` zeros each (Parquet: strings of
+    rows / 8 characters in each row): only the four are read."""
     if fmt == "npz":
         archive = _npz(path, cols, compress=True)
         for i in range(40):
@@ -231,13 +253,9 @@ def _unused(path: Path, fmt: str, cols: dict, rows: int) -> None:
     elif fmt == "mat":
         zeros = np.zeros(rows)
         _mat(path, {**cols, **{f"unused{i}": zeros for i in range(30)}})
-    else:
-        import pyarrow as pa
-
-        zeros = pa.array(np.zeros(rows))
-        padded = {k: np.resize(v, rows) for k, v in cols.items()}  # Parquet columns share one length
-        padded["t"] = np.arange(rows) * 1e-3
-        _parquet(path, {**padded, **{f"unused{i}": zeros for i in range(40)}})
+    else:  # Parquet columns share one length: 40 unused columns of strings, 100 MB in all (large)
+        text = ["x" * (rows // 8)] * N
+        _parquet(path, {**cols, **{f"unused{i}": text for i in range(40)}})
 
 
 def _wrong(path: Path, fmt: str, kind: str, cols: dict, large: bool) -> None:

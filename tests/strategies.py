@@ -204,3 +204,35 @@ def scenario_case(draw, allow_design: bool = False) -> tuple[dict[str, Any], lis
     if draw(st.integers(0, 9)) == 9:
         set_dotted(data, draw(st.sampled_from(["colour", "plant.rotor.Inertia", "actuator.Delay_s"])), 1)
     return data, overrides
+
+
+# -- hostile identification logs (tests/hostile_logs.py builds them) ------------------------
+
+
+@st.composite
+def hostile_log(draw) -> tuple[str, str, tuple[int, bytes] | None, list[str]]:
+    """(format, hostility, a byte-level mutation or None, --columns arguments) for `jtfsim identify`.
+
+    The hostility is one of hostile_logs.CASES, or "mutated": a good log with `bytes` written at
+    `offset` (or, with empty bytes, cut there), the malformed files no list foresees.
+    """
+    from hostile_logs import CASES, FORMATS
+
+    if draw(st.integers(0, 2)) == 0:
+        fmt, hostility = draw(st.sampled_from(FORMATS)), "mutated"
+        mutation = (draw(st.integers(0, 40_000)), draw(st.binary(max_size=64)))
+    else:
+        fmt, hostility, _ = draw(st.sampled_from(CASES))
+        mutation = None
+    columns = draw(
+        st.sampled_from(
+            [[], [], [], ["--columns", "u=theta"], ["--columns", "u=u,u=tau_s"], ["--columns", "t=u,u=t"],
+             ["--columns", "reference=u"], ["--columns", "theta=missing"]]
+        )
+    )  # fmt: skip
+    return fmt, hostility, mutation, columns
+
+
+SPECIAL_INPUTS = ["fifo", "/dev/zero", "/dev/urandom", "/dev/null", "/dev/stdin", "link-to-fifo", "directory"]
+INPUT_COMMANDS = ["run", "design", "analyze", "datasheet", "excitation --scenario", "identify", "identify --scenario",
+                  "sweep", "sweep base"]  # fmt: skip

@@ -25,7 +25,16 @@ from conftest import ROOT, SCENARIOS
 from hypothesis import HealthCheck, event, settings
 from hypothesis import given as given_
 from hypothesis import strategies as st
-from strategies import HOSTILE_NAMES, LEAVES, cheap, leaf_value, scenario_case
+from strategies import (
+    HOSTILE_NAMES,
+    INPUT_COMMANDS,
+    LEAVES,
+    SPECIAL_INPUTS,
+    cheap,
+    hostile_log,
+    leaf_value,
+    scenario_case,
+)
 
 from jtfsim import outputs
 from jtfsim.sim.result import VERDICTS
@@ -61,10 +70,11 @@ def _yaml(data) -> str:
     return yaml.safe_dump(data, allow_unicode=True) if data is not None else ""
 
 
-def check_invocation(root: Path, args: list[str], out: str | None) -> tuple[int, str]:
-    """Run `jtfsim ARGS` in `root` and assert the invariants of every invocation."""
+def check_invocation(root: Path, args: list[str], out: str | None, within: float | None = None) -> tuple[int, str]:
+    """Run `jtfsim ARGS` in `root` (to end `within` seconds) and assert the invariants of every invocation."""
     before = snapshot(root)
-    code, _, err = run_cli(*args, cwd=root)
+    call = lambda: run_cli(*args, cwd=root)  # noqa: E731
+    code, _, err = call() if within is None else _in_time(within, call)
     event(f"exit {code}")
     assert code in (0, 2), (args, err)
     if code == 2:
@@ -343,5 +353,90 @@ def test_fuzz_special_files(profile):
             event(f"{kind} {special}: exit {code}")
         finally:
             shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+# -- identification logs of every format, and special files at every input (round four) -------
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_logs(profile):
+    from hostile_logs import build, good_columns, write_good
+
+    @PROFILES[profile]
+    @given_(hostile_log())
+    def check(case):
+        fmt, hostility, mutation, columns = case
+        root = _sandbox()
+        try:
+            if mutation is None:
+                log = build(root, fmt, hostility)
+            else:
+                log = root / f"log.{fmt}"
+                write_good(log, good_columns())
+                raw = log.read_bytes()
+                offset, data = mutation[0] % (len(raw) + 1), mutation[1]
+                log.write_bytes(raw[:offset] + data + raw[offset + len(data) :] if data else raw[:offset])
+            args = ["identify", log.name, "--out", "out", *columns]
+            code, err = check_invocation(root, args, "out", within=60)
+            event(f"{fmt} {hostility}: exit {code}")
+            if code == 2 and not columns and hostility != "mutated":
+                assert "log." in err or "logs:" in err, err  # the refusal names the file (or the logs' pool)
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+def _place_input(where: Path, name: str, special: str) -> Path:
+    path = where / name
+    if special == "fifo":
+        os.mkfifo(path)
+    elif special == "link-to-fifo":
+        os.mkfifo(where / f"{name}.fifo")
+        path.symlink_to(where / f"{name}.fifo")
+    elif special == "directory":
+        path.mkdir()
+    else:
+        path.symlink_to(special)
+    return path
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_special_inputs(profile):
+    from hostile_logs import build
+
+    # design and analyze read their scenario as run does, after seconds of imports: long profile only
+    commands = INPUT_COMMANDS if profile == "long" else [c for c in INPUT_COMMANDS if c not in ("design", "analyze")]
+
+    @PROFILES[profile]
+    @given_(st.sampled_from(commands), st.sampled_from(SPECIAL_INPUTS))
+    def check(command, special):
+        root, where = _sandbox(), Path(tempfile.mkdtemp(prefix="jtfsim-specials-"))
+        try:  # the special files live outside root: the invariants' snapshot must not read a FIFO
+            log = build(where, "npz", "epoch")
+            name = {"identify": "log.npz", "sweep base": "b.yaml"}.get(command, "s.yaml")
+            if name == "log.npz":
+                log.unlink()
+            special_path = _place_input(where, name, special)
+            (where / "sw.yaml").write_text(_yaml({"base": "b.yaml", "grid": {"seed": [1]}}))
+            args = {
+                "run": ["run", special_path, "--out", "out"],
+                "design": ["design", special_path, "--out", "out"],
+                "analyze": ["analyze", special_path],
+                "datasheet": ["datasheet", special_path, "--out", "out"],
+                "excitation --scenario": ["excitation", "--scenario", special_path, "--out", "out"],
+                "identify": ["identify", special_path, "--out", "out"],
+                "identify --scenario": ["identify", log, "--scenario", special_path, "--out", "out"],
+                "sweep": ["sweep", special_path, "--out", "out"],
+                "sweep base": ["sweep", where / "sw.yaml", "--out", "out"],
+            }[command]
+            code, err = check_invocation(root, [str(a) for a in args], "out", within=60)
+            assert code == 2, err
+            event(f"{command} {special}: {err.split(':', 2)[-1].strip()[:40]}")
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+            shutil.rmtree(where, ignore_errors=True)
 
     check()

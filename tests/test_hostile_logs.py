@@ -32,11 +32,7 @@ def _within(seconds: float, call):
 
 def _written(fmt: str, hostility: str) -> dict[str, np.ndarray]:
     """The columns the builder wrote for a good log (independent of the reader)."""
-    cols = good_columns(t0=EPOCH if hostility == "epoch" else 0.0)
-    if fmt == "parquet" and hostility == "unused-members":  # padded to the unused columns' 1000 rows
-        cols = {k: np.resize(v, 1000) for k, v in cols.items()}
-        cols["t"] = np.arange(1000) * 1e-3
-    return cols
+    return good_columns(t0=EPOCH if hostility == "epoch" else 0.0)
 
 
 @pytest.mark.parametrize("fmt, hostility, fragment", CASES, ids=[f"{f}-{h}" for f, h, _ in CASES])
@@ -153,17 +149,22 @@ def test_an_optional_column_whose_name_is_mapped_to_another_role_drops_out(tmp_p
 
 # -- peak memory of every refused log (the bombs built for real) -------------------------------
 
+# the peak of this process's own memory map (VmHWM): ru_maxrss would carry over the forking
+# pytest process's peak, which Linux keeps across fork and exec
 CHILD = """
-import json, resource, sys
+import json, sys
 from jtfsim import cli
 code = cli.main(sys.argv[1:])
-print(json.dumps({"code": code, "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+status = open("/proc/self/status").read()
+peak_kb = int(next(line for line in status.splitlines() if line.startswith("VmHWM:")).split()[1])
+print(json.dumps({"code": code, "peak_mb": peak_kb / 1024}))
 """
 MEMORY_MB = 300  # the target for any refused log
 HEAVY = [
     ("csv", "header-bytes"),
     ("npz", "bytes"),
     ("npz", "directory"),
+    ("mat", "inflated"),
     ("npz", "unused-members"),
     ("mat", "unused-members"),
     ("parquet", "unused-members"),

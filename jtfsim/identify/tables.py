@@ -22,6 +22,7 @@ from typing import BinaryIO
 import numpy as np
 
 from jtfsim.errors import JtfsimError, one_line
+from jtfsim.identify import mat_file
 
 MAX_ROWS = 10_000_000  # about 2.8 h at 1 kHz
 MAX_CSV_BYTES = 512 * 1024**2  # a CSV's size stands for its rows
@@ -199,28 +200,40 @@ def _mat(path: Path, handle: BinaryIO, names: list[str], budget: _Budget) -> dic
     from scipy import io as sio
 
     head = handle.read(128)
-    handle.seek(0)
     if head.startswith(b"\x89HDF") or head[124:128] in (b"\x00\x02IM", b"\x02\x00MI"):
         raise JtfsimError(f"{path}: a MATLAB -v7.3 (HDF5) file, which is not supported; save it with -v7")
-    variables = sio.whosmat(handle)
-    _unique(path, [name for name, _, _ in variables], "the variable")
+    if mat_file.is_version_5(head):  # listed from the tags: scipy would inflate each variable to list it
+        listed = [(v.name, v.shape, v.kind, v) for v in mat_file.variables(handle)]
+    else:  # version 4: uncompressed, what scipy reads is bounded by the dimensions
+        handle.seek(0)
+        listed = [(name, shape, kind, None) for name, shape, kind in sio.whosmat(handle)]
+    _unique(path, [name for name, _, _, _ in listed], "the variable")
     wanted = []
-    for name, shape, kind in variables:
-        if name in names:
-            if kind not in _MAT_ITEMSIZE:
-                raise _numbers(path, name, f"a MATLAB {kind}")
-            budget.take(name, _vector(path, name, shape), _MAT_ITEMSIZE[kind])
-            wanted.append(name)
+    for name, shape, kind, variable in listed:
+        if name not in names:
+            continue
+        if kind not in _MAT_ITEMSIZE or variable is not None and variable.complex:
+            raise _numbers(path, name, "complex numbers" if kind in _MAT_ITEMSIZE else f"a MATLAB {kind}")
+        rows = _vector(path, name, shape)
+        budget.take(name, rows, _MAT_ITEMSIZE[kind])
+        if variable is not None and variable.stored > 8 * rows + 8:
+            raise JtfsimError(
+                f"{path}: variable {name!r} claims {variable.stored} bytes of data for {rows} values; "
+                "the file is damaged"
+            )
+        wanted.append((name, variable))
     if not wanted:
         return {}
-    handle.seek(0)
-    data = sio.loadmat(handle, variable_names=wanted)
+    chosen = [variable for _, variable in wanted]
+    source = mat_file.subset(handle, chosen) if all(chosen) else handle
+    source.seek(0)
+    data = sio.loadmat(source, variable_names=[name for name, _ in wanted])
     out = {}
-    for name in wanted:
-        if not isinstance(data.get(name), np.ndarray) or data[name].dtype.kind not in "fiu":
-            found = data[name].dtype.name if isinstance(data.get(name), np.ndarray) else type(data.get(name)).__name__
-            raise _numbers(path, name, found)
-        out[name] = data[name].reshape(-1)
+    for name, _ in wanted:
+        values = data.get(name)
+        if not isinstance(values, np.ndarray) or values.dtype.kind not in "fiu":
+            raise _numbers(path, name, values.dtype.name if isinstance(values, np.ndarray) else type(values).__name__)
+        out[name] = values.reshape(-1)
     return out
 
 
