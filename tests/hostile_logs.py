@@ -244,7 +244,7 @@ def _directory(path: Path, cols: dict, large: bool) -> None:
 
 def _unused(path: Path, fmt: str, cols: dict, rows: int) -> None:
     """A good log beside 40 (MAT: 30) unused columns of `rows` zeros each (Parquet: strings of
-    rows / 8 characters in each row): only the four are read."""
+    rows / 8000 characters in each row): only the four are read."""
     if fmt == "npz":
         archive = _npz(path, cols, compress=True)
         for i in range(40):
@@ -254,7 +254,7 @@ def _unused(path: Path, fmt: str, cols: dict, rows: int) -> None:
         zeros = np.zeros(rows)
         _mat(path, {**cols, **{f"unused{i}": zeros for i in range(30)}})
     else:  # Parquet columns share one length: 40 unused columns of strings, 100 MB in all (large)
-        text = ["x" * (rows // 8)] * N
+        text = ["x" * max(rows // 8000, 10)] * N  # 1250 characters a row at 1e7: 2.5 MB a column
         _parquet(path, {**cols, **{f"unused{i}": text for i in range(40)}})
 
 
