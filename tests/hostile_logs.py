@@ -111,7 +111,8 @@ CASES = [
     ("csv", "wrong-dtype", "not a table of numbers"),
     *[("npz", f"wrong-dtype-{kind}", "a column holds real numbers") for kind in ("void", "struct", "str", "complex", "object", "bool")],
     ("npz", "wrong-dtype-2-D", "a column is a vector"),
-    *[("mat", f"wrong-dtype-{kind}", "a column holds real numbers") for kind in ("cell", "struct", "char", "sparse", "logical", "complex")],
+    *[("mat", f"wrong-dtype-{kind}", "a column holds real numbers") for kind in ("cell", "struct", "char", "sparse", "logical")],
+    ("mat", "wrong-dtype-complex", "holds complex numbers; a column holds real numbers"),  # from its flags, unread
     *[("parquet", f"wrong-dtype-{kind}", "a column holds real numbers") for kind in ("string", "list", "struct", "bool")],
     *[(fmt, "duplicate", "appears twice; names must be unique") for fmt in FORMATS],
     ("csv", "bom", "ok"),
