@@ -105,6 +105,7 @@ CASES = [
     ("npz", "directory", "a zip directory of"),
     ("mat", "inflated", "claims 8388640 bytes of data for 4 values"),
     ("parquet", "footer", "a Parquet footer of"),
+    ("mat", "variables", "more than 4096 variables"),
     ("npz", "unused-members", "ok"),
     ("mat", "unused-members", "ok"),
     ("parquet", "unused-members", "ok"),
@@ -162,10 +163,15 @@ def build(directory: Path, fmt: str, hostility: str, size: str = "small") -> Pat
         archive.close()
     elif hostility == "directory":
         _directory(path, cols, large)
-    elif hostility == "footer":
+    elif hostility == "footer" and large:  # 20 000 columns: a footer of 3.8 MB
+        _parquet(path, {**cols, **{f"c{i}": np.zeros(N) for i in range(20_000)}})
+    elif hostility == "footer":  # a footer that claims 1 GiB
         _parquet(path, cols)
         raw = path.read_bytes()
         path.write_bytes(raw[:-8] + struct.pack("<L", 1 << 30) + b"PAR1")
+    elif hostility == "variables":  # more variables than a log has columns (large: 100 000), one element repeated
+        _mat(path, cols, compress=False)
+        path.write_bytes(path.read_bytes() + _mat_element("v", np.zeros(1)) * (100_000 if large else 4100))
     elif hostility == "inflated":
         _inflated_mat(path, cols, 800 * 1024**2 if large else 8 * 1024**2)
     elif hostility == "unused-members":
@@ -270,7 +276,7 @@ def _wrong(path: Path, fmt: str, kind: str, cols: dict, large: bool) -> None:
         path.write_text("\n".join(lines) + "\n")
         text.unlink()
     elif fmt == "npz":
-        archive = _npz(path, rest)
+        archive = _npz(path, rest, compress=large)
         header = {
             "void": ("|V300", (BIG,)),
             "struct": ([("a", "<f8"), ("b", "<f8")], (N,)),
@@ -280,7 +286,8 @@ def _wrong(path: Path, fmt: str, kind: str, cols: dict, large: bool) -> None:
             "bool": ("|b1", (N,)),
             "2-D": ("<f8", (N, 2)),
         }[kind]
-        _npy_member(archive, "u", *header)  # the header alone: refused before its data is read
+        # the header alone (large: a void member's 3 GB of zeros, 3 MB deflated): refused before its data is read
+        _npy_member(archive, "u", *header, zeros=300 * BIG if large and kind == "void" else 0)
         archive.close()
     elif fmt == "mat":
         from scipy import sparse

@@ -165,6 +165,8 @@ HEAVY = [
     ("npz", "bytes"),
     ("npz", "directory"),
     ("mat", "inflated"),
+    ("parquet", "footer"),
+    ("mat", "variables"),
     ("npz", "unused-members"),
     ("mat", "unused-members"),
     ("parquet", "unused-members"),

@@ -43,12 +43,13 @@ def is_version_5(head: bytes) -> bool:
     return head[124:128] in (b"\x00\x01IM", b"\x01\x00MI")
 
 
-def variables(handle: BinaryIO) -> list[Variable]:
-    """Every top-level variable of the version 5-7 file open as `handle`; ValueError if damaged."""
+def variables(handle: BinaryIO, most: int) -> list[Variable]:
+    """The top-level variables of the version 5-7 file open as `handle`, the first `most` of them;
+    ValueError if damaged."""
     handle.seek(0)
     order = "<" if handle.read(128)[126:128] == b"IM" else ">"
     found = []
-    while len(tag := handle.read(8)) == 8:
+    while len(found) < most and len(tag := handle.read(8)) == 8:
         kind, size = struct.unpack(order + "II", tag)
         start = handle.tell()
         if kind == COMPRESSED:

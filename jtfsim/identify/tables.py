@@ -29,7 +29,7 @@ MAX_CSV_BYTES = 512 * 1024**2  # a CSV's size stands for its rows
 MAX_HEADER_BYTES = 256 * 1024  # a CSV header line: a few thousand names
 MAX_COLUMNS = 4096
 MAX_DIRECTORY_BYTES = 1024**2  # a zip's central directory: about 20 000 members
-MAX_FOOTER_BYTES = 16 * 1024**2  # a Parquet footer (its schema and row-group metadata)
+MAX_FOOTER_BYTES = 2 * 1024**2  # a Parquet footer (schema, row groups): some 10 000 columns, 35 MB decoded
 BYTES_PER_ROW = 5 * 8  # the five columns a log can use, as float64: the budget of what is read
 HINT = "pass --allow-large to lift the limit"
 _MAT_ITEMSIZE = {
@@ -203,10 +203,12 @@ def _mat(path: Path, handle: BinaryIO, names: list[str], budget: _Budget) -> dic
     if head.startswith(b"\x89HDF") or head[124:128] in (b"\x00\x02IM", b"\x02\x00MI"):
         raise JtfsimError(f"{path}: a MATLAB -v7.3 (HDF5) file, which is not supported; save it with -v7")
     if mat_file.is_version_5(head):  # listed from the tags: scipy would inflate each variable to list it
-        listed = [(v.name, v.shape, v.kind, v) for v in mat_file.variables(handle)]
+        listed = [(v.name, v.shape, v.kind, v) for v in mat_file.variables(handle, MAX_COLUMNS + 1)]
     else:  # version 4: uncompressed, what scipy reads is bounded by the dimensions
         handle.seek(0)
         listed = [(name, shape, kind, None) for name, shape, kind in sio.whosmat(handle)]
+    if len(listed) > MAX_COLUMNS:
+        raise JtfsimError(f"{path}: more than {MAX_COLUMNS} variables; a log has a few columns")
     _unique(path, [name for name, _, _, _ in listed], "the variable")
     wanted = []
     for name, shape, kind, variable in listed:
