@@ -4,8 +4,8 @@ Columns (SI units, one row per control tick): ``t`` [s], the command ``u`` [N m]
 angle ``theta`` [rad] as the encoder reads it, the sensor torque ``tau_s`` [N m] as the
 sensor reads it; optional ``reference`` [rad]. ``--columns u=cmd,theta=enc`` maps other names.
 A jtfsim run directory (its ``timeseries.*``) is a log too. Every check refuses in one line
-naming the column and the rule; the size is checked from the file's size or header before
-anything is read whole.
+naming the column and the rule. A log is opened as a regular file (no FIFO or device) and
+only the mapped columns are read, each checked from the file's header first (`tables`).
 """
 
 from __future__ import annotations
@@ -97,7 +97,7 @@ def _roles(columns: dict[str, str] | None) -> dict[str, str]:
 def _read(table_path: Path, names: list[str], max_rows: float) -> dict[str, np.ndarray]:
     """The named columns of the file, read through the regular-file reader (no FIFO or device)."""
     try:
-        with open_input(table_path, 2**62) as handle:
+        with open_input(table_path, 2**62) as handle:  # no cap on the file: each format bounds what it reads
             return tables.read_columns(table_path, handle, names, max_rows)
     except NotOurFile as err:
         raise JtfsimError(f"{table_path} {err.strerror}; a log is a file or a run directory") from None
@@ -159,7 +159,7 @@ def read_log(source: str | Path, columns: dict[str, str] | None = None, max_rows
 
 def _time_base(path: Path, t: np.ndarray, name: str) -> tuple[float, float]:
     """(the step, the stamps' quantum) of a rising time base whose steps stay within JITTER of
-    the median; else a one-line error.
+    the step (their median); else a one-line error.
 
     Stamps far from zero (Unix time, 1.7e9 s) are quantised: float64 resolves 2.4e-7 s there, so
     each step is off by up to that and their median with it; the step is then the span over the
@@ -180,7 +180,7 @@ def _time_base(path: Path, t: np.ndarray, name: str) -> tuple[float, float]:
         row = int(np.argmax(np.abs(steps - dt))) + 2
         kind = "a gap" if steps[row - 2] > 1.5 * dt else "a non-uniform step"
         raise JtfsimError(
-            f"{path}: {kind} in column {name!r} at row {row} ({steps[row - 2]:.6g} s against the median "
+            f"{path}: {kind} in column {name!r} at row {row} ({steps[row - 2]:.6g} s against the step "
             f"{dt:.6g} s); the time base must be uniform to within {JITTER:.0%}{_coarse(t)}"
         )
     return dt, quantum

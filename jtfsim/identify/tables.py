@@ -117,12 +117,12 @@ def _csv(path: Path, handle: BinaryIO, names: list[str], budget: _Budget) -> dic
         raise JtfsimError(f"{path}: {len(found)} names in the header, {first.count(b',') + 1} numbers in row 2")
     handle.seek(start)
     rows = sum(chunk.count(b"\n") for chunk in iter(lambda: handle.read(1 << 20), b""))
-    budget.rows(rows + 1)  # the last row may lack its line break
+    budget.rows(rows)  # one a line break (a last row without one is one over: no matter)
     wanted = [i for i, name in enumerate(found) if name in names]
     if not wanted:
         return {}
     for i in wanted:
-        budget.take(found[i], rows + 1, 8)
+        budget.take(found[i], rows, 8)
     handle.seek(start)
     try:
         data = np.loadtxt(io.TextIOWrapper(handle, "utf-8", "replace"), delimiter=",", usecols=wanted, ndmin=2)
