@@ -131,9 +131,10 @@ def place_on_reference(d: mujoco.MjData, rotor_qpos: int, rotor_dof: int, scenar
 
 def bumpless_preset(scenario: Scenario, r0: float, rate0: float) -> tuple[float, float, float, float]:
     """The PID state of a joint that has been tracking r0 at rate0 (no gravity model: the
-    integrator holds only what the setpoint weights and the rotor friction need)."""
+    integrator holds only what the setpoint weights and the rotor friction need; with no
+    integrator, ki = 0, there is nothing to hold it and it stays empty)."""
     pid = scenario.controller.pid
     weight = pid.setpoint_weight
     derivative = pid.kd * (weight.d - 1.0) * rate0
     integral = scenario.plant.rotor.damping * rate0 - derivative - pid.kp * (weight.p - 1.0) * r0
-    return (r0, r0, integral, derivative)
+    return (r0, r0, integral if pid.ki > 0 else 0.0, derivative)

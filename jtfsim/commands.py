@@ -162,7 +162,22 @@ def design(args: argparse.Namespace) -> int:
             f"Tustin mismatch {100 * summary['mismatch']:.2g} % below {summary['mismatch_below_hz']:g} Hz"
             + ("" if args.out is None else f" -> {args.out}"),
         )
+        console.summary(args, design_check_line(summary["check"]))
     return 0
+
+
+def design_check_line(check: dict) -> str:
+    """One line on the design where it runs: its discretisation, the sampled loop at the design
+    loads, and the objective its Q(z) meets up to Nyquist."""
+    loads = check["design_loads"] or []
+    where = (
+        f"sampled loop stable at its {len(loads)} design loads "
+        f"{min(c['load_inertia'] for c in loads):.4g}-{max(c['load_inertia'] for c in loads):.4g} kg m^2 "
+        f"(slowest mode {max(c['growth_rate_per_s'] for c in loads):+.2f} /s)"
+        if loads
+        else "no design loads (its W1 does not depend on the load)"
+    )
+    return f"  {check['discretisation']}: {where}; objective with Q(z) up to Nyquist {check['discrete_norm']:.4g}"
 
 
 def analyze(args: argparse.Namespace) -> int:

@@ -21,6 +21,7 @@ from jtfsim.controller import DiscreteFilter, PidGains, PidJtf, UserLaw
 from jtfsim.controller.observer import PidCompensated
 from jtfsim.errors import JtfsimError
 from jtfsim.hinf.cache import DesignCache, default_cache, design_key
+from jtfsim.hinf.check import check_run_load
 from jtfsim.hinf.result import TorqueFilterDesign
 from jtfsim.plant import observers
 from jtfsim.plant.mjcf import JointModel, build
@@ -120,6 +121,7 @@ def torque_filter(
     design = hinf_design(scenario, cache)
     if not design.stable:
         raise JtfsimError("controller.torque_feedback.hinf: the designed Q is unstable; change w1/w2")
+    check_run_load(scenario, design)  # the design's loads were checked when it was made
     return design.q_discrete, design
 
 

@@ -123,6 +123,7 @@ def _fake_design(tag: float) -> TorqueFilterDesign:
         w1_kind="user",
         h_delay_s=0.0,
         spec={"padding": "x" * 20000},  # big enough that a torn write would be seen
+        load_checks=(),  # checked: a user W1 has no design loads
     )
 
 

@@ -118,3 +118,45 @@ def test_pid_polynomials_keep_their_length_with_zero_gains():
     z = np.exp(2j * np.pi * 10 * 1e-3)
     assert np.polyval(pid.num, z) / np.polyval(pid.den, z) == pytest.approx(5.0, rel=1e-12)
     assert isinstance(pid, DiscreteFilter)
+
+
+def test_with_no_integrator_a_p_law_is_a_p_law_from_the_first_tick():
+    # the default joint follows a sine from its start (rate 0.3 x 2 pi x 0.5 rad/s at t = 0), on
+    # its reference: the built-in law once preset its integral to the rotor friction's b x rate
+    # (0.47 N m) although ki = 0; a P law's first command is kp (r - theta) + tau_s, nothing else
+    s = scenario.from_dict(
+        {"duration_s": 0.3, "controller": {"torque_feedback": "unity", "pid": {"kp": KP, "ki": 0, "kd": 0}}}
+    )
+    assert s.start_on_reference and s.reference.fade_in_s == 0 and s.reference.frequency_hz > 0
+    built_in = jtfsim.simulate(s)
+    first = KP * (built_in["reference"][0] - built_in["theta"][0]) + built_in["tau_s_measured"][0]
+    assert built_in["u"][0] == pytest.approx(first, abs=1e-12)
+    mine = jtfsim.simulate(s, law=ProportionalPlusTorque())
+    assert np.max(np.abs(mine["u"] - built_in["u"])) < 1e-9
+
+
+class Recorder:
+    """Keeps the start its reset was offered; commands nothing."""
+
+    starts = []
+
+    def reset(self, start):
+        Recorder.starts.append(start)
+
+    def update(self, m):
+        return 0.0
+
+
+@pytest.mark.parametrize("on_reference", [True, False])
+def test_every_law_is_offered_the_start_state_the_built_in_law_gets(on_reference):
+    s = scenario.from_dict({"duration_s": 0.01, "start_on_reference": on_reference})
+    Recorder.starts.clear()
+    jtfsim.simulate(s, law=Recorder())
+    (start,) = Recorder.starts
+    rate0 = 2 * np.pi * s.reference.frequency_hz * s.reference.amplitude  # d/dt of A sin(2 pi f t) at 0
+    # the built-in PID's bumpless integral: the rotor friction at the start rate (unit setpoint weights)
+    assert s.controller.pid.ki > 0 and s.controller.pid.setpoint_weight.p == 1.0
+    expected = s.plant.rotor.damping * rate0 if on_reference else 0.0
+    assert start.preset is on_reference
+    assert start.integral[0] == pytest.approx(expected, rel=1e-12) and start.derivative[0] == 0.0
+    assert start.r[0] == pytest.approx(s.reference.offset)

@@ -5,7 +5,7 @@ linear model or a unit test alike."""
 
 from jtfsim.controller.filters import DiscreteFilter, SosRunner
 from jtfsim.controller.joint import JointController, VectorController
-from jtfsim.controller.law import LAW_INPUTS, Measurement, Realisation, UserLaw, realisation_of
+from jtfsim.controller.law import LAW_INPUTS, LawStart, Measurement, Realisation, UserLaw, realisation_of
 from jtfsim.controller.pid import PidGains
 from jtfsim.controller.pid_jtf import PidJtf
 
@@ -13,6 +13,7 @@ __all__ = [
     "LAW_INPUTS",
     "DiscreteFilter",
     "JointController",
+    "LawStart",
     "Measurement",
     "PidGains",
     "PidJtf",

@@ -36,12 +36,14 @@ class DiscreteFilter:
         return cls((float(value),), (1.0,), dt)
 
     @classmethod
-    def from_continuous(cls, num, den, dt: float) -> DiscreteFilter:
+    def from_continuous(cls, num, den, dt: float, prewarp_hz: float | None = None) -> DiscreteFilter:
         """Tustin (bilinear) image of a proper continuous num(s)/den(s), highest power first.
 
         Mapped through poles and zeros (`scipy.signal.bilinear_zpk`): better conditioned than
         the polynomial or state-space routes for order-8 filters whose coefficients span 20
         decades. A static gain stays a gain (the bilinear map would add a cancelling pole).
+        ``prewarp_hz``: s = w_c/tan(w_c dt/2) (z - 1)/(z + 1), so that Q(z) equals Q(s) exactly
+        at that frequency (below Nyquist) instead of at DC only.
         """
         num = np.trim_zeros(np.atleast_1d(np.asarray(num, float)), "f")
         den = np.trim_zeros(np.atleast_1d(np.asarray(den, float)), "f")
@@ -59,7 +61,13 @@ class DiscreteFilter:
         from scipy import signal
 
         zeros = np.roots(num) if num.size > 1 else np.zeros(0)
-        zd, pd, kd = signal.bilinear_zpk(zeros, np.roots(den), num[0] / den[0], 1.0 / dt)
+        rate = 1.0 / dt
+        if prewarp_hz:
+            if not 0 < prewarp_hz < 0.5 / dt:
+                raise JtfsimError(f"prewarp frequency {prewarp_hz:g} Hz must lie between 0 and Nyquist {0.5 / dt:g} Hz")
+            w = 2 * np.pi * prewarp_hz
+            rate = w / (2 * np.tan(w * dt / 2))  # bilinear_zpk maps s = 2 rate (z - 1)/(z + 1)
+        zd, pd, kd = signal.bilinear_zpk(zeros, np.roots(den), num[0] / den[0], rate)
         return cls.from_coefficients(np.real(kd * np.poly(zd)), np.real(np.poly(pd)), dt)
 
     @classmethod

@@ -14,13 +14,16 @@ defined once:
 
 A user's law is a plain Python object with ``update(m)``, where ``m`` is a `Measurement`
 (``t``, and ``r``, ``theta``, ``tau_s`` as arrays with one entry per joint), returning the
-commanded torque (a float or one entry per joint); ``reset()`` (optional) is called before
-a run; ``realisation(dt)`` (optional) returns a `Realisation`. `UserLaw` adapts it. numpy only.
+commanded torque (a float or one entry per joint); ``reset(start)`` (optional; ``reset()``
+also works) is called before the first tick with a `LawStart`, the start state the built-in law
+is given (so a user law can start bumplessly exactly as it does); ``realisation(dt)``
+(optional) returns a `Realisation`. `UserLaw` adapts it. numpy only.
 """
 
 from __future__ import annotations
 
 import copy
+import inspect
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,6 +44,37 @@ class Measurement:
     r: np.ndarray
     theta: np.ndarray
     tau_s: np.ndarray
+
+
+@dataclass(frozen=True)
+class LawStart:
+    """The start state the built-in law gets before its first tick, offered to every law's ``reset(start)``.
+
+    With ``scenario.start_on_reference`` (``preset`` True) the rotor starts on its reference
+    ``r`` at the reference's rate, and the built-in PID as if it had been tracking it: its
+    integrator holds ``integral`` (what the setpoint weights and the rotor friction need; 0 with
+    no integrator, ki = 0, so a P or PD law is exactly that from the first tick) and its filtered
+    derivative ``derivative``. Otherwise (``preset`` False) the built-in law starts empty, and
+    ``r`` and ``theta`` are the first tick's. Arrays of one entry per joint [rad, N m].
+    """
+
+    r: np.ndarray
+    theta: np.ndarray
+    integral: np.ndarray
+    derivative: np.ndarray
+    preset: bool
+
+
+def _reset(law: Any, start: LawStart) -> None:
+    """``law.reset(start)``, or ``law.reset()`` for a reset that takes no argument, or nothing."""
+    reset = getattr(law, "reset", None)
+    if reset is None:
+        return
+    try:
+        takes_start = bool(inspect.signature(reset).parameters)
+    except (TypeError, ValueError):  # no signature to read (a builtin): call it as it was always called
+        takes_start = False
+    reset(start) if takes_start else reset()
 
 
 @dataclass(frozen=True)
@@ -85,19 +119,20 @@ def _clip(u: float, limit: float) -> float:
 class _UserKernel:
     """One user-law instance on the engines' per-tick call: builds the `Measurement`, clips."""
 
-    __slots__ = ("_law", "limit", "_dt", "_k")
+    __slots__ = ("_law", "limit", "_dt", "_k", "_start")
 
     def __init__(self, law: Any, limit: float, dt: float):
-        self._law, self.limit, self._dt, self._k = law, limit, dt, 0
-        reset = getattr(law, "reset", None)
-        if reset is not None:
-            reset()
+        self._law, self.limit, self._dt, self._k, self._start = law, limit, dt, 0, None
 
-    def preset(self, *_: float) -> None:
-        """A user law starts from its own reset(); the PID's bumpless preset does not apply."""
+    def preset(self, reference: float, theta: float, integral: float, derivative: float) -> None:
+        """The built-in law's bumpless start, offered to the user law's reset (`LawStart`)."""
+        self._start = LawStart(*(np.array([x]) for x in (reference, theta, integral, derivative)), preset=True)
 
     def update(self, reference: float, theta: float, tau_s: float) -> float:
         m = Measurement(self._k * self._dt, np.array([reference]), np.array([theta]), np.array([tau_s]))
+        if self._k == 0:  # reset before the first tick, with the start the built-in law gets
+            empty = np.zeros(1)
+            _reset(self._law, self._start or LawStart(m.r, m.theta, empty, empty.copy(), preset=False))
         self._k += 1
         u = np.asarray(self._law.update(m), dtype=float).reshape(-1)
         if u.size != 1:

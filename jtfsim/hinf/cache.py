@@ -143,7 +143,8 @@ MAX_ORDER = 1000  # of a stored Q: the schema's bound on hinf.order
 
 def check_entry(data: dict, design: TorqueFilterDesign, key: str, scenario: Scenario | None) -> str:
     """What is wrong with a disk entry read under `key` ("" if nothing): the key it was written
-    under, the spec and control period of `scenario`, the filter's shape, finiteness and stability."""
+    under, the spec and control period of `scenario`, the filter's shape, finiteness and stability,
+    and the record of its sampled loop at the design loads (hinf/check.py), present and stable."""
     if data.get("key") != key:
         return "written under another key (or by an older jtfsim)"
     if scenario is not None:
@@ -165,6 +166,10 @@ def check_entry(data: dict, design: TorqueFilterDesign, key: str, scenario: Scen
         return "its second-order sections do not match its order"
     if not _stable(qd.den) or sections is not None and not all(_stable(row[3:]) for row in sections):
         return "its filter is not stable"
+    if design.load_checks is None:
+        return "it was not checked on the sampled loop at its design loads (an older jtfsim)"
+    if not all(c.stable for c in design.load_checks):
+        return "its sampled loop is unstable at a design load"
     return ""
 
 

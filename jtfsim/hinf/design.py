@@ -3,7 +3,9 @@
 Generalised plant and checks in problem.py, weights in weights.py, the bounded and verified
 `hinfsyn` call in synthesis.py, reduction in reduction.py. Here: put them together for a
 scenario, discretise Q by Tustin, and verify what can be verified (stability, the achieved
-norm with the exact delay on a dense grid, the discrete-vs-continuous mismatch). Callers
+norm with the exact delay on a dense grid, the discrete-vs-continuous mismatch, and the
+sampled closed loop at every design load, check.py: a Q that fails there is prewarped or
+refused, never returned). Callers
 normally go through `jtfsim.setup.hinf_design`, which serves designs from the cache.
 """
 
@@ -15,16 +17,17 @@ import math
 import control
 import numpy as np
 
-from jtfsim.controller import DiscreteFilter
 from jtfsim.errors import JtfsimError
 from jtfsim.hinf.bounded import run_bounded
 from jtfsim.hinf.cache import hinf_spec
+from jtfsim.hinf.check import discretise_checked
 from jtfsim.hinf.result import TorqueFilterDesign, continuous_response
 from jtfsim.hinf.synthesis import Synthesis, model_matching
 from jtfsim.hinf.weights import Weights, build_weights
 from jtfsim.scenario import Scenario
 
 MISMATCH_FRACTION_OF_NYQUIST = 0.2  # discrete-vs-continuous Q compared below this fraction
+BAND_TOP = 0.999  # the whole band: up to this fraction of Nyquist (Tustin maps Nyquist to infinity)
 FAST_POLE_FACTOR = 10.0  # Q's poles beyond 10 x the control rate [rad/s = 2 pi 10 rate_hz] are residualised
 
 
@@ -96,15 +99,23 @@ def _finish(scenario, spec, weights, num, den, gamma, full_order) -> TorqueFilte
     num, den = np.asarray(num, float), np.asarray(den, float)
     dt = scenario.control_period_s
     # the sections are part of the design: a run of a cached design then needs no scipy.signal
-    qd = DiscreteFilter.from_continuous(num, den, dt).with_sections()
+    nyq = 0.5 / dt
+    fb = np.geomspace(1e-2, BAND_TOP * nyq, 4000)  # what runs, on the whole band up to Nyquist
+
+    def band_norm(q) -> float:  # the objective with Q_d in place of Q_c
+        return float(np.max(weights.objective(q.frequency_response(fb), fb, exact=True)))
+
+    qd, prewarp_hz, load_checks = discretise_checked(scenario, num, den, band_norm)
     f = np.geomspace(1e-3, 1e5, 8000)
     qc = continuous_response(num, den, f)
     achieved = float(np.max(weights.objective(qc, f, exact=True)))
     achieved_pade = float(np.max(weights.objective(qc, f, exact=False)))
-    nyq = 0.5 / dt
     fm = np.geomspace(1e-2, MISMATCH_FRACTION_OF_NYQUIST * nyq, 2000)
     qcm = continuous_response(num, den, fm)
     mismatch = float(np.max(np.abs(qd.frequency_response(fm) - qcm) / np.maximum(np.abs(qcm), 1e-300)))
+    qcb = continuous_response(num, den, fb)
+    mismatch_band = float(np.max(np.abs(qd.frequency_response(fb) - qcb) / np.maximum(np.abs(qcb), 1e-300)))
+    discrete_norm = band_norm(qd)
     poles = np.roots(den) if den.size > 1 else np.zeros(0)
     stable = bool(np.all(poles.real < 0)) and qd.is_stable()
     return TorqueFilterDesign(
@@ -122,4 +133,8 @@ def _finish(scenario, spec, weights, num, den, gamma, full_order) -> TorqueFilte
         w1_kind=weights.w1_kind,
         h_delay_s=weights.delay_s,
         spec=spec.model_dump(mode="json"),
+        load_checks=load_checks,
+        prewarp_hz=prewarp_hz,
+        mismatch_to_nyquist=mismatch_band,
+        discrete_norm=discrete_norm,
     )

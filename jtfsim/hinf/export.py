@@ -34,6 +34,13 @@ def design_summary(design: TorqueFilterDesign) -> dict:
         "mismatch_below_hz": design.mismatch_below_hz,
         "h_delay_s": design.h_delay_s,
         "spec": design.spec,
+        "check": {
+            "discretisation": "tustin" if design.prewarp_hz is None else f"tustin prewarped at {design.prewarp_hz:.6g} Hz",
+            "prewarp_hz": design.prewarp_hz,
+            "mismatch_to_nyquist": design.mismatch_to_nyquist,
+            "discrete_norm": design.discrete_norm,
+            "design_loads": None if design.load_checks is None else [c.to_json() for c in design.load_checks],
+        },
     }
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -14,6 +15,23 @@ def continuous_response(num, den, frequency_hz) -> np.ndarray:
     """num(s)/den(s) at s = j 2 pi f, coefficients highest power first."""
     s = 2j * np.pi * np.asarray(frequency_hz, float)
     return np.polyval(num, s) / np.polyval(den, s)
+
+
+@dataclass(frozen=True)
+class LoadCheck:
+    """The sampled closed loop of a design's Q at one load: its largest pole and that mode."""
+
+    load_inertia: float  # [kg m^2]
+    max_pole_magnitude: float
+    growth_rate_per_s: float  # ln|z|/dt of the largest pole
+    frequency_hz: float  # of the largest pole
+
+    @property
+    def stable(self) -> bool:
+        return self.max_pole_magnitude < 1.0
+
+    def to_json(self) -> dict[str, float]:
+        return dataclasses.asdict(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,6 +52,11 @@ class TorqueFilterDesign:
     w1_kind: str  # "disturbance", "load" or "user"
     h_delay_s: float  # delay of the synthesis actuator (actuator delay + half a control period)
     spec: dict[str, Any] = field(default_factory=dict)
+    # checked where it is used (hinf/check.py); None: an entry from before designs were checked
+    load_checks: tuple[LoadCheck, ...] | None = None  # the sampled loop at each design load
+    prewarp_hz: float | None = None  # Q(z) is Tustin prewarped here (None: plain Tustin)
+    mismatch_to_nyquist: float | None = None  # max relative |Q_d - Q_c|/|Q_c| up to Nyquist
+    discrete_norm: float | None = None  # the objective with Q_d in place of Q_c, up to Nyquist
 
     @property
     def q_continuous(self) -> dict[str, list[float]]:
@@ -66,6 +89,10 @@ class TorqueFilterDesign:
             "w1_kind": self.w1_kind,
             "h_delay_s": self.h_delay_s,
             "spec": self.spec,
+            "load_checks": None if self.load_checks is None else [c.to_json() for c in self.load_checks],
+            "prewarp_hz": self.prewarp_hz,
+            "mismatch_to_nyquist": self.mismatch_to_nyquist,
+            "discrete_norm": self.discrete_norm,
         }
 
     @classmethod
@@ -92,4 +119,14 @@ class TorqueFilterDesign:
             w1_kind=str(data["w1_kind"]),
             h_delay_s=float(data["h_delay_s"]),
             spec=dict(data["spec"]),
+            load_checks=None
+            if data.get("load_checks") is None
+            else tuple(LoadCheck(**{k: float(v) for k, v in c.items()}) for c in data["load_checks"]),
+            prewarp_hz=_optional(data.get("prewarp_hz")),
+            mismatch_to_nyquist=_optional(data.get("mismatch_to_nyquist")),
+            discrete_norm=_optional(data.get("discrete_norm")),
         )
+
+
+def _optional(value) -> float | None:
+    return None if value is None else float(value)

@@ -1,0 +1,90 @@
+"""An H-infinity design checked where it is used: the sampled loop at its design loads and its run load."""
+
+import dataclasses
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+from conftest import SCENARIOS, simulate
+
+from jtfsim import scenario, setup
+from jtfsim.arm_setup import joint_scenario
+from jtfsim.controller import DiscreteFilter
+from jtfsim.errors import JtfsimError, JtfsimWarning
+from jtfsim.hinf import check
+from jtfsim.hinf.cache import DesignCache, design_key
+
+
+@pytest.fixture(scope="module")
+def elbow():
+    """The arm's joint 2 as its own one-joint scenario: a load-decoupling design over 0.045-0.226 kg m^2."""
+    return joint_scenario(scenario.load(SCENARIOS / "arm2_horizontal_hinf.yaml"), 2)
+
+
+@pytest.fixture(scope="module")
+def elbow_design(elbow):
+    return setup.torque_filter(elbow)[1]
+
+
+def test_the_elbow_design_runs_stably_at_the_light_end_of_its_own_range(elbow, elbow_design):
+    # simulated in MuJoCo at 0.045 kg m^2: plain Tustin grew at +60 /s at 488 Hz there, and the
+    # sensor torque then changed by about 20 N m per tick; a stable loop's tau_s follows the
+    # 1.5 Hz, 0.3 rad sine, whose link torque J_l A w^2 sin changes by at most J_l A w^3 dt per tick
+    s = elbow.with_values({"plant.link.load_inertia": 0.045, "duration_s": 0.6})
+    assert s.reference.frequency_hz == 1.5 and s.reference.amplitude == 0.3
+    tau = simulate(s)["tau_s"]
+    w = 2 * math.pi * 1.5
+    per_tick = 0.045 * 0.3 * w**3 * s.control_period_s  # 0.0113 N m; measured 0.0117 after the start
+    settled = np.abs(np.diff(tau[300:]))
+    assert np.all(np.isfinite(tau)) and settled.max() < 3 * per_tick
+    assert elbow_design.prewarp_hz is not None  # the repair, recorded
+    assert all(c.stable for c in elbow_design.load_checks)
+    assert [c.load_inertia for c in elbow_design.load_checks][:: len(elbow_design.load_checks) - 1] == pytest.approx(
+        elbow.controller.torque_feedback.hinf.load_inertias
+    )
+
+
+def test_a_design_no_discretisation_repairs_is_refused_naming_its_loads_and_not_cached(
+    elbow, monkeypatch, tmp_path
+):
+    # only prewarping at or below 0.3 x Nyquist allowed: none of them keeps joint 2 stable
+    monkeypatch.setattr(check, "PREWARP_FRACTIONS", ())
+    monkeypatch.setattr(check, "PREWARP_LIMIT", 0.3)
+    cache = DesignCache(tmp_path)
+    with pytest.raises(JtfsimError, match=r"unstable at design loads 0\.045 kg m\^2 \(\+59\.8 /s at 488 Hz\)"):
+        setup.hinf_design(elbow, cache)  # synthesised in a forked child, which sees the patch
+    assert cache.computed == 0 and not list(tmp_path.iterdir())
+
+
+def test_a_cache_entry_without_the_loop_check_or_with_a_failed_one_is_designed_again(elbow, elbow_design, tmp_path):
+    key = design_key(elbow)
+    cache = DesignCache(tmp_path)
+    good = {**elbow_design.to_json(), "key": key}
+    unstable = dataclasses.replace(elbow_design.load_checks[0], max_pole_magnitude=1.06)
+    for entry in (
+        {**good, "load_checks": None},  # written before designs were checked
+        {**good, "load_checks": [unstable.to_json(), *good["load_checks"][1:]]},
+    ):
+        (tmp_path / f"hinf-{key}.json").write_text(json.dumps(entry))
+        with pytest.warns(JtfsimWarning, match="designing again"):
+            assert DesignCache(tmp_path).get(key, elbow) is None
+    (tmp_path / f"hinf-{key}.json").write_text(json.dumps(good))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert cache.get(key, elbow) is not None
+
+
+def test_a_run_load_inside_the_range_is_refused_and_one_outside_it_warned(elbow, elbow_design):
+    # plain Tustin, as designs were made before the check: unstable at 0.045, inside the range
+    tustin = DiscreteFilter.from_continuous(elbow_design.q_num, elbow_design.q_den, elbow.control_period_s)
+    unchecked = dataclasses.replace(elbow_design, q_discrete=tustin)
+    light = elbow.with_values({"plant.link.load_inertia": 0.045})
+    with pytest.raises(JtfsimError, match=r"at its load 0\.045 kg m\^2 \(\+59\.8 /s at 488 Hz\), inside the design's range"):
+        check.check_run_load(light, unchecked)
+    # the repaired design is stable there, and a run below its range is an experiment: warned
+    assert check.check_run_load(light, elbow_design).stable
+    lighter = elbow.with_values({"plant.link.load_inertia": 0.03})
+    with pytest.warns(JtfsimWarning, match=r"0\.03 kg m\^2 .* outside the design's load range 0\.045-0\.2257"):
+        assert not check.check_run_load(lighter, elbow_design).stable
