@@ -9,9 +9,12 @@ the default spec when the scenario has none). Besides them:
   its low-frequency value, output locked (the link held) and free (no gravity), against the
   load-to-rotor inertia ratio; the actuator, its delay and the hold included (the open-loop
   joint, as the Compliant Joint Toolbox's datasheet draws it);
-- the smallest resolvable disturbance: the amplitude of a rotor torque disturbance at f whose
-  motion |S_t(f)| A reaches one encoder quantum, A = q/|S_t(f)|, per law (None with an ideal
-  encoder), and the torque sensor's noise RMS, below which the sensor does not resolve one.
+- the smallest resolvable disturbance: the amplitude of a torque on the rotor at f whose
+  motion |G_r(f)| A reaches one encoder quantum, A = q/|G_r(f)|, per law (None with an ideal
+  encoder), G_r = theta/tau_rotor of the sampled closed loop (`jtfsim.linear.ports`: the
+  rotor torque enters the rotor's own equation, so torque feedback, which reacts to the
+  sensor torque, changes it far less than it changes S_t = theta/tau_s of a link-side
+  torque), and the torque sensor's noise RMS, below which the sensor does not resolve one.
 """
 
 from __future__ import annotations
@@ -23,7 +26,8 @@ import numpy as np
 from jtfsim import setup
 from jtfsim.hinf import export
 from jtfsim.identify.model import sampled_response
-from jtfsim.linear import analysis
+from jtfsim.linear import analysis, ports, sampled
+from jtfsim.linear.loop import frequency_response
 from jtfsim.plant.parameters import joint_parameters
 from jtfsim.plant.transfer import sensitivities
 from jtfsim.scenario import Hinf, Scenario
@@ -62,6 +66,12 @@ def torque_bandwidth_hz(scenario: Scenario, load_inertia: float) -> float | None
     return float(np.exp(np.log(f[i - 1]) + x * (np.log(f[i]) - np.log(f[i - 1]))))
 
 
+def rotor_torque_motion(scenario: Scenario, torque_filter, frequency_hz) -> np.ndarray:
+    """theta/tau_rotor of the scenario's sampled loop with Q = `torque_filter` [rad/(N m)]."""
+    law = sampled.law_realisation(scenario, torque_filter)
+    return frequency_response(ports.full_loop(joint_parameters(scenario), law), "tau_rotor", "theta", frequency_hz)
+
+
 def compute(scenario: Scenario, inertia_range=(0.05, 5.0), grid_points: int = 60) -> dict[str, Any]:
     """datasheet.json (module doc)."""
     scenarios = law_scenarios(scenario)
@@ -72,8 +82,8 @@ def compute(scenario: Scenario, inertia_range=(0.05, 5.0), grid_points: int = 60
     quantum = scenario.controller.encoder_resolution_rad
     resolvable = {}
     for k, s in scenarios.items():
-        st = np.abs(sensitivities(s, np.array(DISTURBANCE_HZ), filters[k]).torque)
-        resolvable[k] = {f"{f:g}_hz": (quantum / m if quantum > 0 else None) for f, m in zip(DISTURBANCE_HZ, st, strict=True)}
+        motion = np.abs(rotor_torque_motion(s, filters[k], np.array(DISTURBANCE_HZ)))
+        resolvable[k] = {f"{f:g}_hz": (float(quantum / m) if quantum > 0 else None) for f, m in zip(DISTURBANCE_HZ, motion, strict=True)}
     p = joint_parameters(scenario)
     return {
         "scenario": scenario.name,
@@ -101,7 +111,8 @@ def compute(scenario: Scenario, inertia_range=(0.05, 5.0), grid_points: int = 60
             ],
         },
         "smallest_resolvable_disturbance_nm": {
-            "definition": "q / |S_t(f)|: a rotor torque disturbance at f that moves theta by one encoder quantum",
+            "definition": "q / |theta/tau_rotor (f)| of the sampled loop: a torque on the rotor at f that moves "
+            "theta by one encoder quantum",
             "encoder": resolvable,
             "sensor_noise_rms": scenario.controller.sensor_noise_rms,
         },

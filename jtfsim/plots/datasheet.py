@@ -65,7 +65,7 @@ def text_lines(sheet: dict[str, Any]) -> list[str]:
             + ", ".join(f"{number(v)} N m at {k.removesuffix('_hz')} Hz" for k, v in res["encoder"][law].items())
             for law in res["encoder"]
         )
-        lines.append(f"smallest resolvable disturbance (one encoder quantum, q/|S_t|): {enc}")
+        lines.append(f"smallest resolvable rotor torque (one encoder quantum, q/|theta/tau_rotor|): {enc}")
     else:
         lines.append("smallest resolvable disturbance: an ideal encoder (encoder_resolution_rad 0) sets no bound")
     lines.append(f"torque sensor noise {number(res['sensor_noise_rms'])} N m RMS")
