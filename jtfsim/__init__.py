@@ -8,7 +8,8 @@ The public API, re-exported here (each loaded on first use, so ``import jtfsim``
     runs = jtfsim.simulate_many([...], threads=2)          # lockstep batches
     d = jtfsim.design_q("ramp_disturbance_hinf")           # d.q_continuous, d.q_discrete
     sys = jtfsim.linearize(s)                              # control.StateSpace, named signals
-    tf = jtfsim.transfer_functions(s)                      # M, H, C, Q, S_d, chi, S_t, Lambda
+    m = jtfsim.sampled_loop(s)                             # the sampled loop, S_t(z), S_d(z), L(z)
+    tf = jtfsim.transfer_functions(s)                      # M, H, C, Q, S_d, chi, S_t, Lambda (continuous)
     jtfsim.analyze(s)                                      # the `jtfsim analyze` report
 
 Every function has a numpydoc docstring (``help(jtfsim.linearize)``).
@@ -37,6 +38,7 @@ _EXPORTS = {
     "clear_caches": "jtfsim.api.designs",
     "linearize": "jtfsim.api.linear",
     "pid_loop": "jtfsim.api.linear",
+    "sampled_loop": "jtfsim.api.linear",
     "transfer_functions": "jtfsim.api.linear",
     "PaperTransferFunctions": "jtfsim.api.linear",
     "analyze": "jtfsim.api.linear",

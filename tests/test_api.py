@@ -55,9 +55,11 @@ PUBLIC_SCRIPT = textwrap.dedent(
         assert control.stability_margins(jtfsim.pid_loop(s))[1] > 0
     tf = jtfsim.transfer_functions(s)
     assert isinstance(tf, jtfsim.PaperTransferFunctions) and isinstance(tf.S_t, control.TransferFunction)
+    m = jtfsim.sampled_loop(s)
+    assert isinstance(m.loop, control.StateSpace) and m.S_t.dt == m.L.dt == 0.001
     assert jtfsim.analyze(s, grid_points=10)["stable"]
     est = jtfsim.estimate_frequency_response(r["tau_s"], r["theta"], 1000.0, segment_s=0.1)
-    assert est.frequency_hz.size > 0
+    assert est.frequency_hz.size > 0 and isinstance(est.frd(), control.FrequencyResponseData)
     open(sys.argv[1] + "/sweep.yaml", "w").write(
         "base: {}\\nset: {{duration_s: 0.2}}\\ngrid: {{plant.link.load_inertia: [0.5, 1.5]}}\\n"
         "boundaries: {{enabled: false}}\\n".format(sys.argv[2])

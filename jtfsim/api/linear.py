@@ -102,9 +102,56 @@ def pid_loop(scenario: ScenarioLike):
     return models.pid_loop_system(load_scenario(scenario))
 
 
+def sampled_loop(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | None = None, law: Any = None):
+    """The loop the simulation runs as discrete python-control objects: the loop, S_t(z), S_d(z), L(z).
+
+    Sampled exactly at the control period (hold, exact delay, no Padé), as `linearize`; these
+    are the models behind `jtfsim analyze` and the figures' model curves, where
+    `transfer_functions` gives the paper's continuous approximations of them.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, pathlib.Path or dict
+        The loop (anything `load_scenario` accepts).
+    q : optional
+        The torque filter, as in `linearize` (None: the scenario's own).
+    load_inertia : float, optional
+        Replace the load inertia [kg m^2].
+    law : object, optional
+        A user's control law with a ``realisation(dt)`` (then `q` is not used; S_d and L are
+        the scenario's PID's).
+
+    Returns
+    -------
+    jtfsim.linear.discrete_models.SampledModels
+        ``loop`` (``control.StateSpace``; inputs ``r`` [rad], ``tau_ext`` the link torque,
+        ``tau_rotor`` a torque on the rotor, ``sensor_noise`` [N m]; outputs ``theta`` [rad],
+        ``tau_s``, ``u`` [N m], ``error`` [rad]); ``S_t`` = theta/tau_s under a link torque and
+        ``S_d``, the same with no torque feedback (``control.TransferFunction``); ``L`` =
+        C(z) H M broken at the error, whose ``control.margin`` is `jtfsim analyze`'s. All
+        discrete, ``dt`` the control period [s].
+
+    Examples
+    --------
+    >>> import control
+    >>> m = sampled_loop({"controller": {"torque_feedback": "unity"}})
+    >>> m.loop.dt, m.loop.input_labels
+    (0.001, ['r', 'tau_ext', 'tau_rotor', 'sensor_noise'])
+    >>> round(float(control.stability_margins(m.L, method="frd")[1]))  # analyze's phase margin [deg]
+    38
+    """
+    from jtfsim.linear import discrete_models
+
+    check_arguments(load_inertia=load_inertia)
+    s = load_scenario(scenario)
+    built = _built_law(s, law)
+    return discrete_models.sampled_models(s, None if built else torque_filter_of(s, q), load_inertia, law=built)
+
+
 @dataclass(frozen=True)
 class PaperTransferFunctions:
-    """The paper's continuous transfer functions of one scenario (``control.TransferFunction``).
+    """The paper's continuous transfer functions of one scenario: continuous approximations
+    (no hold, a Padé delay) of the sampled loop the simulation runs (`sampled_loop`).
 
     M = theta/tau_n, the rotor (eq. 7); H = tau_d/u, the actuator with a Padé delay; C, the
     continuous PID; Q, the torque filter; S_d = -M/(1 + C H M), the disturbance sensitivity
@@ -127,11 +174,14 @@ class PaperTransferFunctions:
 def transfer_functions(
     scenario: ScenarioLike, q: Any = None, *, load_inertia: float | None = None, pade_order: int = 3
 ) -> PaperTransferFunctions:
-    """The paper's continuous transfer functions M, H, C, Q, S_d, chi, S_t and Lambda.
+    """The paper's continuous transfer functions M, H, C, Q, S_d, chi, S_t and Lambda: continuous approximations.
 
     Continuous-time, as the paper writes them: no hold, the delay as a Padé approximant (a
-    python-control object cannot hold an exact delay). For the loop the simulation runs,
-    exact delay and sampling included, use `linearize`.
+    python-control object cannot hold an exact delay). They approximate the loop the
+    simulation runs, and differ from it: on the default joint C H M's margins are 12.6 dB /
+    41.5 deg against the sampled loop's 10.2 dB / 37.8 deg, and with unity feedback S_t lies up
+    to 2.9 dB from the sampled S_t(z) below 400 Hz. For the loop the simulation runs, exact delay and sampling included, use
+    `sampled_loop` (S_t(z), S_d(z), L(z)) or `linearize`.
 
     Parameters
     ----------

@@ -187,7 +187,9 @@ def estimate_frequency_response(
     -------
     FrequencyResponseEstimate
         ``frequency_hz``, complex ``response``, ``coherence`` (arrays of one shape),
-        ``magnitude_db``, ``phase_rad`` and ``band(f_min, f_max, coherence_min)``.
+        ``magnitude_db``, ``phase_rad`` and ``band(f_min, f_max, coherence_min)``;
+        ``frd()`` gives it as a ``control.FrequencyResponseData``, to set beside
+        `sampled_loop`'s models (``control.bode_plot([est.frd(), m.S_t])``).
 
     Raises
     ------

@@ -56,6 +56,13 @@ class FrequencyResponseEstimate:
         """Unwrapped phase of the estimate."""
         return np.unwrap(np.angle(self.response))
 
+    def frd(self, name: str = "estimate"):
+        """The estimate as a ``control.FrequencyResponseData`` (omega in rad/s), for python-control's
+        plots and margins; the coherence stays here."""
+        import control
+
+        return control.FrequencyResponseData(self.response, 2 * np.pi * self.frequency_hz, name=name)
+
     def band(self, f_min_hz: float = 0.0, f_max_hz: float = np.inf, coherence_min: float = 0.0) -> np.ndarray:
         """Boolean mask: within [f_min_hz, f_max_hz] and coherence strictly above coherence_min."""
         f = self.frequency_hz

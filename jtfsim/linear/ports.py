@@ -4,7 +4,8 @@
 noise as inputs. A torque on the rotor (cogging, ripple, friction, a disturbance the encoder
 should resolve) enters the rotor's equation ``J_r th'' = tau_d - tau_s - b th' + tau_rotor``
 instead; held over the tick like the link torque, its column is the hold integral of 1/J_r on
-the rotor's rate. The responses the experiments and the datasheet read off this loop:
+the rotor's rate (a torque that varies within the tick, like cogging, sees the hold's half a
+tick less lag; its magnitude is the same to (pi f dt)^2/6). The responses the experiments and the datasheet read off this loop:
 
 - ``theta/tau_s`` under a link torque, the torque sensitivity S_t(z) (what the ramp
   experiment's H1 estimate measures), and the same with no torque feedback, S_d(z);
