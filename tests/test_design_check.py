@@ -88,3 +88,34 @@ def test_a_run_load_inside_the_range_is_refused_and_one_outside_it_warned(elbow,
     lighter = elbow.with_values({"plant.link.load_inertia": 0.03})
     with pytest.warns(JtfsimWarning, match=r"0\.03 kg m\^2 .* outside the design's load range 0\.045-0\.2257"):
         assert not check.check_run_load(lighter, elbow_design).stable
+
+
+def test_each_recorded_check_is_the_linear_loops_and_the_grid_is_dense(elbow, elbow_design):
+    # the check closes the loop itself; jtfsim.linear.sampled closes it through the law's
+    # realisation and linear/loop.py: the same poles, gravity off as the design's weights
+    from jtfsim.linear import sampled
+
+    plain = elbow.with_values({"plant.gravity": False})
+    loads = [c.load_inertia for c in elbow_design.load_checks]
+    for c in elbow_design.load_checks:
+        loop = sampled.closed_loop(plain, elbow_design.q_discrete, c.load_inertia)
+        assert c.max_pole_magnitude == pytest.approx(loop.max_pole_magnitude, abs=1e-9)
+    # a grid inside the range, no step between checked loads above 25 %
+    assert max(b / a for a, b in zip(loads[:-1], loads[1:], strict=True)) <= 1.25
+
+
+def test_the_repair_is_the_stable_prewarp_that_meets_the_objective_best(elbow, elbow_design):
+    # the objective with Q(z) up to Nyquist, computed here from the weights: the kept prewarp
+    # (450 Hz) beats prewarping at the failing mode's 488 Hz (capped at 0.95 x Nyquist): 0.931 vs 1.010
+    from jtfsim.hinf.cache import hinf_spec
+    from jtfsim.hinf.weights import build_weights
+
+    weights = build_weights(elbow, hinf_spec(elbow))
+    f = np.geomspace(1e-2, 0.999 * 500.0, 4000)
+
+    def objective(q):
+        return float(np.max(weights.objective(q.frequency_response(f), f)))
+
+    at_mode = DiscreteFilter.from_continuous(elbow_design.q_num, elbow_design.q_den, elbow.control_period_s, 475.0)
+    assert objective(elbow_design.q_discrete) == pytest.approx(elbow_design.discrete_norm, rel=1e-9)
+    assert objective(elbow_design.q_discrete) < objective(at_mode)
