@@ -132,8 +132,12 @@ def check_run_load(scenario: Scenario, design: TorqueFilterDesign) -> LoadCheck:
     text = f"the H-infinity Q makes this scenario's sampled loop unstable at its load {_loads([check])}"
     if inside:
         raise JtfsimError(f"controller.torque_feedback.hinf: {text}, inside the design's range: narrow load_inertias or raise w2")
-    where = f"outside the design's load range {loads[0]:g}-{loads[-1]:g} kg m^2" if loads else "(its design does not depend on the load)"
-    warnings.warn(f"{text} {where}", JtfsimWarning, stacklevel=3)
+    where = (
+        f", outside the design's load range {loads[0]:g}-{loads[-1]:g} kg m^2"
+        if loads
+        else "; its design does not depend on the load, so nothing was promised there"
+    )
+    warnings.warn(text + where, JtfsimWarning, stacklevel=3)
     return check
 
 

@@ -98,13 +98,14 @@ def _synthesise(scenario: Scenario) -> TorqueFilterDesign:
 def _finish(scenario, spec, weights, num, den, gamma, full_order) -> TorqueFilterDesign:
     num, den = np.asarray(num, float), np.asarray(den, float)
     dt = scenario.control_period_s
-    # the sections are part of the design: a run of a cached design then needs no scipy.signal
     nyq = 0.5 / dt
     fb = np.geomspace(1e-2, BAND_TOP * nyq, 4000)  # what runs, on the whole band up to Nyquist
 
     def band_norm(q) -> float:  # the objective with Q_d in place of Q_c
         return float(np.max(weights.objective(q.frequency_response(fb), fb, exact=True)))
 
+    # Q(z) carries its sections (a run of a cached design then needs no scipy.signal), and is
+    # plain Tustin unless that leaves a design load unstable (check.py)
     qd, prewarp_hz, load_checks = discretise_checked(scenario, num, den, band_norm)
     f = np.geomspace(1e-3, 1e5, 8000)
     qc = continuous_response(num, den, f)
