@@ -32,8 +32,11 @@ def simulate(scenario: ScenarioLike, *, law: Any = None, allow_large: bool = Fal
         Your own control law instead of the scenario's: any object with ``update(m)``
         returning the commanded torque [N m] (a float, or one entry per joint), where ``m``
         has ``t`` [s] and ``r``, ``theta`` [rad] and ``tau_s`` [N m] (the sampled sensor
-        torque), each a numpy array with one entry per joint. ``reset()``, if it has one, is
-        called before the run; the law is deep-copied, so the object you pass is untouched.
+        torque), each a numpy array with one entry per joint. ``reset(start)``, if it has one,
+        is called before the first tick with the start state the built-in law gets (a
+        `jtfsim.controller.LawStart`: the reference and angle at t = 0, the PID's bumpless
+        integral and derivative, ``preset``); a ``reset()`` without an argument is called
+        without one. The law is deep-copied, so the object you pass is untouched.
         Its command goes through the same actuator (lag, delay, torque limit) as the
         built-in law's. Give it ``realisation(dt)`` returning a
         `jtfsim.controller.Realisation` and `linearize` and `analyze` can use it too.
