@@ -119,3 +119,16 @@ def test_the_repair_is_the_stable_prewarp_that_meets_the_objective_best(elbow, e
     at_mode = DiscreteFilter.from_continuous(elbow_design.q_num, elbow_design.q_den, elbow.control_period_s, 475.0)
     assert objective(elbow_design.q_discrete) == pytest.approx(elbow_design.discrete_norm, rel=1e-9)
     assert objective(elbow_design.q_discrete) < objective(at_mode)
+
+
+@pytest.mark.slow
+def test_a_range_no_prewarp_repairs_is_refused(elbow, tmp_path):
+    # joint 2's design over 0.02-0.05 kg m^2: unstable at every design load with plain Tustin
+    # (+205 to +364 /s near Nyquist) and with every prewarp tried; refused, nothing cached
+    light = elbow.with_values(
+        {"controller.torque_feedback.hinf.load_inertias": [0.02, 0.05], "plant.link.load_inertia": 0.02}
+    )
+    cache = DesignCache(tmp_path)
+    with pytest.raises(JtfsimError, match=r"unstable at design loads 0\.02 kg m\^2 .* prewarped anywhere up to 0\.95 x Nyquist"):
+        setup.hinf_design(light, cache)
+    assert cache.computed == 0 and not list(tmp_path.iterdir())
