@@ -60,3 +60,12 @@ def make_scenario():
         return scenario.from_dict(sections)
 
     return make
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark slow the default tests that only repeat a faster one (tests/repeats.py)."""
+    from repeats import is_repeat
+
+    for item in items:
+        if is_repeat(item.nodeid):
+            item.add_marker(pytest.mark.slow)

@@ -194,3 +194,36 @@ def test_fig4_draws_estimates_below_the_aliasing_band_and_smooth_models():
     assert drawn.min() == 1.0
     # the model is drawn on its own log grid: many points below 2 Hz where the estimate has one
     assert np.sum(np.asarray(model_line.get_xdata()) < 2.0) > 50
+
+
+def test_one_mathtext_cache_per_process_parses_a_label_once_and_draws_the_same_pixels(monkeypatch):
+    import io
+
+    import matplotlib
+    from matplotlib import mathtext
+    from matplotlib.figure import Figure
+
+    import jtfsim.plots  # noqa: F401  (installs the shared cache)
+
+    shared = mathtext.MathTextParser._parse_cached
+    assert getattr(shared, "_jtfsim_shared", False)
+
+    def draw(fmt: str = "png") -> bytes:
+        fig = Figure(figsize=(3, 2))
+        ax = fig.subplots()
+        ax.plot([1, 2], [1, 100])
+        ax.set_yscale("log")
+        ax.set_xlabel(r"$\tau_s / \theta_r^{\,test\ only}$")  # a label no other test draws
+        buf = io.BytesIO()
+        with matplotlib.rc_context({"svg.hashsalt": "jtfsim"}):  # SVG ids otherwise random
+            fig.savefig(buf, format=fmt, dpi=40, metadata={"Date": None} if fmt == "svg" else None)
+        return buf.getvalue()
+
+    first, vector = draw(), draw("svg")  # the raster and the vector backends parse apart
+    misses = shared.cache_info().misses
+    second = draw()
+    assert shared.cache_info().misses == misses  # the second figure (a new renderer) parsed nothing
+    assert second == first
+    # matplotlib's own cache (one per renderer) draws the same bytes
+    monkeypatch.setattr(mathtext.MathTextParser, "_parse_cached", shared.original)
+    assert draw() == first and draw("svg") == vector
