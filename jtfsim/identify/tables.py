@@ -124,10 +124,13 @@ def _csv(path: Path, handle: BinaryIO, names: list[str], budget: _Budget) -> dic
     for i in wanted:
         budget.take(found[i], rows, 8)
     handle.seek(start)
+    text = io.TextIOWrapper(handle, "utf-8", "replace")
     try:
-        data = np.loadtxt(io.TextIOWrapper(handle, "utf-8", "replace"), delimiter=",", usecols=wanted, ndmin=2)
+        data = np.loadtxt(text, delimiter=",", usecols=wanted, ndmin=2)
     except ValueError as err:
         raise JtfsimError(f"{path}: not a table of numbers below a header row ({one_line(err, 120)})") from None
+    finally:
+        text.detach()  # the caller closes the file
     return {found[i]: data[:, k] for k, i in enumerate(wanted)}
 
 
