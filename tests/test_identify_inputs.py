@@ -65,7 +65,7 @@ def _write(tmp_path, case: str):
         ("a gap", "a gap in column 't' at row 2002"),
         ("NaN rows", "column 'u' has 10 NaN"),
         ("constant signal", "column 'theta' is constant"),
-        ("1e8 rows (npz)", "1e+08 rows; the limit is 1e+07 rows"),
+        ("1e8 rows (npz)", "100,000,000 rows; the limit is 10,000,000 rows"),
         ("1e8 rows (csv)", "the limit is 512 MiB"),
     ],
 )

@@ -65,7 +65,7 @@ class _Budget:
 
     def rows(self, rows: int) -> None:
         if rows > self.max_rows:
-            raise JtfsimError(f"{self.path}: a log of {rows:.3g} rows; the limit is {MAX_ROWS:.3g} rows ({HINT})")
+            raise JtfsimError(f"{self.path}: a log of {rows:,} rows; the limit is {MAX_ROWS:,} rows ({HINT})")
 
     def take(self, name: str, rows: int, itemsize: int) -> None:
         """Count one column of `rows` values of `itemsize` bytes."""
