@@ -21,12 +21,15 @@ a run; ``realisation(dt)`` (optional) returns a `Realisation`. `UserLaw` adapts 
 from __future__ import annotations
 
 import copy
+import math
+import numbers
+import sys
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
 
 #: the law's inputs per joint, in this order: the reference and the two sampled measurements
 LAW_INPUTS = ("r", "theta", "tau_s")
@@ -82,51 +85,125 @@ def _clip(u: float, limit: float) -> float:
     return limit if u > limit else -limit if u < -limit else u
 
 
-class _UserKernel:
-    """One user-law instance on the engines' per-tick call: builds the `Measurement`, clips."""
+# a command beyond this has overflowed in all but name: its square (a cost, a power) is inf
+# in float64. Such a command, an infinite one and one too large for a float (10**400) end
+# the run as `non_finite` (jtfsim.sim.monitor); they are never clipped to the limit.
+OVERFLOWED_COMMAND = math.sqrt(sys.float_info.max)
 
-    __slots__ = ("_law", "limit", "_dt", "_k")
+
+def law_name(law: Any) -> str:
+    """How messages name a user's law: its class."""
+    return law.__name__ if isinstance(law, type) else type(law).__name__
+
+
+def _brief(value: Any) -> str:
+    """A returned value, short enough for a one-line message (a generator's repr included)."""
+    text = one_line(repr(value), 40)
+    return f"{type(value).__name__} {text}"
+
+
+def _one_command(value: Any, name: str) -> float:
+    """The single joint's command in `value` (a real number or one entry of an array), as a
+    float; NaN if it is a number too large for a float. Anything else is a one-line error."""
+    refused = JtfsimError(
+        f"law {name}: update(m) returned {_brief(value)}, not a torque: return a real number "
+        "(or an array of one per joint)"
+    )
+    if isinstance(value, bool | np.bool_ | str | bytes):
+        raise refused
+    try:
+        found = np.asarray(value)
+    except Exception:  # an array-like whose conversion raises
+        raise refused from None
+    if found.size != 1:
+        if found.dtype.kind in "iuf":
+            raise JtfsimError(f"law {name}: update(m) returned {found.size} commands for 1 joint")
+        raise refused
+    if found.dtype.kind in "iuf":
+        return float(found.reshape(-1)[0])
+    item = found.reshape(-1)[0]
+    if found.dtype.kind != "O" or not isinstance(item, numbers.Real) or isinstance(item, bool):
+        raise refused
+    try:
+        return float(item)  # a Fraction, or an int numpy keeps as an object
+    except OverflowError:
+        return math.nan  # an int beyond float64 (10**400): not representable, so not finite
+    except Exception:
+        raise refused from None
+
+
+class _UserKernel:
+    """One user-law instance on the engines' per-tick call: builds the `Measurement`, checks
+    the command, clips it."""
+
+    __slots__ = ("_law", "limit", "_dt", "_k", "_name")
 
     def __init__(self, law: Any, limit: float, dt: float):
         self._law, self.limit, self._dt, self._k = law, limit, dt, 0
+        self._name = law_name(law)
         reset = getattr(law, "reset", None)
         if reset is not None:
-            reset()
+            try:
+                reset()
+            except Exception as err:
+                raise JtfsimError(one_line(f"law {self._name}: reset() raised {type(err).__name__}: {err}")) from err
 
     def preset(self, *_: float) -> None:
         """A user law starts from its own reset(); the PID's bumpless preset does not apply."""
 
     def update(self, reference: float, theta: float, tau_s: float) -> float:
-        m = Measurement(self._k * self._dt, np.array([reference]), np.array([theta]), np.array([tau_s]))
+        t = self._k * self._dt
+        m = Measurement(t, np.array([reference]), np.array([theta]), np.array([tau_s]))
         self._k += 1
-        u = np.asarray(self._law.update(m), dtype=float).reshape(-1)
-        if u.size != 1:
-            raise JtfsimError(f"law.update returned {u.size} commands for 1 joint")
-        return _clip(float(u[0]), self.limit)
+        try:
+            returned = self._law.update(m)
+        except Exception as err:
+            raise JtfsimError(
+                one_line(f"law {self._name}: update(m) raised {type(err).__name__} at t = {t:g} s: {err}")
+            ) from err
+        u = returned if type(returned) is float else _one_command(returned, self._name)
+        if -OVERFLOWED_COMMAND <= u <= OVERFLOWED_COMMAND:
+            return _clip(u, self.limit)
+        return math.nan  # not finite (or as good as): the engines end the run non_finite
 
 
 class LoopedLanes:
-    """Lanes of per-tick kernels run one after the other: for laws without a vectorised form."""
+    """Lanes of per-tick kernels run one after the other: for laws without a vectorised form.
 
-    def __init__(self, kernels: list):
-        self._kernels = kernels
-        self._limit = np.array([k.limit for k in kernels]) if kernels else np.zeros(0)
+    A lane whose law fails (raises, or returns what is not a command) commands NaN from then
+    on and keeps the one-line reason in `failures`: the engine ends that lane alone.
+    """
+
+    def __init__(self, kernels: list, limits: list[float], failures: dict[int, str]):
+        self._kernels = kernels  # None for a lane whose law failed before its first tick
+        self._limit = np.array(limits, float)
         self.at_limit = np.zeros(len(kernels), bool)
+        self.failures = failures
 
     def preset(self, lane: int, *state: float) -> None:
-        self._kernels[lane].preset(*state)
+        if self._kernels[lane] is not None:
+            self._kernels[lane].preset(*state)
 
     def update(self, reference: np.ndarray, theta: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
         u = np.array(
             [
-                k.update(r, th, ts)
-                for k, r, th, ts in zip(
-                    self._kernels, reference.tolist(), theta.tolist(), tau_s.tolist(), strict=True
+                self._command(lane, k, r, th, ts)
+                for lane, (k, r, th, ts) in enumerate(
+                    zip(self._kernels, reference.tolist(), theta.tolist(), tau_s.tolist(), strict=True)
                 )
             ]
         )
         self.at_limit = np.abs(u) >= self._limit
         return u
+
+    def _command(self, lane: int, kernel: _UserKernel, r: float, theta: float, tau_s: float) -> float:
+        if lane in self.failures:
+            return math.nan
+        try:
+            return kernel.update(r, theta, tau_s)
+        except JtfsimError as err:
+            self.failures[lane] = str(err)
+            return math.nan
 
 
 class UserLaw:
@@ -140,16 +217,23 @@ class UserLaw:
     name = "user"
 
     def __init__(self, law: Any, torque_limit: float, dt: float):
-        if not callable(getattr(law, "update", None)):
-            raise JtfsimError(f"law: {type(law).__name__} has no update(m) method")
+        check_law(law)
+        copied_law(law)  # once before any run: a law that cannot be copied fails here, not mid-batch
         self.law, self.limit, self.dt = law, torque_limit, dt
 
     def kernel(self) -> _UserKernel:
-        return _UserKernel(copy.deepcopy(self.law), self.limit, self.dt)
+        return _UserKernel(copied_law(self.law), self.limit, self.dt)
 
     @classmethod
     def lanes(cls, laws: list[UserLaw]) -> LoopedLanes:
-        return LoopedLanes([law.kernel() for law in laws])
+        kernels, failures = [], {}
+        for lane, law in enumerate(laws):
+            try:
+                kernels.append(law.kernel())
+            except JtfsimError as err:  # its reset() raised: that lane alone fails
+                kernels.append(None)
+                failures[lane] = str(err)
+        return LoopedLanes(kernels, [law.limit for law in laws], failures)
 
     def realisation(self) -> Realisation | None:
         make = getattr(self.law, "realisation", None)
@@ -159,6 +243,41 @@ class UserLaw:
         if not isinstance(found, Realisation):
             raise JtfsimError(f"law.realisation(dt) returned {type(found).__name__}, not a Realisation")
         return found
+
+
+def check_law(law: Any) -> None:
+    """Refuse, in one line naming the law, an object the engines could not run as one."""
+    name = law_name(law)
+    if isinstance(law, type):
+        raise JtfsimError(f"law: {name} is a class; pass an instance of it, {name}()")
+    if not callable(getattr(law, "update", None)):
+        raise JtfsimError(f"law: {name} has no update(m) method")
+    for optional in ("reset", "realisation"):
+        found = getattr(law, optional, None)
+        if found is not None and not callable(found):
+            raise JtfsimError(
+                f"law {name}: {optional} is {type(found).__name__}, not a method: define {optional}(...) or remove it"
+            )
+
+
+def copied_law(law: Any) -> Any:
+    """A run's own deep copy of a user's law, or a one-line error saying why it has none."""
+    name = law_name(law)
+    try:
+        found = copy.deepcopy(law)
+    except Exception as err:
+        raise JtfsimError(
+            one_line(
+                f"law {name} cannot be deep-copied for a run ({type(err).__name__}: {err}): keep locks, "
+                "open files and modules out of its attributes, or give it a __deepcopy__ that returns a copy"
+            )
+        ) from err
+    if not callable(getattr(found, "update", None)):
+        raise JtfsimError(
+            f"law {name}: copy.deepcopy returned {type(found).__name__}, not a law with update(m): "
+            "its __deepcopy__ must return a copy of the law"
+        )
+    return found
 
 
 def realisation_of(law: Any) -> Realisation:

@@ -94,6 +94,11 @@ class LaneRun:
         self.finish(i, self._result(i, ending))
         return True
 
+    def _law_failure(self, i: int) -> CaseFailure | None:
+        """Lane i as a CaseFailure if its law failed (a user's law raised: its NaN command ended it)."""
+        reason = getattr(self.controller, "failures", {}).get(i)
+        return None if reason is None else CaseFailure(self.setups[i].scenario, reason)
+
     def _report_failures(self) -> None:
         """The lanes MuJoCo raised for, as CaseFailures."""
         for i in np.flatnonzero(self.failed):

@@ -212,7 +212,7 @@ class _LockstepRun(LaneRun):
         th, ui = float(theta[i]), float(u[i])
         if abs(float(ref_k[i]) - th) <= monitor.max_error_rad and ui == ui:
             return False
-        self.finish(i, self._result(i, monitor.error_exit(k, th, ui)))
+        self.finish(i, self._law_failure(i) or self._result(i, monitor.error_exit(k, th, ui)))
         return True
 
     def _result(self, i: int, ending: Ending) -> RunResult:
