@@ -111,6 +111,7 @@ def reproduce(args: argparse.Namespace) -> int:
             overrides=overrides,
             progress=step,
             extra=extra,
+            limits=limits.Limits.of(args.allow_large),
         )
     with outputs.writing(target, "reproduce") as stage:
         if args.video:

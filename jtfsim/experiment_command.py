@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from jtfsim import console, formats, outputs, scenario
+from jtfsim import console, formats, limits, outputs, scenario
 from jtfsim.errors import JtfsimError
 
 
@@ -44,7 +44,9 @@ def experiment(args: argparse.Namespace) -> int:
             bar.set_postfix_str(name, refresh=False)
             bar.update(1)
 
-        rep = reproduce.run_experiments(experiments, quick=args.quick, overrides=overrides, progress=step)
+        rep = reproduce.run_experiments(
+            experiments, quick=args.quick, overrides=overrides, progress=step, limits=limits.Limits.of(args.allow_large)
+        )
     with outputs.writing(target, "experiment") as stage:
         names = None
         if args.video:

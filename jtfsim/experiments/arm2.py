@@ -162,6 +162,7 @@ class Arm2Experiment:
 
     name = "arm2"
     steps = ("arm coupling", "arm invariance", "arm boundaries", "arm pick-up", "arm gravity")
+    scenario_files = ("arm2_",)
 
     def run(self, context: Context) -> Section:
         quick = context.durations.ramp_s < 20.0  # QUICK's durations (jtfsim.experiments.cases)

@@ -9,6 +9,7 @@ import numpy as np
 from jtfsim import resources, scenario, setup
 from jtfsim.controller import DiscreteFilter
 from jtfsim.experiments import spectral
+from jtfsim.limits import Limits, check_scenario
 from jtfsim.scenario import Scenario
 from jtfsim.sim import single
 from jtfsim.sim.result import RunResult
@@ -42,6 +43,17 @@ def load_case(stem: str, duration_s: float, overrides: dict | None = None, **val
     """A shipped scenario file with its duration, the reproduction's overrides and `values` set (dotted keys)."""
     data = scenario.read_yaml(resources.scenario_file(stem))
     return scenario.with_values(data, {"duration_s": duration_s, **(overrides or {}), **values})
+
+
+def check_limits(scenario_files: set[str], durations: Durations, overrides: dict, limits: Limits) -> None:
+    """Refuse, before any run, overrides that take a scenario built from these shipped files over
+    the run limits (`jtfsim.limits`). Each file is checked at the longest run an experiment
+    makes of it unless the overrides set the duration: the durations' longest, or the 10 s of a
+    boundary bisection probe (`jtfsim.sweep.spec.BISECTION_SET`)."""
+    longest = max(durations.ramp_s, durations.dynamic_s, durations.identification_s, 10.0)
+    for stem in resources.scenario_stems():
+        if any(stem == f or (f.endswith("_") and stem.startswith(f)) for f in scenario_files):
+            check_scenario(load_case(stem, longest, overrides), limits, where=f"{stem} with the overrides")
 
 
 def run_case(scen: Scenario) -> Case:

@@ -48,6 +48,7 @@ class DynamicLoadExperiment:
 
     name = "dynamic_load"
     steps = ("dynamic loads",)
+    scenario_files = ("dynamic_load_",)
 
     def run(self, context: Context) -> Section:
         dynamic = dynamic_cases(context.durations, context.overrides)

@@ -78,6 +78,7 @@ class FrictionExperiment:
 
     name = "friction"
     steps = ("friction runs",)
+    scenario_files = ("friction_",)
 
     def run(self, context: Context) -> Section:
         cases = {

@@ -140,6 +140,7 @@ class HardwareLikeExperiment:
 
     name = "hardware_like"
     steps = ("hardware-like: nominal design", "hardware-like: robust design")
+    scenario_files = ("ramp_disturbance_hinf", "dynamic_load_0.7_unity")
 
     def run(self, context: Context) -> Section:
         ramp = context.sections["ramp"]

@@ -98,6 +98,7 @@ class InnerLoopsExperiment:
 
     name = "inner_loops"
     steps = ("inner loops: ramp", "inner loops: dynamic load", "inner loops: boundaries")
+    scenario_files = ("ramp_disturbance_", "dynamic_load_")
     files_note = ("Per-law S_t estimates: `st_<law>.csv`; boundaries in summary.json `inner_loops.boundaries`",)
 
     def run(self, context: Context) -> Section:

@@ -101,6 +101,7 @@ class LoadIdentificationExperiment:
 
     name = "lambda_identification"
     steps = ("Lambda identification",)
+    scenario_files = ("dynamic_load_",)
 
     def run(self, context: Context) -> Section:
         fit = context.sections["ramp"].extra["actuator_fit"]

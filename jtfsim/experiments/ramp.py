@@ -119,6 +119,7 @@ class RampExperiment:
 
     name = "ramp"
     steps = ("ramp, no JTF", "ramp, unity", "ramp, H-inf")
+    scenario_files = ("ramp_disturbance_",)
     files_note = ("Per-case S_t estimates: `st_none.csv`, `st_unity.csv`, `st_hinf.csv`",)
 
     def run(self, context: Context) -> Section:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from jtfsim.experiments.arm2 import Arm2Experiment
-from jtfsim.experiments.cases import COHERENCE_MIN, FULL, QUICK, Case, Durations, load_case
+from jtfsim.experiments.cases import COHERENCE_MIN, FULL, QUICK, Case, Durations, check_limits, load_case
 from jtfsim.experiments.dynamic import DynamicLoadExperiment
 from jtfsim.experiments.friction import FrictionExperiment
 from jtfsim.experiments.inner_loops import InnerLoopsExperiment
@@ -23,6 +23,7 @@ from jtfsim.experiments.load_identification import LoadIdentificationExperiment
 from jtfsim.experiments.ramp import CASES, RampExperiment, true_actuator_response
 from jtfsim.experiments.ripple import RippleExperiment
 from jtfsim.experiments.section import Context, Experiment, Section
+from jtfsim.limits import DEFAULT, Limits
 
 __all__ = [
     "CASES",
@@ -96,14 +97,16 @@ def reproduce(
     overrides: dict | None = None,
     progress: Callable[[str], None] | None = None,
     extra: tuple[Experiment, ...] = (),
+    limits: Limits = DEFAULT,
 ) -> Reproduction:
     """Run every experiment and assemble the summary and the claims; `progress(step)` after each of STEPS.
 
     `overrides`: dotted-key values set in every scenario of the reproduction (for example
     ``{"controller.pid.setpoint_weight.d": 0.0}``), recorded in the summary. `extra`:
-    experiments run after the paper's, into the same report (the robustness study).
+    experiments run after the paper's, into the same report (the robustness study). `limits`:
+    every scenario is checked against them before the first run.
     """
-    return run_experiments(EXPERIMENTS + tuple(extra), quick, design_from_identified, overrides, progress)
+    return run_experiments(EXPERIMENTS + tuple(extra), quick, design_from_identified, overrides, progress, limits)
 
 
 def run_experiments(
@@ -112,11 +115,20 @@ def run_experiments(
     design_from_identified: bool = False,
     overrides: dict | None = None,
     progress: Callable[[str], None] | None = None,
+    limits: Limits = DEFAULT,
 ) -> Reproduction:
-    """Run `experiments` in order into one summary: their sections' keys, the overrides, every claim."""
+    """Run `experiments` in order into one summary: their sections' keys, the overrides, every claim.
+
+    Every scenario file the experiments build from is checked, with the overrides, against
+    `limits` before the first run."""
     context = Context(
-        QUICK if quick else FULL, dict(overrides or {}), design_from_identified, progress or (lambda step: None)
+        QUICK if quick else FULL,
+        dict(overrides or {}),
+        design_from_identified,
+        progress or (lambda step: None),
+        limits=limits,
     )
+    check_limits({f for e in experiments for f in e.scenario_files}, context.durations, context.overrides, limits)
     for experiment in experiments:
         context.sections[experiment.name] = experiment.run(context)
     summary: dict[str, Any] = {"quick": quick, "design_from_identified_actuator": design_from_identified}

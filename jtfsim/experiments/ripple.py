@@ -83,6 +83,7 @@ class RippleExperiment:
 
     name = "ripple"
     steps = ("ripple runs",)
+    scenario_files = ("ripple_",)
 
     def run(self, context: Context) -> Section:
         cases = {

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from jtfsim.experiments.section import Context, Section
+from jtfsim.limits import Limits
 from jtfsim.scenario import from_dict
 
 # dotted key -> (low, high) factor on the default; docs/model.md §6 says why these
@@ -54,13 +55,13 @@ def draw(n: int, seed: int = SEED) -> list[dict[str, float]]:
     return sets
 
 
-def claims_for(values: dict[str, float], quick: bool) -> dict[str, bool]:
+def claims_for(values: dict[str, float], quick: bool, limits: Limits) -> dict[str, bool]:
     """Which claims hold on one parameter set (the ramp and dynamic-load experiments)."""
     from jtfsim.experiments.dynamic import DynamicLoadExperiment
     from jtfsim.experiments.ramp import RampExperiment
     from jtfsim.experiments.reproduce import run_experiments
 
-    rep = run_experiments((RampExperiment(), DynamicLoadExperiment()), quick=quick, overrides=values)
+    rep = run_experiments((RampExperiment(), DynamicLoadExperiment()), quick=quick, overrides=values, limits=limits)
     return {c["id"]: bool(c["holds"]) for c in rep.summary["claims"]}
 
 
@@ -74,6 +75,7 @@ class RobustnessExperiment:
     """The claims over `n` redrawn joints."""
 
     name = "robustness"
+    scenario_files = ("ramp_disturbance_", "dynamic_load_")  # the ramp and dynamic-load experiments'
 
     def __init__(self, n: int, workers: int | None = None):
         self.n = n
@@ -86,7 +88,7 @@ class RobustnessExperiment:
         jobs = [{**context.overrides, **values} for values in sets]
         quick = context.durations.ramp_s < 20.0
         with ProcessPoolExecutor(max_workers=max(1, self.workers), mp_context=_context()) as pool:
-            outcomes = list(pool.map(claims_for, jobs, [quick] * len(jobs)))
+            outcomes = list(pool.map(claims_for, jobs, [quick] * len(jobs), [context.limits] * len(jobs)))
         context.done(self.steps[0])
         ids = sorted({claim for outcome in outcomes for claim in outcome})
         fractions = {claim: float(np.mean([o.get(claim, False) for o in outcomes])) for claim in ids}

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from jtfsim.experiments.cases import Case, Durations
+from jtfsim.limits import DEFAULT, Limits
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,7 @@ class Context:
     design_from_identified: bool
     done: Callable[[str], None]  # called with each step's name as it finishes
     sections: dict[str, Section] = field(default_factory=dict)
+    limits: Limits = DEFAULT  # the run limits every scenario is checked against before the first run
 
 
 class Experiment(Protocol):
@@ -71,6 +73,9 @@ class Experiment(Protocol):
 
     name: str
     steps: tuple[str, ...]
+    # the shipped scenario files its scenarios are built from (stems, or a family's prefix
+    # ending in "_"): the run limits are checked on each, with the overrides, before any run
+    scenario_files: tuple[str, ...]
 
     def run(self, context: Context) -> Section: ...
 
