@@ -16,7 +16,6 @@ from jtfsim import console, formats, limits, outputs, results, scenario, setup
 from jtfsim.errors import JtfsimError
 from jtfsim.experiment_command import experiment  # noqa: F401 - cli runs commands by name
 from jtfsim.joint_commands import datasheet, excitation, identify  # noqa: F401 - cli runs commands by name
-from jtfsim.scenario.strict import INERTIA_RANGE
 from jtfsim.sim import single
 
 
@@ -176,9 +175,7 @@ def analyze(args: argparse.Namespace) -> int:
 
         return analyze_arm(args, scen, figures)
     lo, hi = args.inertia_range
-    low, high = INERTIA_RANGE  # the load inertias a scenario may have
-    if not low <= lo < hi <= high:
-        raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need {low:g} <= LO < HI <= {high:g} kg m^2")
+    limits.check_inertia_range((lo, hi), "--inertia-range")
     limits.check_grid_points(args.grid_points, limits.Limits.of(args.allow_large))
     target = None if args.out is None else outputs.check(args.out, kind="analyze", overwrite=args.overwrite)
     q = setup.torque_filter(scen)[0]

@@ -125,21 +125,21 @@ def _check_signal_target(out: Path, overwrite: bool) -> None:
 
 
 def datasheet(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from jtfsim import limits, plots, scenario
-    from jtfsim.datasheet import numbers
-    from jtfsim.plots import datasheet as sheet_plots
+    from jtfsim import limits, scenario
 
     scen = scenario.load(args.scenario, args.overrides)
-    lo, hi = args.inertia_range
-    if not 0 < lo < hi:
-        raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need 0 < LO < HI")
+    limits.check_inertia_range(args.inertia_range, "--inertia-range")
     bounds = limits.Limits.of(args.allow_large)
     limits.check_grid_points(args.grid_points, bounds)
     target = outputs.check(args.out, kind="datasheet", overwrite=args.overwrite)
+    # the figures and the design (matplotlib, python-control) only once the arguments hold
+    import numpy as np
+
+    from jtfsim import plots
+    from jtfsim.datasheet import numbers
+    from jtfsim.plots import datasheet as sheet_plots
     with console.working(args, f"{scen.name}: analysing three laws and designing Q"):
-        sheet = numbers.compute(scen, (lo, hi), args.grid_points)
+        sheet = numbers.compute(scen, tuple(args.inertia_range), args.grid_points)
         f = np.geomspace(0.5, 0.45 * scen.controller.rate_hz, 400)
         fig = sheet_plots.page(sheet, f, numbers.sensitivity_curves(scen, f), numbers.q_response(scen, f))
     with outputs.writing(target, "datasheet") as stage:

@@ -8,7 +8,8 @@ estimate and the limit on one line.
   ticks x channels (`run_bytes`), and a sweep's lockstep batches are sized to stay within it;
   and its work is counted in physics steps (duration / simulation.timestep_s);
 - sweep size: the number of cases, counted from the grid before any case is built;
-- `analyze --grid-points`: closed-loop evaluations before bisection;
+- `analyze --grid-points`: closed-loop evaluations before bisection (and `--inertia-range`
+  within the inertias a scenario may have);
 - `hinf.order`: the order Q is reduced to;
 - video frames: the frames a render encodes (simulated span / speed x fps).
 """
@@ -21,6 +22,7 @@ from dataclasses import dataclass, fields
 from jtfsim.errors import JtfsimError
 from jtfsim.plant.effects import effects_of
 from jtfsim.scenario import Hinf, Scenario
+from jtfsim.scenario.strict import INERTIA_RANGE
 from jtfsim.sim.arm import JOINT_CHANNELS
 from jtfsim.sim.monitor import CHANNELS
 
@@ -125,6 +127,15 @@ def check_grid_points(n: int, limits: Limits = DEFAULT) -> None:
         raise JtfsimError(f"--grid-points {n}: need at least 2")
     if n > limits.grid_points:
         raise JtfsimError(f"--grid-points {n}: above the limit {limits.grid_points:g} ({HINT})")
+
+
+def check_inertia_range(inertia_range, name: str = "inertia_range") -> None:
+    """Refuse a load-inertia search range outside the inertias a scenario may have (1e-300 would
+    overflow the loop's matrices), or one that is not low < high."""
+    lo, hi = inertia_range
+    low, high = INERTIA_RANGE
+    if not low <= lo < hi <= high:
+        raise JtfsimError(f"{name} {lo:g} {hi:g}: need {low:g} <= LO < HI <= {high:g} kg m^2")
 
 
 def check_frames(frames: float, limits: Limits = DEFAULT) -> None:

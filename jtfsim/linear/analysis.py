@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from jtfsim import setup
+from jtfsim import limits, setup
 from jtfsim.controller import DiscreteFilter
 from jtfsim.linear import sampled
 from jtfsim.linear.harmonics import harmonic_predictions
@@ -32,6 +32,7 @@ def analyze(
     `torque_filter`: the Q analysed; None, the scenario's own (what it simulates). `law`: a
     built law instead of the scenario's (then `torque_filter` is not used).
     """
+    limits.check_inertia_range(inertia_range)
     if torque_filter is None and law is None:
         torque_filter = setup.torque_filter(scenario)[0]
     realisation = sampled.law_realisation(scenario, torque_filter, law)

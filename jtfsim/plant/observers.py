@@ -41,6 +41,12 @@ def dob_nominal(scenario: Scenario) -> tuple[float, float]:
     return inertia * scenario.controller.model_inertia_scale, damping
 
 
+def _tustin_lag(scenario: Scenario) -> tuple[float, float]:
+    """(g, p): Tustin's image g (z + 1)/(z - p) of Q_d's first-order factor w/(s + w)."""
+    wdt = 2 * math.pi * scenario.controller.dob.bandwidth_hz * scenario.control_period_s
+    return wdt / (2 + wdt), (2 - wdt) / (2 + wdt)
+
+
 def dob_filters(scenario: Scenario) -> tuple[DiscreteFilter, DiscreteFilter] | None:
     """(F_u, F_theta): the Tustin images of Q_d(s) and Q_d(s) (J_n s^2 + b_n s), Q_d = (w/(s + w))^n.
 
@@ -52,8 +58,7 @@ def dob_filters(scenario: Scenario) -> tuple[DiscreteFilter, DiscreteFilter] | N
     if dob.bandwidth_hz == 0:
         return None
     j, b = dob_nominal(scenario)
-    n, wdt = dob.order, 2 * math.pi * dob.bandwidth_hz * dt
-    g, p = wdt / (2 + wdt), (2 - wdt) / (2 + wdt)
+    n, (g, p) = dob.order, _tustin_lag(scenario)
     den = np.poly([p] * n)
     plus = np.poly([-1.0] * (n - 2))  # (z + 1)^(n - 2)
     num_u = g**n * np.poly([-1.0] * n)
@@ -69,8 +74,27 @@ def dob_compensator(scenario: Scenario) -> Compensator | None:
     if filters is None:
         return None
     a, b, c, d = shared_realisation(list(filters))
+    _check_realised_poles(scenario, a)
     zero = np.zeros((a.shape[0], 1))
     return Compensator(a, np.hstack([b[:, :1], -b[:, 1:], zero]), c, np.array([[d[0, 0], -d[0, 1], 0.0]]))
+
+
+def _check_realised_poles(scenario: Scenario, a: np.ndarray) -> None:
+    """Refuse a bandwidth so low that float64 cannot hold Q_d's n-fold pole p: rounding splits it
+    by about eps^(1/n), which at p = 1 - 6e-12 (1e-9 Hz at 1 kHz) puts a pole above 1 and makes
+    the observer's rest state singular. The realised poles must lie inside the unit circle and
+    within half of 1 - p of p (the corner frequency within about a factor 2 of the one asked)."""
+    p = _tustin_lag(scenario)[1]
+    realised = np.linalg.eigvals(a)
+    spread = float(np.max(np.abs(realised - p)))
+    if np.max(np.abs(realised)) < 1 and spread <= 0.5 * (1 - p):
+        return
+    raise JtfsimError(
+        f"controller.dob.bandwidth_hz: {scenario.controller.dob.bandwidth_hz:g} Hz is too low for rate_hz "
+        f"{scenario.controller.rate_hz:g} and order {scenario.controller.dob.order}: Q_d's pole at 1 - {1 - p:.2g} "
+        f"comes out up to {spread:.2g} away in floating point (the rule: within half its distance to 1); "
+        "raise it, or give 0 to switch the observer off"
+    )
 
 
 @dataclasses.dataclass(frozen=True)

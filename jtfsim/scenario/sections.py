@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from jtfsim.scenario import strict as q  # the quantities and their bounds
 from jtfsim.scenario.effects import Armature, PlantEffect, UnmodelledActuator
@@ -101,6 +101,21 @@ class Plant(Strict):
     effects: list[PlantEffect] = Field(
         default_factory=list, max_length=32, description="plant effects, applied in order (off: [])"
     )
+
+    @field_validator("effects")
+    @classmethod
+    def _each_logged_effect_once(cls, effects: list[PlantEffect]) -> list[PlantEffect]:
+        # a cogging, ripple or friction effect logs its torque under its type's name: a second
+        # one would make that channel ambiguous (armature, which logs nothing, may repeat)
+        seen: dict[str, int] = {}
+        for i, effect in enumerate(effects):
+            if effect.type in seen and effect.type != "armature":
+                merge = "combine them" if effect.type == "friction" else "list every harmonic"
+                raise ValueError(
+                    f"items {seen[effect.type]} and {i} are both {effect.type!r} effects: {merge} in one"
+                )
+            seen[effect.type] = i
+        return effects
 
 
 class Actuator(Strict):

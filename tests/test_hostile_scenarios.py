@@ -1,0 +1,66 @@
+"""Scenario values inside their documented ranges that used to crash: repeated plant effects, a
+disturbance observer too slow for float64, an inertia search range at the float limits."""
+
+import math
+
+import numpy as np
+import pytest
+from cli_helpers import assert_one_error_line, run_cli
+
+import jtfsim
+from jtfsim.errors import JtfsimError
+
+COGGING = {"type": "cogging", "harmonics": [{"periods_per_rev": 4, "amplitude": 0.1}]}
+RIPPLE = {"type": "ripple", "harmonics": [{"periods_per_rev": 4, "fraction": 0.01}]}
+FRICTION = {"type": "friction", "coulomb": 0.1, "static": 0.2, "stribeck_velocity": 0.05}
+
+
+@pytest.mark.parametrize("effect", [COGGING, RIPPLE, FRICTION], ids=lambda e: e["type"])
+def test_a_repeated_logged_effect_is_one_line_naming_both_items(effect):
+    with pytest.raises(JtfsimError) as err:
+        jtfsim.load_scenario({"plant": {"effects": [effect, {"type": "armature", "inertia": 0.01}, effect]}})
+    text = str(err.value)
+    assert text.startswith(f"plant.effects: items 0 and 2 are both '{effect['type']}' effects") and "\n" not in text
+
+
+def test_two_armatures_add_as_one():
+    # armature logs nothing: two of them are the joint's armature plus both inertias (MuJoCo's sum)
+    two = {"plant": {"effects": [{"type": "armature", "inertia": 0.01}, {"type": "armature", "inertia": 0.02}]}}
+    one = {"plant": {"effects": [{"type": "armature", "inertia": 0.03}]}}
+    runs = [jtfsim.simulate({"duration_s": 0.2, **s}) for s in (two, one)]
+    # 0.01 + 0.02 and 0.03 differ in the last bit only: measured 1e-17 rad apart
+    assert np.max(np.abs(runs[0]["theta"] - runs[1]["theta"])) < 1e-12
+
+
+def _dob(bandwidth_hz, order=2):
+    return {"duration_s": 0.2, "controller": {"law": "pid_dob", "dob": {"bandwidth_hz": bandwidth_hz, "order": order}}}
+
+
+@pytest.mark.parametrize("bandwidth_hz", [1e-9, 1e-6])
+def test_a_dob_too_slow_for_float64_is_refused_in_one_line(bandwidth_hz):
+    # Tustin's pole p = (2 - w dt)/(2 + w dt) sits 1 - p = w dt below 1; float64 splits a double
+    # pole by about sqrt(eps) = 1.5e-8, more than half of w dt = 6.3e-9 at 1e-6 Hz and 1 kHz
+    assert 2 * math.pi * bandwidth_hz * 1e-3 < 2 * math.sqrt(np.finfo(float).eps)
+    with pytest.raises(JtfsimError, match=r"^controller\.dob\.bandwidth_hz: .* too low") as err:
+        jtfsim.simulate(_dob(bandwidth_hz))
+    assert "\n" not in str(err.value)
+
+
+def test_a_slow_dob_float64_can_hold_still_runs():
+    # 1e-4 Hz: w dt = 6.3e-7, forty times the rounding split; the observer barely acts, so the
+    # run is the PID alone to within its tiny estimate
+    assert 2 * math.pi * 1e-4 * 1e-3 > 40 * math.sqrt(np.finfo(float).eps)
+    slow = jtfsim.simulate(_dob(1e-4))
+    off = jtfsim.simulate(_dob(0.0))
+    assert slow.metrics.verdict == off.metrics.verdict
+    assert np.max(np.abs(slow["theta"] - off["theta"])) < 1e-3 * np.max(np.abs(off["theta"]))
+
+
+def test_an_inertia_range_at_the_float_limits_is_one_line_everywhere(tmp_path):
+    for command in ("datasheet", "analyze"):
+        code, _, err = run_cli(command, "dynamic_load_0.7_unity", "--inertia-range", "1e-300", "1e300",
+                               "--out", tmp_path / command, cwd=tmp_path)
+        assert_one_error_line(code, err, "--inertia-range 1e-300 1e+300", "need 1e-06 <= LO < HI <= 10000")
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(JtfsimError, match=r"^inertia_range 1e-300 1e\+300: need"):
+        jtfsim.analyze("dynamic_load_0.7_unity", inertia_range=(1e-300, 1e300))
