@@ -17,6 +17,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from jtfsim.errors import JtfsimError
 from jtfsim.plant.arm import JOINTS, ArmModel, build
 from jtfsim.scenario import Hinf, Scenario, from_dict, signals
 from jtfsim.scenario.arm import elbow_load, shoulder_load
@@ -55,6 +56,13 @@ class ArmSetup:
     def torque_filter(self):
         """Joint 1's Q (the one `Setup.torque_filter` readers look for)."""
         return self.joints[0].torque_filter
+
+    def with_law(self, law: Any) -> ArmSetup:
+        """A user's law on the arm: not yet (each joint runs its scenario's built-in law)."""
+        raise JtfsimError(
+            f"law: scenario {self.scenario.name!r} is a two-link arm, and a user's law runs one-joint "
+            "scenarios only; drop law= to run the arm's own per-joint laws"
+        )
 
 
 def start_angles(scenario: Scenario) -> tuple[float, float]:

@@ -24,6 +24,7 @@ from jtfsim.hinf.cache import DesignCache, default_cache, design_key
 from jtfsim.hinf.result import TorqueFilterDesign
 from jtfsim.plant import observers
 from jtfsim.plant.mjcf import JointModel, build
+from jtfsim.plant.parameters import refuse_arm
 from jtfsim.scenario import Gain, Hinf, Scenario, TransferFunction, signals
 
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -138,6 +139,7 @@ def fixed_torque_feedback(scenario: Scenario) -> tuple[list[float], list[float]]
 
 def hinf_design(scenario: Scenario, cache: DesignCache | None = None) -> TorqueFilterDesign:
     """The scenario's H-infinity design, from the cache or synthesised (and then cached)."""
+    refuse_arm(scenario)  # a cached design must not answer for an arm either
     cache = default_cache() if cache is None else cache
     key = design_key(scenario)
     found = cache.get(key, scenario)

@@ -64,3 +64,52 @@ def test_an_inertia_range_at_the_float_limits_is_one_line_everywhere(tmp_path):
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(JtfsimError, match=r"^inertia_range 1e-300 1e\+300: need"):
         jtfsim.analyze("dynamic_load_0.7_unity", inertia_range=(1e-300, 1e300))
+
+
+ARM = "arm2_horizontal_hinf"
+ARM_RULE = "arm: scenario 'arm2-horizontal-hinf' is a two-link arm, and this computes the one-joint model only"
+
+
+@pytest.mark.parametrize(
+    "call",
+    [jtfsim.linearize, jtfsim.analyze, jtfsim.pid_loop, jtfsim.transfer_functions, lambda s: jtfsim.design_q(s, cache=False)],
+    ids=["linearize", "analyze", "pid_loop", "transfer_functions", "design_q"],
+)
+def test_the_one_joint_api_refuses_an_arm_in_one_line(call):
+    # each would answer for the one-joint link the arm does not use (0.7 kg m^2, gravity on)
+    with pytest.raises(JtfsimError) as err:
+        call(ARM)
+    assert str(err.value).startswith(ARM_RULE) and "\n" not in str(err.value)
+
+
+def test_a_cached_design_does_not_answer_for_an_arm(tmp_path):
+    from jtfsim.hinf.cache import DesignCache, design_key
+
+    arm = jtfsim.load_scenario(ARM)
+    one_joint = jtfsim.load_scenario("dynamic_load_0.7_hinf")
+    cache = DesignCache(tmp_path)
+    # a design filed under the arm scenario's key (as a run of the unguarded code left one)
+    cache.put(design_key(arm), jtfsim.design_q(one_joint).record)  # the shared cache: designed once
+    with pytest.raises(JtfsimError, match=ARM_RULE):
+        jtfsim.design_q(arm, cache=cache)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [("datasheet", ARM, "--out", "o"), ("design", ARM, "--out", "o"), ("excitation", "--scenario", ARM, "--out", "o.csv")],
+    ids=lambda argv: argv[0],
+)
+def test_one_joint_commands_refuse_an_arm_in_one_line(argv, tmp_path):
+    code, _, err = run_cli(*argv, cwd=tmp_path)
+    assert_one_error_line(code, err, ARM_RULE)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_user_law_on_an_arm_is_one_line():
+    class Zero:
+        def update(self, m):
+            return 0.0
+
+    for call in (jtfsim.simulate, lambda s, law: jtfsim.simulate_many([s], law=law)):
+        with pytest.raises(JtfsimError, match=r"^law: scenario 'arm2-horizontal-hinf' is a two-link arm"):
+            call(ARM, law=Zero())

@@ -28,6 +28,20 @@ class JointParameters:
     current_loop_damping: float = 0.0
 
 
+def refuse_arm(scenario: Scenario) -> None:
+    """Refuse an arm scenario where the one-joint model would be built from it: that model is
+    the one-joint link the arm does not use, so its answer would silently be about another
+    plant. An arm's own per-joint models come from its one-joint scenarios
+    (`jtfsim.arm_setup.joint_scenario`), which have no arm. The one place to lift once an
+    entry point answers for the arm itself."""
+    if scenario.arm is not None:
+        raise JtfsimError(
+            f"arm: scenario {scenario.name!r} is a two-link arm, and this computes the one-joint "
+            "model only; give a one-joint scenario (an arm runs with run, sweep and simulate, and "
+            "`jtfsim analyze` analyses it)"
+        )
+
+
 def joint_parameters(scenario: Scenario, load_inertia: float | None = None) -> JointParameters:
     """Physical parameters of the scenario, optionally with the load inertia replaced.
 
@@ -35,6 +49,7 @@ def joint_parameters(scenario: Scenario, load_inertia: float | None = None) -> J
     gravity stiffness m g r follows it. The plant effects' linear parts are included
     (`nonlinear_effects` names those left out).
     """
+    refuse_arm(scenario)
     plant, link = scenario.plant, scenario.plant.link
     if load_inertia is None:
         inertia, radius = link.inertia, link.radius
