@@ -33,6 +33,10 @@ from jtfsim.scenario.multisine import lines_hz
 # the actuator lag and delay by up to 2.4 % over 20 draws (tests/test_identify.py, slow), many
 # covariance sigmas; with this allowance 19 or 20 of the 20 intervals hold the true value.
 MODEL_ERROR = 0.02
+# a fit that describes the logs has a reduced chi-squared near 1 (measured 0.3-0.4 on the
+# stand-in's logs); two orders of magnitude above it, the model is not the joint that was logged
+# (a wrong column, another loop) and its narrow intervals would be meaningless
+MAX_CHI2_REDUCED = 100.0
 SCENARIO_KEYS = {
     "rotor_inertia": "plant.rotor.inertia",
     "rotor_damping": "plant.rotor.damping",
@@ -165,6 +169,7 @@ def identify(
     for name in ("rotor_inertia", "sensor_stiffness", "load_inertia", "time_constant"):
         if getattr(p, name) <= 0 or not np.isfinite(getattr(p, name)):
             raise JtfsimError(f"identify: the fit found {name} = {getattr(p, name):.3g}; the logs do not determine it")
+    check_fit_quality(result)
     duration = logs[0].u.size * dt
     ident = identified(p, base, duration, f"{base.name}-identified")
     if abs(rounded_delay(p.delay, base) - p.delay) > 0.05 * max(p.delay, base.simulation.timestep_s):
@@ -175,11 +180,11 @@ def identify(
             stacklevel=2,
         )
     hinf = with_hinf(ident, base)
-    t, theta_model = _simulate(ident)
+    t, theta_model = simulate_over_log(ident, logs[0].theta.size, result.chi2_reduced)
     theta_log = logs[0].theta
-    n = min(theta_log.size, theta_model.size)
-    settled = slice(min(int(round(spectral.SETTLE_S / dt)), n - 1), n)
-    residual = theta_model[:n][settled] - theta_log[:n][settled]
+    n = theta_log.size
+    settled = slice(int(round(spectral.SETTLE_S / dt)), n)
+    residual = theta_model[settled] - theta_log[settled]
     return Identification(
         sources=[str(Path(s)) for s in sources],
         base=base,
@@ -196,10 +201,30 @@ def identify(
     )
 
 
-def _simulate(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """theta of the identified scenario, simulated as `jtfsim run` does."""
+def check_fit_quality(result: fitting.Fit) -> None:
+    """Refuse a fit whose reduced chi-squared says the model is not the logged joint."""
+    if not result.chi2_reduced <= MAX_CHI2_REDUCED:
+        raise JtfsimError(
+            f"identify: the model does not fit these logs: reduced chi-squared {result.chi2_reduced:.3g}, above "
+            f"{MAX_CHI2_REDUCED:g} (a fit that holds is near 1); check --columns and that the logs are of "
+            "this scenario's loop"
+        )
+
+
+def simulate_over_log(scenario: Scenario, ticks: int, chi2_reduced: float) -> tuple[np.ndarray, np.ndarray]:
+    """t and theta of the identified scenario over the log's `ticks`, simulated as `jtfsim run`
+    does; a one-line refusal if it does not last that long (a residual would then be over the
+    few samples before it diverged, not over the settled span)."""
     from jtfsim import setup
     from jtfsim.sim import single
 
     result = single.run(setup.compile(scenario))
-    return result.timeseries["t"], result.timeseries["theta"]
+    ts, metrics = result.timeseries, result.metrics
+    if ts["theta"].size < ticks:
+        raise JtfsimError(
+            f"identify: the identified joint is unstable in the log's loop: simulated as identified.yaml it ends "
+            f"at t = {metrics.final_time_s:.3g} s of the log's {ticks * scenario.control_period_s:.3g} s "
+            f"({metrics.divergence}); the fit (reduced chi-squared {chi2_reduced:.3g}) is not the logged joint: "
+            "check --columns and the scenario"
+        )
+    return ts["t"], ts["theta"]
