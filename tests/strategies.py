@@ -204,3 +204,63 @@ def scenario_case(draw, allow_design: bool = False) -> tuple[dict[str, Any], lis
     if draw(st.integers(0, 9)) == 9:
         set_dotted(data, draw(st.sampled_from(["colour", "plant.rotor.Inertia", "actuator.Delay_s"])), 1)
     return data, overrides
+
+
+# -- hostile control laws for the Python API ------------------------------------------------
+
+# what a user's update(m) may return: commands, non-finite and unrepresentable ones, non-numbers
+HOSTILE_COMMANDS = [
+    0.0, 12.5, -1e6, 1e150,  # a command (a huge one saturates)
+    float("inf"), float("-inf"), float("nan"), 1e300, -1e300, 10**400,  # non-finite: the run ends non_finite
+    "abc", "1.5", b"1", 1 + 1j, {}, [], [1.0, 2.0], None, True, object(),  # not a torque: one line
+]
+NON_FINITE_COMMANDS = (float("inf"), float("-inf"), 1e300, -1e300, 10**400)
+# how the law object itself misbehaves
+LAW_QUIRKS = ["none", "reset = 5", "reset raises", "deepcopy raises", "deepcopy returns None", "holds a lock",
+              "update raises at tick 3", "update is a generator", "the class itself"]
+
+
+@st.composite
+def hostile_law(draw):
+    """(law, what it returns, its quirk): a user law class made for the draw, or an instance of it."""
+    import copy
+    import threading
+
+    command = draw(st.sampled_from(HOSTILE_COMMANDS))
+    quirk = draw(st.sampled_from(LAW_QUIRKS))
+    body: dict[str, Any] = {"calls": 0}
+
+    def update(self, m):
+        self.calls += 1
+        if quirk == "update raises at tick 3" and self.calls > 3:
+            raise ZeroDivisionError("the law's own bug")
+        return command
+
+    def generator(self, m):
+        yield command
+
+    body["update"] = generator if quirk == "update is a generator" else update
+    if quirk == "reset = 5":
+        body["reset"] = 5
+    elif quirk == "reset raises":
+        body["reset"] = lambda self: (_ for _ in ()).throw(KeyError("reset"))
+    elif quirk == "deepcopy raises":
+        body["__deepcopy__"] = lambda self, memo: (_ for _ in ()).throw(RuntimeError("no copies"))
+    elif quirk == "deepcopy returns None":
+        body["__deepcopy__"] = lambda self, memo: None
+    cls = type("HostileLaw", (), body)
+    if quirk == "the class itself":
+        return cls, command, quirk
+    law = cls()
+    if quirk == "holds a lock":
+        law.lock = threading.Lock()
+        assert not _copies(copy, law)
+    return law, command, quirk
+
+
+def _copies(copy, law) -> bool:
+    try:
+        copy.deepcopy(law)
+    except TypeError:
+        return False
+    return True

@@ -18,6 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from cli_helpers import MAX_ERROR_LINE, run_cli, snapshot, strict_json
@@ -25,10 +26,20 @@ from conftest import ROOT, SCENARIOS
 from hypothesis import HealthCheck, event, settings
 from hypothesis import given as given_
 from hypothesis import strategies as st
-from strategies import HOSTILE_NAMES, LEAVES, cheap, leaf_value, scenario_case
+from strategies import (
+    HOSTILE_NAMES,
+    LEAVES,
+    NON_FINITE_COMMANDS,
+    cheap,
+    hostile_law,
+    leaf_value,
+    scenario_case,
+)
 
+import jtfsim
 from jtfsim import outputs
-from jtfsim.sim.result import VERDICTS
+from jtfsim.errors import JtfsimError
+from jtfsim.sim.result import VERDICTS, CaseFailure, RunResult
 
 # Both profiles are derandomized: CI sees the same examples every time, so a red build is a
 # regression, not a new draw. To explore further, JTFSIM_FUZZ_RANDOM=1 pytest -m fuzz draws
@@ -343,5 +354,61 @@ def test_fuzz_special_files(profile):
             event(f"{kind} {special}: exit {code}")
         finally:
             shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+# -- hostile law objects through the Python API ------------------------------------------------
+
+REFUSED_BEFORE_THE_RUN = {"reset = 5", "reset raises", "deepcopy raises", "deepcopy returns None", "holds a lock",
+                          "the class itself"}
+
+
+def _expected(command, quirk) -> str:
+    """What a law must come to, from its command and quirk alone: "error" (one line naming it),
+    "non_finite" (the run's verdict), or "command" (the run commands it, clipped)."""
+    number = isinstance(command, int | float) and not isinstance(command, bool)
+    if quirk in REFUSED_BEFORE_THE_RUN or quirk == "update is a generator" or not number:
+        return "error"
+    if command != command or any(command == c for c in NON_FINITE_COMMANDS):
+        return "non_finite"  # at the first tick, before the law's tick-3 bug
+    return "error" if quirk == "update raises at tick 3" else "command"
+
+
+def _one_line_naming_the_law(text: str) -> None:
+    assert "HostileLaw" in text and "\n" not in text and len(text) <= MAX_ERROR_LINE, text
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_hostile_law(profile):
+    base = jtfsim.load_scenario({"duration_s": 0.02, "controller": {"torque_feedback": "unity"}})
+    limit = base.actuator.torque_limit
+
+    @PROFILES[profile]
+    @given_(hostile_law())
+    def check(case):
+        law, command, quirk = case
+        expected = _expected(command, quirk)
+        event(f"{quirk}: {expected}")
+        try:
+            alone = jtfsim.simulate(base, law=law)
+        except JtfsimError as err:
+            assert expected == "error", (command, quirk, err)
+            _one_line_naming_the_law(str(err))
+        else:
+            assert alone.metrics.verdict in VERDICTS
+            if expected == "non_finite":
+                assert alone.metrics.verdict == "non_finite" and alone["u"].size == 0
+            else:
+                assert expected == "command", (command, quirk, alone.metrics)
+                assert np.all(alone["u"] == max(-limit, min(limit, command)))
+        lanes = jtfsim.simulate_many([base, base.with_values({"seed": 2})], law=law, errors="return")
+        assert len(lanes) == 2
+        for lane in lanes:
+            if expected == "error":
+                assert isinstance(lane, CaseFailure)
+                _one_line_naming_the_law(lane.error)
+            else:
+                assert isinstance(lane, RunResult) and (lane.metrics.verdict == "non_finite") == (expected == "non_finite")
 
     check()
