@@ -105,31 +105,32 @@ def _brief(value: Any) -> str:
 def _one_command(value: Any, name: str) -> float:
     """The single joint's command in `value` (a real number or one entry of an array), as a
     float; NaN if it is a number too large for a float. Anything else is a one-line error."""
-    refused = JtfsimError(
-        f"law {name}: update(m) returned {_brief(value)}, not a torque: return a real number "
-        "(or an array of one per joint)"
-    )
-    if isinstance(value, bool | np.bool_ | str | bytes):
-        raise refused
     try:
         found = np.asarray(value)
     except Exception:  # an array-like whose conversion raises
-        raise refused from None
+        raise _not_a_torque(value, name) from None
     if found.size != 1:
         if found.dtype.kind in "iuf":
             raise JtfsimError(f"law {name}: update(m) returned {found.size} commands for 1 joint")
-        raise refused
+        raise _not_a_torque(value, name)
     if found.dtype.kind in "iuf":
         return float(found.reshape(-1)[0])
     item = found.reshape(-1)[0]
     if found.dtype.kind != "O" or not isinstance(item, numbers.Real) or isinstance(item, bool):
-        raise refused
+        raise _not_a_torque(value, name)
     try:
         return float(item)  # a Fraction, or an int numpy keeps as an object
     except OverflowError:
         return math.nan  # an int beyond float64 (10**400): not representable, so not finite
     except Exception:
-        raise refused from None
+        raise _not_a_torque(value, name) from None
+
+
+def _not_a_torque(value: Any, name: str) -> JtfsimError:
+    return JtfsimError(
+        f"law {name}: update(m) returned {_brief(value)}, not a torque: return a real number "
+        "(or an array of one per joint)"
+    )
 
 
 class _UserKernel:
