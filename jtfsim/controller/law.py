@@ -175,11 +175,11 @@ class LoopedLanes:
     on and keeps the one-line reason in `failures`: the engine ends that lane alone.
     """
 
-    def __init__(self, kernels: list, limits: list[float], failures: dict[int, str]):
-        self._kernels = kernels  # None for a lane whose law failed before its first tick
-        self._limit = np.array(limits, float)
+    def __init__(self, kernels: list, limits: list[float] | None = None, failures: dict[int, str] | None = None):
+        self._kernels = kernels  # None for a lane whose law failed before its first tick (then `limits` is given)
+        self._limit = np.array([k.limit for k in kernels] if limits is None else limits, float)
         self.at_limit = np.zeros(len(kernels), bool)
-        self.failures = failures
+        self.failures = {} if failures is None else failures
 
     def preset(self, lane: int, *state: float) -> None:
         if self._kernels[lane] is not None:
