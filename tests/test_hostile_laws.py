@@ -10,7 +10,7 @@ from numpy.testing import assert_array_equal
 
 import jtfsim
 from jtfsim.errors import JtfsimError
-from jtfsim.sim.result import CaseFailure
+from jtfsim.sim.result import CaseFailure, RunResult
 
 KP = 200.0
 
@@ -144,18 +144,20 @@ class FailsBeyond(Proportional):
 
 
 def test_a_law_raising_in_one_lane_costs_that_lane_only():
-    base = jtfsim.load_scenario({"duration_s": 0.3, "controller": {"torque_feedback": "unity"}})
-    # the sine reference a sin(2 pi 0.5 t) passes 0.15 rad only for a = 0.2 (at t = 0.27 s)
-    cases = [base.with_values({"reference": {"type": "sine", "amplitude": a, "frequency_hz": 0.5}}) for a in (0.1, 0.2, 0.05, 0.12)]
+    base = jtfsim.load_scenario({"duration_s": 0.1, "controller": {"torque_feedback": "unity"}})
+    # the reference a sin(2 pi 2 t) passes 0.15 rad only for a = 0.2: first at tick 68, where
+    # sin(4 pi 0.068) = 0.76 (tick 67: 0.74)
+    assert 0.2 * np.sin(4 * np.pi * 0.067) < 0.15 < 0.2 * np.sin(4 * np.pi * 0.068)
+    cases = [base.with_values({"reference": {"type": "sine", "amplitude": a, "frequency_hz": 2.0}}) for a in (0.1, 0.2, 0.05, 0.12)]
     out = jtfsim.simulate_many(cases, law=FailsBeyond(), errors="return")
     failure = out[1]
     assert isinstance(failure, CaseFailure)
-    assert failure.error.startswith("law FailsBeyond: update(m) raised ZeroDivisionError at t = 0.27 s")
+    assert failure.error.startswith("law FailsBeyond: update(m) raised ZeroDivisionError at t = 0.068 s")
     assert "\n" not in failure.error and failure.scenario == cases[1]
-    for i in (0, 2, 3):  # the good lanes finish exactly as each alone
-        alone = jtfsim.simulate(cases[i], law=FailsBeyond())
-        assert out[i].metrics.final_time_s == pytest.approx(0.3)
-        for channel in ("theta", "u", "tau_s"):
-            assert_array_equal(out[i][channel], alone[channel])
+    for i in (0, 2, 3):  # the good lanes finish
+        assert isinstance(out[i], RunResult) and out[i].metrics.final_time_s == pytest.approx(0.1)
+    alone = jtfsim.simulate(cases[3], law=FailsBeyond())  # exactly as alone (every lane: tests/test_laws.py)
+    for channel in ("theta", "u", "tau_s"):
+        assert_array_equal(out[3][channel], alone[channel])
     with pytest.raises(JtfsimError, match="law FailsBeyond: update"):
         jtfsim.simulate_many(cases, law=FailsBeyond())

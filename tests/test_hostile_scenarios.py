@@ -111,5 +111,5 @@ def test_a_user_law_on_an_arm_is_one_line():
             return 0.0
 
     for call in (jtfsim.simulate, lambda s, law: jtfsim.simulate_many([s], law=law)):
-        with pytest.raises(JtfsimError, match=r"^law: scenario 'arm2-horizontal-hinf' is a two-link arm"):
-            call(ARM, law=Zero())
+        with pytest.raises(JtfsimError, match=r"^law: scenario 'arm2-horizontal-unity' is a two-link arm"):
+            call("arm2_horizontal_unity", law=Zero())  # unity: nothing to design before the refusal

@@ -36,18 +36,20 @@ def test_a_fit_orders_above_its_noise_is_refused():
 
 
 def test_an_identified_joint_that_diverges_in_the_log_loop_is_refused():
-    # a torque-feedback gain of 3 makes the loop unstable: the run saturates and stops at 1 s
-    unstable = jtfsim.load_scenario(SHIPPED).with_values({"duration_s": 1.2, "controller.torque_feedback": {"gain": 3.0}})
+    # a torque-feedback gain of 3 makes the loop unstable: the run saturates and stops at 0.2 s
+    unstable = jtfsim.load_scenario(SHIPPED).with_values(
+        {"duration_s": 0.5, "stability.max_saturated_s": 0.2, "controller.torque_feedback": {"gain": 3.0}}
+    )
     alone = jtfsim.simulate(unstable)
-    assert alone.metrics.final_time_s < 1.2
+    assert alone.metrics.final_time_s < 0.5
     with pytest.raises(JtfsimError) as err:
-        identify_run.simulate_over_log(unstable, 1200, 3039.0)
+        identify_run.simulate_over_log(unstable, 500, 3039.0)
     text = str(err.value)
     assert text.startswith("identify: the identified joint is unstable in the log's loop")
-    assert f"ends at t = {alone.metrics.final_time_s:.3g} s of the log's 1.2 s" in text and "\n" not in text
+    assert f"ends at t = {alone.metrics.final_time_s:.3g} s of the log's 0.5 s" in text and "\n" not in text
     # a joint that lasts: every tick of the log, for the residual over the whole settled span
-    t, theta = identify_run.simulate_over_log(unstable.with_values({"controller.torque_feedback": "none"}), 1200, 0.4)
-    assert t.size == theta.size == 1200
+    t, theta = identify_run.simulate_over_log(unstable.with_values({"controller.torque_feedback": "none"}), 500, 0.4)
+    assert t.size == theta.size == 500
 
 
 @pytest.mark.slow  # an identification end to end, 10-17 s on a busy machine; the two tests above cover the rules
