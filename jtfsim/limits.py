@@ -1,6 +1,6 @@
 """Size limits that keep a command's work bounded, and the estimates they are checked against.
 
-Every limit has a default far above normal use that `--allow-large` lifts (README, "Limits");
+Every limit has a default far above normal use that `--allow-large` lifts (docs/usage.md, "Output directories, limits and errors");
 each is checked before the work starts, and its refusal names the field or option, the
 estimate and the limit on one line.
 

@@ -1,6 +1,6 @@
 """Output directories that cannot destroy anything: checked before the work, written whole, replaced safely.
 
-The rules for a command's output directory (README, "Output directories"):
+The rules for a command's output directory (docs/usage.md, "Output directories, limits and errors"):
 
 - a path that does not exist is created (with its parents);
 - an empty directory is written into;

@@ -1,7 +1,7 @@
-"""The shell commands the README and docs/ tell a user to type, one a line, as written there.
+"""The shell commands the README and docs/*.md tell a user to type, one a line, as written there.
 
 `install`: every `pip install ...` (in a code span or block; a line joined by `&&` gives its pip
-part); `completion`: the bash completion line. CI runs each in a fresh virtual environment
+part); `completion`: the bash completion line (docs/usage.md). CI runs each in a fresh virtual environment
 and home directory (`.ci/run`), and `tests/test_readme.py` checks them quickly (pip's
 `--dry-run`, the completion line under a fresh HOME).
 
@@ -40,9 +40,13 @@ def install_commands() -> list[str]:
 
 
 def completion_commands() -> list[str]:
-    """The README's bash completion line, as written."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    return [line.strip() for line in _code(text) if "--print-completion bash" in line and ">" in line]
+    """The bash completion line the documents give, as written."""
+    found = []
+    for document in DOCUMENTS:
+        for line in _code(document.read_text(encoding="utf-8")):
+            if "--print-completion bash" in line and ">" in line and line.strip() not in found:
+                found.append(line.strip())
+    return found
 
 
 def main() -> None:

@@ -1,4 +1,4 @@
-"""The README's commands and numbers, checked as written (issue 22, items 1, 2, 3, 12, 15)."""
+"""The commands and numbers of the README and docs/, checked as written."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ import pytest
 from conftest import ROOT
 
 README = (ROOT / "README.md").read_text(encoding="utf-8")
+DOCS = {path.name: path.read_text(encoding="utf-8") for path in sorted((ROOT / "docs").glob("*.md"))}
 
 
 def _script(name: str):
@@ -69,24 +70,31 @@ def test_the_completion_line_works_in_a_fresh_home(tmp_path):
     assert proc.stdout.split() == ["scenarios"], proc
 
 
-def test_the_readme_says_which_shells_are_supported():
-    assert "fish is\nnot supported" in README or "fish is not supported" in README
+def test_the_docs_say_which_shells_are_supported():
+    assert "fish is not supported" in DOCS["usage.md"].replace("\n", " ")
 
 
-# item 12: the Python API example runs as written, without a warning
+# the Python examples run as written, without a warning
 
 
-def _python_example() -> str:
-    section = README.split("## Python API", 1)[1]
-    return section.split("```python\n", 1)[1].split("```", 1)[0]
+def _python_example(text: str) -> str:
+    return text.split("```python\n", 1)[1].split("```", 1)[0]
 
 
-def test_the_readme_python_example_runs_without_warnings(tmp_path, monkeypatch):
+def test_the_readme_python_tour_runs_without_warnings():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        namespace: dict = {}
+        exec(compile(_python_example(README), "README.md", "exec"), namespace)
+    assert namespace["r"].metrics.final_time_s == pytest.approx(1.0)
+
+
+def test_the_docs_python_example_runs_without_warnings(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         namespace: dict = {}
-        exec(compile(_python_example(), "README.md", "exec"), namespace)
+        exec(compile(_python_example(DOCS["python-api.md"]), "docs/python-api.md", "exec"), namespace)
     assert (tmp_path / "runs" / "j12" / "metrics.json").is_file()
     tf = namespace["tf"]
     # the paper's transfer functions and their signals (docs/model.md §1)
@@ -120,14 +128,20 @@ def test_the_readme_states_the_default_runs_duration_and_ci_enforces_its_bound()
     assert f"over {int(bound.group(1)) // 60} CPU-minutes" in README
 
 
-# item 3: the numbers the README quotes are what scripts/readme_numbers.py prints
+# the numbers the README and docs/ quote are what scripts/readme_numbers.py prints
 
-# (key printed by the script, the README's text around the number with {} where it stands); a
+# (key printed by the script, the document's text around the number with {} where it stands); a
 # quoted number must equal the script's value to within one unit of its last quoted digit
-QUOTED = [
+README_QUOTED = [
+    ("analyze.unity", "unity torque\nfeedback's stability boundary at {} kg m²"),
+    ("analyze.none_gravity", "no torque feedback's at\n{} kg m²"),
+]
+ANALYSIS_QUOTED = [
     ("analyze.unity", "unity gain\nbecomes unstable at {} kg m²"),
     ("analyze.none_gravity", "no JTF at {} kg m²\nwith gravity"),
     ("analyze.none_no_gravity", "({} without, reference"),
+]
+SWEEP_QUOTED = [
     ("w2.designs", "({} designs for its"),
     ("w2.cases", "designs for its {} cases"),
     ("w2.probe_runs", "cases and {} probe and bisection runs"),
@@ -150,22 +164,27 @@ QUOTED = [
     ("unity_sweep.none.linear", "against {} ({none_diff} %)"),
     ("unity_sweep.none.difference_percent", "({} %).\n"),
 ]
+QUOTED = (
+    [(key, "README.md", template) for key, template in README_QUOTED]
+    + [(key, "experiments.md", template) for key, template in ANALYSIS_QUOTED]
+    + [(key, "sweeps.md", template) for key, template in SWEEP_QUOTED]
+)
 NUMBER = r"([-+]?\d+(?:\.\d+)?)"
 
 
-def _quoted(template: str) -> str:
-    """The number at {} in the README text `template` ({name} stands for any other number)."""
+def _quoted(document: str, template: str) -> str:
+    """The number at {} in `document`'s text `template` ({name} stands for any other number)."""
     other = NUMBER.replace("(", "(?:", 1)  # another number, not captured
     pieces = [re.sub(r"\\\{\w+\\\}", lambda _: other, re.escape(part)) for part in template.split("{}")]
     pattern = NUMBER.join(pieces)
-    found = re.findall(pattern, README)
+    found = re.findall(pattern, README if document == "README.md" else DOCS[document])
     assert len(found) == 1, (template, found)
     return found[0]
 
 
-def test_every_quoted_number_is_found_once_in_the_readme():
-    for _, template in QUOTED:
-        float(_quoted(template))
+def test_every_quoted_number_is_found_once_in_its_document():
+    for _, document, template in QUOTED:
+        float(_quoted(document, template))
 
 
 @pytest.mark.slow
@@ -180,7 +199,7 @@ def test_the_readme_quotes_what_readme_numbers_prints(tmp_path):
     printed = {k: float(v) for k, v in (line.split() for line in proc.stdout.splitlines())}
     assert printed["analyze.hinf_transitions"] == 0  # "no transition in 0.05–5 kg m²"
     assert printed["w2.band.largest_difference_percent"] <= 3  # "within 3 % of linear"
-    for key, template in QUOTED:
-        text = _quoted(template)
+    for key, document, template in QUOTED:
+        text = _quoted(document, template)
         digits = len(text.split(".")[1]) if "." in text else 0
         assert abs(float(text) - printed[key]) <= 10**-digits, (key, text, printed[key])

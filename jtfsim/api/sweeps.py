@@ -29,7 +29,7 @@ def run_sweep(
     Parameters
     ----------
     sweep_file : str or pathlib.Path
-        A sweep YAML file (``base:``, ``grid:``, ``monte_carlo:``, ``boundaries:``; README).
+        A sweep YAML file (``base:``, ``grid:``, ``monte_carlo:``, ``boundaries:``; docs/sweeps.md).
     out_dir : str or pathlib.Path
         Where ``cases.jsonl``, ``sweep.csv`` and ``boundaries.json`` go; an interrupted
         sweep resumes from the same directory and reruns nothing that finished.

@@ -229,7 +229,7 @@ class HinfSpec(Strict):
     )
     pade_order: Annotated[int, Field(ge=1, le=10)] = 3
     order: Annotated[int, Field(ge=1, le=1000)] | None = Field(
-        None, description="reduce Q to this order (at most the design-order limit, see the README)"
+        None, description="reduce Q to this order (at most the design-order limit, see docs/usage.md)"
     )
     timeout_s: Annotated[float, Field(gt=0, le=86400)] = Field(
         30.0, description="time bound for the design (weights, hinfsyn, reduction: in a child process)"
