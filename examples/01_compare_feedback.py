@@ -3,16 +3,18 @@
 #
 # A scenario built in code, varied with `with_values`, and run in lockstep with
 # `simulate_many`: the paper's Fig. 8 in a few lines. Open as a notebook with jupytext, or run
-# `python examples/01_compare_feedback.py [--quick]`.
+# `python examples/01_compare_feedback.py [--quick] [--out DIR]`.
 
 # %%
 import os
 import sys
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 
 import jtfsim
 
+OUT = sys.argv[sys.argv.index("--out") + 1] if "--out" in sys.argv else None  # --out DIR: save the figures there
 QUICK = "--quick" in sys.argv or os.environ.get("JTFSIM_EXAMPLES_QUICK") == "1"
 
 base = jtfsim.load_scenario(
@@ -50,4 +52,9 @@ for (load, name, _), run in zip(cases, runs, strict=True):
     ax.set(ylabel="error [mrad]", title=f"load {load} kg m²")
 axes[0].legend()
 axes[1].set_xlabel("time [s]")
-plt.show()
+if OUT:  # the figure as a file in DIR (made if missing), else on screen
+    Path(OUT).mkdir(parents=True, exist_ok=True)
+    fig.savefig(Path(OUT, "01_compare_feedback.png"), dpi=150)
+    print(f"figure -> {Path(OUT, '01_compare_feedback.png')}")
+else:
+    plt.show()

@@ -7,7 +7,9 @@
 # `poles` work on them directly.
 
 # %%
+import sys
 import warnings
+from pathlib import Path
 
 import control
 import matplotlib.pyplot as plt
@@ -15,6 +17,7 @@ import numpy as np
 
 import jtfsim
 
+OUT = sys.argv[sys.argv.index("--out") + 1] if "--out" in sys.argv else None  # --out DIR: save the figures there
 scenario = jtfsim.load_scenario("ramp_disturbance_hinf")
 design = jtfsim.design_q(scenario)
 print(design.q_continuous)
@@ -26,8 +29,8 @@ w = 2 * np.pi * f
 fig, (mag, phase) = plt.subplots(2, 1, sharex=True, figsize=(7, 5), layout="constrained")
 for label, q in (("none", 0.0), ("unity", 1.0), ("H∞", design)):
     tf = jtfsim.transfer_functions(scenario, q)
-    for name, sys, style in (("χ", tf.chi, "--"), ("S_t", tf.S_t, "-")):
-        response = sys(1j * w)
+    for name, g, style in (("χ", tf.chi, "--"), ("S_t", tf.S_t, "-")):
+        response = g(1j * w)
         mag.semilogx(f, 20 * np.log10(np.abs(response)), style, label=f"{name}, {label}")
         phase.semilogx(f, np.degrees(np.unwrap(np.angle(response))), style)
 mag.set(ylabel="magnitude [dB]")
@@ -43,7 +46,12 @@ print(
 )
 for q, label in ((1.0, "unity"), (None, "H∞ (the scenario's own)")):
     for load in (0.7, 1.9):
-        sys = jtfsim.linearize(scenario, q, load_inertia=load)
-        top = max(abs(control.poles(sys)))
+        loop = jtfsim.linearize(scenario, q, load_inertia=load)
+        top = max(abs(control.poles(loop)))
         print(f"{label:>24} at {load} kg m²: max |z| = {top:.5f} ({'stable' if top < 1 else 'unstable'})")
-plt.show()
+if OUT:  # the figure as a file in DIR (made if missing), else on screen
+    Path(OUT).mkdir(parents=True, exist_ok=True)
+    fig.savefig(Path(OUT, "02_design_inspect.png"), dpi=150)
+    print(f"figure -> {Path(OUT, '02_design_inspect.png')}")
+else:
+    plt.show()

@@ -7,6 +7,7 @@
 # %%
 import os
 import sys
+from pathlib import Path
 
 import control
 import matplotlib.pyplot as plt
@@ -14,6 +15,7 @@ import numpy as np
 
 import jtfsim
 
+OUT = sys.argv[sys.argv.index("--out") + 1] if "--out" in sys.argv else None  # --out DIR: save the figures there
 QUICK = "--quick" in sys.argv or os.environ.get("JTFSIM_EXAMPLES_QUICK") == "1"
 
 base = jtfsim.load_scenario({"duration_s": 2.0 if QUICK else 6.0})
@@ -37,4 +39,9 @@ for feedback, colour in (("none", "C0"), ("unity", "C1")):
 ax.axhline(0.0, color="k", lw=0.5)
 ax.set(xscale="log", xlabel="load inertia [kg m²]", ylabel="growth rate [1/s]")
 ax.legend(fontsize="small")
-plt.show()
+if OUT:  # the figure as a file in DIR (made if missing), else on screen
+    Path(OUT).mkdir(parents=True, exist_ok=True)
+    fig.savefig(Path(OUT, "03_inertia_sweep.png"), dpi=150)
+    print(f"figure -> {Path(OUT, '03_inertia_sweep.png')}")
+else:
+    plt.show()

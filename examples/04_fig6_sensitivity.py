@@ -10,12 +10,14 @@
 # %%
 import os
 import sys
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 import jtfsim
 
+OUT = sys.argv[sys.argv.index("--out") + 1] if "--out" in sys.argv else None  # --out DIR: save the figures there
 QUICK = "--quick" in sys.argv or os.environ.get("JTFSIM_EXAMPLES_QUICK") == "1"
 
 names = ("none", "unity", "hinf")
@@ -46,4 +48,9 @@ ax.set(xlabel="frequency [Hz]", ylabel="|S_t| [dB rad/(N m)]", title="Fig. 6: di
 ax.legend(fontsize="small", ncol=3)
 for name in ("unity", "hinf"):
     print(f"{name}: {level['none'] - level[name]:.1f} dB below no JTF in 5-30 Hz")
-plt.show()
+if OUT:  # the figure as a file in DIR (made if missing), else on screen
+    Path(OUT).mkdir(parents=True, exist_ok=True)
+    fig.savefig(Path(OUT, "04_fig6_sensitivity.png"), dpi=150)
+    print(f"figure -> {Path(OUT, '04_fig6_sensitivity.png')}")
+else:
+    plt.show()

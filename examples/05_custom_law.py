@@ -6,17 +6,19 @@
 # arrays); it returns the commanded torque. `jtfsim.simulate(s, law=...)` runs it through the
 # same actuator (lag, delay, torque limit) and the same run policy as the built-in law. Here: PD
 # on the rotor angle with a gravity feed-forward at the reference, against the scenario's own
-# PID + H∞ torque feedback. Run `python examples/05_custom_law.py [--quick]`.
+# PID + H∞ torque feedback. Run `python examples/05_custom_law.py [--quick] [--out DIR]`.
 
 # %%
 import math
 import os
 import sys
+from pathlib import Path
 
 import numpy as np
 
 import jtfsim
 
+OUT = sys.argv[sys.argv.index("--out") + 1] if "--out" in sys.argv else None  # --out DIR: save the figures there
 QUICK = "--quick" in sys.argv or os.environ.get("JTFSIM_EXAMPLES_QUICK") == "1"
 
 
@@ -59,3 +61,14 @@ try:
 except jtfsim.JtfsimError as err:
     print(f"linearize: {err}")
 assert math.isfinite(mine.metrics.rms_error_rad)
+
+# %% [markdown]
+# A result draws itself: `plot()` returns a matplotlib Figure (tracking error, motor and sensor
+# torques), which a notebook shows inline; `to_pandas()` is the time series with a time index.
+
+# %%
+fig = mine.plot()
+if OUT:  # the figure as a file in DIR (made if missing)
+    Path(OUT).mkdir(parents=True, exist_ok=True)
+    fig.savefig(Path(OUT, "05_custom_law.png"), dpi=150)
+    print(f"figure -> {Path(OUT, '05_custom_law.png')}")

@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         if figures is not None:
             from jtfsim import plots
             from jtfsim.plots import runs as run_plots
-            from jtfsim.sim.arm import joint_series
+            from jtfsim.sim.channels import joint_series
 
             for suffix, title, ts, verdict in joint_series(result):
                 plots.save(run_plots.tracking_error(ts, title, verdict), stage / f"tracking_error{suffix}", figures)
@@ -233,12 +233,8 @@ def sweep(args: argparse.Namespace) -> int:
 
     def write_figures(result) -> None:
         from jtfsim import plots
-        from jtfsim.plots import sweep as sweep_plots
 
-        made = sweep_plots.figures(
-            result.rows, result.boundaries.to_json(), result.swept, sampled=result.sampled
-        )
-        plots.save_all(made, result.out_dir, figures)
+        plots.save_all(result.figures(), result.out_dir, figures)
 
     result = run_sweep(
         args.sweep,

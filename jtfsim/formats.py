@@ -39,6 +39,17 @@ def pandas(what: str):
     return pd
 
 
+def xarray(what: str):
+    """The xarray module, for `what` (``"to_xarray"``); a one-line JtfsimError naming the extra if it is missing."""
+    try:
+        import xarray as xr
+    except ImportError:
+        raise JtfsimError(
+            f"{what} needs xarray, in the data extra: pip install -e '.[data]' in the checkout (or pip install xarray)"
+        ) from None
+    return xr
+
+
 FIGURE_FORMATS = ("png", "pdf", "svg")
 DEFAULT_DPI = 200
 

@@ -28,7 +28,9 @@ LAYERS = [
     {"jtfsim.plant"},
     {"jtfsim.hinf"},
     {"jtfsim.setup", "jtfsim.arm_setup"},
-    {"jtfsim.sim", "jtfsim.linear", "jtfsim.limits"},
+    # the house style, a run's own figures and their inline HTML need nothing above the
+    # scenario, so a result can draw itself (RunResult.plot, _repr_html_)
+    {"jtfsim.sim", "jtfsim.linear", "jtfsim.limits", "jtfsim.plots.style", "jtfsim.plots.runs", "jtfsim.plots.inline"},
     {"jtfsim.results", "jtfsim.plots", "jtfsim.viz"},
     {"jtfsim.experiments", "jtfsim.sweep", "jtfsim.identify", "jtfsim.datasheet"},
     {"jtfsim.api"},

@@ -1,4 +1,4 @@
-"""Every script in examples/ runs headless with short durations and writes nothing."""
+"""Every script in examples/ runs headless with short durations and writes only its figure, where --out says."""
 
 import os
 import subprocess
@@ -28,9 +28,16 @@ def test_every_example_is_listed():
     [pytest.param(p, id=p.stem, marks=() if i == 0 else pytest.mark.slow) for i, p in enumerate(EXAMPLES)],
 )
 def test_example_runs(path, tmp_path):
+    # with --out its figure is saved there as a PNG, and nothing else is written anywhere
     env = {**os.environ, "MPLBACKEND": "Agg", "JTFSIM_EXAMPLES_QUICK": "1"}
-    proc = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env, capture_output=True, text=True)
+    cwd, figures = tmp_path / "cwd", tmp_path / "figures"
+    cwd.mkdir()
+    proc = subprocess.run(
+        [sys.executable, str(path), "--out", str(figures)], cwd=cwd, env=env, capture_output=True, text=True
+    )
     assert proc.returncode == 0, proc.stderr
     for text in EXPECTED[path.stem]:
         assert text in proc.stdout, proc.stdout
-    assert list(tmp_path.iterdir()) == []
+    assert list(cwd.iterdir()) == []
+    (saved,) = figures.iterdir()
+    assert saved.name == f"{path.stem}.png" and saved.read_bytes().startswith(b"\x89PNG")

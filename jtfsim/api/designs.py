@@ -96,6 +96,31 @@ class Design:
         """
         return export.c_header(self.record, name)
 
+    def plot(self):
+        """The design's key figure: |S_t| and |chi| for none, unity and this Q (what ``--out`` saves
+        as ``sensitivity``).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from jtfsim.plots import design as design_plots
+
+        return design_plots.design_figures(self.scenario, self.record)["sensitivity"]
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: gamma, the achieved norm, the order, then `plot`'s figure."""
+        from jtfsim.plots import inline
+
+        rows = [
+            ("gamma (Padé actuator)", self.gamma),
+            ("achieved norm (exact delay)", self.achieved_norm),
+            ("order of Q", self.order),
+            ("stable", self.stable),
+            ("W1", self.record.w1_kind),
+        ]
+        return inline.card(f"Design: {self.scenario.name}", rows, self.plot())
+
     def to_json(self) -> dict[str, Any]:
         """The design as plain data (`TorqueFilterDesign.from_json` reads it back)."""
         return self.record.to_json()

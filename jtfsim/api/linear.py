@@ -7,6 +7,7 @@ from typing import Any
 
 from jtfsim.api.designs import continuous_q, torque_filter_of
 from jtfsim.api.scenarios import ScenarioLike, check_arguments, load_scenario
+from jtfsim.errors import JtfsimError
 from jtfsim.linear import analysis, models
 from jtfsim.plant import transfer
 
@@ -207,6 +208,54 @@ SIGNALS = {
 }
 
 
+class Analysis(dict):
+    """The report of `analyze`: the JSON of ``jtfsim analyze`` as a dict, which a notebook shows
+    as a table with the largest closed-loop pole against load inertia (`plot`)."""
+
+    def __init__(self, report: dict[str, Any], scenario, torque_filter, inertia_range, built_law) -> None:
+        super().__init__(report)
+        self._loop = (scenario, torque_filter, tuple(inertia_range), built_law)
+
+    def plot(self):
+        """The largest closed-loop pole magnitude against load inertia, the transitions marked.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Raises
+        ------
+        JtfsimError
+            The analysis of a user's law (only the scenario's own law is drawn).
+        """
+        from jtfsim.plots import analysis as analysis_plots
+
+        scenario, torque_filter, inertia_range, built_law = self._loop
+        if built_law is not None:
+            raise JtfsimError("plot: an analysis of a user's law has no figure (the scenario's own law has)")
+        return analysis_plots.stability_vs_inertia(scenario, torque_filter, inertia_range, self["critical_load_inertia"])
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: stability, the dominant pole, the margins, the transitions, the figure."""
+        from jtfsim.plots import inline
+
+        margins = self.get("pid_margins") or {}
+        transitions = "; ".join(
+            f"becomes {t['becomes']} at {t['load_inertia']:.4g} kg m²" for t in self.get("critical_load_inertia", [])
+        )
+        rows = [
+            ("stable", self.get("stable")),
+            ("largest pole |z|", self.get("max_pole_magnitude")),
+            ("dominant frequency [Hz]", self.get("dominant_frequency_hz")),
+            ("growth rate [1/s]", self.get("growth_rate_per_s")),
+            ("PID gain margin [dB]", margins.get("gain_margin_db")),
+            ("PID phase margin [°]", margins.get("phase_margin_deg")),
+            ("load-inertia transitions", transitions or "none in the range"),
+        ]
+        figure = None if self._loop[3] is not None else self.plot()
+        return inline.card(f"Analysis: {self._loop[0].name}", rows, figure)
+
+
 def analyze(
     scenario: ScenarioLike,
     q: Any = None,
@@ -214,7 +263,7 @@ def analyze(
     grid_points: int = 60,
     *,
     law: Any = None,
-) -> dict[str, Any]:
+) -> Analysis:
     """The linear report of `jtfsim analyze`: stability, dominant pole, PID margins, load boundaries.
 
     Parameters
@@ -232,11 +281,12 @@ def analyze(
 
     Returns
     -------
-    dict
-        ``stable``, ``max_pole_magnitude``, ``dominant_frequency_hz`` [Hz],
+    Analysis
+        A dict: ``stable``, ``max_pole_magnitude``, ``dominant_frequency_hz`` [Hz],
         ``growth_rate_per_s`` [1/s], ``pid_margins`` (``gain_margin_db``,
         ``phase_margin_deg``, ``crossover_hz``...), ``critical_load_inertia`` (a list of
-        ``{load_inertia, becomes, dominant_frequency_hz}``): the JSON of ``jtfsim analyze``.
+        ``{load_inertia, becomes, dominant_frequency_hz}``): the JSON of ``jtfsim analyze``;
+        ``plot()`` draws the largest pole against load inertia.
 
     Raises
     ------
@@ -253,4 +303,5 @@ def analyze(
     s = load_scenario(scenario)
     built = _built_law(s, law)
     q_filter = None if built else torque_filter_of(s, q)
-    return analysis.analyze(s, q_filter, tuple(inertia_range), grid_points, law=built)
+    report = analysis.analyze(s, q_filter, tuple(inertia_range), grid_points, law=built)
+    return Analysis(report, s, q_filter, inertia_range, built)

@@ -187,7 +187,9 @@ def estimate_frequency_response(
     -------
     FrequencyResponseEstimate
         ``frequency_hz``, complex ``response``, ``coherence`` (arrays of one shape),
-        ``magnitude_db``, ``phase_rad`` and ``band(f_min, f_max, coherence_min)``.
+        ``magnitude_db``, ``phase_rad``, ``band(f_min, f_max, coherence_min)`` and
+        ``to_frd(inputs, outputs, coherence_min)``, the estimate as a
+        ``control.FrequencyResponseData``.
 
     Raises
     ------

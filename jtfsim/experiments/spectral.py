@@ -63,6 +63,28 @@ class FrequencyResponseEstimate:
             (f >= f_min_hz) & (f <= f_max_hz) & (self.coherence > coherence_min) & np.isfinite(self.response)
         )
 
+    def to_frd(self, inputs: str = "x", outputs: str = "y", coherence_min: float = 0.0):
+        """The estimate as a python-control frequency response, for margins, Bode plots and fits.
+
+        Parameters
+        ----------
+        inputs, outputs : str, optional
+            The signal names of the estimate's input and output (default ``"x"``, ``"y"``).
+        coherence_min : float, optional
+            Keep only the frequencies whose coherence is above this (default 0: every finite bin).
+
+        Returns
+        -------
+        control.FrequencyResponseData
+            The complex response at ``omega = 2 pi frequency_hz`` [rad/s], continuous time.
+        """
+        import control
+
+        keep = self.band(coherence_min=coherence_min)
+        return control.frd(
+            self.response[keep], 2 * np.pi * self.frequency_hz[keep], inputs=inputs, outputs=outputs
+        )
+
     def to_csv_rows(self) -> list[tuple[float, float, float]]:
         """Rows ``(frequency_hz, magnitude_db, coherence)``, matching `CSV_COLUMNS`."""
         return [

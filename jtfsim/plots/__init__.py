@@ -14,12 +14,7 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from jtfsim.formats import DEFAULT_DPI, FIGURE_FORMATS, FigureOptions, temporary_sibling
-from jtfsim.plots.style import RC, finish, style
-
-
-def plain(text: object) -> str:
-    """Text shown as written (matplotlib reads $...$ as mathtext, and a bad formula fails the save)."""
-    return str(text).replace("$", r"\$")
+from jtfsim.plots.style import RC, finish, plain, style
 
 
 def save(fig: Figure, path: str | Path, options: FigureOptions | None = None) -> list[Path]:
@@ -60,4 +55,4 @@ def _metadata(fmt: str) -> dict[str, str | None]:
     return {"Software": "jtfsim"}
 
 
-__all__ = ["DEFAULT_DPI", "FIGURE_FORMATS", "RC", "FigureOptions", "save"]
+__all__ = ["DEFAULT_DPI", "FIGURE_FORMATS", "RC", "FigureOptions", "plain", "save"]

@@ -61,6 +61,11 @@ PHASE_LABEL = "phase [°]"
 FREQUENCY_LABEL = "frequency [Hz]"
 
 
+def plain(text: object) -> str:
+    """Text shown as written (matplotlib reads $...$ as mathtext, and a bad formula fails the save)."""
+    return str(text).replace("$", r"\$")
+
+
 def styled(build: Callable[..., Any]) -> Callable[..., Any]:
     """Decorator: build the figure(s) under the house rcParams."""
 

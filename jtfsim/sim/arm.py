@@ -20,13 +20,12 @@ import numpy as np
 from jtfsim.arm_setup import ArmSetup
 from jtfsim.plant import mjwarnings
 from jtfsim.plant.arm import JOINTS, set_payload
-from jtfsim.sim.monitor import CHANNELS, Ending, Monitor
+from jtfsim.sim.channels import JOINT_CHANNELS, joint_view
+from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import VERDICT_OF, RunMetrics, RunResult
 from jtfsim.sim.sensing import Sampler, SensorErrors, SensorTorque
 
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
-# per joint and tick, in this order; the columns are these names with the joint's suffix _1, _2
-JOINT_CHANNELS = ("reference", "theta", "theta_link", "tau_s", "tau_s_measured", "u", "tau_d")
 
 
 def columns(joint: int) -> tuple[str, ...]:
@@ -117,25 +116,6 @@ def result(
     per_joint = tuple(monitor.metrics(joint_view(timeseries, joint), ending) for joint in JOINTS)
     kept = timeseries if keep_timeseries else {}
     return RunResult(setup.scenario, setup.arm.xml, kept, combined(per_joint), joint_metrics=per_joint)
-
-
-def joint_view(timeseries: dict[str, np.ndarray], joint: int) -> dict[str, np.ndarray]:
-    """One joint's columns under the one-joint channel names (no disturbance: zeros)."""
-    view = {name: timeseries[f"{name}_{joint}"] for name in JOINT_CHANNELS}
-    view["t"] = timeseries["t"]
-    view["disturbance"] = np.zeros_like(timeseries["t"])
-    return {name: view[name] for name in CHANNELS}
-
-
-def joint_series(result: RunResult) -> list[tuple[str, str, dict[str, np.ndarray], str]]:
-    """(file suffix, title, one-joint time series, verdict) per joint: one for a joint's run, two for an arm's."""
-    name, ts = result.scenario.name, result.timeseries
-    if not result.joint_metrics:
-        return [("", name, ts, result.metrics.verdict)]
-    return [
-        (f"_joint{i}", f"{name}, joint {i}", joint_view(ts, i), m.verdict)
-        for i, m in enumerate(result.joint_metrics, start=1)
-    ]
 
 
 def combined(per_joint: tuple[RunMetrics, ...]) -> RunMetrics:

@@ -19,11 +19,9 @@ import numpy as np
 
 from jtfsim.plant import mjwarnings
 from jtfsim.scenario import Scenario
+from jtfsim.sim.channels import CHANNELS
 from jtfsim.sim.growth import measure
 from jtfsim.sim.result import VERDICT_OF, DominantMode, RunMetrics
-
-# logged per tick, in this order (units: s, rad, rad, rad, N m, N m, N m, N m, N m)
-CHANNELS = ("t", "reference", "theta", "theta_link", "tau_s", "tau_s_measured", "u", "tau_d", "disturbance")
 
 SATURATION_BLOCK_S = 0.1  # the limit-cycle test looks at the command in blocks of this length
 NON_FINITE = "non-finite state"

@@ -13,6 +13,8 @@ import numpy as np
 from jtfsim import formats, outputs
 from jtfsim.errors import JtfsimError, expect
 from jtfsim.scenario import Scenario
+from jtfsim.sim import tables
+from jtfsim.sim.channels import joint_series
 
 VERDICTS = ("stable", "unstable", "undetermined", "non_finite")
 VERDICT_OF = {True: "stable", False: "unstable", None: "undetermined"}  # by `stable`, numbers finite
@@ -207,6 +209,69 @@ class RunResult:
         return formats.pandas("to_dataframe").DataFrame(
             {name: np.asarray(v) for name, v in self.timeseries.items()}
         )
+
+    def to_pandas(self):
+        """The time series as a pandas DataFrame indexed by time, with units.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Index ``t`` [s]; one column per logged channel (an arm's per joint: ``theta_1``,
+            ``theta_2``, ...); ``attrs["units"]`` gives each column's unit (``"rad"``,
+            ``"N m"``), ``attrs["scenario"]`` and ``attrs["verdict"]`` the run's.
+
+        Raises
+        ------
+        JtfsimError
+            pandas is not installed (the ``data`` extra).
+        """
+        return tables.frame(self)
+
+    def to_xarray(self):
+        """The time series as an xarray Dataset on the time coordinate, with units.
+
+        Returns
+        -------
+        xarray.Dataset
+            Coordinate ``t`` [s]; one variable per channel with ``units`` and ``long_name``
+            attributes; an arm's channels have a second dimension ``joint`` (1, 2).
+
+        Raises
+        ------
+        JtfsimError
+            xarray is not installed: ``pip install -e '.[data]'`` (the ``data`` extra).
+        """
+        return tables.dataset(self)
+
+    def plot(self):
+        """The run's figures in one: tracking error, motor torques, sensor torque (per joint).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            Three rows (the figures ``jtfsim run`` saves), one column per joint; built without
+            pyplot, so it changes no backend. A notebook shows it; ``fig.savefig(path)`` writes it.
+        """
+        from jtfsim.plots import runs
+
+        series = [(title, ts, verdict) for _, title, ts, verdict in joint_series(self)]
+        return runs.overview(series, self.scenario.actuator.torque_limit)
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: the verdict and error metrics in a table, then `plot`'s figure."""
+        from jtfsim.plots import inline
+
+        m = self.metrics
+        rows = [
+            ("verdict", m.verdict + (f" ({m.divergence})" if m.divergence else "")),
+            ("rms tracking error [rad]", m.rms_error_rad),
+            ("max tracking error [rad]", m.max_abs_error_rad),
+            ("growth rate [1/s]", m.growth_rate_per_s),
+            ("simulated [s]", m.final_time_s),
+            ("rms motor torque [N m]", m.rms_motor_torque),
+        ]
+        figure = self.plot() if self.timeseries else None
+        return inline.card(f"RunResult: {self.scenario.name}", rows, figure)
 
     def write(
         self, directory: str | Path, table_formats: Iterable[str] = formats.DEFAULT_TABLE_FORMATS

@@ -82,6 +82,55 @@ class SweepResult:
         """
         return formats.pandas("to_dataframe").DataFrame(self.rows, columns=self.columns)
 
+    def figures(self) -> dict[str, Any]:
+        """The figures ``jtfsim sweep`` saves, by file stem (``stability_map``, ``error_vs_inertia``);
+        empty when the cases do not vary the boundaries' axis."""
+        from jtfsim.plots import sweep as sweep_plots
+
+        return sweep_plots.figures(self.rows, self.boundaries.to_json(), self.swept, sampled=self.sampled)
+
+    def plot(self, kind: str = "stability_map"):
+        """One of the sweep's figures.
+
+        Parameters
+        ----------
+        kind : str, optional
+            ``"stability_map"`` (default: every case's verdict over the swept values, the
+            boundaries marked) or ``"error_vs_inertia"`` (RMS tracking error against the axis).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Raises
+        ------
+        JtfsimError
+            An unknown `kind`, or cases that do not vary the boundaries' axis (nothing to draw).
+        """
+        kinds = ("stability_map", "error_vs_inertia")
+        if kind not in kinds:
+            raise JtfsimError(f"kind: expected one of {', '.join(kinds)}, not {kind!r}")
+        made = self.figures()
+        if not made:
+            raise JtfsimError(f"plot: the cases do not vary the boundaries' axis {self.boundaries.axis!r}")
+        return made[kind]
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: the case counts and boundaries in a table, then the stability map."""
+        from jtfsim.plots import inline
+
+        rows = [
+            ("cases", len(self.rows)),
+            ("run, reused, failed", f"{self.computed}, {self.reused}, {self.failed}"),
+            ("swept", ", ".join(self.swept)),
+        ]
+        for group in self.boundaries.groups:
+            label = ", ".join(f"{key} = {value}" for key, value in group.values.items()) or group.torque_feedback
+            found = ", ".join(f"{t.to_json()['simulation']:.4g}" for t in group.transitions) or "none"
+            rows.append((f"boundaries in {self.boundaries.axis} ({label})", found))
+        made = self.figures()
+        return inline.card(f"SweepResult: {self.out_dir}", rows, made.get("stability_map"))
+
 
 def run_sweep(
     sweep_path: str | Path,
