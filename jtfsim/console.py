@@ -68,7 +68,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "reproduce": (
         "run the paper's experiments and write a report",
         "Run both experiments of the paper, estimate from the logs what the authors estimated "
-        "from their hardware, and write report.md, summary.json, figures and the resolved "
+        "from their hardware, and write report.md, report.html (one self-contained page), "
+        "summary.json, figures and the resolved "
         "scenario of every run.",
         "jtfsim reproduce --quick --out runs/reproduce\njtfsim reproduce --design-from-identified --json\n"
         "jtfsim reproduce --hardware-like --quick --out runs/hardware-like",
@@ -76,7 +77,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "experiment": (
         "run one experiment and write its report",
         "Run a named experiment (a section of the reproduction, or one of its own) and write "
-        "report.md with its computed claims, summary.json, figures, data files and the resolved "
+        "report.md and report.html with its computed claims, summary.json, figures, data files and the resolved "
         "scenario of every run, as reproduce does.",
         "jtfsim experiment --list\njtfsim experiment dynamic-load --quick --out runs/dyn",
     ),

@@ -38,6 +38,10 @@ def test_an_experiment_writes_its_section_and_only_its_claims(tmp_path):
     assert [c["id"] for c in summary["claims"]] == ["d", "e", "f", "h"]
     text = (out / "report.md").read_text()
     assert text.startswith("# jtfsim experiment: dynamic_load") and "## Dynamic load (Fig. 8)" in text
+    from test_report_html import check_page
+
+    page = check_page(out, summary)  # report.html beside it, the same section
+    assert ["load / Q", "verdict", "RMS error", "growth rate", "dominant mode", "ran for"] in [r[1] for r in page.rows]
     assert sorted(p.name for p in (out / "scenarios").iterdir()) == [
         f"dynamic-load-{load}-{q}.yaml" for load in ("0.7", "1.9") for q in ("hinf", "none", "unity")
     ]

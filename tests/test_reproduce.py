@@ -97,6 +97,14 @@ def test_the_files_are_written(quick):
     assert len(list((out / "scenarios").glob("*.yaml"))) == 12
 
 
+def test_the_html_report_is_one_self_contained_page(quick):
+    from test_report_html import check_page
+
+    out, summary, _, _ = quick
+    page = check_page(out, summary)
+    assert len(page.sources) == len(FIGURES)  # each figure once, from its PNG
+
+
 def test_the_claims_of_the_paper_hold_but_the_whole_range_one(quick):
     _, summary, report, _ = quick
     # the paper's claims of §5 and §6, each computed from this run (jtfsim.experiments.claims)

@@ -1,4 +1,4 @@
-"""Write a reproduction to disk: figures, report.md, summary.json, S_t CSVs, resolved scenarios.
+"""Write a reproduction to disk: figures, report.md and report.html, summary.json, S_t CSVs, resolved scenarios.
 
 The report is assembled from the experiments' sections (jtfsim.experiments.section): the
 claims of all of them in one table, then each experiment's own lines and figures.
@@ -9,8 +9,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from jtfsim import plots, results
+from jtfsim.experiments import report_html
 from jtfsim.experiments.cases import yes
-from jtfsim.experiments.reproduce import EXPERIMENTS, Reproduction
+from jtfsim.experiments.report_front import EXPERIMENTS, files_note, front, video_caption
+from jtfsim.experiments.reproduce import Reproduction
 
 
 def write(
@@ -35,6 +37,9 @@ def write(
     (directory / "report.md").write_text(
         markdown(rep.summary, [f"{n}.{options.preferred}" for n in made], video, rep.experiments)
     )
+    (directory / "report.html").write_text(
+        report_html.page(rep.summary, made, directory, options.formats, video, rep.experiments), encoding="utf-8"
+    )
 
 
 def failed_claims(summary: dict) -> list[dict]:
@@ -45,66 +50,26 @@ def failed_claims(summary: dict) -> list[dict]:
 def markdown(summary: dict, figures: list[str], video: str | None = None, experiments=EXPERIMENTS) -> str:
     """The report text: every number from `summary`, each claim of the paper checked against it,
     then each of `experiments`' own lines (the paper's reproduction by default)."""
-    claims = summary["claims"]
-    held = sum(c["holds"] for c in claims)
-    overrides = summary.get("overrides") or {}
-    paper = tuple(experiments)[: len(EXPERIMENTS)] == EXPERIMENTS
-    title = (
-        "jtfsim reproduction of Aghili, Buehler & Hollerbach (H∞ positive joint torque feedback)"
-        if paper
-        else "jtfsim experiment: " + ", ".join(e.name for e in experiments)
-    )
-    heading = "The paper's claims" if paper else "Claims"
+    head = front(summary, experiments)
     lines = [
-        f"# {title}",
+        f"# {head['title']}",
         "",
-        f"Mode: {'quick' if summary['quick'] else 'full'}"
-        + (
-            "; H∞ disturbance filter designed from the "
-            + ("identified" if summary["design_from_identified_actuator"] else "true")
-            + " actuator"
-            if paper
-            else ""
-        )
-        + (f"; overrides in every scenario: `{overrides}`" if overrides else "")
-        + ". Every number below was computed by this run; a claim holds only if its criterion,"
-        " evaluated on those numbers, is met.",
+        head["mode"],
         "",
-        f"## {heading}: {held} of {len(claims)} hold as stated",
+        f"## {head['heading']}",
         "",
-        "Each row quotes the paper, computes its criterion over the band shown from estimates whose "
-        "coherence is at least the threshold shown, and says whether it follows from the loop's "
-        "structure or holds because the assumed parameters (docs/model.md §2) were chosen for it. "
-        f"{sum(c.get('basis') == 'calibrated' for c in claims)} of the {len(claims)} are calibrated: "
-        "they confirm the testbed's assumed joint, not the paper's hardware.",
+        head["explanation"],
         "",
         "| | the paper says | where | band, coherence | this run | criterion | basis | holds |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    for c in claims:
-        band = c.get("band_hz")
-        shown = "—" if band is None else f"{band[0]:g}–{band[1]:g} Hz"
-        if c.get("coherence_min") is not None:
-            shown += f", γ² ≥ {c['coherence_min']:g}"
-        lines.append(
-            f"| ({c['id']}) | “{c['paper']}” | {c['where']} | {shown} | {c['quantity']} | {c['criterion']} | "
-            f"{c.get('basis', 'calibrated')} | {yes(c['holds'])} |"
-        )
+    for cells, holds in head["claims"]:
+        lines.append("| " + " | ".join([*cells, yes(holds)]) + " |")
     for experiment in experiments:
         lines += ["", *experiment.report_lines(summary)]
-    lines += [
-        "",
-        "## Figures",
-        "",
-    ]
+    lines += ["", "## Figures", ""]
     lines += [f"![{name.rsplit('.', 1)[0]}]({name})" for name in figures]
     if video:
-        caption = next(
-            (e.video_caption for e in experiments if getattr(e, "video_name", None) == video),
-            "the 1.9 kg m² dynamic-load runs side by side (none | unity | H∞), slowed down, tracking errors "
-            "drawn magnified about the reference (both factors on the overlay).",
-        )
-        lines += ["", f"Video: [{video}]({video}), {caption}"]
-    files = [line for e in experiments for line in getattr(e, "files_note", ())]
-    lines += ["", "; ".join([*files, "the resolved scenario of every run: `scenarios/`."]), ""]
+        lines += ["", f"Video: [{video}]({video}), {video_caption(video, experiments)}"]
+    lines += ["", files_note(experiments), ""]
     return "\n".join(lines)

@@ -1,0 +1,69 @@
+"""What report.md and report.html share: the title, the mode line, the claims as table cells,
+the video's caption and the closing note on the data files, each from a summary alone."""
+
+from __future__ import annotations
+
+from jtfsim.experiments.reproduce import EXPERIMENTS
+
+__all__ = ["CLAIM_COLUMNS", "EXPERIMENTS", "files_note", "front", "video_caption"]
+
+CLAIM_COLUMNS = ("", "the paper says", "where", "band, coherence", "this run", "criterion", "basis", "holds")
+
+
+def front(summary: dict, experiments=EXPERIMENTS) -> dict:
+    """What both renderings of a report open with: the title, the mode line, the claims'
+    heading and explanation, and each claim as its table cells (the last, holds, as a flag)."""
+    claims = summary["claims"]
+    held = sum(c["holds"] for c in claims)
+    overrides = summary.get("overrides") or {}
+    paper = tuple(experiments)[: len(EXPERIMENTS)] == EXPERIMENTS
+    title = (
+        "jtfsim reproduction of Aghili, Buehler & Hollerbach (H∞ positive joint torque feedback)"
+        if paper
+        else "jtfsim experiment: " + ", ".join(e.name for e in experiments)
+    )
+    mode = (
+        f"Mode: {'quick' if summary['quick'] else 'full'}"
+        + (
+            "; H∞ disturbance filter designed from the "
+            + ("identified" if summary["design_from_identified_actuator"] else "true")
+            + " actuator"
+            if paper
+            else ""
+        )
+        + (f"; overrides in every scenario: `{overrides}`" if overrides else "")
+        + ". Every number below was computed by this run; a claim holds only if its criterion,"
+        " evaluated on those numbers, is met."
+    )
+    explanation = (
+        "Each row quotes the paper, computes its criterion over the band shown from estimates whose "
+        "coherence is at least the threshold shown, and says whether it follows from the loop's "
+        "structure or holds because the assumed parameters (docs/model.md §2) were chosen for it. "
+        f"{sum(c.get('basis') == 'calibrated' for c in claims)} of the {len(claims)} are calibrated: "
+        "they confirm the testbed's assumed joint, not the paper's hardware."
+    )
+    rows = []
+    for c in claims:
+        band = c.get("band_hz")
+        shown = "—" if band is None else f"{band[0]:g}–{band[1]:g} Hz"
+        if c.get("coherence_min") is not None:
+            shown += f", γ² ≥ {c['coherence_min']:g}"
+        cells = [f"({c['id']})", f"“{c['paper']}”", c["where"], shown, c["quantity"], c["criterion"], c.get("basis", "calibrated")]
+        rows.append((cells, bool(c["holds"])))
+    heading = ("The paper's claims" if paper else "Claims") + f": {held} of {len(claims)} hold as stated"
+    return {"title": title, "mode": mode, "heading": heading, "explanation": explanation, "claims": rows}
+
+
+def video_caption(video: str, experiments=EXPERIMENTS) -> str:
+    """What the report says of its video."""
+    return next(
+        (e.video_caption for e in experiments if getattr(e, "video_name", None) == video),
+        "the 1.9 kg m² dynamic-load runs side by side (none | unity | H∞), slowed down, tracking errors "
+        "drawn magnified about the reference (both factors on the overlay).",
+    )
+
+
+def files_note(experiments=EXPERIMENTS) -> str:
+    """The closing line: the data files beside the report."""
+    files = [line for e in experiments for line in getattr(e, "files_note", ())]
+    return "; ".join([*files, "the resolved scenario of every run: `scenarios/`."])
