@@ -26,6 +26,14 @@ class Design:
     both python-control transfer functions from the measured sensor torque tau_s [N m] to
     the torque added to the command [N m]; ``record`` is the plain-data design
     (`TorqueFilterDesign`) that the cache stores.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario whose ``controller.torque_feedback.hinf`` spec was designed for.
+    record : TorqueFilterDesign
+        The design as plain data: Q's coefficients and sections, gamma, the achieved norm,
+        the spec and what was verified.
     """
 
     scenario: Scenario

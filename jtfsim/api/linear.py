@@ -113,6 +113,25 @@ class PaperTransferFunctions:
     disturbance sensitivity with torque feedback (the paper's eq. 8 defines S_t = theta/tau_s
     and writes S_d chi: with its own eq. 3 the sign is lost there; docs/model.md §1); Lambda = tau_s/tau_n, the rotor-load transfer
     function (eq. 9).
+
+    Attributes
+    ----------
+    M : control.TransferFunction
+        theta/tau_n, the rotor (eq. 7).
+    H : control.TransferFunction
+        tau_d/u, the actuator: first-order lag, Padé delay.
+    C : control.TransferFunction
+        The continuous PID, u/(r - theta).
+    Q : control.TransferFunction
+        The torque filter, from tau_s to the torque added to the command.
+    S_d : control.TransferFunction
+        -M/(1 + C H M), the position loop's disturbance sensitivity (eq. 3).
+    chi : control.TransferFunction
+        H Q - 1 (eq. 4).
+    S_t : control.TransferFunction
+        theta/tau_s = -S_d chi, the disturbance sensitivity with torque feedback (eq. 8).
+    Lambda : control.TransferFunction
+        tau_s/tau_n, the rotor-load transfer function (eq. 9).
     """
 
     M: Any

@@ -37,7 +37,21 @@ CSV_COLUMNS = ("frequency_hz", "magnitude_db", "coherence")
 
 @dataclass(frozen=True, eq=False)
 class FrequencyResponseEstimate:
-    """A Welch H1 estimate ``H = P_xy / P_xx`` with magnitude-squared coherence, 0 Hz excluded."""
+    """A Welch H1 estimate ``H = P_xy / P_xx`` with magnitude-squared coherence, 0 Hz excluded.
+
+    Attributes
+    ----------
+    frequency_hz : numpy.ndarray
+        The bins [Hz], every 1/segment_s, 0 Hz left out.
+    response : numpy.ndarray
+        The complex estimate y/x at each bin.
+    coherence : numpy.ndarray
+        Magnitude-squared coherence at each bin, 0 to 1.
+    sample_rate_hz : float
+        The signals' sample rate [Hz].
+    n_segments : int
+        How many Welch segments were averaged.
+    """
 
     frequency_hz: np.ndarray
     response: np.ndarray
@@ -57,7 +71,16 @@ class FrequencyResponseEstimate:
         return np.unwrap(np.angle(self.response))
 
     def band(self, f_min_hz: float = 0.0, f_max_hz: float = np.inf, coherence_min: float = 0.0) -> np.ndarray:
-        """Boolean mask: within [f_min_hz, f_max_hz] and coherence strictly above coherence_min."""
+        """Boolean mask: within [f_min_hz, f_max_hz] and coherence strictly above coherence_min.
+
+        Parameters
+        ----------
+        f_min_hz, f_max_hz : float, optional
+            The band [Hz] (default: every bin).
+        coherence_min : float, optional
+            Keep bins whose coherence is strictly above this (default 0); non-finite estimates
+            are always left out.
+        """
         f = self.frequency_hz
         return (
             (f >= f_min_hz) & (f <= f_max_hz) & (self.coherence > coherence_min) & np.isfinite(self.response)
@@ -93,7 +116,13 @@ class FrequencyResponseEstimate:
         ]
 
     def write_csv(self, path: str | Path) -> None:
-        """Write `CSV_COLUMNS` as a header and `to_csv_rows` below it."""
+        """Write `CSV_COLUMNS` as a header and `to_csv_rows` below it.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The CSV file to write (replaced if it exists).
+        """
         with open(path, "w", newline="") as fh:
             writer = csv.writer(fh)
             writer.writerow(CSV_COLUMNS)

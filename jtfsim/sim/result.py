@@ -169,7 +169,9 @@ class RunResult:
         ``theta``, ``theta_link`` [rad], ``tau_s``, ``tau_s_measured``, ``u``, ``tau_d``,
         ``disturbance`` [N m]; ``result["theta"]`` is ``result.timeseries["theta"]``.
     metrics : RunMetrics
-        The verdict and error metrics.
+        The verdict and error metrics (an arm's: the worse joint's).
+    joint_metrics : tuple of RunMetrics
+        An arm's metrics per joint (joint 1 first); empty for one joint.
 
     Examples
     --------

@@ -50,7 +50,30 @@ _WRITTEN = {LOG_NAME, TABLE_NAME, BOUNDARIES_NAME, "sweep.yaml", "base_scenario.
 
 @dataclass
 class SweepResult:
-    """What a sweep produced: the table (one row per case) and the stability boundaries."""
+    """What a sweep produced: the table (one row per case) and the stability boundaries.
+
+    Attributes
+    ----------
+    out_dir : pathlib.Path
+        The sweep directory (sweep.csv, boundaries.json, cases.jsonl, figures).
+    columns : list of str
+        The table's columns, as sweep.csv has them.
+    rows : list of dict
+        One row per case: the swept values, the verdict and metrics, the design's gamma.
+    boundaries : BoundaryReport
+        Per group of cases, every stability transition along the axis, bisected in
+        simulation, beside the linear prediction (``to_json()`` is boundaries.json).
+    computed, reused, failed : int
+        Cases run by this call, found finished in the log, recorded with an error.
+    sampled : list of str
+        The Monte Carlo keys.
+    swept : list of str
+        Every key that varies between cases: the grid's, then the sampled ones.
+    designs_computed : int
+        H-infinity syntheses run by this call (each distinct design once).
+    probe_runs : int
+        Probe and bisection runs made for the boundaries (not cases).
+    """
 
     out_dir: Path
     columns: list[str]
