@@ -75,7 +75,7 @@ def test_the_markdown_subset_becomes_html():
         "|---|---|",
         "| 0.7/none | **no** |",
         "",
-        "Text with `code`, a <tag> and a [link](file.mp4).",
+        "Text with `a<b`, a <tag> and a [link](file.mp4).",
         "- first",
         "- second",
     ]
@@ -83,6 +83,23 @@ def test_the_markdown_subset_becomes_html():
     assert got.splitlines() == [
         "<h2>Dynamic load (Fig. 8)</h2>",
         "<table><tr><th>load / Q</th><th>verdict</th></tr><tr><td>0.7/none</td><td><strong>no</strong></td></tr></table>",
-        '<p>Text with <code>code</code>, a &lt;tag&gt; and a <a href="file.mp4">link</a>.</p>',
+        '<p>Text with <code>a&lt;b</code>, a &lt;tag&gt; and a <a href="file.mp4">link</a>.</p>',
         "<ul><li>first</li><li>second</li></ul>",
     ]
+
+
+def _claim(id_: str, holds: bool) -> dict:
+    return {"id": id_, "paper": "it works", "where": "§5", "quantity": "q", "criterion": "c", "holds": holds}
+
+
+def test_each_claims_row_is_coloured_by_its_computed_verdict(tmp_path):
+    summary = {"quick": True, "design_from_identified_actuator": False, "claims": [_claim("a", True), _claim("b", False)]}
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(1, 1))
+    fig.subplots().plot([0, 1])
+    text = report_html.page(summary, {"fig": fig}, tmp_path, ("pdf",), experiments=())
+    (tmp_path / "report.html").write_text(text)
+    page = check_page(tmp_path, summary)  # holds -> green row, fails -> red row
+    assert [cells[-1] for cls, cells in page.rows if cls] == ["yes", "no"]
+    assert len(page.sources) == 1  # no PNG or SVG beside it: the figure drawn into the page
