@@ -7,6 +7,7 @@ strict: true
 theme:
   name: mkdocs
   navigation_depth: 3
+  highlightjs: false  # nothing fetched from elsewhere: the site browses offline
 hooks:
   - scripts/docs_nav.py  # the navigation: every docs/*.md, in reading order
 markdown_extensions:
