@@ -80,7 +80,7 @@ def test_an_estimate_is_a_frequency_response_data_object():
     rng = np.random.default_rng(0)
     x = rng.standard_normal(8000)
     est = jtfsim.estimate_frequency_response(x, 2 * x, 1000.0)
-    frd = est.frd()
+    frd = est.to_frd()
     assert isinstance(frd, control.FrequencyResponseData)
     np.testing.assert_allclose(frd.omega, 2 * np.pi * est.frequency_hz)
     np.testing.assert_allclose(frd(1j * frd.omega[5]), est.response[5])

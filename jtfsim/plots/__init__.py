@@ -15,14 +15,9 @@ from matplotlib.figure import Figure
 
 from jtfsim.formats import DEFAULT_DPI, FIGURE_FORMATS, FigureOptions, temporary_sibling
 from jtfsim.plots.mathtext_cache import share_parse_cache
-from jtfsim.plots.style import RC, finish, style
+from jtfsim.plots.style import RC, finish, plain, style
 
 share_parse_cache()
-
-
-def plain(text: object) -> str:
-    """Text shown as written (matplotlib reads $...$ as mathtext, and a bad formula fails the save)."""
-    return str(text).replace("$", r"\$")
 
 
 def save(fig: Figure, path: str | Path, options: FigureOptions | None = None) -> list[Path]:
@@ -63,4 +58,4 @@ def _metadata(fmt: str) -> dict[str, str | None]:
     return {"Software": "jtfsim"}
 
 
-__all__ = ["DEFAULT_DPI", "FIGURE_FORMATS", "RC", "FigureOptions", "save"]
+__all__ = ["DEFAULT_DPI", "FIGURE_FORMATS", "RC", "FigureOptions", "plain", "save"]

@@ -50,7 +50,30 @@ _WRITTEN = {LOG_NAME, TABLE_NAME, BOUNDARIES_NAME, "sweep.yaml", "base_scenario.
 
 @dataclass
 class SweepResult:
-    """What a sweep produced: the table (one row per case) and the stability boundaries."""
+    """What a sweep produced: the table (one row per case) and the stability boundaries.
+
+    Attributes
+    ----------
+    out_dir : pathlib.Path
+        The sweep directory (sweep.csv, boundaries.json, cases.jsonl, figures).
+    columns : list of str
+        The table's columns, as sweep.csv has them.
+    rows : list of dict
+        One row per case: the swept values, the verdict and metrics, the design's gamma.
+    boundaries : BoundaryReport
+        Per group of cases, every stability transition along the axis, bisected in
+        simulation, beside the linear prediction (``to_json()`` is boundaries.json).
+    computed, reused, failed : int
+        Cases run by this call, found finished in the log, recorded with an error.
+    sampled : list of str
+        The Monte Carlo keys.
+    swept : list of str
+        Every key that varies between cases: the grid's, then the sampled ones.
+    designs_computed : int
+        H-infinity syntheses run by this call (each distinct design once).
+    probe_runs : int
+        Probe and bisection runs made for the boundaries (not cases).
+    """
 
     out_dir: Path
     columns: list[str]
@@ -81,6 +104,55 @@ class SweepResult:
             pandas is not installed (``pip install pandas``).
         """
         return formats.pandas("to_dataframe").DataFrame(self.rows, columns=self.columns)
+
+    def figures(self) -> dict[str, Any]:
+        """The figures ``jtfsim sweep`` saves, by file stem (``stability_map``, ``error_vs_inertia``);
+        empty when the cases do not vary the boundaries' axis."""
+        from jtfsim.plots import sweep as sweep_plots
+
+        return sweep_plots.figures(self.rows, self.boundaries.to_json(), self.swept, sampled=self.sampled)
+
+    def plot(self, kind: str = "stability_map"):
+        """One of the sweep's figures.
+
+        Parameters
+        ----------
+        kind : str, optional
+            ``"stability_map"`` (default: every case's verdict over the swept values, the
+            boundaries marked) or ``"error_vs_inertia"`` (RMS tracking error against the axis).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Raises
+        ------
+        JtfsimError
+            An unknown `kind`, or cases that do not vary the boundaries' axis (nothing to draw).
+        """
+        kinds = ("stability_map", "error_vs_inertia")
+        if kind not in kinds:
+            raise JtfsimError(f"kind: expected one of {', '.join(kinds)}, not {kind!r}")
+        made = self.figures()
+        if not made:
+            raise JtfsimError(f"plot: the cases do not vary the boundaries' axis {self.boundaries.axis!r}")
+        return made[kind]
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: the case counts and boundaries in a table, then the stability map."""
+        from jtfsim.plots import inline
+
+        rows = [
+            ("cases", len(self.rows)),
+            ("run, reused, failed", f"{self.computed}, {self.reused}, {self.failed}"),
+            ("swept", ", ".join(self.swept)),
+        ]
+        for group in self.boundaries.groups:
+            label = ", ".join(f"{key} = {value}" for key, value in group.values.items()) or group.torque_feedback
+            found = ", ".join(f"{t.to_json()['simulation']:.4g}" for t in group.transitions) or "none"
+            rows.append((f"boundaries in {self.boundaries.axis} ({label})", found))
+        made = self.figures()
+        return inline.card(f"SweepResult: {self.out_dir}", rows, made.get("stability_map"))
 
 
 def run_sweep(
