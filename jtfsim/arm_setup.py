@@ -74,6 +74,7 @@ def joint_scenario(scenario: Scenario, joint: int, elbow: float | None = None) -
     arm = scenario.arm
     data = scenario.to_dict()
     data.pop("arm")
+    data.pop("expect", None)  # the arm's expectations, checked on the arm's run
     if elbow is None:
         elbow = start_angles(scenario)[1]
     if joint == 1:

@@ -196,6 +196,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_figure_args(swp, no_plots=True)
     swp.set_defaults(func="sweep")
 
+    chk = sub.add_parser("check", **console.command_options("check"))
+    chk.add_argument(
+        "paths", nargs="+", metavar="PATH", help="scenario files, directories (every file with expect:) or shipped names"
+    ).complete = console.FILE
+    _add_set_arg(chk, "set a value in every scenario checked (YAML syntax), e.g. --set controller.pid.kp=1000")
+    chk.add_argument("--junit", type=argtypes.path, metavar="FILE", help="also write a JUnit XML report here")
+    chk.add_argument("--workers", type=argtypes.count, help="worker processes (default: one, stepping on every CPU)")
+    chk.add_argument("--overwrite", action="store_true", help="replace a JUnit file jtfsim check wrote before")
+    console.add_output_options(chk)
+    _add_limit_args(chk, overwrite=False)
+    chk.set_defaults(func="check")
+
     _add_viz_parsers(sub)
     _add_joint_parsers(sub)
 

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from jtfsim import console, formats, limits, outputs, results, scenario, setup
+from jtfsim.check_command import check  # noqa: F401 - cli runs commands by name
 from jtfsim.errors import JtfsimError
 from jtfsim.experiment_command import experiment  # noqa: F401 - cli runs commands by name
 from jtfsim.joint_commands import datasheet, excitation, identify  # noqa: F401 - cli runs commands by name

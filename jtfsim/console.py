@@ -104,6 +104,16 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "replayed in a loop. An arm scenario or run is shown from the arm's front camera.",
         "jtfsim view scenarios/dynamic_load_1.9_unity.yaml\njtfsim view runs/unity19 --speed 0.25 --magnify 20",
     ),
+    "check": (
+        "check scenarios against their expect: sections (for CI)",
+        "Run every scenario file with an expect: section (files, directories searched recursively, "
+        "shipped names), in lockstep where they share a model, evaluate the linear loop and the design "
+        "too, and print PASS or FAIL with the reason per scenario and joint. Exit 0 when every "
+        "expectation holds, 1 when any does not, 2 for bad input; --junit writes a JUnit XML report.",
+        "jtfsim check scenarios/\n"
+        "jtfsim check dynamic_load_1.9_unity my_controller/ --junit report.xml\n"
+        "jtfsim check scenarios/ --set controller.pid.kp=1000 --workers 2 --json",
+    ),
     "scenarios": (
         "list the shipped scenarios, or print one to copy and edit",
         "List the scenario and sweep files shipped with jtfsim (the paper's experiments); every "

@@ -12,3 +12,11 @@ arm:
 reference: {type: sine, amplitude: 0.0}
 controller:
   torque_feedback: {hinf: {w1: load}}   # load-decoupling design over each joint's resolved range
+# What this run must show (`jtfsim check`; docs/checking.md): the coupled linear loop stable;
+# joint 1's RMS error (the elbow's swing coupled into it) within 10 % of the linear loop's
+# prediction at the swing's centre, 1.912e-3 rad (the simulation agrees with it to 1.1 %); joint 2
+# stable. Joint 1's verdict is not stated: its log, a forced response, does not settle it.
+expect:
+  linear: stable
+  joint_1: {rms_error_rad: {min: 1.72e-3, max: 2.11e-3}}
+  joint_2: {verdict: stable}

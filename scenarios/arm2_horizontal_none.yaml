@@ -12,3 +12,11 @@ arm:
 reference: {type: sine, amplitude: 0.0}
 controller:
   torque_feedback: none
+# What this run must show (`jtfsim check`; docs/checking.md): the coupled linear loop stable;
+# joint 1's RMS error (the elbow's swing coupled into it) within 10 % of the linear loop's
+# prediction at the swing's centre, 1.175e-2 rad (the simulation agrees with it to 1.9 %); joint 2
+# stable. Joint 1's verdict is not stated: its log, a forced response, does not settle it.
+expect:
+  linear: stable
+  joint_1: {rms_error_rad: {min: 1.05e-2, max: 1.30e-2}}
+  joint_2: {verdict: stable}

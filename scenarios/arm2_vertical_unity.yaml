@@ -12,3 +12,9 @@ arm:
 reference: {type: sine, amplitude: 0.0}
 controller:
   torque_feedback: unity
+# What this run must show (`jtfsim check`; docs/checking.md): both joints stable, in the run
+# and in the coupled linear loop
+expect:
+  linear: stable
+  joint_1: {verdict: stable}
+  joint_2: {verdict: stable}

@@ -16,3 +16,10 @@ controller:
 # eased in over 1 s so an unstable mode grows from a small start and its rate can be measured
 reference: {type: sine, amplitude: 0.3, frequency_hz: 0.5, fade_in_s: 1.0}
 disturbance: {type: none}
+# What this run must show (`jtfsim check`; docs/checking.md): stable (the paper, §5.2, Fig. 8);
+# the RMS error within 10 % of the sampled linear loop's prediction for this reference, 3.502e-4 rad
+# (the simulation agrees with it to 0.03 %), a fifth of no torque feedback's
+expect:
+  verdict: stable
+  linear: stable
+  rms_error_rad: {min: 3.15e-4, max: 3.86e-4}

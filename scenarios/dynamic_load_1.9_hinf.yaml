@@ -16,3 +16,10 @@ controller:
 # eased in over 1 s so an unstable mode grows from a small start and its rate can be measured
 reference: {type: sine, amplitude: 0.3, frequency_hz: 0.5, fade_in_s: 1.0}
 disturbance: {type: none}
+# What this run must show (`jtfsim check`; docs/checking.md): stable where unity gain is not (the
+# paper, §5.2, Fig. 8); the RMS error within 10 % of the sampled linear loop's prediction for this
+# reference, 4.194e-4 rad (the simulation agrees with it to 0.3 %)
+expect:
+  verdict: stable
+  linear: stable
+  rms_error_rad: {min: 3.77e-4, max: 4.62e-4}

@@ -16,3 +16,7 @@ controller:
 # eased in over 1 s so an unstable mode grows from a small start and its rate can be measured
 reference: {type: sine, amplitude: 0.3, frequency_hz: 0.5, fade_in_s: 1.0}
 disturbance: {type: none}
+# What this run must show (`jtfsim check`; docs/checking.md): stable, without torque feedback
+expect:
+  verdict: stable
+  linear: stable

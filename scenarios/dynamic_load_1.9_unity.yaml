@@ -16,3 +16,12 @@ controller:
 # eased in over 1 s so an unstable mode grows from a small start and its rate can be measured
 reference: {type: sine, amplitude: 0.3, frequency_hz: 0.5, fade_in_s: 1.0}
 disturbance: {type: none}
+# What this run must show (`jtfsim check`; docs/checking.md): unstable, in the run and in the
+# sampled linear loop (the paper, §5.2, Fig. 8); the loss of stability between the paper's two
+# loads, stable at 0.7 and unstable at 1.9 kg m^2; the run's dominant mode within 10 % of the
+# linear loop's, 10.80 Hz
+expect:
+  verdict: unstable
+  linear: unstable
+  stability_boundary: {load_inertia: {min: 0.7, max: 1.9}}
+  dominant_mode: {frequency_hz: {min: 9.72, max: 11.9}}

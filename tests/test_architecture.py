@@ -30,9 +30,9 @@ LAYERS = [
     {"jtfsim.setup", "jtfsim.arm_setup"},
     {"jtfsim.sim", "jtfsim.linear", "jtfsim.limits"},
     {"jtfsim.results", "jtfsim.plots", "jtfsim.viz"},
-    {"jtfsim.experiments", "jtfsim.sweep", "jtfsim.identify", "jtfsim.datasheet"},
+    {"jtfsim.experiments", "jtfsim.sweep", "jtfsim.identify", "jtfsim.datasheet", "jtfsim.checks"},
     {"jtfsim.api"},
-    {"jtfsim.cli", "jtfsim.cli_types", "jtfsim.commands", "jtfsim.joint_commands", "jtfsim.arm_commands", "jtfsim.experiment_command", "jtfsim.console", "jtfsim.__main__", "jtfsim"},
+    {"jtfsim.cli", "jtfsim.cli_types", "jtfsim.commands", "jtfsim.joint_commands", "jtfsim.arm_commands", "jtfsim.experiment_command", "jtfsim.check_command", "jtfsim.pytest_plugin", "jtfsim.console", "jtfsim.__main__", "jtfsim"},
 ]
 
 

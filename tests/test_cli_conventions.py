@@ -17,7 +17,7 @@ import jtfsim
 from jtfsim import cli
 
 UNITY = str(SCENARIOS / "dynamic_load_0.7_unity.yaml")
-COMMANDS = ("run", "design", "analyze", "reproduce", "sweep", "render", "view", "schema", "identify", "excitation", "datasheet")
+COMMANDS = ("run", "design", "analyze", "reproduce", "sweep", "check", "render", "view", "schema", "identify", "excitation", "datasheet")
 
 
 def jtfsim_cli(*args, env=None, cwd=ROOT):

@@ -21,6 +21,7 @@ from jtfsim.errors import JtfsimError, expect, one_line
 from jtfsim.scenario import effects, sections, suggest, unions
 from jtfsim.scenario.arm import Arm
 from jtfsim.scenario.effects import Friction
+from jtfsim.scenario.expectations import Expect, check_against
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
     Actuator,
@@ -69,6 +70,9 @@ class Scenario(Strict):
     stability: Stability = Stability()
     simulation: Simulation = Simulation()
     arm: Arm | None = Field(None, description="a two-link arm of two such joints (scenario/arm.py); None: one joint")
+    expect: Expect | None = Field(
+        None, description="what the run and its linear loop are expected to show (`jtfsim check`); not in the digest"
+    )
     start_on_reference: bool = Field(
         True,
         description="joint starts at the reference's angle and rate (no start-up jolt); "
@@ -164,6 +168,12 @@ class Scenario(Strict):
         return self
 
     @model_validator(mode="after")
+    def _expectations_fit(self) -> Scenario:
+        if self.expect is not None:
+            check_against(self.expect, self.arm is not None, isinstance(self.controller.torque_feedback, Hinf))
+        return self
+
+    @model_validator(mode="after")
     def _time_grid_nests(self) -> Scenario:
         check_time_grid(self.simulation.timestep_s, self.control_period_s, self.actuator.delay_s)
         return self
@@ -180,16 +190,23 @@ class Scenario(Strict):
 
     def to_dict(self) -> dict[str, Any]:
         """Fully resolved scenario as plain data (every default written out; a one-joint
-        scenario has no `arm` key and an ideal actuator no `unmodelled` key, so their files and
-        digests are those from before these keys)."""
+        scenario has no `arm` key, an ideal actuator no `unmodelled` key and a scenario without
+        expectations no `expect` key, so their files and digests are those from before these keys)."""
         absent = {"arm": True} if self.arm is None else {}
+        if self.expect is None:
+            absent["expect"] = True
         if self.actuator.unmodelled is None:  # off: the resolved file and digest from before the key
             absent["actuator"] = {"unmodelled"}
-        return self.model_dump(mode="json", exclude=absent or None)
+        data = self.model_dump(mode="json", exclude=absent or None)
+        if self.expect is not None:  # only the keys given: a resolved file states what its author expected
+            data["expect"] = self.expect.model_dump(mode="json", exclude_none=True)
+        return data
 
     def digest(self) -> str:
-        """Stable hash of the resolved scenario, for caches and file names."""
-        text = json.dumps(self.to_dict(), sort_keys=True)
+        """Stable hash of the resolved scenario, for caches and file names: its physics, so
+        without `expect` (a stated expectation changes no result)."""
+        physics = {key: value for key, value in self.to_dict().items() if key != "expect"}
+        text = json.dumps(physics, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def with_values(self, values: dict[str, Any]) -> Scenario:
