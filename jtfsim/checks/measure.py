@@ -16,7 +16,6 @@ from typing import Any
 
 from jtfsim.arm_setup import ArmSetup, start_angles
 from jtfsim.linear import sampled
-from jtfsim.linear.analysis import DEFAULT_RANGE
 from jtfsim.scenario.expectations import JointExpect
 from jtfsim.setup import Setup
 from jtfsim.sim.result import RunMetrics, RunResult
@@ -71,6 +70,8 @@ def measure_joint(compiled: Setup, result: RunResult, wanted: JointExpect) -> Me
         out.values["phase_margin_deg"] = _finite(margins.phase_margin_deg)
     boundary = getattr(wanted, "stability_boundary", None)
     if boundary is not None:
+        from jtfsim.linear.analysis import DEFAULT_RANGE  # python-control with it: only when asked
+
         lo, hi = DEFAULT_RANGE
         found = sampled.critical_load_inertias(scen, compiled.torque_filter, lo, hi, n=BOUNDARY_GRID_POINTS)
         out.values["stability_boundary.load_inertia"] = found[0].load_inertia if found else None
