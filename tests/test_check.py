@@ -118,7 +118,9 @@ def test_check_passes_fails_on_a_flipped_expectation_and_writes_junit(tmp_path, 
     code, out, _ = run_cli("check", "ci", "--junit", "report.xml", "--overwrite")
     assert code == 1
     assert out.splitlines()[0].startswith("FAIL ci/short.yaml: verdict: expected unstable, measured stable")
-    (case,) = ET.parse("report.xml").getroot().iter("testcase")
+    root = ET.parse("report.xml").getroot()
+    assert (root.get("tests"), root.get("failures"), root.get("errors")) == ("1", "1", "0")
+    (case,) = root.iter("testcase")
     (failure,) = case.findall("failure")
     assert case.get("name") == "ci/short.yaml" and "verdict: expected unstable, measured stable" in failure.get("message")
     assert float(case.get("time")) > 0
@@ -127,6 +129,14 @@ def test_check_passes_fails_on_a_flipped_expectation_and_writes_junit(tmp_path, 
     report = json.loads(out)
     assert code == 1 and (report["passed"], report["failed"]) == (0, 1)
     assert report["results"][0]["checks"][0] == {"key": "verdict", "expected": "unstable", "measured": "stable", "holds": False}
+
+
+def test_the_linear_loop_is_the_scenarios_own_not_its_runs(tmp_path, monkeypatch):
+    # unity at 1.9 kg m^2 is linearly unstable (the paper's Fig. 8); a 0.3 s run cannot show it yet
+    heavy = {**SHORT, "duration_s": 0.3, "plant": {"link": {"load_inertia": 1.9}}}
+    write(tmp_path / "heavy.yaml", {**heavy, "expect": {"linear": "unstable"}})
+    code, out, _ = run_cli("check", "heavy.yaml", cwd=tmp_path)
+    assert code == 0 and out.startswith("PASS heavy.yaml: linear unstable")
 
 
 def test_check_refuses_what_it_cannot_check_and_files_it_did_not_write(tmp_path, monkeypatch):
@@ -163,6 +173,15 @@ def test_a_scenario_that_cannot_be_built_fails_its_check_and_the_others_still_ru
     assert outcomes[1].line() == (
         "FAIL broken.yaml: cannot be built: controller.torque_feedback.hinf: the designed Q is unstable; change w1/w2"
     )
+
+
+def test_a_run_mujoco_failed_on_fails_its_check(monkeypatch):
+    from jtfsim.sim.result import CaseFailure
+
+    good = scenario.from_dict({**SHORT, "expect": {"verdict": "stable"}})
+    monkeypatch.setattr(runner.lockstep, "run_batch", lambda setups, **_: [CaseFailure(s.scenario, "mj_step: bad") for s in setups])
+    (found,) = runner.check_all([Target("a.yaml", good)])
+    assert found.line() == "FAIL a.yaml: the run failed: mj_step: bad" and found.error
 
 
 def test_workers_share_out_whole_lockstep_groups():
