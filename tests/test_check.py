@@ -215,3 +215,19 @@ def test_the_shipped_expectations_are_the_papers():
     boundary = expect("dynamic_load_1.9_unity").stability_boundary.load_inertia
     assert (boundary.min, boundary.max) == (0.7, 1.9)  # stable at the paper's lighter load, not at its heavier
     assert len(sorted(ROOT.glob("scenarios/*.yaml"))) > 12
+
+
+def test_the_docs_ci_jobs_parse_and_keep_the_junit_file_check_writes():
+    import re
+
+    text = (ROOT / "docs" / "checking.md").read_text(encoding="utf-8")
+    github, gitlab = (yaml.safe_load(block) for block in re.findall(r"```yaml\n(name: controller checks.*?|jtfsim-check:.*?)```", text, re.S))
+    steps = github["jobs"]["jtfsim-check"]["steps"]
+    commands = [s.get("run", "") for s in steps]
+    assert "jtfsim check scenarios/ --junit jtfsim-report.xml" in commands
+    assert any(s.get("with", {}).get("path") == "jtfsim-report.xml" and s.get("if") == "always()" for s in steps)
+    job = gitlab["jtfsim-check"]
+    assert "jtfsim check scenarios/ --junit jtfsim-report.xml" in job["script"]
+    assert job["artifacts"]["reports"]["junit"] == "jtfsim-report.xml" and job["artifacts"]["when"] == "always"
+    # the exit codes the page states are the ones the command returns (tests above)
+    assert "0 when every expectation holds; 1 when any does not" in text.replace("\n", " ")

@@ -22,8 +22,8 @@ SHORT = {
 
 @pytest.fixture
 def project(pytester):
-    """scenarios/ with a passing and a failing check, a file without expect: and a non-YAML file."""
-    folder = pytester.mkdir("scenarios")
+    """mine/ with a passing and a failing check, a file without expect: and a non-YAML file."""
+    folder = pytester.mkdir("mine")
     (folder / "good.yaml").write_text(yaml.safe_dump({**SHORT, "name": "good", "expect": {"verdict": "stable"}}))
     (folder / "flipped.yaml").write_text(yaml.safe_dump({**SHORT, "name": "flipped", "expect": {"verdict": "unstable"}}))
     (folder / "plain.yaml").write_text(yaml.safe_dump(SHORT))
@@ -32,9 +32,9 @@ def project(pytester):
 
 
 def test_one_item_per_scenario_with_expectations_and_the_checks_message(pytester, project):
-    result = pytester.runpytest_inprocess("--jtfsim-scenarios", "scenarios", "-q", "-p", "no:cacheprovider", "--assert=plain", "--junitxml=report.xml")
+    result = pytester.runpytest_inprocess("--jtfsim-scenarios", "mine", "-q", "-p", "no:cacheprovider", "--assert=plain", "--junitxml=report.xml")
     result.assert_outcomes(passed=1, failed=1)
-    result.stdout.fnmatch_lines(["FAIL scenarios/flipped.yaml: verdict: expected unstable, measured stable"])
+    result.stdout.fnmatch_lines(["FAIL mine/flipped.yaml: verdict: expected unstable, measured stable"])
     cases = list(ET.parse(pytester.path / "report.xml").getroot().iter("testcase"))
     failed = [c for c in cases if c.find("failure") is not None]
     assert len(cases) == 2 and len(failed) == 1
@@ -43,9 +43,9 @@ def test_one_item_per_scenario_with_expectations_and_the_checks_message(pytester
 
 @pytest.mark.slow  # two more inner runs (about 3 s of CPU); the default run has the collection and messages
 def test_k_and_x_select_and_stop_as_for_any_test(pytester, project):
-    result = pytester.runpytest_inprocess("--jtfsim-scenarios", "scenarios", "-q", "-p", "no:cacheprovider", "--assert=plain", "-k", "good")
+    result = pytester.runpytest_inprocess("--jtfsim-scenarios", "mine", "-q", "-p", "no:cacheprovider", "--assert=plain", "-k", "good")
     result.assert_outcomes(passed=1, deselected=1)
-    result = pytester.runpytest_inprocess("--jtfsim-scenarios", "scenarios", "-q", "-p", "no:cacheprovider", "--assert=plain", "-x")
+    result = pytester.runpytest_inprocess("--jtfsim-scenarios", "mine", "-q", "-p", "no:cacheprovider", "--assert=plain", "-x")
     assert result.ret == 1
     outcomes = result.parseoutcomes()
     assert outcomes.get("failed") == 1 and outcomes.get("passed", 0) + outcomes["failed"] == 1  # flipped sorts first
@@ -55,16 +55,16 @@ def test_k_and_x_select_and_stop_as_for_any_test(pytester, project):
 def test_an_arm_gets_an_item_per_joint_and_a_bad_file_a_one_line_collection_error(pytester, project):
     arm = {"duration_s": 0.5, "arm": {}, "expect": {"linear": "stable", "joint_1": {"verdict": "stable"}, "joint_2": {"verdict": "stable"}}}
     (project / "arm.yaml").write_text(yaml.safe_dump(arm))
-    result = pytester.runpytest_inprocess("--jtfsim-scenarios", "scenarios", "--collect-only", "-q", "-p", "no:cacheprovider", "--assert=plain")
-    result.stdout.fnmatch_lines(["scenarios/arm.yaml::run", "scenarios/arm.yaml::joint_1", "scenarios/arm.yaml::joint_2"])
+    result = pytester.runpytest_inprocess("--jtfsim-scenarios", "mine", "--collect-only", "-q", "-p", "no:cacheprovider", "--assert=plain")
+    result.stdout.fnmatch_lines(["mine/arm.yaml::run", "mine/arm.yaml::joint_1", "mine/arm.yaml::joint_2"])
     (project / "bad.yaml").write_text(yaml.safe_dump({**SHORT, "expect": {"verdict": "fine"}}))
-    result = pytester.runpytest_inprocess("--jtfsim-scenarios", "scenarios", "--collect-only", "-q", "-p", "no:cacheprovider", "--assert=plain")
-    result.stdout.fnmatch_lines(["*scenarios/bad.yaml: expect.verdict: 'fine' is not an accepted form*"])
+    result = pytester.runpytest_inprocess("--jtfsim-scenarios", "mine", "--collect-only", "-q", "-p", "no:cacheprovider", "--assert=plain")
+    result.stdout.fnmatch_lines(["*mine/bad.yaml: expect.verdict: 'fine' is not an accepted form*"])
     assert "Traceback" not in result.stdout.str()
 
 
 def test_without_the_option_nothing_is_collected_from_scenario_files(pytester, project):
-    result = pytester.runpytest_inprocess("scenarios", "-q", "-p", "no:cacheprovider", "--assert=plain")
+    result = pytester.runpytest_inprocess("mine", "-q", "-p", "no:cacheprovider", "--assert=plain")
     assert result.ret == pytest.ExitCode.NO_TESTS_COLLECTED
 
 
@@ -72,7 +72,7 @@ def test_without_the_option_nothing_is_collected_from_scenario_files(pytester, p
 def test_xdist_gives_the_same_results(pytester, project):
     def run(*extra):
         proc = subprocess.run(
-            [sys.executable, "-m", "pytest", "--jtfsim-scenarios", "scenarios", "-q", "-p", "no:cacheprovider", "--assert=plain", "-rA", *extra],
+            [sys.executable, "-m", "pytest", "--jtfsim-scenarios", "mine", "-q", "-p", "no:cacheprovider", "--assert=plain", "-rA", *extra],
             cwd=pytester.path,
             capture_output=True,
             text=True,

@@ -111,7 +111,8 @@ def checks(section: JointExpect, measured: Measured) -> list[Check]:
             out.append(Check(key, expected, shown, value == expected))
         else:
             holds = value is not None and expected.holds(value)
-            out.append(Check(key, expected.text(), _number(value), holds))
+            shown = f"n/a ({note})" if value is None and note else _number(value)
+            out.append(Check(key, expected.text(), shown, holds))
     return out
 
 
