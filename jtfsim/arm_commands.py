@@ -18,7 +18,9 @@ from jtfsim.scenario import Scenario
 def analyze_arm(args: argparse.Namespace, scen: Scenario, figures: FigureOptions | None) -> int:
     from jtfsim.linear import arm_analysis
 
-    target = None if args.out is None else outputs.check(args.out, kind="analyze", overwrite=args.overwrite)
+    target = None if args.out is None else outputs.check(
+        args.out, kind="analyze", overwrite=args.overwrite, inputs=[args.scenario]
+    )
     with console.working(args, f"{scen.name}: linearising the arm"):
         report = arm_analysis.analyze(setup.compile(scen), setup.compile)
     for warning in report["warnings"]:

@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     scen = _checked_scenario(args, args.scenario)
     # everything that can reject the input happens before the output directory exists
     out = _default_run_directory(scen, args.overrides) if args.out is None else Path(args.out)
-    target = outputs.check(out, kind="run", overwrite=args.overwrite)
+    target = outputs.check(out, kind="run", overwrite=args.overwrite, inputs=[args.scenario])
     with console.working(args, f"{scen.name}: building the model and Q"):
         compiled = setup.compile(scen)
     with console.working(args, f"{scen.name}: simulating {scen.duration_s:g} s"):
@@ -116,13 +116,11 @@ def reproduce(args: argparse.Namespace) -> int:
         if args.video:
             video.reproduction_video(rep.dynamic, stage / console.REPRODUCTION_VIDEO)
         report.write(rep, stage, figures, console.REPRODUCTION_VIDEO if args.video else None)
-    claims = rep.summary["claims"]
     failed = report.failed_claims(rep.summary)
     if args.json:
         console.print_json({"out": str(out), "report": str(out / "report.md"), "summary": rep.summary})
-    console.summary(
-        args, f"{len(claims) - len(failed)} of {len(claims)} claims of the paper hold -> {out / 'report.md'}"
-    )
+    held, note = report.tally(rep.summary)
+    console.summary(args, f"{held} claims of the paper hold{note} -> {out / 'report.md'}")
     for claim in failed:
         console.summary(
             args,
@@ -141,7 +139,9 @@ def design(args: argparse.Namespace) -> int:
             f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
             f"found {scen.controller.torque_feedback!r}"
         )
-    target = None if args.out is None else outputs.check(args.out, kind="design", overwrite=args.overwrite)
+    target = None if args.out is None else outputs.check(
+        args.out, kind="design", overwrite=args.overwrite, inputs=[args.scenario]
+    )
     with console.working(args, f"{scen.name}: designing Q"):
         result = setup.torque_filter(scen)[1]  # refuses an unstable Q
     summary = export.design_summary(result)
@@ -179,7 +179,9 @@ def analyze(args: argparse.Namespace) -> int:
     if not low <= lo < hi <= high:
         raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need {low:g} <= LO < HI <= {high:g} kg m^2")
     limits.check_grid_points(args.grid_points, limits.Limits.of(args.allow_large))
-    target = None if args.out is None else outputs.check(args.out, kind="analyze", overwrite=args.overwrite)
+    target = None if args.out is None else outputs.check(
+        args.out, kind="analyze", overwrite=args.overwrite, inputs=[args.scenario]
+    )
     q = setup.torque_filter(scen)[0]
     report = analysis.analyze(scen, q, (lo, hi), args.grid_points)
     for warning in report["warnings"]:
@@ -280,8 +282,8 @@ def render(args: argparse.Namespace) -> int:
     from jtfsim.viz import replay, video
 
     bounds = limits.Limits.of(args.allow_large)
-    target = video.check_target(args.out, args.overwrite, args.fps)
     inputs = [args.input, *args.side_by_side]
+    target = video.check_target(args.out, args.overwrite, args.fps, inputs)
     with console.working(args, f"loading {len(inputs)} run(s)"):
         runs = [replay.load(path, args.overrides, run_limits=bounds) for path in inputs]
     with console.working(args, f"rendering {target}"):

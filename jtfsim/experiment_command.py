@@ -52,9 +52,8 @@ def experiment(args: argparse.Namespace) -> int:
                 e.video(rep.sections[e.name], stage / e.video_name)
             names = filmed[0].video_name
         report.write(rep, stage, figures, names)
-    claims = rep.summary["claims"]
-    failed = report.failed_claims(rep.summary)
     if args.json:
         console.print_json({"out": str(out), "report": str(out / "report.md"), "summary": rep.summary})
-    console.summary(args, f"{args.name}: {len(claims) - len(failed)} of {len(claims)} claims hold -> {out / 'report.md'}")
+    held, note = report.tally(rep.summary)
+    console.summary(args, f"{args.name}: {held} claims hold{note} -> {out / 'report.md'}")
     return 0

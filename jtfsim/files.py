@@ -130,3 +130,42 @@ def refuse_planted(directory: Path, entries: list[str], where: str) -> None:
         raise JtfsimError(
             f"{where}: {one_line(name, 80)} is {what}, which jtfsim did not write; remove it or choose another --out"
         )
+
+
+def refuse_links(path: str | Path, where: str) -> None:
+    """Refuse an output path with a symbolic link among its components, as given (a relative path's
+    from the working directory): jtfsim never writes through a link, not even a parent's."""
+    given = Path(os.path.normpath(path))
+    current = Path(given.anchor) if given.is_absolute() else Path(os.getcwd())
+    parts = given.parts[1:] if given.is_absolute() else given.parts
+    for i, part in enumerate(parts):
+        current = current / part
+        if current.is_symlink():
+            if i == len(parts) - 1:
+                raise JtfsimError(f"{where}: is a symbolic link; give the directory or file itself")
+            raise JtfsimError(
+                f"{where}: goes through the symbolic link {one_line(str(current), 120)}; jtfsim never writes "
+                f"through a link: give the path it points to ({one_line(os.path.realpath(current), 120)})"
+            )
+
+
+def refuse_inputs(path: str | Path, inputs, where: str) -> None:
+    """Refuse an output that is, contains or lies inside one of the command's `inputs` (files or
+    directories it reads; links resolved): replacing the output would destroy what it is made from."""
+    out = Path(os.path.realpath(path))
+    for given in inputs:
+        if given is None or not os.path.lexists(given):
+            continue  # not a path (a shipped scenario's name): nothing of the user's to destroy
+        source = Path(os.path.realpath(given))
+        if source == out:
+            relation = "is"
+        elif source.is_relative_to(out):
+            relation = "contains"
+        elif out.is_relative_to(source):
+            relation = "lies inside"
+        else:
+            continue
+        raise JtfsimError(
+            f"{where}: {relation} the input {one_line(str(given), 120)}; the output must not overwrite what "
+            "the command reads: choose another --out"
+        )

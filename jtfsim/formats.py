@@ -93,8 +93,7 @@ def write_table(directory: Path, stem: str, columns: dict[str, np.ndarray], form
         if fmt == "npz":
             np.savez(path, **arrays)
         elif fmt == "csv":
-            table = np.column_stack([arrays[n] for n in names]) if names else np.zeros((0, 0))
-            np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+            write_csv(path, arrays)
         elif fmt == "mat":
             from scipy import io  # scipy.io costs its import only when asked for
 
@@ -104,6 +103,13 @@ def write_table(directory: Path, stem: str, columns: dict[str, np.ndarray], form
             import pyarrow.parquet as pq
 
             pq.write_table(pa.table(arrays), path)
+
+
+def write_csv(target, columns: dict[str, np.ndarray]) -> None:
+    """A CSV table (a path or an open file): the header line of the column names first, then the rows."""
+    names = list(columns)
+    table = np.column_stack([np.asarray(columns[n], float) for n in names]) if names else np.zeros((0, 0))
+    np.savetxt(target, table, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
 
 
 def json_safe(data: Any) -> Any:

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 from pathlib import Path
 
 from jtfsim import console, formats, outputs, results
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
+from jtfsim.files import check_name_room, is_regular, refuse_inputs, refuse_links
 
 EXCITATION_HEADER = "t,reference"
 
@@ -25,7 +27,7 @@ def identify(args: argparse.Namespace) -> int:
         raise JtfsimError(f"--model-error {args.model_error:g}: expected a fraction from 0 to 1")
     columns = logs.parse_columns(args.columns)
     out = Path(args.out)
-    target = outputs.check(out, kind="identify", overwrite=args.overwrite)
+    target = outputs.check(out, kind="identify", overwrite=args.overwrite, inputs=[*args.logs, args.scenario])
     with console.working(args, f"identifying from {len(args.logs)} log(s)"):
         found = run_identify(
             args.logs,
@@ -66,9 +68,11 @@ def identify(args: argparse.Namespace) -> int:
 
 
 def excitation(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
     from jtfsim.identify.excitation import excitation as make
     from jtfsim.identify.run import base_scenario
-    from jtfsim.scenario import MultisineRef, load
+    from jtfsim.scenario import MultisineRef, describe_validation_error, load
 
     scen = load(args.scenario, args.overrides) if args.scenario else base_scenario([_NoLog()], None, args.overrides)
     shipped = scen.reference if isinstance(scen.reference, MultisineRef) else MultisineRef(type="multisine")
@@ -80,19 +84,16 @@ def excitation(args: argparse.Namespace) -> int:
     }
     try:
         spec = MultisineRef(type="multisine", **values)
-    except ValueError as err:
-        raise JtfsimError(f"excitation: {formats.json_text(values, None)}: {str(err).splitlines()[-1]}") from None
+    except ValidationError as err:
+        field, _, rule = describe_validation_error(err).partition(": ")
+        if field in _OPTIONS:
+            raise JtfsimError(f"{_OPTIONS[field]} {values[field]:g}: {rule}") from None
+        raise JtfsimError(f"excitation: {field}{': ' + rule if rule else ''}") from None
     duration = args.duration if args.duration is not None else scen.duration_s
     out = Path(args.out)
-    _check_signal_target(out, args.overwrite)
+    _check_signal_target(out, args.overwrite, [args.scenario])
     signal = make(scen, spec, duration)
-    tmp = formats.temporary_sibling(out)
-    try:
-        formats.write_table(tmp.parent, tmp.name, {"t": signal.t, "reference": signal.reference}, ["csv"])
-        os.replace(tmp.with_name(tmp.name + ".csv"), out)
-    finally:
-        for leftover in (tmp, tmp.with_name(tmp.name + ".csv")):
-            leftover.unlink(missing_ok=True)
+    _write_signal(out, {"t": signal.t, "reference": signal.reference})
     report = signal.to_json()
     if args.json:
         console.print_json({"out": str(out), **report})
@@ -105,23 +106,77 @@ def excitation(args: argparse.Namespace) -> int:
     return 0
 
 
+_OPTIONS = {"rms": "--rms", "f_min_hz": "--f-min", "f_max_hz": "--f-max", "period_s": "--period"}
+# the temporary file a signal is written into beside its --out (formats.temporary_sibling's name)
+_PARTIAL = re.compile(r"\.(?P<name>.+)\.(?P<pid>\d+)-[0-9a-f]{8}\.tmp")
+PARTIAL_EXTRA = 1 + 1 + 10 + 1 + 8 + 4  # what that name adds to the output's
+
+
 class _NoLog:
     run_directory = None
 
 
-def _check_signal_target(out: Path, overwrite: bool) -> None:
-    """A missing file, or one `jtfsim excitation` wrote (its header) with --overwrite; nothing else."""
-    if out.is_symlink() or (out.exists() and not out.is_file()):
-        raise JtfsimError(f"--out {out}: exists and is not a regular file; choose a new file name")
+def _check_signal_target(out: Path, overwrite: bool, inputs: list[str | None]) -> None:
+    """A missing file, or one `jtfsim excitation` wrote (its header) with --overwrite, in a directory
+    that takes the temporary file beside it; nothing else (checked before the signal is made)."""
+    where = f"--out {one_line(str(out), 160)}"
+    refuse_links(out, where)
+    refuse_inputs(out, inputs, where)
+    if out.exists() and not out.is_file():
+        raise JtfsimError(f"{where}: exists and is not a regular file; choose a new file name")
     if not out.parent.is_dir():
-        raise JtfsimError(f"--out {out}: the directory {out.parent} does not exist")
+        raise JtfsimError(f"{where}: the directory {one_line(str(out.parent), 120)} does not exist")
     if out.exists():
         with open(out, encoding="utf-8", errors="replace") as fh:
             first = fh.readline().strip()
         if first != EXCITATION_HEADER:
-            raise JtfsimError(f"--out {out}: exists and was not written by jtfsim excitation; not replaced")
+            raise JtfsimError(f"{where}: exists and was not written by jtfsim excitation; not replaced")
         if not overwrite:
-            raise JtfsimError(f"--out {out}: exists (pass --overwrite to replace it)")
+            raise JtfsimError(f"{where}: exists (pass --overwrite to replace it)")
+    check_name_room(out, PARTIAL_EXTRA, where)
+    outputs.check_writable(out.parent, where)
+
+
+def _write_signal(out: Path, columns: dict) -> None:
+    """The table written whole or not at all: into one temporary file beside `out` (its header, the
+    mark that it is jtfsim's, first), renamed onto it; a dead writer's temporary files are removed."""
+    _clean_partials(out)
+    where = f"--out {one_line(str(out), 160)}"
+    try:
+        tmp = formats.temporary_sibling(out)
+        try:
+            with open(tmp, "w", encoding="utf-8") as fh:
+                formats.write_csv(fh, columns)
+            os.replace(tmp, out)
+        finally:
+            tmp.unlink(missing_ok=True)
+    except OSError as err:
+        raise JtfsimError(f"{where}: could not be written ({err.strerror or type(err).__name__}); nothing replaced") from None
+
+
+def _clean_partials(out: Path) -> None:
+    """Remove the temporary files of `out` left by a killed `jtfsim excitation`: the name it gives
+    them, a writer that is gone, and empty or starting with the signal's header (anything else is
+    the user's and stays)."""
+    try:
+        names = os.listdir(out.parent)
+    except OSError:
+        return
+    for name in names:
+        found = _PARTIAL.fullmatch(name)
+        if found is None or found["name"] != out.name or outputs.process_alive(int(found["pid"])):
+            continue
+        path = out.parent / name
+        header = EXCITATION_HEADER.encode()
+        try:
+            if not is_regular(path):
+                continue
+            with open(path, "rb") as fh:
+                head = fh.read(len(header))
+            if header.startswith(head):  # what it writes first (or nothing yet)
+                path.unlink()
+        except OSError:
+            continue
 
 
 def datasheet(args: argparse.Namespace) -> int:
@@ -137,7 +192,7 @@ def datasheet(args: argparse.Namespace) -> int:
         raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need 0 < LO < HI")
     bounds = limits.Limits.of(args.allow_large)
     limits.check_grid_points(args.grid_points, bounds)
-    target = outputs.check(args.out, kind="datasheet", overwrite=args.overwrite)
+    target = outputs.check(args.out, kind="datasheet", overwrite=args.overwrite, inputs=[args.scenario])
     with console.working(args, f"{scen.name}: analysing three laws and designing Q"):
         sheet = numbers.compute(scen, (lo, hi), args.grid_points)
         f = np.geomspace(0.5, 0.45 * scen.controller.rate_hz, 400)

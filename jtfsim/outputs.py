@@ -7,7 +7,9 @@ The rules for a command's output directory (README, "Output directories"):
 - a directory jtfsim wrote (it holds the marker `MARKER`, a manifest of what was written)
   is replaced only when the caller passes ``overwrite=True``;
 - anything else (a directory with other content, a file, a path through a file, a place
-  that cannot be written, a symbolic link) is refused with a JtfsimError, before any work.
+  that cannot be written, a symbolic link anywhere in the path as given, a path that is,
+  contains or lies inside one of the command's inputs) is refused with a JtfsimError,
+  before any work.
 
 Results are written into a staging directory next to the target,
 ``.<name>.jtfsim-staging-<pid>-<random>``; when the work is done the manifest is written
@@ -34,13 +36,20 @@ import shutil
 import stat
 import time
 import unicodedata
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from jtfsim.errors import JtfsimError, one_line
-from jtfsim.files import check_name_room, is_regular, read_regular, refuse_planted
+from jtfsim.files import (
+    check_name_room,
+    is_regular,
+    read_regular,
+    refuse_inputs,
+    refuse_links,
+    refuse_planted,
+)
 from jtfsim.formats import json_text, write_text_atomic
 from jtfsim.renames import exchange, rename_no_replace
 from jtfsim.version import __version__
@@ -177,19 +186,22 @@ class Target:
         return one_line(str(self.path), 160)
 
 
-def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool = False) -> Target:
+def check(
+    path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool = False, inputs: Iterable[str | Path] = ()
+) -> Target:
     """Check an output directory against the rules; JtfsimError naming `--out` and the rule broken.
 
     overwrite: a directory jtfsim wrote may be replaced. reuse: one it wrote for the same
-    kind is used as it is (a sweep resumes in its directory).
+    kind is used as it is (a sweep resumes in its directory). inputs: the files and
+    directories the command reads, which the output may not be, contain or lie inside.
     """
     where = f"--out {one_line(str(path), 160)}"
     if not str(path) or "\0" in str(path):
         raise JtfsimError(f"{where}: not a usable path")
     try:
         absolute = Path(os.path.abspath(path))
-        if absolute.is_symlink():
-            raise JtfsimError(f"{where}: is a symbolic link; give the directory itself")
+        refuse_links(path, where)
+        refuse_inputs(absolute, inputs, where)
         if not absolute.exists():
             _check_creatable(absolute, where)
             check_name_room(absolute, STAGING_EXTRA, where)  # the staging directory beside it
@@ -200,7 +212,7 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
     except OSError as err:
         raise JtfsimError(f"{where}: cannot be used ({err.strerror or type(err).__name__})") from None
     if not entries:
-        _check_writable(absolute, where)  # an empty directory is written in place
+        check_writable(absolute, where)  # an empty directory is written in place
         return Target(absolute, "empty", kind)
     manifest = read_marker(absolute)
     if manifest is None:
@@ -210,7 +222,7 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
     if reuse:
         if manifest.get("kind") == kind:
             refuse_planted(absolute, entries, where)
-            _check_writable(absolute, where)
+            check_writable(absolute, where)
             return Target(absolute, "ours", kind)
         raise JtfsimError(
             f"{where}: holds jtfsim results of another kind ({manifest.get('kind', '?')}); choose another --out"
@@ -230,7 +242,7 @@ def check(path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool =
         raise JtfsimError(
             f"{where}: contains the working directory, which cannot be replaced; choose another --out"
         )
-    _check_writable(absolute.parent, where)
+    check_writable(absolute.parent, where)
     check_name_room(absolute, STAGING_EXTRA, where)
     return Target(absolute, "ours", kind)
 
@@ -258,10 +270,10 @@ def _check_creatable(path: Path, where: str) -> None:
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         raise JtfsimError(f"{where}: goes through {one_line(str(ancestor), 120)}, which is not a directory")
-    _check_writable(ancestor, where)
+    check_writable(ancestor, where)
 
 
-def _check_writable(directory: Path, where: str) -> None:
+def check_writable(directory: Path, where: str) -> None:
     """Create and remove a directory in `directory`: the one test of writability that holds for root too."""
     probe = directory / f".jtfsim-probe-{os.getpid()}-{secrets.token_hex(4)}"
     try:
@@ -283,11 +295,11 @@ def clean_stale_staging(target: Path) -> None:
             continue
         for name in names:
             pid = is_staging(directory, name, prefix)
-            if pid is not None and not _alive(pid):
+            if pid is not None and not process_alive(pid):
                 shutil.rmtree(directory / name, ignore_errors=True)
 
 
-def _alive(pid: int) -> bool:
+def process_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -386,13 +398,13 @@ def _keep_mode_and_group(old: Path, new: Path) -> None:
 
 @contextlib.contextmanager
 def output_directory(
-    path: str | Path, *, kind: str, overwrite: bool = False, command: str = ""
+    path: str | Path, *, kind: str, overwrite: bool = False, command: str = "", inputs: Iterable[str | Path] = ()
 ) -> Iterator[Path]:
     """Check `path` now (JtfsimError before any work), yield a staging directory, put it in place at the end.
 
     The one call a command needs: ``with output_directory(args.out, kind="run",
     overwrite=args.overwrite) as stage:`` then do the work and write into `stage`.
     """
-    target = check(path, kind=kind, overwrite=overwrite)
+    target = check(path, kind=kind, overwrite=overwrite, inputs=inputs)
     with writing(target, command) as stage:
         yield stage

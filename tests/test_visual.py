@@ -225,14 +225,15 @@ def test_view_with_a_display_nobody_serves_exits_2_with_one_line(tmp_path):
 
 
 def test_render_refuses_what_is_not_a_run(tmp_path):
+    (tmp_path / "empty").mkdir()
     proc = subprocess.run(
-        [sys.executable, "-m", "jtfsim", "render", str(tmp_path), "--out", str(tmp_path / "v.mp4")],
+        [sys.executable, "-m", "jtfsim", "render", str(tmp_path / "empty"), "--out", str(tmp_path / "v.mp4")],
         cwd=ROOT,
         capture_output=True,
         text=True,
     )
     assert proc.returncode == 2 and "not a run directory" in proc.stderr
-    assert list(tmp_path.iterdir()) == []
+    assert list(tmp_path.iterdir()) == [tmp_path / "empty"]
 
 
 @pytest.mark.parametrize(

@@ -60,5 +60,6 @@ def model_grid(scen: Scenario) -> np.ndarray:
     return np.geomspace(0.2, 0.499 * scen.controller.rate_hz, 600)
 
 
-def yes(flag: bool) -> str:
-    return "yes" if flag else "**no**"
+def yes(flag: bool | None) -> str:
+    """A claim's verdict in a report: yes, no, or not evaluated (None: no data for its criterion)."""
+    return "not evaluated" if flag is None else "yes" if flag else "**no**"

@@ -10,10 +10,11 @@ from typing import Any
 
 import numpy as np
 
+from jtfsim.errors import JtfsimError
 from jtfsim.experiments import claims
 from jtfsim.experiments.cases import Case, load_case, run_case
 from jtfsim.experiments.section import Context, Section
-from jtfsim.scenario import Scenario
+from jtfsim.scenario import Scenario, SineRef
 from jtfsim.sim.result import VERDICT_OF
 
 CASES = ("none", "unity", "hinf")
@@ -48,6 +49,16 @@ class DynamicLoadExperiment:
 
     name = "dynamic_load"
     steps = ("dynamic loads",)
+
+    def check(self, overrides: dict) -> None:
+        """The runs follow a sine (the derivative-lag floor and the claims are the sine's): refuse
+        overrides that replace it, before any run."""
+        ref = load_case(f"dynamic_load_{LOADS[0]}_{CASES[0]}", 1.0, overrides).reference
+        if not isinstance(ref, SineRef):
+            raise JtfsimError(
+                f"--set reference: the {self.name} experiment follows a sine reference (Fig. 8; its claims "
+                f"and derivative-lag floor are the sine's), found type {ref.type}; leave reference unset"
+            )
 
     def run(self, context: Context) -> Section:
         dynamic = dynamic_cases(context.durations, context.overrides)

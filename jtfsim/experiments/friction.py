@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from jtfsim.errors import JtfsimError
 from jtfsim.experiments.cases import load_case, run_case
 from jtfsim.experiments.section import Claim, Context, Section
 from jtfsim.scenario import Friction
@@ -78,6 +79,16 @@ class FrictionExperiment:
 
     name = "friction"
     steps = ("friction runs",)
+
+    def check(self, overrides: dict) -> None:
+        """Every run needs the friction it measures: refuse overrides that remove it, before any run."""
+        for law in LAWS:
+            scen = load_case(f"friction_{law}", DURATION_S, overrides)
+            if not any(isinstance(e, Friction) for e in scen.plant.effects):
+                raise JtfsimError(
+                    f"--set plant.effects: the {self.name} experiment measures a friction effect, and "
+                    f"friction_{law} has none after the overrides; keep one in plant.effects"
+                )
 
     def run(self, context: Context) -> Section:
         cases = {

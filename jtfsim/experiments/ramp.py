@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from jtfsim.errors import JtfsimError
 from jtfsim.experiments import bands, claims, spectral
 from jtfsim.experiments.cases import COHERENCE_MIN, Case, finite, load_case, model_grid, run_case, yes
 from jtfsim.experiments.section import Context, Section
@@ -55,12 +56,25 @@ def ramp_case(case: str, durations, overrides: dict | None = None, nominal_actua
     c = run_case(scen)
     ts = c.result.timeseries
     # S_t = theta / tau_s (eq. 8); the ramp part is removed with the reference
-    est = spectral.estimate_frequency_response(
-        ts["tau_s"], ts["theta"] - ts["reference"], scen.controller.rate_hz
-    )
+    est = _estimate(c, ts["tau_s"], ts["theta"] - ts["reference"])
     c.estimates["st"] = est
     c.models["st"] = transfer.sensitivities(scen, est.frequency_hz, c.q).torque
     return c
+
+
+def _estimate(case: Case, x: np.ndarray, y: np.ndarray) -> spectral.FrequencyResponseEstimate:
+    """y/x from one run's log, as soon as it has run; a run too short for it (one that ended early,
+    or overrides that shorten it) is refused naming the run and where it ended."""
+    try:
+        return spectral.estimate_frequency_response(x, y, case.scenario.controller.rate_hz)
+    except JtfsimError as err:
+        m = case.result.metrics
+        raise JtfsimError(
+            f"run {case.scenario.name}: {m.verdict}"
+            + (f" ({m.divergence})" if m.divergence else "")
+            + f", ended at {m.final_time_s:g} s of {case.scenario.duration_s:g} s; its spectral estimate "
+            f"cannot be made: {err}"
+        ) from None
 
 
 def true_actuator_response(scen: Scenario, frequency_hz) -> np.ndarray:
@@ -106,7 +120,7 @@ def rebuilt_motor_torque(case: Case) -> np.ndarray:
 def identify_actuator(case: Case) -> spectral.FirstOrderDelayFit:
     """H = tau_d / u from measurable signals (u, encoder, sensor) and its first-order-plus-delay fit (Fig. 3)."""
     rate = case.scenario.controller.rate_hz
-    est = spectral.estimate_frequency_response(case.result.timeseries["u"], rebuilt_motor_torque(case), rate)
+    est = _estimate(case, case.result.timeseries["u"], rebuilt_motor_torque(case))
     case.estimates["actuator"] = est
     case.models["actuator"] = true_actuator_response(case.scenario, est.frequency_hz)
     return spectral.fit_first_order_delay(

@@ -38,15 +38,26 @@ def write(
 
 
 def failed_claims(summary: dict) -> list[dict]:
-    """The claims of a reproduction that do not hold."""
-    return [c for c in summary["claims"] if not c["holds"]]
+    """The claims of a reproduction that do not hold (not those that could not be evaluated)."""
+    return [c for c in summary["claims"] if c["holds"] is False]
+
+
+def unevaluated_claims(summary: dict) -> list[dict]:
+    """The claims a reproduction had no data for."""
+    return [c for c in summary["claims"] if c["holds"] is None]
+
+
+def tally(summary: dict) -> tuple[str, str]:
+    """("N of M", note): how many claims hold, and a note of how many could not be evaluated ("" if none)."""
+    claims, unevaluated = summary["claims"], len(unevaluated_claims(summary))
+    held = sum(c["holds"] is True for c in claims)
+    return f"{held} of {len(claims)}", (f" ({unevaluated} not evaluated: no data)" if unevaluated else "")
 
 
 def markdown(summary: dict, figures: list[str], video: str | None = None, experiments=EXPERIMENTS) -> str:
     """The report text: every number from `summary`, each claim of the paper checked against it,
     then each of `experiments`' own lines (the paper's reproduction by default)."""
     claims = summary["claims"]
-    held = sum(c["holds"] for c in claims)
     overrides = summary.get("overrides") or {}
     paper = tuple(experiments)[: len(EXPERIMENTS)] == EXPERIMENTS
     title = (
@@ -70,7 +81,7 @@ def markdown(summary: dict, figures: list[str], video: str | None = None, experi
         + ". Every number below was computed by this run; a claim holds only if its criterion,"
         " evaluated on those numbers, is met.",
         "",
-        f"## {heading}: {held} of {len(claims)} hold as stated",
+        "## {}: {} hold as stated{}".format(heading, *tally(summary)),
         "",
         "Each row quotes the paper, computes its criterion over the band shown from estimates whose "
         "coherence is at least the threshold shown, and says whether it follows from the loop's "

@@ -117,6 +117,10 @@ def run_experiments(
     context = Context(
         QUICK if quick else FULL, dict(overrides or {}), design_from_identified, progress or (lambda step: None)
     )
+    for experiment in experiments:  # what each needs of the overrides, before the first run
+        check = getattr(experiment, "check", None)
+        if check is not None:
+            check(context.overrides)
     for experiment in experiments:
         context.sections[experiment.name] = experiment.run(context)
     summary: dict[str, Any] = {"quick": quick, "design_from_identified_actuator": design_from_identified}

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from jtfsim.errors import JtfsimError
 from jtfsim.experiments.cases import Case, load_case, run_case
 from jtfsim.experiments.lockin import amplitudes
 from jtfsim.experiments.section import Claim, Context, Section
@@ -83,6 +84,15 @@ class RippleExperiment:
 
     name = "ripple"
     steps = ("ripple runs",)
+
+    def check(self, overrides: dict) -> None:
+        """The runs need the cogging or ripple they measure: refuse overrides that remove it, before any run."""
+        for law in LAWS:
+            if not harmonics_of(load_case(f"ripple_{law}", DURATION_S, overrides)):
+                raise JtfsimError(
+                    f"--set plant.effects: the {self.name} experiment measures cogging and ripple harmonics, and "
+                    f"ripple_{law} has none after the overrides; keep a cogging or ripple effect in plant.effects"
+                )
 
     def run(self, context: Context) -> Section:
         cases = {
@@ -200,16 +210,20 @@ def ripple_claims(summary: dict[str, Any]) -> list[Claim]:
     for i, law in enumerate(LAWS[1:]):
         label = "unity" if law == "unity" else "H∞"
         misfit = [abs(r["attenuation_db"][law] - r["predicted_attenuation_db"][law]) for r in rows]
-        worst = max(misfit) if misfit else float("nan")
+        worst = max(misfit) if misfit else None
         claims.append(
             Claim(
                 f"r{2 * i + 1}",
                 "ripple experiment",
                 f"the linear loop predicts how much {label} JTF attenuates each cogging and ripple harmonic",
-                f"largest |simulated − predicted| attenuation {worst:.2f} dB over {len(rows)} harmonics in "
-                f"{BAND_HZ[0]:g}–{BAND_HZ[1]:g} Hz",
+                (
+                    f"largest |simulated − predicted| attenuation {worst:.2f} dB over {len(rows)} harmonics in "
+                    f"{BAND_HZ[0]:g}–{BAND_HZ[1]:g} Hz"
+                    if misfit
+                    else f"not evaluated: no cogging or ripple harmonic in {BAND_HZ[0]:g}–{BAND_HZ[1]:g} Hz"
+                ),
                 f"≤ {TOLERANCE_DB:g} dB",
-                bool(misfit) and worst <= TOLERANCE_DB,
+                worst <= TOLERANCE_DB if misfit else None,
                 {"max_misfit_db": worst, "harmonics": len(rows), "tolerance_db": TOLERANCE_DB},
                 band_hz=list(BAND_HZ),
                 basis="structural",  # a linear response to a small torque: any parameters
@@ -217,16 +231,20 @@ def ripple_claims(summary: dict[str, Any]) -> list[Claim]:
         )
         cogging = [r for r in rows if r["effect"] == "cogging"]
         short = [r["paper_ratio_db"][law] - TOLERANCE_DB - r["attenuation_db"][law] for r in cogging]
-        shortfall = max(short) if short else float("nan")
+        shortfall = max(short) if short else None
         claims.append(
             Claim(
                 f"r{2 * i + 2}",
                 "issue 18 (paper §2.3: S_t = −S_d χ)",
                 f"{label} JTF attenuates a cogging harmonic at f by at least the paper's |S_t/S_d| ratio minus 1 dB",
-                f"largest shortfall of the simulated attenuation below −20 log10 |χ| − 1 dB: {shortfall:+.1f} dB "
-                f"over {len(cogging)} cogging harmonics",
+                (
+                    f"largest shortfall of the simulated attenuation below −20 log10 |χ| − 1 dB: {shortfall:+.1f} dB "
+                    f"over {len(cogging)} cogging harmonics"
+                    if short
+                    else f"not evaluated: no cogging harmonic in {BAND_HZ[0]:g}–{BAND_HZ[1]:g} Hz"
+                ),
                 "≤ 0 dB",
-                bool(short) and shortfall <= 0,
+                shortfall <= 0 if short else None,
                 {"max_shortfall_db": shortfall, "harmonics": len(cogging)},
                 band_hz=list(BAND_HZ),
                 basis="structural",  # Q never measures a torque on the rotor

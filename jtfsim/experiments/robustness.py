@@ -61,7 +61,7 @@ def claims_for(values: dict[str, float], quick: bool) -> dict[str, bool]:
     from jtfsim.experiments.reproduce import run_experiments
 
     rep = run_experiments((RampExperiment(), DynamicLoadExperiment()), quick=quick, overrides=values)
-    return {c["id"]: bool(c["holds"]) for c in rep.summary["claims"]}
+    return {c["id"]: c["holds"] is True for c in rep.summary["claims"]}
 
 
 def _context():

@@ -6,7 +6,9 @@ to plain data) and its claims, each a `Claim` computed from that summary. It als
 part of ``report.md`` from a summary alone (``report_lines(summary)``: a report can be
 re-rendered from ``summary.json``), draws its figures (``figures(section, sections)``,
 name to Figure; ``sections`` holds the sections run before it) and may write data files
-(``write_files(section, directory)``). `reproduce` is a list of
+(``write_files(section, directory)``). An experiment that needs something of the scenarios
+(a sine reference, a friction effect) says so in ``check(overrides)``, which raises a
+JtfsimError before the first run of a reproduction when the overrides take it away. `reproduce` is a list of
 experiments (`jtfsim.experiments.reproduce.EXPERIMENTS`); a later experiment reads an
 earlier one's section through the `Context` (the Lambda identification uses the actuator
 fitted by the ramp experiment).
@@ -31,7 +33,7 @@ class Claim:
     paper: str  # the paper's words
     quantity: str  # what this run computed, as text
     criterion: str
-    holds: bool
+    holds: bool | None  # None: not evaluated (the run has no data the criterion could be computed on)
     values: dict[str, Any]  # the numbers behind `quantity` and `criterion`
     band_hz: list[float] | None = None  # the frequency band the criterion is computed over
     coherence_min: float | None = None  # estimates count only where their coherence is at least this

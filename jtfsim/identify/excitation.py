@@ -16,6 +16,7 @@ import numpy as np
 from jtfsim.errors import JtfsimError
 from jtfsim.scenario import MultisineRef, Scenario
 from jtfsim.scenario.multisine import lines_hz, multisine
+from jtfsim.scenario.timing import check_whole_ticks
 
 PEAK_FRACTION = 0.8
 
@@ -66,6 +67,10 @@ def predicted_command(scenario: Scenario, reference: np.ndarray) -> np.ndarray:
 def excitation(scenario: Scenario, spec: MultisineRef, duration_s: float) -> Excitation:
     """The excitation of `spec` at the scenario's control rate for `duration_s`; refused if it would clip."""
     nyquist = scenario.controller.rate_hz / 2
+    try:
+        check_whole_ticks(spec.period_s, scenario.controller.rate_hz, "--period")
+    except ValueError as err:
+        raise JtfsimError(str(err)) from None
     if spec.f_max_hz >= nyquist:
         raise JtfsimError(f"--f-max {spec.f_max_hz:g} Hz: must be below the Nyquist frequency {nyquist:g} Hz")
     if lines_hz(spec.f_min_hz, spec.f_max_hz, spec.period_s).size == 0:

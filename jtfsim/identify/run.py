@@ -52,6 +52,7 @@ class Identification:
     sources: list[str]
     base: Scenario
     spectra: spectral.Spectra
+    period_change: float | None  # of the logs' command over the multisine's period (None: no multisine)
     fit: fitting.Fit
     model_error: float
     scenario: Scenario  # identified.yaml: the identified joint in the log's loop
@@ -95,6 +96,7 @@ class Identification:
                 "segments": sp.n_segments,
                 "segment_s": sp.segment_samples * self.scenario.control_period_s,
                 "periodic": sp.periodic,
+                "period_change": self.period_change,
                 "settle_s": spectral.SETTLE_S,
                 "quantum_theta_rad": sp.quanta[0],
                 "quantum_tau_s_nm": sp.quanta[1],
@@ -152,10 +154,24 @@ def identify(
                 f"(controller.rate_hz = {base.controller.rate_hz:g}); the model needs one sample per tick"
             )
     multisine = _excitation(base)
+    change = None
     if multisine is not None:
-        length = round(multisine.period_s / dt)
+        length = round(multisine.period_s / dt)  # a whole number of ticks: the scenario checks it
+        change = spectral.period_change(logs, length)
+    if change is not None and change <= spectral.MAX_PERIOD_CHANGE:
         lines = lines_hz(multisine.f_min_hz, multisine.f_max_hz, multisine.period_s)
         spectra = spectral.estimate(logs, length, True, (0, np.inf), lines)
+    elif change is not None:  # the scenario says periodic, the log does not repeat: no periodic averaging
+        segment = round(spectral.APERIODIC_SEGMENT_S / dt)
+        warnings.warn(
+            f"identify: the logs' command changes by {change:.0%} from one {multisine.period_s:g} s period of "
+            f"the scenario's multisine to the next (periodic averaging needs at most "
+            f"{spectral.MAX_PERIOD_CHANGE:.0%}); estimated without it, from Hann segments of "
+            f"{spectral.APERIODIC_SEGMENT_S:g} s",
+            JtfsimWarning,
+            stacklevel=2,
+        )
+        spectra = spectral.estimate(logs, segment, False, (1.0, 0.45 / dt))
     else:
         spectra = spectral.estimate(logs, round(1.0 / dt), False, (1.0, 0.45 / dt))
     nominal = joint_parameters(base)
@@ -184,6 +200,7 @@ def identify(
         sources=[str(Path(s)) for s in sources],
         base=base,
         spectra=spectra,
+        period_change=change,
         fit=result,
         model_error=model_error,
         scenario=ident,

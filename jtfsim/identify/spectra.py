@@ -2,7 +2,8 @@
 
 With a periodic excitation (the multisine) the segments are whole periods under a rectangular
 window, so the excited lines carry no leakage and the sampled plant's response is estimated
-bin for bin; otherwise Hann segments overlapping by half. The first SETTLE_S (at least one
+bin for bin; otherwise Hann segments overlapping by half. Whether the log's command does
+repeat every period is measured first (`period_change`), not assumed from the scenario. The first SETTLE_S (at least one
 segment) of each log is dropped: the loop's start-up transient. Each bin carries the standard deviation of its
 estimate: the H1 random error ``|H| sqrt((1 - coh) / (2 n coh))`` (Bendat and Piersol) and,
 where the log's values sit on a grid (an encoder's or an ADC's quantum q), the quantisation
@@ -25,6 +26,14 @@ SETTLE_S = 3.0
 # a lightly damped resonance by a fraction of its width), not the noise, bounds agreement there
 RELATIVE_FLOOR = 0.01
 MIN_LINES = 20  # bins with coherence above 0.9 in both channels: fewer is too little excitation
+# periodic averaging needs a command that repeats: above this change from one period to the next
+# (`period_change`) the estimate is not periodic. Measured on identification.yaml's log: 0.0005 with
+# its 1 s period, 0.59 when the excitation's period is 1.0005 s (the lines then leak, and the fit's
+# intervals missed the true dampings).
+MAX_PERIOD_CHANGE = 0.05
+# Hann segments of an excitation that does not repeat at the ticks: 4 s resolve the 1 Hz line spacing
+# and the lightly damped modes (with 1 s segments the rotor and sensor dampings' intervals missed)
+APERIODIC_SEGMENT_S = 4.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,6 +66,25 @@ def _segments(x: np.ndarray, length: int, periodic: bool, skip: int) -> np.ndarr
     return np.stack([x[s : s + length] for s in starts]) if starts.size else np.zeros((0, length))
 
 
+def _settled(length: int, dt: float) -> int:
+    """Samples dropped at a log's start: SETTLE_S rounded up to whole segments, at least one."""
+    return length * max(1, int(np.ceil(SETTLE_S / (length * dt))))
+
+
+def period_change(logs, length: int) -> float:
+    """How much each log's command u changes from one period of `length` samples to the next after
+    the start-up transient: sqrt(sum |p_k+1 - p_k|^2 / sum (|p_k+1|^2 + |p_k|^2)) over consecutive
+    periods p_k (means removed), 0 for a command that repeats, about 1 for one unrelated from
+    period to period; inf with fewer than two periods."""
+    change, size = 0.0, 0.0
+    for log in logs:
+        seg = _segments(log.u, length, True, _settled(length, log.dt))
+        seg = seg - seg.mean(axis=1, keepdims=True)
+        change += float(np.sum((seg[1:] - seg[:-1]) ** 2))
+        size += float(np.sum(seg[1:] ** 2 + seg[:-1] ** 2))
+    return float(np.sqrt(change / size)) if size > 0 else float("inf")
+
+
 def estimate(logs, segment_samples: int, periodic: bool, band_hz: tuple[float, float], lines_hz=None) -> Spectra:
     """Pooled H1 of every log (module doc) on the bins in `band_hz` (or exactly `lines_hz`)."""
     window = np.ones(segment_samples) if periodic else np.hanning(segment_samples)
@@ -66,8 +94,7 @@ def estimate(logs, segment_samples: int, periodic: bool, band_hz: tuple[float, f
         raise JtfsimError(f"logs: sampled at different rates ({sorted(dts)} s); give logs of one rate")
     for log in logs:
         for key in spectra:
-            skip = segment_samples * max(1, int(np.ceil(SETTLE_S / (segment_samples * log.dt))))
-            seg = _segments(getattr(log, key), segment_samples, periodic, skip)
+            seg = _segments(getattr(log, key), segment_samples, periodic, _settled(segment_samples, log.dt))
             seg = seg - seg.mean(axis=1, keepdims=True)
             spectra[key].append(np.fft.rfft(seg * window, axis=1))
     u, y1, y2 = (np.concatenate(spectra[k]) for k in ("u", "theta", "tau_s"))

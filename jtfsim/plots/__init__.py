@@ -37,12 +37,26 @@ def save(fig: Figure, path: str | Path, options: FigureOptions | None = None) ->
             try:
                 fig.savefig(tmp, dpi=options.dpi, format=fmt, metadata=_metadata(fmt))
                 os.replace(tmp, target)
-            except BaseException:
+            except BaseException as err:
                 with contextlib.suppress(OSError):
                     tmp.unlink()
+                disk = _first_os_error(err)
+                if disk is not None and disk is not err:
+                    raise disk from None  # matplotlib's clean-up failed after the disk did: the disk is the cause
                 raise
             written.append(target)
     return written
+
+
+def _first_os_error(err: BaseException | None) -> OSError | None:
+    """The OSError (a full disk) that `err` arose while handling, or `err` itself; None if none."""
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, OSError):
+            return err
+        seen.add(id(err))
+        err = err.__context__
+    return None
 
 
 def save_all(figures: dict[str, Figure], directory: str | Path, options: FigureOptions | None = None) -> None:

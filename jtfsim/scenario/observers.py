@@ -73,7 +73,8 @@ class ObserverKeys(Strict):
 
     @model_validator(mode="after")
     def _dob_below_nyquist(self) -> ObserverKeys:
+        # only for the law that runs the DOB: an unused section's default must not refuse a low rate
         nyquist = getattr(self, "rate_hz", 1000.0) / 2
-        if self.dob.bandwidth_hz >= nyquist:
+        if getattr(self, "law", "pid_dob") == "pid_dob" and self.dob.bandwidth_hz >= nyquist:
             raise ValueError(f"dob.bandwidth_hz = {self.dob.bandwidth_hz} must be below rate_hz/2 = {nyquist}")
         return self

@@ -39,7 +39,7 @@ from jtfsim.scenario.sections import (
     Strict,
     SumRef,
 )
-from jtfsim.scenario.timing import check_time_grid
+from jtfsim.scenario.timing import check_time_grid, check_whole_ticks
 
 MAX_NAME_LENGTH = 200  # characters; the default output directory uses a shorter slug of it
 
@@ -123,6 +123,8 @@ class Scenario(Strict):
                     f"{where}.f_max_hz = {item.f_max_hz} must be below the "
                     f"Nyquist frequency controller.rate_hz/2 = {nyquist}"
                 )
+            if isinstance(item, sections.MultisineRef):
+                check_whole_ticks(item.period_s, self.controller.rate_hz, f"{where}.period_s")
             if isinstance(item, NoiseDisturbance | NoiseRef) and item.bandwidth_hz >= nyquist:
                 raise ValueError(
                     f"{where}.bandwidth_hz = {item.bandwidth_hz} must be below the "

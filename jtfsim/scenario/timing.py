@@ -48,3 +48,17 @@ def check_time_grid(timestep_s: float, control_period_s: float, delay_s: float) 
             f"nsample x simulation.timestep_s = {samples} x {timestep_s:g} s = {buffer_s:g} s"
         )
     whole_steps(delay_s, timestep_s, "actuator.delay_s")
+
+
+def check_whole_ticks(period_s: float, rate_hz: float, what: str) -> None:
+    """ValueError naming `what` and the nearest valid periods unless `period_s` is a whole number
+    of control ticks: a signal periodic over a fraction of a tick never repeats at the ticks, so
+    averaging it period by period would mix in leakage that passes for the plant's response."""
+    if is_whole(period_s, 1.0 / rate_hz):
+        return
+    ticks = period_s * rate_hz
+    nearest = [n / rate_hz for n in (math.floor(ticks), math.ceil(ticks)) if n >= 1]
+    raise ValueError(
+        f"{what} = {period_s:.12g} s is {ticks:.6g} control ticks at controller.rate_hz = {rate_hz:g} Hz; "
+        f"a period must be a whole number of ticks: the nearest are {' and '.join(f'{p:.12g} s' for p in nearest)}"
+    )

@@ -115,7 +115,7 @@ def run_sweep(
     sweep_path = resources.scenario_source(sweep_path)[0]  # a file, else a shipped sweep by name
     spec, base = load_sweep(sweep_path)
     resolved = _resolved_sweep(spec, sweep_path)
-    target = _checked_target(out_dir, resolved, overwrite)
+    target = _checked_target(out_dir, resolved, overwrite, [sweep_path, base_file(sweep_path, spec.base)])
     check_cases(count(spec), limits, where=f"{one_line(str(sweep_path), 120)}: grid")
     try:
         cases = expand(spec, base)
@@ -168,12 +168,15 @@ def run_sweep(
             dask_runner.close()
 
 
-def _checked_target(out_dir: str | Path, resolved: dict[str, Any], overwrite: bool) -> outputs.Target:
+def _checked_target(
+    out_dir: str | Path, resolved: dict[str, Any], overwrite: bool, inputs: list[Path]
+) -> outputs.Target:
     """The output rules for a sweep: a sweep directory of the same sweep file is resumed, one of
-    another file only replaced with `overwrite`, anything else as for every command."""
+    another file only replaced with `overwrite`, anything else as for every command (the sweep
+    file and its base scenario are inputs it may not be, contain or lie inside)."""
     if overwrite:
-        return outputs.check(out_dir, kind="sweep", overwrite=True)
-    target = outputs.check(out_dir, kind="sweep", reuse=True)
+        return outputs.check(out_dir, kind="sweep", overwrite=True, inputs=inputs)
+    target = outputs.check(out_dir, kind="sweep", reuse=True, inputs=inputs)
     stored_path = target.path / "sweep.yaml"
     if target.state == "ours" and stored_path.is_file():
         stored = sc.read_yaml(stored_path)

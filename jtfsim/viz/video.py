@@ -17,7 +17,7 @@ import numpy as np
 
 from jtfsim import limits
 from jtfsim.errors import JtfsimError, one_line
-from jtfsim.files import check_name_room, is_regular
+from jtfsim.files import check_name_room, is_regular, refuse_inputs, refuse_links
 from jtfsim.formats import temporary_sibling
 from jtfsim.renames import rename_no_replace
 from jtfsim.sim.result import RunResult
@@ -79,9 +79,10 @@ def _writer():
     return imageio_ffmpeg
 
 
-def check_target(path: str | Path, overwrite: bool = False, fps: float = DEFAULT_FPS) -> Path:
+def check_target(path: str | Path, overwrite: bool = False, fps: float = DEFAULT_FPS, inputs=()) -> Path:
     """The video path, refused before any work if its suffix is unknown or it exists (unless `overwrite`),
-    or if `fps` is outside what the encoder takes."""
+    if it goes through a link, is or lies inside one of the `inputs` (the runs it shows), or if
+    `fps` is outside what the encoder takes."""
     if not encode.MIN_FPS <= fps <= encode.MAX_FPS:
         raise JtfsimError(
             f"--fps {fps:g}: expected {encode.MIN_FPS:g} to {encode.MAX_FPS:g} frames per second"
@@ -89,8 +90,8 @@ def check_target(path: str | Path, overwrite: bool = False, fps: float = DEFAULT
     path = Path(path)
     if path.suffix.lower() not in SUFFIXES:
         raise JtfsimError(f"{path}: a video file needs one of the suffixes {', '.join(SUFFIXES)}")
-    if path.is_symlink():
-        raise JtfsimError(f"{path}: is a symbolic link; give the video file itself")
+    refuse_links(path, f"--out {one_line(str(path), 120)}")
+    refuse_inputs(path, inputs, f"--out {one_line(str(path), 120)}")
     if path.is_dir():
         raise JtfsimError(f"{path}: is a directory, not a video file")
     check_name_room(
