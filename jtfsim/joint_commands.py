@@ -70,6 +70,7 @@ def identify(args: argparse.Namespace) -> int:
 def excitation(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
+    from jtfsim.identify.excitation import check
     from jtfsim.identify.excitation import excitation as make
     from jtfsim.identify.run import base_scenario
     from jtfsim.scenario import MultisineRef, describe_validation_error, load
@@ -90,6 +91,7 @@ def excitation(args: argparse.Namespace) -> int:
             raise JtfsimError(f"{_OPTIONS[field]} {values[field]:g}: {rule}") from None
         raise JtfsimError(f"excitation: {field}{': ' + rule if rule else ''}") from None
     duration = args.duration if args.duration is not None else scen.duration_s
+    check(scen, spec, duration)
     out = Path(args.out)
     _check_signal_target(out, args.overwrite, [args.scenario])
     signal = make(scen, spec, duration)

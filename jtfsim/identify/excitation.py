@@ -64,8 +64,10 @@ def predicted_command(scenario: Scenario, reference: np.ndarray) -> np.ndarray:
     return signal.dlsim(system, reference[:, None])[1][:, 0]
 
 
-def excitation(scenario: Scenario, spec: MultisineRef, duration_s: float) -> Excitation:
-    """The excitation of `spec` at the scenario's control rate for `duration_s`; refused if it would clip."""
+def check(scenario: Scenario, spec: MultisineRef, duration_s: float) -> int:
+    """The control ticks of the excitation of `spec` for `duration_s` at the scenario's rate;
+    JtfsimError naming the option if the period is off the tick grid, a line at or above Nyquist,
+    the band holds no line, or the run is too short or too long (all before the signal is made)."""
     nyquist = scenario.controller.rate_hz / 2
     try:
         check_whole_ticks(spec.period_s, scenario.controller.rate_hz, "--period")
@@ -82,6 +84,12 @@ def excitation(scenario: Scenario, spec: MultisineRef, duration_s: float) -> Exc
     ticks = round(duration_s * scenario.controller.rate_hz)
     if ticks > 10_000_000:
         raise JtfsimError(f"--duration {duration_s:g} s is {ticks:.3g} ticks; the limit is 1e7")
+    return ticks
+
+
+def excitation(scenario: Scenario, spec: MultisineRef, duration_s: float) -> Excitation:
+    """The excitation of `spec` at the scenario's control rate for `duration_s`; refused if it would clip."""
+    ticks = check(scenario, spec, duration_s)
     t = np.arange(ticks) / scenario.controller.rate_hz
     reference = multisine(t, spec.rms, spec.f_min_hz, spec.f_max_hz, spec.period_s)
     peak = float(np.max(np.abs(predicted_command(scenario, reference))))

@@ -115,8 +115,11 @@ class Scenario(Strict):
     @model_validator(mode="after")
     def _bandwidth_below_nyquist(self) -> Scenario:
         nyquist = self.controller.rate_hz / 2
-        terms = self.reference.terms if isinstance(self.reference, SumRef) else [self.reference]
-        noises = [("disturbance", self.disturbance)] + [("reference", t) for t in terms]
+        if isinstance(self.reference, SumRef):
+            terms = [(f"reference.terms.{i}", t) for i, t in enumerate(self.reference.terms)]
+        else:
+            terms = [("reference", self.reference)]
+        noises = [("disturbance", self.disturbance), *terms]
         for where, item in noises:
             if isinstance(item, sections.MultisineRef) and item.f_max_hz >= nyquist:
                 raise ValueError(
