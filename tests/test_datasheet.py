@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import errno
 import json
+import os
 
 import numpy as np
 import pypdf
@@ -81,3 +83,66 @@ def test_datasheet_bad_input_writes_nothing(tmp_path):
     code, _, stderr = run_cli("datasheet", SHEET, "--out", tmp_path / "o", "--inertia-range", "2", "1")
     assert_one_error_line(code, stderr, "--inertia-range 2 1")
     assert not (tmp_path / "o").exists()
+
+
+class _FullDisk:
+    """A PDF writer's file that takes `room` bytes, then fails as a full disk does (ENOSPC)."""
+
+    def __init__(self, fh, room: int):
+        self._fh, self._room = fh, room
+
+    def write(self, data):
+        self._room -= len(data)
+        if self._room < 0:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return self._fh.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self._fh, name)
+
+
+@pytest.fixture
+def full_disk_in_pdf(monkeypatch):
+    """The disk fills while matplotlib writes a PDF's first stream (its clean-up then fails too)."""
+    from matplotlib.backends import backend_pdf
+
+    opened = backend_pdf.PdfFile.__init__
+
+    def init(self, *args, **kwargs):
+        opened(self, *args, **kwargs)
+        self.fh = _FullDisk(self.fh, 1000)
+
+    monkeypatch.setattr(backend_pdf.PdfFile, "__init__", init)
+
+
+def test_a_full_disk_in_the_pdf_names_the_output_and_keeps_the_old_result(tmp_path, full_disk_in_pdf):
+    import matplotlib.pyplot as plt
+
+    from jtfsim import outputs, plots
+    from jtfsim.errors import JtfsimError
+    from jtfsim.formats import FigureOptions
+
+    with outputs.output_directory(tmp_path / "out", kind="datasheet") as stage:
+        (stage / "datasheet.json").write_text("{}")
+    before = (tmp_path / "out" / "datasheet.json").read_bytes()
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    with pytest.raises(JtfsimError, match=r"^--out .*out: results could not be written \(No space left on device\); nothing replaced$"):
+        with outputs.output_directory(tmp_path / "out", kind="datasheet", overwrite=True) as stage:
+            plots.save(fig, stage / "datasheet", FigureOptions(("pdf",), 72))
+    plt.close(fig)
+    assert (tmp_path / "out" / "datasheet.json").read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging directory left
+
+
+@pytest.mark.slow  # a second datasheet (about 10 s); the test above covers the same path
+def test_datasheet_on_a_full_disk_exits_2_naming_out(sheet, tmp_path, full_disk_in_pdf):
+    import shutil
+
+    from cli_helpers import snapshot
+
+    shutil.copytree(sheet, tmp_path / "old")
+    before = snapshot(tmp_path)
+    code, _, stderr = run_cli("datasheet", SHEET, "--out", tmp_path / "old", *GRID, "--overwrite")
+    assert_one_error_line(code, stderr, f"--out {tmp_path / 'old'}", "No space left on device")
+    assert snapshot(tmp_path) == before

@@ -102,3 +102,12 @@ def test_json_schema_lists_the_sections():
     assert schema["additionalProperties"] is False
     for key in ("plant", "actuator", "controller", "reference", "disturbance", "duration_s", "seed"):
         assert key in schema["properties"]
+
+
+def test_an_unused_dob_section_does_not_refuse_a_low_control_rate():
+    # 10 Hz: Nyquist 5 Hz, below the DOB's default 10 Hz corner, which only pid_dob uses
+    low = {"controller": {"rate_hz": 10.0, "pid": {"derivative_filter_hz": 2.0}}, "simulation": {"timestep_s": 1e-4}}
+    assert scenario.from_dict(low).controller.rate_hz == 10.0
+    low["controller"]["law"] = "pid_dob"
+    with pytest.raises(JtfsimError, match=r"dob.bandwidth_hz = 10.0 must be below rate_hz/2 = 5.0"):
+        scenario.from_dict(low)
