@@ -6,10 +6,9 @@ The rules for a command's output directory (README, "Output directories"):
 - an empty directory is written into;
 - a directory jtfsim wrote (it holds the marker `MARKER`, a manifest of what was written)
   is replaced only when the caller passes ``overwrite=True``;
-- anything else (a directory with other content, a file, a path through a file, a place
-  that cannot be written, a symbolic link anywhere in the path as given, a path that is,
-  contains or lies inside one of the command's inputs) is refused with a JtfsimError,
-  before any work.
+- anything else (a directory with other content, a file, a path through a file or a link, a
+  place that cannot be written, one of the command's inputs, a path inside or holding one)
+  is refused with a JtfsimError, before any work.
 
 Results are written into a staging directory next to the target,
 ``.<name>.jtfsim-staging-<pid>-<random>``; when the work is done the manifest is written
@@ -41,15 +40,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from jtfsim import files as paths
 from jtfsim.errors import JtfsimError, one_line
-from jtfsim.files import (
-    check_name_room,
-    is_regular,
-    read_regular,
-    refuse_inputs,
-    refuse_links,
-    refuse_planted,
-)
+from jtfsim.files import check_name_room, is_regular, read_regular, refuse_planted
 from jtfsim.formats import json_text, write_text_atomic
 from jtfsim.renames import exchange, rename_no_replace
 from jtfsim.version import __version__
@@ -186,22 +179,19 @@ class Target:
         return one_line(str(self.path), 160)
 
 
-def check(
-    path: str | Path, *, kind: str, overwrite: bool = False, reuse: bool = False, inputs: Iterable[str | Path] = ()
-) -> Target:
+def check(path: str | Path, *, kind: str, overwrite=False, reuse=False, inputs: Iterable[str | Path] = ()) -> Target:
     """Check an output directory against the rules; JtfsimError naming `--out` and the rule broken.
 
     overwrite: a directory jtfsim wrote may be replaced. reuse: one it wrote for the same
-    kind is used as it is (a sweep resumes in its directory). inputs: the files and
-    directories the command reads, which the output may not be, contain or lie inside.
+    kind is used as it is (a sweep resumes in its directory). inputs: what the command reads.
     """
     where = f"--out {one_line(str(path), 160)}"
     if not str(path) or "\0" in str(path):
         raise JtfsimError(f"{where}: not a usable path")
     try:
         absolute = Path(os.path.abspath(path))
-        refuse_links(path, where)
-        refuse_inputs(absolute, inputs, where)
+        paths.refuse_links(path, where)
+        paths.refuse_inputs(absolute, inputs, where)
         if not absolute.exists():
             _check_creatable(absolute, where)
             check_name_room(absolute, STAGING_EXTRA, where)  # the staging directory beside it

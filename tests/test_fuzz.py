@@ -345,3 +345,88 @@ def test_fuzz_special_files(profile):
             shutil.rmtree(root, ignore_errors=True)
 
     check()
+
+
+# -- --out against the command's own inputs: equal to, inside, holding one, through links -----
+
+READ_AND_WRITE = ["run", "design", "analyze", "datasheet", "identify", "sweep", "render", "excitation"]
+
+
+@pytest.fixture(scope="module")
+def made_run(tmp_path_factory):
+    """A run directory jtfsim wrote: its scenario.yaml and timeseries are the inputs below."""
+    out = tmp_path_factory.mktemp("made") / "R"
+    code, _, err = run_cli("run", SCENARIOS / "dynamic_load_0.7_unity.yaml", "--set", "duration_s=0.02", "--no-plots", "--out", out)
+    assert code == 0, err
+    return out
+
+
+def overlap_args(command: str, relation: str, link: str) -> list[str]:
+    """A command line whose --out is (`relation` "is"), lies inside ("inside") or holds ("holds") one of
+    its inputs in the run directory R; `link`: "input" reads it through L -> R, "out" writes through L."""
+    src, dst = ("L", "R") if link == "input" else ("R", "L") if link == "out" else ("R", "R")
+    scenario_file = f"{src}/scenario.yaml"
+    outs = {"is": [f"{dst}/scenario.yaml"], "inside": [f"{dst}/scenario.yaml/x"], "holds": [dst, "--overwrite"]}
+    if command in ("run", "design", "analyze", "datasheet"):
+        extra = ["--set", "controller.torque_feedback={hinf: {}}"] if command == "design" else []
+        return [command, scenario_file, *extra, "--out", *outs[relation]]
+    if command == "identify":
+        log = {"is": src, "inside": src, "holds": f"{src}/timeseries.npz"}[relation]
+        out = {"is": [dst, "--overwrite"], "inside": [f"{dst}/sub"], "holds": [dst, "--overwrite"]}[relation]
+        return ["identify", log, "--out", *out]
+    if command == "sweep":  # sw.yaml (base: the run's scenario) is written beside R
+        out = {"is": ["sw.yaml"], "inside": ["sw.yaml/x"], "holds": [dst, "--overwrite"]}[relation]
+        return ["sweep", "sw.yaml", "--workers", "1", "--no-plots", "--out", *out]
+    if command == "render":  # a video file cannot hold an input: inside the run directory
+        return ["render", src, "--out", f"{dst}/v.mp4"]
+    out = {"is": [f"{dst}/scenario.yaml", "--overwrite"], "inside": [f"{dst}/scenario.yaml/x.csv"]}
+    return ["excitation", "--scenario", scenario_file, "--duration", "2", "--out", *out.get(relation, out["is"])]
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_out_against_the_inputs(profile, made_run):
+    @PROFILES[profile]
+    @given_(
+        st.sampled_from(READ_AND_WRITE),
+        st.sampled_from(["is", "inside", "holds"]),
+        st.sampled_from(["none", "input", "out"]),
+    )
+    def check(command, relation, link):
+        root = _sandbox()
+        try:
+            shutil.copytree(made_run, root / "R")
+            (root / "L").symlink_to(root / "R")
+            (root / "sw.yaml").write_text(
+                _yaml({"base": "R/scenario.yaml" if link != "input" else "L/scenario.yaml", "set": {"duration_s": 0.02},
+                       "grid": {"seed": [1]}, "boundaries": {"enabled": False}})
+            )
+            args = overlap_args(command, relation, link)
+            code, err = check_invocation(root, args, None)
+            event(f"{command} {relation} via {link}: exit {code}")
+            assert code == 2, (args, err)  # never a result that replaces or lands in its own input
+            assert "the input" in err or "symbolic link" in err, (args, err)
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_excitation_periods_off_the_tick_grid(profile):
+    @PROFILES[profile]
+    @given_(st.integers(1, 2000), st.floats(0.01, 0.99), st.sampled_from([1000.0, 500.0, 2000.0]))
+    def check(ticks, fraction, rate):
+        root = _sandbox()
+        try:
+            period = (ticks + fraction) / rate
+            args = ["excitation", "--period", repr(period), "--f-max", "200", "--duration", repr(3 * period)]
+            args += ["--set", f"controller.rate_hz={rate:g}", "--out", "sig.csv"]
+            code, err = check_invocation(root, args, "sig.csv")
+            assert code == 2, err
+            if "whole number of ticks" in err:  # not refused first for another rule (the period's bounds)
+                assert f"{ticks / rate:.12g} s and {(ticks + 1) / rate:.12g} s" in err, err
+            event("tick rule" if "whole number of ticks" in err else "another rule")
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()

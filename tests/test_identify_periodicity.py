@@ -90,7 +90,7 @@ def test_the_aperiodic_excitation_of_the_report_gets_intervals_that_hold_the_tru
     # with periodic averaging the rotor damping came out 0.003 (interval -0.68..0.69) and the
     # sensor stiffness, load inertia and time constant intervals missed; measured now: all but
     # the gravity stiffness hold (6.0, interval 4.5..7.5, against 22.0: the 1 Hz lines leave the
-    # 0.8 Hz pendulum mode to Hann leakage), which is left out here and stated in docs/identification.md
+    # 0.8 Hz pendulum mode to Hann leakage), which is left out here and stated in docs/inputs-and-outputs.md
     for name, value in truth.items():
         low, high = report["parameters"][name]["interval_95"]
         assert low <= value <= high, (name, value, low, high)
