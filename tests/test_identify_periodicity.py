@@ -39,10 +39,10 @@ def test_period_change_is_zero_for_a_repeating_command_and_the_closed_form_other
         assert spectra.period_change([_log(period, 6.0)], 1000) == pytest.approx(expected, rel=0.003)
 
 
-def _chosen(monkeypatch, tmp_path, period_s):
+def _chosen(monkeypatch, tmp_path, period_s, seconds=12.0):
     """(segment samples, periodic) identify chooses for a bench log excited with `period_s`,
     identification.yaml (1 s periods) as its loop; the estimate itself is not run."""
-    log = _log(period_s)
+    log = _log(period_s, seconds)
     write_table(tmp_path, "bench", {"t": log.t, "u": log.u, "theta": log.theta, "tau_s": log.tau_s}, ["csv"])
     chosen = {}
 
@@ -68,8 +68,16 @@ def test_a_repeating_log_is_averaged_period_by_period(monkeypatch, tmp_path):
 
 def test_a_log_that_does_not_repeat_is_estimated_without_it_and_says_so(monkeypatch, tmp_path):
     chosen, said = _chosen(monkeypatch, tmp_path, 1.0005)
-    assert chosen == {"segment": round(spectra.APERIODIC_SEGMENT_S / DT), "periodic": False}
-    assert len(said) == 1 and "estimated without it" in said[0] and "1 s period" in said[0]
+    # 12 s: two 4 s Hann segments after the 3 s start-up (dropped in whole segments: 4 s)
+    assert chosen == {"segment": 4000, "periodic": False}
+    assert len(said) == 1 and "estimated without it" in said[0] and "1 s period" in said[0] and "of 4 s" in said[0]
+
+
+def test_a_short_aperiodic_log_gets_the_longest_segments_it_has_two_of(monkeypatch, tmp_path):
+    # 7 s: the 3 s start-up dropped in whole segments leaves 3 s after 4 s segments (none fits), and
+    # 3 s after 2 s ones, which hold two overlapping by half
+    chosen, said = _chosen(monkeypatch, tmp_path, 1.0005, 7.0)
+    assert chosen == {"segment": 2000, "periodic": False} and "of 2 s" in said[0]
 
 
 @pytest.mark.slow  # about 10 s: a 20 s simulation and a fit; the two tests above cover the choice

@@ -121,7 +121,7 @@ def test_kalman_gain_satisfies_the_filter_riccati_equation():
 @pytest.mark.parametrize(
     ("values", "match"),
     [
-        ({"controller.dob.bandwidth_hz": 600.0}, "dob.bandwidth_hz"),
+        ({"controller.law": "pid_dob", "controller.dob.bandwidth_hz": 600.0}, "dob.bandwidth_hz"),
         ({"controller.dob.order": 1}, "order"),
         ({"controller.dob.nominal.inertia": -1.0}, "inertia"),
         ({"controller.kalman.process_noise.rotor_disturbance": 0.0}, "rotor_disturbance"),

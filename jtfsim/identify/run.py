@@ -162,12 +162,16 @@ def identify(
         lines = lines_hz(multisine.f_min_hz, multisine.f_max_hz, multisine.period_s)
         spectra = spectral.estimate(logs, length, True, (0, np.inf), lines)
     elif change is not None:  # the scenario says periodic, the log does not repeat: no periodic averaging
-        segment = round(spectral.APERIODIC_SEGMENT_S / dt)
+        shortest = min(log.u.size for log in logs)
+        segment = next(
+            (n for n in (round(s / dt) for s in spectral.APERIODIC_SEGMENT_S)
+             if spectral.segment_count(shortest, n, dt, False) >= 2),
+            round(spectral.APERIODIC_SEGMENT_S[-1] / dt),
+        )
         warnings.warn(
             f"identify: the logs' command changes by {change:.0%} from one {multisine.period_s:g} s period of "
             f"the scenario's multisine to the next (periodic averaging needs at most "
-            f"{spectral.MAX_PERIOD_CHANGE:.0%}); estimated without it, from Hann segments of "
-            f"{spectral.APERIODIC_SEGMENT_S:g} s",
+            f"{spectral.MAX_PERIOD_CHANGE:.0%}); estimated without it, from Hann segments of {segment * dt:g} s",
             JtfsimWarning,
             stacklevel=2,
         )

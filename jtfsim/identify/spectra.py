@@ -32,8 +32,9 @@ MIN_LINES = 20  # bins with coherence above 0.9 in both channels: fewer is too l
 # intervals missed the true dampings).
 MAX_PERIOD_CHANGE = 0.05
 # Hann segments of an excitation that does not repeat at the ticks: 4 s resolve the 1 Hz line spacing
-# and the lightly damped modes (with 1 s segments the rotor and sensor dampings' intervals missed)
-APERIODIC_SEGMENT_S = 4.0
+# and the lightly damped modes (with 1 s segments the rotor and sensor dampings' intervals missed);
+# a log too short for two of them gets the longest of 2 s and 1 s that it has two of
+APERIODIC_SEGMENT_S = (4.0, 2.0, 1.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,6 +70,11 @@ def _segments(x: np.ndarray, length: int, periodic: bool, skip: int) -> np.ndarr
 def _settled(length: int, dt: float) -> int:
     """Samples dropped at a log's start: SETTLE_S rounded up to whole segments, at least one."""
     return length * max(1, int(np.ceil(SETTLE_S / (length * dt))))
+
+
+def segment_count(samples: int, length: int, dt: float, periodic: bool) -> int:
+    """Segments of `length` an estimate takes from a log of `samples` (after the start-up transient)."""
+    return _segments(np.zeros(samples), length, periodic, _settled(length, dt)).shape[0]
 
 
 def period_change(logs, length: int) -> float:
