@@ -24,6 +24,16 @@ SHORT = ("--duration", "2")  # two periods of the default 1 s: the shortest acce
 
 
 @pytest.fixture
+def small_signal(monkeypatch):
+    """A few ticks stand for the signal: what these tests check is how it is written."""
+
+    def small(scenario, spec, duration_s):
+        return signal_module.Excitation(spec, np.arange(4) * 1e-3, np.zeros(4), 1.0, 150.0)
+
+    monkeypatch.setattr(signal_module, "excitation", small)
+
+
+@pytest.fixture
 def no_work(monkeypatch):
     """Fail the test if the signal is made (a refusal must come before it)."""
 
@@ -101,7 +111,7 @@ def test_a_read_only_place_is_refused_first_naming_the_users_path(tmp_path, no_w
     assert list(read_only.iterdir()) == []
 
 
-def test_a_full_disk_names_the_out_and_keeps_the_old_file(tmp_path, monkeypatch):
+def test_a_full_disk_names_the_out_and_keeps_the_old_file(tmp_path, monkeypatch, small_signal):
     (tmp_path / "sig.csv").write_text("t,reference\n0,0\n")  # a signal it wrote before (its header)
     before = snapshot(tmp_path)
 
@@ -120,7 +130,7 @@ def _dead_pid() -> int:
     return proc.pid
 
 
-def test_a_killed_writers_temporary_files_are_removed_and_nothing_else(tmp_path):
+def test_a_killed_writers_temporary_files_are_removed_and_nothing_else(tmp_path, small_signal):
     dead = _dead_pid()
     left = tmp_path / f".sig.csv.{dead}-0123abcd.tmp"  # what a kill mid-write leaves: the header first
     left.write_text("t,reference\n0,0.001\n0.001,")

@@ -193,6 +193,24 @@ def test_kill_during_a_real_overwrite_leaves_one_complete_result(tmp_path):
         assert len([p for p in tmp_path.iterdir() if outputs.STAGING in p.name]) <= 1
 
 
+@pytest.mark.fuzz
+def test_kill_during_excitation_leaves_nothing_the_next_run_keeps(tmp_path):
+    # killed at random instants while it writes; the next run onto the same --out leaves the signal alone
+    command = [sys.executable, "-m", "jtfsim", "excitation", "--duration", "20", "--out", str(tmp_path / "sig.csv")]
+    start = time.perf_counter()
+    subprocess.run(command, cwd=ROOT, check=True, capture_output=True)
+    duration = time.perf_counter() - start
+    rng = random.Random(5)
+    for trial in range(12):
+        proc = subprocess.Popen([*command, "--overwrite"], cwd=ROOT, stderr=subprocess.DEVNULL)
+        time.sleep((0.5 + 0.5 * (trial + rng.random()) / 12) * 1.1 * duration)  # the write is near the end
+        proc.kill()
+        proc.wait()
+        assert (tmp_path / "sig.csv").read_text().startswith("t,reference\n"), trial  # old or new, whole
+    subprocess.run([*command, "--overwrite"], cwd=ROOT, check=True, capture_output=True)
+    assert [p.name for p in tmp_path.iterdir()] == ["sig.csv"]
+
+
 # -- hostile text: control characters, huge integers, wrong tags (issue 23) -------------------
 
 CONTROL_CHARS = [
@@ -383,9 +401,13 @@ def overlap_args(command: str, relation: str, link: str) -> list[str]:
     return ["excitation", "--scenario", scenario_file, "--duration", "2", "--out", *out.get(relation, out["is"])]
 
 
+# test_output_apart.py refuses one case of each command in the default run: the fast profile samples fewer
+OVERLAP_PROFILES = {"fast": settings(PROFILES["fast"], max_examples=6), "long": PROFILES["long"]}
+
+
 @pytest.mark.parametrize("profile", [FAST, LONG])
 def test_fuzz_out_against_the_inputs(profile, made_run):
-    @PROFILES[profile]
+    @OVERLAP_PROFILES[profile]
     @given_(
         st.sampled_from(READ_AND_WRITE),
         st.sampled_from(["is", "inside", "holds"]),

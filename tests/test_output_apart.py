@@ -54,7 +54,9 @@ CASES = {
     "sweep: out holds the base scenario": ["sweep", "SWEEP", "--out", "R", "--overwrite", "--no-plots"],
     "render: video inside the run": ["render", "R", "--out", "R/v.mp4"],
     "render: video inside it through a link": ["render", "L", "--out", "R/v.mp4"],
-    "excitation: out is the scenario": ["excitation", "--scenario", "R/scenario.yaml", "--out", "R/scenario.yaml", "--overwrite"],
+    "excitation: out is the scenario": [
+        "excitation", "--scenario", "R/scenario.yaml", "--duration", "2", "--out", "R/scenario.yaml", "--overwrite"
+    ],
 }
 
 
