@@ -121,3 +121,18 @@ def test_an_out_through_a_link_to_a_directory_is_refused(tmp_path, args):
     code, _, err = run_cli(*args, "--out", tmp_path / name, cwd=tmp_path)
     assert_one_error_line(code, err, "goes through the symbolic link")
     assert snapshot(tmp_path / "target") == before
+
+
+def test_a_full_disk_during_a_sweep_names_its_out(tmp_path, monkeypatch):
+    import errno
+    import os
+
+    from jtfsim.sweep import runner
+
+    def full(path, text):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))  # as a write() fails: no file name
+
+    monkeypatch.setattr(runner, "write_text_atomic", full)
+    sweep = _sweep(tmp_path, str(BASE))
+    code, _, err = run_cli("sweep", sweep, "--out", "sw", "--workers", "1", "--no-plots", cwd=tmp_path)
+    assert_one_error_line(code, err, "--out", "sw: could not be written (No space left on device)", "resumes")

@@ -162,7 +162,13 @@ def run_sweep(
             result.out_dir = Path(out_dir)
             return result
         inplace.claim_in_place(out_dir, kind="sweep", command="sweep")
-        return job.run(Path(out_dir), notify if target.state == "ours" else None)
+        try:
+            return job.run(Path(out_dir), notify if target.state == "ours" else None)
+        except OSError as err:  # a full disk while written in place: say where, and what is kept
+            raise JtfsimError(
+                f"--out {target.label}: could not be written ({err.strerror or type(err).__name__}); the sweep "
+                "stops, and a rerun resumes from the cases it logged"
+            ) from None
     finally:
         if dask_runner is not None:
             dask_runner.close()
