@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     scen = _checked_scenario(args, args.scenario)
     # everything that can reject the input happens before the output directory exists
     out = _default_run_directory(scen, args.overrides) if args.out is None else Path(args.out)
-    target = outputs.check(out, kind="run", overwrite=args.overwrite)
+    target = outputs.check(out, kind="run", overwrite=args.overwrite, inputs=[args.scenario])
     with console.working(args, f"{scen.name}: building the model and Q"):
         compiled = setup.compile(scen)
     with console.working(args, f"{scen.name}: simulating {scen.duration_s:g} s"):
@@ -80,7 +80,7 @@ def _default_run_directory(scen: scenario.Scenario, overrides: list[str]) -> Pat
 
 
 def reproduce(args: argparse.Namespace) -> int:
-    from jtfsim.experiments import report, reproduce
+    from jtfsim.experiments import report, report_front, reproduce
 
     figures = _figure_options(args)
     overrides = scenario.parse_overrides(args.overrides)
@@ -117,13 +117,11 @@ def reproduce(args: argparse.Namespace) -> int:
         if args.video:
             video.reproduction_video(rep.dynamic, stage / console.REPRODUCTION_VIDEO)
         report.write(rep, stage, figures, console.REPRODUCTION_VIDEO if args.video else None)
-    claims = rep.summary["claims"]
     failed = report.failed_claims(rep.summary)
     if args.json:
         console.print_json({"out": str(out), "report": str(out / "report.md"), "summary": rep.summary})
-    console.summary(
-        args, f"{len(claims) - len(failed)} of {len(claims)} claims of the paper hold -> {out / 'report.md'}"
-    )
+    held, note = report_front.tally(rep.summary)
+    console.summary(args, f"{held} claims of the paper hold{note} -> {out / 'report.md'}")
     for claim in failed:
         console.summary(
             args,
@@ -142,7 +140,9 @@ def design(args: argparse.Namespace) -> int:
             f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
             f"found {scen.controller.torque_feedback!r}"
         )
-    target = None if args.out is None else outputs.check(args.out, kind="design", overwrite=args.overwrite)
+    target = None if args.out is None else outputs.check(
+        args.out, kind="design", overwrite=args.overwrite, inputs=[args.scenario]
+    )
     with console.working(args, f"{scen.name}: designing Q"):
         result = setup.torque_filter(scen)[1]  # refuses an unstable Q
     summary = export.design_summary(result)
@@ -167,10 +167,10 @@ def design(args: argparse.Namespace) -> int:
     return 0
 
 
-def design_check_line(check: dict) -> str:
+def design_check_line(record: dict) -> str:
     """One line on the design where it runs: its discretisation, the sampled loop at the design
     loads, and the objective its Q(z) meets up to Nyquist."""
-    loads = check["design_loads"] or []
+    loads = record["design_loads"] or []
     where = (
         f"sampled loop stable at its {len(loads)} design loads "
         f"{min(c['load_inertia'] for c in loads):.4g}-{max(c['load_inertia'] for c in loads):.4g} kg m^2 "
@@ -178,7 +178,7 @@ def design_check_line(check: dict) -> str:
         if loads
         else "no design loads (its W1 does not depend on the load)"
     )
-    return f"  {check['discretisation']}: {where}; objective with Q(z) up to Nyquist {check['discrete_norm']:.4g}"
+    return f"  {record['discretisation']}: {where}; objective with Q(z) up to Nyquist {record['discrete_norm']:.4g}"
 
 
 def analyze(args: argparse.Namespace) -> int:
@@ -193,7 +193,9 @@ def analyze(args: argparse.Namespace) -> int:
     lo, hi = args.inertia_range
     limits.check_inertia_range((lo, hi), "--inertia-range")
     limits.check_grid_points(args.grid_points, limits.Limits.of(args.allow_large))
-    target = None if args.out is None else outputs.check(args.out, kind="analyze", overwrite=args.overwrite)
+    target = None if args.out is None else outputs.check(
+        args.out, kind="analyze", overwrite=args.overwrite, inputs=[args.scenario]
+    )
     q = setup.torque_filter(scen)[0]
     report = analysis.analyze(scen, q, (lo, hi), args.grid_points)
     for warning in report["warnings"]:
@@ -290,8 +292,8 @@ def render(args: argparse.Namespace) -> int:
     from jtfsim.viz import replay, video
 
     bounds = limits.Limits.of(args.allow_large)
-    target = video.check_target(args.out, args.overwrite, args.fps)
     inputs = [args.input, *args.side_by_side]
+    target = video.check_target(args.out, args.overwrite, args.fps, inputs)
     with console.working(args, f"loading {len(inputs)} run(s)"):
         runs = [replay.load(path, args.overrides, run_limits=bounds) for path in inputs]
     with console.working(args, f"rendering {target}"):

@@ -204,6 +204,24 @@ def test_kill_during_a_real_overwrite_leaves_one_complete_result(tmp_path):
         assert len([p for p in tmp_path.iterdir() if outputs.STAGING in p.name]) <= 1
 
 
+@pytest.mark.fuzz
+def test_kill_during_excitation_leaves_nothing_the_next_run_keeps(tmp_path):
+    # killed at random instants while it writes; the next run onto the same --out leaves the signal alone
+    command = [sys.executable, "-m", "jtfsim", "excitation", "--duration", "20", "--out", str(tmp_path / "sig.csv")]
+    start = time.perf_counter()
+    subprocess.run(command, cwd=ROOT, check=True, capture_output=True)
+    duration = time.perf_counter() - start
+    rng = random.Random(5)
+    for trial in range(12):
+        proc = subprocess.Popen([*command, "--overwrite"], cwd=ROOT, stderr=subprocess.DEVNULL)
+        time.sleep((0.5 + 0.5 * (trial + rng.random()) / 12) * 1.1 * duration)  # the write is near the end
+        proc.kill()
+        proc.wait()
+        assert (tmp_path / "sig.csv").read_text().startswith("t,reference\n"), trial  # old or new, whole
+    subprocess.run([*command, "--overwrite"], cwd=ROOT, check=True, capture_output=True)
+    assert [p.name for p in tmp_path.iterdir()] == ["sig.csv"]
+
+
 # -- hostile text: control characters, huge integers, wrong tags (issue 23) -------------------
 
 CONTROL_CHARS = [
@@ -410,5 +428,94 @@ def test_fuzz_hostile_law(profile):
                 _one_line_naming_the_law(lane.error)
             else:
                 assert isinstance(lane, RunResult) and (lane.metrics.verdict == "non_finite") == (expected == "non_finite")
+
+    check()
+
+
+# -- --out against the command's own inputs: equal to, inside, holding one, through links -----
+
+READ_AND_WRITE = ["run", "design", "analyze", "datasheet", "identify", "sweep", "render", "excitation"]
+
+
+@pytest.fixture(scope="module")
+def made_run(tmp_path_factory):
+    """A run directory jtfsim wrote: its scenario.yaml and timeseries are the inputs below."""
+    out = tmp_path_factory.mktemp("made") / "R"
+    code, _, err = run_cli("run", SCENARIOS / "dynamic_load_0.7_unity.yaml", "--set", "duration_s=0.02", "--no-plots", "--out", out)
+    assert code == 0, err
+    return out
+
+
+def overlap_args(command: str, relation: str, link: str) -> list[str]:
+    """A command line whose --out is (`relation` "is"), lies inside ("inside") or holds ("holds") one of
+    its inputs in the run directory R; `link`: "input" reads it through L -> R, "out" writes through L."""
+    src, dst = ("L", "R") if link == "input" else ("R", "L") if link == "out" else ("R", "R")
+    scenario_file = f"{src}/scenario.yaml"
+    outs = {"is": [f"{dst}/scenario.yaml"], "inside": [f"{dst}/scenario.yaml/x"], "holds": [dst, "--overwrite"]}
+    if command in ("run", "design", "analyze", "datasheet"):
+        extra = ["--set", "controller.torque_feedback={hinf: {}}"] if command == "design" else []
+        return [command, scenario_file, *extra, "--out", *outs[relation]]
+    if command == "identify":
+        log = {"is": src, "inside": src, "holds": f"{src}/timeseries.npz"}[relation]
+        out = {"is": [dst, "--overwrite"], "inside": [f"{dst}/sub"], "holds": [dst, "--overwrite"]}[relation]
+        return ["identify", log, "--out", *out]
+    if command == "sweep":  # sw.yaml (base: the run's scenario) is written beside R
+        out = {"is": ["sw.yaml"], "inside": ["sw.yaml/x"], "holds": [dst, "--overwrite"]}[relation]
+        return ["sweep", "sw.yaml", "--workers", "1", "--no-plots", "--out", *out]
+    if command == "render":  # a video file cannot hold an input: inside the run directory
+        return ["render", src, "--out", f"{dst}/v.mp4"]
+    out = {"is": [f"{dst}/scenario.yaml", "--overwrite"], "inside": [f"{dst}/scenario.yaml/x.csv"]}
+    return ["excitation", "--scenario", scenario_file, "--duration", "2", "--out", *out.get(relation, out["is"])]
+
+
+# test_output_apart.py refuses one case of each command in the default run: the fast profile samples fewer
+OVERLAP_PROFILES = {"fast": settings(PROFILES["fast"], max_examples=6), "long": PROFILES["long"]}
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_out_against_the_inputs(profile, made_run):
+    @OVERLAP_PROFILES[profile]
+    @given_(
+        st.sampled_from(READ_AND_WRITE),
+        st.sampled_from(["is", "inside", "holds"]),
+        st.sampled_from(["none", "input", "out"]),
+    )
+    def check(command, relation, link):
+        root = _sandbox()
+        try:
+            shutil.copytree(made_run, root / "R")
+            (root / "L").symlink_to(root / "R")
+            (root / "sw.yaml").write_text(
+                _yaml({"base": "R/scenario.yaml" if link != "input" else "L/scenario.yaml", "set": {"duration_s": 0.02},
+                       "grid": {"seed": [1]}, "boundaries": {"enabled": False}})
+            )
+            args = overlap_args(command, relation, link)
+            code, err = check_invocation(root, args, None)
+            event(f"{command} {relation} via {link}: exit {code}")
+            assert code == 2, (args, err)  # never a result that replaces or lands in its own input
+            assert "the input" in err or "symbolic link" in err, (args, err)
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_excitation_periods_off_the_tick_grid(profile):
+    @PROFILES[profile]
+    @given_(st.integers(1, 2000), st.floats(0.01, 0.99), st.sampled_from([1000.0, 500.0, 2000.0]))
+    def check(ticks, fraction, rate):
+        root = _sandbox()
+        try:
+            period = (ticks + fraction) / rate
+            args = ["excitation", "--period", repr(period), "--f-max", "200", "--duration", repr(3 * period)]
+            args += ["--set", f"controller.rate_hz={rate:g}", "--out", "sig.csv"]
+            code, err = check_invocation(root, args, "sig.csv")
+            assert code == 2, err
+            if "whole number of ticks" in err:  # not refused first for another rule (the period's bounds)
+                assert f"{ticks / rate:.12g} s and {(ticks + 1) / rate:.12g} s" in err, err
+            event("tick rule" if "whole number of ticks" in err else "another rule")
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
 
     check()

@@ -43,8 +43,8 @@ def write(
 
 
 def failed_claims(summary: dict) -> list[dict]:
-    """The claims of a reproduction that do not hold."""
-    return [c for c in summary["claims"] if not c["holds"]]
+    """The claims of a reproduction that do not hold (not those that could not be evaluated)."""
+    return [c for c in summary["claims"] if c["holds"] is False]
 
 
 def markdown(summary: dict, figures: list[str], video: str | None = None, experiments=EXPERIMENTS) -> str:

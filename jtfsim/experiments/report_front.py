@@ -10,11 +10,22 @@ __all__ = ["CLAIM_COLUMNS", "EXPERIMENTS", "files_note", "front", "video_caption
 CLAIM_COLUMNS = ("", "the paper says", "where", "band, coherence", "this run", "criterion", "basis", "holds")
 
 
+def unevaluated_claims(summary: dict) -> list[dict]:
+    """The claims a reproduction had no data for."""
+    return [c for c in summary["claims"] if c["holds"] is None]
+
+
+def tally(summary: dict) -> tuple[str, str]:
+    """("N of M", note): how many claims hold, and a note of how many could not be evaluated ("" if none)."""
+    claims, unevaluated = summary["claims"], len(unevaluated_claims(summary))
+    held = sum(c["holds"] is True for c in claims)
+    return f"{held} of {len(claims)}", (f" ({unevaluated} not evaluated: no data)" if unevaluated else "")
+
+
 def front(summary: dict, experiments=EXPERIMENTS) -> dict:
     """What both renderings of a report open with: the title, the mode line, the claims'
     heading and explanation, and each claim as its table cells (the last, holds, as a flag)."""
     claims = summary["claims"]
-    held = sum(c["holds"] for c in claims)
     overrides = summary.get("overrides") or {}
     paper = tuple(experiments)[: len(EXPERIMENTS)] == EXPERIMENTS
     title = (
@@ -49,8 +60,8 @@ def front(summary: dict, experiments=EXPERIMENTS) -> dict:
         if c.get("coherence_min") is not None:
             shown += f", γ² ≥ {c['coherence_min']:g}"
         cells = [f"({c['id']})", f"“{c['paper']}”", c["where"], shown, c["quantity"], c["criterion"], c.get("basis", "calibrated")]
-        rows.append((cells, bool(c["holds"])))
-    heading = ("The paper's claims" if paper else "Claims") + f": {held} of {len(claims)} hold as stated"
+        rows.append((cells, c["holds"]))  # True, False, or None: not evaluated (no data)
+    heading = ("The paper's claims" if paper else "Claims") + ": {} hold as stated{}".format(*tally(summary))
     return {"title": title, "mode": mode, "heading": heading, "explanation": explanation, "claims": rows}
 
 

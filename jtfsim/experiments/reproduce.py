@@ -128,6 +128,10 @@ def run_experiments(
         progress or (lambda step: None),
         limits=limits,
     )
+    for experiment in experiments:  # what each needs of the overrides, before the first run
+        check = getattr(experiment, "check", None)
+        if check is not None:
+            check(context.overrides)
     check_limits({f for e in experiments for f in e.scenario_files}, context.durations, context.overrides, limits)
     for experiment in experiments:
         context.sections[experiment.name] = experiment.run(context)

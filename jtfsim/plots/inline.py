@@ -24,6 +24,7 @@ th, td { border: 1px solid #bbb; padding: 0.25em 0.5em; text-align: left; vertic
 th { background: #eee; }
 tr.holds td { background: #e3f3e0; }
 tr.fails td { background: #f8dcdc; }
+tr.unevaluated td { background: #ececec; }
 img { max-width: 100%; }
 code { background: #f3f3f3; padding: 0 0.2em; }
 """

@@ -40,7 +40,7 @@ from jtfsim.scenario.sections import (
     Strict,
     SumRef,
 )
-from jtfsim.scenario.timing import check_time_grid
+from jtfsim.scenario.timing import check_time_grid, check_whole_ticks
 
 MAX_NAME_LENGTH = 200  # characters; the default output directory uses a shorter slug of it
 
@@ -119,14 +119,19 @@ class Scenario(Strict):
     @model_validator(mode="after")
     def _bandwidth_below_nyquist(self) -> Scenario:
         nyquist = self.controller.rate_hz / 2
-        terms = self.reference.terms if isinstance(self.reference, SumRef) else [self.reference]
-        noises = [("disturbance", self.disturbance)] + [("reference", t) for t in terms]
+        if isinstance(self.reference, SumRef):
+            terms = [(f"reference.terms.{i}", t) for i, t in enumerate(self.reference.terms)]
+        else:
+            terms = [("reference", self.reference)]
+        noises = [("disturbance", self.disturbance), *terms]
         for where, item in noises:
             if isinstance(item, sections.MultisineRef) and item.f_max_hz >= nyquist:
                 raise ValueError(
                     f"{where}.f_max_hz = {item.f_max_hz} must be below the "
                     f"Nyquist frequency controller.rate_hz/2 = {nyquist}"
                 )
+            if isinstance(item, sections.MultisineRef):
+                check_whole_ticks(item.period_s, self.controller.rate_hz, f"{where}.period_s")
             if isinstance(item, NoiseDisturbance | NoiseRef) and item.bandwidth_hz >= nyquist:
                 raise ValueError(
                     f"{where}.bandwidth_hz = {item.bandwidth_hz} must be below the "
