@@ -16,6 +16,7 @@ ORDER = [
     "experiments.md",
     "sweeps.md",
     "identification.md",
+    "logs.md",
     "arm.md",
     "python-api.md",
     "model.md",
