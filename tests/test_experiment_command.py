@@ -77,7 +77,7 @@ def test_an_override_that_takes_away_what_an_experiment_needs_is_refused_first(t
 
 
 def test_a_claim_without_data_is_not_evaluated_and_counted_apart():
-    from jtfsim.experiments import report, ripple
+    from jtfsim.experiments import report, report_front, ripple
 
     row = {  # one harmonic, above the claims' band: nothing to evaluate them on
         "effect": "cogging", "frequency_hz": 10 * ripple.BAND_HZ[1],
@@ -88,8 +88,8 @@ def test_a_claim_without_data_is_not_evaluated_and_counted_apart():
     assert [c.holds for c in claims] == [None] * 4
     assert all(c.quantity.startswith("not evaluated") and "nan" not in c.quantity for c in claims)
     summary = {"claims": [c.to_json() for c in claims]}
-    assert report.failed_claims(summary) == [] and len(report.unevaluated_claims(summary)) == 4
-    assert report.tally(summary) == ("0 of 4", " (4 not evaluated: no data)")
+    assert report.failed_claims(summary) == [] and len(report_front.unevaluated_claims(summary)) == 4
+    assert report_front.tally(summary) == ("0 of 4", " (4 not evaluated: no data)")
     # the same harmonic inside the band is evaluated (and, 8 dB off the prediction, fails)
     inside = ripple.ripple_claims({"ripple": {"harmonics": [dict(row, frequency_hz=10.0)]}})
     assert [c.holds for c in inside][::2] == [False, False]
