@@ -6,7 +6,7 @@ import pytest
 from conftest import SCENARIOS
 from slycot import sb10ad
 
-from jtfsim import scenario
+from jtfsim import arm_setup, scenario
 from jtfsim.hinf import design, frequency, synthesis
 from jtfsim.hinf.frequency import frequency_response, response
 
@@ -62,8 +62,11 @@ def test_sampled_systems_are_evaluated_on_the_unit_circle():
 
 @pytest.fixture(scope="module", params=SHIPPED, ids=[p.stem for p in SHIPPED])
 def shipped(request):
-    """A shipped H-infinity scenario's weights and synthesis."""
+    """A shipped H-infinity scenario's weights and synthesis (an arm's: its elbow joint's, the
+    joint a Q designs for; the arm itself is no one-joint plant)."""
     scen = scenario.load(request.param)
+    if scen.arm is not None:
+        scen = arm_setup.joint_scenario(scen, 2)
     with one_blas_thread():
         weights, syn = design.solve(scen)
     return scen, weights, syn
@@ -155,6 +158,8 @@ def pointwise_frequency_response(a, b, c, d, s):
 def test_designs_equal_those_of_point_by_point_evaluation(path, overrides, monkeypatch):
     # the same design with every response evaluated point by point and SB10AD started at 1e100
     scen = scenario.load(path, overrides)
+    if scen.arm is not None:
+        scen = arm_setup.joint_scenario(scen, 2)
     fast = design.synthesise(scen)
     monkeypatch.setattr(frequency, "frequency_response", pointwise_frequency_response)
     monkeypatch.setattr(synthesis, "frequency_response", pointwise_frequency_response)

@@ -148,7 +148,9 @@ def test_every_physical_quantity_has_a_documented_finite_range():
     unbounded = [
         leaf.path
         for leaf in NUMERIC
-        if leaf.kind == "number" and not (math.isfinite(leaf.bounds()[0]) and math.isfinite(leaf.bounds()[1]))
+        if leaf.kind == "number"
+        and not leaf.path.startswith("expect.")  # bounds a user states on results, not physical inputs
+        and not (math.isfinite(leaf.bounds()[0]) and math.isfinite(leaf.bounds()[1]))
     ]
     assert unbounded == ["duration_s"]
     assert len(BOUNDED) >= 45  # 50 float fields when this was written
