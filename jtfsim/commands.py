@@ -121,12 +121,12 @@ def reproduce(args: argparse.Namespace) -> int:
     if args.json:
         console.print_json({"out": str(out), "report": str(out / "report.md"), "summary": rep.summary})
     console.summary(
-        args, f"{len(claims) - len(failed)} of {len(claims)} claims of the paper hold -> {out / 'report.md'}"
+        args, f"{len(claims) - len(failed)} of {len(claims)} claims hold -> {out / 'report.md'}"
     )
     for claim in failed:
         console.summary(
             args,
-            f"claim ({claim['id']}) does not hold: {claim['paper']}: {claim['quantity']} (criterion {claim['criterion']})",
+            f"claim ({claim['id']}) does not hold: {report.claim_text(claim)}: {claim['quantity']} (criterion {claim['criterion']})",
         )
     return 0
 

@@ -1,4 +1,4 @@
-# Elbow-configuration sweep of the two-link arm (issue 20, docs/model.md §10): unity torque
+# Elbow-configuration sweep of the two-link arm (docs/model.md §10): unity torque
 # feedback on both joints, the arm horizontal, 1.5 kg at the tip, the elbow held at q2 (the
 # elbow reference's offset, amplitude 0) from stretched out (0) to folded (2 rad). Joint 1's
 # load inertia M11(q2) falls as the elbow folds, so unity gain, unstable with the arm stretched

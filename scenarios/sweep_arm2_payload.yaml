@@ -1,4 +1,4 @@
-# Payload sweep of the two-link arm (issue 20, docs/model.md §10): unity torque feedback on both
+# Payload sweep of the two-link arm (docs/model.md §10): unity torque feedback on both
 # joints, the arm horizontal (no gravity torque), the elbow held at q2 = 0 (amplitude 0, offset
 # 0: the arm stretched out, where joint 1 sees its largest load), the tip payload from 0 to 2 kg.
 # Joint 1's load inertia rises with the payload (M11 = 1.04 + 0.42 m kg m^2 at q2 = 0) and unity

@@ -1,4 +1,4 @@
-# What the observer laws assume, mapped (docs/model.md §7): the disturbance observer (pid_dob)
+# What the observer laws assume, mapped (docs/model.md §8): the disturbance observer (pid_dob)
 # and the Kalman disturbance estimator (pid_kalman) with their nominal models' inertias
 # mismatched by -50 % .. +50 % (controller.model_inertia_scale scales the DOB's J_n and the
 # Kalman model's rotor and link inertias; both models ignore the actuator delay, as they always

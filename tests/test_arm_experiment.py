@@ -1,6 +1,7 @@
 """`jtfsim experiment arm2 --quick`: its acceptance numbers, computed against independent estimates."""
 
 import pytest
+from test_claim_texts import assert_honest
 
 from jtfsim.experiments import reproduce
 
@@ -29,6 +30,15 @@ def test_coupling_reduction_agrees_with_the_linear_prediction(arm):
     assert hinf["reduction"] > 1
     assert hinf["reduction"] == pytest.approx(hinf["predicted_reduction"], rel=0.2)
     assert claims["arm1"]["holds"]
+
+
+def test_claims_quote_only_the_paper_and_label_the_self_consistency_checks(arm):
+    _, claims = arm
+    for c in claims.values():
+        assert_honest(c)
+    # the simulation against its own linearisation: a self-consistency check, not the paper's claim
+    for key in ("arm1", "arm3"):
+        assert claims[key]["source"] == "testbed" and "self-consistency check" in claims[key]["where"]
 
 
 def test_claims_follow_their_numbers(arm):

@@ -1,6 +1,5 @@
 """The inner-loop comparison: the sampled loop's S_t against the continuous model, the sweep file,
-the findings computed from a summary, and (slow) the quick experiment end to end with the
-acceptance numbers of issue 19."""
+the findings computed from a summary, and (slow) the quick experiment end to end."""
 
 import json
 
@@ -99,7 +98,7 @@ def test_inner_loops_quick_meets_the_acceptance_numbers(tmp_path):
     assert {p.name for p in out.glob("st_*.csv")} == {f"st_{law}.csv" for law in summary["laws"]}
     scenarios = sorted(p.name for p in (out / "scenarios").iterdir())
     assert "ramp-disturbance-dob.yaml" in scenarios and "dynamic-load-1.9-kalman.yaml" in scenarios
-    assert "Not included: ripple and friction" in (out / "report.md").read_text()
+    assert "are the `ripple` and `friction` experiments" in (out / "report.md").read_text()
 
 
 @pytest.mark.slow

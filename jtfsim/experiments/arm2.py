@@ -31,7 +31,7 @@ from jtfsim.sim.arm import error_rms
 LAWS = ("none", "unity", "hinf")
 LABEL = {"none": "no JTF", "unity": "unity", "hinf": "H∞"}
 SETTLE_S = 1.0  # errors are measured after the start-up
-PREDICTION_TOLERANCE = 0.2  # the issue's: simulated reduction within 20 % of the linear one
+PREDICTION_TOLERANCE = 0.2  # the testbed's reading: simulated reduction within 20 % of the linear one
 ELBOWS_DEG = (0.0, 60.0, 120.0)
 INVARIANCE_PAYLOAD_KG = 1.0
 PICK_UP = {"s": 2.0, "kg": 2.0, "elbow_rad": 0.5}
@@ -236,13 +236,10 @@ def arm_claims(summary: dict[str, Any]) -> list[Claim]:
     grav_ok = all(grav[law]["verdict"] == "stable" for law in ("none", "hinf"))
     pick = arm["pick_up"]["cases"]
     picked_ok = [law for law in ("none", "hinf") if pick[law]["verdict"] not in ("unstable", "non_finite")]
-    quote_load = (
-        "Section 3 addresses the analysis and design of torque feedback when the load torques are generated via "
-        "an external dynamical system, e.g. in robot manipulators"
-    )
     return [
         Claim(
-            "arm1", "arm2: coupling", quote_load,
+            "arm1", "arm experiment: coupling; self-consistency check: the simulation against its own linearisation",
+            "H∞ JTF lowers joint 1's RMS error by the ratio the arm's sampled linear loop predicts",
             f"joint 1's RMS error: no JTF / H∞ = {hinf['reduction']:.2f} simulated, {hinf['predicted_reduction']:.2f} "
             f"linear ({100 * off:.1f} % apart)",
             f"reduction > 1 and within {100 * PREDICTION_TOLERANCE:g} % of the linear prediction; both loops "
@@ -250,9 +247,10 @@ def arm_claims(summary: dict[str, Any]) -> list[Claim]:
             sound and hinf["reduction"] > 1.0 and off <= PREDICTION_TOLERANCE,
             {"reduction": hinf["reduction"], "predicted": hinf["predicted_reduction"], "tolerance": PREDICTION_TOLERANCE},
             basis="calibrated",
+            source="testbed",
         ),
         Claim(
-            "arm2a", "arm2: configuration invariance", quote_decouple,
+            "arm2a", "§3 (arm experiment: configuration invariance)", quote_decouple,
             "joint 1's closed-loop bandwidth, largest / least over q2 = 0, 60, 120 deg: "
             + (f"H∞ {spread_h:.2f}, no JTF {spread_n:.2f}" if spread_h and spread_n else "not stable everywhere"),
             "H∞'s spread below no JTF's, each loop stable at every q2",
@@ -260,7 +258,7 @@ def arm_claims(summary: dict[str, Any]) -> list[Claim]:
             {"hinf": spread_h, "none": spread_n},
         ),
         Claim(
-            "arm2b", "arm2: configuration invariance", quote_decouple,
+            "arm2b", "§3 (arm experiment: configuration invariance)", quote_decouple,
             "joint 1's peak sensitivity, largest − least over q2 = 0, 60, 120 deg: "
             + (f"H∞ {peak_h:.2f} dB, no JTF {peak_n:.2f} dB" if peak_h is not None and peak_n is not None else "not stable everywhere"),
             "H∞'s spread below no JTF's, each loop stable at every q2",
@@ -269,7 +267,7 @@ def arm_claims(summary: dict[str, Any]) -> list[Claim]:
         ),
         *(
             Claim(
-                f"arm6{suffix}", "arm2: workspace", quote_decouple,
+                f"arm6{suffix}", "§3 (arm experiment: workspace)", quote_decouple,
                 f"per-joint H∞, {what}, stable at {100 * grid['stable_fraction']:.0f} % of the linear map's "
                 f"{len(grid['elbow_rad']) * len(grid['payload_kg'])} (elbow angle, payload) points",
                 f"stable at every point (elbow {grid['elbow_rad'][0]:g}..{grid['elbow_rad'][-1]:g} rad, "
@@ -283,16 +281,18 @@ def arm_claims(summary: dict[str, Any]) -> list[Claim]:
             )
         ),
         Claim(
-            "arm3", "arm2: unity's boundary",
-            "simple unity gain positive torque feedback can actually deteriorate the performance, or even result in instability",
+            "arm3", "arm experiment: unity's boundary; self-consistency check: the simulation against its own "
+            "linearisation (the paper's abstract: unity gain feedback can result in instability)",
+            "unity JTF is unstable somewhere in the workspace, where the arm's sampled linear loop says it becomes so",
             boundaries.claim_text(bounds),
             f"unity unstable somewhere in the workspace; linear and simulated boundaries within {100 * boundaries.TOLERANCE:g} %",
             boundaries.agree(bounds),
             {key: bounds[key] for key in ("elbow", "payload")},
             basis="calibrated",
+            source="testbed",
         ),
         Claim(
-            "arm4", "arm2: pick-up", quote_load,
+            "arm4", "§3 (arm experiment: pick-up)", quote_decouple,
             f"joint 1's RMS error after / before picking up {arm['pick_up']['mass_kg']:g} kg: "
             f"no JTF {_ratio(pick['none']['change'])}, H∞ {_ratio(pick['hinf']['change'])}",
             "H∞'s change smaller than no JTF's, both runs bounded",
@@ -301,7 +301,7 @@ def arm_claims(summary: dict[str, Any]) -> list[Claim]:
             {"none": pick["none"]["change"], "hinf": pick["hinf"]["change"]},
         ),
         Claim(
-            "arm5", "arm2: gravity", "Positive joint torque feedback can compensate the detrimental effects of load torques",
+            "arm5", "abstract (arm experiment: gravity)", "Positive joint torque feedback can compensate the detrimental effects of load torques",
             f"joint 1's peak sag from rest under gravity, H∞ / no JTF = {sag:.3f}",
             f"at most {SAG_FACTOR:g}, both runs stable",
             grav_ok and sag <= SAG_FACTOR,

@@ -19,7 +19,7 @@ from jtfsim.experiments.cases import load_case
 from jtfsim.linear import arm as linear_arm
 from jtfsim.sim import single
 
-TOLERANCE = 0.03  # the issue's: linear and simulated boundaries within 3 %
+TOLERANCE = 0.03  # the testbed's reading: linear and simulated boundaries within 3 %
 PAYLOAD_KG = 2.0  # the elbow boundary's payload
 CAPACITY_KG = 3.0  # payloads up to this are searched (unity has no design range)
 ELBOWS = np.linspace(0.0, 2.6, 27)

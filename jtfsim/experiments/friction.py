@@ -172,13 +172,14 @@ def friction_claims(summary: dict[str, Any]) -> list[Claim]:
     claims = [
         Claim(
             "f1",
-            "friction experiment",
+            "friction experiment; basis: the simulated runs' verdicts and error peaks",
             "every run with Stribeck friction on stays bounded and finite at the default physics step",
             f"{len(good)} of {len(cases)} runs finite, not diverged, their error peaks at the last reversal "
             f"within {100 * PEAK_GROWTH_TOLERANCE:g} % of the first",
             "all",
             len(good) == len(cases),
             {"sound": good, "runs": len(cases), "peak_growth_tolerance": PEAK_GROWTH_TOLERANCE},
+            source="testbed",
         )
     ]
     for i, law in enumerate(LAWS[1:]):
@@ -187,12 +188,13 @@ def friction_claims(summary: dict[str, Any]) -> list[Claim]:
         claims.append(
             Claim(
                 f"f{i + 2}",
-                "issue 18",
+                "friction experiment; basis: the simulated RMS error near reversals",
                 f"{label} JTF lowers the tracking error near velocity reversals against no JTF",
                 f"RMS error near reversals {red:+.1f} dB against no JTF (sine)",
                 "> 0 dB",
                 red > 0,
                 {"reduction_db": red},
+                source="testbed",
             )
         )
     return claims

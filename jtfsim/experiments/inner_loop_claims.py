@@ -1,8 +1,9 @@
 """The inner-loop comparison's findings as claims computed from its summary (`inner_loops` key).
 
-Each states a proposition a reader of the comparison would ask about (issue 19: "why not a
-disturbance observer, which needs no sensor?") and whether this run's numbers bear it out; the
-thresholds are stated readings, evaluated on the numbers, never written in.
+Each is the testbed's own proposition (the paper compares no observer laws), one a reader of the
+comparison would ask about ("why not a disturbance observer, which needs no sensor?"), and whether
+this run's numbers bear it out; the thresholds are stated readings, evaluated on the numbers,
+never written in.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ def inner_loop_claims(summary: dict[str, Any]) -> list[Claim]:
     out = [
         Claim(
             "i1",
-            "issue 19, acceptance",
+            "inner-loop experiment; basis: the sampled linear loop of each law",
             "each observer law's S_t estimated from the ramp logs agrees with its sampled-loop S_t",
             "; ".join(
                 f"{NAMES[law]} max {_db(agreement[law]['max_abs_difference_db'])} over "
@@ -37,6 +38,7 @@ def inner_loop_claims(summary: dict[str, Any]) -> list[Claim]:
             band_hz=list(ramp["st_band_hz"]),
             coherence_min=ramp["coherence_min"],
             basis="structural",  # the sampled loop is exact for the linear plant, whatever its parameters
+            source="testbed",
         ),
         _boundary_claim(s),
     ]
@@ -46,7 +48,7 @@ def inner_loop_claims(summary: dict[str, Any]) -> list[Claim]:
         out.append(
             Claim(
                 f"i{3 + i}",
-                "Fig. 6 band, ramp experiment",
+                "inner-loop ramp experiment; basis: the band-mean attenuation over 5–30 Hz (the testbed's band)",
                 f"the {NAMES[law]}'s disturbance attenuation at 5–30 Hz is within {WITHIN_DB:g} dB of unity JTF's",
                 f"{NAMES[law]} {_db(mine, 1)}, unity {_db(unity, 1)}, H∞ {_db(att['5-30']['hinf'], 1)} below no JTF "
                 f"(difference {'n/a' if gap is None else f'{gap:+.1f} dB'})",
@@ -56,6 +58,7 @@ def inner_loop_claims(summary: dict[str, Any]) -> list[Claim]:
                 band_hz=list(s["ramp"]["bands_hz"]["5-30"]),
                 coherence_min=ramp["coherence_min"],
                 basis="calibrated",  # the gap depends on the assumed actuator, loads and DOB bandwidth
+                source="testbed",
             )
         )
     dyn = s["dynamic_load"]
@@ -64,12 +67,13 @@ def inner_loop_claims(summary: dict[str, Any]) -> list[Claim]:
     out.append(
         Claim(
             "i5",
-            "Fig. 8 loads, dynamic-load experiment",
+            "inner-loop dynamic-load experiment at Fig. 8's loads; basis: the runs' verdicts",
             "an observer law keeps both the 0.7 and the 1.9 kg m² link stable, as H∞ JTF does",
             "stable at both loads: " + (", ".join(NAMES[law] for law in both) or "none of the laws"),
             "DOB or Kalman among them",
             any(law in both for law in OBSERVERS),
             {"stable_loads": stable},
+            source="testbed",
         )
     )
     return out
@@ -89,13 +93,14 @@ def _boundary_claim(s: dict[str, Any]) -> Claim:
         )
     return Claim(
         "i2",
-        "issue 19, acceptance",
+        "inner-loop experiment; basis: the sampled linear loop against bisection in simulation",
         "each observer law's linear load-inertia stability boundary agrees with the boundary bisected in simulation",
         "; ".join(parts) + " (linear kg m² → simulation's difference)",
         f"every transition within ±{100 * limit:g} %",
         holds,
         values,
         basis="structural",  # exact sampling against simulation, whatever the parameters
+        source="testbed",
     )
 
 

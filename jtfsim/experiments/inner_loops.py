@@ -1,6 +1,6 @@
 """`jtfsim experiment inner-loops`: torque feedback against its alternatives on the same plant.
 
-Five inner loops, each one law (docs/model.md §7): no JTF, unity JTF, H-inf JTF (pid_jtf with its
+Five inner loops, each one law (docs/model.md §8): no JTF, unity JTF, H-inf JTF (pid_jtf with its
 Q), the disturbance observer (pid_dob: no torque sensor) and the Kalman disturbance estimator
 (pid_kalman). On the ramp-disturbance experiment: S_t estimated from the logs against the sampled
 closed loop's S_t (theta/tau_s under the link torque, `jtfsim.linear.loop.torque_sensitivity`, the
@@ -136,7 +136,6 @@ class InnerLoopsExperiment:
                 "boundary_range": list(BOUNDARY_RANGE),
                 "boundary_agreement": BOUNDARY_AGREEMENT,
                 "kalman_model_load_inertia": NOMINAL_LOAD,
-                "not_included": "ripple and friction experiments (not in this package yet)",
             }
         }
         cases = {("ramp", law): c for law, c in ramp.items()} | {("dynamic", *k): c for k, c in dynamic.items()}
@@ -185,7 +184,10 @@ class InnerLoopsExperiment:
                 rel = "n/a" if t["relative_difference"] is None else f"{100 * t['relative_difference']:+.2f} %"
                 note = f" ({t['note']})" if t["note"] else ""
                 lines.append(f"| {law} | {t['becomes']} | {t['linear']:.4g} | {sim}{note} | {rel} | {t['runs']} |")
-        return lines + ["", f"Not included: {s['not_included']}."]
+        return lines + [
+            "",
+            "Motor and bearing effects (cogging, ripple, friction) are the `ripple` and `friction` experiments.",
+        ]
 
     def figures(self, section: Section, sections: dict[str, Section]) -> dict:
         from jtfsim.plots import inner_loops as plots

@@ -42,6 +42,13 @@ def failed_claims(summary: dict) -> list[dict]:
     return [c for c in summary["claims"] if not c["holds"]]
 
 
+def claim_text(claim: dict) -> str:
+    """A claim as the report states it: the paper's words in quotes, or the testbed's proposition labelled."""
+    if claim.get("source", "paper") == "testbed":
+        return f"*testbed's proposition:* {claim['paper']}"
+    return f"“{claim['paper']}”"
+
+
 def markdown(summary: dict, figures: list[str], video: str | None = None, experiments=EXPERIMENTS) -> str:
     """The report text: every number from `summary`, each claim of the paper checked against it,
     then each of `experiments`' own lines (the paper's reproduction by default)."""
@@ -72,13 +79,14 @@ def markdown(summary: dict, figures: list[str], video: str | None = None, experi
         "",
         f"## {heading}: {held} of {len(claims)} hold as stated",
         "",
-        "Each row quotes the paper, computes its criterion over the band shown from estimates whose "
+        "Each row quotes the paper (with its section) or states one of the testbed's own propositions "
+        "(labelled so, with its basis), computes its criterion over the band shown from estimates whose "
         "coherence is at least the threshold shown, and says whether it follows from the loop's "
         "structure or holds because the assumed parameters (docs/model.md §2) were chosen for it. "
         f"{sum(c.get('basis') == 'calibrated' for c in claims)} of the {len(claims)} are calibrated: "
         "they confirm the testbed's assumed joint, not the paper's hardware.",
         "",
-        "| | the paper says | where | band, coherence | this run | criterion | basis | holds |",
+        "| | claim: the paper's words, or the testbed's own | where | band, coherence | this run | criterion | basis | holds |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for c in claims:
@@ -87,7 +95,7 @@ def markdown(summary: dict, figures: list[str], video: str | None = None, experi
         if c.get("coherence_min") is not None:
             shown += f", γ² ≥ {c['coherence_min']:g}"
         lines.append(
-            f"| ({c['id']}) | “{c['paper']}” | {c['where']} | {shown} | {c['quantity']} | {c['criterion']} | "
+            f"| ({c['id']}) | {claim_text(c)} | {c['where']} | {shown} | {c['quantity']} | {c['criterion']} | "
             f"{c.get('basis', 'calibrated')} | {yes(c['holds'])} |"
         )
     for experiment in experiments:

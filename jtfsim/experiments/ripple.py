@@ -194,7 +194,9 @@ class RippleExperiment:
 
 
 def ripple_claims(summary: dict[str, Any]) -> list[Claim]:
-    """Per law: the simulation matches the full loop's prediction; the paper's ratio, as the issue proposed it."""
+    """Per law, two of the testbed's propositions (the paper has no ripple experiment: it used a
+    ripple-free commutation law, §5): the simulation matches the full loop's prediction; and the
+    paper's |S_t/S_d| = |chi| ratio (§2.3), read as a prediction for a rotor-side torque."""
     rows = [r for r in summary["ripple"]["harmonics"] if BAND_HZ[0] <= r["frequency_hz"] <= BAND_HZ[1]]
     claims = []
     for i, law in enumerate(LAWS[1:]):
@@ -204,7 +206,7 @@ def ripple_claims(summary: dict[str, Any]) -> list[Claim]:
         claims.append(
             Claim(
                 f"r{2 * i + 1}",
-                "ripple experiment",
+                "ripple experiment; basis: the sampled linear loop's response to a rotor torque",
                 f"the linear loop predicts how much {label} JTF attenuates each cogging and ripple harmonic",
                 f"largest |simulated − predicted| attenuation {worst:.2f} dB over {len(rows)} harmonics in "
                 f"{BAND_HZ[0]:g}–{BAND_HZ[1]:g} Hz",
@@ -213,6 +215,7 @@ def ripple_claims(summary: dict[str, Any]) -> list[Claim]:
                 {"max_misfit_db": worst, "harmonics": len(rows), "tolerance_db": TOLERANCE_DB},
                 band_hz=list(BAND_HZ),
                 basis="structural",  # a linear response to a small torque: any parameters
+                source="testbed",
             )
         )
         cogging = [r for r in rows if r["effect"] == "cogging"]
@@ -221,7 +224,7 @@ def ripple_claims(summary: dict[str, Any]) -> list[Claim]:
         claims.append(
             Claim(
                 f"r{2 * i + 2}",
-                "issue 18 (paper §2.3: S_t = −S_d χ)",
+                "ripple experiment; basis: the paper's S_t = S_d χ (§2.3, eq. 8), applied to a rotor torque",
                 f"{label} JTF attenuates a cogging harmonic at f by at least the paper's |S_t/S_d| ratio minus 1 dB",
                 f"largest shortfall of the simulated attenuation below −20 log10 |χ| − 1 dB: {shortfall:+.1f} dB "
                 f"over {len(cogging)} cogging harmonics",
@@ -230,6 +233,7 @@ def ripple_claims(summary: dict[str, Any]) -> list[Claim]:
                 {"max_shortfall_db": shortfall, "harmonics": len(cogging)},
                 band_hz=list(BAND_HZ),
                 basis="structural",  # Q never measures a torque on the rotor
+                source="testbed",
             )
         )
     return claims

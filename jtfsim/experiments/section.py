@@ -24,11 +24,11 @@ from jtfsim.experiments.cases import Case, Durations
 
 @dataclass(frozen=True)
 class Claim:
-    """One claim of the paper, checked against this run."""
+    """One claim checked against this run: a sentence of the paper, or the testbed's own proposition."""
 
     id: str
-    where: str  # section and figure of the paper
-    paper: str  # the paper's words
+    where: str  # the paper's section (and figure) it quotes; for the testbed's own: the experiment and its basis
+    paper: str  # the paper's words, verbatim; for the testbed's own: the proposition
     quantity: str  # what this run computed, as text
     criterion: str
     holds: bool
@@ -38,6 +38,8 @@ class Claim:
     # "structural": follows from the loop's structure, whatever the assumed parameters;
     # "calibrated": holds because the assumed defaults were chosen for it (the conservative default)
     basis: str = "calibrated"
+    # "paper": `paper` quotes the paper at `where`; "testbed": a proposition of this testbed's, not the paper's
+    source: str = "paper"
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)

@@ -2,7 +2,7 @@
 
 Each returns the `Compensator` its law adds to the PID (jtfsim.controller.observer), from
 w = (u_{k-1}, theta_k, tau_s,k) to the estimate d_hat_k, or None when it is disabled (docs/model.md
-§7 gives the equations, discretisation, tuning rules and signs). Sign: d_hat estimates the torque
+§8 gives the equations, discretisation, tuning rules and signs). Sign: d_hat estimates the torque
 the rotor loses to everything its nominal model leaves out (the load's tau_s first), so u = PID +
 d_hat cancels it, as positive torque feedback u = PID + tau_s does. numpy/scipy; python-control's
 `dlqe` for the Kalman gain.
