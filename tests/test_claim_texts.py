@@ -5,11 +5,12 @@ no tracker words anywhere a user reads."""
 import re
 from pathlib import Path
 
+from test_inner_loops import _summary as inner_loop_summary
+
 from jtfsim.experiments import report
 from jtfsim.experiments.friction import friction_claims
 from jtfsim.experiments.inner_loop_claims import inner_loop_claims
 from jtfsim.experiments.ripple import ripple_claims
-from test_inner_loops import _summary as inner_loop_summary
 
 ROOT = Path(__file__).resolve().parents[1]
 
