@@ -144,7 +144,8 @@ def test_unity_must_be_unstable_at_the_heavier_load():
 def test_chi_sign_and_labels():
     every = claims.evaluate(passing_summary())
     assert [c.id for c in every] == ["a", "b1", "b2", "b3", "c", "d", "e", "f", "g", "h"]
-    assert {c.id for c in every if c.basis == "structural"} == {"b1", "g"}
+    # (b1) is calibrated: unity's 1-5 Hz rejection falls to 18.2 dB at actuator.time_constant_s = 0.004
+    assert {c.id for c in every if c.basis == "structural"} == {"g"}
     assert all(c.coherence_min in (None, COHERENCE_MIN) for c in every)
 
 
@@ -212,3 +213,29 @@ def test_the_report_shows_no_number_the_summary_does_not_hold():
     # a ratio of two sentinels is a computed number too: those are the factors of (c), (d), (f), (h)
     ratios = {f"{a / b:.2f}" for a in values for b in values if b}
     assert [t for t in foreign if t not in ratios] == []
+
+
+def test_a_says_its_band_is_the_testbeds_and_shows_the_upper_edge():
+    s = passing_summary()
+    edges = {"20": 29.5, "30": 27.0, "35": 25.4, "40": 23.1, "60": 17.8}
+    s["ramp"]["hinf_improvement_by_upper_edge_db"] = edges
+    a = next(c for c in claims.evaluate(s) if c.id == "a")
+    assert "the testbed's band" in a.quantity and "no band" in a.quantity
+    for edge, db in edges.items():
+        assert f"{edge} Hz: {db:.1f} dB" in a.quantity
+    assert a.values["by_upper_edge_db"] == edges
+
+
+def test_b3_summarises_its_bands_within_the_resolved_band_in_a_few_hundred_characters():
+    s = passing_summary()
+    # the H-inf / no JTF comparison broken into 60 one-bin stretches plus one wide one; the
+    # comparison with unity resolving less and reporting a band past the other's resolved edge
+    many = [[10.0 + 5 * k, 10.0 + 5 * k] for k in range(60)] + [[1.0, 8.0]]
+    s["ramp"]["hinf_below_none"] = dict(_whole(0.6), bands_hz=many, crossings_hz=[12.0 + 5 * k for k in range(119)])
+    s["ramp"]["hinf_below_unity"] = dict(_whole(0.9), resolved_hz=[1.0, 430.0], bands_hz=[[1.0, 86.0], [443.0, 443.0]])
+    b3 = next(c for c in claims.evaluate(s) if c.id == "b3")
+    assert not b3.holds
+    assert len(b3.quantity) <= 400, len(b3.quantity)
+    assert "443" not in b3.quantity  # beyond the resolved 1-430 Hz
+    assert "1–8 Hz" in b3.quantity and "1–86 Hz" in b3.quantity and "58 narrower stretches" in b3.quantity
+    assert "119 crossings" in b3.quantity and "60 %" in b3.quantity

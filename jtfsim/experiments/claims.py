@@ -25,6 +25,8 @@ UNITY_HIGH_MAX_DB = 5.0  # ... but not the fast part: at most this much better
 SUBSTANTIAL_MAX_RATIO = 0.5  # "substantially reduced by H-inf": at most half of unity's RMS error
 REDUCTION_MIN_FACTOR = 3.0  # "reduced significantly" / "large tracking errors": a factor of 3
 DECOUPLING_MAX_RATIO = 1.5  # H-inf "still has satisfactory performance" at the heavier load
+WIDEST_SHOWN = 3  # claim (b3) names the widest stretches where H-inf lies below, not every one-bin band
+UPPER_EDGES_HZ = (15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 60.0)  # claim (a)'s band, 5 Hz to each of these
 IDENTIFICATION_TOLERANCE = 0.05  # identified actuator within 5 % of the simulated hardware
 
 
@@ -36,8 +38,27 @@ def _band(band) -> str:
     return f"{band[0]:g}–{band[1]:g} Hz"
 
 
-def _bands(bands: list[list[float]]) -> str:
-    return ", ".join(_band(b) for b in bands) if bands else "nowhere"
+def _below(b: dict[str, Any], other: str) -> str:
+    """Where H-inf lies below `other`, in a few hundred characters: the share of the coherent bins,
+    the widest stretches inside the resolved band (at most WIDEST_SHOWN), how many are left out."""
+    if b["resolved_hz"] is None:
+        return f"against {other}: no coherent band"
+    lo, hi = b["resolved_hz"]
+    inside = [[max(a, lo), min(z, hi)] for a, z in b["bands_hz"] if z >= lo and a <= hi]
+    widest = sorted(sorted(inside, key=lambda band: band[1] / band[0], reverse=True)[:WIDEST_SHOWN])
+    rest = len(inside) - len(widest)
+    return (
+        f"below {other} at {100 * b['fraction_below']:.0f} % of the coherent bins of {_band(b['resolved_hz'])}: "
+        + (", ".join(_band(band) for band in widest) or "nowhere")
+        + (f" and {rest} narrower stretches" if rest else "")
+        + f"; {len(b['crossings_hz'])} crossings, up to {b['worst_excess_db']:.1f} dB above it elsewhere"
+    )
+
+
+def _by_upper_edge(means: dict[str, float | None] | None) -> str:
+    if not means:
+        return "other edges: not computed"
+    return ", ".join(f"{edge} Hz: {_db(db)}" for edge, db in means.items())
 
 
 def _db(x: float | None) -> str:
@@ -79,10 +100,13 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
             "a",
             "abstract, §6, Fig. 6",
             "a significant improvement, 25 dB, in sensitivity reduction was achieved",
-            f"H∞ lowers S_t by {_db(att)} against no JTF (mean over the coherent bins of {_band(ATTENUATION_BAND_HZ)})",
+            f"H∞ lowers S_t by {_db(att)} against no JTF (mean over the coherent bins of {_band(ATTENUATION_BAND_HZ)}, "
+            "the testbed's band: the paper names no band); with the band's upper edge at "
+            + _by_upper_edge(ramp.get("hinf_improvement_by_upper_edge_db")),
             f"≥ {ATTENUATION_MIN_DB:g} dB",
             _at_least(att, ATTENUATION_MIN_DB),
-            {"attenuation_db": att, "min_db": ATTENUATION_MIN_DB},
+            {"attenuation_db": att, "min_db": ATTENUATION_MIN_DB,
+             "by_upper_edge_db": ramp.get("hinf_improvement_by_upper_edge_db")},
             list(ATTENUATION_BAND_HZ),
             COHERENCE_MIN,
             "calibrated",
@@ -97,7 +121,9 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
             {"unity_low_db": unity_low, "min_db": UNITY_LOW_MIN_DB},
             list(LOW_BAND_HZ),
             COHERENCE_MIN,
-            "structural",  # chi = H Q - 1 -> 0 at low frequency for Q = 1 and H(0) = 1
+            # chi = H Q - 1 -> 0 at low frequency, but how far below 5 Hz unity's rejection reaches 20 dB
+            # depends on the assumed actuator: at actuator.time_constant_s = 0.004 it is 18.2 dB
+            "calibrated",
         ),
         Claim(
             "b2",
@@ -115,14 +141,7 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
             "b3",
             "§5.1, Fig. 6",
             "the optimal feedback lowers the system sensitivity to disturbance remarkably over the whole frequency range",
-            (
-                "no coherent band"
-                if resolved is None
-                else f"over the resolved {_band(resolved)}, H∞ lies below no JTF over {_bands(none_['bands_hz'])} "
-                f"(crossings {', '.join(f'{c:.1f}' for c in none_['crossings_hz']) or 'none'} Hz, up to "
-                f"{none_['worst_excess_db']:.1f} dB above it elsewhere) and below unity over {_bands(unity_['bands_hz'])} "
-                f"(crossings {', '.join(f'{c:.1f}' for c in unity_['crossings_hz']) or 'none'} Hz)"
-            ),
+            "no coherent band" if resolved is None else f"H∞ {_below(none_, 'no JTF')}; {_below(unity_, 'unity')}",
             "below both at every coherent bin of the resolved band",
             whole,
             {"below_none": none_, "below_unity": unity_},

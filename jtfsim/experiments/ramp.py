@@ -219,6 +219,11 @@ def _ramp_summary(ramp: dict[str, Case]) -> dict[str, Any]:
         "improvement_db": improvement,
         "improvement_coherent_bins": coherent_bins,
         "improvement_bands_hz": {name: list(band) for name, band in IMPROVEMENT_BANDS_HZ.items()},
+        # claim (a)'s band is the testbed's: its attenuation with the band's upper edge moved
+        "hinf_improvement_by_upper_edge_db": {
+            f"{edge:g}": bands.band_mean_db(st["hinf"], st["none"], (claims.ATTENUATION_BAND_HZ[0], edge))["mean_db"]
+            for edge in claims.UPPER_EDGES_HZ
+        },
         # the whole band the experiment resolves: where H-inf lies below no JTF and below unity
         "hinf_below_none": bands.below(st["hinf"], st["none"]),
         "hinf_below_unity": bands.below(st["hinf"], st["unity"]),
