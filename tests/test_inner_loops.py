@@ -42,7 +42,7 @@ def test_the_sweep_file_expands_to_valid_cases_of_both_laws():
     assert {c.scenario.controller.kalman.load_inertia for c in cases} == {0.05}
 
 
-def _summary(dob_5_30=-1.0, boundary_difference=0.01, dob_stable_19=False):
+def _summary(dob_5_30=-1.0, boundary_difference=0.01, dob_stable_19=False, bracket_width=0.002):
     agreement = {"max_abs_difference_db": 0.3, "bins_compared": 58, "bins_in_band": 59, "within": True}
     laws = ["none", "unity", "hinf", "dob", "kalman"]
     stable19 = {"none": True, "unity": False, "hinf": True, "dob": dob_stable_19, "kalman": False}
@@ -62,7 +62,8 @@ def _summary(dob_5_30=-1.0, boundary_difference=0.01, dob_stable_19=False):
                 **{f"1.9/{law}": {"stable": stable19[law]} for law in laws},
             },
             "boundaries": {
-                law: [{"linear": 1.0, "relative_difference": boundary_difference, "becomes": "unstable"}]
+                law: [{"linear": 1.0, "relative_difference": boundary_difference, "becomes": "unstable",
+                       "bracket": [1.0, 1.0 + bracket_width]}]
                 for law in laws
             },
             "boundary_agreement": 0.03,
@@ -78,6 +79,14 @@ def test_the_findings_follow_the_numbers_whichever_way():
     assert turned == {"i1": True, "i2": False, "i3": True, "i4": True, "i5": True}
 
 
+def test_a_boundary_counts_only_when_bisected_to_a_tenth_of_its_tolerance():
+    # a +-3 % agreement needs a bracket at most 0.3 % wide: a 4 % bracket's middle is +-2 % by construction
+    held = {c.id: c.holds for c in inner_loop_claims(_summary(boundary_difference=0.0194, bracket_width=0.04))}
+    assert not held["i2"]
+    assert {c.id: c.holds for c in inner_loop_claims(_summary(bracket_width=0.003))}["i2"]
+    assert not {c.id: c.holds for c in inner_loop_claims(_summary(bracket_width=0.0031))}["i2"]
+
+
 @pytest.mark.slow
 def test_inner_loops_quick_meets_the_acceptance_numbers(tmp_path):
     out = tmp_path / "il"
@@ -86,12 +95,13 @@ def test_inner_loops_quick_meets_the_acceptance_numbers(tmp_path):
     summary = json.loads((out / "summary.json").read_text())["inner_loops"]
     for law in ("dob", "kalman"):
         agreement = summary["ramp"]["st_model_agreement"][law]
-        # issue 19: within 1 dB over 2-60 Hz where coherence >= 0.9 (measured 0.45 / 0.37 dB quick)
+        # within 1 dB over 2-60 Hz where coherence >= 0.9 (measured 0.45 / 0.37 dB quick)
         assert agreement["within"] and agreement["bins_compared"] >= 50
         assert summary["boundaries"][law]
         for t in summary["boundaries"][law]:
-            # issue 19: within 3 % (quick brackets are about 4 % wide; measured +1.94 %, the bracket's middle)
+            # within 3 %, bisected to a bracket at most 0.3 % wide
             assert abs(t["relative_difference"]) <= 0.03
+            assert t["bracket"][1] / t["bracket"][0] - 1 <= 0.003
     assert {p.name for p in out.glob("inner_loops_*.png")} == {
         f"inner_loops_{name}.png" for name in ("st", "attenuation", "dynamic", "boundaries")
     }

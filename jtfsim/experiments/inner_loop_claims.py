@@ -81,22 +81,32 @@ def inner_loop_claims(summary: dict[str, Any]) -> list[Claim]:
 
 def _boundary_claim(s: dict[str, Any]) -> Claim:
     limit = s["boundary_agreement"]
+    # a bracket wider than a tenth of the limit could pass by its middle alone: it does not count
+    resolution = limit / 10
     parts, values, holds = [], {}, True
     for law in OBSERVERS:
         found = s["boundaries"][law]
         diffs = [t["relative_difference"] for t in found]
-        values[law] = diffs
+        widths = [t["bracket"][1] / t["bracket"][0] - 1 for t in found]
+        values[law] = {"relative_differences": diffs, "bracket_widths": widths}
         holds = holds and bool(found) and all(d is not None and abs(d) <= limit for d in diffs)
+        holds = holds and all(w <= resolution for w in widths)
         parts.append(
             f"{NAMES[law]}: "
-            + (", ".join(f"{t['linear']:.3g} → {_pct(t['relative_difference'])}" for t in found) or "no transition")
+            + (
+                ", ".join(
+                    f"{t['linear']:.3g} → {_pct(t['relative_difference'])} (bracket {100 * w:.2f} % wide)"
+                    for t, w in zip(found, widths, strict=True)
+                )
+                or "no transition"
+            )
         )
     return Claim(
         "i2",
         "inner-loop experiment; basis: the sampled linear loop against bisection in simulation",
         "each observer law's linear load-inertia stability boundary agrees with the boundary bisected in simulation",
         "; ".join(parts) + " (linear kg m² → simulation's difference)",
-        f"every transition within ±{100 * limit:g} %",
+        f"every transition within ±{100 * limit:g} %, bisected to a bracket at most {100 * resolution:g} % wide",
         holds,
         values,
         basis="structural",  # exact sampling against simulation, whatever the parameters

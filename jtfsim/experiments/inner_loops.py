@@ -6,8 +6,8 @@ Q), the disturbance observer (pid_dob: no torque sensor) and the Kalman disturba
 closed loop's S_t (theta/tau_s under the link torque, `jtfsim.linear.loop.torque_sensitivity`, the
 same model for every law) and the attenuation on no JTF in three bands; on the 0.7 / 1.9 kg m^2
 dynamic load: verdicts and RMS errors; and every law's load-inertia stability boundaries, linear
-and refined in simulation (`boundary_refinement`). The ripple and friction experiments are not in
-this comparison (they are not part of this package yet).
+and refined in simulation (`boundary_refinement`). Motor and bearing effects are the `ripple`
+and `friction` experiments, not this comparison.
 """
 
 from __future__ import annotations
@@ -35,6 +35,9 @@ LOADS = (0.7, 1.9)
 ST_BAND_HZ = (2.0, 60.0)  # where S_t estimate and model are compared
 ST_AGREEMENT_DB = 1.0
 BOUNDARY_AGREEMENT = 0.03
+# every simulated boundary is bisected to a tenth of the agreement it is held to, so that the
+# bracket's middle cannot pass the claim by construction
+BOUNDARY_RESOLUTION = BOUNDARY_AGREEMENT / 10
 BOUNDARY_RANGE = (0.05, 5.0)  # kg m^2
 NOMINAL_LOAD = 0.7  # the Kalman model's link in the boundary search (fixed while the plant's varies)
 
@@ -116,9 +119,9 @@ class InnerLoopsExperiment:
                           **({"controller.kalman.load_inertia": NOMINAL_LOAD} if law == "kalman" else {}))
             for law in LAWS
         }
-        # quick: +-4 % brackets halved once (about 4 % wide); full: +-8 % halved to 0.5 %
-        bracket, tolerance = (0.04, 0.045) if quick else (0.08, 0.005)
-        searches = boundary_refinement.refine(bases, *BOUNDARY_RANGE, bracket, tolerance)
+        # quick: +-4 % brackets, full: +-8 %; both halved to BOUNDARY_RESOLUTION
+        bracket = 0.04 if quick else 0.08
+        searches = boundary_refinement.refine(bases, *BOUNDARY_RANGE, bracket, BOUNDARY_RESOLUTION)
         context.done(self.steps[2])
         summary = {
             "inner_loops": {
@@ -135,6 +138,7 @@ class InnerLoopsExperiment:
                 "boundaries": {law: [s.to_json() for s in found] for law, found in searches.items()},
                 "boundary_range": list(BOUNDARY_RANGE),
                 "boundary_agreement": BOUNDARY_AGREEMENT,
+                "boundary_resolution": BOUNDARY_RESOLUTION,
                 "kalman_model_load_inertia": NOMINAL_LOAD,
             }
         }
