@@ -38,7 +38,10 @@ def ripple_summary():
 def friction_summary():
     case = {"finite": True, "verdict": "undetermined", "peak_growth_ratio": 1.0}
     return {"friction": {"cases": {"sine/none": case, "sine/unity": case, "sine/hinf": case},
-                         "reversal_error_reduction_db": {"unity": 2.0, "hinf": 3.0}}}
+                         "window_s": [0.05, 0.3],
+                         "reversal_error_reduction_db": {"unity": 2.0, "hinf": 3.0},
+                         "reversal_error_reduction_db_by_window_end": {"0.2": {"unity": 1.5, "hinf": 2.5},
+                                                                       "0.4": {"unity": -0.4, "hinf": 2.2}}}}
 
 
 def assert_honest(claim: dict):
@@ -83,3 +86,16 @@ def test_no_tracker_words_where_a_user_reads():
                     if TRACKER.search(line):
                         found.append(f"{p.relative_to(ROOT)}:{n}: {line.strip()}")
     assert not found, "\n".join(found)
+
+
+def test_friction_states_its_window_and_holds_only_if_the_window_moved_by_a_tenth_of_a_second_agrees():
+    held = {c.id: c for c in friction_claims(friction_summary())}
+    # unity's reduction turns negative with the window ending 0.4 s after each reversal
+    assert not held["f2"].holds and held["f3"].holds
+    text = held["f2"].quantity
+    assert "window 0.05 s before to 0.3 s after" in text
+    assert "ending 0.2 s after: +1.5 dB" in text and "ending 0.4 s after: -0.4 dB" in text
+    # a summary without the moved windows cannot show the claim is not the window's
+    bare = friction_summary()
+    del bare["friction"]["reversal_error_reduction_db_by_window_end"]
+    assert not any(c.holds for c in friction_claims(bare) if c.id in ("f2", "f3"))

@@ -25,6 +25,8 @@ SETTLE_S = 1.0
 # from before to after each reversal of the reference: the error peaks about 0.15 s after
 # one, once the PID has built up the torque to break the rotor away
 REVERSAL_WINDOW_S = (0.05, 0.3)
+# claims (f2), (f3) depend on the window: they are computed again with its end moved by this
+WINDOW_END_SHIFT_S = 0.1
 SLOW_RAMP_RAD_S = 0.01  # a fifth of the Stribeck velocity
 PEAK_GROWTH_TOLERANCE = 0.01  # the last reversal's error peak against the first: no growth
 REFERENCES = {"sine": {}, "slow_ramp": {"reference": {"type": "ramp", "rate": SLOW_RAMP_RAD_S}}}
@@ -34,8 +36,9 @@ def _band(scen) -> float:
     return next(e.regularisation_velocity for e in scen.plant.effects if isinstance(e, Friction))
 
 
-def reversal_measures(ts: dict, band: float) -> dict[str, Any]:
-    """RMS and peak error near the reference's reversals, stick time, over the record after SETTLE_S."""
+def reversal_measures(ts: dict, band: float, window: tuple[float, float] = REVERSAL_WINDOW_S) -> dict[str, Any]:
+    """RMS and peak error near the reference's reversals (`window`: seconds before and after each),
+    stick time, over the record after SETTLE_S."""
     t, ref, theta = ts["t"], ts["reference"], ts["theta"]
     dt = float(t[1] - t[0])
     error = ref - theta
@@ -49,7 +52,7 @@ def reversal_measures(ts: dict, band: float) -> dict[str, Any]:
     turns = t[flips][t[flips] >= SETTLE_S]
     near = np.zeros(t.size, bool)
     for turn in turns:
-        near |= (t >= turn - REVERSAL_WINDOW_S[0]) & (t <= turn + REVERSAL_WINDOW_S[1])
+        near |= (t >= turn - window[0]) & (t <= turn + window[1])
     near &= after
     stuck = (np.abs(rate) < band) & after
     measured = {
@@ -62,7 +65,7 @@ def reversal_measures(ts: dict, band: float) -> dict[str, Any]:
     }
     # no growth: the error's peak in the last reversal window against the first (1: a periodic steady state)
     if turns.size >= 2:
-        peaks = [np.max(np.abs(error[(t >= turn - REVERSAL_WINDOW_S[0]) & (t <= turn + REVERSAL_WINDOW_S[1])])) for turn in turns]
+        peaks = [np.max(np.abs(error[(t >= turn - window[0]) & (t <= turn + window[1])])) for turn in turns]
         measured["peak_growth_ratio"] = float(peaks[-1] / peaks[0])
     if turns.size:
         measured |= {
@@ -96,17 +99,22 @@ class FrictionExperiment:
             for (ref, law), c in cases.items()
         }
         sine = {law: measured[f"sine/{law}"] for law in LAWS}
-        reduction = {
-            law: 20 * np.log10(sine["none"]["rms_error_near_reversals_rad"] / sine[law]["rms_error_near_reversals_rad"])
-            for law in LAWS[1:]
-        }
+        reduction = _reduction_db(sine)
+        shifted = {}
+        for shift in (-WINDOW_END_SHIFT_S, WINDOW_END_SHIFT_S):
+            window = (REVERSAL_WINDOW_S[0], REVERSAL_WINDOW_S[1] + shift)
+            runs = {law: cases[("sine", law)] for law in LAWS}
+            near = {law: reversal_measures(c.result.timeseries, _band(c.scenario), window) for law, c in runs.items()}
+            shifted[f"{window[1]:g}"] = _reduction_db(near)
         summary = {
             "friction": {
                 "window_s": list(REVERSAL_WINDOW_S),
                 "settle_s": SETTLE_S,
                 "slow_ramp_rad_s": SLOW_RAMP_RAD_S,
                 "cases": measured,
-                "reversal_error_reduction_db": {law: float(v) for law, v in reduction.items()},
+                "reversal_error_reduction_db": reduction,
+                # the same with the window's end moved by -+WINDOW_END_SHIFT_S (key: the end, in s)
+                "reversal_error_reduction_db_by_window_end": shifted,
             }
         }
         return Section(self.name, cases, summary, friction_claims(summary))
@@ -157,6 +165,12 @@ class FrictionExperiment:
         }
 
 
+def _reduction_db(sine: dict[str, dict]) -> dict[str, float]:
+    """RMS error near reversals against no JTF's, in dB (positive: smaller), per torque-feedback law."""
+    none = sine["none"]["rms_error_near_reversals_rad"]
+    return {law: float(20 * np.log10(none / sine[law]["rms_error_near_reversals_rad"])) for law in LAWS[1:]}
+
+
 def friction_claims(summary: dict[str, Any]) -> list[Claim]:
     """Stable and finite with friction on; does torque feedback lower the error near reversals?"""
     fr = summary["friction"]
@@ -182,18 +196,24 @@ def friction_claims(summary: dict[str, Any]) -> list[Claim]:
             source="testbed",
         )
     ]
+    before, end = fr["window_s"]
+    by_end = fr.get("reversal_error_reduction_db_by_window_end", {})
     for i, law in enumerate(LAWS[1:]):
         label = "unity" if law == "unity" else "H∞"
         red = fr["reversal_error_reduction_db"][law]
+        others = {edge: row[law] for edge, row in by_end.items()}
         claims.append(
             Claim(
                 f"f{i + 2}",
                 "friction experiment; basis: the simulated RMS error near reversals",
                 f"{label} JTF lowers the tracking error near velocity reversals against no JTF",
-                f"RMS error near reversals {red:+.1f} dB against no JTF (sine)",
-                "> 0 dB",
-                red > 0,
-                {"reduction_db": red},
+                f"RMS error near reversals {red:+.1f} dB against no JTF (sine; window {before:g} s before to {end:g} s "
+                "after each reversal"
+                + "".join(f"; ending {edge} s after: {v:+.1f} dB" for edge, v in others.items())
+                + ")",
+                "> 0 dB" + (" at every window shown" if others else ""),
+                bool(others) and red > 0 and all(v > 0 for v in others.values()),
+                {"reduction_db": red, "window_s": [before, end], "by_window_end_db": others},
                 source="testbed",
             )
         )
