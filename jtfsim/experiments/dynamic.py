@@ -13,6 +13,7 @@ import numpy as np
 from jtfsim.experiments import claims
 from jtfsim.experiments.cases import Case, load_case, run_case
 from jtfsim.experiments.section import Context, Section
+from jtfsim.linear import theorem1
 from jtfsim.scenario import Scenario
 from jtfsim.sim.result import VERDICT_OF
 
@@ -43,6 +44,31 @@ def derivative_lag_rms(scen: Scenario) -> float:
     return float(pid.kd * weight * w * ref.amplitude / abs(pid.kp + pid.ki / (1j * w)) / np.sqrt(2))
 
 
+def theorem1_lines(premise: dict[str, Any]) -> list[str]:
+    """Theorem 1's premise ||Delta_G||_inf << 1 against the run's Q, and the sampled loop's margins."""
+    if not premise:
+        return []
+    failing = sum(p["load_perturbation"]["peak"] >= 1 for p in premise.values())
+    lines = [
+        "",
+        f"Theorem 1 (§3) assumes ‖Δ_G‖∞ = ‖Λχ‖∞ ≪ 1; {failing} of the {len(premise)} loops below have "
+        "‖Λχ‖∞ ≥ 1, where the theorem says nothing. What decides stability is then the whole sampled loop's "
+        "margin (broken at the position error; docs/model.md §3):",
+        "",
+        "| load / Q | max abs(Λχ) | at | phase margin | at | peak abs(S) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for key, p in premise.items():
+        d, m = p["load_perturbation"], p["error_loop"]
+        pm = "n/a" if m["phase_margin_deg"] is None else f"{m['phase_margin_deg']:+.1f}°"
+        at = "n/a" if m["crossover_hz"] is None else f"{m['crossover_hz']:.1f} Hz"
+        lines.append(
+            f"| {key} | {d['peak']:.1f} ({d['decades']:.2f} decades above 1) | {d['frequency_hz']:.1f} Hz | {pm} | "
+            f"{at} | {m['max_sensitivity_db']:.1f} dB at {m['max_sensitivity_hz']:.1f} Hz |"
+        )
+    return lines
+
+
 class DynamicLoadExperiment:
     """Both loads under each torque feedback: does unity gain lose stability, does H-inf keep it?"""
 
@@ -62,9 +88,19 @@ class DynamicLoadExperiment:
             }
             for (load, case), c in dynamic.items()
         }
+        # Theorem 1 assumes ||Lambda chi||_inf << 1; what the sampled loop's margins are instead
+        premise = {
+            f"{load}/{case}": {
+                "load_perturbation": theorem1.load_perturbation_peak(c.scenario, c.q),
+                "error_loop": theorem1.error_loop_margins(c.scenario, c.q),
+            }
+            for (load, case), c in dynamic.items()
+            if case != "none"
+        }
         summary = {
             "dynamic_load": {
                 "cases": verdicts,
+                "theorem1": premise,
                 "pid_derivative_lag_rms_rad": derivative_lag_rms(dynamic[(LOADS[0], "none")].scenario),
             }
         }
@@ -88,6 +124,7 @@ class DynamicLoadExperiment:
                 f"| {key} | {VERDICT_OF[c['stable']]} | {1e3 * c['rms_error_rad']:.2f} mrad | {growth} | {shown} | "
                 f"{c['final_time_s']:g} s |"
             )
+        lines += theorem1_lines(dyn.get("theorem1", {}))
         lag = dyn["pid_derivative_lag_rms_rad"]
         if lag > 0:
             lines += [
