@@ -165,7 +165,12 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
             "§5.1, Fig. 3",
             "the actuator dynamics is identified from the logs by spectral analysis and a parametric fit",
             f"from u, the encoder and the noisy sensor torque: τ_a {100 * tau_error:+.2f} %, T {100 * delay_error:+.2f} % "
-            "from the simulated hardware",
+            "from the simulated hardware"
+            + (
+                f" (τ_d rebuilt with the identified J_r {act['rotor_inertia']:.4g} kg m², b {act['rotor_damping']:.3g} N m s)"
+                if "rotor_inertia" in act
+                else ""
+            ),
             f"both within ±{100 * IDENTIFICATION_TOLERANCE:g} %",
             abs(tau_error) <= IDENTIFICATION_TOLERANCE and abs(delay_error) <= IDENTIFICATION_TOLERANCE,
             {"time_constant_error": tau_error, "delay_error": delay_error, "tolerance": IDENTIFICATION_TOLERANCE},

@@ -31,6 +31,7 @@ AGREEMENT_DB = 2.0
 # below 60 Hz and degrades towards the locked-link resonance (~160 Hz), where J theta'' and
 # tau_s nearly cancel (measured: fits over 1-100 Hz come out T +3.5 to +5 %)
 ACTUATOR_FIT_BAND_HZ = (1.0, 60.0)
+ROTOR_ROUNDS = 6  # J, b and the actuator fit alternate: J settles to 1e-5 by the fourth round (measured)
 # the identification run's sensors: a 20-bit encoder and 0.05 N m RMS torque-sensor noise
 # (about 0.03 % of a 150 N m range), both assumed; seeded like every run
 IDENTIFICATION_SENSORS = {
@@ -86,12 +87,8 @@ def identification_case(durations, overrides: dict | None = None) -> Case:
     return run_case(scen)
 
 
-def rebuilt_motor_torque(case: Case) -> np.ndarray:
-    """tau_d from what the hardware measures: J theta'' + b theta' + tau_s (the rotor equation).
-
-    theta is the encoder's (quantised) angle, its derivatives central differences at the
-    ticks; tau_s the sampled sensor torque with its noise; J and b the rotor's assumed values.
-    """
+def encoder_derivatives(case: Case) -> tuple[np.ndarray, np.ndarray]:
+    """theta'' and theta' of the encoder's (quantised) angle: central differences at the ticks."""
     ts, scen = case.result.timeseries, case.scenario
     quantum, dt = scen.controller.encoder_resolution_rad, scen.control_period_s
     theta = quantum * np.round(ts["theta"] / quantum) if quantum > 0 else ts["theta"]
@@ -99,19 +96,47 @@ def rebuilt_motor_torque(case: Case) -> np.ndarray:
     acc[1:-1] = (theta[2:] - 2 * theta[1:-1] + theta[:-2]) / dt**2
     vel[1:-1] = (theta[2:] - theta[:-2]) / (2 * dt)
     acc[[0, -1]], vel[[0, -1]] = acc[[1, -2]], vel[[1, -2]]
-    rotor = scen.plant.rotor
-    return rotor.inertia * acc + rotor.damping * vel + ts["tau_s_measured"]
+    return acc, vel
+
+
+def rebuilt_motor_torque(case: Case, inertia: float, damping: float) -> np.ndarray:
+    """tau_d from what the hardware measures: J theta'' + b theta' + tau_s (the rotor equation),
+    with the rotor's J and b as identified (`identify_actuator`); tau_s the sampled, noisy sensor."""
+    acc, vel = encoder_derivatives(case)
+    return inertia * acc + damping * vel + case.result.timeseries["tau_s_measured"]
 
 
 def identify_actuator(case: Case) -> spectral.FirstOrderDelayFit:
-    """H = tau_d / u from measurable signals (u, encoder, sensor) and its first-order-plus-delay fit (Fig. 3)."""
-    rate = case.scenario.controller.rate_hz
-    est = spectral.estimate_frequency_response(case.result.timeseries["u"], rebuilt_motor_torque(case), rate)
+    """H = tau_d / u from measurable signals (u, encoder, sensor) and its first-order-plus-delay fit (Fig. 3).
+
+    The rotor's J and b are identified from the same logs, not taken from the simulated hardware:
+    the rebuilt tau_d / u is linear in them (J A + b B + C, A, B, C the estimates from u to
+    theta'', theta', tau_s), so rounds alternate a linear least-squares fit of J, b to the
+    current actuator model with the actuator's fit to the rebuilt tau_d. The actuator's gain is
+    taken as 1 in the J, b step (a calibrated torque constant: J and the gain trade otherwise);
+    the first round assumes H = 1. `case.models["rotor"]` holds the identified J, b.
+    """
+    u, rate = case.result.timeseries["u"], case.scenario.controller.rate_hz
+    acc, vel = encoder_derivatives(case)
+    tau_s = case.result.timeseries["tau_s_measured"]
+    parts = [spectral.estimate_frequency_response(u, y, rate) for y in (acc, vel, tau_s)]
+    f = parts[0].frequency_hz
+    band = (f >= ACTUATOR_FIT_BAND_HZ[0]) & (f <= ACTUATOR_FIT_BAND_HZ[1])
+    model = np.ones(f.shape, complex)
+    for _ in range(ROTOR_ROUNDS):
+        a, b, c = (p.response[band] for p in parts)
+        rhs = model[band] - c
+        lhs = np.stack([a, b], axis=1)
+        inertia, damping = np.linalg.lstsq(
+            np.vstack([lhs.real, lhs.imag]), np.concatenate([rhs.real, rhs.imag]), rcond=None
+        )[0]
+        est = spectral.estimate_frequency_response(u, inertia * acc + damping * vel + tau_s, rate)
+        fit = spectral.fit_first_order_delay(est, *ACTUATOR_FIT_BAND_HZ, coherence_min=COHERENCE_MIN, zoh_dt=1 / rate)
+        model = actuator.sampled_response(f, 1.0, fit.time_constant_s, fit.delay_s, 1 / rate)
     case.estimates["actuator"] = est
     case.models["actuator"] = true_actuator_response(case.scenario, est.frequency_hz)
-    return spectral.fit_first_order_delay(
-        est, *ACTUATOR_FIT_BAND_HZ, coherence_min=COHERENCE_MIN, zoh_dt=1 / rate
-    )
+    case.models["rotor"] = np.array([inertia, damping])
+    return fit
 
 
 class RampExperiment:
@@ -237,7 +262,12 @@ def _actuator_summary(case: Case, fit: spectral.FirstOrderDelayFit) -> dict[str,
     scen = case.scenario
     true_tau, true_delay = scen.actuator.time_constant_s, scen.actuator.delay_s
     return {
-        "signals": "u, the encoder angle, the sampled sensor torque (tau_d = J theta'' + b theta' + tau_s)",
+        "signals": "u, the encoder angle, the sampled sensor torque (tau_d = J theta'' + b theta' + tau_s, "
+        "J and b identified from the same logs)",
+        "rotor_inertia": float(case.models["rotor"][0]),
+        "rotor_damping": float(case.models["rotor"][1]),
+        "true_rotor_inertia": scen.plant.rotor.inertia,
+        "true_rotor_damping": scen.plant.rotor.damping,
         "encoder_resolution_rad": scen.controller.encoder_resolution_rad,
         "sensor_noise_rms": scen.controller.sensor_noise_rms,
         "time_constant_s": fit.time_constant_s,
