@@ -237,5 +237,6 @@ def test_b3_summarises_its_bands_within_the_resolved_band_in_a_few_hundred_chara
     assert not b3.holds
     assert len(b3.quantity) <= 400, len(b3.quantity)
     assert "443" not in b3.quantity  # beyond the resolved 1-430 Hz
-    assert "1–8 Hz" in b3.quantity and "1–86 Hz" in b3.quantity and "58 narrower stretches" in b3.quantity
-    assert "119 crossings" in b3.quantity and "60 %" in b3.quantity
+    # the wide stretch shown, the 60 one-bin ones counted; the crossings' first three and a count
+    assert "1–8 Hz" in b3.quantity and "1–86 Hz" in b3.quantity and "60 narrower stretches" in b3.quantity
+    assert "crossings at 12.0, 17.0, 22.0 and 116 more Hz" in b3.quantity and "60 %" in b3.quantity

@@ -38,20 +38,26 @@ def _band(band) -> str:
     return f"{band[0]:g}–{band[1]:g} Hz"
 
 
-def _below(b: dict[str, Any], other: str) -> str:
+def _below(b: dict[str, Any], other: str, claimed: list[float]) -> str:
     """Where H-inf lies below `other`, in a few hundred characters: the share of the coherent bins,
-    the widest stretches inside the resolved band (at most WIDEST_SHOWN), how many are left out."""
+    the widest stretches (at most WIDEST_SHOWN, one-bin ones never) inside the claim's band
+    `claimed`, how many are left out, and the first crossings."""
     if b["resolved_hz"] is None:
         return f"against {other}: no coherent band"
-    lo, hi = b["resolved_hz"]
+    lo, hi = claimed
     inside = [[max(a, lo), min(z, hi)] for a, z in b["bands_hz"] if z >= lo and a <= hi]
-    widest = sorted(sorted(inside, key=lambda band: band[1] / band[0], reverse=True)[:WIDEST_SHOWN])
+    wide = [band for band in inside if band[1] > band[0]]
+    widest = sorted(sorted(wide, key=lambda band: band[1] / band[0], reverse=True)[:WIDEST_SHOWN])
     rest = len(inside) - len(widest)
+    crossings = b["crossings_hz"]
+    shown = ", ".join(f"{c:.1f}" for c in crossings[:WIDEST_SHOWN])
     return (
-        f"below {other} at {100 * b['fraction_below']:.0f} % of the coherent bins of {_band(b['resolved_hz'])}: "
+        f"below {other} at {100 * b['fraction_below']:.0f} % of its coherent bins: "
         + (", ".join(_band(band) for band in widest) or "nowhere")
         + (f" and {rest} narrower stretches" if rest else "")
-        + f"; {len(b['crossings_hz'])} crossings, up to {b['worst_excess_db']:.1f} dB above it elsewhere"
+        + (f"; crossings at {shown}" + (f" and {len(crossings) - WIDEST_SHOWN} more" if len(crossings) > WIDEST_SHOWN else "") + " Hz"
+           if crossings else "; no crossing")
+        + f", up to {b['worst_excess_db']:.1f} dB above it elsewhere"
     )
 
 
@@ -141,7 +147,12 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
             "b3",
             "§5.1, Fig. 6",
             "the optimal feedback lowers the system sensitivity to disturbance remarkably over the whole frequency range",
-            "no coherent band" if resolved is None else f"H∞ {_below(none_, 'no JTF')}; {_below(unity_, 'unity')}",
+            (
+                "no coherent band"
+                if resolved is None
+                else f"over the resolved {_band(resolved)}, H∞ {_below(none_, 'no JTF', resolved)}; "
+                f"{_below(unity_, 'unity', resolved)}"
+            ),
             "below both at every coherent bin of the resolved band",
             whole,
             {"below_none": none_, "below_unity": unity_},
