@@ -49,3 +49,15 @@ def test_the_report_counts_the_loops_the_theorem_does_not_cover():
                                "max_sensitivity_hz": 9.0}}
     text = "\n".join(theorem1_lines({"1.9/hinf": row(60.6), "1.9/unity": row(0.05)}))
     assert "1 of the 2 loops below have ‖Λχ‖∞ ≥ 1" in text and "60.6 (1.78 decades above 1)" in text
+
+
+def test_without_torque_feedback_the_perturbation_is_lambda_itself(loops):
+    # chi = -1 with no Q: |Delta_G| = |Lambda|, here evaluated from the closed form of eq. 9
+    s, _ = loops["1.9_unity"]
+    d = theorem1.load_perturbation_peak(s, None)
+    p = joint_parameters(s)
+    x = 2j * math.pi * d["frequency_hz"]
+    k = p.sensor_damping * x + p.sensor_stiffness
+    link = p.load_inertia * x**2 + p.gravity_stiffness
+    lam = abs(k * link / ((p.rotor_inertia * x**2 + p.rotor_damping * x) * (link + k)))
+    assert d["peak"] == pytest.approx(lam, rel=1e-9)
