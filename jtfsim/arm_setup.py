@@ -17,6 +17,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from jtfsim.errors import JtfsimError
 from jtfsim.plant.arm import JOINTS, ArmModel, build
 from jtfsim.scenario import Hinf, Scenario, from_dict, signals
 from jtfsim.scenario.arm import elbow_load, shoulder_load
@@ -56,6 +57,13 @@ class ArmSetup:
         """Joint 1's Q (the one `Setup.torque_filter` readers look for)."""
         return self.joints[0].torque_filter
 
+    def with_law(self, law: Any) -> ArmSetup:
+        """A user's law on the arm: not yet (each joint runs its scenario's built-in law)."""
+        raise JtfsimError(
+            f"law: scenario {self.scenario.name!r} is a two-link arm, and a user's law runs one-joint "
+            "scenarios only; drop law= to run the arm's own per-joint laws"
+        )
+
 
 def start_angles(scenario: Scenario) -> tuple[float, float]:
     """The joints' reference angles at t = 0 (where the arm starts) [rad]."""
@@ -74,6 +82,7 @@ def joint_scenario(scenario: Scenario, joint: int, elbow: float | None = None) -
     arm = scenario.arm
     data = scenario.to_dict()
     data.pop("arm")
+    data.pop("expect", None)  # the arm's expectations, checked on the arm's run
     if elbow is None:
         elbow = start_angles(scenario)[1]
     if joint == 1:

@@ -68,7 +68,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "reproduce": (
         "run the paper's experiments and write a report",
         "Run both experiments of the paper, estimate from the logs what the authors estimated "
-        "from their hardware, and write report.md, summary.json, figures and the resolved "
+        "from their hardware, and write report.md, report.html (one self-contained page), "
+        "summary.json, figures and the resolved "
         "scenario of every run.",
         "jtfsim reproduce --quick --out runs/reproduce\njtfsim reproduce --design-from-identified --json\n"
         "jtfsim reproduce --hardware-like --quick --out runs/hardware-like",
@@ -76,7 +77,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "experiment": (
         "run one experiment and write its report",
         "Run a named experiment (a section of the reproduction, or one of its own) and write "
-        "report.md with its computed claims, summary.json, figures, data files and the resolved "
+        "report.md and report.html with its computed claims, summary.json, figures, data files and the resolved "
         "scenario of every run, as reproduce does.",
         "jtfsim experiment --list\njtfsim experiment dynamic-load --quick --out runs/dyn",
     ),
@@ -103,6 +104,16 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "fixed-rate loop in real time (perturbations act on the joint), a run directory is "
         "replayed in a loop. An arm scenario or run is shown from the arm's front camera.",
         "jtfsim view scenarios/dynamic_load_1.9_unity.yaml\njtfsim view runs/unity19 --speed 0.25 --magnify 20",
+    ),
+    "check": (
+        "check scenarios against their expect: sections (for CI)",
+        "Run every scenario file with an expect: section (files, directories searched recursively, "
+        "shipped names), in lockstep where they share a model, evaluate the linear loop and the design "
+        "too, and print PASS or FAIL with the reason per scenario and joint. Exit 0 when every "
+        "expectation holds, 1 when any does not, 2 for bad input; --junit writes a JUnit XML report.",
+        "jtfsim check scenarios/\n"
+        "jtfsim check dynamic_load_1.9_unity my_controller/ --junit report.xml\n"
+        "jtfsim check scenarios/ --set controller.pid.kp=1000 --workers 2 --json",
     ),
     "scenarios": (
         "list the shipped scenarios, or print one to copy and edit",

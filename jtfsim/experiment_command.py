@@ -10,12 +10,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from jtfsim import console, formats, outputs, scenario
+from jtfsim import console, formats, limits, outputs, scenario
 from jtfsim.errors import JtfsimError
 
 
 def experiment(args: argparse.Namespace) -> int:
-    from jtfsim.experiments import report, reproduce
+    from jtfsim.experiments import report, report_front, reproduce
 
     if args.list:
         for name, experiments in reproduce.NAMED.items():
@@ -44,7 +44,9 @@ def experiment(args: argparse.Namespace) -> int:
             bar.set_postfix_str(name, refresh=False)
             bar.update(1)
 
-        rep = reproduce.run_experiments(experiments, quick=args.quick, overrides=overrides, progress=step)
+        rep = reproduce.run_experiments(
+            experiments, quick=args.quick, overrides=overrides, progress=step, limits=limits.Limits.of(args.allow_large)
+        )
     with outputs.writing(target, "experiment") as stage:
         names = None
         if args.video:
@@ -52,9 +54,8 @@ def experiment(args: argparse.Namespace) -> int:
                 e.video(rep.sections[e.name], stage / e.video_name)
             names = filmed[0].video_name
         report.write(rep, stage, figures, names)
-    claims = rep.summary["claims"]
-    failed = report.failed_claims(rep.summary)
     if args.json:
         console.print_json({"out": str(out), "report": str(out / "report.md"), "summary": rep.summary})
-    console.summary(args, f"{args.name}: {len(claims) - len(failed)} of {len(claims)} claims hold -> {out / 'report.md'}")
+    held, note = report_front.tally(rep.summary)
+    console.summary(args, f"{args.name}: {held} claims hold{note} -> {out / 'report.md'}")
     return 0

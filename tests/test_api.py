@@ -59,7 +59,7 @@ PUBLIC_SCRIPT = textwrap.dedent(
     assert isinstance(m.loop, control.StateSpace) and m.S_t.dt == m.L.dt == 0.001
     assert jtfsim.analyze(s, grid_points=10)["stable"]
     est = jtfsim.estimate_frequency_response(r["tau_s"], r["theta"], 1000.0, segment_s=0.1)
-    assert est.frequency_hz.size > 0 and isinstance(est.frd(), control.FrequencyResponseData)
+    assert est.frequency_hz.size > 0 and isinstance(est.to_frd(), control.FrequencyResponseData)
     open(sys.argv[1] + "/sweep.yaml", "w").write(
         "base: {}\\nset: {{duration_s: 0.2}}\\ngrid: {{plant.link.load_inertia: [0.5, 1.5]}}\\n"
         "boundaries: {{enabled: false}}\\n".format(sys.argv[2])

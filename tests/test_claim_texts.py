@@ -7,7 +7,7 @@ from pathlib import Path
 
 from test_inner_loops import _summary as inner_loop_summary
 
-from jtfsim.experiments import report
+from jtfsim.experiments import report, report_front
 from jtfsim.experiments.friction import friction_claims
 from jtfsim.experiments.inner_loop_claims import inner_loop_claims
 from jtfsim.experiments.ripple import ripple_claims
@@ -24,7 +24,7 @@ PAPER = {
     ),
     "§3": ("Our strategy then is to minimize the reflection of load dynamics on the nominal rotor dynamics.",),
 }
-TRACKER = re.compile(r"\bissues?\b|\bacceptance\b|(?<!\w)#\d{1,3}\b|\btracker\b|not in this package yet", re.IGNORECASE)
+TRACKER = re.compile(r"\bissues?\b|\bacceptance\b|(?<!: )(?<!\w)#\d{1,3}\b|\btracker\b|not in this package yet", re.IGNORECASE)
 
 
 def ripple_summary():
@@ -52,11 +52,11 @@ def assert_honest(claim: dict):
         section = next((s for s in PAPER if claim["where"].startswith(s)), None)
         assert section is not None, claim
         assert any(claim["paper"] in sentence for sentence in PAPER[section]), claim
-        assert report.claim_text(claim) == f"“{claim['paper']}”"
+        assert report_front.claim_text(claim) == f"“{claim['paper']}”"
     else:
         assert claim["source"] == "testbed", claim
         assert "basis" in claim["where"] or "self-consistency check" in claim["where"], claim
-        assert report.claim_text(claim).startswith("*testbed's proposition:*")
+        assert report_front.claim_text(claim).startswith("testbed's proposition: ")
 
 
 def test_effect_and_inner_loop_claims_quote_only_the_paper_or_say_they_are_the_testbeds():
@@ -73,7 +73,7 @@ def test_the_report_table_labels_the_testbeds_propositions():
     claims = [c.to_json() for c in ripple_claims(ripple_summary())]
     text = report.markdown({"claims": claims, "quick": True}, [], experiments=())
     assert "the paper says" not in text
-    assert text.count("*testbed's proposition:*") == len(claims)
+    assert text.count("testbed's proposition: ") == len(claims)
 
 
 def test_no_tracker_words_where_a_user_reads():

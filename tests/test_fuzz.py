@@ -18,6 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from cli_helpers import MAX_ERROR_LINE, run_cli, snapshot, strict_json
@@ -25,10 +26,23 @@ from conftest import ROOT, SCENARIOS
 from hypothesis import HealthCheck, event, settings
 from hypothesis import given as given_
 from hypothesis import strategies as st
-from strategies import HOSTILE_NAMES, LEAVES, cheap, leaf_value, scenario_case
+from strategies import (
+    HOSTILE_NAMES,
+    INPUT_COMMANDS,
+    LEAVES,
+    NON_FINITE_COMMANDS,
+    SPECIAL_INPUTS,
+    cheap,
+    hostile_law,
+    hostile_log,
+    leaf_value,
+    scenario_case,
+)
 
+import jtfsim
 from jtfsim import outputs
-from jtfsim.sim.result import VERDICTS
+from jtfsim.errors import JtfsimError
+from jtfsim.sim.result import VERDICTS, CaseFailure, RunResult
 
 # Both profiles are derandomized: CI sees the same examples every time, so a red build is a
 # regression, not a new draw. To explore further, JTFSIM_FUZZ_RANDOM=1 pytest -m fuzz draws
@@ -61,10 +75,11 @@ def _yaml(data) -> str:
     return yaml.safe_dump(data, allow_unicode=True) if data is not None else ""
 
 
-def check_invocation(root: Path, args: list[str], out: str | None) -> tuple[int, str]:
-    """Run `jtfsim ARGS` in `root` and assert the invariants of every invocation."""
+def check_invocation(root: Path, args: list[str], out: str | None, within: float | None = None) -> tuple[int, str]:
+    """Run `jtfsim ARGS` in `root` (to end `within` seconds) and assert the invariants of every invocation."""
     before = snapshot(root)
-    code, _, err = run_cli(*args, cwd=root)
+    call = lambda: run_cli(*args, cwd=root)  # noqa: E731
+    code, _, err = call() if within is None else _in_time(within, call)
     event(f"exit {code}")
     assert code in (0, 2), (args, err)
     if code == 2:
@@ -191,6 +206,24 @@ def test_kill_during_a_real_overwrite_leaves_one_complete_result(tmp_path):
         proc.wait()
         assert outputs.is_complete(out), trial
         assert len([p for p in tmp_path.iterdir() if outputs.STAGING in p.name]) <= 1
+
+
+@pytest.mark.fuzz
+def test_kill_during_excitation_leaves_nothing_the_next_run_keeps(tmp_path):
+    # killed at random instants while it writes; the next run onto the same --out leaves the signal alone
+    command = [sys.executable, "-m", "jtfsim", "excitation", "--duration", "20", "--out", str(tmp_path / "sig.csv")]
+    start = time.perf_counter()
+    subprocess.run(command, cwd=ROOT, check=True, capture_output=True)
+    duration = time.perf_counter() - start
+    rng = random.Random(5)
+    for trial in range(12):
+        proc = subprocess.Popen([*command, "--overwrite"], cwd=ROOT, stderr=subprocess.DEVNULL)
+        time.sleep((0.5 + 0.5 * (trial + rng.random()) / 12) * 1.1 * duration)  # the write is near the end
+        proc.kill()
+        proc.wait()
+        assert (tmp_path / "sig.csv").read_text().startswith("t,reference\n"), trial  # old or new, whole
+    subprocess.run([*command, "--overwrite"], cwd=ROOT, check=True, capture_output=True)
+    assert [p.name for p in tmp_path.iterdir()] == ["sig.csv"]
 
 
 # -- hostile text: control characters, huge integers, wrong tags (issue 23) -------------------
@@ -343,5 +376,235 @@ def test_fuzz_special_files(profile):
             event(f"{kind} {special}: exit {code}")
         finally:
             shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+# -- hostile law objects through the Python API ------------------------------------------------
+
+REFUSED_BEFORE_THE_RUN = {"reset = 5", "reset raises", "deepcopy raises", "deepcopy returns None", "holds a lock",
+                          "the class itself"}
+
+
+def _expected(command, quirk) -> str:
+    """What a law must come to, from its command and quirk alone: "error" (one line naming it),
+    "non_finite" (the run's verdict), or "command" (the run commands it, clipped)."""
+    number = isinstance(command, int | float) and not isinstance(command, bool)
+    if quirk in REFUSED_BEFORE_THE_RUN or quirk == "update is a generator" or not number:
+        return "error"
+    if command != command or any(command == c for c in NON_FINITE_COMMANDS):
+        return "non_finite"  # at the first tick, before the law's tick-3 bug
+    return "error" if quirk == "update raises at tick 3" else "command"
+
+
+def _one_line_naming_the_law(text: str) -> None:
+    assert "HostileLaw" in text and "\n" not in text and len(text) <= MAX_ERROR_LINE, text
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_hostile_law(profile):
+    base = jtfsim.load_scenario({"duration_s": 0.02, "controller": {"torque_feedback": "unity"}})
+    limit = base.actuator.torque_limit
+
+    @PROFILES[profile]
+    @given_(hostile_law())
+    def check(case):
+        law, command, quirk = case
+        expected = _expected(command, quirk)
+        event(f"{quirk}: {expected}")
+        try:
+            alone = jtfsim.simulate(base, law=law)
+        except JtfsimError as err:
+            assert expected == "error", (command, quirk, err)
+            _one_line_naming_the_law(str(err))
+        else:
+            assert alone.metrics.verdict in VERDICTS
+            if expected == "non_finite":
+                assert alone.metrics.verdict == "non_finite" and alone["u"].size == 0
+            else:
+                assert expected == "command", (command, quirk, alone.metrics)
+                assert np.all(alone["u"] == max(-limit, min(limit, command)))
+        lanes = jtfsim.simulate_many([base, base.with_values({"seed": 2})], law=law, errors="return")
+        assert len(lanes) == 2
+        for lane in lanes:
+            if expected == "error":
+                assert isinstance(lane, CaseFailure)
+                _one_line_naming_the_law(lane.error)
+            else:
+                assert isinstance(lane, RunResult) and (lane.metrics.verdict == "non_finite") == (expected == "non_finite")
+
+    check()
+
+
+# -- --out against the command's own inputs: equal to, inside, holding one, through links -----
+
+READ_AND_WRITE = ["run", "design", "analyze", "datasheet", "identify", "sweep", "render", "excitation"]
+
+
+@pytest.fixture(scope="module")
+def made_run(tmp_path_factory):
+    """A run directory jtfsim wrote: its scenario.yaml and timeseries are the inputs below."""
+    out = tmp_path_factory.mktemp("made") / "R"
+    code, _, err = run_cli("run", SCENARIOS / "dynamic_load_0.7_unity.yaml", "--set", "duration_s=0.02", "--no-plots", "--out", out)
+    assert code == 0, err
+    return out
+
+
+def overlap_args(command: str, relation: str, link: str) -> list[str]:
+    """A command line whose --out is (`relation` "is"), lies inside ("inside") or holds ("holds") one of
+    its inputs in the run directory R; `link`: "input" reads it through L -> R, "out" writes through L."""
+    src, dst = ("L", "R") if link == "input" else ("R", "L") if link == "out" else ("R", "R")
+    scenario_file = f"{src}/scenario.yaml"
+    outs = {"is": [f"{dst}/scenario.yaml"], "inside": [f"{dst}/scenario.yaml/x"], "holds": [dst, "--overwrite"]}
+    if command in ("run", "design", "analyze", "datasheet"):
+        extra = ["--set", "controller.torque_feedback={hinf: {}}"] if command == "design" else []
+        return [command, scenario_file, *extra, "--out", *outs[relation]]
+    if command == "identify":
+        log = {"is": src, "inside": src, "holds": f"{src}/timeseries.npz"}[relation]
+        out = {"is": [dst, "--overwrite"], "inside": [f"{dst}/sub"], "holds": [dst, "--overwrite"]}[relation]
+        return ["identify", log, "--out", *out]
+    if command == "sweep":  # sw.yaml (base: the run's scenario) is written beside R
+        out = {"is": ["sw.yaml"], "inside": ["sw.yaml/x"], "holds": [dst, "--overwrite"]}[relation]
+        return ["sweep", "sw.yaml", "--workers", "1", "--no-plots", "--out", *out]
+    if command == "render":  # a video file cannot hold an input: inside the run directory
+        return ["render", src, "--out", f"{dst}/v.mp4"]
+    out = {"is": [f"{dst}/scenario.yaml", "--overwrite"], "inside": [f"{dst}/scenario.yaml/x.csv"]}
+    return ["excitation", "--scenario", scenario_file, "--duration", "2", "--out", *out.get(relation, out["is"])]
+
+
+# test_output_apart.py refuses one case of each command in the default run: the fast profile samples fewer
+OVERLAP_PROFILES = {"fast": settings(PROFILES["fast"], max_examples=6), "long": PROFILES["long"]}
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_out_against_the_inputs(profile, made_run):
+    @OVERLAP_PROFILES[profile]
+    @given_(
+        st.sampled_from(READ_AND_WRITE),
+        st.sampled_from(["is", "inside", "holds"]),
+        st.sampled_from(["none", "input", "out"]),
+    )
+    def check(command, relation, link):
+        root = _sandbox()
+        try:
+            shutil.copytree(made_run, root / "R")
+            (root / "L").symlink_to(root / "R")
+            (root / "sw.yaml").write_text(
+                _yaml({"base": "R/scenario.yaml" if link != "input" else "L/scenario.yaml", "set": {"duration_s": 0.02},
+                       "grid": {"seed": [1]}, "boundaries": {"enabled": False}})
+            )
+            args = overlap_args(command, relation, link)
+            code, err = check_invocation(root, args, None)
+            event(f"{command} {relation} via {link}: exit {code}")
+            assert code == 2, (args, err)  # never a result that replaces or lands in its own input
+            assert "the input" in err or "symbolic link" in err, (args, err)
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_excitation_periods_off_the_tick_grid(profile):
+    @PROFILES[profile]
+    @given_(st.integers(1, 2000), st.floats(0.01, 0.99), st.sampled_from([1000.0, 500.0, 2000.0]))
+    def check(ticks, fraction, rate):
+        root = _sandbox()
+        try:
+            period = (ticks + fraction) / rate
+            args = ["excitation", "--period", repr(period), "--f-max", "200", "--duration", repr(3 * period)]
+            args += ["--set", f"controller.rate_hz={rate:g}", "--out", "sig.csv"]
+            code, err = check_invocation(root, args, "sig.csv")
+            assert code == 2, err
+            if "whole number of ticks" in err:  # not refused first for another rule (the period's bounds)
+                assert f"{ticks / rate:.12g} s and {(ticks + 1) / rate:.12g} s" in err, err
+            event("tick rule" if "whole number of ticks" in err else "another rule")
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+# -- identification logs of every format, and special files at every input (round four) -------
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_logs(profile):
+    from hostile_logs import build, good_columns, write_good
+
+    @PROFILES[profile]
+    @given_(hostile_log())
+    def check(case):
+        fmt, hostility, mutation, columns = case
+        root = _sandbox()
+        try:
+            if mutation is None:
+                log = build(root, fmt, hostility)
+            else:
+                log = root / f"log.{fmt}"
+                write_good(log, good_columns())
+                raw = log.read_bytes()
+                offset, data = mutation[0] % (len(raw) + 1), mutation[1]
+                log.write_bytes(raw[:offset] + data + raw[offset + len(data) :] if data else raw[:offset])
+            args = ["identify", log.name, "--out", "out", *columns]
+            code, err = check_invocation(root, args, "out", within=60)
+            event(f"{fmt} {hostility}: exit {code}")
+            if code == 2 and not columns and hostility != "mutated":
+                assert "log." in err or "logs:" in err, err  # the refusal names the file (or the logs' pool)
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+
+    check()
+
+
+def _place_input(where: Path, name: str, special: str) -> Path:
+    path = where / name
+    if special == "fifo":
+        os.mkfifo(path)
+    elif special == "link-to-fifo":
+        os.mkfifo(where / f"{name}.fifo")
+        path.symlink_to(where / f"{name}.fifo")
+    elif special == "directory":
+        path.mkdir()
+    else:
+        path.symlink_to(special)
+    return path
+
+
+@pytest.mark.parametrize("profile", [FAST, LONG])
+def test_fuzz_special_inputs(profile):
+    from hostile_logs import build
+
+    # design and analyze read their scenario as run does, after seconds of imports: long profile only
+    commands = INPUT_COMMANDS if profile == "long" else [c for c in INPUT_COMMANDS if c not in ("design", "analyze")]
+
+    @PROFILES[profile]
+    @given_(st.sampled_from(commands), st.sampled_from(SPECIAL_INPUTS))
+    def check(command, special):
+        root, where = _sandbox(), Path(tempfile.mkdtemp(prefix="jtfsim-specials-"))
+        try:  # the special files live outside root: the invariants' snapshot must not read a FIFO
+            log = build(where, "npz", "epoch")
+            name = {"identify": "log.npz", "sweep base": "b.yaml"}.get(command, "s.yaml")
+            if name == "log.npz":
+                log.unlink()
+            special_path = _place_input(where, name, special)
+            (where / "sw.yaml").write_text(_yaml({"base": "b.yaml", "grid": {"seed": [1]}}))
+            args = {
+                "run": ["run", special_path, "--out", "out"],
+                "design": ["design", special_path, "--out", "out"],
+                "analyze": ["analyze", special_path],
+                "datasheet": ["datasheet", special_path, "--out", "out"],
+                "excitation --scenario": ["excitation", "--scenario", special_path, "--out", "out"],
+                "identify": ["identify", special_path, "--out", "out"],
+                "identify --scenario": ["identify", log, "--scenario", special_path, "--out", "out"],
+                "sweep": ["sweep", special_path, "--out", "out"],
+                "sweep base": ["sweep", where / "sw.yaml", "--out", "out"],
+            }[command]
+            code, err = check_invocation(root, [str(a) for a in args], "out", within=60)
+            assert code == 2, err
+            event(f"{command} {special}: {err.split(':', 2)[-1].strip()[:40]}")
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+            shutil.rmtree(where, ignore_errors=True)
 
     check()

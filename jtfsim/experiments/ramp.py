@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from jtfsim.errors import JtfsimError
 from jtfsim.experiments import bands, claims, spectral
 from jtfsim.experiments.cases import COHERENCE_MIN, Case, finite, load_case, model_grid, run_case, yes
 from jtfsim.experiments.section import Context, Section
@@ -56,12 +57,25 @@ def ramp_case(case: str, durations, overrides: dict | None = None, nominal_actua
     c = run_case(scen)
     ts = c.result.timeseries
     # S_t = theta / tau_s (eq. 8); the ramp part is removed with the reference
-    est = spectral.estimate_frequency_response(
-        ts["tau_s"], ts["theta"] - ts["reference"], scen.controller.rate_hz
-    )
+    est = _estimate(c, ts["tau_s"], ts["theta"] - ts["reference"])
     c.estimates["st"] = est
     c.models["st"] = transfer.sensitivities(scen, est.frequency_hz, c.q).torque
     return c
+
+
+def _estimate(case: Case, x: np.ndarray, y: np.ndarray) -> spectral.FrequencyResponseEstimate:
+    """y/x from one run's log, as soon as it has run; a run too short for it (one that ended early,
+    or overrides that shorten it) is refused naming the run and where it ended."""
+    try:
+        return spectral.estimate_frequency_response(x, y, case.scenario.controller.rate_hz)
+    except JtfsimError as err:
+        m = case.result.metrics
+        raise JtfsimError(
+            f"run {case.scenario.name}: {m.verdict}"
+            + (f" ({m.divergence})" if m.divergence else "")
+            + f", ended at {m.final_time_s:g} s of {case.scenario.duration_s:g} s; its spectral estimate "
+            f"cannot be made: {err}"
+        ) from None
 
 
 def true_actuator_response(scen: Scenario, frequency_hz) -> np.ndarray:
@@ -119,7 +133,7 @@ def identify_actuator(case: Case) -> spectral.FirstOrderDelayFit:
     u, rate = case.result.timeseries["u"], case.scenario.controller.rate_hz
     acc, vel = encoder_derivatives(case)
     tau_s = case.result.timeseries["tau_s_measured"]
-    parts = [spectral.estimate_frequency_response(u, y, rate) for y in (acc, vel, tau_s)]
+    parts = [_estimate(case, u, y) for y in (acc, vel, tau_s)]
     f = parts[0].frequency_hz
     band = (f >= ACTUATOR_FIT_BAND_HZ[0]) & (f <= ACTUATOR_FIT_BAND_HZ[1])
     model = np.ones(f.shape, complex)
@@ -130,7 +144,7 @@ def identify_actuator(case: Case) -> spectral.FirstOrderDelayFit:
         inertia, damping = np.linalg.lstsq(
             np.vstack([lhs.real, lhs.imag]), np.concatenate([rhs.real, rhs.imag]), rcond=None
         )[0]
-        est = spectral.estimate_frequency_response(u, inertia * acc + damping * vel + tau_s, rate)
+        est = _estimate(case, u, inertia * acc + damping * vel + tau_s)
         fit = spectral.fit_first_order_delay(est, *ACTUATOR_FIT_BAND_HZ, coherence_min=COHERENCE_MIN, zoh_dt=1 / rate)
         model = actuator.sampled_response(f, 1.0, fit.time_constant_s, fit.delay_s, 1 / rate)
     case.estimates["actuator"] = est
@@ -144,6 +158,7 @@ class RampExperiment:
 
     name = "ramp"
     steps = ("ramp, no JTF", "ramp, unity", "ramp, H-inf")
+    scenario_files = ("ramp_disturbance_",)
     files_note = ("Per-case S_t estimates: `st_none.csv`, `st_unity.csv`, `st_hinf.csv`",)
 
     def run(self, context: Context) -> Section:

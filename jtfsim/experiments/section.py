@@ -6,7 +6,9 @@ to plain data) and its claims, each a `Claim` computed from that summary. It als
 part of ``report.md`` from a summary alone (``report_lines(summary)``: a report can be
 re-rendered from ``summary.json``), draws its figures (``figures(section, sections)``,
 name to Figure; ``sections`` holds the sections run before it) and may write data files
-(``write_files(section, directory)``). `reproduce` is a list of
+(``write_files(section, directory)``). An experiment that needs something of the scenarios
+(a sine reference, a friction effect) says so in ``check(overrides)``, which raises a
+JtfsimError before the first run of a reproduction when the overrides take it away. `reproduce` is a list of
 experiments (`jtfsim.experiments.reproduce.EXPERIMENTS`); a later experiment reads an
 earlier one's section through the `Context` (the Lambda identification uses the actuator
 fitted by the ramp experiment).
@@ -20,6 +22,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from jtfsim.experiments.cases import Case, Durations
+from jtfsim.limits import DEFAULT, Limits
 
 
 @dataclass(frozen=True)
@@ -31,7 +34,7 @@ class Claim:
     paper: str  # the paper's words, verbatim; for the testbed's own: the proposition
     quantity: str  # what this run computed, as text
     criterion: str
-    holds: bool
+    holds: bool | None  # None: not evaluated (the run has no data the criterion could be computed on)
     values: dict[str, Any]  # the numbers behind `quantity` and `criterion`
     band_hz: list[float] | None = None  # the frequency band the criterion is computed over
     coherence_min: float | None = None  # estimates count only where their coherence is at least this
@@ -66,6 +69,7 @@ class Context:
     design_from_identified: bool
     done: Callable[[str], None]  # called with each step's name as it finishes
     sections: dict[str, Section] = field(default_factory=dict)
+    limits: Limits = DEFAULT  # the run limits every scenario is checked against before the first run
 
 
 class Experiment(Protocol):
@@ -73,6 +77,9 @@ class Experiment(Protocol):
 
     name: str
     steps: tuple[str, ...]
+    # the shipped scenario files its scenarios are built from (stems, or a family's prefix
+    # ending in "_"): the run limits are checked on each, with the overrides, before any run
+    scenario_files: tuple[str, ...]
 
     def run(self, context: Context) -> Section: ...
 

@@ -50,7 +50,30 @@ _WRITTEN = {LOG_NAME, TABLE_NAME, BOUNDARIES_NAME, "sweep.yaml", "base_scenario.
 
 @dataclass
 class SweepResult:
-    """What a sweep produced: the table (one row per case) and the stability boundaries."""
+    """What a sweep produced: the table (one row per case) and the stability boundaries.
+
+    Attributes
+    ----------
+    out_dir : pathlib.Path
+        The sweep directory (sweep.csv, boundaries.json, cases.jsonl, figures).
+    columns : list of str
+        The table's columns, as sweep.csv has them.
+    rows : list of dict
+        One row per case: the swept values, the verdict and metrics, the design's gamma.
+    boundaries : BoundaryReport
+        Per group of cases, every stability transition along the axis, bisected in
+        simulation, beside the linear prediction (``to_json()`` is boundaries.json).
+    computed, reused, failed : int
+        Cases run by this call, found finished in the log, recorded with an error.
+    sampled : list of str
+        The Monte Carlo keys.
+    swept : list of str
+        Every key that varies between cases: the grid's, then the sampled ones.
+    designs_computed : int
+        H-infinity syntheses run by this call (each distinct design once).
+    probe_runs : int
+        Probe and bisection runs made for the boundaries (not cases).
+    """
 
     out_dir: Path
     columns: list[str]
@@ -81,6 +104,55 @@ class SweepResult:
             pandas is not installed (``pip install pandas``).
         """
         return formats.pandas("to_dataframe").DataFrame(self.rows, columns=self.columns)
+
+    def figures(self) -> dict[str, Any]:
+        """The figures ``jtfsim sweep`` saves, by file stem (``stability_map``, ``error_vs_inertia``);
+        empty when the cases do not vary the boundaries' axis."""
+        from jtfsim.plots import sweep as sweep_plots
+
+        return sweep_plots.figures(self.rows, self.boundaries.to_json(), self.swept, sampled=self.sampled)
+
+    def plot(self, kind: str = "stability_map"):
+        """One of the sweep's figures.
+
+        Parameters
+        ----------
+        kind : str, optional
+            ``"stability_map"`` (default: every case's verdict over the swept values, the
+            boundaries marked) or ``"error_vs_inertia"`` (RMS tracking error against the axis).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Raises
+        ------
+        JtfsimError
+            An unknown `kind`, or cases that do not vary the boundaries' axis (nothing to draw).
+        """
+        kinds = ("stability_map", "error_vs_inertia")
+        if kind not in kinds:
+            raise JtfsimError(f"kind: expected one of {', '.join(kinds)}, not {kind!r}")
+        made = self.figures()
+        if not made:
+            raise JtfsimError(f"plot: the cases do not vary the boundaries' axis {self.boundaries.axis!r}")
+        return made[kind]
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: the case counts and boundaries in a table, then the stability map."""
+        from jtfsim.plots import inline
+
+        rows = [
+            ("cases", len(self.rows)),
+            ("run, reused, failed", f"{self.computed}, {self.reused}, {self.failed}"),
+            ("swept", ", ".join(self.swept)),
+        ]
+        for group in self.boundaries.groups:
+            label = ", ".join(f"{key} = {value}" for key, value in group.values.items()) or group.torque_feedback
+            found = ", ".join(f"{t.to_json()['simulation']:.4g}" for t in group.transitions) or "none"
+            rows.append((f"boundaries in {self.boundaries.axis} ({label})", found))
+        made = self.figures()
+        return inline.card(f"SweepResult: {self.out_dir}", rows, made.get("stability_map"))
 
 
 def run_sweep(
@@ -115,7 +187,7 @@ def run_sweep(
     sweep_path = resources.scenario_source(sweep_path)[0]  # a file, else a shipped sweep by name
     spec, base = load_sweep(sweep_path)
     resolved = _resolved_sweep(spec, sweep_path)
-    target = _checked_target(out_dir, resolved, overwrite)
+    target = _checked_target(out_dir, resolved, overwrite, [sweep_path, base_file(sweep_path, spec.base)])
     check_cases(count(spec), limits, where=f"{one_line(str(sweep_path), 120)}: grid")
     try:
         cases = expand(spec, base)
@@ -162,18 +234,27 @@ def run_sweep(
             result.out_dir = Path(out_dir)
             return result
         inplace.claim_in_place(out_dir, kind="sweep", command="sweep")
-        return job.run(Path(out_dir), notify if target.state == "ours" else None)
+        try:
+            return job.run(Path(out_dir), notify if target.state == "ours" else None)
+        except OSError as err:  # a full disk while written in place: say where, and what is kept
+            raise JtfsimError(
+                f"--out {target.label}: could not be written ({err.strerror or type(err).__name__}); the sweep "
+                "stops, and a rerun resumes from the cases it logged"
+            ) from None
     finally:
         if dask_runner is not None:
             dask_runner.close()
 
 
-def _checked_target(out_dir: str | Path, resolved: dict[str, Any], overwrite: bool) -> outputs.Target:
+def _checked_target(
+    out_dir: str | Path, resolved: dict[str, Any], overwrite: bool, inputs: list[Path]
+) -> outputs.Target:
     """The output rules for a sweep: a sweep directory of the same sweep file is resumed, one of
-    another file only replaced with `overwrite`, anything else as for every command."""
+    another file only replaced with `overwrite`, anything else as for every command (the sweep
+    file and its base scenario are inputs it may not be, contain or lie inside)."""
     if overwrite:
-        return outputs.check(out_dir, kind="sweep", overwrite=True)
-    target = outputs.check(out_dir, kind="sweep", reuse=True)
+        return outputs.check(out_dir, kind="sweep", overwrite=True, inputs=inputs)
+    target = outputs.check(out_dir, kind="sweep", reuse=True, inputs=inputs)
     stored_path = target.path / "sweep.yaml"
     if target.state == "ours" and stored_path.is_file():
         stored = sc.read_yaml(stored_path)
