@@ -125,7 +125,7 @@ def reproduce(args: argparse.Namespace) -> int:
     for claim in failed:
         console.summary(
             args,
-            f"claim ({claim['id']}) does not hold: {claim['paper']}: {claim['quantity']} (criterion {claim['criterion']})",
+            f"claim ({claim['id']}) does not hold: {report_front.claim_text(claim)}: {claim['quantity']} (criterion {claim['criterion']})",
         )
     return 0
 

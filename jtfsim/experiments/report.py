@@ -11,7 +11,7 @@ from pathlib import Path
 from jtfsim import plots, results
 from jtfsim.experiments import report_html
 from jtfsim.experiments.cases import yes
-from jtfsim.experiments.report_front import EXPERIMENTS, files_note, front, video_caption
+from jtfsim.experiments.report_front import CLAIM_COLUMNS, EXPERIMENTS, files_note, front, video_caption
 from jtfsim.experiments.reproduce import Reproduction
 
 
@@ -60,7 +60,7 @@ def markdown(summary: dict, figures: list[str], video: str | None = None, experi
         "",
         head["explanation"],
         "",
-        "| | the paper says | where | band, coherence | this run | criterion | basis | holds |",
+        "| " + " | ".join(CLAIM_COLUMNS) + " |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for cells, holds in head["claims"]:

@@ -5,9 +5,16 @@ from __future__ import annotations
 
 from jtfsim.experiments.reproduce import EXPERIMENTS
 
-__all__ = ["CLAIM_COLUMNS", "EXPERIMENTS", "files_note", "front", "video_caption"]
+__all__ = ["CLAIM_COLUMNS", "EXPERIMENTS", "claim_text", "files_note", "front", "video_caption"]
 
-CLAIM_COLUMNS = ("", "the paper says", "where", "band, coherence", "this run", "criterion", "basis", "holds")
+CLAIM_COLUMNS = ("", "claim: the paper's words, or the testbed's own", "where", "band, coherence", "this run", "criterion", "basis", "holds")
+
+
+def claim_text(claim: dict) -> str:
+    """A claim as a report states it: the paper's words in quotes, or the testbed's proposition labelled."""
+    if claim.get("source", "paper") == "testbed":
+        return f"testbed's proposition: {claim['paper']}"
+    return f"“{claim['paper']}”"
 
 
 def unevaluated_claims(summary: dict) -> list[dict]:
@@ -47,7 +54,8 @@ def front(summary: dict, experiments=EXPERIMENTS) -> dict:
         " evaluated on those numbers, is met."
     )
     explanation = (
-        "Each row quotes the paper, computes its criterion over the band shown from estimates whose "
+        "Each row quotes the paper (with its section) or states one of the testbed's own propositions "
+        "(labelled so, with its basis), computes its criterion over the band shown from estimates whose "
         "coherence is at least the threshold shown, and says whether it follows from the loop's "
         "structure or holds because the assumed parameters (docs/model.md §2) were chosen for it. "
         f"{sum(c.get('basis') == 'calibrated' for c in claims)} of the {len(claims)} are calibrated: "
@@ -59,7 +67,7 @@ def front(summary: dict, experiments=EXPERIMENTS) -> dict:
         shown = "—" if band is None else f"{band[0]:g}–{band[1]:g} Hz"
         if c.get("coherence_min") is not None:
             shown += f", γ² ≥ {c['coherence_min']:g}"
-        cells = [f"({c['id']})", f"“{c['paper']}”", c["where"], shown, c["quantity"], c["criterion"], c.get("basis", "calibrated")]
+        cells = [f"({c['id']})", claim_text(c), c["where"], shown, c["quantity"], c["criterion"], c.get("basis", "calibrated")]
         rows.append((cells, c["holds"]))  # True, False, or None: not evaluated (no data)
     heading = ("The paper's claims" if paper else "Claims") + ": {} hold as stated{}".format(*tally(summary))
     return {"title": title, "mode": mode, "heading": heading, "explanation": explanation, "claims": rows}
