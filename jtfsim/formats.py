@@ -22,6 +22,7 @@ import numpy as np
 import yaml
 
 from jtfsim.errors import JtfsimError
+from jtfsim.extras import require
 
 TABLE_FORMATS = ("npz", "csv", "mat", "parquet")
 DEFAULT_TABLE_FORMATS = ("npz", "csv")
@@ -30,13 +31,7 @@ _NEEDS = {"parquet": ("pyarrow", "pip install pyarrow, or in the checkout pip in
 
 def pandas(what: str):
     """The pandas module, for `what` (``"to_dataframe"``); a one-line JtfsimError if it is not installed."""
-    try:
-        import pandas as pd
-    except ImportError:
-        raise JtfsimError(
-            f"{what} needs pandas: pip install pandas (or, in the checkout, pip install -e '.[data]')"
-        ) from None
-    return pd
+    return require("pandas", what, "data")
 
 
 FIGURE_FORMATS = ("png", "pdf", "svg")

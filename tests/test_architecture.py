@@ -22,6 +22,7 @@ LAYERS = [
         "jtfsim.inplace",
         "jtfsim.renames",
         "jtfsim.files",
+        "jtfsim.extras",
     },
     {"jtfsim.scenario"},
     {"jtfsim.controller"},

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numbers
 from pathlib import Path
+from typing import Any
 
 from jtfsim.errors import expect
 from jtfsim.limits import Limits
@@ -23,6 +24,7 @@ def run_sweep(
     allow_large: bool = False,
     overwrite: bool = False,
     scheduler_timeout_s: float = DEFAULT_SCHEDULER_TIMEOUT_S,
+    client: Any = None,
 ) -> SweepResult:
     """Run (or resume) a sweep file: a base scenario over a grid and Monte Carlo draws.
 
@@ -47,7 +49,12 @@ def run_sweep(
         Start afresh in a directory jtfsim wrote (as ``--overwrite``): needed when `out_dir`
         holds a sweep of another sweep file, which is otherwise refused.
     scheduler_timeout_s : float, optional
-        How long to wait for a worker at a scheduler address before failing [s] (default 30).
+        How long to wait for a worker at a scheduler address (or on `client`) before failing [s]
+        (default 30).
+    client : dask.distributed.Client or a Dask cluster object, optional
+        Run on your own Dask cluster instead of naming a `scheduler`: a ``Client``, or a cluster
+        object such as ``LocalCluster`` or dask-jobqueue's ``SLURMCluster`` (docs/cluster.md).
+        jtfsim leaves it running. Needs the ``dask`` extra (``pip install -e '.[dask]'``).
 
     Returns
     -------
@@ -86,4 +93,5 @@ def run_sweep(
         limits=Limits.of(allow_large),
         overwrite=overwrite,
         scheduler_timeout_s=float(scheduler_timeout_s),
+        client=client,
     )

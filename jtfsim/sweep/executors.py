@@ -14,10 +14,12 @@ import math
 import re
 import warnings
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from jtfsim import setup
 from jtfsim.arm_setup import ArmSetup
 from jtfsim.errors import JtfsimError, one_line
+from jtfsim.extras import require
 from jtfsim.hinf.cache import default_cache
 from jtfsim.scenario.suggest import did_you_mean
 from jtfsim.sim import lockstep, single
@@ -130,66 +132,102 @@ def check_scheduler(scheduler: str) -> None:
     )
 
 
-class DaskRunner:
-    """Chunks of cases as tasks on a Dask cluster: a LocalCluster ('local') or a scheduler address.
+def require_distributed():
+    """dask.distributed (the `dask` extra, only for --scheduler); a one-line JtfsimError naming the extra."""
+    return require("dask.distributed", "--scheduler (a sweep on Dask)", "dask", "dask[distributed]")
 
-    At an address, it waits up to `timeout_s` for a worker (`notify` is told what it waits for)
-    and fails in one line if none joins: a scheduler without workers would run nothing, forever.
+
+class DaskRunner:
+    """Chunks of cases as tasks on a Dask cluster: a LocalCluster ('local'), a scheduler address,
+    or the caller's own `client` (a ``distributed.Client``, or a cluster object such as
+    dask-jobqueue's ``SLURMCluster``, which gets a client of its own).
+
+    At an address or on a given client, it waits up to `timeout_s` for a worker (`notify` is told
+    what it waits for) and fails in one line if none joins: a scheduler without workers would run
+    nothing, forever. What the caller gave is the caller's: `close` leaves it running.
     """
 
     connect_timeout = "10s"
 
     def __init__(
         self,
-        scheduler: str,
+        scheduler: str | None,
         workers: int | None = None,
         chunk_size: int = 32,
         *,
         timeout_s: float = DEFAULT_SCHEDULER_TIMEOUT_S,
         notify: Callable[[str], None] | None = None,
+        client: Any = None,
     ):
-        check_scheduler(scheduler)
+        if client is None:
+            check_scheduler(scheduler)
         if not (math.isfinite(timeout_s) and timeout_s > 0):
             raise JtfsimError(f"--scheduler-timeout {timeout_s:g}: need a positive number of seconds")
-        from dask.distributed import Client, LocalCluster  # Dask only for --scheduler
-
+        distributed = require_distributed()
         self.chunk_size = chunk_size
         self._cluster = None
-        if scheduler == "local":
+        self._own_client = True
+        self._hint = "start one with `dask worker ADDRESS`, or raise --scheduler-timeout"
+        if client is not None:
+            self.client, where, joins = self._client_of(client, distributed)
+        elif scheduler == "local":
             with warnings.catch_warnings():
                 # Dask's probes of a busy dashboard port leave sockets to the collector and warn of
                 # the port: no dashboard is asked for, so neither is the user's concern
                 warnings.simplefilter("ignore", ResourceWarning)
                 warnings.filterwarnings("ignore", message=r"Port \d+ is already in use")
-                self._cluster = LocalCluster(
+                self._cluster = distributed.LocalCluster(
                     n_workers=workers or lockstep.default_threads(),
                     threads_per_worker=1,
                     processes=True,
                     dashboard_address=None,
                     scheduler_kwargs={"dashboard": False},
                 )
-                self.client = Client(self._cluster)
+                self.client = distributed.Client(self._cluster)
             return
-        try:
-            self.client = Client(scheduler, timeout=self.connect_timeout)
-        except (OSError, TimeoutError, ValueError) as err:
-            raise JtfsimError(f"--scheduler {scheduler}: cannot connect ({one_line(err, 120)})") from None
-        if not self.client.scheduler_info().get("workers"):
-            if notify is not None:
-                notify(
-                    f"waiting up to {timeout_s:g} s for a Dask worker to join the scheduler at {scheduler}"
-                )
+        else:
             try:
-                self.client.wait_for_workers(1, timeout=timeout_s)
-            except (TimeoutError, OSError):
-                self.client.close()
-                raise JtfsimError(
-                    f"--scheduler {scheduler}: no Dask worker joined within {timeout_s:g} s "
-                    "(start one with `dask worker ADDRESS`, or raise --scheduler-timeout)"
-                ) from None
+                self.client = distributed.Client(scheduler, timeout=self.connect_timeout)
+            except (OSError, TimeoutError, ValueError) as err:
+                raise JtfsimError(f"--scheduler {scheduler}: cannot connect ({one_line(err, 120)})") from None
+            where, joins = f"--scheduler {scheduler}", f"the scheduler at {scheduler}"
+        self._wait_for_a_worker(where, joins, timeout_s, notify)
+
+    def _client_of(self, given: Any, distributed) -> tuple[Any, str, str]:
+        """A client for `given` (a Client as it is; a cluster object gets a client that `close` ends),
+        with how errors and notices name it."""
+        self._hint = "scale the cluster (cluster.scale(jobs=N)), or raise scheduler_timeout_s"
+        if isinstance(given, distributed.Client):
+            self._own_client = False
+            return given, "client", f"the given client's scheduler at {getattr(given.scheduler, 'address', '?')}"
+        address = getattr(given, "scheduler_address", None)
+        if not isinstance(address, str):
+            raise JtfsimError(
+                f"client: expected a dask.distributed Client or a cluster object with a scheduler_address "
+                f"(LocalCluster, dask-jobqueue's SLURMCluster), got {type(given).__name__}"
+            )
+        return distributed.Client(given), "client", f"the given cluster's scheduler at {address}"
+
+    def _wait_for_a_worker(
+        self, where: str, joins: str, timeout_s: float, notify: Callable[[str], None] | None
+    ) -> None:
+        """Up to `timeout_s` for one worker to join (a batch system's job may be queued); a
+        JtfsimError starting with `where` if none does."""
+        if self.client.scheduler_info().get("workers"):
+            return
+        if notify is not None:
+            notify(f"waiting up to {timeout_s:g} s for a Dask worker to join {joins}")
+        try:
+            self.client.wait_for_workers(1, timeout=timeout_s)
+        except (TimeoutError, OSError):
+            self.close()
+            raise JtfsimError(
+                f"{where}: no Dask worker joined within {timeout_s:g} s "
+                f"({self._hint})"
+            ) from None
 
     def __call__(self, items: Sequence[Item], done: Done) -> None:
-        from dask.distributed import as_completed
+        as_completed = require_distributed().as_completed
 
         items = list(items)
         if not items:
@@ -217,6 +255,7 @@ class DaskRunner:
             raise
 
     def close(self) -> None:
-        self.client.close()
+        if self._own_client:
+            self.client.close()
         if self._cluster is not None:
             self._cluster.close()

@@ -97,13 +97,15 @@ def run_sweep(
     scheduler_timeout_s: float = DEFAULT_SCHEDULER_TIMEOUT_S,
     notify: Callable[[str], None] | None = None,
     finish: Callable[[SweepResult], None] | None = None,
+    client: Any = None,
 ) -> SweepResult:
     """Run (or resume) a sweep into `out_dir`: sweep.csv, boundaries.json and the case log.
 
     executor: 'serial', 'batch' (default; `workers` threads) or 'dask' (default when
     `scheduler` is given: 'local' starts a LocalCluster of `workers` processes, anything
     else is an existing scheduler's address, which must have a worker within
-    `scheduler_timeout_s`). Bad sweep files raise JtfsimError before anything is written, and
+    `scheduler_timeout_s`). `client` (instead of a scheduler) is the caller's own Dask client or
+    cluster object (a LocalCluster, dask-jobqueue's SLURMCluster), left running afterwards. Bad sweep files raise JtfsimError before anything is written, and
     so do `out_dir`s that break the output rules (jtfsim.outputs) and sweeps beyond `limits`.
     A sweep directory of the same sweep file is resumed (`notify` is told what is reused): the
     same call again computes only what the log lacks and ends with the same table. One whose
@@ -137,11 +139,15 @@ def run_sweep(
     except JtfsimError as err:
         raise JtfsimError(one_line(f"{sweep_path}: {err}")) from None
     batch_size = lanes_within(runs, limits, batch_size)
-    executor = executor or ("dask" if scheduler else "batch")
+    if client is not None and scheduler is not None:
+        raise JtfsimError("client and scheduler: give one (a client already names its scheduler)")
+    executor = executor or ("dask" if scheduler or client is not None else "batch")
     if executor not in EXECUTORS:
         raise JtfsimError(f"executor {executor!r}: expected one of {', '.join(EXECUTORS)}")
-    if executor == "dask" and not scheduler:
-        raise JtfsimError("executor dask: give a scheduler address or 'local'")
+    if executor == "dask" and not scheduler and client is None:
+        raise JtfsimError("executor dask: give a scheduler address or 'local', or a client")
+    if client is not None and executor != "dask":
+        raise JtfsimError(f"client: runs on Dask; executor {executor!r} would ignore it")
     if workers is not None and not 1 <= workers <= MAX_WORKERS:
         raise JtfsimError(f"--workers {workers}: need 1 to {MAX_WORKERS}")
     dask_runner = None
@@ -153,7 +159,9 @@ def run_sweep(
             return run_batched(items, done, nthread=workers, batch_size=batch_size)
 
     else:  # connect first: an unreachable scheduler is bad input, and nothing is written
-        runner = dask_runner = DaskRunner(scheduler, workers, timeout_s=scheduler_timeout_s, notify=notify)
+        runner = dask_runner = DaskRunner(
+            scheduler, workers, timeout_s=scheduler_timeout_s, notify=notify, client=client
+        )
     job = _Job(spec, base, resolved, cases, runner, progress, workers or lockstep.default_threads(), finish)
     try:
         if overwrite and target.state == "ours":
