@@ -84,7 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", **console.command_options("run"))
     _add_scenario_args(run)
     run.add_argument(
-        "--out", type=argtypes.path, help="output directory (default runs/<scenario name>)"
+        "--out", type=argtypes.path, help="output directory (default runs/<scenario name>; a repeat runs/<name>-2 ...)"
     ).complete = console.DIRECTORY
     console.add_format_option(run)
     console.add_output_options(run)
@@ -123,7 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", **console.command_options("reproduce"))
     rep.add_argument(
-        "--out", type=argtypes.path, default="runs/reproduce", help="output directory (default runs/reproduce)"
+        "--out", type=argtypes.path, help="output directory (default runs/reproduce; a repeat runs/reproduce-2 ...)"
     ).complete = console.DIRECTORY
     rep.add_argument("--quick", action="store_true", help="shorter runs (under a minute)")
     _add_set_arg(
@@ -163,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("name", nargs="?", help="the experiment to run (--list names them)")
     exp.add_argument("--list", action="store_true", help="name every experiment and what it runs, then exit")
     exp.add_argument(
-        "--out", type=argtypes.path, help="output directory (default runs/<name>)"
+        "--out", type=argtypes.path, help="output directory (default runs/<name>; a repeat runs/<name>-2 ...)"
     ).complete = console.DIRECTORY
     exp.add_argument("--quick", action="store_true", help="shorter runs")
     exp.add_argument("--video", action="store_true", help="add the experiment's video (arm2: coupling, none | H-inf)")
@@ -178,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
         "sweep", help="sweep YAML file (base: scenario, grid: {key.path: [values]})"
     ).complete = console.FILE
     swp.add_argument(
-        "--out", type=argtypes.path, help="output directory (default runs/<sweep file name>)"
+        "--out", type=argtypes.path, help="output directory (default runs/<sweep file name>; a repeat resumes it)"
     ).complete = console.DIRECTORY
     swp.add_argument("--workers", type=argtypes.count, help="design processes and batch threads, or Dask workers")
     swp.add_argument(

@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     figures = _figure_options(args)
     scen = _checked_scenario(args, args.scenario)
     # everything that can reject the input happens before the output directory exists
-    out = _default_run_directory(scen, args.overrides) if args.out is None else Path(args.out)
+    out = console.default_output(args, _default_run_directory(scen, args.overrides)) if args.out is None else Path(args.out)
     target = outputs.check(out, kind="run", overwrite=args.overwrite)
     with console.working(args, f"{scen.name}: building the model and Q"):
         compiled = setup.compile(scen)
@@ -84,7 +84,7 @@ def reproduce(args: argparse.Namespace) -> int:
 
     figures = _figure_options(args)
     overrides = scenario.parse_overrides(args.overrides)
-    out = Path(args.out)
+    out = console.default_output(args, outputs.RUNS / "reproduce") if args.out is None else Path(args.out)
     target = outputs.check(out, kind="reproduce", overwrite=args.overwrite)
     if args.video:
         from jtfsim.viz import video

@@ -16,8 +16,10 @@ import textwrap
 import threading
 import time
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
+from jtfsim import outputs
 from jtfsim.formats import DEFAULT_TABLE_FORMATS, json_text
 
 REPRODUCTION_VIDEO = "dynamic_load_1.9.mp4"  # what `reproduce --video` adds to its report
@@ -250,6 +252,20 @@ def summary(args: argparse.Namespace, line: str) -> None:
 def message(line: str) -> None:
     """A message for the user on stderr (what a command is doing or reusing), not a result."""
     print(line, file=sys.stderr, flush=True)
+
+
+def default_output(args: argparse.Namespace, path: Path) -> Path:
+    """Where a command without --out writes: `path`, replaced with --overwrite; otherwise, if it holds
+    earlier results, the next numbered directory beside it (``runs/<name>-2``), said on stderr."""
+    if args.overwrite:
+        return path
+    chosen = outputs.unused_default(path)
+    if chosen != path and not getattr(args, "quiet", False):
+        message(
+            f"{path} holds earlier results: writing to {chosen} "
+            f"(--overwrite replaces {path}; --out DIR chooses another)"
+        )
+    return chosen
 
 
 def stderr_is_terminal() -> bool:

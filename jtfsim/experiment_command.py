@@ -35,7 +35,7 @@ def experiment(args: argparse.Namespace) -> int:
     figures = formats.FigureOptions.parse(args.figure_format, args.dpi)
     figures = None if getattr(args, "no_plots", False) else figures
     overrides = scenario.parse_overrides(args.overrides)
-    out = Path(args.out if args.out is not None else f"runs/{args.name}")
+    out = console.default_output(args, outputs.RUNS / args.name) if args.out is None else Path(args.out)
     target = outputs.check(out, kind="experiment", overwrite=args.overwrite)
     steps = [step for e in experiments for step in e.steps]
     with console.progress_bar(args, args.name, len(steps)) as bar:

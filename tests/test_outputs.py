@@ -300,3 +300,39 @@ def test_overwrite_refuses_a_result_directory_holding_other_entries(added, tmp_p
     code, _, err = run_cli("run", BASE, "--out", out, *SHORT, "--overwrite")
     assert_one_error_line(code, err, name, "jtfsim did not write")
     assert (snapshot(tmp_path), sorted(os.listdir(out))) == before
+
+
+# a repeat without --out: a new numbered directory beside the earlier results, said on stderr
+
+
+def test_a_repeat_without_out_goes_to_a_new_numbered_directory_and_says_so(tmp_path):
+    args = ("run", BASE, *SHORT, "--set", "name=again", "--no-plots")
+    code, first_out, err = run_cli(*args, cwd=tmp_path)
+    assert code == 0, err
+    first = tmp_path / "runs" / "again"
+    before = snapshot(first)
+    code, out, err = run_cli(*args, cwd=tmp_path)
+    assert code == 0, err
+    assert err.splitlines() == [
+        "runs/again holds earlier results: writing to runs/again-2 (--overwrite replaces runs/again; "
+        "--out DIR chooses another)"
+    ]
+    assert out.rstrip().endswith("-> runs/again-2")
+    assert outputs.is_complete(tmp_path / "runs" / "again-2") and snapshot(first) == before
+    code, _, err = run_cli(*args, "--overwrite", cwd=tmp_path)  # --overwrite: the default itself, replaced
+    assert code == 0 and err == "", err
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["again", "again-2"]
+    code, _, err = run_cli(*args, "--out", "runs/again", cwd=tmp_path)  # an explicit --out keeps its rule
+    assert_one_error_line(code, err, "--out runs/again: holds results jtfsim wrote earlier")
+
+
+def test_the_numbered_default_skips_whatever_is_not_new_or_empty(tmp_path):
+    base = tmp_path / "runs" / "x"
+    assert outputs.unused_default(base) == base
+    base.parent.mkdir()
+    _foreign(tmp_path).rename(base)  # the user's own files under the default name
+    (base.parent / "x-2").write_text("a file")
+    (base.parent / "x-3").symlink_to(tmp_path)
+    (base.parent / "x-4").mkdir()  # empty: written in place, as --out would
+    assert outputs.unused_default(base) == base.parent / "x-4"
+    assert (base / "thesis.tex").read_text() == "years of work"
