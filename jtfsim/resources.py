@@ -8,6 +8,7 @@ editable install, a plain `pip install .` and a wheel all read the same files th
 
 from __future__ import annotations
 
+import difflib
 from importlib import resources
 from importlib.resources.abc import Traversable
 from pathlib import Path
@@ -64,3 +65,18 @@ def scenario_source(text: str | Path) -> tuple[Path | Traversable, str | None]:
     if local.is_file() and local != path:
         note = f"{text}: read the shipped scenario {stem}, not the file {local} (give ./{local} to read it)"
     return scenario_file(stem), note
+
+
+def missing_file_hint(text: str | Path) -> str:
+    """For a scenario or sweep file that does not exist: ``"; did you mean ..."`` naming the shipped
+    scenario whose name it has (``scenarios/identification.yaml`` outside the checkout), or the
+    shipped names nearest to a mistyped one (``dynamic_load_19_unity``); an empty string otherwise."""
+    stem = Path(str(text)).name.removesuffix(".yaml")
+    stems = scenario_stems()
+    if stem in stems:
+        return f"; did you mean the shipped scenario {stem}? (its name alone reads it from any directory)"
+    near = difflib.get_close_matches(stem, stems, n=3, cutoff=0.6)
+    if not near:
+        return ""
+    listed = near[0] if len(near) == 1 else f"{', '.join(near[:-1])} or {near[-1]}"
+    return f"; did you mean the shipped scenario {listed}? (jtfsim scenarios lists them)"

@@ -163,7 +163,8 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
         with open(path, "rb") as handle:
             raw = handle.read(MAX_YAML_BYTES + 1)
     except OSError as err:
-        raise JtfsimError(f"{shown}: cannot read ({err.strerror or type(err).__name__})") from None
+        hint = resources.missing_file_hint(path) if isinstance(err, FileNotFoundError) else ""
+        raise JtfsimError(f"{shown}: cannot read ({err.strerror or type(err).__name__}){hint}") from None
     if len(raw) > MAX_YAML_BYTES:
         raise JtfsimError(f"{shown}: larger than {MAX_YAML_BYTES} bytes; not a scenario or sweep file")
     try:

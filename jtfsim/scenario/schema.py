@@ -15,6 +15,7 @@ import reprlib
 import unicodedata
 from typing import Annotated, Any
 
+import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from jtfsim.errors import JtfsimError, expect, one_line
@@ -199,7 +200,8 @@ class Scenario(Strict):
         ----------
         values : dict
             Dotted keys to values, e.g. ``{"plant.link.load_inertia": 1.9}`` [kg m^2] or
-            ``{"controller.torque_feedback": "unity"}``; a value may be a whole section.
+            ``{"controller.torque_feedback": "unity"}``; a value may be a whole section. numpy
+            integer and float scalars are taken as Python numbers; bools (numpy's too) are not numbers.
 
         Returns
         -------
@@ -274,5 +276,22 @@ def with_values(base: Scenario | dict[str, Any], values: dict[str, Any]) -> Scen
         expect(
             key, str, f"values key {one_line(repr(key), 60)}", "a dotted key such as plant.link.load_inertia"
         )
-        set_path(data, key, value)
+        set_path(data, key, plain_numbers(value))
     return from_dict(data)
+
+
+def plain_numbers(value: Any) -> Any:
+    """`value` with numpy integer and float scalars (``np.int64(3)``, ``np.float32(0.5)``) as Python
+    ints and floats, inside mappings and lists too, so a value computed with numpy is taken where a
+    Python number is. numpy bools stay bools: a field that wants a number refuses them, as it does True."""
+    if isinstance(value, dict):
+        return {k: plain_numbers(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [plain_numbers(v) for v in value]
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
