@@ -260,7 +260,8 @@ def _add_joint_parsers(sub) -> None:
     ide = sub.add_parser("identify", **console.command_options("identify"))
     ide.add_argument("logs", nargs="+", metavar="LOG", help="log files (csv, npz, mat, parquet) or run directories")
     ide.add_argument("--out", type=argtypes.path, required=True, help="output directory").complete = console.DIRECTORY
-    ide.add_argument("--columns", metavar="NAME=COLUMN,...", help="column names of t, u, theta, tau_s, reference")
+    ide.add_argument("--columns", metavar="NAME=COLUMN,...", action=argtypes.MergedColumns,
+                     help="column names of t, u, theta, tau_s, reference (given twice: merged)")
     ide.add_argument("--scenario", type=argtypes.path, help="the loop the logs were taken in (default: the run "
                      "directory's scenario.yaml, else the shipped identification scenario)").complete = console.FILE
     _add_set_arg(ide, "override a value of that scenario (YAML syntax)")

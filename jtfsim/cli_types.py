@@ -60,3 +60,27 @@ def positive(text: str) -> float:
     if value <= 0:
         raise argparse.ArgumentTypeError(f"not a positive number: {text!r}")
     return value
+
+
+def _column_roles(text: str) -> dict[str, str]:
+    """NAME -> COLUMN of a ``NAME=COLUMN,...`` text (items without '=' are left to the log reader)."""
+    pairs = (item.partition("=") for item in text.split(","))
+    return {name.strip(): column.strip() for name, sep, column in pairs if sep}
+
+
+class MergedColumns(argparse.Action):
+    """--columns given more than once: the mappings merged into one ``NAME=COLUMN,...`` text, since
+    keeping only the last would drop the first silently; a NAME given two different columns is refused."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        earlier = getattr(namespace, self.dest, None)
+        if earlier:
+            known = _column_roles(earlier)
+            for name, column in _column_roles(values).items():
+                if known.get(name, column) != column:
+                    parser.error(
+                        f"--columns: {name} is given twice ({name}={known[name]} and {name}={column}); "
+                        "give each name one column"
+                    )
+            values = f"{earlier},{values}"
+        setattr(namespace, self.dest, values)

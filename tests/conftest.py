@@ -60,3 +60,20 @@ def make_scenario():
         return scenario.from_dict(sections)
 
     return make
+
+
+@pytest.fixture(scope="session")
+def identified_run(tmp_path_factory):
+    """One `jtfsim identify` without --scenario on a short bench log (5.5 s of the shipped excitation,
+    taken with kp 600 where the shipped loop has 789.6): (log, output directory, stdout, stderr)."""
+    import json
+
+    from cli_helpers import run_cli
+    from identify_helpers import SHIPPED, bench_log
+
+    root = tmp_path_factory.mktemp("identified")
+    true = scenario.load(SHIPPED).with_values({"duration_s": 5.5, "controller.pid.kp": 600.0})
+    log = bench_log(true, root)
+    code, stdout, stderr = run_cli("identify", log, "--out", root / "ident", "--json", "--no-plots")
+    assert code == 0, stderr
+    return log, root / "ident", json.loads(stdout), stderr

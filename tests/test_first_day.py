@@ -3,15 +3,19 @@ numpy scalars in with_values."""
 
 from __future__ import annotations
 
+import json
 import re
 
 import numpy as np
 import pytest
+import yaml
 from cli_helpers import assert_one_error_line, run_cli
+from conftest import SCENARIOS
 
 import jtfsim
 from jtfsim import resources
 from jtfsim.errors import JtfsimError
+from jtfsim.identify import logs
 
 # --- a path or a name that does not exist ---
 
@@ -83,3 +87,57 @@ def test_with_values_takes_numpy_integer_and_float_scalars(key, value, expected)
 def test_bools_are_not_numbers_numpy_or_not(key, flag):
     with pytest.raises(JtfsimError, match=rf"^{key}: Input should be a valid (integer|number) \(found True\)"):
         jtfsim.load_scenario(BASE).with_values({key: flag})
+
+
+# --- identify without --scenario: the controller it assumed, said ---
+
+
+def test_identify_without_scenario_says_which_controller_it_assumed(identified_run):
+    _, out, report, stderr = identified_run
+    shipped = yaml.safe_load((SCENARIOS / "identification.yaml").read_text())["controller"]
+    said = [line for line in stderr.splitlines() if "no --scenario given" in line]
+    assert len(said) == 1 and said[0].startswith("warning: identify: ")
+    pid = shipped["pid"]
+    assert f"PID kp {pid['kp']:g} ki {pid['ki']:g} kd {pid['kd']:g}" in said[0]
+    assert f"at {shipped['rate_hz']:g} Hz" in said[0] and "torque feedback none" in said[0]
+    written = json.loads((out / "identification.json").read_text())["controller"]
+    assert written == report["controller"]
+    assert written["assumed"] is True and "shipped identification scenario" in written["from"]
+    assert written["pid"]["kp"] == pid["kp"] and written["rate_hz"] == shipped["rate_hz"]
+    assert written["torque_feedback"] == shipped["torque_feedback"]
+
+
+def test_a_given_scenario_or_run_directory_is_no_assumption(tmp_path):
+    from jtfsim.identify.run import controller_source
+
+    class Log:
+        run_directory = None
+
+    base = jtfsim.load_scenario("identification").with_values({"controller.pid.kp": 600.0})
+    given = controller_source([Log()], "bench.yaml", base)
+    assert given["assumed"] is False and given["from"] == "--scenario bench.yaml" and given["pid"]["kp"] == 600.0
+    Log.run_directory = tmp_path / "run"
+    found = controller_source([Log()], None, base)
+    assert found["assumed"] is False and str(tmp_path / "run" / "scenario.yaml") in found["from"]
+    Log.run_directory = None
+    assert controller_source([Log()], None, base)["assumed"] is True
+
+
+# --- --columns given twice: merged, or refused when a name gets two columns ---
+
+
+def test_columns_given_twice_are_merged(tmp_path):
+    from jtfsim.cli import build_parser
+
+    args = build_parser().parse_args(
+        ["identify", "log.csv", "--out", "o", "--columns", "u=cmd", "--columns", "theta=enc,u=cmd"]
+    )
+    assert logs.parse_columns(args.columns) == {"u": "cmd", "theta": "enc"}
+
+
+def test_columns_naming_one_role_twice_differently_are_refused(tmp_path):
+    code, _, err = run_cli(
+        "identify", "log.csv", "--columns", "u=cmd", "--columns", "theta=enc,u=command", "--out", tmp_path / "o"
+    )
+    assert_one_error_line(code, err, "--columns: u is given twice (u=cmd and u=command)")
+    assert not (tmp_path / "o").exists()

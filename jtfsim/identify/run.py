@@ -61,6 +61,7 @@ class Identification:
     theta_model: np.ndarray  # identified.yaml simulated
     residual_rms_rad: float  # theta_model - theta_log after the settling time
     log_rms_rad: float  # RMS of the log's theta about its mean after the settling time
+    base_source: dict[str, Any]  # where the loop's controller came from (`controller_source`)
 
     def model_response(self) -> np.ndarray:
         """(2, F): the identified model's theta/u and tau_s/u on the estimate's bins."""
@@ -84,6 +85,7 @@ class Identification:
         return {
             "logs": self.sources,
             "base_scenario": self.base.name,
+            "controller": self.base_source,
             "parameters": params,
             "model_error_fraction": self.model_error,
             "fit": {
@@ -124,6 +126,29 @@ def base_scenario(logs: list[logfiles.Log], path: str | None, overrides: list[st
     return from_dict(apply_overrides(parse_mapping(text, "identification.yaml"), overrides))
 
 
+def controller_source(logs: list[logfiles.Log], path: str | None, base: Scenario) -> dict[str, Any]:
+    """Where the loop the logs were taken in came from, and its controller: for identification.json,
+    and, when it was assumed (no --scenario, no run directory), for the line that says so."""
+    if path is not None:
+        given = {"assumed": False, "from": f"--scenario {path}"}
+    elif logs[0].run_directory is not None:
+        given = {"assumed": False, "from": f"{logs[0].run_directory / 'scenario.yaml'} (the run directory's)"}
+    else:
+        given = {"assumed": True, "from": "the shipped identification scenario (no --scenario given)"}
+    controller = base.to_dict()["controller"]
+    return {**given, **{k: controller[k] for k in ("law", "rate_hz", "pid", "torque_feedback")}}
+
+
+def controller_text(source: dict[str, Any]) -> str:
+    """The controller of `source` in a few words: law, rate, PID gains, torque feedback."""
+    pid, feedback = source["pid"], source["torque_feedback"]
+    kind = feedback if isinstance(feedback, str) else feedback.get("type", "?")
+    return (
+        f"{source['law']} at {source['rate_hz']:g} Hz, PID kp {pid['kp']:g} ki {pid['ki']:g} kd {pid['kd']:g}, "
+        f"torque feedback {kind}"
+    )
+
+
 def _excitation(base: Scenario) -> MultisineRef | None:
     ref = base.reference
     terms = ref.terms if isinstance(ref, SumRef) else [ref]
@@ -144,6 +169,15 @@ def identify(
         raise JtfsimError("identify: no log given")
     logs = [logfiles.read_log(s, columns, max_rows) for s in sources]
     base = base_scenario(logs, scenario, overrides or [])
+    source = controller_source(logs, scenario, base)
+    if source["assumed"]:
+        warnings.warn(
+            f"identify: no --scenario given: assumed the logs come from the shipped identification "
+            f"scenario's loop, controller {controller_text(source)} (identified.yaml keeps it; "
+            "give --scenario FILE for your own loop)",
+            JtfsimWarning,
+            stacklevel=2,
+        )
     dt = base.control_period_s
     for log in logs:
         if abs(log.dt / dt - 1) > 1e-6:
@@ -193,6 +227,7 @@ def identify(
         theta_model=theta_model[:n],
         residual_rms_rad=float(np.sqrt(np.mean(residual**2))),
         log_rms_rad=float(np.std(theta_log[:n][settled])),
+        base_source=source,
     )
 
 
