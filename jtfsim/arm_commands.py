@@ -8,6 +8,7 @@ or, with --json, one JSON object.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from jtfsim import console, outputs, results, setup
@@ -45,11 +46,7 @@ def analyze_arm(args: argparse.Namespace, scen: Scenario, figures: FigureOptions
         f"dominant {report['dominant_frequency_hz']:.2f} Hz " + console.growth_words(report["growth_rate_per_s"])
     )
     for name, m in report["joint_margins"].items():
-        print(
-            f"{name.replace('_', ' ')} (loop opened at its command, the other closed): gain margin "
-            f"{console.margin_text(m['gain_margin_db'])} dB, phase margin {console.margin_text(m['phase_margin_deg'])} deg "
-            f"at {console.margin_text(m['crossover_hz'])} Hz; {m['open_loop_unstable_poles']} unstable open-loop poles"
-        )
+        print(f"{name.replace('_', ' ')} (loop opened at its command, the other closed): {margins_text(m)}")
     grid = report["stability_map"]
     print(
         f"stable at {100 * grid['stable_fraction']:.0f} % of {len(grid['elbow_rad'])} elbow angles x "
@@ -57,3 +54,17 @@ def analyze_arm(args: argparse.Namespace, scen: Scenario, figures: FigureOptions
         f"payload {grid['payload_kg'][0]:g}..{grid['payload_kg'][-1]:g} kg)"
     )
     return 0
+
+
+def margins_text(m: dict) -> str:
+    """A joint's margins in words, with what a conditionally stable loop or a negative phase margin means."""
+    down = m["gain_reduction_margin_db"]
+    text = f"gain margin {console.margin_text(m['gain_margin_db'])} dB"
+    if math.isfinite(down):
+        text += f" up and {console.margin_text(down)} dB down (conditionally stable: a gain fall destabilises it too)"
+    pm = m["phase_margin_deg"]
+    text += f", phase margin {console.margin_text(pm)} deg at {console.margin_text(m['crossover_hz'])} Hz"
+    if pm < 0:
+        text += f" (negative: a phase lead of {console.margin_text(-pm)} deg there, not a lag, destabilises it)"
+    poles = m["open_loop_unstable_poles"]
+    return text + f"; {poles} unstable open-loop pole{'' if poles == 1 else 's'}"

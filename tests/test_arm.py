@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+import jtfsim
 from jtfsim import setup
 from jtfsim.errors import JtfsimError
 from jtfsim.linear import arm as linear_arm
@@ -150,3 +151,46 @@ def test_a_link_given_in_part_keeps_its_other_defaults():
     assert (s.arm.upper.mass, s.arm.upper.length) == (2.5, from_dict({"arm": {}}).arm.upper.length)
     with pytest.raises(JtfsimError, match=r"upper.com = 5 m lies beyond its length"):
         from_dict({"arm": {"upper": {"com": 5.0}}})
+
+
+def test_joint_margins_count_every_crossing_and_explain_a_negative_phase_margin():
+    # arm2_horizontal_hinf: a stable loop whose joints are conditionally stable and whose joint 1
+    # has a negative phase margin (an unstable open-loop pole inside it)
+    import re
+
+    from jtfsim.arm_commands import margins_text
+    from jtfsim.arm_setup import start_angles
+    from jtfsim.linear import arm_analysis
+
+    scen = jtfsim.load_scenario("arm2_horizontal_hinf")
+    compiled = setup.compile(scen)
+    loop = linear_arm.sampled_loop(compiled, start_angles(scen))
+    assert linear_arm.closed_loop(compiled, start_angles(scen)).stable
+    for joint in (1, 2):
+        m = arm_analysis.joint_margins(loop, joint)
+        a, b, c = linear_arm.broken_at(loop, joint)
+
+        def radius(k, a=a, b=b, c=c):
+            return np.abs(np.linalg.eigvals(a + k * b @ c)).max()
+
+        # the eigenvalues, another method than the frequency response the margins come from: a pole
+        # on the unit circle at both gain limits (measured within 1e-6), stable everywhere between
+        up, down = 10 ** (m["gain_margin_db"] / 20), 10 ** (m["gain_reduction_margin_db"] / 20)
+        assert radius(up) == pytest.approx(1.0, abs=1e-5) and radius(down) == pytest.approx(1.0, abs=1e-5)
+        assert all(radius(k) < 1 for k in np.geomspace(down, up, 41)[1:-1])
+        # L evaluated another way (the modal sum over a's eigenvectors) on a denser grid of its own:
+        # the gain crossover nearest -180 deg is the one reported (within 0.05 deg, the grid's step)
+        poles, vectors = np.linalg.eig(a)
+        left, right = (-c @ vectors)[0], np.linalg.solve(vectors, b)[:, 0]
+        z = np.exp(2j * np.pi * np.geomspace(1e-3, 0.5 / loop.dt, 60000)[:-1] * loop.dt)
+        value = (left * right / (z[:, None] - poles)).sum(axis=1)
+        cross = np.flatnonzero(np.diff(np.sign(np.abs(value) - 1)) != 0)
+        phases = (np.degrees(np.angle(value[cross])) + 360.0) % 360.0 - 180.0
+        nearest = phases[np.argmin(np.abs(phases))]
+        assert m["phase_margin_deg"] == pytest.approx(nearest, abs=0.05)
+        if joint == 1:  # its negative phase margin is explained in the line analyze prints
+            line = margins_text(m)
+            said = re.search(r"phase margin (-[\d.]+) deg at [\d.]+ Hz \(negative: a phase lead of ([\d.]+) deg there", line)
+            assert said and float(said[1]) == -float(said[2]) == pytest.approx(m["phase_margin_deg"], rel=1e-2)
+        # both are conditionally stable here (a gain fall of 10 or 23 dB destabilises them), and say so
+        assert "conditionally stable" in margins_text(m)

@@ -7,6 +7,7 @@ import math
 from typing import Any
 
 import numpy as np
+from scipy import optimize
 
 from jtfsim.arm_setup import ArmSetup, start_angles
 from jtfsim.linear import arm as linear_arm
@@ -16,21 +17,70 @@ PAYLOAD_POINTS = 5
 TOP_POLES = 8
 
 
-def joint_margins(loop: linear_arm.ArmSampledLoop, joint: int) -> dict[str, float]:
-    """Gain and phase margins of the loop opened at one joint's command (L = -u_law / u_applied)."""
-    import control  # margins only
+FREQUENCY_POINTS = 8000  # log grid from MIN_FREQUENCY_HZ to Nyquist; each crossing refined exactly
+MIN_FREQUENCY_HZ = 1e-3
+_CHUNK = 500  # frequencies per batched solve (memory: chunk x n x n complex)
 
+
+def loop_response(a: np.ndarray, b: np.ndarray, c: np.ndarray, dt: float, frequency_hz) -> np.ndarray:
+    """L(z) = -c (zI - a)^-1 b at z = exp(j 2 pi f dt): the loop opened at a joint's command."""
+    f = np.atleast_1d(np.asarray(frequency_hz, float))
+    n = a.shape[0]
+    out = np.empty(f.size, complex)
+    for start in range(0, f.size, _CHUNK):
+        z = np.exp(2j * np.pi * f[start : start + _CHUNK] * dt)
+        x = np.linalg.solve(z[:, None, None] * np.eye(n) - a, np.broadcast_to(b, (z.size, n, 1)))
+        out[start : start + _CHUNK] = -(c @ x)[:, 0, 0]
+    return out
+
+
+def _crossings(f: np.ndarray, values: np.ndarray, exact) -> list[float]:
+    """Frequencies where `values` (sampled on `f`) changes sign, each refined on `exact(f)` by Brent's method."""
+    found = []
+    ends = values[:-1] * values[1:]  # NaN where either end is masked out
+    for i in np.flatnonzero(ends < 0):
+        found.append(float(optimize.brentq(exact, f[i], f[i + 1], xtol=1e-12, rtol=1e-12)))
+    return found
+
+
+def joint_margins(loop: linear_arm.ArmSampledLoop, joint: int) -> dict[str, float]:
+    """Gain and phase margins of the loop opened at one joint's command (L = -u_law / u_applied),
+    from every crossing of its exact frequency response, not only the first a search finds.
+
+    A loop may be conditionally stable (a gain *reduction* destabilises it too) and may hold
+    unstable open-loop poles (positive torque feedback inside it), so every crossing counts:
+    ``gain_margin_db`` is the smallest rise of the loop gain that brings a -180 deg crossing to
+    |L| = 1, ``gain_reduction_margin_db`` the smallest fall (negative; -inf if none), and
+    ``phase_margin_deg`` the gain crossover nearest to -180 deg, signed (negative: a phase lead of
+    that size, not a lag, puts the locus through -1)."""
     a, b, c = linear_arm.broken_at(loop, joint)
-    gm, pm, _, wpc, wgc, _ = control.stability_margins(control.ss(a, b, -c, 0.0, loop.dt), method="frd")
-    to_hz = 1 / (2 * math.pi)
+    dt = loop.dt
+    f = np.geomspace(MIN_FREQUENCY_HZ, 0.5 / dt, FREQUENCY_POINTS)[:-1]  # Nyquist itself is real-valued
+    response = loop_response(a, b, c, dt, f)
+
+    def at(x: float) -> complex:
+        return complex(loop_response(a, b, c, dt, x)[0])
+
+    gains = _crossings(f, np.log(np.abs(response)), lambda x: math.log(abs(at(x))))
+    left = response.real < 0  # -180 deg crossings: the imaginary part changes sign left of the origin
+    phases = [
+        x
+        for x in _crossings(f, np.where(left, response.imag, np.nan), lambda x: at(x).imag)
+        if at(x).real < 0
+    ]
+    margins_db = [-20 * math.log10(abs(at(x))) for x in phases]
+    up = [(m, x) for m, x in zip(margins_db, phases, strict=True) if m > 0]
+    down = [(m, x) for m, x in zip(margins_db, phases, strict=True) if m <= 0]
+    gain_up, phase_crossover = min(up) if up else (math.inf, math.nan)
+    phase_at = [((math.degrees(np.angle(at(x))) + 180.0 + 180.0) % 360.0 - 180.0, x) for x in gains]
+    pm, crossover = min(phase_at, key=lambda p: abs(p[0])) if phase_at else (math.inf, math.nan)
     return {
-        # with unstable open-loop poles (positive torque feedback inside the opened loop) the
-        # classical margins do not decide stability on their own: Nyquist counts encirclements
         "open_loop_unstable_poles": int(np.sum(np.abs(np.linalg.eigvals(a)) > 1.0)),
-        "gain_margin_db": float(20 * math.log10(gm)) if math.isfinite(gm) and gm > 0 else math.inf,
+        "gain_margin_db": float(gain_up),
+        "gain_reduction_margin_db": float(max(down)[0]) if down else -math.inf,
         "phase_margin_deg": float(pm),
-        "crossover_hz": float(wgc * to_hz),
-        "phase_crossover_hz": float(wpc * to_hz) if math.isfinite(wpc) else math.nan,
+        "crossover_hz": float(crossover),
+        "phase_crossover_hz": float(phase_crossover),
     }
 
 
