@@ -313,7 +313,7 @@ def main(argv: list[str] | None = None) -> int:
                 code = 0
             else:
                 # before MuJoCo is first imported: it fails inside the import on a bad MUJOCO_GL
-                backend.check_environment()
+                backend.check_environment(rendering=args.func == "render" or bool(getattr(args, "video", False)))
                 from jtfsim import commands  # MuJoCo, numpy and the rest: only to run a command
 
                 if getattr(args, "no_cache", False):

@@ -327,3 +327,39 @@ def test_the_live_viewers_hook_sees_every_tick_and_changes_nothing():
     # called after each tick's physics: tick k has advanced the clock to (k + 1) control periods
     assert [k for k, _ in seen] == list(range(200))
     assert seen[-1][1] == pytest.approx(0.2, rel=1e-9)
+
+
+def test_a_glfw_backend_that_cannot_render_here_is_refused_naming_the_working_ones():
+    def only(*present):
+        return lambda name: "lib.so" if name in present else None
+
+    def check(environ, present=("EGL",), glfw=True, rendering=True):
+        backend.check_environment(environ, only(*present), rendering=rendering, has_glfw=lambda: glfw)
+
+    with pytest.raises(JtfsimError, match=r"^MUJOCO_GL=glx \(GLFW\): rendering through GLFW needs a display and "
+                       r"neither DISPLAY nor WAYLAND_DISPLAY is set; backends that work here: egl, osmesa \(MUJOCO_GL=egl"):
+        check({"MUJOCO_GL": "glx"}, ("EGL", "OSMesa"))
+    with pytest.raises(JtfsimError, match=r"^MUJOCO_GL=glfw: .*needs the glfw package .*backends that work here: osmesa"):
+        check({"MUJOCO_GL": "glfw", "DISPLAY": ":0"}, ("OSMesa",), glfw=False)
+    with pytest.raises(JtfsimError, match=r"no backend works here \(Debian: apt-get install libegl1 or libosmesa6\)"):
+        check({"MUJOCO_GL": "glx"}, ())
+    check({"MUJOCO_GL": "glx", "DISPLAY": ":0"})  # a display and glfw: left to GLFW
+    check({"MUJOCO_GL": "glx", "WAYLAND_DISPLAY": "wayland-0"})
+    check({"MUJOCO_GL": "glx"}, rendering=False)  # a run renders nothing: glx imports cleanly
+    assert backend.working_backends({"DISPLAY": ":1"}, only("EGL"), lambda: True) == ["egl", "glfw"]
+
+
+@pytest.mark.parametrize("command", [["render", "dynamic_load_0.7_unity", "--out", "v.mp4"],
+                                     ["reproduce", "--quick", "--video", "--out", "r"]])
+def test_render_with_glx_and_no_display_fails_in_one_line_before_any_work(command, tmp_path, monkeypatch):
+    from cli_helpers import assert_one_error_line, run_cli
+
+    from jtfsim.sim import single
+
+    monkeypatch.setenv("MUJOCO_GL", "glx")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(single, "run", lambda *a, **k: pytest.fail("simulated before the backend was checked"))
+    code, _, err = run_cli(*command, cwd=tmp_path)
+    assert_one_error_line(code, err, "MUJOCO_GL=glx (GLFW)", "neither DISPLAY nor WAYLAND_DISPLAY is set")
+    assert list(tmp_path.iterdir()) == []

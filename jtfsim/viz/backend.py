@@ -10,6 +10,7 @@ installed, else OSMesa.
 from __future__ import annotations
 
 import ctypes.util
+import importlib.util
 import os
 from collections.abc import Callable, Mapping
 
@@ -32,11 +33,35 @@ def _requested(environ: Environ) -> str:
     return _ALIASES.get(value, value)
 
 
-def check_environment(environ: Environ | None = None, find_library: FindLibrary | None = None) -> None:
-    """Refuse a MUJOCO_GL that would make `import mujoco` fail (JtfsimError naming the fix)."""
+def _has_display(environ: Environ) -> bool:
+    return bool(environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY"))
+
+
+def working_backends(
+    environ: Environ, find_library: FindLibrary, has_glfw: Callable[[], bool] | None = None
+) -> list[str]:
+    """The backends that can render here: EGL and OSMesa where their libraries are found, GLFW
+    (what MUJOCO_GL=glx means to MuJoCo) where a display is set and the glfw package is installed."""
+    has_glfw = (lambda: importlib.util.find_spec("glfw") is not None) if has_glfw is None else has_glfw
+    found = [backend for backend in ("egl", "osmesa") if find_library(_LIBRARIES[backend])]
+    return found + (["glfw"] if _has_display(environ) and has_glfw() else [])
+
+
+def check_environment(
+    environ: Environ | None = None,
+    find_library: FindLibrary | None = None,
+    *,
+    rendering: bool = False,
+    has_glfw: Callable[[], bool] | None = None,
+) -> None:
+    """Refuse a MUJOCO_GL that would make `import mujoco` fail (JtfsimError naming the fix); for a
+    command that renders (`rendering`), also a GLFW backend (glfw, glx) that cannot open a context
+    here, naming the backends that work, before MuJoCo is imported and before any simulation."""
     environ = os.environ if environ is None else environ
     find_library = ctypes.util.find_library if find_library is None else find_library
     requested = _requested(environ)
+    if rendering and requested == "glfw":
+        _check_glfw(environ, find_library, has_glfw)
     if requested not in BACKENDS and requested not in _MUJOCO_DEFAULTS:
         raise JtfsimError(
             f"MUJOCO_GL={environ['MUJOCO_GL']!r}: expected egl, osmesa or glfw (or unset, to let "
@@ -67,3 +92,23 @@ def choose_backend(environ: Environ | None = None, find_library: FindLibrary | N
         "offscreen rendering needs EGL or OSMesa and neither library was found "
         "(Debian: apt-get install libegl1 or libosmesa6; or set MUJOCO_GL)"
     )
+
+
+def _check_glfw(environ: Environ, find_library: FindLibrary, has_glfw: Callable[[], bool] | None) -> None:
+    """MUJOCO_GL=glfw or glx (GLFW's window on X or Wayland): a display and the glfw package, or one line."""
+    given = environ["MUJOCO_GL"].strip()
+    working = working_backends(environ, find_library, has_glfw)
+    if "glfw" in working:
+        return
+    why = (
+        "needs a display and neither DISPLAY nor WAYLAND_DISPLAY is set"
+        if not _has_display(environ)
+        else "needs the glfw package (pip install glfw), which is not installed"
+    )
+    offer = (
+        f"backends that work here: {', '.join(working)} (MUJOCO_GL={working[0]}, or unset MUJOCO_GL to let jtfsim choose)"
+        if working
+        else "no backend works here (Debian: apt-get install libegl1 or libosmesa6)"
+    )
+    name = f"{given} (GLFW)" if given.lower() != "glfw" else given
+    raise JtfsimError(f"MUJOCO_GL={name}: rendering through GLFW {why}; {offer}")

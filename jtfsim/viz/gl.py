@@ -9,12 +9,14 @@ working one, one clear error.
 from __future__ import annotations
 
 import contextlib
+import ctypes.util
+import os
 from collections.abc import Iterator
 
 import mujoco
 
 from jtfsim.errors import JtfsimError
-from jtfsim.viz.backend import choose_backend
+from jtfsim.viz.backend import choose_backend, working_backends
 
 
 def _context_class(backend: str):
@@ -51,4 +53,6 @@ def renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
             return mujoco.Renderer(model, height, width)
     except (ImportError, RuntimeError, mujoco.FatalError, AttributeError) as err:
         detail = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise JtfsimError(f"offscreen rendering with MUJOCO_GL={backend} failed ({detail})") from None
+        others = [b for b in working_backends(os.environ, ctypes.util.find_library) if b != backend]
+        hint = f"; backends that may work here: {', '.join(others)}" if others else ""
+        raise JtfsimError(f"offscreen rendering with MUJOCO_GL={backend} failed ({detail}){hint}") from None
