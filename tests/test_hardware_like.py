@@ -21,11 +21,16 @@ from jtfsim.plant.current_loop import current_loop_response
 
 
 @pytest.fixture(scope="module")
-def section():
+def sections():
     context = Context(QUICK, dict(hw.OVERRIDES), True, lambda step: None)
     context.sections["ramp"] = RampExperiment().run(context)
     context.sections[hw.HardwareLikeExperiment.name] = hw.HardwareLikeExperiment().run(context)
-    return context.sections[hw.HardwareLikeExperiment.name]
+    return context.sections
+
+
+@pytest.fixture(scope="module")
+def section(sections):
+    return sections[hw.HardwareLikeExperiment.name]
 
 
 def _weight_magnitude(bound, f):
@@ -128,3 +133,30 @@ def test_the_report_says_when_the_stand_in_has_nothing_unmodelled(section):
     h = section.summary["hardware_like"]
     text = "\n".join(hw.HardwareLikeExperiment().report_lines({"hardware_like": {**h, "unmodelled": None}}))
     assert "no unmodelled dynamics" in text
+
+
+def test_fig5_marks_where_the_diverging_run_ended_and_shows_the_robust_designs_run(sections):
+    ramp, robust = sections["ramp"], sections[hw.HardwareLikeExperiment.name].cases["robust"]
+    hinf = ramp.cases["hinf"].result
+    assert hinf.metrics.divergence and hinf.metrics.final_time_s < QUICK.ramp_s  # it does diverge here
+    figures = RampExperiment().figures(ramp, sections)
+    (ax,) = figures["fig5_ramp_errors"].axes
+    labels = [text.get_text() for text in ax.get_legend().get_texts()]
+    assert any("robust design" in label for label in labels)
+    traces = {line.get_label(): line for line in ax.get_lines() if not line.get_label().startswith("_")}
+    (robust_trace,) = [line for label, line in traces.items() if "robust design" in label]
+    assert robust_trace.get_xdata().size == robust.result.timeseries["t"].size  # the whole robust run
+    marks = [line for line in ax.get_lines() if line.get_marker() == "X"]
+    assert [float(m.get_xdata()[0]) for m in marks] == [float(hinf.timeseries["t"][-1])]  # only the H-inf run ended
+    said = [t.get_text() for t in ax.texts]
+    assert any(f"run ended at {hinf.timeseries['t'][-1]:.2f} s ({hinf.metrics.divergence})" in t for t in said)
+
+
+def test_fig3s_legend_has_no_two_entries_drawn_alike(sections):
+    fig = RampExperiment().figures(sections["ramp"], sections)["fig3_identification"]
+    (legend,) = fig.legends
+    styles = [
+        (handle.get_color(), handle.get_linestyle(), handle.get_linewidth(), handle.get_marker())
+        for handle in legend.legend_handles
+    ]
+    assert len(styles) == len(set(styles)), styles

@@ -46,3 +46,23 @@ def test_robustness_section_and_csv(tmp_path):
     for claim, fraction in rob["fraction_holding"].items():
         assert fraction == sum(int(r[f"holds_{claim}"]) for r in rows) / 2
     assert "## Robustness of the claims to the assumed parameters" in (out / "report.md").read_text()
+
+
+def test_robustness_csv_has_a_fixed_precision_that_reads_back_to_the_sets_run(tmp_path):
+    from jtfsim.experiments.section import Section
+
+    sets = robustness.draw(64)
+    outcomes = [{"a": i % 2 == 0} for i in range(len(sets))]
+    robustness.RobustnessExperiment(len(sets)).write_files(
+        Section("robustness", {}, {}, [], {"sets": sets, "outcomes": outcomes}), tmp_path
+    )
+    rows = list(csv.DictReader(open(tmp_path / "robustness.csv")))
+    assert len(rows) == 64
+    for row, values in zip(rows, sets, strict=True):
+        for key in robustness.RANGES:
+            cell = row[key]
+            assert float(cell) == values[key], (key, cell)  # reads back to the value that was run
+            mantissa = cell.split("e")[0].replace("-", "").replace(".", "").lstrip("0")
+            assert len(mantissa) <= 6, cell  # no float-repr noise (0.0006000000000000001)
+    delays = {row["actuator.delay_s"] for row in rows}
+    assert delays <= {f"{k / 10000:g}" for k in range(1, 20)}  # whole physics steps, written as such

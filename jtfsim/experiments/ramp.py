@@ -179,7 +179,7 @@ class RampExperiment:
                 section.extra["actuator_fit"],
                 COHERENCE_MIN,
             ),
-            "fig5_ramp_errors": plots.fig5_ramp_errors({k: c.result.timeseries for k, c in ramp.items()}),
+            "fig5_ramp_errors": plots.fig5_ramp_errors(*fig5_runs(ramp, sections.get("hardware_like"))),
             "fig6_sensitivity": plots.fig6_sensitivity(
                 {k: c.estimates["st"] for k, c in ramp.items()}, st_models, COHERENCE_MIN
             ),
@@ -190,6 +190,18 @@ class RampExperiment:
         """The S_t estimate of each case: st_none.csv, st_unity.csv, st_hinf.csv."""
         for case in CASES:
             section.cases[case].estimates["st"].write_csv(directory / f"st_{case}.csv")
+
+
+def fig5_runs(ramp: dict[str, Case], hardware_like: Section | None) -> tuple[dict, dict, dict]:
+    """Fig. 5's runs, why each that ended early ended, and the names of runs beyond the three cases:
+    with --hardware-like also the robust design's run, the point of that mode."""
+    cases = dict(ramp)
+    labels = {}
+    if hardware_like is not None and "robust" in hardware_like.cases:
+        cases["robust"] = hardware_like.cases["robust"]
+        labels["robust"] = "H$_\\infty$ JTF, robust design (bound from $\\Delta$)"
+    runs = {k: c.result.timeseries for k, c in cases.items()}
+    return runs, {k: c.result.metrics.divergence for k, c in cases.items()}, labels
 
 
 def st_model_curves(ramp: dict[str, Case], grid: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:

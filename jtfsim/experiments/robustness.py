@@ -33,6 +33,12 @@ RANGES: dict[str, tuple[float, float]] = {
     "actuator.delay_s": (0.7, 1.3),
 }
 SEED = 2024
+DIGITS = 6  # significant digits of every drawn value: what robustness.csv shows reads back to what was run
+
+
+def _rounded(value: float) -> float:
+    """`value` to DIGITS significant digits (a delay of 6 steps is 0.0006, not 0.0006000000000000001)."""
+    return float(f"{value:.{DIGITS}g}")
 
 
 def _default(key: str) -> float:
@@ -43,14 +49,15 @@ def _default(key: str) -> float:
 
 
 def draw(n: int, seed: int = SEED) -> list[dict[str, float]]:
-    """`n` parameter sets, seeded; each delay on the physics-step grid (0.1 ms by default)."""
+    """`n` parameter sets, seeded; each delay on the physics-step grid (0.1 ms by default), every value
+    to DIGITS significant digits."""
     rng = np.random.default_rng(seed)
     step = from_dict({}).simulation.timestep_s
     sets = []
     for _ in range(n):
         values = {key: _default(key) * float(rng.uniform(lo, hi)) for key, (lo, hi) in RANGES.items()}
         values["actuator.delay_s"] = round(values["actuator.delay_s"] / step) * step
-        sets.append(values)
+        sets.append({key: _rounded(value) for key, value in values.items()})
     return sets
 
 
@@ -128,6 +135,7 @@ class RobustnessExperiment:
             writer = csv.writer(fh)
             writer.writerow(["set", *RANGES, *(f"holds_{c}" for c in ids)])
             for i, (values, outcome) in enumerate(zip(sets, outcomes, strict=True)):
-                writer.writerow([i, *(repr(values[k]) for k in RANGES), *(int(outcome.get(c, False)) for c in ids)])
+                # the drawn values have DIGITS significant digits: written so, they read back exactly
+                writer.writerow([i, *(f"{values[k]:.{DIGITS}g}" for k in RANGES), *(int(outcome.get(c, False)) for c in ids)])
 
     files_note = ("the claims over redrawn parameters: `robustness.csv`",)

@@ -84,7 +84,8 @@ def fig3_identification(st, st_model, actuator, actuator_model, actuator_fit, co
     _estimate(st_mag, st_ph, st, coherence_min, st_model, color=colour("none"), label="estimate (Welch H1)")
     st_mag.set_title("disturbance sensitivity $\\theta/\\tau_s$, no JTF")
     h_mag, h_ph = bode_axes(fig, right, "$|H|$ [dB]")
-    _model(h_mag, h_ph, actuator_model, color="k", lw=1.2, label="true actuator (held command)")
+    # not black: the figure's one legend would show two identical solid black entries
+    _model(h_mag, h_ph, actuator_model, color="#8C510A", lw=1.2, label="true actuator (held command)")
     _estimate(
         h_mag,
         h_ph,
@@ -159,15 +160,44 @@ def fig4_uncertainty_and_load(
     return fig
 
 
+ROBUST_COLOUR = "#CC79A7"  # the robust design's run (--hardware-like), apart from the torque-feedback types
+ENDED_COLOUR = "#b2182b"
+
+
 @styled
-def fig5_ramp_errors(runs: dict) -> Figure:
-    """Fig. 5: ramp tracking errors under random torque disturbance."""
+def fig5_ramp_errors(runs: dict, ended: dict | None = None, labels: dict | None = None) -> Figure:
+    """Fig. 5: ramp tracking errors under random torque disturbance.
+
+    `ended`: case -> why its run ended early (a divergence rule): its trace ends in a marked cross
+    with the reason and the time, clipped to the scale of the runs that lasted. `labels`: the
+    legend's names of cases that are not a torque-feedback type (``"robust"``: the robust design's
+    run of ``reproduce --hardware-like``).
+    """
+    ended, labels = ended or {}, labels or {}
     fig = Figure(figsize=(WIDTH_IN, 2.8), layout="constrained")
     ax = fig.subplots()
+    errors = {case: 1e3 * (ts["reference"] - ts["theta"]) for case, ts in runs.items()}
+    lasted = [e for case, e in errors.items() if not ended.get(case) and e.size] or [e for e in errors.values() if e.size]
+    peak = max((float(np.max(np.abs(e))) for e in lasted), default=0.0)
+    limit = CLIP_MARGIN * peak if peak > 0 else 1.0
     for case, ts in runs.items():
-        ax.plot(
-            ts["t"], 1e3 * (ts["reference"] - ts["theta"]), lw=0.7, color=colour(case), label=LABELS[case]
-        )
+        e, name = errors[case], labels.get(case, LABELS.get(case, case))
+        shade = ROBUST_COLOUR if case == "robust" else colour(case)
+        ax.plot(ts["t"], np.clip(e, -limit, limit), lw=0.7, color=shade, label=name)
+        if ended.get(case) and e.size:
+            end = float(np.clip(e[-1], -limit, limit))
+            ax.plot(ts["t"][-1], end, marker="X", ms=8, color=ENDED_COLOUR, mec="k", mew=0.5, ls="none", zorder=5)
+            ax.annotate(
+                f"{name}: run ended at {ts['t'][-1]:.2f} s ({ended[case]})",
+                (ts["t"][-1], end),
+                xytext=(8, -10 if end > 0 else 10),
+                textcoords="offset points",
+                fontsize=7,
+                color=ENDED_COLOUR,
+                va="center",
+                bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.9},
+            )
+    ax.set_ylim(-limit, limit)
     ax.set(xlabel="time [s]", ylabel="tracking error $r - \\theta$ [mrad]")
     legend_outside(ax)
     return fig
