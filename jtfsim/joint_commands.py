@@ -12,6 +12,7 @@ from pathlib import Path
 
 from jtfsim import console, formats, outputs, results
 from jtfsim.errors import JtfsimError
+from jtfsim.files import read_regular
 
 EXCITATION_HEADER = "t,reference"
 
@@ -139,7 +140,7 @@ def datasheet(args: argparse.Namespace) -> int:
     limits.check_grid_points(args.grid_points, bounds)
     target = outputs.check(args.out, kind="datasheet", overwrite=args.overwrite)
     with console.working(args, f"{scen.name}: analysing three laws and designing Q"):
-        sheet = numbers.compute(scen, (lo, hi), args.grid_points)
+        sheet = numbers.compute(scen, (lo, hi), args.grid_points, _identification_beside(args.scenario))
         f = np.geomspace(0.5, 0.45 * scen.controller.rate_hz, 400)
         fig = sheet_plots.page(sheet, f, numbers.sensitivity_curves(scen, f), numbers.q_response(scen, f))
     with outputs.writing(target, "datasheet") as stage:
@@ -153,3 +154,17 @@ def datasheet(args: argparse.Namespace) -> int:
         args, f"{scen.name}: datasheet (gamma {d['gamma']:.4g}) -> {Path(args.out) / 'datasheet.pdf'}"
     )
     return 0
+
+
+def _identification_beside(scenario_path: str) -> dict | None:
+    """identification.json beside a scenario file that `jtfsim identify` wrote, else None."""
+    import json
+
+    beside = Path(scenario_path).parent / "identification.json"
+    if not Path(scenario_path).is_file() or not beside.is_file():
+        return None
+    try:
+        data = json.loads(read_regular(beside, 4 * 1024 * 1024).decode("utf-8"))  # identify's is a few kB
+    except (OSError, ValueError, RecursionError):
+        return None  # not identify's report: the datasheet shows no intervals
+    return data if isinstance(data, dict) else None

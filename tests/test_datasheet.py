@@ -81,3 +81,68 @@ def test_datasheet_bad_input_writes_nothing(tmp_path):
     code, _, stderr = run_cli("datasheet", SHEET, "--out", tmp_path / "o", "--inertia-range", "2", "1")
     assert_one_error_line(code, stderr, "--inertia-range 2 1")
     assert not (tmp_path / "o").exists()
+
+
+# --- the parameter block: a table with units, 4 significant digits, mathtext symbols, identified intervals ---
+
+
+def _significant(text: str) -> int:
+    """Significant digits of a table value: '22.01' -> 4, '$2\\times10^{5}$' -> 1."""
+    mantissa = text.strip("$").split("\\times")[0]
+    return len(mantissa.replace("-", "").replace(".", "").lstrip("0")) or 1
+
+
+def _value(text: str) -> float:
+    if "\\times10^" in text:
+        mantissa, exponent = text.strip("$").split("\\times10^")
+        return float(mantissa) * 10 ** int(exponent.strip("{}"))
+    return float(text)
+
+
+def test_the_parameter_block_is_a_table_with_units_and_symbols(sheet):
+    from matplotlib.figure import Figure
+
+    from jtfsim.plots import datasheet as page
+
+    data = strict_json(sheet / "datasheet.json")
+    assert data["identified_intervals_95"] == {}  # a shipped scenario: nothing identified
+    rows = page.parameter_rows(data)
+    by_name = {row[0]: row for row in rows}
+    for key, what, symbol, unit, scale in page.PARAMETERS:
+        quantity, value, shown_unit, interval = by_name[f"{what} {symbol}"]
+        assert symbol.startswith("$") and symbol.endswith("$") and shown_unit == unit and interval == ""
+        exact = scale * data["parameters"][key]
+        assert _significant(value) <= 4
+        assert _value(value) == pytest.approx(exact, rel=5e-4, abs=1e-12)  # 4 digits: within half a unit of the 4th
+    assert by_name["sensor stiffness $k_s$"][1] == "$2\\times10^{5}$"  # 2e+05 N m/rad (the shipped file)
+    assert not any("J_r" in line or "tau_a" in line for line in page.text_lines(data))  # no ASCII symbols left
+    fig = Figure(figsize=page.A4_IN)
+    page.parameter_table(fig, data, 0.95)
+    cells = [c.get_text().get_text() for ax in fig.axes for c in ax.tables[0].get_celld().values()]
+    assert {"quantity", "value", "unit"} <= set(cells) and "95 % (identified)" not in cells
+    text = pypdf.PdfReader(sheet / "datasheet.pdf").pages[0].extract_text()
+    assert "rotor inertia" in text and "N m s/rad" in text and "sensor damping" in text
+
+
+def test_a_scenario_from_identify_shows_its_95_percent_intervals(identified_run):
+    from jtfsim import scenario
+    from jtfsim.datasheet import numbers
+    from jtfsim.joint_commands import _identification_beside
+    from jtfsim.plots import datasheet as page
+
+    _, out, report, _ = identified_run
+    identification = _identification_beside(str(out / "identified.yaml"))
+    assert identification == json.loads((out / "identification.json").read_text())
+    assert _identification_beside("dynamic_load_0.7_hinf") is None  # a shipped name: no report beside it
+    scen = scenario.load(out / "identified.yaml")
+    intervals = numbers.identified_intervals(identification, scen)
+    expected = {key: report["parameters"][name]["interval_95"] for key, name in numbers.IDENTIFIED_AS.items()}
+    assert intervals == expected  # all eight parameters of identified.yaml are identify's
+    edited = scen.with_values({"plant.sensor.stiffness": 1.5e5})  # a value changed by hand has none
+    assert "sensor_stiffness_nm_per_rad" not in numbers.identified_intervals(identification, edited)
+    sheet = {"parameters": dict.fromkeys([k for k, *_ in page.PARAMETERS], 1.0), "identified_intervals_95": intervals}
+    lo, hi = expected["actuator_time_constant_s"]
+    row = next(r for r in page.parameter_rows(sheet) if r[0].startswith("actuator lag"))
+    assert row[3] == f"{page.table_number(1e3 * lo)} to {page.table_number(1e3 * hi)}"
+    low, high = (_value(part) for part in row[3].split(" to "))
+    assert low == pytest.approx(1e3 * lo, rel=5e-4) and high == pytest.approx(1e3 * hi, rel=5e-4)

@@ -62,8 +62,45 @@ def torque_bandwidth_hz(scenario: Scenario, load_inertia: float) -> float | None
     return float(np.exp(np.log(f[i - 1]) + x * (np.log(f[i]) - np.log(f[i - 1]))))
 
 
-def compute(scenario: Scenario, inertia_range=(0.05, 5.0), grid_points: int = 60) -> dict[str, Any]:
-    """datasheet.json (module doc)."""
+# the datasheet's parameter keys and identify's names of the same values (identification.json)
+IDENTIFIED_AS = {
+    "rotor_inertia_kg_m2": "rotor_inertia",
+    "rotor_damping_nms_per_rad": "rotor_damping",
+    "sensor_stiffness_nm_per_rad": "sensor_stiffness",
+    "sensor_damping_nms_per_rad": "sensor_damping",
+    "load_inertia_kg_m2": "load_inertia",
+    "gravity_stiffness_nm_per_rad": "gravity_stiffness",
+    "actuator_time_constant_s": "time_constant",
+    "actuator_delay_s": "delay",
+}
+SAME_VALUE_RTOL = 1e-6  # a scenario value is identify's if it matches identification.json this closely
+
+
+def identified_intervals(identification: dict[str, Any] | None, scenario: Scenario) -> dict[str, list[float]]:
+    """The 95 % intervals of identification.json (read from beside the scenario file) for the
+    parameters whose scenario value is still the identified one (an edited value has none)."""
+    if not isinstance(identification, dict) or not isinstance(identification.get("parameters"), dict):
+        return {}
+    p = joint_parameters(scenario)
+    found = {}
+    for key, name in IDENTIFIED_AS.items():
+        entry = identification["parameters"].get(name)
+        if not isinstance(entry, dict) or not isinstance(entry.get("interval_95"), list):
+            continue
+        identified = entry.get("in_scenario", entry.get("value"))  # the delay as the scenario holds it
+        value = getattr(p, name)
+        if isinstance(identified, int | float) and abs(value - identified) <= SAME_VALUE_RTOL * abs(identified):
+            found[key] = [float(x) for x in entry["interval_95"]]
+    return found
+
+
+def compute(
+    scenario: Scenario,
+    inertia_range=(0.05, 5.0),
+    grid_points: int = 60,
+    identification: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """datasheet.json (module doc); `identification` is identify's report on this scenario, if any."""
     scenarios = law_scenarios(scenario)
     filters = {k: setup.torque_filter(s)[0] for k, s in scenarios.items()}
     analyses = {k: analysis.analyze(s, filters[k], inertia_range, grid_points) for k, s in scenarios.items()}
@@ -91,6 +128,7 @@ def compute(scenario: Scenario, inertia_range=(0.05, 5.0), grid_points: int = 60
             "sensor_noise_rms_nm": scenario.controller.sensor_noise_rms,
             "encoder_resolution_rad": quantum,
         },
+        "identified_intervals_95": identified_intervals(identification, scenario),
         "analysis": analyses,
         "design": design,
         "torque_bandwidth": {

@@ -29,16 +29,70 @@ def _boundaries(report: dict[str, Any]) -> str:
     return "; ".join(f"{t['becomes']} at {number(t['load_inertia'])} kg m²" for t in found)
 
 
+# the parameter table: datasheet key, what it is, its symbol (mathtext), unit (mathtext), scale to that unit
+PARAMETERS = (
+    ("rotor_inertia_kg_m2", "rotor inertia", "$J_r$", "kg m$^2$", 1.0),
+    ("rotor_damping_nms_per_rad", "rotor damping", "$b_r$", "N m s/rad", 1.0),
+    ("sensor_stiffness_nm_per_rad", "sensor stiffness", "$k_s$", "N m/rad", 1.0),
+    ("sensor_damping_nms_per_rad", "sensor damping", "$c_s$", "N m s/rad", 1.0),
+    ("load_inertia_kg_m2", "link inertia", "$J_l$", "kg m$^2$", 1.0),
+    ("gravity_stiffness_nm_per_rad", "gravity stiffness", "$m g r$", "N m/rad", 1.0),
+    ("actuator_time_constant_s", "actuator lag", "$\\tau_a$", "ms", 1e3),
+    ("actuator_delay_s", "actuator delay", "$T$", "ms", 1e3),
+    ("torque_limit_nm", "torque limit", "$\\tau_{max}$", "N m", 1.0),
+    ("control_rate_hz", "control rate", "$f_c$", "Hz", 1.0),
+    ("sensor_noise_rms_nm", "sensor noise (RMS)", "$\\sigma_{\\tau}$", "N m", 1.0),
+    ("encoder_resolution_rad", "encoder quantum", "$q$", "$\\mu$rad", 1e6),
+)
+TABLE_DIGITS = 4  # significant digits of the parameter table
+
+
+def table_number(x: float) -> str:
+    """A table value: TABLE_DIGITS significant digits, a power of ten in mathtext (2e+05 reads as $2\\times10^{5}$)."""
+    text = number(x, TABLE_DIGITS)
+    mantissa, e, exponent = text.partition("e")
+    return f"${mantissa}\\times10^{{{int(exponent)}}}$" if e else text
+
+
+def parameter_rows(sheet: dict[str, Any]) -> list[tuple[str, str, str, str]]:
+    """The parameter table's rows: (quantity and symbol, value, unit, identified 95 % interval or
+    "" when the scenario does not come from `jtfsim identify`), values to TABLE_DIGITS digits."""
+    p, intervals = sheet["parameters"], sheet.get("identified_intervals_95") or {}
+    rows = []
+    for key, what, symbol, unit, scale in PARAMETERS:
+        interval = intervals.get(key)
+        shown = "" if interval is None else f"{table_number(scale * interval[0])} to {table_number(scale * interval[1])}"
+        rows.append((f"{what} {symbol}", table_number(scale * p[key]), unit, shown))
+    return rows
+
+
+def parameter_table(fig: Figure, sheet: dict[str, Any], top: float) -> float:
+    """The parameter table in two column groups below `top` (figure fraction); returns its bottom."""
+    rows = parameter_rows(sheet)
+    identified = any(r[3] for r in rows)
+    header = ["quantity", "value", "unit", *(["95 % (identified)"] if identified else [])]
+    half = (len(rows) + 1) // 2
+    height = 0.0145 * (half + 1)
+    for i, part in enumerate((rows[:half], rows[half:])):
+        ax = fig.add_axes((0.06 + 0.45 * i, top - height, 0.43, height))
+        ax.axis("off")
+        cells = [list(r if identified else r[:3]) for r in part]
+        widths = [0.44, 0.16, 0.16, 0.24] if identified else [0.54, 0.2, 0.26]
+        table = ax.table(cellText=cells, colLabels=header, colWidths=widths, loc="upper left", cellLoc="left")
+        table.auto_set_font_size(False)
+        table.set_fontsize(7.0)
+        for (row, _), cell in table.get_celld().items():
+            cell.set_edgecolor("0.8")
+            cell.set_height(1.0 / (half + 1))
+            if row == 0:
+                cell.set_facecolor("0.93")
+    return top - height
+
+
 def text_lines(sheet: dict[str, Any]) -> list[str]:
-    """The page's text: parameters, per-law analysis, margins, design, bandwidth, resolution."""
+    """The page's text below the parameter table: per-law analysis, margins, design, bandwidth, resolution."""
     p = sheet["parameters"]
-    lines = [
-        f"rotor J_r {number(p['rotor_inertia_kg_m2'])} kg m², b {number(p['rotor_damping_nms_per_rad'])} N m s/rad;  "
-        f"sensor k_s {number(p['sensor_stiffness_nm_per_rad'])} N m/rad, c_s {number(p['sensor_damping_nms_per_rad'])} N m s/rad",
-        f"link J_l {number(p['load_inertia_kg_m2'])} kg m², m g r {number(p['gravity_stiffness_nm_per_rad'])} N m/rad;  "
-        f"actuator tau_a {number(1e3 * p['actuator_time_constant_s'])} ms, T {number(1e3 * p['actuator_delay_s'])} ms, "
-        f"limit {number(p['torque_limit_nm'])} N m;  {number(p['control_rate_hz'])} Hz",
-    ]
+    lines = []
     m = sheet["analysis"]["none"]["pid_margins"]
     lines.append(
         f"PID loop C H M: gain margin {number(m['gain_margin_db'])} dB, phase margin {number(m['phase_margin_deg'])} deg "
@@ -77,10 +131,11 @@ def page(sheet: dict[str, Any], frequency_hz: np.ndarray, st: dict[str, np.ndarr
     """The datasheet page (module doc)."""
     fig = Figure(figsize=A4_IN)
     fig.text(0.06, 0.975, plain(f"jtfsim joint datasheet: {sheet['scenario']}"), fontsize=12, va="top")
+    below = parameter_table(fig, sheet, 0.955) - 0.012
     wrapped = [part for line in text_lines(sheet) for part in textwrap.wrap(line, 125, subsequent_indent="    ")]
     for i, line in enumerate(wrapped):
-        fig.text(0.06, 0.95 - i * 0.0135, plain(line), fontsize=7.0, va="top", ha="left")
-    top = 0.95 - len(wrapped) * 0.0135 - 0.05
+        fig.text(0.06, below - i * 0.0135, plain(line), fontsize=7.0, va="top", ha="left")
+    top = below - len(wrapped) * 0.0135 - 0.05
     grid = fig.add_gridspec(3, 2, left=0.1, right=0.96, bottom=0.05, top=top, hspace=0.55, wspace=0.32)
     ax_st = fig.add_subplot(grid[0, :])
     for law, values in st.items():
