@@ -271,7 +271,8 @@ def sweep(args: argparse.Namespace) -> int:
         args,
         f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed"
         + (f"; {result.probe_runs} probe and bisection runs" if result.probe_runs else "")
-        + f") -> {result.table_path}, {result.boundaries_path}",
+        + f") -> {result.table_path}, {result.boundaries_path}"
+        + (f"; {found}" if (found := result.boundaries.summary_text()) else ""),
     )
     return 0
 

@@ -143,6 +143,16 @@ def test_the_sweep_summary_counts_probe_runs_apart_from_cases(tmp_path):
     assert stdout.startswith(
         f"2 cases (2 run, 0 reused, 0 failed; {result['probe_runs']} probe and bisection runs)"
     )
+    # and it prints the boundary it found, where boundaries.json has it
+    (group,) = result["boundaries"]["groups"]
+    (found,) = group["transitions"]
+    assert stdout.rstrip().endswith(
+        f"; boundaries in plant.link.load_inertia: unity: unstable at {found['simulation']:.4g} "
+        f"(linear {found['linear']:.4g})"
+    )
+    # unity JTF turns unstable near 1.04 kg m^2 (the paper's §5.2 and the sampled loop's closed
+    # form, docs/model.md §3); the simulation within its bisection tolerance of 0.1 and a margin
+    assert found["linear"] == pytest.approx(1.042, abs=0.005) and found["simulation"] == pytest.approx(1.04, abs=0.15)
 
 
 def _replay(t: np.ndarray, error: np.ndarray) -> Replay:

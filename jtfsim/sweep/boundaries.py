@@ -112,6 +112,25 @@ class BoundaryReport:
     groups: list[Group] = field(default_factory=list)
     note: str = ""
 
+    def summary_text(self) -> str:
+        """The boundaries in a few words, for the sweep's summary line: per group, each transition
+        where bisection put it (the grid interval where it was not refined), the linear model's
+        beside it; "" when the sweep looks for none."""
+        if not self.enabled:
+            return ""
+        parts = []
+        for g in self.groups:
+            others = ", ".join(f"{k}={label(v)}" for k, v in g.values.items() if k != "controller.torque_feedback")
+            name = g.torque_feedback + (f" ({others})" if others else "")
+            found = [
+                f"{t.becomes} at "
+                + (f"{t.simulation:.4g}" if t.simulation is not None else f"{t.between[0]:.4g}-{t.between[1]:.4g}")
+                + (f" (linear {t.linear:.4g})" if t.linear is not None else "")
+                for t in g.transitions
+            ]
+            parts.append(f"{name}: {', '.join(found) if found else 'none on the grid'}")
+        return f"boundaries in {self.axis}: " + ("; ".join(parts) if parts else "no groups")
+
     def to_json(self) -> dict[str, Any]:
         if not self.enabled:
             return {"enabled": False}
