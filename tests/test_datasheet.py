@@ -143,6 +143,10 @@ def test_a_scenario_from_identify_shows_its_95_percent_intervals(identified_run)
     sheet = {"parameters": dict.fromkeys([k for k, *_ in page.PARAMETERS], 1.0), "identified_intervals_95": intervals}
     lo, hi = expected["actuator_time_constant_s"]
     row = next(r for r in page.parameter_rows(sheet) if r[0].startswith("actuator lag"))
-    assert row[3] == f"{page.table_number(1e3 * lo)} to {page.table_number(1e3 * hi)}"
-    low, high = (_value(part) for part in row[3].split(" to "))
+    low, high = (float(part) for part in row[3].split(" to "))  # milliseconds, 4 digits
     assert low == pytest.approx(1e3 * lo, rel=5e-4) and high == pytest.approx(1e3 * hi, rel=5e-4)
+    lo, hi = expected["sensor_stiffness_nm_per_rad"]  # about 2e5 N m/rad: one power of ten for both ends
+    row = next(r for r in page.parameter_rows(sheet) if r[0].startswith("sensor stiffness"))
+    ends, power = row[3].split(")$\\times10^{")
+    low, high = (float(part) * 10 ** int(power.rstrip("}$")) for part in ends.lstrip("(").split(" to "))
+    assert low == pytest.approx(lo, rel=5e-4) and high == pytest.approx(hi, rel=5e-4)

@@ -54,6 +54,15 @@ def table_number(x: float) -> str:
     return f"${mantissa}\\times10^{{{int(exponent)}}}$" if e else text
 
 
+def interval_text(lo: float, hi: float) -> str:
+    """An interval's ends to TABLE_DIGITS digits; with a power of ten, one for both ends ("(1.964 to 2.041)×10⁵")."""
+    if "e" not in number(lo, TABLE_DIGITS) + number(hi, TABLE_DIGITS):
+        return f"{number(lo, TABLE_DIGITS)} to {number(hi, TABLE_DIGITS)}"
+    exponent = int(np.floor(np.log10(max(abs(lo), abs(hi)))))
+    scale = 10.0**exponent
+    return f"({number(lo / scale, TABLE_DIGITS)} to {number(hi / scale, TABLE_DIGITS)})$\\times10^{{{exponent}}}$"
+
+
 def parameter_rows(sheet: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     """The parameter table's rows: (quantity and symbol, value, unit, identified 95 % interval or
     "" when the scenario does not come from `jtfsim identify`), values to TABLE_DIGITS digits."""
@@ -61,7 +70,7 @@ def parameter_rows(sheet: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     rows = []
     for key, what, symbol, unit, scale in PARAMETERS:
         interval = intervals.get(key)
-        shown = "" if interval is None else f"{table_number(scale * interval[0])} to {table_number(scale * interval[1])}"
+        shown = "" if interval is None else interval_text(scale * interval[0], scale * interval[1])
         rows.append((f"{what} {symbol}", table_number(scale * p[key]), unit, shown))
     return rows
 
@@ -77,7 +86,7 @@ def parameter_table(fig: Figure, sheet: dict[str, Any], top: float) -> float:
         ax = fig.add_axes((0.06 + 0.45 * i, top - height, 0.43, height))
         ax.axis("off")
         cells = [list(r if identified else r[:3]) for r in part]
-        widths = [0.44, 0.16, 0.16, 0.24] if identified else [0.54, 0.2, 0.26]
+        widths = [0.38, 0.15, 0.17, 0.3] if identified else [0.54, 0.2, 0.26]
         table = ax.table(cellText=cells, colLabels=header, colWidths=widths, loc="upper left", cellLoc="left")
         table.auto_set_font_size(False)
         table.set_fontsize(7.0)
