@@ -19,7 +19,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from jtfsim import outputs
+from jtfsim import repeats
 from jtfsim.formats import DEFAULT_TABLE_FORMATS, json_text
 
 REPRODUCTION_VIDEO = "dynamic_load_1.9.mp4"  # what `reproduce --video` adds to its report
@@ -259,7 +259,7 @@ def default_output(args: argparse.Namespace, path: Path) -> Path:
     earlier results, the next numbered directory beside it (``runs/<name>-2``), said on stderr."""
     if args.overwrite:
         return path
-    chosen = outputs.unused_default(path)
+    chosen = repeats.unused_default(path)
     if chosen != path and not getattr(args, "quiet", False):
         message(
             f"{path} holds earlier results: writing to {chosen} "

@@ -23,6 +23,7 @@ LAYERS = [
         "jtfsim.renames",
         "jtfsim.files",
         "jtfsim.extras",
+        "jtfsim.repeats",
     },
     {"jtfsim.scenario"},
     {"jtfsim.controller"},

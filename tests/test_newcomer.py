@@ -273,8 +273,9 @@ def test_set_variants_get_distinct_default_directories(tmp_path):
     for out, value in zip(runs, ("0.2", "0.3"), strict=True):
         assert out.startswith("runs/dynamic-load-0.7-unity-set-")
         assert f"duration_s: {value}" in (tmp_path / out / "scenario.yaml").read_text()
-    code, stdout, _ = run_cli("run", UNITY, "--set", "duration_s=0.2", "--no-plots", "--json", cwd=tmp_path)
-    assert code == 2  # the same variant again: its own directory, which jtfsim wrote
+    code, stdout, stderr = run_cli("run", UNITY, "--set", "duration_s=0.2", "--no-plots", "--json", cwd=tmp_path)
+    # the same variant again: beside its own directory, which jtfsim wrote, and said
+    assert code == 0 and json.loads(stdout)["out"] == f"{runs[0]}-2" and f"writing to {runs[0]}-2" in stderr
     code, stdout, _ = run_cli(
         "run", UNITY, "--no-plots", "--set", "duration_s=0.2", "--overwrite", cwd=tmp_path
     )

@@ -10,7 +10,7 @@ import pytest
 from cli_helpers import assert_one_error_line, run_cli, snapshot
 from conftest import ROOT, SCENARIOS
 
-from jtfsim import outputs
+from jtfsim import outputs, repeats
 from jtfsim.errors import JtfsimError
 
 BASE = SCENARIOS / "dynamic_load_0.7_unity.yaml"
@@ -186,7 +186,7 @@ def test_only_exact_staging_names_count_as_jtfsims(tmp_path):
 # and is killed at a random instant; the target must hold the old or the new results, whole.
 REPLACER = """
 import sys
-from jtfsim import outputs
+from jtfsim import outputs, repeats
 target, tag, files = sys.argv[1], sys.argv[2], int(sys.argv[3])
 print("ready", flush=True)
 with outputs.output_directory(target, kind="test", overwrite=True) as stage:
@@ -328,11 +328,11 @@ def test_a_repeat_without_out_goes_to_a_new_numbered_directory_and_says_so(tmp_p
 
 def test_the_numbered_default_skips_whatever_is_not_new_or_empty(tmp_path):
     base = tmp_path / "runs" / "x"
-    assert outputs.unused_default(base) == base
+    assert repeats.unused_default(base) == base
     base.parent.mkdir()
     _foreign(tmp_path).rename(base)  # the user's own files under the default name
     (base.parent / "x-2").write_text("a file")
     (base.parent / "x-3").symlink_to(tmp_path)
     (base.parent / "x-4").mkdir()  # empty: written in place, as --out would
-    assert outputs.unused_default(base) == base.parent / "x-4"
+    assert repeats.unused_default(base) == base.parent / "x-4"
     assert (base / "thesis.tex").read_text() == "years of work"
