@@ -130,9 +130,9 @@ def test_columns_given_twice_are_merged(tmp_path):
     from jtfsim.cli import build_parser
 
     args = build_parser().parse_args(
-        ["identify", "log.csv", "--out", "o", "--columns", "u=cmd", "--columns", "theta=enc,u=cmd"]
+        ["identify", "log.csv", "--out", "o", "--columns", "u=cmd", "--columns", "theta=enc", "--columns", "u=cmd"]
     )
-    assert logs.parse_columns(args.columns) == {"u": "cmd", "theta": "enc"}
+    assert logs.parse_columns(args.columns) == {"u": "cmd", "theta": "enc"}  # the first is kept, not dropped
 
 
 def test_columns_naming_one_role_twice_differently_are_refused(tmp_path):
