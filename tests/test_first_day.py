@@ -45,7 +45,7 @@ def test_a_mistyped_shipped_name_gets_the_nearest_names(typed, meant, tmp_path):
     line = assert_one_error_line(code, err, typed, "did you mean the shipped scenario")
     named = re.search(r"did you mean the shipped scenario (.*)\? \(", line).group(1)
     names = re.split(r", | or ", named)
-    assert meant in names and 1 <= len(names) <= 3
+    assert meant in names and 2 <= len(names) <= 3  # the nearest few: several shipped names lie close
     assert set(names) <= set(resources.scenario_stems())
 
 
