@@ -62,6 +62,15 @@ def make_scenario():
     return make
 
 
+def pytest_collection_modifyitems(config, items):
+    """Mark slow the default tests that only repeat a faster one (tests/repeats.py)."""
+    from repeats import is_repeat
+
+    for item in items:
+        if is_repeat(item.nodeid):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(scope="session")
 def identified_run(tmp_path_factory):
     """One `jtfsim identify` without --scenario on a short bench log (5.5 s of the shipped excitation,

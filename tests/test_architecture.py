@@ -23,7 +23,7 @@ LAYERS = [
         "jtfsim.renames",
         "jtfsim.files",
         "jtfsim.extras",
-        "jtfsim.repeats",
+        "jtfsim.repeat_dirs",
     },
     {"jtfsim.scenario"},
     {"jtfsim.controller"},
