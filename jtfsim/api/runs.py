@@ -190,9 +190,10 @@ def estimate_frequency_response(
     -------
     FrequencyResponseEstimate
         ``frequency_hz``, complex ``response``, ``coherence`` (arrays of one shape),
-        ``magnitude_db``, ``phase_rad`` and ``band(f_min, f_max, coherence_min)``;
-        ``frd()`` gives it as a ``control.FrequencyResponseData``, to set beside
-        `sampled_loop`'s models (``control.bode_plot([est.frd(), m.S_t])``).
+        ``magnitude_db``, ``phase_rad``, ``band(f_min, f_max, coherence_min)`` and
+        ``to_frd(inputs, outputs, coherence_min)``, the estimate as a
+        ``control.FrequencyResponseData``, to set beside `sampled_loop`'s models
+        (``control.bode_plot([est.to_frd(), m.S_t])``).
 
     Raises
     ------

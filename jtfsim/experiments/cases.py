@@ -9,6 +9,7 @@ import numpy as np
 from jtfsim import resources, scenario, setup
 from jtfsim.controller import DiscreteFilter
 from jtfsim.experiments import spectral
+from jtfsim.limits import Limits, check_scenario
 from jtfsim.scenario import Scenario
 from jtfsim.sim import single
 from jtfsim.sim.result import RunResult
@@ -44,6 +45,17 @@ def load_case(stem: str, duration_s: float, overrides: dict | None = None, **val
     return scenario.with_values(data, {"duration_s": duration_s, **(overrides or {}), **values})
 
 
+def check_limits(scenario_files: set[str], durations: Durations, overrides: dict, limits: Limits) -> None:
+    """Refuse, before any run, overrides that take a scenario built from these shipped files over
+    the run limits (`jtfsim.limits`). Each file is checked at the longest run an experiment
+    makes of it unless the overrides set the duration: the durations' longest, or the 10 s of a
+    boundary bisection probe (`jtfsim.sweep.spec.BISECTION_SET`)."""
+    longest = max(durations.ramp_s, durations.dynamic_s, durations.identification_s, 10.0)
+    for stem in resources.scenario_stems():
+        if any(stem == f or (f.endswith("_") and stem.startswith(f)) for f in scenario_files):
+            check_scenario(load_case(stem, longest, overrides), limits, where=f"{stem} with the overrides")
+
+
 def run_case(scen: Scenario) -> Case:
     """Compile and simulate one scenario."""
     compiled = setup.compile(scen)
@@ -60,5 +72,6 @@ def model_grid(scen: Scenario) -> np.ndarray:
     return np.geomspace(0.2, 0.499 * scen.controller.rate_hz, 600)
 
 
-def yes(flag: bool) -> str:
-    return "yes" if flag else "**no**"
+def yes(flag: bool | None) -> str:
+    """A claim's verdict in a report: yes, no, or not evaluated (None: no data for its criterion)."""
+    return "not evaluated" if flag is None else "yes" if flag else "**no**"

@@ -15,14 +15,9 @@ from matplotlib.figure import Figure
 
 from jtfsim.formats import DEFAULT_DPI, FIGURE_FORMATS, FigureOptions, temporary_sibling
 from jtfsim.plots.mathtext_cache import share_parse_cache
-from jtfsim.plots.style import RC, finish, style
+from jtfsim.plots.style import RC, finish, plain, style
 
 share_parse_cache()
-
-
-def plain(text: object) -> str:
-    """Text shown as written (matplotlib reads $...$ as mathtext, and a bad formula fails the save)."""
-    return str(text).replace("$", r"\$")
 
 
 def save(fig: Figure, path: str | Path, options: FigureOptions | None = None) -> list[Path]:
@@ -40,12 +35,26 @@ def save(fig: Figure, path: str | Path, options: FigureOptions | None = None) ->
             try:
                 fig.savefig(tmp, dpi=options.dpi, format=fmt, metadata=_metadata(fmt))
                 os.replace(tmp, target)
-            except BaseException:
+            except BaseException as err:
                 with contextlib.suppress(OSError):
                     tmp.unlink()
+                disk = _first_os_error(err)
+                if disk is not None and disk is not err:
+                    raise disk from None  # matplotlib's clean-up failed after the disk did: the disk is the cause
                 raise
             written.append(target)
     return written
+
+
+def _first_os_error(err: BaseException | None) -> OSError | None:
+    """The OSError (a full disk) that `err` arose while handling, or `err` itself; None if none."""
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, OSError):
+            return err
+        seen.add(id(err))
+        err = err.__context__
+    return None
 
 
 def save_all(figures: dict[str, Figure], directory: str | Path, options: FigureOptions | None = None) -> None:
@@ -63,4 +72,4 @@ def _metadata(fmt: str) -> dict[str, str | None]:
     return {"Software": "jtfsim"}
 
 
-__all__ = ["DEFAULT_DPI", "FIGURE_FORMATS", "RC", "FigureOptions", "save"]
+__all__ = ["DEFAULT_DPI", "FIGURE_FORMATS", "RC", "FigureOptions", "plain", "save"]
