@@ -82,5 +82,7 @@ class MergedColumns(argparse.Action):
                         f"--columns: {name} is given twice ({name}={known[name]} and {name}={column}); "
                         "give each name one column"
                     )
-            values = f"{earlier},{values}"
+            # a name given again with the same column is said once (the log reader refuses repeats)
+            new = [item for item in values.split(",") if item.partition("=")[0].strip() not in known]
+            values = ",".join([earlier, *new])
         setattr(namespace, self.dest, values)

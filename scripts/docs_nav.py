@@ -18,6 +18,7 @@ ORDER = [
     "sweeps.md",
     "cluster.md",
     "identification.md",
+    "logs.md",
     "arm.md",
     "python-api.md",
     "model.md",
