@@ -84,7 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", **console.command_options("run"))
     _add_scenario_args(run)
     run.add_argument(
-        "--out", type=argtypes.path, help="output directory (default runs/<scenario name>)"
+        "--out", type=argtypes.path, help="output directory (default runs/<scenario name>; a repeat runs/<name>-2 ...)"
     ).complete = console.DIRECTORY
     console.add_format_option(run)
     console.add_output_options(run)
@@ -123,7 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", **console.command_options("reproduce"))
     rep.add_argument(
-        "--out", type=argtypes.path, default="runs/reproduce", help="output directory (default runs/reproduce)"
+        "--out", type=argtypes.path, help="output directory (default runs/reproduce; a repeat runs/reproduce-2 ...)"
     ).complete = console.DIRECTORY
     rep.add_argument("--quick", action="store_true", help="shorter runs (under a minute)")
     _add_set_arg(
@@ -163,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("name", nargs="?", help="the experiment to run (--list names them)")
     exp.add_argument("--list", action="store_true", help="name every experiment and what it runs, then exit")
     exp.add_argument(
-        "--out", type=argtypes.path, help="output directory (default runs/<name>)"
+        "--out", type=argtypes.path, help="output directory (default runs/<name>; a repeat runs/<name>-2 ...)"
     ).complete = console.DIRECTORY
     exp.add_argument("--quick", action="store_true", help="shorter runs")
     exp.add_argument("--video", action="store_true", help="add the experiment's video (arm2: coupling, none | H-inf)")
@@ -178,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
         "sweep", help="sweep YAML file (base: scenario, grid: {key.path: [values]})"
     ).complete = console.FILE
     swp.add_argument(
-        "--out", type=argtypes.path, help="output directory (default runs/<sweep file name>)"
+        "--out", type=argtypes.path, help="output directory (default runs/<sweep file name>; a repeat resumes it)"
     ).complete = console.DIRECTORY
     swp.add_argument("--workers", type=argtypes.count, help="design processes and batch threads, or Dask workers")
     swp.add_argument(
@@ -272,7 +272,8 @@ def _add_joint_parsers(sub) -> None:
     ide = sub.add_parser("identify", **console.command_options("identify"))
     ide.add_argument("logs", nargs="+", metavar="LOG", help="log files (csv, npz, mat, parquet) or run directories")
     ide.add_argument("--out", type=argtypes.path, required=True, help="output directory").complete = console.DIRECTORY
-    ide.add_argument("--columns", metavar="NAME=COLUMN,...", help="column names of t, u, theta, tau_s, reference")
+    ide.add_argument("--columns", metavar="NAME=COLUMN,...", action=argtypes.MergedColumns,
+                     help="column names of t, u, theta, tau_s, reference (given twice: merged)")
     ide.add_argument("--scenario", type=argtypes.path, help="the loop the logs were taken in (default: the run "
                      "directory's scenario.yaml, else the shipped identification scenario)").complete = console.FILE
     _add_set_arg(ide, "override a value of that scenario (YAML syntax)")
@@ -324,7 +325,7 @@ def main(argv: list[str] | None = None) -> int:
                 code = 0
             else:
                 # before MuJoCo is first imported: it fails inside the import on a bad MUJOCO_GL
-                backend.check_environment()
+                backend.check_environment(rendering=args.func == "render" or bool(getattr(args, "video", False)))
                 from jtfsim import commands  # MuJoCo, numpy and the rest: only to run a command
 
                 if getattr(args, "no_cache", False):

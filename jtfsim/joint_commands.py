@@ -13,7 +13,7 @@ from pathlib import Path
 
 from jtfsim import console, formats, outputs, results
 from jtfsim.errors import JtfsimError, one_line
-from jtfsim.files import check_name_room, is_regular, refuse_inputs, refuse_links
+from jtfsim.files import check_name_room, is_regular, read_regular, refuse_inputs, refuse_links
 
 EXCITATION_HEADER = "t,reference"
 
@@ -196,7 +196,7 @@ def datasheet(args: argparse.Namespace) -> int:
     from jtfsim.datasheet import numbers
     from jtfsim.plots import datasheet as sheet_plots
     with console.working(args, f"{scen.name}: analysing three laws and designing Q"):
-        sheet = numbers.compute(scen, tuple(args.inertia_range), args.grid_points)
+        sheet = numbers.compute(scen, tuple(args.inertia_range), args.grid_points, _identification_beside(args.scenario))
         f = np.geomspace(0.5, 0.45 * scen.controller.rate_hz, 400)
         fig = sheet_plots.page(sheet, f, numbers.sensitivity_curves(scen, f), numbers.q_response(scen, f))
     with outputs.writing(target, "datasheet") as stage:
@@ -210,3 +210,17 @@ def datasheet(args: argparse.Namespace) -> int:
         args, f"{scen.name}: datasheet (gamma {d['gamma']:.4g}) -> {Path(args.out) / 'datasheet.pdf'}"
     )
     return 0
+
+
+def _identification_beside(scenario_path: str) -> dict | None:
+    """identification.json beside a scenario file that `jtfsim identify` wrote, else None."""
+    import json
+
+    beside = Path(scenario_path).parent / "identification.json"
+    if not Path(scenario_path).is_file() or not beside.is_file():
+        return None
+    try:
+        data = json.loads(read_regular(beside, 4 * 1024 * 1024).decode("utf-8"))  # identify's is a few kB
+    except (OSError, ValueError, RecursionError):
+        return None  # not identify's report: the datasheet shows no intervals
+    return data if isinstance(data, dict) else None

@@ -69,3 +69,20 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if is_repeat(item.nodeid):
             item.add_marker(pytest.mark.slow)
+
+
+@pytest.fixture(scope="session")
+def identified_run(tmp_path_factory):
+    """One `jtfsim identify` without --scenario on a short bench log (5.5 s of the shipped excitation,
+    taken with kp 600 where the shipped loop has 789.6): (log, output directory, stdout, stderr)."""
+    import json
+
+    from cli_helpers import run_cli
+    from identify_helpers import SHIPPED, bench_log
+
+    root = tmp_path_factory.mktemp("identified")
+    true = scenario.load(SHIPPED).with_values({"duration_s": 5.5, "controller.pid.kp": 600.0})
+    log = bench_log(true, root)
+    code, stdout, stderr = run_cli("identify", log, "--out", root / "ident", "--json", "--no-plots")
+    assert code == 0, stderr
+    return log, root / "ident", json.loads(stdout), stderr
