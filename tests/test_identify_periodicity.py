@@ -58,7 +58,9 @@ def _chosen(monkeypatch, tmp_path, period_s, seconds=12.0):
         warnings.simplefilter("always")
         with pytest.raises(Chosen):
             identify_run.identify([str(tmp_path / "bench.csv")])
-    return chosen, [str(w.message) for w in caught if issubclass(w.category, JtfsimWarning)]
+    # what it says of the periodicity (not the loop it assumed without --scenario)
+    said = [str(w.message) for w in caught if issubclass(w.category, JtfsimWarning)]
+    return chosen, [m for m in said if "no --scenario given" not in m]
 
 
 def test_a_repeating_log_is_averaged_period_by_period(monkeypatch, tmp_path):
