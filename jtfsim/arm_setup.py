@@ -1,6 +1,6 @@
 """Compile an arm scenario: the arm's model, one control law per joint, signals and start state.
 
-Each joint's law is built from a one-joint scenario derived from the arm's (`joint_scenario`):
+Each joint's law is built from a one-joint scenario derived from the arm's (`Scenario.joint`):
 the same rotor, sensor, actuator and controller, the joint's own reference, and, for an
 H-infinity Q, the load-inertia range the arm section resolved for that joint (the
 load-decoupling design, `w1: load`). So every joint gets exactly the law, design cache and
@@ -17,9 +17,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from jtfsim.errors import JtfsimError
 from jtfsim.plant.arm import JOINTS, ArmModel, build
-from jtfsim.scenario import Hinf, Scenario, from_dict, signals
-from jtfsim.scenario.arm import elbow_load, shoulder_load
+from jtfsim.scenario import NoDisturbance, Scenario, signals
 
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
 
@@ -57,43 +57,18 @@ class ArmSetup:
         return self.joints[0].torque_filter
 
 
-def start_angles(scenario: Scenario) -> tuple[float, float]:
+def start_angles(scenario: Scenario) -> tuple[float, ...]:
     """The joints' reference angles at t = 0 (where the arm starts) [rad]."""
     t0 = np.zeros(1)
-    refs = (scenario.reference, scenario.arm.elbow_reference)
+    refs = [scenario.joint(i).reference for i in range(1, scenario.n_joints + 1)]
     return tuple(float(signals.reference(r, t0, np.random.default_rng(0))[0]) for r in refs)
-
-
-def joint_scenario(scenario: Scenario, joint: int, elbow: float | None = None) -> Scenario:
-    """The one-joint scenario whose law joint `joint` (1 or 2) runs.
-
-    Its link inertia is the load behind the joint's sensor at the elbow angle `elbow` (None:
-    the start) with the payload carried, gravity off (the arm's gravity is the arm model's);
-    an H-infinity Q is the load-decoupling design over the arm's resolved range.
-    """
-    arm = scenario.arm
-    data = scenario.to_dict()
-    data.pop("arm")
-    if elbow is None:
-        elbow = start_angles(scenario)[1]
-    if joint == 1:
-        load = shoulder_load(arm, scenario.plant.rotor.inertia, elbow, arm.payload.mass)
-        data["reference"] = scenario.reference.model_dump(mode="json")
-    else:
-        load = elbow_load(arm, arm.payload.mass)
-        data["reference"] = arm.elbow_reference.model_dump(mode="json")
-    data["name"] = f"{scenario.name} (joint {joint})"
-    data["plant"]["link"] = {"load_inertia": load, "payload_inertia": min(1e-3, load)}
-    data["plant"]["gravity"] = False
-    feedback = scenario.controller.torque_feedback
-    if isinstance(feedback, Hinf):
-        hinf = data["controller"]["torque_feedback"]["hinf"]
-        hinf["load_inertias"] = list(arm.load_inertias[joint - 1])
-    return from_dict(data)
 
 
 def compile_arm(scenario: Scenario, law_of: Callable[[Scenario], tuple[Any, Any, Any]]) -> ArmSetup:
     """Everything an arm run needs; `law_of(one_joint_scenario)` gives (Q, design, law)."""
+    refused = _refused(scenario)
+    if refused:
+        raise JtfsimError(refused)
     model = build(scenario)
     n_ticks = scenario.n_ticks
     t_ticks = np.arange(n_ticks) / scenario.controller.rate_hz
@@ -104,7 +79,7 @@ def compile_arm(scenario: Scenario, law_of: Callable[[Scenario], tuple[Any, Any,
     joints = []
     rms = scenario.controller.sensor_noise_rms
     for i, addresses in zip(JOINTS, model.joints, strict=True):
-        own = joint_scenario(scenario, i)
+        own = scenario.joint(i)
         q, design, law = law_of(own)
         reference = signals.reference(own.reference, t_ticks, streams[2 * i - 2])
         noise = streams[2 * i - 1].standard_normal(n_ticks) * rms if rms > 0 else None
@@ -119,6 +94,23 @@ def compile_arm(scenario: Scenario, law_of: Callable[[Scenario], tuple[Any, Any,
     state = np.empty(mujoco.mj_stateSize(m, _INTEGRATION))
     mujoco.mj_getState(m, d, state, _INTEGRATION)
     return ArmSetup(scenario, model, tuple(joints), state)
+
+
+def _refused(scenario: Scenario) -> str | None:
+    """What the arm's engines cannot run yet, as a one-line message (None: runs)."""
+    for i in range(1, scenario.n_joints + 1):
+        own = scenario.joint(i)
+        if own.plant.effects:
+            return "plant.effects: the arm takes no plant effects yet (give an empty list)"
+        if own.actuator.unmodelled is not None:
+            return "actuator.unmodelled: the arm's actuators take no unmodelled dynamics yet (leave it out)"
+        if own.controller.law != "pid_jtf":
+            return f"controller.law: the arm runs pid_jtf on each joint, not {own.controller.law}"
+    if not isinstance(scenario.disturbance, NoDisturbance):
+        return "disturbance: the arm takes no external disturbance yet (type: none)"
+    if scenario.n_joints != 2:
+        return f"mechanism.links: the arm's engine runs two links, not {scenario.n_joints}"
+    return None
 
 
 def place_on_reference(d: mujoco.MjData, rotor_qpos: int, rotor_dof: int, scenario: Scenario, r0: float):

@@ -170,7 +170,7 @@ def analyze(args: argparse.Namespace) -> int:
 
     figures = _figure_options(args)
     scen = _checked_scenario(args, args.scenario)
-    if scen.arm is not None:
+    if scen.chain is not None:
         from jtfsim.arm_commands import analyze_arm
 
         return analyze_arm(args, scen, figures)

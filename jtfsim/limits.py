@@ -61,8 +61,8 @@ def run_ticks(scenario: Scenario) -> int:
 def logged_channels(scenario: Scenario) -> int:
     """Channels a run logs per tick: the joint's and its plant effects' logged ones, or the arm's
     time and two joints' channels (the arm takes no effects)."""
-    if scenario.arm is not None:
-        return 1 + 2 * len(JOINT_CHANNELS)
+    if scenario.chain is not None:
+        return 1 + scenario.n_joints * len(JOINT_CHANNELS)
     return len(CHANNELS) + sum(len(effect.channels) for effect in effects_of(scenario))
 
 

@@ -98,7 +98,7 @@ def compile(scenario: Scenario, *, cache: DesignCache | None = None) -> Setup | 
 
     `cache`: where H-infinity designs are looked up and stored (None: the default cache).
     """
-    if scenario.arm is not None:
+    if scenario.chain is not None:
         return compile_arm(scenario, lambda own: _law_of(own, cache))
     joint = build(scenario)
     q, design, law = _law_of(scenario, cache)

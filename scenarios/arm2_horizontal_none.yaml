@@ -5,10 +5,13 @@
 name: arm2-horizontal-none
 duration_s: 6.0
 seed: 20
-arm:
+mechanism:  # the two-link arm: the default links of a chain (docs/model.md §10)
+  type: chain
   plane: horizontal
   payload: {mass: 1.0, capacity: 2.0}
-  elbow_reference: {type: sine, amplitude: 0.3, frequency_hz: 1.5, offset: 1.0}
-reference: {type: sine, amplitude: 0.0}
+reference: {type: sine, amplitude: 0.0}  # joint 1, the shoulder
+joints:
+  - {}
+  - {reference: {type: sine, amplitude: 0.3, frequency_hz: 1.5, offset: 1.0}}  # joint 2, the elbow
 controller:
   torque_feedback: none

@@ -5,10 +5,13 @@
 name: arm2-vertical-hinf
 duration_s: 3.0
 seed: 20
-arm:
+mechanism:  # the two-link arm: the default links of a chain (docs/model.md §10)
+  type: chain
   plane: vertical
   payload: {mass: 1.0, capacity: 2.0}
-  elbow_reference: {type: sine, amplitude: 0.0, offset: 0.5}
-reference: {type: sine, amplitude: 0.0}
+reference: {type: sine, amplitude: 0.0}  # joint 1, the shoulder
+joints:
+  - {}
+  - {reference: {type: sine, amplitude: 0.0, offset: 0.5}}  # joint 2, the elbow
 controller:
   torque_feedback: {hinf: {w1: load}}   # load-decoupling design over each joint's resolved range

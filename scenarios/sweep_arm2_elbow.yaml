@@ -13,10 +13,10 @@ set:
   name: arm2-elbow-unity
   # joint 1 tracks the dynamic-load experiment's eased-in sine (a verdict the table can measure)
   reference: {type: sine, amplitude: 0.3, frequency_hz: 0.5, fade_in_s: 1.0}
-  arm.elbow_reference: {type: sine, amplitude: 0.0, offset: 0.0}
-  arm.payload: {mass: 1.5, capacity: 2.0}
+  joints.1.reference: {type: sine, amplitude: 0.0, offset: 0.0}
+  mechanism.payload: {mass: 1.5, capacity: 2.0}
 grid:
-  arm.elbow_reference.offset: [0.0, 0.4, 0.8, 1.2, 1.6, 2.0]
+  joints.1.reference.offset: [0.0, 0.4, 0.8, 1.2, 1.6, 2.0]
 boundaries:
-  axis: arm.elbow_reference.offset
+  axis: joints.1.reference.offset
   tolerance: 0.01

@@ -14,10 +14,10 @@ set:
   name: arm2-payload-unity
   # joint 1 tracks the dynamic-load experiment's eased-in sine (a verdict the table can measure)
   reference: {type: sine, amplitude: 0.3, frequency_hz: 0.5, fade_in_s: 1.0}
-  arm.elbow_reference: {type: sine, amplitude: 0.0, offset: 0.0}
-  arm.payload: {mass: 0.0, capacity: 2.0}
+  joints.1.reference: {type: sine, amplitude: 0.0, offset: 0.0}
+  mechanism.payload: {mass: 0.0, capacity: 2.0}
 grid:
-  arm.payload.mass: [0.0, 0.5, 1.0, 1.5, 2.0]
+  mechanism.payload.mass: [0.0, 0.5, 1.0, 1.5, 2.0]
 boundaries:
-  axis: arm.payload.mass
+  axis: mechanism.payload.mass
   tolerance: 0.01

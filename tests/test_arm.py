@@ -21,13 +21,13 @@ def _closed_form_mass_matrix(s, q):
     link 1 and the elbow motor at a_1' = theta_1' + delta_1'; rotor 2 at a_1' + theta_2'; link
     2 and the payload at a_2' = a_1' + theta_2' + delta_2', their centres moving with the
     elbow. q_2 = theta_2 + delta_2 is the angle between the links."""
-    arm, jr = s.arm, s.plant.rotor.inertia
-    up, fore, mp = arm.upper, arm.fore, arm.payload.mass
+    arm, jr = s.chain, s.plant.rotor.inertia
+    (up, fore), mp = arm.links, arm.payload.mass
     w_r1, w_1, w_r2, w_2 = (np.array(v, float) for v in ([1, 0, 0, 0], [1, 1, 0, 0], [1, 1, 1, 0], [1, 1, 1, 1]))
     cos2 = math.cos(q[2] + q[3])
     own_payload = 0.4 * mp * 0.03**2  # a 0.03 m sphere
     m = jr * np.outer(w_r1, w_r1) + jr * np.outer(w_r2, w_r2)
-    m += (up.inertia + up.mass * up.com**2 + arm.elbow_mass * up.length**2) * np.outer(w_1, w_1)
+    m += (up.inertia + up.mass * up.com**2 + fore.motor_mass * up.length**2) * np.outer(w_1, w_1)
     m += (fore.inertia + own_payload) * np.outer(w_2, w_2)
     for mass, r in ((fore.mass, fore.com), (mp, fore.length)):
         # |v|^2 = l1^2 a1'^2 + r^2 a2'^2 + 2 l1 r cos(q2) a1' a2'
@@ -61,7 +61,7 @@ def test_mass_matrix_equals_the_closed_form_at_20_configurations(payload):
 def test_design_ranges_are_the_extremes_of_mujocos_load_behind_each_sensor():
     s = from_dict({"arm": {"elbow_range_rad": [-2.0, 1.5]}})
     loads = {1: [], 2: []}
-    for payload in (0.0, s.arm.payload.capacity):
+    for payload in (0.0, s.chain.payload.capacity):
         built = arm_model.build(s.with_values({"arm.payload.mass": payload}))
         m, d = built.model, mujoco.MjData(built.model)
         for q2 in np.linspace(-2.0, 1.5, 351):
@@ -73,7 +73,7 @@ def test_design_ranges_are_the_extremes_of_mujocos_load_behind_each_sensor():
             loads[2].append(full[3, 3])
     for joint in (1, 2):
         # the grid here includes q2 = 0 (the largest load) and the bounds (the least)
-        assert_allclose(s.arm.load_inertias[joint - 1], [min(loads[joint]), max(loads[joint])], rtol=1e-12)
+        assert_allclose(s.chain.load_inertias[joint - 1], [min(loads[joint]), max(loads[joint])], rtol=1e-12)
 
 
 def _unity_arm(payload, duration=4.0, **arm):
@@ -99,20 +99,23 @@ def test_linear_loop_predicts_the_simulated_mode(payload):
 
 def test_arm_refuses_what_it_does_not_model():
     with pytest.raises(JtfsimError, match="plant.effects"):
-        from_dict({"arm": {}, "plant": {"effects": [{"type": "armature", "inertia": 0.01}]}})
+        setup.compile(from_dict({"arm": {}, "plant": {"effects": [{"type": "armature", "inertia": 0.01}]}}))
     with pytest.raises(JtfsimError, match="payload.mass"):
         from_dict({"arm": {"payload": {"mass": 3.0, "capacity": 2.0}}})
     with pytest.raises(JtfsimError, match="disturbance"):
-        from_dict({"arm": {}, "disturbance": {"type": "step", "amplitude": 1.0}})
+        setup.compile(from_dict({"arm": {}, "disturbance": {"type": "step", "amplitude": 1.0}}))
     with pytest.raises(JtfsimError, match="unmodelled"):
-        from_dict({"arm": {}, "actuator": {"unmodelled": {"bandwidth_hz": 500.0, "damping": 0.7}}})
+        setup.compile(from_dict({"arm": {}, "actuator": {"unmodelled": {"bandwidth_hz": 500.0, "damping": 0.7}}}))
     with pytest.raises(JtfsimError, match="pick_up_s"):
         from_dict({"duration_s": 1.0, "arm": {"payload": {"mass": 1.0, "pick_up_s": 2.0}}})
 
 
-def test_one_joint_scenarios_have_no_arm_key():
-    assert "arm" not in from_dict({}).to_dict()
-    assert from_dict({"arm": {}}).to_dict()["arm"]["load_inertias"] is not None
+def test_one_joint_scenarios_have_no_mechanism_key_and_an_arm_file_is_a_two_link_chain():
+    assert not {"arm", "mechanism", "joints"} & set(from_dict({}).to_dict())
+    assert "joint" not in from_dict({"disturbance": {"type": "step"}}).to_dict()["disturbance"]
+    resolved = from_dict({"arm": {}}).to_dict()
+    assert "arm" not in resolved and resolved["mechanism"]["load_inertias"] is not None
+    assert len(resolved["mechanism"]["links"]) == 2 and from_dict(resolved).digest() == from_dict({"arm": {}}).digest()
 
 
 def test_joint_margins_close_the_loop_at_the_unit_circle():
@@ -147,6 +150,6 @@ def test_analyze_command_reports_the_arm(tmp_path):
 
 def test_a_link_given_in_part_keeps_its_other_defaults():
     s = from_dict({"arm": {"upper": {"mass": 2.5}}})
-    assert (s.arm.upper.mass, s.arm.upper.length) == (2.5, from_dict({"arm": {}}).arm.upper.length)
-    with pytest.raises(JtfsimError, match=r"upper.com = 5 m lies beyond its length"):
+    assert (s.chain.links[0].mass, s.chain.links[0].length) == (2.5, from_dict({"arm": {}}).chain.links[0].length)
+    with pytest.raises(JtfsimError, match=r"links.0: com = 5 m lies beyond its length"):
         from_dict({"arm": {"upper": {"com": 5.0}}})

@@ -93,7 +93,7 @@ def fake_closed_loop(edge_kg):
     """A stand-in for jtfsim.linear.arm.closed_loop: unstable above `edge_kg` of payload."""
 
     def closed_loop(compiled):
-        mass = compiled.scenario.arm.payload.mass
+        mass = compiled.scenario.chain.payload.mass
         return SimpleNamespace(max_pole_magnitude=1.0 + 0.1 * (mass - edge_kg), dominant_frequency_hz=11.0)
 
     return closed_loop
@@ -162,6 +162,6 @@ def test_no_arm_case_beyond_its_own_boundary_is_stable(write_arm_sweep, tmp_path
 def test_the_shipped_arm_sweeps_load(name):
     spec, base = load_sweep(ROOT / "scenarios" / name)
     cases = expand(spec, base)
-    assert all(c.scenario is not None and c.scenario.arm is not None for c in cases)
+    assert all(c.scenario is not None and c.scenario.chain is not None for c in cases)
     assert spec.boundaries.axis in spec.grid
     assert {c.scenario.controller.torque_feedback for c in cases} == {"unity"}

@@ -57,7 +57,7 @@ def test_a_pose_puts_each_link_at_its_logged_link_angle():
     # a replay that posed the sensor hinge at theta_link (not theta_link - theta) misses by metres
     rng = np.random.default_rng(20)
     scen = _arm_scenario()
-    l1, l2 = scen.arm.upper.length, scen.arm.fore.length
+    l1, l2 = (link.length for link in scen.chain.links)
     t = np.array([0.0, 0.001, 0.002])
     for _ in range(5):
         theta, link, ref = (rng.uniform(-1.5, 1.5, (2, 3)) for _ in range(3))

@@ -52,7 +52,7 @@ def coupling(context: Context, quick: bool) -> tuple[dict, dict]:
     cases = {law: _case(f"arm2_horizontal_{law}", "coupling", context, duration) for law in LAWS}
     out: dict[str, Any] = {"settle_s": SETTLE_S, "cases": {}}
     for law, c in cases.items():
-        elbow, compiled = c.scenario.arm.elbow_reference, c.result
+        elbow, compiled = c.scenario.joint(2).reference, c.result
         built = setup.compile(c.scenario)
         loop = linear_arm.sampled_loop(built, (0.0, elbow.offset))
         gain = abs(linear_arm.reference_response(loop, 2, 1, elbow.frequency_hz)[0])
@@ -80,7 +80,7 @@ def invariance(context: Context) -> dict:
     f = np.geomspace(0.1, 400.0, 800)
     out: dict[str, Any] = {"elbows_deg": list(ELBOWS_DEG), "payload_kg": INVARIANCE_PAYLOAD_KG, "laws": {}}
     for law in LAWS:
-        scen = load_case(f"arm2_horizontal_{law}", 2.0, context.overrides, **{"arm.payload.mass": INVARIANCE_PAYLOAD_KG})
+        scen = load_case(f"arm2_horizontal_{law}", 2.0, context.overrides, **{"mechanism.payload.mass": INVARIANCE_PAYLOAD_KG})
         compiled = setup.compile(scen)
         rows = []
         for elbow in ELBOWS_DEG:
@@ -112,9 +112,9 @@ def invariance(context: Context) -> dict:
 def pick_up(context: Context) -> tuple[dict, dict]:
     """Joint 1 tracks a sine while the tip picks up a payload; its error before and after."""
     values = {
-        "arm.payload.mass": PICK_UP["kg"],
-        "arm.payload.pick_up_s": PICK_UP["s"],
-        "arm.elbow_reference": {"type": "sine", "amplitude": 0.0, "offset": PICK_UP["elbow_rad"]},
+        "mechanism.payload.mass": PICK_UP["kg"],
+        "mechanism.payload.pick_up_s": PICK_UP["s"],
+        "joints.1.reference": {"type": "sine", "amplitude": 0.0, "offset": PICK_UP["elbow_rad"]},
         "reference": PICK_UP_REFERENCE,
     }
     cases = {law: _case(f"arm2_horizontal_{law}", "pick-up", context, 2 * PICK_UP["s"], **values) for law in LAWS}

@@ -35,8 +35,8 @@ FORMS = {"unity": "unity", "hinf": None, "hinf_disturbance": {"hinf": {"w1": "di
 def _scenario(overrides: dict, payload: float, elbow: float, duration: float, law: str = "unity"):
     values = {
         # unity has no design range; H-infinity keeps the shipped design range (capacity)
-        "arm.payload": {"mass": payload, "capacity": CAPACITY_KG} if law == "unity" else {"mass": payload},
-        "arm.elbow_reference": {"type": "sine", "amplitude": 0.0, "offset": elbow},
+        "mechanism.payload": {"mass": payload, "capacity": CAPACITY_KG} if law == "unity" else {"mass": payload},
+        "joints.1.reference": {"type": "sine", "amplitude": 0.0, "offset": elbow},
         "reference": STEP,
     }
     if FORMS[law] is not None:
@@ -112,7 +112,7 @@ def unity_boundaries(overrides: dict, quick: bool) -> dict[str, Any]:
     elbows, payloads = ELBOWS[::2], PAYLOADS[::5]
     grid = [[linear_growth(overrides, float(p), float(q2)) for q2 in elbows] for p in payloads]
     # H-infinity over its design range (payload up to the shipped scenario's capacity)
-    capacity = _scenario(overrides, 0.0, 0.0, 0.1, "hinf").arm.payload.capacity
+    capacity = _scenario(overrides, 0.0, 0.0, 0.1, "hinf").chain.payload.capacity
     hinf_payloads = np.linspace(0.0, capacity, 5)
     maps = {}
     for law in ("hinf", "hinf_disturbance"):

@@ -52,7 +52,7 @@ def stability_map(setup_of, scenario, elbows: np.ndarray, payloads: np.ndarray) 
     grid = []
     shoulder = start_angles(scenario)[0]
     for payload in payloads:
-        compiled = setup_of(scenario.with_values({"arm.payload.mass": float(payload)}))
+        compiled = setup_of(scenario.with_values({"mechanism.payload.mass": float(payload)}))
         grid.append([linear_arm.closed_loop(compiled, (shoulder, float(q2))).growth_rate_per_s for q2 in elbows])
     return grid
 
@@ -65,7 +65,7 @@ def design_range_check(setup: ArmSetup) -> dict[str, list[dict[str, float]]]:
     out = {}
     for j, joint in enumerate(setup.joints, start=1):
         rows = []
-        for load in setup.scenario.arm.load_inertias[j - 1]:
+        for load in setup.scenario.chain.load_inertias[j - 1]:
             loop = sampled.closed_loop(joint.scenario, joint.torque_filter, load)
             rows.append({"load_inertia": load, "stable": loop.stable, "growth_rate_per_s": loop.growth_rate_per_s})
         out[f"joint_{j}"] = rows
@@ -78,13 +78,13 @@ def analyze(setup: ArmSetup, setup_of) -> dict[str, Any]:
     configuration = start_angles(scenario)
     loop = linear_arm.sampled_loop(setup, configuration)
     summary = linear_arm.closed_loop(setup, configuration)
-    elbows = np.linspace(*scenario.arm.elbow_range_rad, ELBOW_POINTS)
-    payloads = np.linspace(0.0, scenario.arm.payload.capacity, PAYLOAD_POINTS)
+    elbows = np.linspace(*scenario.chain.links[1].range_rad, ELBOW_POINTS)
+    payloads = np.linspace(0.0, scenario.chain.payload.capacity, PAYLOAD_POINTS)
     grid = stability_map(setup_of, scenario, elbows, payloads)
     return {
         "configuration_rad": list(configuration),
-        "payload_kg": scenario.arm.payload.mass,
-        "load_inertias": scenario.arm.load_inertias,
+        "payload_kg": scenario.chain.payload.mass,
+        "load_inertias": scenario.chain.load_inertias,
         "stable": summary.stable,
         "max_pole_magnitude": summary.max_pole_magnitude,
         "dominant_frequency_hz": summary.dominant_frequency_hz,

@@ -16,7 +16,7 @@ from jtfsim.errors import JtfsimError
 from jtfsim.plant import mjwarnings  # noqa: F401 - installs MuJoCo's warning handler
 from jtfsim.plant.mjcf import find, write_actuator
 from jtfsim.scenario import Scenario
-from jtfsim.scenario.arm import payload_inertia
+from jtfsim.scenario.mechanism import payload_inertia
 from jtfsim.scenario.timing import whole_steps
 
 JOINTS = (1, 2)
@@ -26,9 +26,10 @@ _HORIZONTAL_GRAVITY = (0.0, -9.81, 0.0)
 
 def build_spec(scenario: Scenario) -> mujoco.MjSpec:
     """The arm's spec with the scenario's values written in by name."""
-    arm = scenario.arm
+    arm = scenario.chain
     if arm is None:
-        raise JtfsimError("arm: the scenario has no arm section")
+        raise JtfsimError("mechanism: the scenario has no chain")
+    upper, fore = arm.links
     spec = mujoco.MjSpec.from_string(resources.model_file("arm2.xml").read_text())
     plant = scenario.plant
     for i in JOINTS:
@@ -38,15 +39,15 @@ def build_spec(scenario: Scenario) -> mujoco.MjSpec:
         sensor.stiffness[0] = plant.sensor.stiffness
         sensor.damping[0] = plant.sensor.damping
         write_actuator(find(spec, "actuator", f"motor_{i}"), scenario)
-    find(spec, "body", "rotor_2").mass = arm.elbow_mass
-    for name, link in (("link_1", arm.upper), ("link_2", arm.fore)):
+    find(spec, "body", "rotor_2").mass = fore.motor_mass
+    for name, link in (("link_1", upper), ("link_2", fore)):
         body = find(spec, "body", name)
         body.mass, body.inertia, body.ipos = link.mass, [link.inertia] * 3, [link.com, 0.0, 0.0]
-    find(spec, "body", "rotor_2").pos = [arm.upper.length, 0.0, 0.0]
-    find(spec, "body", "payload").pos = [arm.fore.length, 0.0, 0.0]
-    _stretch(spec, "link_1_bar", arm.upper.length)
-    _stretch(spec, "link_2_bar", arm.fore.length)
-    find(spec, "geom", "stator_2").pos = [arm.upper.length, -0.08, 0.0]
+    find(spec, "body", "rotor_2").pos = [upper.length, 0.0, 0.0]
+    find(spec, "body", "payload").pos = [fore.length, 0.0, 0.0]
+    _stretch(spec, "link_1_bar", upper.length)
+    _stretch(spec, "link_2_bar", fore.length)
+    find(spec, "geom", "stator_2").pos = [upper.length, -0.08, 0.0]
     carried = arm.payload.mass if arm.payload.pick_up_s is None else 0.0
     set_payload(find(spec, "body", "payload"), carried)
     if arm.plane == "horizontal":

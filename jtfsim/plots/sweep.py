@@ -34,6 +34,8 @@ _AXIS_LABELS = {
     AXIS: f"load inertia $J_l$ [{KG_M2}]",
     "plant.sensor.stiffness": "sensor stiffness $k_s$ [N m/rad]",
     "arm.payload.mass": "tip payload mass [kg]",
+    "mechanism.payload.mass": "tip payload mass [kg]",
+    "joints.1.reference.offset": "elbow angle $q_2$ [rad]",
     "arm.elbow_reference.offset": "elbow angle $q_2$ [rad]",
 }
 

@@ -8,12 +8,16 @@ from jtfsim.errors import JtfsimError, one_line
 
 
 def get_path(data: Any, dotted: str) -> Any:
-    """The value at a dotted key path, or None where the path leads nowhere."""
+    """The value at a dotted key path (a number indexes a list: ``joints.1.reference``), or None
+    where the path leads nowhere."""
     node = data
     for part in dotted.split("."):
-        if not isinstance(node, dict):
+        if isinstance(node, list) and part.isdigit():
+            node = node[int(part)] if int(part) < len(node) else None
+        elif isinstance(node, dict):
+            node = node.get(part)
+        else:
             return None
-        node = node.get(part)
     return node
 
 
@@ -44,11 +48,30 @@ def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
     parts = dotted.split(".")
     node = data
     for part in parts[:-1]:
+        if isinstance(node, list):  # a list entry by its index (mechanism.links.0, joints.1)
+            node = _entry(node, part, dotted)
+            continue
         child = node.get(part)
+        if isinstance(child, list):
+            node = child
+            continue
         if not isinstance(child, dict):
             child = {} if child is None or isinstance(child, str) else child
             if not isinstance(child, dict):
                 raise JtfsimError(f"{one_line(dotted, 120)}: {one_line(part, 60)} is not a mapping")
             node[part] = child
         node = child
-    node[parts[-1]] = value
+    if isinstance(node, list):
+        _entry(node, parts[-1], dotted)
+        node[int(parts[-1])] = value
+    else:
+        node[parts[-1]] = value
+
+
+def _entry(items: list, part: str, dotted: str) -> Any:
+    """The list entry `part` names (a mapping made of an empty slot), or a one-line JtfsimError."""
+    if not part.isdigit() or int(part) >= len(items):
+        raise JtfsimError(f"{one_line(dotted, 120)}: {one_line(part, 60)} is not an index below {len(items)}")
+    if items[int(part)] is None:
+        items[int(part)] = {}
+    return items[int(part)]

@@ -15,11 +15,12 @@ import reprlib
 import unicodedata
 from typing import Annotated, Any
 
-from pydantic import Field, ValidationError, field_validator, model_validator
+import numpy as np
+from pydantic import Field, PrivateAttr, TypeAdapter, ValidationError, field_validator, model_validator
 
 from jtfsim.errors import JtfsimError, expect, one_line
-from jtfsim.scenario import effects, sections, suggest, unions
-from jtfsim.scenario.arm import Arm
+from jtfsim.scenario import effects, sections, signals, suggest, unions
+from jtfsim.scenario import mechanism as mech
 from jtfsim.scenario.effects import Friction
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
@@ -40,6 +41,8 @@ from jtfsim.scenario.sections import (
     SumRef,
 )
 from jtfsim.scenario.timing import check_time_grid
+
+_REFERENCE = TypeAdapter(Reference)
 
 MAX_NAME_LENGTH = 200  # characters; the default output directory uses a shorter slug of it
 
@@ -68,12 +71,28 @@ class Scenario(Strict):
     disturbance: Disturbance = NoDisturbance(type="none")
     stability: Stability = Stability()
     simulation: Simulation = Simulation()
-    arm: Arm | None = Field(None, description="a two-link arm of two such joints (scenario/arm.py); None: one joint")
+    mechanism: mech.Mechanism = Field(
+        mech.LINK, description="what the joints are mounted on: the one-joint link, or a planar chain (scenario/mechanism.py)"
+    )
+    joints: list[dict[str, Any]] = Field(
+        default_factory=list,
+        max_length=mech.MAX_LINKS,
+        description="per joint, in order, a partial mapping of plant, actuator, controller and reference "
+        "overriding the shared sections for that joint ({}: the shared ones); [] : every joint shares them",
+    )
     start_on_reference: bool = Field(
         True,
         description="joint starts at the reference's angle and rate (no start-up jolt); "
         "false: starts at rest, hanging straight down",
     )
+
+    _views: tuple = PrivateAttr(())  # each joint's own scenario (`joint`), made once at validation; (): itself
+
+    @model_validator(mode="before")
+    @classmethod
+    def _arm_as_chain(cls, data: Any) -> Any:
+        """A file of the two-link `arm:` section loads as a two-link chain (the same model and results)."""
+        return mech.migrated_arm(data) if isinstance(data, dict) and "arm" in data else data
 
     @field_validator("name")
     @classmethod
@@ -146,27 +165,55 @@ class Scenario(Strict):
         return self
 
     @model_validator(mode="after")
-    def _arm_resolved(self) -> Scenario:
-        if self.arm is None:
-            return self
-        if self.plant.effects:
-            raise ValueError("plant.effects: the arm takes no plant effects yet (give an empty list)")
-        if not isinstance(self.disturbance, NoDisturbance):
-            raise ValueError("disturbance: the arm takes no external disturbance yet (type: none)")
-        if self.actuator.unmodelled is not None:
-            raise ValueError("actuator.unmodelled: the arm's actuators take no unmodelled dynamics yet (leave it out)")
-        if self.controller.law != "pid_jtf":
-            raise ValueError(f"controller.law: the arm runs pid_jtf on each joint, not {self.controller.law}")
-        pick_up = self.arm.payload.pick_up_s
-        if pick_up is not None and not 0.0 < pick_up < self.duration_s:
-            raise ValueError(f"arm.payload.pick_up_s = {pick_up:g} s must lie inside the run (0, duration_s = {self.duration_s:g} s)")
-        object.__setattr__(self, "arm", self.arm.resolved(self.plant.rotor.inertia))  # frozen: resolved once, here
+    def _joints_resolved(self) -> Scenario:
+        chain = self.chain
+        n = 1 if chain is None else len(chain.links)
+        if self.joints and len(self.joints) != n:
+            raise ValueError(f"joints: {len(self.joints)} entries for a mechanism of {n} joints (one per joint, or none)")
+        target = self.disturbance.joint
+        if target != "all" and target > n:
+            raise ValueError(f"disturbance.joint = {target} names no joint of a mechanism of {n} joints")
+        for i, override in enumerate(self.joints):
+            bad = next((key for key in override if key not in JOINT_KEYS), None)
+            if bad is not None:
+                raise ValueError(f"joints.{i}.{bad}: not a per-joint section (one of {', '.join(JOINT_KEYS)})")
+            if chain is not None and isinstance(override.get("plant"), dict) and "link" in override["plant"]:
+                raise ValueError(f"joints.{i}.plant.link: a chain's links are mechanism.links")
+        if chain is not None:
+            pick_up = chain.payload.pick_up_s
+            if pick_up is not None and not 0.0 < pick_up < self.duration_s:
+                raise ValueError(
+                    f"mechanism.payload.pick_up_s = {pick_up:g} s must lie inside the run (0, duration_s = {self.duration_s:g} s)"
+                )
+            rotors = [_joint_value(self, o, ("plant", "rotor", "inertia")) for o in self.joints or [{}] * n]
+            object.__setattr__(self, "mechanism", chain.resolved(rotors))  # frozen: resolved once, here
+        if chain is not None or self.joints:  # else the one joint is this scenario (no view kept: no cycle)
+            self._views = tuple(_joint_view(self, i) for i in range(1, n + 1))
         return self
 
     @model_validator(mode="after")
     def _time_grid_nests(self) -> Scenario:
         check_time_grid(self.simulation.timestep_s, self.control_period_s, self.actuator.delay_s)
         return self
+
+    @property
+    def chain(self) -> mech.Chain | None:
+        """The chain this scenario's joints are on, or None for the one-joint link."""
+        return self.mechanism if isinstance(self.mechanism, mech.Chain) else None
+
+    @property
+    def n_joints(self) -> int:
+        """The joint units of the mechanism (1 for the link)."""
+        return len(self._views) or 1
+
+    def joint(self, i: int) -> Scenario:
+        """Joint `i`'s own scenario (1-based): the shared sections with its `joints` entry over them,
+        as the one joint of a link whose load is what the mechanism puts behind its sensor. The
+        joint's law, filters, plant effects, sensor errors and design are built from it; for the
+        one-joint link without `joints` it is this scenario itself."""
+        if not self._views and i == 1:
+            return self
+        return self._views[i - 1]
 
     @property
     def control_period_s(self) -> float:
@@ -180,9 +227,16 @@ class Scenario(Strict):
 
     def to_dict(self) -> dict[str, Any]:
         """Fully resolved scenario as plain data (every default written out; a one-joint
-        scenario has no `arm` key and an ideal actuator no `unmodelled` key, so their files and
+        scenario has no `mechanism` or `joints` key, a disturbance on joint 1 no `joint` and an ideal actuator
+        no `unmodelled` key, so their files and
         digests are those from before these keys)."""
-        absent = {"arm": True} if self.arm is None else {}
+        absent: dict[str, Any] = {}
+        if self.chain is None:  # the link: the resolved file and digest from before `mechanism`
+            absent["mechanism"] = True
+        if not self.joints:
+            absent["joints"] = True
+        if self.disturbance.joint == 1:
+            absent["disturbance"] = {"joint"}
         if self.actuator.unmodelled is None:  # off: the resolved file and digest from before the key
             absent["actuator"] = {"unmodelled"}
         return self.model_dump(mode="json", exclude=absent or None)
@@ -217,6 +271,66 @@ class Scenario(Strict):
         1.9
         """
         return with_values(self, values)
+
+
+JOINT_KEYS = ("plant", "actuator", "controller", "reference")  # what a `joints` entry may override
+
+
+def _merged(base: Any, override: Any) -> Any:
+    """`override` over `base`, mapping by mapping; a list, a value or a mapping of another `type` replaces."""
+    if isinstance(base, dict) and isinstance(override, dict) and override.get("type", base.get("type")) == base.get("type"):
+        return {**base, **{k: _merged(base.get(k), v) for k, v in override.items()}}
+    return copy.deepcopy(override)
+
+
+def _joint_value(scenario: Scenario, override: dict[str, Any], path: tuple[str, ...]) -> Any:
+    """A value of joint's own sections: from its `joints` entry, else the shared one."""
+    node: Any = override
+    for part in path:
+        node = node.get(part) if isinstance(node, dict) else None
+    if node is not None:
+        return node
+    node = scenario
+    for part in path:
+        node = getattr(node, part)
+    return node
+
+
+def _joint_view(scenario: Scenario, i: int) -> Scenario:
+    """Joint i's own scenario (`Scenario.joint`); a rule it breaks is named under joints.(i-1)."""
+    data = scenario.model_dump(mode="json", exclude={"mechanism", "joints"})
+    override = scenario.joints[i - 1] if scenario.joints else {}
+    data = _merged({**data, "reference": None}, override)  # a joint's reference replaces the shared one whole
+    if data["reference"] is None:
+        data["reference"] = scenario.reference.model_dump(mode="json")
+    target = scenario.disturbance.joint
+    data["disturbance"] = (
+        {**data["disturbance"], "joint": 1} if target in ("all", i) else {"type": "none"}
+    )
+    chain = scenario.chain
+    if chain is not None:
+        data["name"] = f"{scenario.name} (joint {i})"
+        angles = [_start_angle(scenario, j) for j in range(1, len(chain.links) + 1)]
+        rotors = [_joint_value(scenario, o, ("plant", "rotor", "inertia")) for o in scenario.joints or [{}] * len(angles)]
+        load = mech.start_load(chain, i, rotors, angles, chain.payload.mass)
+        data["plant"]["link"] = {"load_inertia": load, "payload_inertia": min(1e-3, load)}
+        data["plant"]["gravity"] = False  # the chain's gravity is the chain model's
+        feedback = data["controller"]["torque_feedback"]
+        if isinstance(feedback, dict) and "hinf" in feedback:
+            feedback["hinf"]["load_inertias"] = list(chain.load_inertias[i - 1])
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as err:
+        where = f"joints.{i - 1}." if scenario.joints else ""
+        raise ValueError(f"{where}{describe_validation_error(err)}") from None
+
+
+def _start_angle(scenario: Scenario, i: int) -> float:
+    """Joint i's reference angle at t = 0 [rad] (where a chain starts)."""
+    override = scenario.joints[i - 1] if scenario.joints else {}
+    reference = override.get("reference")
+    ref = scenario.reference if reference is None else _REFERENCE.validate_python(reference)
+    return float(signals.reference(ref, np.zeros(1), np.random.default_rng(0))[0])
 
 
 _SHOWN = reprlib.Repr()  # a bounded repr of the value found: a huge input stays a short message

@@ -319,24 +319,30 @@ class SumRef(Strict):
 Reference = _by_type(SineRef, RampRef, StepRef, NoiseRef, MultisineRef, SumRef)
 
 
-class NoDisturbance(Strict):
+class OnJoint(Strict):
+    joint: Annotated[int, Field(ge=1, le=6)] | Literal["all"] = Field(
+        1, description="the joint whose link the torque acts on (1: the first), or all"
+    )
+
+
+class NoDisturbance(OnJoint):
     type: Literal["none"]
 
 
-class NoiseDisturbance(Strict):
+class NoiseDisturbance(OnJoint):
     type: Literal["noise"]
     rms: q.between(0.0, 1e6) = Field(5.0, description="N m")
     bandwidth_hz: q.FREQUENCY = 100.0
     start_s: q.TIME = 0.0
 
 
-class SineDisturbance(Strict):
+class SineDisturbance(OnJoint):
     type: Literal["sine"]
     amplitude: q.TORQUE = 1.0
     frequency_hz: q.FREQUENCY = 5.0
 
 
-class StepDisturbance(Strict):
+class StepDisturbance(OnJoint):
     type: Literal["step"]
     amplitude: q.TORQUE = 1.0
     time_s: q.TIME = 0.0

@@ -39,7 +39,7 @@ def run(setup: ArmSetup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData],
     scenario, arm = setup.scenario, setup.arm
     monitor = Monitor.for_scenario(scenario)
     m = arm.model
-    pick_up = scenario.arm.payload.pick_up_s
+    pick_up = scenario.chain.payload.pick_up_s
     pick_up_tick = None if pick_up is None else round(pick_up * scenario.controller.rate_hz)
     if pick_up_tick is not None:
         m = copy.copy(m)  # the payload changes mid-run: never in the setup's own model
@@ -67,7 +67,7 @@ def run(setup: ArmSetup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData],
     ending = Ending("", n_ticks)
     for k in range(n_ticks):
         if k == pick_up_tick:
-            set_payload(m.body(arm.payload_body), scenario.arm.payload.mass)
+            set_payload(m.body(arm.payload_body), scenario.chain.payload.mass)
         row: list[float] = []
         failed = None
         for i, a in enumerate(addresses):

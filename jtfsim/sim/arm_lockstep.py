@@ -25,7 +25,7 @@ import numpy as np
 
 from jtfsim.arm_setup import ArmSetup
 from jtfsim.plant.arm import JOINTS, ArmModel, set_payload
-from jtfsim.scenario.arm import payload_inertia
+from jtfsim.scenario.mechanism import payload_inertia
 from jtfsim.sim import arm
 from jtfsim.sim.batch_models import per_simulation_models
 from jtfsim.sim.lanes import LaneRun, Lanes, padded
@@ -51,7 +51,7 @@ def group_key(setup: ArmSetup) -> tuple:
 def pick_up_tick(setup: ArmSetup) -> int | None:
     """The tick at which the arm picks its payload up (`jtfsim.sim.arm.run`'s), or None."""
     scenario = setup.scenario
-    pick_up = scenario.arm.payload.pick_up_s
+    pick_up = scenario.chain.payload.pick_up_s
     return None if pick_up is None else round(pick_up * scenario.controller.rate_hz)
 
 
@@ -107,12 +107,12 @@ class ArmLockstepRun(LaneRun):
         body = self.arm.payload_body
         if self.batch.models is not None:
             for i in lanes:
-                set_payload(self.models[i].body(body), self.setups[i].scenario.arm.payload.mass)
+                set_payload(self.models[i].body(body), self.setups[i].scenario.chain.payload.mass)
             self.batch.set_models(self.models)
             return
         mass, inertia = self.batch.expand("body_mass"), self.batch.expand("body_inertia")
         for i in lanes:
-            carried = self.setups[i].scenario.arm.payload.mass
+            carried = self.setups[i].scenario.chain.payload.mass
             mass[i, body] = carried
             inertia[i, body] = payload_inertia(carried)
 

@@ -187,7 +187,7 @@ class Monitor:
 
 def excitation_frequencies(scenario: Scenario) -> tuple[float, ...]:
     """The sine frequencies the scenario drives the loop with (references, the elbow's too, and disturbance) [Hz]."""
-    refs = [scenario.reference] + ([scenario.arm.elbow_reference] if scenario.arm is not None else [])
+    refs = [scenario.joint(i).reference for i in range(1, scenario.n_joints + 1)]
     terms = [t for ref in refs for t in (ref.terms if getattr(ref, "type", None) == "sum" else [ref])]
     found = [t.frequency_hz for t in terms if getattr(t, "type", None) == "sine"]
     if getattr(scenario.disturbance, "type", None) == "sine":

@@ -275,7 +275,7 @@ def boundaries(spec: SweepFile, cases: Sequence[Case], log: CaseLog, session: Se
         report.groups.append(group)
 
     _refine(searches, session)
-    arm = any(c.scenario is not None and c.scenario.arm is not None for c in cases)
+    arm = any(c.scenario is not None and c.scenario.chain is not None for c in cases)
     if cfg.linear and (axis == AXIS or arm):
         for group, members in zip(report.groups, groups.values(), strict=True):
             _add_linear(group, members, axis)
@@ -312,7 +312,7 @@ def _add_linear(group: Group, members: list[Case], axis: str) -> None:
     xs = sorted(float(c.values[axis]) for c in valid)
     scenario = valid[0].scenario
     try:
-        if scenario.arm is not None:
+        if scenario.chain is not None:
             arm_found = arm_transitions(scenario, axis, xs[0], xs[-1], points_for(len(xs)))
             entries = [t.to_json() for t in arm_found]
             located = [(t.value, t.becomes) for t in arm_found]

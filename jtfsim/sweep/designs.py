@@ -4,7 +4,7 @@ Cases whose scenarios share a design (the same `design_key`: a grid over the loa
 reference or the disturbance leaves Q alone) share one computation, and a design already in
 the cache (this process's memory, or the disk cache every process shares) is not computed
 again. An arm case needs one design per joint with an H-infinity Q, each that joint's
-one-joint scenario's (`jtfsim.arm_setup.joint_scenario`), which is what compiling the arm looks
+one-joint scenario's (`Scenario.joint`), which is what compiling the arm looks
 up. The rest are designed in worker processes, not threads: SLICOT holds the GIL. Workers
 store what they compute in the disk cache and return it as plain data, which the calling
 process keeps in its cache's memory; compiling the cases afterwards designs nothing.
@@ -19,10 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from jtfsim import setup
-from jtfsim.arm_setup import joint_scenario
 from jtfsim.hinf.cache import DesignCache, default_cache, design_key
 from jtfsim.hinf.result import TorqueFilterDesign
-from jtfsim.plant.arm import JOINTS
 from jtfsim.scenario import Hinf, Scenario
 from jtfsim.sweep.cases import Item
 from jtfsim.sweep.log import error_text
@@ -89,9 +87,7 @@ def plan(items: Sequence[Item], cache: DesignCache | None = None) -> Designs:
 
 def designed_scenarios(scenario: Scenario) -> list[Scenario]:
     """The scenarios whose H-infinity designs a run of `scenario` uses: itself, or each arm joint's."""
-    if scenario.arm is None:
-        return [scenario]
-    return [joint_scenario(scenario, joint) for joint in JOINTS]
+    return [scenario.joint(i) for i in range(1, scenario.n_joints + 1)]
 
 
 def make(

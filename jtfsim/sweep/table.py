@@ -21,7 +21,7 @@ ARM_JOINTS = (1, 2)
 
 def joint_columns(cases: Sequence[Case]) -> list[str]:
     """The per-joint columns of a sweep over the arm (none for the joint's)."""
-    if not any(c.scenario is not None and c.scenario.arm is not None for c in cases):
+    if not any(c.scenario is not None and c.scenario.chain is not None for c in cases):
         return []
     return [f"{name}_{joint}" for joint in ARM_JOINTS for name in JOINT_METRICS]
 

@@ -27,7 +27,7 @@ _ARM_REFERENCE_Y = -0.2  # in front of the arm's forearm, elbow rotor and payloa
 
 def is_arm(scenario: Scenario) -> bool:
     """True for an arm scenario."""
-    return scenario.arm is not None
+    return scenario.chain is not None
 
 
 def joint_count(scenario: Scenario) -> int:
@@ -64,7 +64,7 @@ def draw_reference(scene: mujoco.MjvScene, scenario: Scenario, references: Seque
     """Add the reference pointer (one bar per joint) to a scene filled by `update_scene`."""
     if is_arm(scenario):
         # the hinges turn about -y: angle a points along (cos a, 0, sin a) in the x-z plane
-        lengths = (scenario.arm.upper.length, scenario.arm.fore.length)
+        lengths = tuple(link.length for link in scenario.chain.links)
         start, heading = np.array([0.0, _ARM_REFERENCE_Y, 0.0]), 0.0
         for length, angle in zip(lengths, references, strict=True):
             heading += angle  # joint 2's reference is against link 1

@@ -210,7 +210,7 @@ def arm_comparison_video(
     if len(labels) != len(results):
         raise JtfsimError(f"labels: {len(labels)} given for {len(results)} run(s); need one per run")
     for result, label in zip(results, labels, strict=True):
-        if result.scenario.arm is None:
+        if result.scenario.chain is None:
             raise JtfsimError(f"{label}: not an arm run (its scenario has no arm section)")
     replays = [Replay.from_result(result, label) for result, label in zip(results, labels, strict=True)]
     return render_video(replays, path, **options)
