@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         if figures is not None:
             from jtfsim import plots
             from jtfsim.plots import runs as run_plots
-            from jtfsim.sim.arm import joint_series
+            from jtfsim.sim.per_joint import joint_series
 
             for suffix, title, ts, verdict in joint_series(result):
                 plots.save(run_plots.tracking_error(ts, title, verdict), stage / f"tracking_error{suffix}", figures)

@@ -21,8 +21,8 @@ from dataclasses import dataclass, fields
 from jtfsim.errors import JtfsimError
 from jtfsim.plant.effects import effects_of
 from jtfsim.scenario import Hinf, Scenario
-from jtfsim.sim.arm import JOINT_CHANNELS
 from jtfsim.sim.monitor import CHANNELS
+from jtfsim.sim.per_joint import JOINT_CHANNELS
 
 # peak bytes per tick and logged channel: the single engine keeps a Python log and the
 # arrays made from it; a lockstep lane only arrays (tests/test_limits.py measures both)

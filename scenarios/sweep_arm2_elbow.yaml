@@ -6,7 +6,7 @@
 # configuration where it does, near q2 = 0.92 rad (measured in simulation 0.917 rad, the arm's
 # linear model 0.923 rad), is bisected in simulation and set beside the arm's linear model
 # (jtfsim/sweep/arm_linear.py). Joint 1's law is built for each case's
-# own start configuration (jtfsim/arm_setup.py joint_scenario).
+# own start configuration (`Scenario.joint` in jtfsim/scenario/schema.py).
 # Run: jtfsim sweep scenarios/sweep_arm2_elbow.yaml --out runs/sweep_arm2_elbow
 base: arm2_horizontal_unity.yaml
 set:

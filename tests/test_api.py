@@ -155,6 +155,8 @@ def test_public_classes_have_numpydoc_docstrings():
         for name, method in vars(cls).items():
             if name.startswith("_") or not inspect.isfunction(method):
                 continue
+            if not method.__module__.startswith("jtfsim"):  # pydantic's own (model_post_init)
+                continue
             signature = inspect.signature(method)
             if len(signature.parameters) <= 1:  # self alone: a one-line summary is enough
                 continue

@@ -27,7 +27,7 @@ LAYERS = [
     {"jtfsim.controller"},
     {"jtfsim.plant"},
     {"jtfsim.hinf"},
-    {"jtfsim.setup", "jtfsim.arm_setup"},
+    {"jtfsim.setup"},
     {"jtfsim.sim", "jtfsim.linear", "jtfsim.limits"},
     {"jtfsim.results", "jtfsim.plots", "jtfsim.viz"},
     {"jtfsim.experiments", "jtfsim.sweep", "jtfsim.identify", "jtfsim.datasheet"},

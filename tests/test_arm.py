@@ -9,8 +9,8 @@ from numpy.testing import assert_allclose
 
 from jtfsim import setup
 from jtfsim.errors import JtfsimError
-from jtfsim.linear import arm as linear_arm
-from jtfsim.plant import arm as arm_model
+from jtfsim.linear import mechanism as linear_mechanism
+from jtfsim.plant import mjcf as arm_model
 from jtfsim.scenario import from_dict
 from jtfsim.sim import single
 
@@ -90,22 +90,16 @@ def _unity_arm(payload, duration=4.0, **arm):
 @pytest.mark.parametrize("payload", [1.0, 2.0])
 def test_linear_loop_predicts_the_simulated_mode(payload):
     compiled = setup.compile(_unity_arm(payload))
-    loop = linear_arm.closed_loop(compiled)
+    loop = linear_mechanism.closed_loop(compiled)
     mode = single.run(compiled).joint_metrics[0].dominant_mode
     # measured: 1e-7 /s and 1e-9 Hz at 1 kg; a delay off by one physics step moves the growth by ~0.5 /s
     assert mode.growth_rate_per_s == pytest.approx(loop.growth_rate_per_s, abs=1e-3)
     assert mode.frequency_hz == pytest.approx(loop.dominant_frequency_hz, abs=1e-3)
 
 
-def test_arm_refuses_what_it_does_not_model():
-    with pytest.raises(JtfsimError, match="plant.effects"):
-        setup.compile(from_dict({"arm": {}, "plant": {"effects": [{"type": "armature", "inertia": 0.01}]}}))
+def test_arm_refuses_a_payload_it_was_not_designed_for_or_picked_up_outside_the_run():
     with pytest.raises(JtfsimError, match="payload.mass"):
         from_dict({"arm": {"payload": {"mass": 3.0, "capacity": 2.0}}})
-    with pytest.raises(JtfsimError, match="disturbance"):
-        setup.compile(from_dict({"arm": {}, "disturbance": {"type": "step", "amplitude": 1.0}}))
-    with pytest.raises(JtfsimError, match="unmodelled"):
-        setup.compile(from_dict({"arm": {}, "actuator": {"unmodelled": {"bandwidth_hz": 500.0, "damping": 0.7}}}))
     with pytest.raises(JtfsimError, match="pick_up_s"):
         from_dict({"duration_s": 1.0, "arm": {"payload": {"mass": 1.0, "pick_up_s": 2.0}}})
 
@@ -122,11 +116,11 @@ def test_joint_margins_close_the_loop_at_the_unit_circle():
     from jtfsim.linear import arm_analysis
 
     compiled = setup.compile(_unity_arm(1.0, 0.1))
-    loop = linear_arm.sampled_loop(compiled, (0.0, 0.0))
+    loop = linear_mechanism.sampled_loop(compiled, (0.0, 0.0))
     for joint in (1, 2):
         m = arm_analysis.joint_margins(loop, joint)
-        a, b, c = linear_arm.broken_at(loop, joint)
-        assert np.abs(np.linalg.eigvals(a + b @ c)).max() == pytest.approx(linear_arm.closed_loop(compiled, (0.0, 0.0)).max_pole_magnitude, abs=1e-12)
+        a, b, c = linear_mechanism.broken_at(loop, joint)
+        assert np.abs(np.linalg.eigvals(a + b @ c)).max() == pytest.approx(linear_mechanism.closed_loop(compiled, (0.0, 0.0)).max_pole_magnitude, abs=1e-12)
         # the loop gain scaled by the gain margin puts a pole on the unit circle; measured within
         # 2e-6 of 1 (the margin is read off an interpolated frequency response)
         k = 10 ** (m["gain_margin_db"] / 20)

@@ -6,7 +6,7 @@ from conftest import SCENARIOS
 from numpy.testing import assert_array_equal
 
 from jtfsim import scenario, setup
-from jtfsim.sim import arm_lockstep, batch_models, lockstep, single
+from jtfsim.sim import batch_models, lockstep, single
 from jtfsim.sim.monitor import CHANNELS
 
 BASE = scenario.read_yaml(SCENARIOS / "dynamic_load_0.7_unity.yaml")
@@ -105,11 +105,11 @@ def test_pick_up_with_a_model_per_simulation(arm_setups, arm_references, monkeyp
     expandable, others = batch_models._model_array_names()
     monkeypatch.setattr(batch_models, "_model_array_names", lambda: ((), expandable + others))
     chosen = [0, 1, 4]
-    before = arm_setups[4].arm.model.body_mass.copy()
+    before = arm_setups[4].mechanism.model.body_mass.copy()
     results = lockstep.run_batch([arm_setups[i] for i in chosen], nthread=1)
     for i, result in zip(chosen, results, strict=True):
         assert_same_arm_run(arm_references[i], result)
-    assert_array_equal(arm_setups[4].arm.model.body_mass, before)
+    assert_array_equal(arm_setups[4].mechanism.model.body_mass, before)
 
 
 def test_arm_timeseries_can_be_dropped(arm_setups, arm_references):
@@ -121,7 +121,7 @@ def test_arm_timeseries_can_be_dropped(arm_setups, arm_references):
 
 def test_arms_of_other_law_kinds_or_rates_run_in_their_own_batches(arm_setups):
     fast = setup.compile(arm_case(controller__rate_hz=2000.0))
-    keys = {arm_lockstep.group_key(s) for s in [*arm_setups, fast]}
+    keys = {lockstep.group_key(s) for s in [*arm_setups, fast]}
     assert len(keys) == 2
 
 

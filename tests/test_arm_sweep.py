@@ -90,7 +90,7 @@ def test_an_arm_case_plans_each_joints_design():
 
 
 def fake_closed_loop(edge_kg):
-    """A stand-in for jtfsim.linear.arm.closed_loop: unstable above `edge_kg` of payload."""
+    """A stand-in for jtfsim.linear.mechanism.closed_loop: unstable above `edge_kg` of payload."""
 
     def closed_loop(compiled):
         mass = compiled.scenario.chain.payload.mass
@@ -150,7 +150,7 @@ def test_no_arm_case_beyond_its_own_boundary_is_stable(write_arm_sweep, tmp_path
     (transition,) = group["transitions"]
     edge = transition["simulation"]
     assert transition["becomes"] == "unstable" and 1.0 < edge < 1.1
-    # and the arm's linear model (jtfsim.linear.arm.closed_loop, the hook) agrees within the issue's 3 %
+    # and the arm's linear model (jtfsim.linear.mechanism.closed_loop, the hook) agrees within the issue's 3 %
     assert abs(transition["relative_difference"]) < 0.03
     beyond = [row for row in result.rows if row["arm.payload.mass"] > edge]
     assert len(beyond) == 3

@@ -70,7 +70,7 @@ def test_the_physics_step_is_a_scenario_setting():
     jm = build(simulation={"timestep_s": 2.0e-5}, actuator={"delay_s": 0.001})
     assert jm.model.opt.timestep == 2.0e-5
     assert jm.steps_per_tick == 50  # 1 ms control period / 20 us
-    assert jm.model.actuator_history[jm.motor][0] == 250  # 5 ms / 20 us
+    assert jm.model.actuator_history[jm.joints[0].motor][0] == 250  # 5 ms / 20 us
     with pytest.raises(JtfsimError, match=r"actuator\.delay_s = 0\.00101 s is not a whole number"):
         scenario.from_dict({"simulation": {"timestep_s": 2.0e-5}, "actuator": {"delay_s": 0.00101}})
 

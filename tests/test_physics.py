@@ -38,14 +38,14 @@ def test_actuator_step_is_first_order_plus_delay(tau, delay):
     # the command steps to 1 at the first tick, set between mj_step1 and mj_step2 as in simulate.run
     for _ in range(30):
         mujoco.mj_step1(m, d)
-        d.ctrl[jm.motor] = 1.0
+        d.ctrl[jm.joints[0].motor] = 1.0
         mujoco.mj_step2(m, d)
         times.append(d.time - m.opt.timestep)  # actuator_force was computed at the step's start
-        force.append(d.actuator_force[jm.motor])
+        force.append(d.actuator_force[jm.joints[0].motor])
         for _ in range(jm.steps_per_tick - 1):
             mujoco.mj_step(m, d)
             times.append(d.time - m.opt.timestep)
-            force.append(d.actuator_force[jm.motor])
+            force.append(d.actuator_force[jm.joints[0].motor])
     t = np.array(times)
     expected = np.where(t > delay + 1e-12, 1 - np.exp(-(t - delay) / tau), 0.0)
     # docs/model.md §4: filterexact + a whole-step delay is the exact sampled response (machine precision)
@@ -70,12 +70,12 @@ def test_sensor_spring_frequency_matches_two_mass_formula(load_inertia):
     s = quiet_plant(load_inertia=load_inertia)
     jm = model.build(s)
     m, d = jm.model, mujoco.MjData(jm.model)
-    d.qpos[jm.link_qpos] = 1e-4  # sensor deflected, everything at rest
+    d.qpos[jm.joints[0].link_qpos] = 1e-4  # sensor deflected, everything at rest
     n = 4000
     q = np.empty(n)
     for i in range(n):
         mujoco.mj_step(m, d)
-        q[i] = d.qpos[jm.link_qpos]
+        q[i] = d.qpos[jm.joints[0].link_qpos]
     # frequency from upward zero crossings, interpolated
     idx = np.flatnonzero((q[:-1] < 0) & (q[1:] >= 0))
     crossings = idx + q[idx] / (q[idx] - q[idx + 1])
@@ -89,23 +89,23 @@ def test_sensor_spring_frequency_matches_two_mass_formula(load_inertia):
 def test_what_the_loop_reads_equals_the_mjcf_sensors():
     jm = model.build(scenario.from_dict({}))
     m, d = jm.model, mujoco.MjData(jm.model)
-    k = m.jnt_stiffness[m.dof_jntid[jm.sensor_dof]]
-    c = m.dof_damping[jm.sensor_dof]
+    k = m.jnt_stiffness[m.dof_jntid[jm.joints[0].sensor_dof]]
+    c = m.dof_damping[jm.joints[0].sensor_dof]
     rng = np.random.default_rng(0)
     for _ in range(5):
         d.qpos[:] = rng.normal(0, 1e-3, m.nq)
         d.qvel[:] = rng.normal(0, 1e-1, m.nv)
         d.act[:] = rng.normal(0, 10, m.na)
         # what simulate.run reads at a tick, from the state alone
-        read_tau_s = -k * d.qpos[jm.link_qpos] - c * d.qvel[jm.sensor_dof]
-        read_tau_d = d.act[m.actuator_actadr[jm.motor]]
+        read_tau_s = -k * d.qpos[jm.joints[0].link_qpos] - c * d.qvel[jm.joints[0].sensor_dof]
+        read_tau_d = d.act[m.actuator_actadr[jm.joints[0].motor]]
         mujoco.mj_forward(m, d)
-        sensor = d.sensordata[jm.sensor_torque_adr]
-        spring_damper = -(2.0e5 * d.qpos[jm.link_qpos] + 8.0 * d.qvel[jm.sensor_dof])  # docs/model.md §1
+        sensor = d.sensordata[m.sensor("sensor_torque").adr[0] + 1]  # the axis (y) component
+        spring_damper = -(2.0e5 * d.qpos[jm.joints[0].link_qpos] + 8.0 * d.qvel[jm.joints[0].sensor_dof])  # docs/model.md §1
         assert sensor == pytest.approx(spring_damper, rel=1e-12, abs=1e-12)
-        assert read_tau_s == d.qfrc_passive[jm.sensor_dof]  # bit for bit, as MuJoCo forms it
+        assert read_tau_s == d.qfrc_passive[jm.joints[0].sensor_dof]  # bit for bit, as MuJoCo forms it
         assert read_tau_s == pytest.approx(sensor, rel=1e-12, abs=1e-12)
-        assert read_tau_d == d.actuator_force[jm.motor] == d.sensordata[m.sensor("motor_torque").adr[0]]
+        assert read_tau_d == d.actuator_force[jm.joints[0].motor] == d.sensordata[m.sensor("motor_torque").adr[0]]
 
 
 def test_static_gravity_torque_is_m_g_r():

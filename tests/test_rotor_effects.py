@@ -161,7 +161,7 @@ def test_lockstep_equals_single_runs_with_the_effects_on():
         assert set(together.timeseries) == set(alone.timeseries)
         for name, column in alone.timeseries.items():
             np.testing.assert_array_equal(together.timeseries[name], column, err_msg=f"{s.name}: {name}")
-        assert c.joint.model.nactuator == 1 + sum(
+        assert c.mechanism.model.nactuator == 1 + sum(
             len(e.harmonics) for e in s.plant.effects if isinstance(e, scenario.Cogging)
         )
 

@@ -85,71 +85,165 @@ def _clip(u: float, limit: float) -> float:
 class _UserKernel:
     """One user-law instance on the engines' per-tick call: builds the `Measurement`, clips."""
 
-    __slots__ = ("_law", "limit", "_dt", "_k")
+    __slots__ = ("_law", "limits", "_dt", "_k")
 
-    def __init__(self, law: Any, limit: float, dt: float):
-        self._law, self.limit, self._dt, self._k = law, limit, dt, 0
+    def __init__(self, law: Any, limits: tuple[float, ...], dt: float):
+        self._law, self.limits, self._dt, self._k = law, limits, dt, 0
         reset = getattr(law, "reset", None)
         if reset is not None:
             reset()
 
-    def preset(self, *_: float) -> None:
+    def preset(self, joint: int, *_: float) -> None:
         """A user law starts from its own reset(); the PID's bumpless preset does not apply."""
 
-    def update(self, reference: float, theta: float, tau_s: float) -> float:
-        m = Measurement(self._k * self._dt, np.array([reference]), np.array([theta]), np.array([tau_s]))
+    def update(self, reference: list[float], theta: list[float], tau_s: list[float]) -> list[float]:
+        m = Measurement(self._k * self._dt, np.array(reference), np.array(theta), np.array(tau_s))
         self._k += 1
         u = np.asarray(self._law.update(m), dtype=float).reshape(-1)
-        if u.size != 1:
-            raise JtfsimError(f"law.update returned {u.size} commands for 1 joint")
-        return _clip(float(u[0]), self.limit)
+        joints = len(self.limits)
+        if u.size != joints:
+            raise JtfsimError(f"law.update returned {u.size} commands for {joints} joint{'s' * (joints > 1)}")
+        return [_clip(x, limit) for x, limit in zip(u.tolist(), self.limits, strict=True)]
 
 
-class LoopedLanes:
-    """Lanes of per-tick kernels run one after the other: for laws without a vectorised form."""
+class _JointKernels:
+    """The joints' own built-in laws side by side, one per-tick kernel each."""
+
+    __slots__ = ("_kernels",)
 
     def __init__(self, kernels: list):
         self._kernels = kernels
-        self._limit = np.array([k.limit for k in kernels]) if kernels else np.zeros(0)
+
+    def preset(self, joint: int, *state: float) -> None:
+        self._kernels[joint].preset(*state)
+
+    def update(self, reference: list[float], theta: list[float], tau_s: list[float]) -> list[float]:
+        return [k.update(r, th, ts) for k, r, th, ts in zip(self._kernels, reference, theta, tau_s, strict=True)]
+
+
+class LoopedLanes:
+    """Lanes of per-tick kernels run one after the other: for laws without a vectorised form.
+
+    Each kernel is one lane's law over every joint; inputs and outputs are one lane array per joint.
+    """
+
+    def __init__(self, kernels: list, limits: np.ndarray):
+        self._kernels = kernels
+        self._limits = limits  # (joints, lanes)
         self.at_limit = np.zeros(len(kernels), bool)
 
-    def preset(self, lane: int, *state: float) -> None:
-        self._kernels[lane].preset(*state)
+    def preset(self, lane: int, joint: int, *state: float) -> None:
+        self._kernels[lane].preset(joint, *state)
 
-    def update(self, reference: np.ndarray, theta: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
-        u = np.array(
-            [
-                k.update(r, th, ts)
-                for k, r, th, ts in zip(
-                    self._kernels, reference.tolist(), theta.tolist(), tau_s.tolist(), strict=True
-                )
-            ]
-        )
-        self.at_limit = np.abs(u) >= self._limit
-        return u
+    def update(self, reference: list, theta: list, tau_s: list) -> list[np.ndarray]:
+        rows = [
+            k.update(r, th, ts)
+            for k, r, th, ts in zip(
+                self._kernels,
+                np.array(reference).T.tolist(),
+                np.array(theta).T.tolist(),
+                np.array(tau_s).T.tolist(),
+                strict=True,
+            )
+        ]
+        u = np.array(rows, dtype=float).reshape(len(self._kernels), -1).T
+        self.at_limit = (np.abs(u) >= self._limits).any(axis=0)
+        return list(u)
+
+
+class _JointLanes:
+    """Each joint's built-in laws over the lanes (its law class's ``lanes``), joint after joint."""
+
+    def __init__(self, per_joint: list):
+        self._per_joint = per_joint
+        self.at_limit = np.zeros(0, bool)
+
+    def preset(self, lane: int, joint: int, *state: float) -> None:
+        self._per_joint[joint].preset(lane, *state)
+
+    def update(self, reference: list, theta: list, tau_s: list) -> list[np.ndarray]:
+        out, at_limit = [], None
+        for laws, r, th, ts in zip(self._per_joint, reference, theta, tau_s, strict=True):
+            out.append(laws.update(r, th, ts))
+            at_limit = laws.at_limit if at_limit is None else at_limit | laws.at_limit
+        self.at_limit = at_limit
+        return out
+
+
+class JointLaws:
+    """The mechanism's law: each joint's built law, side by side (what a scenario's laws compile to)."""
+
+    name = "per_joint"
+
+    def __init__(self, laws: tuple):
+        self.laws = laws
+
+    @property
+    def kinds(self) -> tuple:
+        """What lanes of this law must share: each joint's law class."""
+        return tuple(type(law) for law in self.laws)
+
+    def kernel(self) -> _JointKernels:
+        return _JointKernels([law.kernel() for law in self.laws])
+
+    @classmethod
+    def lanes(cls, laws: list[JointLaws]) -> _JointLanes:
+        joints = range(len(laws[0].laws))
+        return _JointLanes([type(laws[0].laws[j]).lanes([law.laws[j] for law in laws]) for j in joints])
+
+    def realisation(self) -> Realisation | None:
+        """The joints' realisations side by side (block diagonal; inputs joint after joint)."""
+        parts = [law.realisation() for law in self.laws]
+        if any(p is None for p in parts):
+            return None
+        return block_diagonal(parts)
+
+
+def block_diagonal(parts: list[Realisation]) -> Realisation:
+    """Independent realisations, one per joint, as one: states, inputs and outputs joint after joint."""
+    if len(parts) == 1:
+        return parts[0]
+    n = [p.a.shape[0] for p in parts]
+    total = sum(n)
+    a, b = np.zeros((total, total)), np.zeros((total, 3 * len(parts)))
+    c, d = np.zeros((len(parts), total)), np.zeros((len(parts), 3 * len(parts)))
+    at = 0
+    for j, p in enumerate(parts):
+        block = slice(at, at + n[j])
+        a[block, block], b[block, 3 * j : 3 * j + 3] = p.a, p.b
+        c[j, block], d[j, 3 * j : 3 * j + 3] = p.c[0], p.d[0]
+        at += n[j]
+    states = tuple(f"joint{j + 1}.{s}" for j, p in enumerate(parts) for s in p.states)
+    return Realisation(a, b, c, d, parts[0].dt, states)
 
 
 class UserLaw:
-    """A researcher's law object as a built law: a deep copy per run, the torque limit applied.
+    """A researcher's law object as a built law over every joint: a deep copy per run, each
+    joint's torque limit applied.
 
-    The command goes through the same actuator (lag, delay, torque limit) as the built-in
-    law's; it is clipped to +-limit here so the logs and the limit-cycle test see what the
-    actuator receives.
+    The commands go through the same actuators (lag, delay, torque limit) as the built-in
+    laws'; they are clipped to +-limit here so the logs and the limit-cycle test see what the
+    actuators receive.
     """
 
     name = "user"
 
-    def __init__(self, law: Any, torque_limit: float, dt: float):
+    def __init__(self, law: Any, torque_limit: float | tuple[float, ...], dt: float):
         if not callable(getattr(law, "update", None)):
             raise JtfsimError(f"law: {type(law).__name__} has no update(m) method")
-        self.law, self.limit, self.dt = law, torque_limit, dt
+        limits = (torque_limit,) if isinstance(torque_limit, float | int) else tuple(torque_limit)
+        self.law, self.limits, self.dt = law, tuple(float(x) for x in limits), dt
+
+    @property
+    def kinds(self) -> tuple:
+        return (UserLaw, len(self.limits))
 
     def kernel(self) -> _UserKernel:
-        return _UserKernel(copy.deepcopy(self.law), self.limit, self.dt)
+        return _UserKernel(copy.deepcopy(self.law), self.limits, self.dt)
 
     @classmethod
     def lanes(cls, laws: list[UserLaw]) -> LoopedLanes:
-        return LoopedLanes([law.kernel() for law in laws])
+        return LoopedLanes([law.kernel() for law in laws], np.array([law.limits for law in laws]).T)
 
     def realisation(self) -> Realisation | None:
         make = getattr(self.law, "realisation", None)
@@ -158,6 +252,10 @@ class UserLaw:
         found = make(self.dt)
         if not isinstance(found, Realisation):
             raise JtfsimError(f"law.realisation(dt) returned {type(found).__name__}, not a Realisation")
+        if found.c.shape[0] != len(self.limits):
+            raise JtfsimError(
+                f"law.realisation(dt) has {found.c.shape[0]} command rows for {len(self.limits)} joints"
+            )
         return found
 
 

@@ -25,8 +25,8 @@ from jtfsim import setup
 from jtfsim.experiments import arm2_boundaries as boundaries
 from jtfsim.experiments.cases import load_case, run_case
 from jtfsim.experiments.section import Claim, Context, Section
-from jtfsim.linear import arm as linear_arm
-from jtfsim.sim.arm import error_rms
+from jtfsim.linear import mechanism as linear_mechanism
+from jtfsim.sim.per_joint import error_rms
 
 LAWS = ("none", "unity", "hinf")
 LABEL = {"none": "no JTF", "unity": "unity", "hinf": "H∞"}
@@ -54,10 +54,10 @@ def coupling(context: Context, quick: bool) -> tuple[dict, dict]:
     for law, c in cases.items():
         elbow, compiled = c.scenario.joint(2).reference, c.result
         built = setup.compile(c.scenario)
-        loop = linear_arm.sampled_loop(built, (0.0, elbow.offset))
-        gain = abs(linear_arm.reference_response(loop, 2, 1, elbow.frequency_hz)[0])
+        loop = linear_mechanism.sampled_loop(built, (0.0, elbow.offset))
+        gain = abs(linear_mechanism.reference_response(loop, 2, 1, elbow.frequency_hz)[0])
         swung = [elbow.offset - elbow.amplitude, elbow.offset, elbow.offset + elbow.amplitude]
-        growths = [linear_arm.closed_loop(built, (0.0, q2)).growth_rate_per_s for q2 in swung]
+        growths = [linear_mechanism.closed_loop(built, (0.0, q2)).growth_rate_per_s for q2 in swung]
         out["cases"][law] = {
             "verdict": compiled.metrics.verdict,
             # the linear loop frozen at the swing's two ends and its centre: stable at all three?
@@ -85,9 +85,9 @@ def invariance(context: Context) -> dict:
         rows = []
         for elbow in ELBOWS_DEG:
             configuration = (0.0, math.radians(elbow))
-            loop = linear_arm.sampled_loop(compiled, configuration)
-            poles = linear_arm.closed_loop(compiled, configuration)
-            t = linear_arm.reference_response(loop, 1, 1, f)
+            loop = linear_mechanism.sampled_loop(compiled, configuration)
+            poles = linear_mechanism.closed_loop(compiled, configuration)
+            t = linear_mechanism.reference_response(loop, 1, 1, f)
             below = np.flatnonzero(np.abs(t) < 1 / math.sqrt(2))
             rows.append(
                 {

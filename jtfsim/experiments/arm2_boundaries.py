@@ -16,7 +16,7 @@ import numpy as np
 
 from jtfsim import setup
 from jtfsim.experiments.cases import load_case
-from jtfsim.linear import arm as linear_arm
+from jtfsim.linear import mechanism as linear_mechanism
 from jtfsim.sim import single
 
 TOLERANCE = 0.03  # the issue's: linear and simulated boundaries within 3 %
@@ -48,7 +48,7 @@ def _scenario(overrides: dict, payload: float, elbow: float, duration: float, la
 def linear_growth(overrides: dict, payload: float, elbow: float, law: str = "unity") -> float:
     """Growth rate [1/s] of the arm's dominant linear mode at (payload, elbow)."""
     compiled = setup.compile(_scenario(overrides, payload, elbow, 0.1, law))
-    return linear_arm.closed_loop(compiled, (0.0, elbow)).growth_rate_per_s
+    return linear_mechanism.closed_loop(compiled, (0.0, elbow)).growth_rate_per_s
 
 
 def simulated_growth(overrides: dict, payload: float, elbow: float, duration: float) -> float:

@@ -8,19 +8,19 @@ from typing import Any
 
 import numpy as np
 
-from jtfsim.arm_setup import ArmSetup, start_angles
-from jtfsim.linear import arm as linear_arm
+from jtfsim.linear import mechanism as linear_mechanism
+from jtfsim.linear.mechanism import start_angles
 
 ELBOW_POINTS = 27
 PAYLOAD_POINTS = 5
 TOP_POLES = 8
 
 
-def joint_margins(loop: linear_arm.ArmSampledLoop, joint: int) -> dict[str, float]:
+def joint_margins(loop: linear_mechanism.ArmSampledLoop, joint: int) -> dict[str, float]:
     """Gain and phase margins of the loop opened at one joint's command (L = -u_law / u_applied)."""
     import control  # margins only
 
-    a, b, c = linear_arm.broken_at(loop, joint)
+    a, b, c = linear_mechanism.broken_at(loop, joint)
     gm, pm, _, wpc, wgc, _ = control.stability_margins(control.ss(a, b, -c, 0.0, loop.dt), method="frd")
     to_hz = 1 / (2 * math.pi)
     return {
@@ -34,7 +34,7 @@ def joint_margins(loop: linear_arm.ArmSampledLoop, joint: int) -> dict[str, floa
     }
 
 
-def _poles(summary: linear_arm.ArmLoop) -> list[dict[str, float]]:
+def _poles(summary: linear_mechanism.ArmLoop) -> list[dict[str, float]]:
     order = np.argsort(-np.abs(summary.poles))
     shown = [p for p in summary.poles[order] if p.imag >= 0][:TOP_POLES]
     return [
@@ -53,11 +53,11 @@ def stability_map(setup_of, scenario, elbows: np.ndarray, payloads: np.ndarray) 
     shoulder = start_angles(scenario)[0]
     for payload in payloads:
         compiled = setup_of(scenario.with_values({"mechanism.payload.mass": float(payload)}))
-        grid.append([linear_arm.closed_loop(compiled, (shoulder, float(q2))).growth_rate_per_s for q2 in elbows])
+        grid.append([linear_mechanism.closed_loop(compiled, (shoulder, float(q2))).growth_rate_per_s for q2 in elbows])
     return grid
 
 
-def design_range_check(setup: ArmSetup) -> dict[str, list[dict[str, float]]]:
+def design_range_check(setup) -> dict[str, list[dict[str, float]]]:
     """Each joint's own one-joint loop (its law, its Q) at the ends of its design range: is the
     per-joint design stable on the joint alone over the loads it was designed for?"""
     from jtfsim.linear import sampled
@@ -72,12 +72,12 @@ def design_range_check(setup: ArmSetup) -> dict[str, list[dict[str, float]]]:
     return out
 
 
-def analyze(setup: ArmSetup, setup_of) -> dict[str, Any]:
+def analyze(setup, setup_of) -> dict[str, Any]:
     """The arm's linear report; `setup_of(scenario)` compiles a variant (jtfsim.setup.compile)."""
     scenario = setup.scenario
     configuration = start_angles(scenario)
-    loop = linear_arm.sampled_loop(setup, configuration)
-    summary = linear_arm.closed_loop(setup, configuration)
+    loop = linear_mechanism.sampled_loop(setup, configuration)
+    summary = linear_mechanism.closed_loop(setup, configuration)
     elbows = np.linspace(*scenario.chain.links[1].range_rad, ELBOW_POINTS)
     payloads = np.linspace(0.0, scenario.chain.payload.capacity, PAYLOAD_POINTS)
     grid = stability_map(setup_of, scenario, elbows, payloads)

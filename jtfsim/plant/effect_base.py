@@ -2,9 +2,34 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import mujoco
+
+
+@dataclass(frozen=True)
+class UnitNames:
+    """A joint unit's element names in the model: ``rotor``, ``sensor``, ``motor``, ``link`` and
+    anything an effect adds, each with the unit's suffix (empty on the one-joint link)."""
+
+    suffix: str
+
+    @property
+    def rotor(self) -> str:
+        return f"rotor{self.suffix}"
+
+    @property
+    def sensor(self) -> str:
+        return f"sensor{self.suffix}"
+
+    @property
+    def motor(self) -> str:
+        return f"motor{self.suffix}"
+
+    @property
+    def link(self) -> str:
+        return f"link{self.suffix}"
 
 
 class Effect:
@@ -27,8 +52,8 @@ class Effect:
         """The object one run uses: this one, or a fresh copy for an effect with state (at rest)."""
         return self
 
-    def edit(self, spec: mujoco.MjSpec) -> None:
-        """Change the model spec at compile time."""
+    def edit(self, spec: mujoco.MjSpec, names: UnitNames) -> None:
+        """Change the model spec at compile time, on the joint unit called `names`."""
 
     def rotor_torque(self, theta: float, omega: float) -> float:
         """Torque on the rotor at the physics step [N m]."""

@@ -2,7 +2,7 @@
 
 An effect may do any of these, each optional:
 
-- ``edit(spec)``: change the MuJoCo model at compile time (a joint's ``armature`` or
+- ``edit(spec, names)``: change the MuJoCo model at compile time (a joint's ``armature`` or
   ``frictionloss``, an extra actuator); MuJoCo then evaluates it at every physics step in
   both engines, exactly;
 - ``rotor_torque(theta, omega)``: a torque on the rotor [N m] as a function of the rotor's
@@ -35,7 +35,7 @@ from typing import Any
 import mujoco
 
 from jtfsim.plant.current_loop import CurrentLoopEffect
-from jtfsim.plant.effect_base import Effect
+from jtfsim.plant.effect_base import Effect, UnitNames
 from jtfsim.plant.rotor_effects import CoggingEffect, FrictionEffect, RippleEffect
 from jtfsim.scenario import Scenario
 
@@ -52,8 +52,8 @@ class ArmatureEffect(Effect):
     def build(cls, section: Any) -> ArmatureEffect:
         return cls(section.inertia)
 
-    def edit(self, spec: mujoco.MjSpec) -> None:
-        joint = spec.joint("rotor")
+    def edit(self, spec: mujoco.MjSpec, names: UnitNames) -> None:
+        joint = spec.joint(names.rotor)
         joint.armature = joint.armature + self.inertia
 
     def linear(self, p: Any) -> Any:

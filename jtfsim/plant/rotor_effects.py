@@ -26,7 +26,7 @@ import math
 
 import mujoco
 
-from jtfsim.plant.effect_base import Effect
+from jtfsim.plant.effect_base import Effect, UnitNames
 
 
 def _harmonic_sum(harmonics: tuple[tuple[int, float, float], ...], theta: float) -> float:
@@ -47,11 +47,11 @@ class CoggingEffect(Effect):
     def __init__(self, section):
         self.harmonics = tuple((h.periods_per_rev, h.amplitude, h.phase_rad) for h in section.harmonics)
 
-    def edit(self, spec: mujoco.MjSpec) -> None:
+    def edit(self, spec: mujoco.MjSpec, names: UnitNames) -> None:
         no_input = int(mujoco.mjtCtrlInput.mjINPUT_NONE)
         for i, (n, amplitude, phase) in enumerate(self.harmonics):
             actuator = spec.add_actuator()
-            actuator.name, actuator.target = f"cogging_{i}", "rotor"
+            actuator.name, actuator.target = f"cogging_{i}{names.suffix}", names.rotor
             actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
             # passive (no input), no electrical branch (K = 0; R must still be positive)
             actuator.set_to_dcmotor(motorconst=[0.0, 0.0], resistance=1.0, cogging=[amplitude, n, phase], ctrlspec=no_input)

@@ -207,10 +207,27 @@ class Scenario(Strict):
         return len(self._views) or 1
 
     def joint(self, i: int) -> Scenario:
-        """Joint `i`'s own scenario (1-based): the shared sections with its `joints` entry over them,
-        as the one joint of a link whose load is what the mechanism puts behind its sensor. The
-        joint's law, filters, plant effects, sensor errors and design are built from it; for the
-        one-joint link without `joints` it is this scenario itself."""
+        """One joint's own scenario: what its law, filters, plant effects, sensor errors and design are built from.
+
+        Parameters
+        ----------
+        i : int
+            The joint, from 1 (the mechanism's root) to `n_joints`.
+
+        Returns
+        -------
+        Scenario
+            The shared sections with the joint's `joints` entry over them, as the one joint of
+            a link whose load is what the mechanism puts behind its sensor (a chain's: at its
+            start configuration, gravity off; an H-infinity Q designed over the chain's
+            resolved range for the joint). For the link without `joints`, this scenario itself.
+
+        Examples
+        --------
+        >>> s = Scenario.model_validate({"mechanism": {"type": "chain"}, "joints": [{}, {"controller": {"law": "pid_dob"}}]})
+        >>> s.n_joints, s.joint(2).controller.law
+        (2, 'pid_dob')
+        """
         if not self._views and i == 1:
             return self
         return self._views[i - 1]

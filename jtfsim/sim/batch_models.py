@@ -14,16 +14,15 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from jtfsim.plant.mjcf import JointModel
+from jtfsim.plant.mjcf import MechanismModel
 
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
-def layout(jm: JointModel) -> tuple:
+def layout(mechanism: MechanismModel) -> tuple:
     """What must agree for two models to share a Batch and its tick."""
-    m = jm.model
-    return (
-        jm.steps_per_tick,
+    m = mechanism.model
+    sizes = (
         m.nq,
         m.nv,
         m.nu,
@@ -32,13 +31,12 @@ def layout(jm: JointModel) -> tuple:
         m.nbody,
         m.nsensordata,
         mujoco.mj_stateSize(m, _INTEGRATION),
-        jm.rotor_qpos,
-        jm.rotor_dof,
-        jm.link_qpos,
-        jm.sensor_dof,
-        jm.motor,
-        jm.link_body,
     )
+    units = tuple(
+        (u.rotor_qpos, u.rotor_dof, u.link_qpos, u.sensor_dof, u.motor, u.motor_state, u.link_body, u.axis)
+        for u in mechanism.joints
+    )
+    return (mechanism.steps_per_tick, *sizes, units, mechanism.payload_body)
 
 
 def _model_field(m: mujoco.MjModel, name: str) -> np.ndarray:
@@ -60,7 +58,7 @@ def _model_array_names() -> tuple[tuple[str, ...], tuple[str, ...]]:
     return expandable, others
 
 
-def per_simulation_models(batch: mujoco.batch.Batch, joint_models: Sequence[JointModel]) -> None:
+def per_simulation_models(batch: mujoco.batch.Batch, joint_models: Sequence[MechanismModel]) -> None:
     """Run simulation i on joint_models[i]: expand just the fields that differ, else set_models.
 
     Expanding a few fields (payload position and the constants compiled from it) keeps

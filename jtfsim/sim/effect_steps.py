@@ -55,28 +55,31 @@ class LaneEffects:
             for name, value in zip(self.log, channel_values(effects, th, om, ta), strict=True):
                 self.log[name][k, lane] = value
 
-    def period(self, call, step, ids, steps: int, rotor, failed: np.ndarray) -> bool:
-        """One control period one physics step at a time; True if MuJoCo raised for some lanes.
-
-        `rotor` = (angle, rate, applied force, actuator state) views of the batch;
-        `call(step, ids, nstep=1)` marks the lanes MuJoCo raised for in `failed`, which then
-        step no further.
-        """
+    def torques(self, rotor) -> None:
+        """Every lane's summed per-step torque on its rotor, from `rotor` = (angle, rate, applied
+        force, actuator state) views of the batch (written into the applied force)."""
         angle, rate, force, actuator = rotor
-        active = np.arange(failed.size, dtype=np.int32) if ids is None else ids
-        raised = False
-        for _ in range(steps):
-            force[:] = [
-                summed_torque(effects, th, om, ta)
-                for effects, th, om, ta in zip(
-                    self.stepped, angle.tolist(), rate.tolist(), actuator.tolist(), strict=True
-                )
-            ]
-            if call(step, active if raised else ids, nstep=1):
-                raised = True
-                active = active[~failed[active]]
-        return raised
+        force[:] = [
+            summed_torque(effects, th, om, ta)
+            for effects, th, om, ta in zip(self.stepped, angle.tolist(), rate.tolist(), actuator.tolist(), strict=True)
+        ]
 
     def columns(self, lane: int, ticks: int) -> dict[str, np.ndarray]:
         """One lane's logged channels."""
         return {name: values[:ticks, lane].copy() for name, values in self.log.items()}
+
+
+def lane_period(call, step, ids, steps: int, joints, failed: np.ndarray) -> bool:
+    """One control period one physics step at a time, each joint's effect torques (`joints`:
+    (LaneEffects, rotor views) per joint that has any) written from the state at each step;
+    True if MuJoCo raised for some lanes. `call(step, ids, nstep=1)` marks the lanes MuJoCo
+    raised for in `failed`, which then step no further."""
+    active = np.arange(failed.size, dtype=np.int32) if ids is None else ids
+    raised = False
+    for _ in range(steps):
+        for effects, rotor in joints:
+            effects.torques(rotor)
+        if call(step, active if raised else ids, nstep=1):
+            raised = True
+            active = active[~failed[active]]
+    return raised

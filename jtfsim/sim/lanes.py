@@ -1,7 +1,6 @@
 """What the lockstep engines share: threads, pipelines, padded lane signals and the Batch call.
 
-`jtfsim.sim.lockstep` (one-joint setups) and `jtfsim.sim.arm_lockstep` (arm setups) each step
-their lanes through a persistent `mujoco.batch.Batch`; both report a lane MuJoCo raised for as
+`jtfsim.sim.lockstep` steps its lanes through a persistent `mujoco.batch.Batch`; both report a lane MuJoCo raised for as
 a `CaseFailure` and stop at the next block end once `cancel` is set.
 """
 

@@ -1,28 +1,30 @@
 """The lockstep engine: many compiled scenarios stepped together with `mujoco.batch.Batch`.
 
 Bit-identical to running each alone with `jtfsim.sim.single.run` (tests compare the time
-series with `assert_array_equal`): the same start state, the same per-tick order (sample at
-the tick, controller, log, divergence tests, command, the control period's physics steps),
-the same rules (`Monitor`), and the same float operations in the same order, one array lane
-per scenario (`VectorController`, `LaneSampler`).
+series with `assert_array_equal`): the same start state, the same tick (`jtfsim.sim.tick`),
+the same rules (`Monitor`), and the same float operations in the same order, over lanes x
+joints: one array lane per scenario, one set of lanes per joint (each joint's laws through
+its law class's ``lanes(...)``, a `LaneSampler` and the plant effects per joint).
 
 How the tick maps onto `Batch` (a persistent batch, one MjData per simulation): the sensor
-torque and the actuator output are read from the state at the tick, then one
-`step(nstep=steps_per_tick)` runs the whole control period. Only state fields are bound,
-so nothing is copied out of the batch per call.
+torques and the actuator outputs are read from the state at the tick, then one
+`step(nstep=steps_per_tick)` runs the whole control period (or one step at a time, with the
+plant effects' rotor torques). Only state fields are bound, so nothing is copied out of the
+batch per call.
 
-Each scenario may compile to its own model (payload radius, delay, stiffness...): the few
-model fields that differ are expanded per simulation (`Batch.expand`; `Batch.set_models`
-if a field cannot be). Scenarios whose models differ in layout or control rate run as
-separate batches. With two or more threads a batch is split into two pipelines on two
-Python threads, so one's controller (Python) overlaps the other's physics (C, GIL free).
-
-Arm setups (`jtfsim.arm_setup.ArmSetup`) may be mixed in: they are grouped apart and run by
-`jtfsim.sim.arm_lockstep`, each bit-identical to `jtfsim.sim.arm.run`.
+Each scenario may compile to its own model (payload radius, delay, stiffness, link
+geometry...): the few model fields that differ are expanded per simulation (`Batch.expand`;
+`Batch.set_models` if a field cannot be). Scenarios whose models differ in layout, control
+rate or law kinds run as separate batches. With two or more threads a batch is split into
+two pipelines on two Python threads, so one's controller (Python) overlaps the other's
+physics (C, GIL free). A payload pick-up writes the payload's mass and inertia into that
+simulation's own model fields at its tick, as the serial engine writes them into its copy of
+the model (no `mj_setConst`, in neither engine).
 """
 
 from __future__ import annotations
 
+import copy
 import threading
 from collections.abc import Callable, Sequence
 
@@ -30,22 +32,21 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from jtfsim.arm_setup import ArmSetup
+from jtfsim.scenario.mechanism import payload_inertia
 from jtfsim.setup import Setup
-from jtfsim.sim import arm_lockstep
+from jtfsim.sim import per_joint, tick
 from jtfsim.sim.batch_models import layout, per_simulation_models
-from jtfsim.sim.effect_steps import LaneEffects
+from jtfsim.sim.effect_steps import LaneEffects, lane_period
 from jtfsim.sim.lanes import LaneRun, Lanes, default_threads, padded, pipelines, run_concurrently
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import CaseFailure, RunResult
 from jtfsim.sim.sensing import LaneSampler, SensorErrors, SensorTorque
 
-_VEL = mujoco.mjtStage.mjSTAGE_VEL.value
-_INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
+_LOGGED = ("theta", "theta_link", "tau_s", "u", "tau_d")
 
 
 def run_batch(
-    setups: Sequence[Setup | ArmSetup],
+    setups: Sequence[Setup],
     *,
     nthread: int | None = None,
     keep_timeseries: bool = True,
@@ -61,11 +62,7 @@ def run_batch(
     nthread = default_threads() if nthread is None else nthread
     groups: dict[tuple, list[int]] = {}
     for i, setup in enumerate(setups):
-        if isinstance(setup, ArmSetup):
-            key = ("arm", *arm_lockstep.group_key(setup))
-        else:
-            key = (*layout(setup.joint), setup.scenario.controller.rate_hz, *_law_and_effects(setup))
-        groups.setdefault(key, []).append(i)
+        groups.setdefault(group_key(setup), []).append(i)
     out: list[RunResult | CaseFailure | None] = [None] * n
     lock = threading.Lock()
 
@@ -75,14 +72,10 @@ def run_batch(
             if on_result is not None:
                 on_result(i, result)
 
-    for key, members in groups.items():
-        engine = arm_lockstep.ArmLockstepRun if key[0] == "arm" else _LockstepRun
+    for members in groups.values():
         runs = [
-            engine(
-                [setups[i] for i in part],
-                threads,
-                keep_timeseries,
-                lambda j, result, part=part: finish(part[j], result),
+            _LockstepRun(
+                [setups[i] for i in part], threads, keep_timeseries, lambda j, result, part=part: finish(part[j], result)
             )
             for part, threads in pipelines(members, nthread)
         ]
@@ -90,144 +83,178 @@ def run_batch(
     return out  # type: ignore[return-value]
 
 
-def _law_and_effects(setup: Setup) -> tuple:
-    """What else a batch must share: the law's lane kernel, per-step effects, logged channels."""
-    effects = setup.joint.effects
-    return (
-        type(setup.law),
-        any(e.steps_torque for e in effects),
-        tuple(name for e in effects for name in e.channels),
+def group_key(setup: Setup) -> tuple:
+    """What setups sharing a batch must agree in: the model layout, the rate, the law's kinds,
+    and per joint whether effects act at every physics step and which channels they log."""
+    effects = tuple(
+        (any(e.steps_torque for e in u.effects), tuple(name for e in u.effects for name in e.channels))
+        for u in setup.mechanism.joints
     )
+    return (*layout(setup.mechanism), setup.scenario.controller.rate_hz, type(setup.law), setup.law.kinds, effects)
 
 
 class _LockstepRun(LaneRun):
-    """One Batch of setups sharing a model layout, a control rate and a tick length."""
+    """One Batch of setups sharing a model layout, a control rate, the law's kinds and the effects' kinds."""
 
     def _set_up(self) -> None:
-        """Batch, controller, initial states and signals (on the run's own thread)."""
+        """Batch, laws, samplers and effects per joint, initial states and signals (on the run's own thread)."""
         setups, n = self.setups, self.n
         self.monitors = [Monitor.for_scenario(s.scenario) for s in setups]
-        self.controller = type(setups[0].law).lanes([s.law for s in setups])
-        self.joint = joint = setups[0].joint
-        self.batch = mujoco.batch.Batch(joint.model, n, nthread=max(1, min(self.nthread, n)), persistent=True)
-        per_simulation_models(self.batch, [s.joint for s in setups])
-        starts = [s.start for s in setups]
-        self.batch.state[:] = np.stack([x.state for x in starts])
-        for lane, x in enumerate(starts):
-            if x.preset is not None:
-                self.controller.preset(lane, *x.preset)
-        self.n_ticks = np.array([x.reference.size for x in starts])
+        self.mechanism = mechanism = setups[0].mechanism
+        self.batch = mujoco.batch.Batch(mechanism.model, n, nthread=max(1, min(self.nthread, n)), persistent=True)
+        per_simulation_models(self.batch, [s.mechanism for s in setups])
+        self.batch.state[:] = np.stack([s.state for s in setups])
+        self.law = type(setups[0].law).lanes([s.law for s in setups])
+        joints = range(len(mechanism.joints))
+        for lane, s in enumerate(setups):
+            for j in joints:
+                if s.joints[j].preset is not None:
+                    self.law.preset(lane, j, *s.joints[j].preset)
+        self.n_ticks = np.array([s.joints[0].reference.size for s in setups])
         horizon = int(self.n_ticks.max())
-        self.ref = padded([x.reference for x in starts], horizon)
-        self.dist = padded([x.disturbance for x in starts], horizon)
-        self.sampler = LaneSampler(
-            np.array([s.scenario.controller.encoder_resolution_rad for s in setups]),
-            padded([x.sensor_noise for x in starts], horizon),
-            np.array([x.sensor_noise is not None for x in starts]),
-            [SensorErrors.of(s.scenario) for s in setups],
-        )
+        self.ref = [padded([s.joints[j].reference for s in setups], horizon) for j in joints]
+        self.dist = [padded([s.joints[j].disturbance for s in setups], horizon) for j in joints]
+        self.samplers = [
+            LaneSampler(
+                np.array([s.joints[j].scenario.controller.encoder_resolution_rad for s in setups]),
+                padded([s.joints[j].sensor_noise for s in setups], horizon),
+                np.array([s.joints[j].sensor_noise is not None for s in setups]),
+                [SensorErrors.of(s.joints[j].scenario) for s in setups],
+            )
+            for j in joints
+        ]
+        self.limits = [np.array([s.joints[j].scenario.actuator.torque_limit for s in setups]) for j in joints]
         self.bound = np.array([m.max_error_rad for m in self.monitors])
         self.block = self.monitors[0].block_ticks  # one rate per group
         self.blocks_to_limit_cycle = np.array([m.blocks_to_limit_cycle for m in self.monitors])
-        self.log = {name: np.zeros((horizon, n)) for name in ("theta", "theta_link", "tau_s", "u", "tau_d")}
-        self.effects = LaneEffects([s.joint.effects for s in setups], horizon)
+        self.log = [{name: np.zeros((horizon, n)) for name in _LOGGED} for _ in joints]
+        self.effects = [LaneEffects([s.mechanism.joints[j].effects for s in setups], horizon) for j in joints]
+        self.pick_ups: dict[int, list[int]] = {}
+        for lane, s in enumerate(setups):
+            at = tick.pick_up_tick(s.scenario)
+            if at is not None:
+                self.pick_ups.setdefault(at, []).append(lane)
+        if self.pick_ups and self.batch.models is not None:  # a model per simulation: edit copies
+            models = self.batch.models
+            models = [models] * n if isinstance(models, mujoco.MjModel) else models
+            self.models = [copy.copy(m) for m in models]
+            self.batch.set_models(self.models)
+
+    def _pick_up(self, lanes: list[int]) -> None:
+        """The lanes whose chain picks up its payload at this tick: `set_payload` on their own model."""
+        body = self.mechanism.payload_body
+        if self.batch.models is not None:
+            for i in lanes:
+                tick.set_payload(self.models[i].body(body), self.setups[i].scenario.chain.payload.mass)
+            self.batch.set_models(self.models)
+            return
+        mass, inertia = self.batch.expand("body_mass"), self.batch.expand("body_inertia")
+        for i in lanes:
+            carried = self.setups[i].scenario.chain.payload.mass
+            mass[i, body] = carried
+            inertia[i, body] = payload_inertia(carried)
 
     def run(self) -> None:
         self._set_up()
-        n, joint, batch, controller = self.n, self.joint, self.batch, self.controller
-        # live views, made once: state fields are views of the state rows, outputs are
-        # refreshed in place after every call
-        qpos, ctrl, xfrc = batch.bind("qpos"), batch.bind("ctrl"), batch.bind("xfrc_applied")
-        rotor_angle, link_angle = qpos[:, joint.rotor_qpos], qpos[:, joint.link_qpos]
-        sensor_rate = batch.bind("qvel")[:, joint.sensor_dof]
-        rotor_rate = batch.bind("qvel")[:, joint.rotor_dof]
-        rotor_force = batch.bind("qfrc_applied")[:, joint.rotor_dof]
-        effects = self.effects
-        stepping, logging = effects.stepping, bool(effects.log)
-        # the single engine's reads from the state at the tick (jtfsim.sim.sensing), per lane
-        sensors = [SensorTorque.of(s.joint) for s in self.setups]
-        neg_stiffness = np.array([x.neg_stiffness for x in sensors])
-        damping = np.array([x.damping for x in sensors])
-        motor_state = batch.bind("act")[:, int(joint.model.actuator_actadr[joint.motor])]
-        command, link_torque = ctrl[:, joint.motor], xfrc[:, joint.link_body, 4]
-        steps = joint.steps_per_tick
-        log_theta, log_link, log_tau, log_u, log_tau_d = (
-            self.log[name] for name in ("theta", "theta_link", "tau_s", "u", "tau_d")
-        )
-        update, bound, sample = controller.update, self.bound, self.sampler.sample
-        ref, dist = self.ref, self.dist
-        sampling = self.sampler.any_quantised or self.sampler.any_noisy or self.sampler.any_torque_error
-        push_disturbance = bool(np.any(dist != 0))  # the applied force starts at zero
-        block = self.block
+        batch, units = self.batch, self.mechanism.joints
+        qpos, qvel, ctrl, act = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl"), batch.bind("act")
+        xfrc, qfrc = batch.bind("xfrc_applied"), batch.bind("qfrc_applied")
+        # live views, made once: state fields are views of the state rows
+        rotor = [qpos[:, u.rotor_qpos] for u in units]
+        deflection = [qpos[:, u.link_qpos] for u in units]
+        sensor_rate = [qvel[:, u.sensor_dof] for u in units]
+        rotor_rate = [qvel[:, u.rotor_dof] for u in units]
+        rotor_force = [qfrc[:, u.rotor_dof] for u in units]
+        motor_state = [act[:, u.motor_state] for u in units]
+        command = [ctrl[:, u.motor] for u in units]
+        link_torque = [xfrc[:, u.link_body, 4] for u in units]
+        axes = [u.axis for u in units]
+        sensors = [[SensorTorque.at(s.mechanism.model, u.sensor_dof) for u in units] for s in self.setups]
+        neg_stiffness = [np.array([x[j].neg_stiffness for x in sensors]) for j in range(len(units))]
+        damping = [np.array([x[j].damping for x in sensors]) for j in range(len(units))]
+        sampling = [s.any_quantised or s.any_noisy or s.any_torque_error for s in self.samplers]
+        pushing = [bool(np.any(dist != 0)) for dist in self.dist]  # the applied force starts at zero
+        stepping = [(e, (angle, rate, force, motor)) for e, angle, rate, force, motor in zip(
+            self.effects, rotor, rotor_rate, rotor_force, motor_state, strict=True) if e.stepping]
+        logging = [bool(e.log) for e in self.effects]
+        reads = list(zip(rotor, deflection, sensor_rate, motor_state, neg_stiffness, damping, sampling,
+                         self.samplers, self.ref, self.log, self.effects, logging, rotor_rate, strict=True))
+        steps, bound, block = self.mechanism.steps_per_tick, self.bound, self.block
         last_ticks = set((self.n_ticks - 1).tolist())
-        lanes = Lanes(n, self.blocks_to_limit_cycle)
-        step, call = batch.step, self._call
+        state = Lanes(self.n, self.blocks_to_limit_cycle)
+        law, step, call, pick_ups = self.law, batch.step, self._call, self.pick_ups
         with np.errstate(all="ignore"):  # lanes that ended compute on stale values, unused
-            for k in range(ref.shape[0]):
-                # sample at the tick, from the state
-                theta = log_theta[k]
-                theta[:] = rotor_angle
-                np.add(theta, link_angle, out=log_link[k])
-                tau_s = log_tau[k]
-                np.subtract(neg_stiffness * link_angle, damping * sensor_rate, out=tau_s)
-                theta_m, tau_m = sample(k, theta, tau_s) if sampling else (theta, tau_s)
-                ref_k = ref[k]
-                u = update(ref_k, theta_m, tau_m)
-                log_u[k] = u
-                log_tau_d[k] = motor_state
-                if logging:
-                    effects.record(k, theta, rotor_rate, motor_state)
-                # divergence: one vector test; the lanes it flags are sorted out one by one
-                ok = (np.abs(ref_k - theta) <= bound) & (u == u)  # a NaN angle or command fails too
-                if controller.at_limit.any():
-                    lanes.saturated_in_block |= controller.at_limit
+            for k in range(self.ref[0].shape[0]):
+                if k in pick_ups:
+                    self._pick_up(pick_ups[k])
+                thetas, measured_theta, measured_tau, refs = [], [], [], []
+                for angle, bent, rate, _, stiff, damp, sampled, sampler, ref, log, _, _, _ in reads:
+                    # sample at the tick, from the state, joint after joint
+                    theta = log["theta"][k]
+                    theta[:] = angle
+                    np.add(theta, bent, out=log["theta_link"][k])
+                    tau_s = log["tau_s"][k]
+                    np.subtract(stiff * bent, damp * rate, out=tau_s)
+                    theta_m, tau_m = sampler.sample(k, theta, tau_s) if sampled else (theta, tau_s)
+                    thetas.append(theta)
+                    measured_theta.append(theta_m)
+                    measured_tau.append(tau_m)
+                    refs.append(ref[k])
+                us = law.update(refs, measured_theta, measured_tau)
+                ok = True
+                for (_, _, _, motor, _, _, _, _, ref, log, effects, logged, omega), theta, u in zip(reads, thetas, us, strict=True):
+                    log["u"][k] = u
+                    log["tau_d"][k] = motor
+                    if logged:
+                        effects.record(k, theta, omega, motor)
+                    ok = ok & (np.abs(ref[k] - theta) <= bound) & (u == u)  # a NaN angle or command fails too
+                if law.at_limit.any():
+                    state.saturated_in_block |= law.at_limit
                 block_end = k % block == block - 1
                 if block_end:
                     if self.cancel is not None and self.cancel.is_set():
                         return
-                    lanes.block_end()
-                if not lanes.all_ok(ok):  # the error test, before the command is applied (the single engine's order)
-                    stop = [i for i in lanes.running() if self._error_ends(i, k, theta, u, ref_k)]
-                    if stop and lanes.end(stop):
+                    state.block_end()
+                if not state.all_ok(ok):  # the error test, joint after joint, before the commands are applied
+                    stop = [i for i in state.running() if self._error_ends(i, k, thetas, us)]
+                    if stop and state.end(stop):
                         break
-                command[:] = u
-                if push_disturbance:
-                    link_torque[:] = dist[k]
+                for column, u in zip(command, us, strict=True):
+                    column[:] = u
+                for column, dist, axis, pushed in zip(link_torque, self.dist, axes, pushing, strict=True):
+                    if pushed:
+                        column[:] = axis * dist[k]
                 # the whole control period: one call (or one per physics step, with effects' torques)
                 if (
-                    effects.period(
-                        call, step, lanes.ids, steps, (rotor_angle, rotor_rate, rotor_force, motor_state), self.failed
-                    )
+                    lane_period(call, step, state.ids, steps, stepping, self.failed)
                     if stepping
-                    else call(step, lanes.ids, nstep=steps)
-                ) and lanes.end(self.failed):
+                    else call(step, state.ids, nstep=steps)
+                ) and state.end(self.failed):
                     break
-                if self._after_physics(k, lanes, block_end, last_ticks):
+                if self._after_physics(k, state, block_end, last_ticks):
                     break
         self._report_failures()
 
-    def _error_ends(self, i: int, k: int, theta, u, ref_k) -> bool:
-        """The single engine's error test for lane i at tick k; True if the run ends."""
+    def _error_ends(self, i: int, k: int, thetas, us) -> bool:
+        """The serial engine's error test for lane i at tick k, joint after joint; True if the run ends."""
         monitor = self.monitors[i]
-        th, ui = float(theta[i]), float(u[i])
-        if abs(float(ref_k[i]) - th) <= monitor.max_error_rad and ui == ui:
-            return False
-        self.finish(i, self._result(i, monitor.error_exit(k, th, ui)))
-        return True
+        for j in range(len(thetas)):
+            th, ui = float(thetas[j][i]), float(us[j][i])
+            if not (abs(float(self.ref[j][k, i]) - th) <= monitor.max_error_rad and ui == ui):
+                self.finish(i, self._result(i, monitor.error_exit(k, th, ui)))
+                return True
+        return False
 
     def _result(self, i: int, ending: Ending) -> RunResult:
-        setup, monitor = self.setups[i], self.monitors[i]
+        monitor = self.monitors[i]
         ending = monitor.numerical(ending, self.batch.warning[i])
         ticks = ending.ticks
-        log = {name: self.log[name][:ticks, i] for name in self.log}
-        timeseries = monitor.timeseries(
-            ticks,
-            reference=self.ref[:, i],
-            disturbance=self.dist[:, i],
-            tau_s_measured=self.sampler.measured_torque(i, log["tau_s"]),
-            **log,
-        )
-        timeseries.update(self.effects.columns(i, ticks))
-        metrics = monitor.metrics(timeseries, ending)
-        return RunResult(setup.scenario, setup.joint.xml, timeseries if self.keep_timeseries else {}, metrics)
-
+        logged = []
+        for j in range(len(self.log)):
+            own = {name: self.log[j][name][:ticks, i] for name in _LOGGED}
+            own["reference"] = self.ref[j][:ticks, i]
+            own["disturbance"] = self.dist[j][:ticks, i]
+            own["tau_s_measured"] = self.samplers[j].measured_torque(i, own["tau_s"])
+            own.update(self.effects[j].columns(i, ticks))
+            logged.append(own)
+        return per_joint.result(self.setups[i], monitor, ending, logged, self.keep_timeseries)

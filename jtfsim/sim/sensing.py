@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jtfsim.plant.mjcf import JointModel
 from jtfsim.scenario import Scenario
 
 
@@ -25,10 +24,6 @@ class SensorTorque:
 
     neg_stiffness: float  # -k_s as compiled
     damping: float  # c_s as compiled
-
-    @classmethod
-    def of(cls, joint: JointModel) -> SensorTorque:
-        return cls.at(joint.model, joint.sensor_dof)
 
     @classmethod
     def at(cls, m, sensor_dof: int) -> SensorTorque:

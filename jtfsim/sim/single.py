@@ -1,104 +1,121 @@
-"""The single-run engine: one compiled scenario through the fixed-rate controller against MuJoCo."""
+"""The serial engine: one compiled scenario, every joint, through the fixed-rate controller against MuJoCo.
+
+The tick is `jtfsim.sim.tick`'s, on plain Python floats (`.item`), joint after joint; the run
+policy is the `Monitor`'s; the columns and metrics `jtfsim.sim.per_joint`'s.
+"""
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 
 import mujoco
 import numpy as np
 
-from jtfsim.arm_setup import ArmSetup
 from jtfsim.plant import mjwarnings
 from jtfsim.setup import Setup
-from jtfsim.sim import arm
+from jtfsim.sim import per_joint, tick
 from jtfsim.sim.effect_steps import channel_columns, channel_values, summed_torque
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import RunResult
 from jtfsim.sim.sensing import Sampler, SensorErrors, SensorTorque
 
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
+_WIDTH = 6  # logged per joint and tick: theta, deflection, tau_s, tau_s measured, u, tau_d
 
 
-def run(
-    setup: Setup | ArmSetup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None
-) -> RunResult:
+def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None) -> RunResult:
     """Simulate a compiled scenario to its duration or to divergence; never raises for an unstable loop.
 
     `observe(k, model, data)`, if given, is called after tick k's physics (a viewer, pacing the
     loop to the wall clock); it may raise to abandon the run. Forces it applies through
     `data.xfrc_applied` (a viewer's mouse perturbation) act on the run like any disturbance.
     """
-    if isinstance(setup, ArmSetup):
-        return arm.run(setup, observe)
-    scenario, joint, start = setup.scenario, setup.joint, setup.start
-    controller = setup.law.kernel()
-    if start.preset is not None:
-        controller.preset(*start.preset)
+    scenario, mechanism = setup.scenario, setup.mechanism
     monitor = Monitor.for_scenario(scenario)
-    m = joint.model
+    m = mechanism.model
+    pick_up = tick.pick_up_tick(scenario)
+    if pick_up is not None:
+        m = copy.copy(m)  # the payload changes mid-run: never in the setup's own model
     d = mujoco.MjData(m)
-    mujoco.mj_setState(m, d, start.state, _INTEGRATION)
-    sampler = Sampler(start.sensor_noise, scenario.controller.encoder_resolution_rad, SensorErrors.of(scenario))
-    ref, dist = start.reference.tolist(), start.disturbance.tolist()
-    n_ticks = len(ref)
-
-    qpos, qvel, act, ctrl, xfrc = d.qpos, d.qvel, d.act, d.ctrl, d.xfrc_applied
-    ri, li, sdof, motor, link = (
-        joint.rotor_qpos,
-        joint.link_qpos,
-        joint.sensor_dof,
-        joint.motor,
-        joint.link_body,
-    )
-    sensor = SensorTorque.of(joint)
-    neg_stiffness, damping = sensor.neg_stiffness, sensor.damping
-    # tau_d = gain x actuator state (filterexact, gain 1, no bias): the actuator_force of the
-    # tick's own forward pass, read here without one
-    act_adr = int(m.actuator_actadr[motor])
-    steps = joint.steps_per_tick
-    bound, limit = monitor.max_error_rad, monitor.torque_limit
+    mujoco.mj_setState(m, d, setup.state, _INTEGRATION)
+    law = setup.law.kernel()
+    for j, joint in enumerate(setup.joints):
+        if joint.preset is not None:
+            law.preset(j, *joint.preset)
+    units, joints = mechanism.joints, setup.joints
+    samplers = [
+        Sampler(j.sensor_noise, j.scenario.controller.encoder_resolution_rad, SensorErrors.of(j.scenario)) for j in joints
+    ]
+    samples = [s.sample if s.active else None for s in samplers]
+    refs = [j.reference.tolist() for j in joints]
+    dists = [j.disturbance.tolist() if j.disturbance.any() else None for j in joints]
+    limits = [j.scenario.actuator.torque_limit for j in joints]
+    n_ticks = len(refs[0])
+    qpos, qvel, act, ctrl, xfrc, qfrc = d.qpos, d.qvel, d.act, d.ctrl, d.xfrc_applied, d.qfrc_applied
+    sensors = [SensorTorque.at(m, u.sensor_dof) for u in units]
+    # per joint: (rotor angle, deflection, sensor rate, -k_s, c_s, motor state, sample) addresses and values
+    reads = [
+        (u.rotor_qpos, u.link_qpos, u.sensor_dof, s.neg_stiffness, s.damping, u.motor_state, sample)
+        for u, s, sample in zip(units, sensors, samples, strict=True)
+    ]
+    # plant effects: torques evaluated at every physics step, channels logged at the tick
+    effects = [[e.for_run() for e in u.effects] for u in units]  # an effect with state gets this run's own
+    stepped = [(u, [e for e in own if e.steps_torque]) for u, own in zip(units, effects, strict=True)]
+    stepped = [(u, own) for u, own in stepped if own]
+    logged_effects = [[e for e in own if e.channels] for own in effects]
+    effect_logs: list[list[tuple[float, ...]]] = [[] for _ in units]
+    any_logged = any(logged_effects)
+    steps = mechanism.steps_per_tick
+    bound = monitor.max_error_rad
     block, blocks_to_limit_cycle = monitor.block_ticks, monitor.blocks_to_limit_cycle
     saturated_in_block, saturated_blocks, until_block_end = False, 0, block
-    step = mujoco.mj_step
-    # plant effects: torques evaluated at every physics step, channels logged at the tick
-    effects = [e.for_run() for e in joint.effects]  # an effect with state gets this run's own
-    stepped = [e for e in effects if e.steps_torque]
-    logged_effects = [e for e in effects if e.channels]
-    rotor_dof, qfrc = joint.rotor_dof, d.qfrc_applied
-    effect_log: list[tuple[float, ...]] = []
-    update = controller.update
-    sample = sampler.sample if sampler.active else None
-    disturbed = any(dist)
-    log = []
-    append = log.append
+    step, update = mujoco.mj_step, law.update
+    log: list[tuple[float, ...]] = []
     ending = Ending("", n_ticks)
-    # the hot loop: one MuJoCo call per tick, plain Python floats (.item), no allocation but
-    # the log tuple. The state read here is the state at the tick: the controller samples
-    # and applies at the same instant, held for the whole control period.
     for k in range(n_ticks):
-        theta = qpos.item(ri)
-        deflection = qpos.item(li)
-        tau_s = neg_stiffness * deflection - damping * qvel.item(sdof)
-        theta_m, tau_m = (theta, tau_s) if sample is None else sample(theta, tau_s)
-        u = update(ref[k], theta_m, tau_m)
-        append((theta, deflection, tau_s, tau_m, u, act.item(act_adr)))
-        if logged_effects:
-            effect_log.append(channel_values(logged_effects, theta, qvel.item(rotor_dof), act.item(act_adr)))
-        if not abs(ref[k] - theta) <= bound or u != u:  # a NaN angle or command fails too
-            ending = monitor.error_exit(k, theta, u)
+        if k == pick_up:
+            tick.set_payload(m.body(mechanism.payload_body), scenario.chain.payload.mass)
+        # sample every joint at the tick, from the state: the law samples and applies at the
+        # same instant, its command held for the whole control period
+        row: list[float] = []
+        thetas, measured_theta, measured_tau = [], [], []
+        for ri, li, sdof, neg_stiffness, damping, _, sample in reads:
+            theta = qpos.item(ri)
+            deflection = qpos.item(li)
+            tau_s = neg_stiffness * deflection - damping * qvel.item(sdof)
+            theta_m, tau_m = (theta, tau_s) if sample is None else sample(theta, tau_s)
+            thetas.append(theta)
+            measured_theta.append(theta_m)
+            measured_tau.append(tau_m)
+            row += (theta, deflection, tau_s, tau_m)
+        us = update([ref[k] for ref in refs], measured_theta, measured_tau)
+        failed = None
+        for i, (theta, u) in enumerate(zip(thetas, us, strict=True)):
+            if failed is None and (not abs(refs[i][k] - theta) <= bound or u != u):  # a NaN angle or command fails too
+                failed = (theta, u)
+        log.append((*row, *us, *(act.item(r[5]) for r in reads)))
+        if any_logged:
+            for own, out, u, theta in zip(logged_effects, effect_logs, units, thetas, strict=True):
+                if own:
+                    out.append(channel_values(own, theta, qvel.item(u.rotor_dof), act.item(u.motor_state)))
+        if failed is not None:
+            ending = monitor.error_exit(k, *failed)
             break
-        ctrl[motor] = u
-        if disturbed:
-            xfrc[link, 4] = dist[k]
+        for u, command, dist in zip(units, us, dists, strict=True):
+            ctrl[u.motor] = command
+            if dist is not None:
+                xfrc[u.link_body, 4] = u.axis * dist[k]
         if stepped:
             for _ in range(steps):  # each effect's torque from the state at the physics step
-                qfrc[rotor_dof] = summed_torque(stepped, qpos.item(ri), qvel.item(rotor_dof), act.item(act_adr))
+                for u, own in stepped:
+                    qfrc[u.rotor_dof] = summed_torque(own, qpos.item(u.rotor_qpos), qvel.item(u.rotor_dof), act.item(u.motor_state))
                 step(m, d)
         else:
             step(m, d, steps)
         if observe is not None:
             observe(k, m, d)
-        if u == limit or u == -limit:
+        if tick.on_limit(us, limits):
             saturated_in_block = True
         until_block_end -= 1
         if not until_block_end:
@@ -112,19 +129,22 @@ def run(
     # the warnings MuJoCo counted up to the run's last physics step (the state's non-finite
     # values are caught by the tests above; autoreset is off, jtfsim.plant.mjwarnings)
     ending = monitor.numerical(ending, mjwarnings.counts(d))
-    logged = np.array(log[: ending.ticks], dtype=float).reshape(-1, 6)
-    timeseries = monitor.timeseries(
-        ending.ticks,
-        reference=start.reference,
-        theta=logged[:, 0],
-        theta_link=logged[:, 0] + logged[:, 1],
-        tau_s=logged[:, 2],
-        tau_s_measured=logged[:, 3],
-        u=logged[:, 4],
-        tau_d=logged[:, 5],
-        disturbance=start.disturbance,
-    )
-    if logged_effects:
-        timeseries.update(channel_columns(logged_effects, effect_log, ending.ticks))
-    return RunResult(scenario, joint.xml, timeseries, monitor.metrics(timeseries, ending))
-
+    n = len(units)
+    logged = np.array(log[: ending.ticks], dtype=float).reshape(-1, _WIDTH * n)
+    out = []
+    for i, joint in enumerate(joints):
+        samples_at = 4 * i
+        own = {
+            "reference": joint.reference,
+            "theta": logged[:, samples_at],
+            "theta_link": logged[:, samples_at] + logged[:, samples_at + 1],
+            "tau_s": logged[:, samples_at + 2],
+            "tau_s_measured": logged[:, samples_at + 3],
+            "u": logged[:, 4 * n + i],
+            "tau_d": logged[:, 5 * n + i],
+            "disturbance": joint.disturbance,
+        }
+        if logged_effects[i]:
+            own.update(channel_columns(logged_effects[i], effect_logs[i], ending.ticks))
+        out.append(own)
+    return per_joint.result(setup, monitor, ending, out)

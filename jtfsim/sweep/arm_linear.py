@@ -4,7 +4,7 @@ The one-joint sweeps compare each boundary found in simulation with the sampled 
 (`jtfsim.linear.sampled.critical_load_inertias`), which is one-joint. An arm sweep compares
 with the arm's sampled closed loop instead, through one function (the hook):
 
-    jtfsim.linear.arm.closed_loop(setup: ArmSetup) -> loop
+    jtfsim.linear.mechanism.closed_loop(setup: ArmSetup) -> loop
 
 the coupled loop of both joints' laws and the arm linearised where the compiled arm starts,
 with ``loop.max_pole_magnitude`` (z-plane: stable below 1) and ``loop.dominant_frequency_hz``.
@@ -25,10 +25,10 @@ from jtfsim.errors import JtfsimError
 from jtfsim.scenario import Scenario
 from jtfsim.sweep.cases import varied
 
-HOOK = ("jtfsim.linear.arm", "closed_loop")
+HOOK = ("jtfsim.linear.mechanism", "closed_loop")
 RTOL = 1e-5
 MIN_POINTS = 24  # the scan's points along the grid's range (at least 4 per grid point)
-MISSING = "the arm's linear model (jtfsim.linear.arm.closed_loop) is not in this build: simulation only"
+MISSING = "the arm's linear model (jtfsim.linear.mechanism.closed_loop) is not in this build: simulation only"
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ class ArmTransition:
 
 
 def closed_loop_hook() -> Callable | None:
-    """`jtfsim.linear.arm.closed_loop`, or None where this build lacks it."""
+    """`jtfsim.linear.mechanism.closed_loop`, or None where this build lacks it."""
     module, name = HOOK
     try:
         return getattr(importlib.import_module(module), name)

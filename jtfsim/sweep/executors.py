@@ -16,7 +16,6 @@ import warnings
 from collections.abc import Callable, Sequence
 
 from jtfsim import setup
-from jtfsim.arm_setup import ArmSetup
 from jtfsim.errors import JtfsimError, one_line
 from jtfsim.hinf.cache import default_cache
 from jtfsim.scenario.suggest import did_you_mean
@@ -31,7 +30,7 @@ Executor = Callable[[Sequence[Item], Done], None]
 EXECUTORS = ("serial", "batch", "dask")
 
 
-def record_of(key: str, result: RunResult, compiled: setup.Setup | ArmSetup) -> CaseRecord:
+def record_of(key: str, result: RunResult, compiled: setup.Setup) -> CaseRecord:
     """The record of a finished run: its metrics (an arm's also each joint's) and its design's columns."""
     return CaseRecord(key, result.metrics, design=design_columns(compiled.design), joints=result.joint_metrics)
 
@@ -51,7 +50,7 @@ def run_serial(items: Sequence[Item], done: Done) -> None:
 def run_batched(items: Sequence[Item], done: Done, nthread: int | None = None, batch_size: int = 128) -> None:
     """Chunks of cases stepped in lockstep, each reported as it ends."""
 
-    def compiled(item: Item) -> setup.Setup | ArmSetup | str:
+    def compiled(item: Item) -> setup.Setup | str:
         try:
             return setup.compile(item[1])
         except Exception as err:  # cannot be built (or its filter cannot be designed)
@@ -65,7 +64,7 @@ def run_batched(items: Sequence[Item], done: Done, nthread: int | None = None, b
                 setups = list(pool.map(compiled, chunk))
         else:
             setups = [compiled(item) for item in chunk]
-        ready: list[tuple[str, setup.Setup | ArmSetup]] = []
+        ready: list[tuple[str, setup.Setup]] = []
         for (key, _), built in zip(chunk, setups, strict=True):
             if isinstance(built, str):
                 done(key, CaseRecord(key, error=built))

@@ -22,7 +22,6 @@ from jtfsim import limits, resources, setup
 from jtfsim import scenario as scenario_io
 from jtfsim.errors import JtfsimError, one_line
 from jtfsim.files import is_regular, read_regular
-from jtfsim.plant.arm import JOINTS
 from jtfsim.plots.style import PLAIN_LABELS, scenario_kind
 from jtfsim.scenario import Scenario
 from jtfsim.sim import single
@@ -38,7 +37,7 @@ MAX_METRICS_BYTES = 1024 * 1024  # metrics.json is a few hundred bytes
 def joint_columns(scen: Scenario) -> list[tuple[str, ...]]:
     """The time-series columns a replay reads, per joint, in JOINT_CHANNELS' order."""
     if is_arm(scen):
-        return [tuple(f"{name}_{i}" for name in JOINT_CHANNELS) for i in JOINTS]
+        return [tuple(f"{name}_{i}" for name in JOINT_CHANNELS) for i in range(1, scen.n_joints + 1)]
     return [JOINT_CHANNELS]
 
 

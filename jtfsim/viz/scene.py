@@ -2,7 +2,7 @@
 the reference drawn into a rendered scene.
 
 A one-joint scenario is shown in `models/joint.xml` from its tracking camera; an arm scenario
-(`arm` set) in `models/arm2.xml` from its front camera. Either way a pose is the (rotor, sensor
+(a chain) in `models/chain.xml` from its front camera. Either way a pose is the (rotor, sensor
 hinge) angles joint after joint, and the reference is a translucent green pointer: along the
 reference angle to the payload for the joint, the arm's two links at their reference angles
 for the arm. The renderer (`frames`) and the viewer (`viewer`) both set poses through here.
@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from jtfsim.plant import arm, mjcf
+from jtfsim.plant import mjcf
 from jtfsim.scenario import Scenario
 from jtfsim.viz import ARM_CAMERA, CAMERA
 
@@ -32,12 +32,12 @@ def is_arm(scenario: Scenario) -> bool:
 
 def joint_count(scenario: Scenario) -> int:
     """How many joints the scenario's model has."""
-    return len(arm.JOINTS) if is_arm(scenario) else 1
+    return scenario.n_joints
 
 
 def build_spec(scenario: Scenario) -> mujoco.MjSpec:
     """The model a scenario's runs are shown in."""
-    return arm.build_spec(scenario) if is_arm(scenario) else mjcf.build_spec(scenario)
+    return mjcf.build_spec(scenario)
 
 
 def camera(scenario: Scenario) -> str:
@@ -47,7 +47,7 @@ def camera(scenario: Scenario) -> str:
 
 def hinges(model: mujoco.MjModel, scenario: Scenario) -> tuple[int, ...]:
     """qpos addresses of the (rotor, sensor hinge) of each joint, joint after joint."""
-    names = [(f"rotor_{i}", f"sensor_{i}") for i in arm.JOINTS] if is_arm(scenario) else [("rotor", "sensor")]
+    names = [(unit.rotor, unit.sensor) for unit in mjcf.unit_names(scenario)]
     return tuple(int(model.joint(name).qposadr[0]) for pair in names for name in pair)
 
 

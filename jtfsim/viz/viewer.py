@@ -18,7 +18,6 @@ import warnings
 
 import mujoco
 
-from jtfsim.arm_setup import ArmSetup
 from jtfsim.errors import JtfsimError
 from jtfsim.setup import Setup
 from jtfsim.sim import single
@@ -83,7 +82,7 @@ def _launch(model: mujoco.MjModel, data: mujoco.MjData, camera: str):
     return window
 
 
-def live(compiled: Setup | ArmSetup, speed: float = 1.0) -> None:
+def live(compiled: Setup, speed: float = 1.0) -> None:
     """Step a compiled scenario's loop (the joint's or the arm's) with the single-run engine, paced to
     the wall clock in the viewer."""
     require_display()

@@ -1,0 +1,103 @@
+"""A run's results per joint: the logged columns, each joint's metrics and the mechanism's.
+
+Both engines log, per joint and tick, `JOINT_CHANNELS` (and the disturbance and the plant
+effects' channels) and end here (`result`). The one-joint link's columns keep their plain
+names (``theta``, ``u``...: the results of every earlier one-joint run); a chain's carry the
+joint's number (``theta_1``, ``theta_2``...), each joint gets its own metrics, and the
+mechanism's are the worse joint's (`combined`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from jtfsim.sim.monitor import CHANNELS, Ending, Monitor
+from jtfsim.sim.result import VERDICT_OF, RunMetrics, RunResult
+
+# per joint and tick, in this order; a chain's columns are these names with the joint's suffix _1, _2 ...
+JOINT_CHANNELS = ("reference", "theta", "theta_link", "tau_s", "tau_s_measured", "u", "tau_d")
+
+
+def columns(joint: int) -> tuple[str, ...]:
+    """The time-series columns of a chain's joint `joint` (1-based)."""
+    return tuple(f"{name}_{joint}" for name in JOINT_CHANNELS)
+
+
+def result(setup, monitor: Monitor, ending: Ending, logged: list[dict[str, np.ndarray]], keep_timeseries: bool = True) -> RunResult:
+    """A run's result from each joint's logged columns (each at least `ending.ticks` long; the
+    JOINT_CHANNELS, ``disturbance`` and the joint's effect channels): both engines end here."""
+    ticks = ending.ticks
+    scenario, xml = setup.scenario, setup.mechanism.xml
+    if scenario.chain is None:  # the one-joint link: today's columns and metrics
+        (own,) = logged
+        timeseries = monitor.timeseries(ticks, **{name: own[name] for name in CHANNELS if name != "t"})
+        timeseries.update({name: np.array(own[name][:ticks], dtype=float) for name in own if name not in CHANNELS})
+        metrics = monitor.metrics(timeseries, ending)
+        return RunResult(scenario, xml, timeseries if keep_timeseries else {}, metrics)
+    disturbed = any(j.disturbance.any() for j in setup.joints)
+    timeseries = {"t": np.arange(ticks) / monitor.rate_hz}
+    for joint, own in enumerate(logged, start=1):
+        effects = [name for name in own if name not in (*JOINT_CHANNELS, "disturbance")]
+        for name in (*JOINT_CHANNELS, *(("disturbance",) if disturbed else ()), *effects):
+            timeseries[f"{name}_{joint}"] = np.array(own[name][:ticks], dtype=float)
+    per_joint = tuple(
+        replace(monitor, torque_limit=j.scenario.actuator.torque_limit).metrics(joint_view(timeseries, i), ending)
+        for i, j in enumerate(setup.joints, start=1)
+    )
+    kept = timeseries if keep_timeseries else {}
+    return RunResult(scenario, xml, kept, combined(per_joint), joint_metrics=per_joint)
+
+
+def joint_view(timeseries: dict[str, np.ndarray], joint: int) -> dict[str, np.ndarray]:
+    """One joint's columns under the one-joint channel names (no disturbance logged: zeros)."""
+    view = {name: timeseries[f"{name}_{joint}"] for name in JOINT_CHANNELS}
+    view["t"] = timeseries["t"]
+    view["disturbance"] = timeseries.get(f"disturbance_{joint}", np.zeros_like(timeseries["t"]))
+    return {name: view[name] for name in CHANNELS}
+
+
+def joint_series(result: RunResult) -> list[tuple[str, str, dict[str, np.ndarray], str]]:
+    """(file suffix, title, one-joint time series, verdict) per joint: one for the link's run, N for a chain's."""
+    name, ts = result.scenario.name, result.timeseries
+    if not result.joint_metrics:
+        return [("", name, ts, result.metrics.verdict)]
+    return [
+        (f"_joint{i}", f"{name}, joint {i}", joint_view(ts, i), m.verdict)
+        for i, m in enumerate(result.joint_metrics, start=1)
+    ]
+
+
+def combined(per_joint: tuple[RunMetrics, ...]) -> RunMetrics:
+    """The mechanism's metrics: the worse joint's. Unstable if any is, stable only if all are,
+    else undetermined; the errors, growth and torques are the largest joint's."""
+    flags = [m.stable for m in per_joint]
+    stable = False if False in flags else (True if all(flags) else None)
+    finite = not any(m.verdict == "non_finite" for m in per_joint)
+    growths = [m.growth_rate_per_s for m in per_joint]
+    modes = [m.dominant_mode for m in per_joint if m.dominant_mode is not None]
+    first = per_joint[0]
+    return RunMetrics(
+        stable=stable,
+        diverged=first.diverged,
+        verdict=VERDICT_OF[stable] if finite else "non_finite",
+        divergence=first.divergence,
+        rms_error_rad=max(m.rms_error_rad for m in per_joint),
+        max_abs_error_rad=max(m.max_abs_error_rad for m in per_joint),
+        growth_rate_per_s=None if None in growths else max(growths),
+        dominant_mode=max(modes, key=lambda mode: mode.growth_rate_per_s) if modes else None,
+        stability_note="; ".join(f"joint {j}: {m.stability_note}" for j, m in enumerate(per_joint, start=1) if m.stability_note),
+        final_time_s=first.final_time_s,
+        saturated_fraction=max(m.saturated_fraction for m in per_joint),
+        rms_motor_torque=max(m.rms_motor_torque for m in per_joint),
+    )
+
+
+def error_rms(result: RunResult, joint: int, start_s: float = 0.0) -> float:
+    """RMS tracking error of one joint of a chain from `start_s` on [rad] (nan for an empty span)."""
+    ts = result.timeseries
+    keep = ts["t"] >= start_s
+    error = ts[f"reference_{joint}"][keep] - ts[f"theta_{joint}"][keep]
+    return float(np.sqrt(np.mean(error**2))) if error.size else math.nan
