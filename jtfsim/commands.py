@@ -141,6 +141,8 @@ def design(args: argparse.Namespace) -> int:
             f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
             f"found {scen.controller.torque_feedback!r}"
         )
+    if scen.chain is not None:
+        raise JtfsimError("jtfsim design: each joint of a chain has its own Q; design one with jtfsim.design_q(scenario, joint=i)")
     target = None if args.out is None else outputs.check(args.out, kind="design", overwrite=args.overwrite)
     with console.working(args, f"{scen.name}: designing Q"):
         result = setup.torque_filter(scen)[1]  # refuses an unstable Q

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from jtfsim import outputs, setup
-from jtfsim.api.scenarios import ScenarioLike, load_scenario
+from jtfsim.api.scenarios import ScenarioLike, load_scenario, one_joint
 from jtfsim.controller import DiscreteFilter
 from jtfsim.errors import JtfsimError
 from jtfsim.hinf import export
@@ -130,7 +130,7 @@ class Design:
         return Path(directory)
 
 
-def design_q(scenario: ScenarioLike, cache: bool | DesignCache = True) -> Design:
+def design_q(scenario: ScenarioLike, cache: bool | DesignCache = True, *, joint: int | None = None) -> Design:
     """Synthesise (or fetch from the cache) the H-infinity Q of a scenario.
 
     Parameters
@@ -141,6 +141,9 @@ def design_q(scenario: ScenarioLike, cache: bool | DesignCache = True) -> Design
     cache : bool or DesignCache, optional
         True (default): the shared cache (memory, and disk in the user cache directory or
         ``JTFSIM_CACHE_DIR``); False: design afresh and keep nothing; or a cache of your own.
+    joint : int, optional
+        On a chain, the joint whose Q to design (1, 2, ...): its own scenario, over its
+        configuration-dependent load range (`Scenario.joint`). Not needed on the link.
 
     Returns
     -------
@@ -160,7 +163,7 @@ def design_q(scenario: ScenarioLike, cache: bool | DesignCache = True) -> Design
     >>> d.stable, d.gamma <= d.achieved_norm * (1 + 1e-6)
     (True, True)
     """
-    s = load_scenario(scenario)
+    s = one_joint(load_scenario(scenario), joint, "design_q")
     hinf_spec(s)  # refuses other torque feedback with the field named
     if cache is True:
         chosen = default_cache()

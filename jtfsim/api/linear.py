@@ -5,19 +5,48 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
+from jtfsim import setup
 from jtfsim.api.designs import continuous_q, torque_filter_of
-from jtfsim.api.scenarios import ScenarioLike, check_arguments, load_scenario
-from jtfsim.linear import analysis, models
+from jtfsim.api.scenarios import ScenarioLike, check_arguments, load_scenario, one_joint
+from jtfsim.errors import JtfsimError
+from jtfsim.linear import analysis, arm_analysis, mechanism, models
 from jtfsim.plant import transfer
 
 
 def _built_law(scenario, law: Any):
-    """A user's law object as a built law (None: the scenario's own)."""
+    """A user's law object as a built law over the scenario's joints (None: the scenario's own)."""
     if law is None:
         return None
     from jtfsim.controller import UserLaw
 
-    return UserLaw(law, scenario.actuator.torque_limit, scenario.control_period_s)
+    limits = tuple(scenario.joint(i).actuator.torque_limit for i in range(1, scenario.n_joints + 1))
+    return UserLaw(law, limits, scenario.control_period_s)
+
+
+def _chain_system(s, q: Any, load_inertia: float | None, law: Any):
+    """A chain's sampled closed loop (`jtfsim.linear.mechanism`) as a ``control.StateSpace``."""
+    import control
+
+    for name, value in (("q", q), ("load_inertia", load_inertia)):
+        if value is not None:
+            raise JtfsimError(f"{name}: a chain's loop runs each joint's own Q at its own load; leave {name} out")
+    compiled = setup.compile(s)
+    if law is not None:
+        compiled = compiled.with_law(law)
+    loop = mechanism.sampled_loop(compiled)
+    n = s.n_joints
+    return control.ss(
+        loop.a,
+        loop.b,
+        loop.c,
+        np.zeros((n, n)),
+        loop.dt,
+        inputs=[f"r_{i}" for i in range(1, n + 1)],
+        outputs=[f"theta_{i}" for i in range(1, n + 1)],
+        name=s.name.replace(".", "_"),
+    )
 
 
 def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | None = None, law: Any = None):
@@ -45,6 +74,12 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
         A user's control law (see `simulate`) instead of the scenario's: its
         ``realisation(dt)`` is closed with the plant (then `q` is not used).
 
+    On a chain (``mechanism: {type: chain}``) it is the mechanism's loop at its start
+    configuration (`jtfsim.linear.mechanism`: MuJoCo's linearised physics step, each joint's
+    delay restored exactly, closed through every joint's law or `law` over all joints), with
+    inputs ``r_1`` .. ``r_N`` and outputs ``theta_1`` .. ``theta_N``: the loop `jtfsim analyze`
+    reports; `q` and `load_inertia` do not apply.
+
     Returns
     -------
     control.StateSpace
@@ -70,11 +105,13 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
     """
     check_arguments(load_inertia=load_inertia)
     s = load_scenario(scenario)
+    if s.chain is not None:
+        return _chain_system(s, q, load_inertia, law)
     built = _built_law(s, law)
     return models.closed_loop_system(s, None if built else torque_filter_of(s, q), load_inertia, law=built)
 
 
-def pid_loop(scenario: ScenarioLike):
+def pid_loop(scenario: ScenarioLike, *, joint: int | None = None):
     """The paper's position loop L(z) = C(z) H M broken at the error (input the error, output theta),
     as a discrete ``control.StateSpace``.
 
@@ -85,6 +122,8 @@ def pid_loop(scenario: ScenarioLike):
     ----------
     scenario : Scenario, str, pathlib.Path or dict
         Its PID, actuator, rotor and control rate are used.
+    joint : int, optional
+        On a chain, the joint (1, 2, ...) whose loop to give (its own PID, actuator and rotor).
 
     Returns
     -------
@@ -99,7 +138,7 @@ def pid_loop(scenario: ScenarioLike):
     >>> round(float(pm))  # docs/model.md §3: about 38 degrees
     38
     """
-    return models.pid_loop_system(load_scenario(scenario))
+    return models.pid_loop_system(one_joint(load_scenario(scenario), joint, "pid_loop"))
 
 
 @dataclass(frozen=True)
@@ -125,7 +164,12 @@ class PaperTransferFunctions:
 
 
 def transfer_functions(
-    scenario: ScenarioLike, q: Any = None, *, load_inertia: float | None = None, pade_order: int = 3
+    scenario: ScenarioLike,
+    q: Any = None,
+    *,
+    load_inertia: float | None = None,
+    pade_order: int = 3,
+    joint: int | None = None,
 ) -> PaperTransferFunctions:
     """The paper's continuous transfer functions M, H, C, Q, S_d, chi, S_t and Lambda.
 
@@ -144,6 +188,9 @@ def transfer_functions(
         Replace the load inertia [kg m^2] in Lambda.
     pade_order : int, optional
         Order of the delay's Padé approximant in H (default 3, as the synthesis uses).
+    joint : int, optional
+        On a chain, the joint (1, 2, ...) to answer for: its own scenario (`Scenario.joint`),
+        the load behind its sensor at the start configuration.
 
     Returns
     -------
@@ -169,7 +216,7 @@ def transfer_functions(
     import control
 
     check_arguments(load_inertia=load_inertia, pade_order=pade_order)
-    s = load_scenario(scenario)
+    s = one_joint(load_scenario(scenario), joint, "transfer_functions")
     num, den = continuous_q(s, q)
     h = transfer.actuator_tf(s, pade_order)
     qs = control.tf(num, den)
@@ -251,6 +298,10 @@ def analyze(
     """
     check_arguments(inertia_range=inertia_range, grid_points=grid_points)
     s = load_scenario(scenario)
+    if s.chain is not None:
+        if q is not None or law is not None:
+            raise JtfsimError("q, law: a chain's report is of its own laws (linearize takes a user's law)")
+        return arm_analysis.analyze(setup.compile(s), setup.compile)
     built = _built_law(s, law)
     q_filter = None if built else torque_filter_of(s, q)
     return analysis.analyze(s, q_filter, tuple(inertia_range), grid_points, law=built)

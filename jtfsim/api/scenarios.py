@@ -112,3 +112,16 @@ def shipped_scenarios() -> list[str]:
     True
     """
     return [stem for stem in resources.scenario_stems() if not stem.startswith("sweep")]
+
+
+def one_joint(scenario: Scenario, joint: int | None, what: str) -> Scenario:
+    """The scenario of the joint `what` answers for: the link's one joint, or joint `joint` of a
+    chain (its own scenario, `Scenario.joint`); a one-line JtfsimError naming `joint` otherwise."""
+    n = scenario.n_joints
+    if joint is None and scenario.chain is None:
+        return scenario
+    if joint is None:
+        raise JtfsimError(f"joint: {what} answers for one joint of a chain; give joint=1..{n}")
+    if isinstance(joint, bool) or not isinstance(joint, numbers.Integral) or not 1 <= joint <= n:
+        raise JtfsimError(f"joint: expected a joint number 1..{n}, found {joint!r}")
+    return scenario.joint(int(joint))

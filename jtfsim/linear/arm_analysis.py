@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from jtfsim.errors import JtfsimError
 from jtfsim.linear import mechanism as linear_mechanism
 from jtfsim.linear.mechanism import start_angles
 
@@ -16,7 +17,7 @@ PAYLOAD_POINTS = 5
 TOP_POLES = 8
 
 
-def joint_margins(loop: linear_mechanism.ArmSampledLoop, joint: int) -> dict[str, float]:
+def joint_margins(loop: linear_mechanism.MechanismSampledLoop, joint: int) -> dict[str, float]:
     """Gain and phase margins of the loop opened at one joint's command (L = -u_law / u_applied)."""
     import control  # margins only
 
@@ -34,7 +35,7 @@ def joint_margins(loop: linear_mechanism.ArmSampledLoop, joint: int) -> dict[str
     }
 
 
-def _poles(summary: linear_mechanism.ArmLoop) -> list[dict[str, float]]:
+def _poles(summary: linear_mechanism.MechanismLoop) -> list[dict[str, float]]:
     order = np.argsort(-np.abs(summary.poles))
     shown = [p for p in summary.poles[order] if p.imag >= 0][:TOP_POLES]
     return [
@@ -75,6 +76,11 @@ def design_range_check(setup) -> dict[str, list[dict[str, float]]]:
 def analyze(setup, setup_of) -> dict[str, Any]:
     """The arm's linear report; `setup_of(scenario)` compiles a variant (jtfsim.setup.compile)."""
     scenario = setup.scenario
+    if scenario.n_joints != 2:
+        raise JtfsimError(
+            f"analyze: the chain's report (its map over the elbow and the payload) is for two links, not "
+            f"{scenario.n_joints}; jtfsim.linearize gives any chain's loop"
+        )
     configuration = start_angles(scenario)
     loop = linear_mechanism.sampled_loop(setup, configuration)
     summary = linear_mechanism.closed_loop(setup, configuration)

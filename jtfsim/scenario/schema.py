@@ -15,13 +15,13 @@ import reprlib
 import unicodedata
 from typing import Annotated, Any
 
-import numpy as np
-from pydantic import Field, PrivateAttr, TypeAdapter, ValidationError, field_validator, model_validator
+from pydantic import Field, PrivateAttr, ValidationError, field_validator, model_validator
 
 from jtfsim.errors import JtfsimError, expect, one_line
-from jtfsim.scenario import effects, sections, signals, suggest, unions
+from jtfsim.scenario import effects, sections, suggest, unions
 from jtfsim.scenario import mechanism as mech
 from jtfsim.scenario.effects import Friction
+from jtfsim.scenario.joints import JOINT_KEYS, joint_value, joint_view
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
     Actuator,
@@ -41,8 +41,6 @@ from jtfsim.scenario.sections import (
     SumRef,
 )
 from jtfsim.scenario.timing import check_time_grid
-
-_REFERENCE = TypeAdapter(Reference)
 
 MAX_NAME_LENGTH = 200  # characters; the default output directory uses a shorter slug of it
 
@@ -185,10 +183,10 @@ class Scenario(Strict):
                 raise ValueError(
                     f"mechanism.payload.pick_up_s = {pick_up:g} s must lie inside the run (0, duration_s = {self.duration_s:g} s)"
                 )
-            rotors = [_joint_value(self, o, ("plant", "rotor", "inertia")) for o in self.joints or [{}] * n]
+            rotors = [joint_value(self, o, ("plant", "rotor", "inertia")) for o in self.joints or [{}] * n]
             object.__setattr__(self, "mechanism", chain.resolved(rotors))  # frozen: resolved once, here
         if chain is not None or self.joints:  # else the one joint is this scenario (no view kept: no cycle)
-            self._views = tuple(_joint_view(self, i) for i in range(1, n + 1))
+            self._views = tuple(joint_view(self, i, describe_validation_error) for i in range(1, n + 1))
         return self
 
     @model_validator(mode="after")
@@ -288,66 +286,6 @@ class Scenario(Strict):
         1.9
         """
         return with_values(self, values)
-
-
-JOINT_KEYS = ("plant", "actuator", "controller", "reference")  # what a `joints` entry may override
-
-
-def _merged(base: Any, override: Any) -> Any:
-    """`override` over `base`, mapping by mapping; a list, a value or a mapping of another `type` replaces."""
-    if isinstance(base, dict) and isinstance(override, dict) and override.get("type", base.get("type")) == base.get("type"):
-        return {**base, **{k: _merged(base.get(k), v) for k, v in override.items()}}
-    return copy.deepcopy(override)
-
-
-def _joint_value(scenario: Scenario, override: dict[str, Any], path: tuple[str, ...]) -> Any:
-    """A value of joint's own sections: from its `joints` entry, else the shared one."""
-    node: Any = override
-    for part in path:
-        node = node.get(part) if isinstance(node, dict) else None
-    if node is not None:
-        return node
-    node = scenario
-    for part in path:
-        node = getattr(node, part)
-    return node
-
-
-def _joint_view(scenario: Scenario, i: int) -> Scenario:
-    """Joint i's own scenario (`Scenario.joint`); a rule it breaks is named under joints.(i-1)."""
-    data = scenario.model_dump(mode="json", exclude={"mechanism", "joints"})
-    override = scenario.joints[i - 1] if scenario.joints else {}
-    data = _merged({**data, "reference": None}, override)  # a joint's reference replaces the shared one whole
-    if data["reference"] is None:
-        data["reference"] = scenario.reference.model_dump(mode="json")
-    target = scenario.disturbance.joint
-    data["disturbance"] = (
-        {**data["disturbance"], "joint": 1} if target in ("all", i) else {"type": "none"}
-    )
-    chain = scenario.chain
-    if chain is not None:
-        data["name"] = f"{scenario.name} (joint {i})"
-        angles = [_start_angle(scenario, j) for j in range(1, len(chain.links) + 1)]
-        rotors = [_joint_value(scenario, o, ("plant", "rotor", "inertia")) for o in scenario.joints or [{}] * len(angles)]
-        load = mech.start_load(chain, i, rotors, angles, chain.payload.mass)
-        data["plant"]["link"] = {"load_inertia": load, "payload_inertia": min(1e-3, load)}
-        data["plant"]["gravity"] = False  # the chain's gravity is the chain model's
-        feedback = data["controller"]["torque_feedback"]
-        if isinstance(feedback, dict) and "hinf" in feedback:
-            feedback["hinf"]["load_inertias"] = list(chain.load_inertias[i - 1])
-    try:
-        return Scenario.model_validate(data)
-    except ValidationError as err:
-        where = f"joints.{i - 1}." if scenario.joints else ""
-        raise ValueError(f"{where}{describe_validation_error(err)}") from None
-
-
-def _start_angle(scenario: Scenario, i: int) -> float:
-    """Joint i's reference angle at t = 0 [rad] (where a chain starts)."""
-    override = scenario.joints[i - 1] if scenario.joints else {}
-    reference = override.get("reference")
-    ref = scenario.reference if reference is None else _REFERENCE.validate_python(reference)
-    return float(signals.reference(ref, np.zeros(1), np.random.default_rng(0))[0])
 
 
 _SHOWN = reprlib.Repr()  # a bounded repr of the value found: a huge input stays a short message
