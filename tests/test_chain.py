@@ -15,6 +15,7 @@ from numpy.testing import assert_array_equal
 import jtfsim
 from jtfsim import setup
 from jtfsim.controller import Realisation
+from jtfsim.linear import mechanism
 from jtfsim.plant import mjcf
 from jtfsim.scenario import from_dict
 from jtfsim.scenario.mechanism import load_behind
@@ -193,3 +194,17 @@ def test_every_entry_point_answers_for_a_chains_joint_or_refuses_in_one_line():
     own = jtfsim.load_scenario("arm2_horizontal_none").joint(2)
     tf = jtfsim.transfer_functions("arm2_horizontal_none", joint=2)
     assert tf.Lambda.dcgain() == pytest.approx(jtfsim.transfer_functions(own).Lambda.dcgain(), rel=1e-12)
+
+
+def test_on_the_link_the_n_joint_loop_agrees_with_the_analytic_one():
+    from jtfsim.linear import sampled
+
+    s = jtfsim.load_scenario("dynamic_load_0.7_unity")
+    compiled = setup.compile(s)
+    fd = mechanism.closed_loop(compiled)  # MuJoCo's step, linearised
+    exact = sampled.closed_loop(s, compiled.torque_filter, law=compiled.law)  # matrix exponentials
+    # measured: |z| 8.9e-6 apart, growth 0.15 % (-5.741 and -5.750 /s), 15.57 Hz both: the
+    # integrator's own error at the 0.1 ms step, not the 1e-9 of two exact models
+    assert fd.max_pole_magnitude == pytest.approx(exact.max_pole_magnitude, rel=2e-5)
+    assert fd.growth_rate_per_s == pytest.approx(exact.growth_rate_per_s, rel=5e-3)
+    assert fd.dominant_frequency_hz == pytest.approx(exact.dominant_frequency_hz, rel=1e-3)
