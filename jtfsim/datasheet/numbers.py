@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from jtfsim import setup
+from jtfsim.errors import JtfsimError
 from jtfsim.hinf import export
 from jtfsim.identify.model import sampled_response
 from jtfsim.linear import analysis
@@ -64,6 +65,8 @@ def torque_bandwidth_hz(scenario: Scenario, load_inertia: float) -> float | None
 
 def compute(scenario: Scenario, inertia_range=(0.05, 5.0), grid_points: int = 60) -> dict[str, Any]:
     """datasheet.json (module doc)."""
+    if scenario.chain is not None:
+        raise JtfsimError("datasheet: a datasheet is of one joint on the link; a chain's joints are not made into one yet")
     scenarios = law_scenarios(scenario)
     filters = {k: setup.torque_filter(s)[0] for k, s in scenarios.items()}
     analyses = {k: analysis.analyze(s, filters[k], inertia_range, grid_points) for k, s in scenarios.items()}

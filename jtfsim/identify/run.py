@@ -114,14 +114,21 @@ class Identification:
 def base_scenario(logs: list[logfiles.Log], path: str | None, overrides: list[str]) -> Scenario:
     """The loop the logs were taken in: --scenario, else the run directory's scenario.yaml, else identification.yaml."""
     if path is not None:
-        return load_scenario(path, overrides)
+        return _one_joint(load_scenario(path, overrides))
     if logs[0].run_directory is not None:
-        return load_scenario(logs[0].run_directory / "scenario.yaml", overrides)
+        return _one_joint(load_scenario(logs[0].run_directory / "scenario.yaml", overrides))
     with scenario_file("identification").open() as fh:
         text = fh.read()
     from jtfsim.scenario import apply_overrides, from_dict, parse_mapping
 
     return from_dict(apply_overrides(parse_mapping(text, "identification.yaml"), overrides))
+
+
+def _one_joint(scenario: Scenario) -> Scenario:
+    """The scenario, if it is the one-joint link's (identify fits one joint's log)."""
+    if scenario.chain is not None:
+        raise JtfsimError("identify: it fits one joint on the link; a chain's logs are not identified yet")
+    return scenario
 
 
 def _excitation(base: Scenario) -> MultisineRef | None:
