@@ -22,7 +22,7 @@ from jtfsim.sim import single
 DEFAULT = Path(__file__).resolve().parent.parent / "scenarios" / "dynamic_load_0.7_unity.yaml"
 
 
-def bare_steps(jm: mjcf.JointModel, n_steps: int) -> float:
+def bare_steps(jm: mjcf.MechanismModel, n_steps: int) -> float:
     """Seconds for n_steps of plain mj_step, no controller."""
     d = mujoco.MjData(jm.model)
     start = time.perf_counter()
@@ -35,7 +35,7 @@ def controlled_run(compiled: setup.Setup) -> tuple[float, int]:
     start = time.perf_counter()
     result = single.run(compiled)
     elapsed = time.perf_counter() - start
-    return elapsed, result.timeseries["t"].size * compiled.joint.steps_per_tick
+    return elapsed, result.timeseries["t"].size * compiled.mechanism.steps_per_tick
 
 
 def main() -> None:
@@ -49,7 +49,7 @@ def main() -> None:
     for _ in range(args.repeats):
         elapsed, steps = controlled_run(compiled)
         best_run = min(best_run, elapsed)
-        best_bare = min(best_bare, bare_steps(compiled.joint, steps))
+        best_bare = min(best_bare, bare_steps(compiled.mechanism, steps))
     print(f"scenario            {scen.name}")
     print(f"physics steps       {steps}")
     print(f"bare mj_step        {steps / best_bare / 1e6:.3f} M steps/s")

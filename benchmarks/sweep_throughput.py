@@ -62,13 +62,13 @@ def timed(fn) -> float:
     return time.perf_counter() - start
 
 
-def bare_mj_step(jm: joint_model.JointModel, n_steps: int) -> float:
+def bare_mj_step(jm: joint_model.MechanismModel, n_steps: int) -> float:
     d = mujoco.MjData(jm.model)
     mujoco.mj_forward(jm.model, d)
     return timed(lambda: mujoco.mj_step(jm.model, d, n_steps))
 
 
-def bare_batch(models: list[joint_model.JointModel], n_ticks: int, threads: int, per_tick: bool) -> float:
+def bare_batch(models: list[joint_model.MechanismModel], n_ticks: int, threads: int, per_tick: bool) -> float:
     """The 64 models stepped with no controller: one call per tick, or one for the whole run."""
     b = mujoco.batch.Batch(models[0].model, len(models), nthread=threads, persistent=True)
     batch_models.per_simulation_models(b, models)

@@ -40,9 +40,10 @@ def closed_form_step(t, bandwidth_hz, damping, tau=TAU, delay=DELAY):
 def simulated_step(bandwidth_hz, damping, steps=400):
     """The torque the rotor receives after the command steps to 1 at t = 0, at each physics step's start."""
     s = _with_loop(scenario.from_dict({}), bandwidth_hz, damping)
-    joint = mjcf.build(s)
+    built = mjcf.build(s)
+    (joint,) = built.joints
     (loop,) = [e.for_run() for e in joint.effects]
-    m, d = joint.model, mujoco.MjData(joint.model)
+    m, d = built.model, mujoco.MjData(built.model)
     mujoco.mj_forward(m, d)
     adr = int(m.actuator_actadr[joint.motor])
     d.ctrl[joint.motor] = 1.0

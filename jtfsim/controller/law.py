@@ -109,15 +109,18 @@ class _UserKernel:
 class _JointKernels:
     """The joints' own built-in laws side by side, one per-tick kernel each."""
 
-    __slots__ = ("_kernels",)
+    __slots__ = ("_kernels", "_one")
 
     def __init__(self, kernels: list):
         self._kernels = kernels
+        self._one = kernels[0].update if len(kernels) == 1 else None  # the link's one joint: no loop
 
     def preset(self, joint: int, *state: float) -> None:
         self._kernels[joint].preset(*state)
 
     def update(self, reference: list[float], theta: list[float], tau_s: list[float]) -> list[float]:
+        if self._one is not None:
+            return [self._one(reference[0], theta[0], tau_s[0])]
         return [k.update(r, th, ts) for k, r, th, ts in zip(self._kernels, reference, theta, tau_s, strict=True)]
 
 

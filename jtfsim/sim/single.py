@@ -54,24 +54,35 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
     n_ticks = len(refs[0])
     qpos, qvel, act, ctrl, xfrc, qfrc = d.qpos, d.qvel, d.act, d.ctrl, d.xfrc_applied, d.qfrc_applied
     sensors = [SensorTorque.at(m, u.sensor_dof) for u in units]
-    # per joint: (rotor angle, deflection, sensor rate, -k_s, c_s, motor state, sample) addresses and values
+    # per joint: (rotor angle, deflection, sensor rate, -k_s, c_s, sample) addresses and values
     reads = [
-        (u.rotor_qpos, u.link_qpos, u.sensor_dof, s.neg_stiffness, s.damping, u.motor_state, sample)
+        (u.rotor_qpos, u.link_qpos, u.sensor_dof, s.neg_stiffness, s.damping, sample)
         for u, s, sample in zip(units, sensors, samples, strict=True)
     ]
+    n = len(units)
+    motors, motor_states = [u.motor for u in units], [u.motor_state for u in units]
+    pushes = [(u.link_body, u.axis, dist) for u, dist in zip(units, dists, strict=True) if dist is not None]
+    on_limit = [(i, limit, -limit) for i, limit in enumerate(limits)]
     # plant effects: torques evaluated at every physics step, channels logged at the tick
     effects = [[e.for_run() for e in u.effects] for u in units]  # an effect with state gets this run's own
-    stepped = [(u, [e for e in own if e.steps_torque]) for u, own in zip(units, effects, strict=True)]
-    stepped = [(u, own) for u, own in stepped if own]
+    stepped = [
+        (u.rotor_qpos, u.rotor_dof, u.motor_state, own)
+        for u, own in ((u, [e for e in own if e.steps_torque]) for u, own in zip(units, effects, strict=True))
+        if own
+    ]
     logged_effects = [[e for e in own if e.channels] for own in effects]
     effect_logs: list[list[tuple[float, ...]]] = [[] for _ in units]
-    any_logged = any(logged_effects)
+    logging = [
+        (4 * i, own, out, u.rotor_dof, u.motor_state)
+        for i, (own, out, u) in enumerate(zip(logged_effects, effect_logs, units, strict=True))
+        if own
+    ]
     steps = mechanism.steps_per_tick
     bound = monitor.max_error_rad
     block, blocks_to_limit_cycle = monitor.block_ticks, monitor.blocks_to_limit_cycle
     saturated_in_block, saturated_blocks, until_block_end = False, 0, block
     step, update = mujoco.mj_step, law.update
-    log: list[tuple[float, ...]] = []
+    log: list[list[float]] = []
     ending = Ending("", n_ticks)
     for k in range(n_ticks):
         if k == pick_up:
@@ -79,44 +90,53 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
         # sample every joint at the tick, from the state: the law samples and applies at the
         # same instant, its command held for the whole control period
         row: list[float] = []
-        thetas, measured_theta, measured_tau = [], [], []
-        for ri, li, sdof, neg_stiffness, damping, _, sample in reads:
+        measured_theta, measured_tau = [], []
+        for ri, li, sdof, neg_stiffness, damping, sample in reads:
             theta = qpos.item(ri)
             deflection = qpos.item(li)
             tau_s = neg_stiffness * deflection - damping * qvel.item(sdof)
-            theta_m, tau_m = (theta, tau_s) if sample is None else sample(theta, tau_s)
-            thetas.append(theta)
-            measured_theta.append(theta_m)
-            measured_tau.append(tau_m)
-            row += (theta, deflection, tau_s, tau_m)
+            if sample is not None:
+                theta_m, tau_m = sample(theta, tau_s)
+                measured_theta.append(theta_m)
+                measured_tau.append(tau_m)
+                row += (theta, deflection, tau_s, tau_m)
+            else:
+                measured_theta.append(theta)
+                measured_tau.append(tau_s)
+                row += (theta, deflection, tau_s, tau_s)
         us = update([ref[k] for ref in refs], measured_theta, measured_tau)
+        row += us
+        for adr in motor_states:
+            row.append(act.item(adr))
+        log.append(row)
+        for at, own, out, rotor_dof, state in logging:
+            out.append(channel_values(own, row[at], qvel.item(rotor_dof), act.item(state)))
         failed = None
-        for i, (theta, u) in enumerate(zip(thetas, us, strict=True)):
-            if failed is None and (not abs(refs[i][k] - theta) <= bound or u != u):  # a NaN angle or command fails too
+        for i in range(n):
+            theta, u = row[4 * i], us[i]
+            if not abs(refs[i][k] - theta) <= bound or u != u:  # a NaN angle or command fails too
                 failed = (theta, u)
-        log.append((*row, *us, *(act.item(r[5]) for r in reads)))
-        if any_logged:
-            for own, out, u, theta in zip(logged_effects, effect_logs, units, thetas, strict=True):
-                if own:
-                    out.append(channel_values(own, theta, qvel.item(u.rotor_dof), act.item(u.motor_state)))
+                break
         if failed is not None:
             ending = monitor.error_exit(k, *failed)
             break
-        for u, command, dist in zip(units, us, dists, strict=True):
-            ctrl[u.motor] = command
-            if dist is not None:
-                xfrc[u.link_body, 4] = u.axis * dist[k]
+        for motor, u in zip(motors, us, strict=True):
+            ctrl[motor] = u
+        for body, axis, dist in pushes:
+            xfrc[body, 4] = axis * dist[k]
         if stepped:
             for _ in range(steps):  # each effect's torque from the state at the physics step
-                for u, own in stepped:
-                    qfrc[u.rotor_dof] = summed_torque(own, qpos.item(u.rotor_qpos), qvel.item(u.rotor_dof), act.item(u.motor_state))
+                for ri, rotor_dof, state, own in stepped:
+                    qfrc[rotor_dof] = summed_torque(own, qpos.item(ri), qvel.item(rotor_dof), act.item(state))
                 step(m, d)
         else:
             step(m, d, steps)
         if observe is not None:
             observe(k, m, d)
-        if tick.on_limit(us, limits):
-            saturated_in_block = True
+        for i, high, low in on_limit:
+            if us[i] == high or us[i] == low:
+                saturated_in_block = True
+                break
         until_block_end -= 1
         if not until_block_end:
             until_block_end = block

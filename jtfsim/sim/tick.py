@@ -22,7 +22,7 @@ from __future__ import annotations
 from jtfsim.plant.mjcf import set_payload
 from jtfsim.scenario import Scenario
 
-__all__ = ["pick_up_tick", "set_payload", "on_limit"]
+__all__ = ["pick_up_tick", "set_payload"]
 
 
 def pick_up_tick(scenario: Scenario) -> int | None:
@@ -32,10 +32,3 @@ def pick_up_tick(scenario: Scenario) -> int | None:
         return None
     return round(chain.payload.pick_up_s * scenario.controller.rate_hz)
 
-
-def on_limit(us, limits) -> bool:
-    """Whether any joint's command sits on its torque limit (the saturation block's test)."""
-    for u, limit in zip(us, limits, strict=True):
-        if u == limit or u == -limit:
-            return True
-    return False
