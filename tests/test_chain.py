@@ -208,3 +208,15 @@ def test_on_the_link_the_n_joint_loop_agrees_with_the_analytic_one():
     assert fd.max_pole_magnitude == pytest.approx(exact.max_pole_magnitude, rel=2e-5)
     assert fd.growth_rate_per_s == pytest.approx(exact.growth_rate_per_s, rel=5e-3)
     assert fd.dominant_frequency_hz == pytest.approx(exact.dominant_frequency_hz, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("command", "fragment"),
+    [("design", "each joint of a chain has its own Q"), ("datasheet", "a datasheet is of one joint")],
+)
+def test_the_commands_that_answer_for_one_joint_refuse_a_chain_in_one_line(tmp_path, command, fragment):
+    from cli_helpers import assert_one_error_line, run_cli
+
+    code, _, stderr = run_cli(command, "arm2_horizontal_hinf", "--out", tmp_path / "out")
+    assert_one_error_line(code, stderr, fragment)
+    assert not (tmp_path / "out").exists()

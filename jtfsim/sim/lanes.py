@@ -1,7 +1,8 @@
-"""What the lockstep engines share: threads, pipelines, padded lane signals and the Batch call.
+"""The lockstep engine's machinery: threads, pipelines, padded lane signals and the Batch call.
 
-`jtfsim.sim.lockstep` steps its lanes through a persistent `mujoco.batch.Batch`; both report a lane MuJoCo raised for as
-a `CaseFailure` and stop at the next block end once `cancel` is set.
+`jtfsim.sim.lockstep` steps its lanes through a persistent `mujoco.batch.Batch`; a lane MuJoCo
+raised for is reported as a `CaseFailure`, and a run stops at the next block end once `cancel`
+is set.
 """
 
 from __future__ import annotations

@@ -4,9 +4,9 @@ The one-joint sweeps compare each boundary found in simulation with the sampled 
 (`jtfsim.linear.sampled.critical_load_inertias`), which is one-joint. An arm sweep compares
 with the arm's sampled closed loop instead, through one function (the hook):
 
-    jtfsim.linear.mechanism.closed_loop(setup: ArmSetup) -> loop
+    jtfsim.linear.mechanism.closed_loop(setup: Setup) -> loop
 
-the coupled loop of both joints' laws and the arm linearised where the compiled arm starts,
+the coupled loop of every joint's law and the chain linearised where the compiled chain starts,
 with ``loop.max_pole_magnitude`` (z-plane: stable below 1) and ``loop.dominant_frequency_hz``.
 It is imported when a comparison is to be made; where it does not exist the groups say so in
 ``linear_error`` and the boundaries are the simulation's alone. Any swept axis works: the

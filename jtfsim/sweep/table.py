@@ -16,14 +16,12 @@ from jtfsim.sweep.spec import SweepFile, canonical
 TABLE_METRICS = ("stable", "rms_error_rad", "max_abs_error_rad", "growth_rate_per_s", "divergence")
 TABLE_DESIGN = ("gamma", "achieved_norm")  # empty without an H-infinity Q
 JOINT_METRICS = ("stable", "rms_error_rad", "max_abs_error_rad", "growth_rate_per_s")
-ARM_JOINTS = (1, 2)
 
 
 def joint_columns(cases: Sequence[Case]) -> list[str]:
-    """The per-joint columns of a sweep over the arm (none for the joint's)."""
-    if not any(c.scenario is not None and c.scenario.chain is not None for c in cases):
-        return []
-    return [f"{name}_{joint}" for joint in ARM_JOINTS for name in JOINT_METRICS]
+    """The per-joint columns of a sweep over a chain (none for the link's): one set per joint."""
+    joints = max((c.scenario.n_joints for c in cases if c.scenario is not None and c.scenario.chain is not None), default=0)
+    return [f"{name}_{joint}" for joint in range(1, joints + 1) for name in JOINT_METRICS]
 
 
 def table(spec: SweepFile, cases: Sequence[Case], log: CaseLog) -> tuple[list[str], list[dict[str, Any]]]:
