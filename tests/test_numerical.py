@@ -10,6 +10,7 @@ from conftest import SCENARIOS
 
 from jtfsim import results, scenario, setup
 from jtfsim.controller import DiscreteFilter, PidJtf
+from jtfsim.controller.law import JointLaws
 from jtfsim.sim import lockstep, single
 from jtfsim.sim.result import VERDICTS
 
@@ -88,7 +89,9 @@ def test_a_nan_filter_output_ends_the_run_at_its_tick():
     compiled = setup.compile(scenario.from_dict({"duration_s": 0.2}))
     nan_q = DiscreteFilter((math.nan,), (1.0,), compiled.torque_filter.dt)
     limit = compiled.scenario.actuator.torque_limit
-    broken = dataclasses.replace(compiled, torque_filter=nan_q, law=PidJtf(compiled.pid, nan_q, limit))
+    law = PidJtf(compiled.pid, nan_q, limit)
+    joint = dataclasses.replace(compiled.joints[0], torque_filter=nan_q, law=law)
+    broken = dataclasses.replace(compiled, joints=(joint,), law=JointLaws((law,)))
     one, (lane,) = single.run(broken), lockstep.run_batch([broken])
     assert one.metrics.verdict == "non_finite" and one.metrics.final_time_s == 0.0
     assert lane.metrics == one.metrics

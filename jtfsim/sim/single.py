@@ -82,7 +82,7 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
     block, blocks_to_limit_cycle = monitor.block_ticks, monitor.blocks_to_limit_cycle
     saturated_in_block, saturated_blocks, until_block_end = False, 0, block
     step, update = mujoco.mj_step, law.update
-    log: list[list[float]] = []
+    log: list[tuple[float, ...]] = []
     ending = Ending("", n_ticks)
     for k in range(n_ticks):
         if k == pick_up:
@@ -108,7 +108,7 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
         row += us
         for adr in motor_states:
             row.append(act.item(adr))
-        log.append(row)
+        log.append(tuple(row))  # a tuple: the log's memory is what limits.py budgets
         for at, own, out, rotor_dof, state in logging:
             out.append(channel_values(own, row[at], qvel.item(rotor_dof), act.item(state)))
         failed = None
