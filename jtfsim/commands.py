@@ -16,7 +16,6 @@ from jtfsim import console, formats, limits, outputs, results, scenario, setup
 from jtfsim.errors import JtfsimError
 from jtfsim.experiment_command import experiment  # noqa: F401 - cli runs commands by name
 from jtfsim.joint_commands import datasheet, excitation, identify  # noqa: F401 - cli runs commands by name
-from jtfsim.scenario.strict import INERTIA_RANGE
 from jtfsim.sim import single
 
 
@@ -50,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         if figures is not None:
             from jtfsim import plots
             from jtfsim.plots import runs as run_plots
-            from jtfsim.sim.per_joint import joint_series
+            from jtfsim.sim.channels import joint_series
 
             for suffix, title, ts, verdict in joint_series(result):
                 plots.save(run_plots.tracking_error(ts, title, verdict), stage / f"tracking_error{suffix}", figures)
@@ -111,6 +110,7 @@ def reproduce(args: argparse.Namespace) -> int:
             overrides=overrides,
             progress=step,
             extra=extra,
+            limits=limits.Limits.of(args.allow_large),
         )
     with outputs.writing(target, "reproduce") as stage:
         if args.video:
@@ -164,7 +164,22 @@ def design(args: argparse.Namespace) -> int:
             f"Tustin mismatch {100 * summary['mismatch']:.2g} % below {summary['mismatch_below_hz']:g} Hz"
             + ("" if args.out is None else f" -> {args.out}"),
         )
+        console.summary(args, design_check_line(summary["check"]))
     return 0
+
+
+def design_check_line(check: dict) -> str:
+    """One line on the design where it runs: its discretisation, the sampled loop at the design
+    loads, and the objective its Q(z) meets up to Nyquist."""
+    loads = check["design_loads"] or []
+    where = (
+        f"sampled loop stable at its {len(loads)} design loads "
+        f"{min(c['load_inertia'] for c in loads):.4g}-{max(c['load_inertia'] for c in loads):.4g} kg m^2 "
+        f"(slowest mode {max(c['growth_rate_per_s'] for c in loads):+.2f} /s)"
+        if loads
+        else "no design loads (its W1 does not depend on the load)"
+    )
+    return f"  {check['discretisation']}: {where}; objective with Q(z) up to Nyquist {check['discrete_norm']:.4g}"
 
 
 def analyze(args: argparse.Namespace) -> int:
@@ -177,9 +192,7 @@ def analyze(args: argparse.Namespace) -> int:
 
         return analyze_arm(args, scen, figures)
     lo, hi = args.inertia_range
-    low, high = INERTIA_RANGE  # the load inertias a scenario may have
-    if not low <= lo < hi <= high:
-        raise JtfsimError(f"--inertia-range {lo:g} {hi:g}: need {low:g} <= LO < HI <= {high:g} kg m^2")
+    limits.check_inertia_range((lo, hi), "--inertia-range")
     limits.check_grid_points(args.grid_points, limits.Limits.of(args.allow_large))
     target = None if args.out is None else outputs.check(args.out, kind="analyze", overwrite=args.overwrite)
     q = setup.torque_filter(scen)[0]
@@ -235,12 +248,8 @@ def sweep(args: argparse.Namespace) -> int:
 
     def write_figures(result) -> None:
         from jtfsim import plots
-        from jtfsim.plots import sweep as sweep_plots
 
-        made = sweep_plots.figures(
-            result.rows, result.boundaries.to_json(), result.swept, sampled=result.sampled
-        )
-        plots.save_all(made, result.out_dir, figures)
+        plots.save_all(result.figures(), result.out_dir, figures)
 
     result = run_sweep(
         args.sweep,

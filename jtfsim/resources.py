@@ -16,7 +16,7 @@ MODEL_FILE = "joint.xml"
 
 
 def model_file(name: str = MODEL_FILE) -> Traversable:
-    """A shipped MJCF model: the joint's (default) or the two-link arm's (``arm2.xml``)."""
+    """A shipped MJCF model: the joint's (default) or the chain's scene (``chain.xml``)."""
     return resources.files("jtfsim.models") / name
 
 

@@ -18,13 +18,15 @@ import mujoco
 import numpy as np
 
 from jtfsim.controller import DiscreteFilter, PidGains, PidJtf, UserLaw
-from jtfsim.controller.law import JointLaws
+from jtfsim.controller.joint_laws import JointLaws
 from jtfsim.controller.observer import PidCompensated
 from jtfsim.errors import JtfsimError
 from jtfsim.hinf.cache import DesignCache, default_cache, design_key
+from jtfsim.hinf.check import check_run_load
 from jtfsim.hinf.result import TorqueFilterDesign
 from jtfsim.plant import observers
 from jtfsim.plant.mjcf import MechanismModel, build
+from jtfsim.plant.parameters import refuse_arm
 from jtfsim.scenario import Gain, Hinf, Scenario, TransferFunction, signals
 
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -184,6 +186,7 @@ def torque_filter(
     design = hinf_design(scenario, cache)
     if not design.stable:
         raise JtfsimError("controller.torque_feedback.hinf: the designed Q is unstable; change w1/w2")
+    check_run_load(scenario, design)  # the design's loads were checked when it was made
     return design.q_discrete, design
 
 
@@ -202,6 +205,7 @@ def fixed_torque_feedback(scenario: Scenario) -> tuple[list[float], list[float]]
 
 def hinf_design(scenario: Scenario, cache: DesignCache | None = None) -> TorqueFilterDesign:
     """The scenario's H-infinity design, from the cache or synthesised (and then cached)."""
+    refuse_arm(scenario)  # a cached design must not answer for a chain either (its joints' do)
     cache = default_cache() if cache is None else cache
     key = design_key(scenario)
     found = cache.get(key, scenario)
@@ -222,7 +226,8 @@ def place_on_reference(d: mujoco.MjData, rotor_qpos: int, rotor_dof: int, scenar
     controller as if it had been tracking all along: the filtered derivative of c r - y at its
     steady value kd (c - 1) rate, the integrator holding what that, the proportional term's
     kp (b - 1) r and the rotor friction need (no gravity model; the paper's ramp experiment
-    assumes the joint already follows the ramp).
+    assumes the joint already follows the ramp). With no integrator, ki = 0, there is nothing
+    to hold it and it stays empty.
     """
     rate0 = signals.reference_rate(scenario.reference, 0.0)
     d.qpos[rotor_qpos] = r0
@@ -231,4 +236,4 @@ def place_on_reference(d: mujoco.MjData, rotor_qpos: int, rotor_dof: int, scenar
     weight = pid.setpoint_weight
     derivative = pid.kd * (weight.d - 1.0) * rate0
     integral = scenario.plant.rotor.damping * rate0 - derivative - pid.kp * (weight.p - 1.0) * r0
-    return (r0, r0, integral, derivative)
+    return (r0, r0, integral if pid.ki > 0 else 0.0, derivative)

@@ -10,7 +10,7 @@ from conftest import SCENARIOS
 
 from jtfsim import results, scenario, setup
 from jtfsim.controller import DiscreteFilter, PidJtf
-from jtfsim.controller.law import JointLaws
+from jtfsim.controller.joint_laws import JointLaws
 from jtfsim.sim import lockstep, single
 from jtfsim.sim.result import VERDICTS
 

@@ -26,6 +26,14 @@ class Design:
     both python-control transfer functions from the measured sensor torque tau_s [N m] to
     the torque added to the command [N m]; ``record`` is the plain-data design
     (`TorqueFilterDesign`) that the cache stores.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario whose ``controller.torque_feedback.hinf`` spec was designed for.
+    record : TorqueFilterDesign
+        The design as plain data: Q's coefficients and sections, gamma, the achieved norm,
+        the spec and what was verified.
     """
 
     scenario: Scenario
@@ -95,6 +103,31 @@ class Design:
             II transposed).
         """
         return export.c_header(self.record, name)
+
+    def plot(self):
+        """The design's key figure: |S_t| and |chi| for none, unity and this Q (what ``--out`` saves
+        as ``sensitivity``).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from jtfsim.plots import design as design_plots
+
+        return design_plots.design_figures(self.scenario, self.record)["sensitivity"]
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: gamma, the achieved norm, the order, then `plot`'s figure."""
+        from jtfsim.plots import inline
+
+        rows = [
+            ("gamma (Padé actuator)", self.gamma),
+            ("achieved norm (exact delay)", self.achieved_norm),
+            ("order of Q", self.order),
+            ("stable", self.stable),
+            ("W1", self.record.w1_kind),
+        ]
+        return inline.card(f"Design: {self.scenario.name}", rows, self.plot())
 
     def to_json(self) -> dict[str, Any]:
         """The design as plain data (`TorqueFilterDesign.from_json` reads it back)."""

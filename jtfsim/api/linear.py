@@ -5,48 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
-from jtfsim import setup
+from jtfsim.api import chains
+from jtfsim.api.chains import built_law
 from jtfsim.api.designs import continuous_q, torque_filter_of
 from jtfsim.api.scenarios import ScenarioLike, check_arguments, load_scenario, one_joint
 from jtfsim.errors import JtfsimError
-from jtfsim.linear import analysis, arm_analysis, mechanism, models
+from jtfsim.linear import analysis, models
 from jtfsim.plant import transfer
-
-
-def _built_law(scenario, law: Any):
-    """A user's law object as a built law over the scenario's joints (None: the scenario's own)."""
-    if law is None:
-        return None
-    from jtfsim.controller import UserLaw
-
-    limits = tuple(scenario.joint(i).actuator.torque_limit for i in range(1, scenario.n_joints + 1))
-    return UserLaw(law, limits, scenario.control_period_s)
-
-
-def _chain_system(s, q: Any, load_inertia: float | None, law: Any):
-    """A chain's sampled closed loop (`jtfsim.linear.mechanism`) as a ``control.StateSpace``."""
-    import control
-
-    for name, value in (("q", q), ("load_inertia", load_inertia)):
-        if value is not None:
-            raise JtfsimError(f"{name}: a chain's loop runs each joint's own Q at its own load; leave {name} out")
-    compiled = setup.compile(s)
-    if law is not None:
-        compiled = compiled.with_law(law)
-    loop = mechanism.sampled_loop(compiled)
-    n = s.n_joints
-    return control.ss(
-        loop.a,
-        loop.b,
-        loop.c,
-        np.zeros((n, n)),
-        loop.dt,
-        inputs=[f"r_{i}" for i in range(1, n + 1)],
-        outputs=[f"theta_{i}" for i in range(1, n + 1)],
-        name=s.name.replace(".", "_"),
-    )
 
 
 def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | None = None, law: Any = None):
@@ -106,8 +71,8 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
     check_arguments(load_inertia=load_inertia)
     s = load_scenario(scenario)
     if s.chain is not None:
-        return _chain_system(s, q, load_inertia, law)
-    built = _built_law(s, law)
+        return chains.chain_system(s, q, load_inertia, law)
+    built = built_law(s, law)
     return models.closed_loop_system(s, None if built else torque_filter_of(s, q), load_inertia, law=built)
 
 
@@ -141,9 +106,56 @@ def pid_loop(scenario: ScenarioLike, *, joint: int | None = None):
     return models.pid_loop_system(one_joint(load_scenario(scenario), joint, "pid_loop"))
 
 
+def sampled_loop(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | None = None, law: Any = None):
+    """The loop the simulation runs as discrete python-control objects: the loop, S_t(z), S_d(z), L(z).
+
+    Sampled exactly at the control period (hold, exact delay, no Padé), as `linearize`; these
+    are the models behind `jtfsim analyze` and the figures' model curves, where
+    `transfer_functions` gives the paper's continuous approximations of them.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, pathlib.Path or dict
+        The loop (anything `load_scenario` accepts).
+    q : optional
+        The torque filter, as in `linearize` (None: the scenario's own).
+    load_inertia : float, optional
+        Replace the load inertia [kg m^2].
+    law : object, optional
+        A user's control law with a ``realisation(dt)`` (then `q` is not used; S_d and L are
+        the scenario's PID's).
+
+    Returns
+    -------
+    jtfsim.linear.discrete_models.SampledModels
+        ``loop`` (``control.StateSpace``; inputs ``r`` [rad], ``tau_ext`` the link torque,
+        ``tau_rotor`` a torque on the rotor, ``sensor_noise`` [N m]; outputs ``theta`` [rad],
+        ``tau_s``, ``u`` [N m], ``error`` [rad]); ``S_t`` = theta/tau_s under a link torque and
+        ``S_d``, the same with no torque feedback (``control.TransferFunction``); ``L`` =
+        C(z) H M broken at the error, whose ``control.margin`` is `jtfsim analyze`'s. All
+        discrete, ``dt`` the control period [s].
+
+    Examples
+    --------
+    >>> import control
+    >>> m = sampled_loop({"controller": {"torque_feedback": "unity"}})
+    >>> m.loop.dt, m.loop.input_labels
+    (0.001, ['r', 'tau_ext', 'tau_rotor', 'sensor_noise'])
+    >>> round(float(control.stability_margins(m.L, method="frd")[1]))  # analyze's phase margin [deg]
+    38
+    """
+    from jtfsim.linear import discrete_models
+
+    check_arguments(load_inertia=load_inertia)
+    s = load_scenario(scenario)
+    built = built_law(s, law)
+    return discrete_models.sampled_models(s, None if built else torque_filter_of(s, q), load_inertia, law=built)
+
+
 @dataclass(frozen=True)
 class PaperTransferFunctions:
-    """The paper's continuous transfer functions of one scenario (``control.TransferFunction``).
+    """The paper's continuous transfer functions of one scenario: continuous approximations
+    (no hold, a Padé delay) of the sampled loop the simulation runs (`sampled_loop`).
 
     M = theta/tau_n, the rotor (eq. 7); H = tau_d/u, the actuator with a Padé delay; C, the
     continuous PID; Q, the torque filter; S_d = -M/(1 + C H M), the disturbance sensitivity
@@ -151,6 +163,25 @@ class PaperTransferFunctions:
     disturbance sensitivity with torque feedback (the paper's eq. 8 defines S_t = theta/tau_s
     and writes S_d chi: with its own eq. 3 the sign is lost there; docs/model.md §1); Lambda = tau_s/tau_n, the rotor-load transfer
     function (eq. 9).
+
+    Attributes
+    ----------
+    M : control.TransferFunction
+        theta/tau_n, the rotor (eq. 7).
+    H : control.TransferFunction
+        tau_d/u, the actuator: first-order lag, Padé delay.
+    C : control.TransferFunction
+        The continuous PID, u/(r - theta).
+    Q : control.TransferFunction
+        The torque filter, from tau_s to the torque added to the command.
+    S_d : control.TransferFunction
+        -M/(1 + C H M), the position loop's disturbance sensitivity (eq. 3).
+    chi : control.TransferFunction
+        H Q - 1 (eq. 4).
+    S_t : control.TransferFunction
+        theta/tau_s = -S_d chi, the disturbance sensitivity with torque feedback (eq. 8).
+    Lambda : control.TransferFunction
+        tau_s/tau_n, the rotor-load transfer function (eq. 9).
     """
 
     M: Any
@@ -171,11 +202,14 @@ def transfer_functions(
     pade_order: int = 3,
     joint: int | None = None,
 ) -> PaperTransferFunctions:
-    """The paper's continuous transfer functions M, H, C, Q, S_d, chi, S_t and Lambda.
+    """The paper's continuous transfer functions M, H, C, Q, S_d, chi, S_t and Lambda: continuous approximations.
 
     Continuous-time, as the paper writes them: no hold, the delay as a Padé approximant (a
-    python-control object cannot hold an exact delay). For the loop the simulation runs,
-    exact delay and sampling included, use `linearize`.
+    python-control object cannot hold an exact delay). They approximate the loop the
+    simulation runs, and differ from it: on the default joint C H M's margins are 12.6 dB /
+    41.5 deg against the sampled loop's 10.2 dB / 37.8 deg, and with unity feedback S_t lies up
+    to 2.9 dB from the sampled S_t(z) below 400 Hz. For the loop the simulation runs, exact delay and sampling included, use
+    `sampled_loop` (S_t(z), S_d(z), L(z)) or `linearize`.
 
     Parameters
     ----------
@@ -254,6 +288,54 @@ SIGNALS = {
 }
 
 
+class Analysis(dict):
+    """The report of `analyze`: the JSON of ``jtfsim analyze`` as a dict, which a notebook shows
+    as a table with the largest closed-loop pole against load inertia (`plot`)."""
+
+    def __init__(self, report: dict[str, Any], scenario, torque_filter, inertia_range, built_law) -> None:
+        super().__init__(report)
+        self._loop = (scenario, torque_filter, tuple(inertia_range), built_law)
+
+    def plot(self):
+        """The largest closed-loop pole magnitude against load inertia, the transitions marked.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Raises
+        ------
+        JtfsimError
+            The analysis of a user's law (only the scenario's own law is drawn).
+        """
+        from jtfsim.plots import analysis as analysis_plots
+
+        scenario, torque_filter, inertia_range, built_law = self._loop
+        if built_law is not None:
+            raise JtfsimError("plot: an analysis of a user's law has no figure (the scenario's own law has)")
+        return analysis_plots.stability_vs_inertia(scenario, torque_filter, inertia_range, self["critical_load_inertia"])
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: stability, the dominant pole, the margins, the transitions, the figure."""
+        from jtfsim.plots import inline
+
+        margins = self.get("pid_margins") or {}
+        transitions = "; ".join(
+            f"becomes {t['becomes']} at {t['load_inertia']:.4g} kg m²" for t in self.get("critical_load_inertia", [])
+        )
+        rows = [
+            ("stable", self.get("stable")),
+            ("largest pole |z|", self.get("max_pole_magnitude")),
+            ("dominant frequency [Hz]", self.get("dominant_frequency_hz")),
+            ("growth rate [1/s]", self.get("growth_rate_per_s")),
+            ("PID gain margin [dB]", margins.get("gain_margin_db")),
+            ("PID phase margin [°]", margins.get("phase_margin_deg")),
+            ("load-inertia transitions", transitions or "none in the range"),
+        ]
+        figure = None if self._loop[3] is not None else self.plot()
+        return inline.card(f"Analysis: {self._loop[0].name}", rows, figure)
+
+
 def analyze(
     scenario: ScenarioLike,
     q: Any = None,
@@ -261,7 +343,7 @@ def analyze(
     grid_points: int = 60,
     *,
     law: Any = None,
-) -> dict[str, Any]:
+) -> Analysis:
     """The linear report of `jtfsim analyze`: stability, dominant pole, PID margins, load boundaries.
 
     Parameters
@@ -279,11 +361,12 @@ def analyze(
 
     Returns
     -------
-    dict
-        ``stable``, ``max_pole_magnitude``, ``dominant_frequency_hz`` [Hz],
+    Analysis
+        A dict: ``stable``, ``max_pole_magnitude``, ``dominant_frequency_hz`` [Hz],
         ``growth_rate_per_s`` [1/s], ``pid_margins`` (``gain_margin_db``,
         ``phase_margin_deg``, ``crossover_hz``...), ``critical_load_inertia`` (a list of
-        ``{load_inertia, becomes, dominant_frequency_hz}``): the JSON of ``jtfsim analyze``.
+        ``{load_inertia, becomes, dominant_frequency_hz}``): the JSON of ``jtfsim analyze``;
+        ``plot()`` draws the largest pole against load inertia.
 
     Raises
     ------
@@ -299,9 +382,8 @@ def analyze(
     check_arguments(inertia_range=inertia_range, grid_points=grid_points)
     s = load_scenario(scenario)
     if s.chain is not None:
-        if q is not None or law is not None:
-            raise JtfsimError("q, law: a chain's report is of its own laws (linearize takes a user's law)")
-        return arm_analysis.analyze(setup.compile(s), setup.compile)
-    built = _built_law(s, law)
+        return chains.chain_analysis(s, q, law)
+    built = built_law(s, law)
     q_filter = None if built else torque_filter_of(s, q)
-    return analysis.analyze(s, q_filter, tuple(inertia_range), grid_points, law=built)
+    report = analysis.analyze(s, q_filter, tuple(inertia_range), grid_points, law=built)
+    return Analysis(report, s, q_filter, inertia_range, built)

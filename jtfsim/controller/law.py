@@ -14,19 +14,25 @@ defined once:
 
 A user's law is a plain Python object with ``update(m)``, where ``m`` is a `Measurement`
 (``t``, and ``r``, ``theta``, ``tau_s`` as arrays with one entry per joint), returning the
-commanded torque (a float or one entry per joint); ``reset()`` (optional) is called before
-a run; ``realisation(dt)`` (optional) returns a `Realisation`. `UserLaw` adapts it. numpy only.
+commanded torque (a float or one entry per joint); ``reset(start)`` (optional; ``reset()``
+also works) is called before the first tick with a `LawStart`, the start state the built-in law
+is given (so a user law can start bumplessly exactly as it does); ``realisation(dt)``
+(optional) returns a `Realisation`. `UserLaw` adapts it. numpy only.
 """
 
 from __future__ import annotations
 
 import copy
+import inspect
+import math
+import numbers
+import sys
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from jtfsim.errors import JtfsimError
+from jtfsim.errors import JtfsimError, one_line
 
 #: the law's inputs per joint, in this order: the reference and the two sampled measurements
 LAW_INPUTS = ("r", "theta", "tau_s")
@@ -41,6 +47,37 @@ class Measurement:
     r: np.ndarray
     theta: np.ndarray
     tau_s: np.ndarray
+
+
+@dataclass(frozen=True)
+class LawStart:
+    """The start state the built-in law gets before its first tick, offered to every law's ``reset(start)``.
+
+    With ``scenario.start_on_reference`` (``preset`` True) the rotor starts on its reference
+    ``r`` at the reference's rate, and the built-in PID as if it had been tracking it: its
+    integrator holds ``integral`` (what the setpoint weights and the rotor friction need; 0 with
+    no integrator, ki = 0, so a P or PD law is exactly that from the first tick) and its filtered
+    derivative ``derivative``. Otherwise (``preset`` False) the built-in law starts empty, and
+    ``r`` and ``theta`` are the first tick's. Arrays of one entry per joint [rad, N m].
+    """
+
+    r: np.ndarray
+    theta: np.ndarray
+    integral: np.ndarray
+    derivative: np.ndarray
+    preset: bool
+
+
+def _reset(law: Any, start: LawStart) -> None:
+    """``law.reset(start)``, or ``law.reset()`` for a reset that takes no argument, or nothing."""
+    reset = getattr(law, "reset", None)
+    if reset is None:
+        return
+    try:
+        takes_start = bool(inspect.signature(reset).parameters)
+    except (TypeError, ValueError):  # no signature to read (a builtin): call it as it was always called
+        takes_start = False
+    reset(start) if takes_start else reset()
 
 
 @dataclass(frozen=True)
@@ -82,142 +119,158 @@ def _clip(u: float, limit: float) -> float:
     return limit if u > limit else -limit if u < -limit else u
 
 
-class _UserKernel:
-    """One user-law instance on the engines' per-tick call: builds the `Measurement`, clips."""
+# a command beyond this has overflowed in all but name: its square (a cost, a power) is inf
+# in float64. Such a command, an infinite one and one too large for a float (10**400) end
+# the run as `non_finite` (jtfsim.sim.monitor); they are never clipped to the limit.
+OVERFLOWED_COMMAND = math.sqrt(sys.float_info.max)
 
-    __slots__ = ("_law", "limits", "_dt", "_k")
+
+def law_name(law: Any) -> str:
+    """How messages name a user's law: its class."""
+    return law.__name__ if isinstance(law, type) else type(law).__name__
+
+
+def _brief(value: Any) -> str:
+    """A returned value, short enough for a one-line message (a generator's repr included)."""
+    text = one_line(repr(value), 40)
+    return f"{type(value).__name__} {text}"
+
+
+def _one_command(value: Any, name: str) -> float:
+    """The single joint's command in `value` (a real number or one entry of an array), as a
+    float; NaN if it is a number too large for a float. Anything else is a one-line error."""
+    try:
+        found = np.asarray(value)
+    except Exception:  # an array-like whose conversion raises
+        raise _not_a_torque(value, name) from None
+    if found.size != 1:
+        if found.dtype.kind in "iuf":
+            raise JtfsimError(f"law {name}: update(m) returned {found.size} commands for 1 joint")
+        raise _not_a_torque(value, name)
+    if found.dtype.kind in "iuf":
+        return float(found.reshape(-1)[0])
+    item = found.reshape(-1)[0]
+    if found.dtype.kind != "O" or not isinstance(item, numbers.Real) or isinstance(item, bool):
+        raise _not_a_torque(value, name)
+    try:
+        return float(item)  # a Fraction, or an int numpy keeps as an object
+    except OverflowError:
+        return math.nan  # an int beyond float64 (10**400): not representable, so not finite
+    except Exception:
+        raise _not_a_torque(value, name) from None
+
+
+def _not_a_torque(value: Any, name: str) -> JtfsimError:
+    return JtfsimError(
+        f"law {name}: update(m) returned {_brief(value)}, not a torque: return a real number "
+        "(or an array of one per joint)"
+    )
+
+
+class _UserKernel:
+    """One user-law instance on the engines' per-tick call over every joint: builds the
+    `Measurement`, offers the start state to the law's reset before the first tick, checks the
+    commands, clips each to its joint's limit."""
+
+    __slots__ = ("_law", "limits", "_dt", "_k", "_name", "_presets")
 
     def __init__(self, law: Any, limits: tuple[float, ...], dt: float):
         self._law, self.limits, self._dt, self._k = law, limits, dt, 0
-        reset = getattr(law, "reset", None)
-        if reset is not None:
-            reset()
+        self._name = law_name(law)
+        self._presets: list[tuple[float, float, float, float] | None] = [None] * len(limits)
 
-    def preset(self, joint: int, *_: float) -> None:
-        """A user law starts from its own reset(); the PID's bumpless preset does not apply."""
+    def preset(self, joint: int, reference: float, theta: float, integral: float, derivative: float) -> None:
+        """The built-in law's bumpless start of one joint, offered to the user law's reset (`LawStart`)."""
+        self._presets[joint] = (reference, theta, integral, derivative)
+
+    def _start(self, m: Measurement) -> LawStart:
+        if all(p is not None for p in self._presets):
+            return LawStart(*(np.array(column) for column in zip(*self._presets, strict=True)), preset=True)
+        empty = np.zeros(len(self.limits))
+        return LawStart(m.r, m.theta, empty, empty.copy(), preset=False)
 
     def update(self, reference: list[float], theta: list[float], tau_s: list[float]) -> list[float]:
-        m = Measurement(self._k * self._dt, np.array(reference), np.array(theta), np.array(tau_s))
+        t = self._k * self._dt
+        m = Measurement(t, np.array(reference), np.array(theta), np.array(tau_s))
+        if self._k == 0:  # reset before the first tick, with the start the built-in law gets
+            try:
+                _reset(self._law, self._start(m))
+            except Exception as err:
+                raise JtfsimError(one_line(f"law {self._name}: reset() raised {type(err).__name__}: {err}")) from err
         self._k += 1
-        u = np.asarray(self._law.update(m), dtype=float).reshape(-1)
-        joints = len(self.limits)
-        if u.size != joints:
-            raise JtfsimError(f"law.update returned {u.size} commands for {joints} joint{'s' * (joints > 1)}")
-        return [_clip(x, limit) for x, limit in zip(u.tolist(), self.limits, strict=True)]
+        try:
+            returned = self._law.update(m)
+        except Exception as err:
+            raise JtfsimError(
+                one_line(f"law {self._name}: update(m) raised {type(err).__name__} at t = {t:g} s: {err}")
+            ) from err
+        if len(self.limits) == 1:
+            commands = [returned if type(returned) is float else _one_command(returned, self._name)]
+        else:
+            commands = _commands(returned, self._name, len(self.limits))
+        return [
+            _clip(u, limit) if -OVERFLOWED_COMMAND <= u <= OVERFLOWED_COMMAND else math.nan  # not finite: ends the run
+            for u, limit in zip(commands, self.limits, strict=True)
+        ]
 
 
-class _JointKernels:
-    """The joints' own built-in laws side by side, one per-tick kernel each."""
-
-    __slots__ = ("_kernels", "_one")
-
-    def __init__(self, kernels: list):
-        self._kernels = kernels
-        self._one = kernels[0].update if len(kernels) == 1 else None  # the link's one joint: no loop
-
-    def preset(self, joint: int, *state: float) -> None:
-        self._kernels[joint].preset(*state)
-
-    def update(self, reference: list[float], theta: list[float], tau_s: list[float]) -> list[float]:
-        if self._one is not None:
-            return [self._one(reference[0], theta[0], tau_s[0])]
-        return [k.update(r, th, ts) for k, r, th, ts in zip(self._kernels, reference, theta, tau_s, strict=True)]
+def _commands(value: Any, name: str, joints: int) -> list[float]:
+    """One command per joint from `value` (an array of `joints` real numbers), or a one-line error."""
+    try:
+        found = np.asarray(value)
+    except Exception:
+        raise _not_a_torque(value, name) from None
+    if found.dtype.kind not in "iuf":
+        raise _not_a_torque(value, name)
+    if found.size != joints:
+        raise JtfsimError(f"law {name}: update(m) returned {found.size} commands for {joints} joints")
+    return [float(x) for x in found.reshape(-1)]
 
 
 class LoopedLanes:
     """Lanes of per-tick kernels run one after the other: for laws without a vectorised form.
 
-    Each kernel is one lane's law over every joint; inputs and outputs are one lane array per joint.
+    Each kernel is one lane's law over every joint; inputs and outputs are one lane array per
+    joint. A lane whose law fails (raises, or returns what is not a command) commands NaN from
+    then on and keeps the one-line reason in `failures`: the engine ends that lane alone.
     """
 
-    def __init__(self, kernels: list, limits: np.ndarray):
-        self._kernels = kernels
+    def __init__(self, kernels: list, limits: np.ndarray, failures: dict[int, str] | None = None):
+        self._kernels = kernels  # None for a lane whose law failed before its first tick
         self._limits = limits  # (joints, lanes)
         self.at_limit = np.zeros(len(kernels), bool)
+        self.failures = {} if failures is None else failures
 
     def preset(self, lane: int, joint: int, *state: float) -> None:
-        self._kernels[lane].preset(joint, *state)
+        if self._kernels[lane] is not None:
+            self._kernels[lane].preset(joint, *state)
 
     def update(self, reference: list, theta: list, tau_s: list) -> list[np.ndarray]:
+        joints = self._limits.shape[0]
         rows = [
-            k.update(r, th, ts)
-            for k, r, th, ts in zip(
-                self._kernels,
-                np.array(reference).T.tolist(),
-                np.array(theta).T.tolist(),
-                np.array(tau_s).T.tolist(),
-                strict=True,
+            self._commands(lane, k, r, th, ts, joints)
+            for lane, (k, r, th, ts) in enumerate(
+                zip(
+                    self._kernels,
+                    np.array(reference).T.tolist(),
+                    np.array(theta).T.tolist(),
+                    np.array(tau_s).T.tolist(),
+                    strict=True,
+                )
             )
         ]
-        u = np.array(rows, dtype=float).reshape(len(self._kernels), -1).T
+        u = np.array(rows, dtype=float).reshape(len(self._kernels), joints).T
         self.at_limit = (np.abs(u) >= self._limits).any(axis=0)
         return list(u)
 
-
-class _JointLanes:
-    """Each joint's built-in laws over the lanes (its law class's ``lanes``), joint after joint."""
-
-    def __init__(self, per_joint: list):
-        self._per_joint = per_joint
-        self.at_limit = np.zeros(0, bool)
-
-    def preset(self, lane: int, joint: int, *state: float) -> None:
-        self._per_joint[joint].preset(lane, *state)
-
-    def update(self, reference: list, theta: list, tau_s: list) -> list[np.ndarray]:
-        out, at_limit = [], None
-        for laws, r, th, ts in zip(self._per_joint, reference, theta, tau_s, strict=True):
-            out.append(laws.update(r, th, ts))
-            at_limit = laws.at_limit if at_limit is None else at_limit | laws.at_limit
-        self.at_limit = at_limit
-        return out
-
-
-class JointLaws:
-    """The mechanism's law: each joint's built law, side by side (what a scenario's laws compile to)."""
-
-    name = "per_joint"
-
-    def __init__(self, laws: tuple):
-        self.laws = laws
-
-    @property
-    def kinds(self) -> tuple:
-        """What lanes of this law must share: each joint's law class."""
-        return tuple(type(law) for law in self.laws)
-
-    def kernel(self) -> _JointKernels:
-        return _JointKernels([law.kernel() for law in self.laws])
-
-    @classmethod
-    def lanes(cls, laws: list[JointLaws]) -> _JointLanes:
-        joints = range(len(laws[0].laws))
-        return _JointLanes([type(laws[0].laws[j]).lanes([law.laws[j] for law in laws]) for j in joints])
-
-    def realisation(self) -> Realisation | None:
-        """The joints' realisations side by side (block diagonal; inputs joint after joint)."""
-        parts = [law.realisation() for law in self.laws]
-        if any(p is None for p in parts):
-            return None
-        return block_diagonal(parts)
-
-
-def block_diagonal(parts: list[Realisation]) -> Realisation:
-    """Independent realisations, one per joint, as one: states, inputs and outputs joint after joint."""
-    if len(parts) == 1:
-        return parts[0]
-    n = [p.a.shape[0] for p in parts]
-    total = sum(n)
-    a, b = np.zeros((total, total)), np.zeros((total, 3 * len(parts)))
-    c, d = np.zeros((len(parts), total)), np.zeros((len(parts), 3 * len(parts)))
-    at = 0
-    for j, p in enumerate(parts):
-        block = slice(at, at + n[j])
-        a[block, block], b[block, 3 * j : 3 * j + 3] = p.a, p.b
-        c[j, block], d[j, 3 * j : 3 * j + 3] = p.c[0], p.d[0]
-        at += n[j]
-    states = tuple(f"joint{j + 1}.{s}" for j, p in enumerate(parts) for s in p.states)
-    return Realisation(a, b, c, d, parts[0].dt, states)
+    def _commands(self, lane: int, kernel, r, theta, tau_s, joints: int) -> list[float]:
+        if lane in self.failures:
+            return [math.nan] * joints
+        try:
+            return kernel.update(r, theta, tau_s)
+        except JtfsimError as err:
+            self.failures[lane] = str(err)
+            return [math.nan] * joints
 
 
 class UserLaw:
@@ -232,8 +285,8 @@ class UserLaw:
     name = "user"
 
     def __init__(self, law: Any, torque_limit: float | tuple[float, ...], dt: float):
-        if not callable(getattr(law, "update", None)):
-            raise JtfsimError(f"law: {type(law).__name__} has no update(m) method")
+        check_law(law)
+        copied_law(law)  # once before any run: a law that cannot be copied fails here, not mid-batch
         limits = (torque_limit,) if isinstance(torque_limit, float | int) else tuple(torque_limit)
         self.law, self.limits, self.dt = law, tuple(float(x) for x in limits), dt
 
@@ -242,11 +295,18 @@ class UserLaw:
         return (UserLaw, len(self.limits))
 
     def kernel(self) -> _UserKernel:
-        return _UserKernel(copy.deepcopy(self.law), self.limits, self.dt)
+        return _UserKernel(copied_law(self.law), self.limits, self.dt)
 
     @classmethod
     def lanes(cls, laws: list[UserLaw]) -> LoopedLanes:
-        return LoopedLanes([law.kernel() for law in laws], np.array([law.limits for law in laws]).T)
+        kernels, failures = [], {}
+        for lane, law in enumerate(laws):
+            try:
+                kernels.append(law.kernel())
+            except JtfsimError as err:  # its copy failed: that lane alone fails
+                kernels.append(None)
+                failures[lane] = str(err)
+        return LoopedLanes(kernels, np.array([law.limits for law in laws]).T, failures)
 
     def realisation(self) -> Realisation | None:
         make = getattr(self.law, "realisation", None)
@@ -256,10 +316,43 @@ class UserLaw:
         if not isinstance(found, Realisation):
             raise JtfsimError(f"law.realisation(dt) returned {type(found).__name__}, not a Realisation")
         if found.c.shape[0] != len(self.limits):
-            raise JtfsimError(
-                f"law.realisation(dt) has {found.c.shape[0]} command rows for {len(self.limits)} joints"
-            )
+            raise JtfsimError(f"law.realisation(dt) has {found.c.shape[0]} command rows for {len(self.limits)} joints")
         return found
+
+
+def check_law(law: Any) -> None:
+    """Refuse, in one line naming the law, an object the engines could not run as one."""
+    name = law_name(law)
+    if isinstance(law, type):
+        raise JtfsimError(f"law: {name} is a class; pass an instance of it, {name}()")
+    if not callable(getattr(law, "update", None)):
+        raise JtfsimError(f"law: {name} has no update(m) method")
+    for optional in ("reset", "realisation"):
+        found = getattr(law, optional, None)
+        if found is not None and not callable(found):
+            raise JtfsimError(
+                f"law {name}: {optional} is {type(found).__name__}, not a method: define {optional}(...) or remove it"
+            )
+
+
+def copied_law(law: Any) -> Any:
+    """A run's own deep copy of a user's law, or a one-line error saying why it has none."""
+    name = law_name(law)
+    try:
+        found = copy.deepcopy(law)
+    except Exception as err:
+        raise JtfsimError(
+            one_line(
+                f"law {name} cannot be deep-copied for a run ({type(err).__name__}: {err}): keep locks, "
+                "open files and modules out of its attributes, or give it a __deepcopy__ that returns a copy"
+            )
+        ) from err
+    if not callable(getattr(found, "update", None)):
+        raise JtfsimError(
+            f"law {name}: copy.deepcopy returned {type(found).__name__}, not a law with update(m): "
+            "its __deepcopy__ must return a copy of the law"
+        )
+    return found
 
 
 def realisation_of(law: Any) -> Realisation:

@@ -241,7 +241,7 @@ class _LockstepRun(LaneRun):
         for j in range(len(thetas)):
             th, ui = float(thetas[j][i]), float(us[j][i])
             if not (abs(float(self.ref[j][k, i]) - th) <= monitor.max_error_rad and ui == ui):
-                self.finish(i, self._result(i, monitor.error_exit(k, th, ui)))
+                self.finish(i, self._law_failure(i) or self._result(i, monitor.error_exit(k, th, ui)))
                 return True
         return False
 

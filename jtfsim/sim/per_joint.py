@@ -14,11 +14,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from jtfsim.sim.monitor import CHANNELS, Ending, Monitor
+from jtfsim.sim.channels import CHANNELS, JOINT_CHANNELS, joint_view
+from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import VERDICT_OF, RunMetrics, RunResult
-
-# per joint and tick, in this order; a chain's columns are these names with the joint's suffix _1, _2 ...
-JOINT_CHANNELS = ("reference", "theta", "theta_link", "tau_s", "tau_s_measured", "u", "tau_d")
 
 
 def columns(joint: int) -> tuple[str, ...]:
@@ -49,25 +47,6 @@ def result(setup, monitor: Monitor, ending: Ending, logged: list[dict[str, np.nd
     )
     kept = timeseries if keep_timeseries else {}
     return RunResult(scenario, xml, kept, combined(per_joint), joint_metrics=per_joint)
-
-
-def joint_view(timeseries: dict[str, np.ndarray], joint: int) -> dict[str, np.ndarray]:
-    """One joint's columns under the one-joint channel names (no disturbance logged: zeros)."""
-    view = {name: timeseries[f"{name}_{joint}"] for name in JOINT_CHANNELS}
-    view["t"] = timeseries["t"]
-    view["disturbance"] = timeseries.get(f"disturbance_{joint}", np.zeros_like(timeseries["t"]))
-    return {name: view[name] for name in CHANNELS}
-
-
-def joint_series(result: RunResult) -> list[tuple[str, str, dict[str, np.ndarray], str]]:
-    """(file suffix, title, one-joint time series, verdict) per joint: one for the link's run, N for a chain's."""
-    name, ts = result.scenario.name, result.timeseries
-    if not result.joint_metrics:
-        return [("", name, ts, result.metrics.verdict)]
-    return [
-        (f"_joint{i}", f"{name}, joint {i}", joint_view(ts, i), m.verdict)
-        for i, m in enumerate(result.joint_metrics, start=1)
-    ]
 
 
 def combined(per_joint: tuple[RunMetrics, ...]) -> RunMetrics:
