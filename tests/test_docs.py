@@ -58,7 +58,8 @@ def public_callables():
                 fields = [f.name for f in dataclasses.fields(obj)]
                 yield obj.__name__, fields, inspect.getdoc(obj)
             for name, member in vars(obj).items():
-                if not name.startswith("_") and inspect.isfunction(member):
+                # jtfsim's own methods (not pydantic's model_post_init, which private attributes bring)
+                if not name.startswith("_") and inspect.isfunction(member) and member.__module__.startswith("jtfsim"):
                     yield f"{obj.__name__}.{name}", _arguments(member), inspect.getdoc(member)
 
 
