@@ -15,7 +15,7 @@ from jtfsim.errors import JtfsimError
 
 
 def experiment(args: argparse.Namespace) -> int:
-    from jtfsim.experiments import report, reproduce
+    from jtfsim.experiments import report, report_front, reproduce
 
     if args.list:
         for name, experiments in reproduce.NAMED.items():
@@ -54,9 +54,8 @@ def experiment(args: argparse.Namespace) -> int:
                 e.video(rep.sections[e.name], stage / e.video_name)
             names = filmed[0].video_name
         report.write(rep, stage, figures, names)
-    claims = rep.summary["claims"]
-    failed = report.failed_claims(rep.summary)
     if args.json:
         console.print_json({"out": str(out), "report": str(out / "report.md"), "summary": rep.summary})
-    console.summary(args, f"{args.name}: {len(claims) - len(failed)} of {len(claims)} claims hold -> {out / 'report.md'}")
+    held, note = report_front.tally(rep.summary)
+    console.summary(args, f"{args.name}: {held} claims hold{note} -> {out / 'report.md'}")
     return 0

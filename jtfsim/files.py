@@ -4,6 +4,8 @@ Every file jtfsim reads back (a manifest, a design-cache entry, a sweep's log an
 run directory for `render` or `view`) is read with `read_regular`: a regular file reached
 without a symbolic link as its last component, opened without blocking (a FIFO cannot
 hang the reader) and read within a size cap (a link to /dev/zero cannot fill memory). A
+user's input (a scenario, a sweep file, a log) is opened with `open_input`, the same check
+with links followed: a regular file, opened without blocking, refused above its size cap. A
 file written or appended in place (a sweep's log and lock) is opened with `open_in_place`:
 never through a link, never a FIFO or device, never a file with a second hard link. Both
 refuse with `NotOurFile`, an OSError, so whoever already treats an unreadable file as
@@ -76,6 +78,40 @@ def read_regular(path: str | Path, limit: int) -> bytes:
     return b"".join(chunks)
 
 
+def open_input(path: str | Path, limit: int):
+    """A binary file object on the user's input at `path` (links followed): a regular file of at
+    most `limit` bytes, opened without blocking so that a FIFO cannot hang the reader.
+
+    NotOurFile (an OSError) for a FIFO, device, directory or a file above `limit` bytes; the
+    other OSErrors of open as they come (FileNotFoundError, PermissionError, ...).
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | _NONBLOCK | _CLOEXEC)
+    except OSError as err:
+        if err.errno == errno.ENXIO:  # a socket
+            raise _refuse(path, "is not a regular file") from None
+        raise
+    try:
+        size = _check_regular(fd, path, single_link=False).st_size
+        if size > limit:
+            raise _refuse(path, f"larger than {limit} bytes", errno.EFBIG)
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_input(path: str | Path, limit: int) -> bytes:
+    """The bytes of the user's input at `path`, through `open_input` (a file growing past `limit`
+    while it is read is refused too)."""
+    with open_input(path, limit) as handle:
+        raw = handle.read(limit + 1)
+    if len(raw) > limit:
+        raise _refuse(path, f"larger than {limit} bytes", errno.EFBIG)
+    return raw
+
+
 def open_in_place(path: str | Path, mode: str = "a"):
     """A binary file object on `path` for appending ("a") or reading and writing ("r+"), created
     if missing; NotOurFile if it is a link, not a regular file, or hard-linked elsewhere."""
@@ -129,4 +165,43 @@ def refuse_planted(directory: Path, entries: list[str], where: str) -> None:
         what = "a symbolic link" if stat.S_ISLNK(st.st_mode) else "not a regular file, or hard-linked"
         raise JtfsimError(
             f"{where}: {one_line(name, 80)} is {what}, which jtfsim did not write; remove it or choose another --out"
+        )
+
+
+def refuse_links(path: str | Path, where: str) -> None:
+    """Refuse an output path with a symbolic link among its components, as given (a relative path's
+    from the working directory): jtfsim never writes through a link, not even a parent's."""
+    given = Path(os.path.normpath(path))
+    current = Path(given.anchor) if given.is_absolute() else Path(os.getcwd())
+    parts = given.parts[1:] if given.is_absolute() else given.parts
+    for i, part in enumerate(parts):
+        current = current / part
+        if current.is_symlink():
+            if i == len(parts) - 1:
+                raise JtfsimError(f"{where}: is a symbolic link; give the directory or file itself")
+            raise JtfsimError(
+                f"{where}: goes through the symbolic link {one_line(str(current), 120)}; jtfsim never writes "
+                f"through a link: give the path it points to ({one_line(os.path.realpath(current), 120)})"
+            )
+
+
+def refuse_inputs(path: str | Path, inputs, where: str) -> None:
+    """Refuse an output that is, contains or lies inside one of the command's `inputs` (files or
+    directories it reads; links resolved): replacing the output would destroy what it is made from."""
+    out = Path(os.path.realpath(path))
+    for given in inputs:
+        if given is None or not os.path.lexists(given):
+            continue  # not a path (a shipped scenario's name): nothing of the user's to destroy
+        source = Path(os.path.realpath(given))
+        if source == out:
+            relation = "is"
+        elif source.is_relative_to(out):
+            relation = "contains"
+        elif out.is_relative_to(source):
+            relation = "lies inside"
+        else:
+            continue
+        raise JtfsimError(
+            f"{where}: {relation} the input {one_line(str(given), 120)}; the output must not overwrite what "
+            "the command reads: choose another --out"
         )

@@ -109,9 +109,9 @@ def page(
     head = front(summary, experiments)
     claims = [f"<tr>{''.join(f'<th>{html.escape(c)}</th>' for c in CLAIM_COLUMNS)}</tr>"]
     for cells, holds in head["claims"]:
-        verdict = "yes" if holds else "no"
+        verdict, kind = ("not evaluated", "unevaluated") if holds is None else ("yes", "holds") if holds else ("no", "fails")
         row = "".join(f"<td>{inline_html(c)}</td>" for c in cells) + f"<td><strong>{verdict}</strong></td>"
-        claims.append(f'<tr class="{"holds" if holds else "fails"}">{row}</tr>')
+        claims.append(f'<tr class="{kind}">{row}</tr>')
     body = [
         f"<h1>{html.escape(head['title'])}</h1>",
         f"<p>{inline_html(head['mode'])}</p>",

@@ -46,7 +46,7 @@ def joint_value(scenario, override: dict[str, Any], path: tuple[str, ...]) -> An
 def joint_view(scenario, i: int, describe):
     """Joint i's own scenario (`Scenario.joint`); a rule it breaks is named under joints.(i-1)
     (`describe`: a validation error as one line)."""
-    data = scenario.model_dump(mode="json", exclude={"mechanism", "joints"})
+    data = scenario.model_dump(mode="json", exclude={"mechanism", "joints", "expect"})  # expectations: of the whole run
     override = scenario.joints[i - 1] if scenario.joints else {}
     data = _merged({**data, "reference": None}, override)  # a joint's reference replaces the shared one whole
     if data["reference"] is None:

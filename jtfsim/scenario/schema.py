@@ -21,6 +21,7 @@ from jtfsim.errors import JtfsimError, expect, one_line
 from jtfsim.scenario import effects, sections, suggest, unions
 from jtfsim.scenario import mechanism as mech
 from jtfsim.scenario.effects import Friction
+from jtfsim.scenario.expectations import Expect, check_against
 from jtfsim.scenario.joints import JOINT_KEYS, joint_value, joint_view
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
@@ -40,7 +41,7 @@ from jtfsim.scenario.sections import (
     Strict,
     SumRef,
 )
-from jtfsim.scenario.timing import check_time_grid
+from jtfsim.scenario.timing import check_time_grid, check_whole_ticks
 
 MAX_NAME_LENGTH = 200  # characters; the default output directory uses a shorter slug of it
 
@@ -77,6 +78,9 @@ class Scenario(Strict):
         max_length=mech.MAX_LINKS,
         description="per joint, in order, a partial mapping of plant, actuator, controller and reference "
         "overriding the shared sections for that joint ({}: the shared ones); [] : every joint shares them",
+    )
+    expect: Expect | None = Field(
+        None, description="what the run and its linear loop are expected to show (`jtfsim check`); not in the digest"
     )
     start_on_reference: bool = Field(
         True,
@@ -132,14 +136,19 @@ class Scenario(Strict):
     @model_validator(mode="after")
     def _bandwidth_below_nyquist(self) -> Scenario:
         nyquist = self.controller.rate_hz / 2
-        terms = self.reference.terms if isinstance(self.reference, SumRef) else [self.reference]
-        noises = [("disturbance", self.disturbance)] + [("reference", t) for t in terms]
+        if isinstance(self.reference, SumRef):
+            terms = [(f"reference.terms.{i}", t) for i, t in enumerate(self.reference.terms)]
+        else:
+            terms = [("reference", self.reference)]
+        noises = [("disturbance", self.disturbance), *terms]
         for where, item in noises:
             if isinstance(item, sections.MultisineRef) and item.f_max_hz >= nyquist:
                 raise ValueError(
                     f"{where}.f_max_hz = {item.f_max_hz} must be below the "
                     f"Nyquist frequency controller.rate_hz/2 = {nyquist}"
                 )
+            if isinstance(item, sections.MultisineRef):
+                check_whole_ticks(item.period_s, self.controller.rate_hz, f"{where}.period_s")
             if isinstance(item, NoiseDisturbance | NoiseRef) and item.bandwidth_hz >= nyquist:
                 raise ValueError(
                     f"{where}.bandwidth_hz = {item.bandwidth_hz} must be below the "
@@ -187,6 +196,12 @@ class Scenario(Strict):
             object.__setattr__(self, "mechanism", chain.resolved(rotors))  # frozen: resolved once, here
         if chain is not None or self.joints:  # else the one joint is this scenario (no view kept: no cycle)
             self._views = tuple(joint_view(self, i, describe_validation_error) for i in range(1, n + 1))
+        return self
+
+    @model_validator(mode="after")
+    def _expectations_fit(self) -> Scenario:
+        if self.expect is not None:
+            check_against(self.expect, self.chain is not None, isinstance(self.controller.torque_feedback, Hinf))
         return self
 
     @model_validator(mode="after")
@@ -242,8 +257,8 @@ class Scenario(Strict):
 
     def to_dict(self) -> dict[str, Any]:
         """Fully resolved scenario as plain data (every default written out; a one-joint
-        scenario has no `mechanism` or `joints` key, a disturbance on joint 1 no `joint` and an ideal actuator
-        no `unmodelled` key, so their files and
+        scenario has no `mechanism` or `joints` key, a disturbance on joint 1 no `joint`, an ideal actuator
+        no `unmodelled` key and a scenario without expectations no `expect` key, so their files and
         digests are those from before these keys)."""
         absent: dict[str, Any] = {}
         if self.chain is None:  # the link: the resolved file and digest from before `mechanism`
@@ -252,13 +267,20 @@ class Scenario(Strict):
             absent["joints"] = True
         if self.disturbance.joint == 1:
             absent["disturbance"] = {"joint"}
+        if self.expect is None:
+            absent["expect"] = True
         if self.actuator.unmodelled is None:  # off: the resolved file and digest from before the key
             absent["actuator"] = {"unmodelled"}
-        return self.model_dump(mode="json", exclude=absent or None)
+        data = self.model_dump(mode="json", exclude=absent or None)
+        if self.expect is not None:  # only the keys given: a resolved file states what its author expected
+            data["expect"] = self.expect.model_dump(mode="json", exclude_none=True)
+        return data
 
     def digest(self) -> str:
-        """Stable hash of the resolved scenario, for caches and file names."""
-        text = json.dumps(self.to_dict(), sort_keys=True)
+        """Stable hash of the resolved scenario, for caches and file names: its physics, so
+        without `expect` (a stated expectation changes no result)."""
+        physics = {key: value for key, value in self.to_dict().items() if key != "expect"}
+        text = json.dumps(physics, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def with_values(self, values: dict[str, Any]) -> Scenario:
