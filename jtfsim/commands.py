@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     figures = _figure_options(args)
     scen = _checked_scenario(args, args.scenario)
     # everything that can reject the input happens before the output directory exists
-    out = _default_run_directory(scen, args.overrides) if args.out is None else Path(args.out)
+    out = console.default_output(args, _default_run_directory(scen, args.overrides)) if args.out is None else Path(args.out)
     target = outputs.check(out, kind="run", overwrite=args.overwrite, inputs=[args.scenario])
     with console.working(args, f"{scen.name}: building the model and Q"):
         compiled = setup.compile(scen)
@@ -84,7 +84,7 @@ def reproduce(args: argparse.Namespace) -> int:
 
     figures = _figure_options(args)
     overrides = scenario.parse_overrides(args.overrides)
-    out = Path(args.out)
+    out = console.default_output(args, outputs.RUNS / "reproduce") if args.out is None else Path(args.out)
     target = outputs.check(out, kind="reproduce", overwrite=args.overwrite)
     if args.video:
         from jtfsim.viz import video
@@ -125,7 +125,7 @@ def reproduce(args: argparse.Namespace) -> int:
     for claim in failed:
         console.summary(
             args,
-            f"claim ({claim['id']}) does not hold: {claim['paper']}: {claim['quantity']} (criterion {claim['criterion']})",
+            f"claim ({claim['id']}) does not hold: {report_front.claim_text(claim)}: {claim['quantity']} (criterion {claim['criterion']})",
         )
     return 0
 
@@ -285,7 +285,8 @@ def sweep(args: argparse.Namespace) -> int:
         args,
         f"{len(result.rows)} cases ({result.computed} run, {result.reused} reused, {result.failed} failed"
         + (f"; {result.probe_runs} probe and bisection runs" if result.probe_runs else "")
-        + f") -> {result.table_path}, {result.boundaries_path}",
+        + f") -> {result.table_path}, {result.boundaries_path}"
+        + (f"; {found}" if (found := result.boundaries.summary_text()) else ""),
     )
     return 0
 

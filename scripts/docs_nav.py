@@ -13,8 +13,10 @@ DOCS = Path(__file__).resolve().parent.parent / "docs"
 ORDER = [
     "index.md",
     "usage.md",
+    "cli.md",
     "experiments.md",
     "sweeps.md",
+    "cluster.md",
     "identification.md",
     "logs.md",
     "arm.md",

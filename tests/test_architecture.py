@@ -22,6 +22,8 @@ LAYERS = [
         "jtfsim.inplace",
         "jtfsim.renames",
         "jtfsim.files",
+        "jtfsim.extras",
+        "jtfsim.repeat_dirs",
     },
     {"jtfsim.scenario"},
     {"jtfsim.controller"},

@@ -143,6 +143,16 @@ def test_the_sweep_summary_counts_probe_runs_apart_from_cases(tmp_path):
     assert stdout.startswith(
         f"2 cases (2 run, 0 reused, 0 failed; {result['probe_runs']} probe and bisection runs)"
     )
+    # and it prints the boundary it found, where boundaries.json has it
+    (group,) = result["boundaries"]["groups"]
+    (found,) = group["transitions"]
+    assert stdout.rstrip().endswith(
+        f"; boundaries in plant.link.load_inertia: unity: unstable at {found['simulation']:.4g} "
+        f"(linear {found['linear']:.4g})"
+    )
+    # unity JTF turns unstable near 1.04 kg m^2 (the paper's §5.2 and the sampled loop's closed
+    # form, docs/model.md §3); the simulation within its bisection tolerance of 0.1 and a margin
+    assert found["linear"] == pytest.approx(1.042, abs=0.005) and found["simulation"] == pytest.approx(1.04, abs=0.15)
 
 
 def _replay(t: np.ndarray, error: np.ndarray) -> Replay:
@@ -263,8 +273,9 @@ def test_set_variants_get_distinct_default_directories(tmp_path):
     for out, value in zip(runs, ("0.2", "0.3"), strict=True):
         assert out.startswith("runs/dynamic-load-0.7-unity-set-")
         assert f"duration_s: {value}" in (tmp_path / out / "scenario.yaml").read_text()
-    code, stdout, _ = run_cli("run", UNITY, "--set", "duration_s=0.2", "--no-plots", "--json", cwd=tmp_path)
-    assert code == 2  # the same variant again: its own directory, which jtfsim wrote
+    code, stdout, stderr = run_cli("run", UNITY, "--set", "duration_s=0.2", "--no-plots", "--json", cwd=tmp_path)
+    # the same variant again: beside its own directory, which jtfsim wrote, and said
+    assert code == 0 and json.loads(stdout)["out"] == f"{runs[0]}-2" and f"writing to {runs[0]}-2" in stderr
     code, stdout, _ = run_cli(
         "run", UNITY, "--no-plots", "--set", "duration_s=0.2", "--overwrite", cwd=tmp_path
     )

@@ -168,7 +168,8 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
             raise JtfsimError(f"{shown}: larger than {MAX_YAML_BYTES} bytes; not a scenario or sweep file") from None
         raise JtfsimError(f"{shown} {err.strerror}; give a scenario or sweep file") from None
     except OSError as err:
-        raise JtfsimError(f"{shown}: cannot read ({err.strerror or type(err).__name__})") from None
+        hint = resources.missing_file_hint(path) if isinstance(err, FileNotFoundError) else ""
+        raise JtfsimError(f"{shown}: cannot read ({err.strerror or type(err).__name__}){hint}") from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as err:
