@@ -140,6 +140,8 @@ def design(args: argparse.Namespace) -> int:
             f"controller.torque_feedback: `jtfsim design` needs {{hinf: {{...}}}}, "
             f"found {scen.controller.torque_feedback!r}"
         )
+    if scen.chain is not None:
+        raise JtfsimError("jtfsim design: each joint of a chain has its own Q; design one with jtfsim.design_q(scenario, joint=i)")
     target = None if args.out is None else outputs.check(
         args.out, kind="design", overwrite=args.overwrite, inputs=[args.scenario]
     )
@@ -186,7 +188,7 @@ def analyze(args: argparse.Namespace) -> int:
 
     figures = _figure_options(args)
     scen = _checked_scenario(args, args.scenario)
-    if scen.arm is not None:
+    if scen.chain is not None:
         from jtfsim.arm_commands import analyze_arm
 
         return analyze_arm(args, scen, figures)

@@ -23,7 +23,7 @@ from jtfsim.errors import JtfsimError
 from jtfsim.plant.effects import effects_of
 from jtfsim.scenario import Hinf, Scenario
 from jtfsim.scenario.strict import INERTIA_RANGE
-from jtfsim.sim.arm import JOINT_CHANNELS
+from jtfsim.sim.channels import JOINT_CHANNELS
 from jtfsim.sim.monitor import CHANNELS
 
 # peak bytes per tick and logged channel: the single engine keeps a Python log and the
@@ -63,8 +63,8 @@ def run_ticks(scenario: Scenario) -> int:
 def logged_channels(scenario: Scenario) -> int:
     """Channels a run logs per tick: the joint's and its plant effects' logged ones, or the arm's
     time and two joints' channels (the arm takes no effects)."""
-    if scenario.arm is not None:
-        return 1 + 2 * len(JOINT_CHANNELS)
+    if scenario.chain is not None:
+        return 1 + scenario.n_joints * len(JOINT_CHANNELS)
     return len(CHANNELS) + sum(len(effect.channels) for effect in effects_of(scenario))
 
 

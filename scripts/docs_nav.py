@@ -20,6 +20,7 @@ ORDER = [
     "identification.md",
     "logs.md",
     "arm.md",
+    "mechanisms.md",
     "python-api.md",
     "model.md",
     "architecture.md",

@@ -29,7 +29,7 @@ LAYERS = [
     {"jtfsim.controller"},
     {"jtfsim.plant"},
     {"jtfsim.hinf"},
-    {"jtfsim.setup", "jtfsim.arm_setup"},
+    {"jtfsim.setup"},
     # the house style, a run's own figures and their inline HTML need nothing above the
     # scenario, so a result can draw itself (RunResult.plot, _repr_html_)
     {"jtfsim.sim", "jtfsim.linear", "jtfsim.limits", "jtfsim.plots.style", "jtfsim.plots.runs", "jtfsim.plots.inline"},

@@ -36,9 +36,9 @@ def linear_rms_error(s) -> float:
 
 def arm_linear_rms_error(s) -> float:
     """Joint 1's steady RMS error from joint 2's sine swing: |T_12| A / sqrt(2) at the swing's centre."""
-    from jtfsim.linear import arm as linear_arm
+    from jtfsim.linear import mechanism as linear_arm
 
-    swing = s.arm.elbow_reference
+    swing = s.joint(2).reference
     loop = linear_arm.sampled_loop(setup.compile(s), (0.0, swing.offset))
     return abs(linear_arm.reference_response(loop, 2, 1, swing.frequency_hz)[0]) * swing.amplitude / math.sqrt(2)
 

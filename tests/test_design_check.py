@@ -10,7 +10,6 @@ import pytest
 from conftest import SCENARIOS, simulate
 
 from jtfsim import scenario, setup
-from jtfsim.arm_setup import joint_scenario
 from jtfsim.controller import DiscreteFilter
 from jtfsim.errors import JtfsimError, JtfsimWarning
 from jtfsim.hinf import check
@@ -20,7 +19,7 @@ from jtfsim.hinf.cache import DesignCache, design_key
 @pytest.fixture(scope="module")
 def elbow():
     """The arm's joint 2 as its own one-joint scenario: a load-decoupling design over 0.045-0.226 kg m^2."""
-    return joint_scenario(scenario.load(SCENARIOS / "arm2_horizontal_hinf.yaml"), 2)
+    return scenario.load(SCENARIOS / "arm2_horizontal_hinf.yaml").joint(2)
 
 
 @pytest.fixture(scope="module")

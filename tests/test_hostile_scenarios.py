@@ -8,6 +8,7 @@ import pytest
 from cli_helpers import assert_one_error_line, run_cli
 
 import jtfsim
+from jtfsim import setup
 from jtfsim.errors import JtfsimError
 
 COGGING = {"type": "cogging", "harmonics": [{"periods_per_rev": 4, "amplitude": 0.1}]}
@@ -67,19 +68,23 @@ def test_an_inertia_range_at_the_float_limits_is_one_line_everywhere(tmp_path):
 
 
 ARM = "arm2_horizontal_hinf"
-ARM_RULE = "arm: scenario 'arm2-horizontal-hinf' is a two-link arm, and this computes the one-joint model only"
+JOINT_RULE = "joint: {} answers for one joint of a chain; give joint=1..2"
 
 
 @pytest.mark.parametrize(
-    "call",
-    [jtfsim.linearize, jtfsim.analyze, jtfsim.pid_loop, jtfsim.transfer_functions, lambda s: jtfsim.design_q(s, cache=False)],
-    ids=["linearize", "analyze", "pid_loop", "transfer_functions", "design_q"],
+    ("call", "name"),
+    [
+        (jtfsim.pid_loop, "pid_loop"),
+        (jtfsim.transfer_functions, "transfer_functions"),
+        (lambda s: jtfsim.design_q(s, cache=False), "design_q"),
+    ],
+    ids=["pid_loop", "transfer_functions", "design_q"],
 )
-def test_the_one_joint_api_refuses_an_arm_in_one_line(call):
-    # each would answer for the one-joint link the arm does not use (0.7 kg m^2, gravity on)
+def test_the_one_joint_api_asks_which_joint_of_an_arm_in_one_line(call, name):
+    # without joint= each would answer for the one-joint link the arm does not use (0.7 kg m^2, gravity on)
     with pytest.raises(JtfsimError) as err:
         call(ARM)
-    assert str(err.value).startswith(ARM_RULE) and "\n" not in str(err.value)
+    assert str(err.value) == JOINT_RULE.format(name)
 
 
 def test_a_cached_design_does_not_answer_for_an_arm(tmp_path):
@@ -90,26 +95,41 @@ def test_a_cached_design_does_not_answer_for_an_arm(tmp_path):
     cache = DesignCache(tmp_path)
     # a design filed under the arm scenario's key (as a run of the unguarded code left one)
     cache.put(design_key(arm), jtfsim.design_q(one_joint).record)  # the shared cache: designed once
-    with pytest.raises(JtfsimError, match=ARM_RULE):
+    with pytest.raises(JtfsimError, match="^mechanism: scenario 'arm2-horizontal-hinf' is a chain"):
+        setup.hinf_design(arm, cache)
+    with pytest.raises(JtfsimError, match=JOINT_RULE.format("design_q")):
         jtfsim.design_q(arm, cache=cache)
 
 
 @pytest.mark.parametrize(
-    "argv",
-    [("datasheet", ARM, "--out", "o"), ("design", ARM, "--out", "o"), ("excitation", "--scenario", ARM, "--out", "o.csv")],
-    ids=lambda argv: argv[0],
+    ("argv", "rule"),
+    [
+        (("datasheet", ARM, "--out", "o"), "datasheet: a datasheet is of one joint on the link"),
+        (("design", ARM, "--out", "o"), "jtfsim design: each joint of a chain has its own Q"),
+        (("excitation", "--scenario", ARM, "--out", "o.csv"), "mechanism: scenario 'arm2-horizontal-hinf' is a chain"),
+    ],
+    ids=lambda value: value[0] if isinstance(value, tuple) else "",
 )
-def test_one_joint_commands_refuse_an_arm_in_one_line(argv, tmp_path):
+def test_one_joint_commands_refuse_an_arm_in_one_line(argv, rule, tmp_path):
     code, _, err = run_cli(*argv, cwd=tmp_path)
-    assert_one_error_line(code, err, ARM_RULE)
+    assert_one_error_line(code, err, rule)
     assert list(tmp_path.iterdir()) == []
 
 
-def test_a_user_law_on_an_arm_is_one_line():
+def test_a_user_law_on_an_arm_runs_and_a_wrong_count_of_commands_is_one_line():
     class Zero:
         def update(self, m):
             return 0.0
 
-    for call in (jtfsim.simulate, lambda s, law: jtfsim.simulate_many([s], law=law)):
-        with pytest.raises(JtfsimError, match=r"^law: scenario 'arm2-horizontal-unity' is a two-link arm"):
-            call("arm2_horizontal_unity", law=Zero())  # unity: nothing to design before the refusal
+    short = {"duration_s": 0.05}
+    with pytest.raises(JtfsimError, match=r"^law Zero: update\(m\) returned 1 commands for 2 joints") as err:
+        jtfsim.simulate(jtfsim.load_scenario("arm2_horizontal_unity", short), law=Zero())
+    assert "\n" not in str(err.value)
+
+    class Hold:
+        def update(self, m):
+            return np.zeros_like(m.theta)
+
+    alone = jtfsim.simulate(jtfsim.load_scenario("arm2_horizontal_unity", short), law=Hold())
+    (batched,) = jtfsim.simulate_many([jtfsim.load_scenario("arm2_horizontal_unity", short)], law=Hold())
+    assert np.array_equal(alone["theta_2"], batched["theta_2"]) and not alone["u_1"].any()

@@ -14,7 +14,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from jtfsim.arm_setup import ArmSetup, start_angles
 from jtfsim.linear import sampled
 from jtfsim.scenario.expectations import JointExpect
 from jtfsim.setup import Setup
@@ -83,12 +82,12 @@ def measure_joint(compiled: Setup, result: RunResult, wanted: JointExpect) -> Me
     return out
 
 
-def measure_arm(compiled: ArmSetup, result: RunResult, subjects: list[tuple[str, JointExpect]]) -> dict[str, Measured]:
+def measure_arm(compiled, result: RunResult, subjects: list[tuple[str, JointExpect]]) -> dict[str, Measured]:
     """An arm's values: the whole run's ("") and each joint's ("joint_1", "joint_2") that is asked for."""
-    from jtfsim.linear import arm as linear_arm
     from jtfsim.linear import arm_analysis
+    from jtfsim.linear import mechanism as linear_arm
 
-    configuration = start_angles(compiled.scenario)
+    configuration = linear_arm.start_angles(compiled.scenario)
     loop = linear_arm.closed_loop(compiled, configuration)
     linear = _linear_words(loop.stable, loop.growth_rate_per_s)
     out = {}

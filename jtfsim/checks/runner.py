@@ -15,7 +15,6 @@ import time
 from collections.abc import Sequence
 
 from jtfsim import setup
-from jtfsim.arm_setup import ArmSetup
 from jtfsim.checks.evaluate import Outcome, outcome
 from jtfsim.checks.measure import measure_arm, measure_joint
 from jtfsim.checks.targets import Target
@@ -31,7 +30,7 @@ def _failed(target: Target, error: str, seconds: float) -> list[Outcome]:
 
 def _evaluate(target: Target, compiled, result: RunResult) -> list[Outcome]:
     subjects = target.scenario.expect.subjects()
-    if isinstance(compiled, ArmSetup):
+    if compiled.scenario.chain is not None:
         measured = measure_arm(compiled, result, subjects)
     else:
         measured = {"": measure_joint(compiled, result, target.scenario.expect)}
@@ -80,7 +79,7 @@ def check_here(targets: Sequence[Target], nthread: int | None = None) -> list[li
 def _group(target: Target) -> tuple:
     """Scenarios of one group share a lockstep batch: keep them in one process."""
     scen = target.scenario
-    return ("arm" if scen.arm is not None else "joint", scen.controller.rate_hz, scen.controller.law)
+    return ("chain" if scen.chain is not None else "joint", scen.controller.rate_hz, scen.controller.law)
 
 
 def _shares(targets: Sequence[Target], workers: int) -> list[list[int]]:

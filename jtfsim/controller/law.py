@@ -168,26 +168,33 @@ def _not_a_torque(value: Any, name: str) -> JtfsimError:
 
 
 class _UserKernel:
-    """One user-law instance on the engines' per-tick call: builds the `Measurement`, offers
-    the start state to the law's reset before the first tick, checks the command, clips it."""
+    """One user-law instance on the engines' per-tick call over every joint: builds the
+    `Measurement`, offers the start state to the law's reset before the first tick, checks the
+    commands, clips each to its joint's limit."""
 
-    __slots__ = ("_law", "limit", "_dt", "_k", "_name", "_start")
+    __slots__ = ("_law", "limits", "_dt", "_k", "_name", "_presets")
 
-    def __init__(self, law: Any, limit: float, dt: float):
-        self._law, self.limit, self._dt, self._k, self._start = law, limit, dt, 0, None
+    def __init__(self, law: Any, limits: tuple[float, ...], dt: float):
+        self._law, self.limits, self._dt, self._k = law, limits, dt, 0
         self._name = law_name(law)
+        self._presets: list[tuple[float, float, float, float] | None] = [None] * len(limits)
 
-    def preset(self, reference: float, theta: float, integral: float, derivative: float) -> None:
-        """The built-in law's bumpless start, offered to the user law's reset (`LawStart`)."""
-        self._start = LawStart(*(np.array([x]) for x in (reference, theta, integral, derivative)), preset=True)
+    def preset(self, joint: int, reference: float, theta: float, integral: float, derivative: float) -> None:
+        """The built-in law's bumpless start of one joint, offered to the user law's reset (`LawStart`)."""
+        self._presets[joint] = (reference, theta, integral, derivative)
 
-    def update(self, reference: float, theta: float, tau_s: float) -> float:
+    def _start(self, m: Measurement) -> LawStart:
+        if all(p is not None for p in self._presets):
+            return LawStart(*(np.array(column) for column in zip(*self._presets, strict=True)), preset=True)
+        empty = np.zeros(len(self.limits))
+        return LawStart(m.r, m.theta, empty, empty.copy(), preset=False)
+
+    def update(self, reference: list[float], theta: list[float], tau_s: list[float]) -> list[float]:
         t = self._k * self._dt
-        m = Measurement(t, np.array([reference]), np.array([theta]), np.array([tau_s]))
+        m = Measurement(t, np.array(reference), np.array(theta), np.array(tau_s))
         if self._k == 0:  # reset before the first tick, with the start the built-in law gets
-            empty = np.zeros(1)
             try:
-                _reset(self._law, self._start or LawStart(m.r, m.theta, empty, empty.copy(), preset=False))
+                _reset(self._law, self._start(m))
             except Exception as err:
                 raise JtfsimError(one_line(f"law {self._name}: reset() raised {type(err).__name__}: {err}")) from err
         self._k += 1
@@ -197,68 +204,98 @@ class _UserKernel:
             raise JtfsimError(
                 one_line(f"law {self._name}: update(m) raised {type(err).__name__} at t = {t:g} s: {err}")
             ) from err
-        u = returned if type(returned) is float else _one_command(returned, self._name)
-        if -OVERFLOWED_COMMAND <= u <= OVERFLOWED_COMMAND:
-            return _clip(u, self.limit)
-        return math.nan  # not finite (or as good as): the engines end the run non_finite
+        if len(self.limits) == 1:
+            commands = [returned if type(returned) is float else _one_command(returned, self._name)]
+        else:
+            commands = _commands(returned, self._name, len(self.limits))
+        return [
+            _clip(u, limit) if -OVERFLOWED_COMMAND <= u <= OVERFLOWED_COMMAND else math.nan  # not finite: ends the run
+            for u, limit in zip(commands, self.limits, strict=True)
+        ]
+
+
+def _commands(value: Any, name: str, joints: int) -> list[float]:
+    """One command per joint from `value` (an array of `joints` real numbers), or a one-line error."""
+    try:
+        found = np.asarray(value)
+    except Exception:
+        raise _not_a_torque(value, name) from None
+    if found.dtype.kind not in "iuf":
+        raise _not_a_torque(value, name)
+    if found.size != joints:
+        raise JtfsimError(f"law {name}: update(m) returned {found.size} commands for {joints} joints")
+    return [float(x) for x in found.reshape(-1)]
 
 
 class LoopedLanes:
     """Lanes of per-tick kernels run one after the other: for laws without a vectorised form.
 
-    A lane whose law fails (raises, or returns what is not a command) commands NaN from then
-    on and keeps the one-line reason in `failures`: the engine ends that lane alone.
+    Each kernel is one lane's law over every joint; inputs and outputs are one lane array per
+    joint. A lane whose law fails (raises, or returns what is not a command) commands NaN from
+    then on and keeps the one-line reason in `failures`: the engine ends that lane alone.
     """
 
-    def __init__(self, kernels: list, limits: list[float] | None = None, failures: dict[int, str] | None = None):
-        self._kernels = kernels  # None for a lane whose law failed before its first tick (then `limits` is given)
-        self._limit = np.array([k.limit for k in kernels] if limits is None else limits, float)
+    def __init__(self, kernels: list, limits: np.ndarray, failures: dict[int, str] | None = None):
+        self._kernels = kernels  # None for a lane whose law failed before its first tick
+        self._limits = limits  # (joints, lanes)
         self.at_limit = np.zeros(len(kernels), bool)
         self.failures = {} if failures is None else failures
 
-    def preset(self, lane: int, *state: float) -> None:
+    def preset(self, lane: int, joint: int, *state: float) -> None:
         if self._kernels[lane] is not None:
-            self._kernels[lane].preset(*state)
+            self._kernels[lane].preset(joint, *state)
 
-    def update(self, reference: np.ndarray, theta: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
-        u = np.array(
-            [
-                self._command(lane, k, r, th, ts)
-                for lane, (k, r, th, ts) in enumerate(
-                    zip(self._kernels, reference.tolist(), theta.tolist(), tau_s.tolist(), strict=True)
+    def update(self, reference: list, theta: list, tau_s: list) -> list[np.ndarray]:
+        joints = self._limits.shape[0]
+        rows = [
+            self._commands(lane, k, r, th, ts, joints)
+            for lane, (k, r, th, ts) in enumerate(
+                zip(
+                    self._kernels,
+                    np.array(reference).T.tolist(),
+                    np.array(theta).T.tolist(),
+                    np.array(tau_s).T.tolist(),
+                    strict=True,
                 )
-            ]
-        )
-        self.at_limit = np.abs(u) >= self._limit
-        return u
+            )
+        ]
+        u = np.array(rows, dtype=float).reshape(len(self._kernels), joints).T
+        self.at_limit = (np.abs(u) >= self._limits).any(axis=0)
+        return list(u)
 
-    def _command(self, lane: int, kernel: _UserKernel, r: float, theta: float, tau_s: float) -> float:
+    def _commands(self, lane: int, kernel, r, theta, tau_s, joints: int) -> list[float]:
         if lane in self.failures:
-            return math.nan
+            return [math.nan] * joints
         try:
             return kernel.update(r, theta, tau_s)
         except JtfsimError as err:
             self.failures[lane] = str(err)
-            return math.nan
+            return [math.nan] * joints
 
 
 class UserLaw:
-    """A researcher's law object as a built law: a deep copy per run, the torque limit applied.
+    """A researcher's law object as a built law over every joint: a deep copy per run, each
+    joint's torque limit applied.
 
-    The command goes through the same actuator (lag, delay, torque limit) as the built-in
-    law's; it is clipped to +-limit here so the logs and the limit-cycle test see what the
-    actuator receives.
+    The commands go through the same actuators (lag, delay, torque limit) as the built-in
+    laws'; they are clipped to +-limit here so the logs and the limit-cycle test see what the
+    actuators receive.
     """
 
     name = "user"
 
-    def __init__(self, law: Any, torque_limit: float, dt: float):
+    def __init__(self, law: Any, torque_limit: float | tuple[float, ...], dt: float):
         check_law(law)
         copied_law(law)  # once before any run: a law that cannot be copied fails here, not mid-batch
-        self.law, self.limit, self.dt = law, torque_limit, dt
+        limits = (torque_limit,) if isinstance(torque_limit, float | int) else tuple(torque_limit)
+        self.law, self.limits, self.dt = law, tuple(float(x) for x in limits), dt
+
+    @property
+    def kinds(self) -> tuple:
+        return (UserLaw, len(self.limits))
 
     def kernel(self) -> _UserKernel:
-        return _UserKernel(copied_law(self.law), self.limit, self.dt)
+        return _UserKernel(copied_law(self.law), self.limits, self.dt)
 
     @classmethod
     def lanes(cls, laws: list[UserLaw]) -> LoopedLanes:
@@ -266,10 +303,10 @@ class UserLaw:
         for lane, law in enumerate(laws):
             try:
                 kernels.append(law.kernel())
-            except JtfsimError as err:  # its reset() raised: that lane alone fails
+            except JtfsimError as err:  # its copy failed: that lane alone fails
                 kernels.append(None)
                 failures[lane] = str(err)
-        return LoopedLanes(kernels, [law.limit for law in laws], failures)
+        return LoopedLanes(kernels, np.array([law.limits for law in laws]).T, failures)
 
     def realisation(self) -> Realisation | None:
         make = getattr(self.law, "realisation", None)
@@ -278,6 +315,8 @@ class UserLaw:
         found = make(self.dt)
         if not isinstance(found, Realisation):
             raise JtfsimError(f"law.realisation(dt) returned {type(found).__name__}, not a Realisation")
+        if found.c.shape[0] != len(self.limits):
+            raise JtfsimError(f"law.realisation(dt) has {found.c.shape[0]} command rows for {len(self.limits)} joints")
         return found
 
 

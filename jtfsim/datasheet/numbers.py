@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from jtfsim import setup
+from jtfsim.errors import JtfsimError
 from jtfsim.hinf import export
 from jtfsim.identify.model import sampled_response
 from jtfsim.linear import analysis, ports, sampled
@@ -111,6 +112,8 @@ def compute(
     identification: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """datasheet.json (module doc); `identification` is identify's report on this scenario, if any."""
+    if scenario.chain is not None:
+        raise JtfsimError("datasheet: a datasheet is of one joint on the link; a chain's joints are not made into one yet")
     scenarios = law_scenarios(scenario)
     filters = {k: setup.torque_filter(s)[0] for k, s in scenarios.items()}
     analyses = {k: analysis.analyze(s, filters[k], inertia_range, grid_points) for k, s in scenarios.items()}

@@ -25,8 +25,8 @@ from jtfsim import setup
 from jtfsim.experiments import arm2_boundaries as boundaries
 from jtfsim.experiments.cases import load_case, run_case
 from jtfsim.experiments.section import Claim, Context, Section
-from jtfsim.linear import arm as linear_arm
-from jtfsim.sim.arm import error_rms
+from jtfsim.linear import mechanism as linear_mechanism
+from jtfsim.sim.per_joint import error_rms
 
 LAWS = ("none", "unity", "hinf")
 LABEL = {"none": "no JTF", "unity": "unity", "hinf": "H∞"}
@@ -52,12 +52,12 @@ def coupling(context: Context, quick: bool) -> tuple[dict, dict]:
     cases = {law: _case(f"arm2_horizontal_{law}", "coupling", context, duration) for law in LAWS}
     out: dict[str, Any] = {"settle_s": SETTLE_S, "cases": {}}
     for law, c in cases.items():
-        elbow, compiled = c.scenario.arm.elbow_reference, c.result
+        elbow, compiled = c.scenario.joint(2).reference, c.result
         built = setup.compile(c.scenario)
-        loop = linear_arm.sampled_loop(built, (0.0, elbow.offset))
-        gain = abs(linear_arm.reference_response(loop, 2, 1, elbow.frequency_hz)[0])
+        loop = linear_mechanism.sampled_loop(built, (0.0, elbow.offset))
+        gain = abs(linear_mechanism.reference_response(loop, 2, 1, elbow.frequency_hz)[0])
         swung = [elbow.offset - elbow.amplitude, elbow.offset, elbow.offset + elbow.amplitude]
-        growths = [linear_arm.closed_loop(built, (0.0, q2)).growth_rate_per_s for q2 in swung]
+        growths = [linear_mechanism.closed_loop(built, (0.0, q2)).growth_rate_per_s for q2 in swung]
         out["cases"][law] = {
             "verdict": compiled.metrics.verdict,
             # the linear loop frozen at the swing's two ends and its centre: stable at all three?
@@ -80,14 +80,14 @@ def invariance(context: Context) -> dict:
     f = np.geomspace(0.1, 400.0, 800)
     out: dict[str, Any] = {"elbows_deg": list(ELBOWS_DEG), "payload_kg": INVARIANCE_PAYLOAD_KG, "laws": {}}
     for law in LAWS:
-        scen = load_case(f"arm2_horizontal_{law}", 2.0, context.overrides, **{"arm.payload.mass": INVARIANCE_PAYLOAD_KG})
+        scen = load_case(f"arm2_horizontal_{law}", 2.0, context.overrides, **{"mechanism.payload.mass": INVARIANCE_PAYLOAD_KG})
         compiled = setup.compile(scen)
         rows = []
         for elbow in ELBOWS_DEG:
             configuration = (0.0, math.radians(elbow))
-            loop = linear_arm.sampled_loop(compiled, configuration)
-            poles = linear_arm.closed_loop(compiled, configuration)
-            t = linear_arm.reference_response(loop, 1, 1, f)
+            loop = linear_mechanism.sampled_loop(compiled, configuration)
+            poles = linear_mechanism.closed_loop(compiled, configuration)
+            t = linear_mechanism.reference_response(loop, 1, 1, f)
             below = np.flatnonzero(np.abs(t) < 1 / math.sqrt(2))
             rows.append(
                 {
@@ -112,9 +112,9 @@ def invariance(context: Context) -> dict:
 def pick_up(context: Context) -> tuple[dict, dict]:
     """Joint 1 tracks a sine while the tip picks up a payload; its error before and after."""
     values = {
-        "arm.payload.mass": PICK_UP["kg"],
-        "arm.payload.pick_up_s": PICK_UP["s"],
-        "arm.elbow_reference": {"type": "sine", "amplitude": 0.0, "offset": PICK_UP["elbow_rad"]},
+        "mechanism.payload.mass": PICK_UP["kg"],
+        "mechanism.payload.pick_up_s": PICK_UP["s"],
+        "joints.1.reference": {"type": "sine", "amplitude": 0.0, "offset": PICK_UP["elbow_rad"]},
         "reference": PICK_UP_REFERENCE,
     }
     cases = {law: _case(f"arm2_horizontal_{law}", "pick-up", context, 2 * PICK_UP["s"], **values) for law in LAWS}

@@ -9,8 +9,9 @@ from typing import Any
 import numpy as np
 from scipy import optimize
 
-from jtfsim.arm_setup import ArmSetup, start_angles
-from jtfsim.linear import arm as linear_arm
+from jtfsim.errors import JtfsimError
+from jtfsim.linear import mechanism as linear_mechanism
+from jtfsim.linear.mechanism import start_angles
 
 ELBOW_POINTS = 27
 PAYLOAD_POINTS = 5
@@ -43,7 +44,7 @@ def _crossings(f: np.ndarray, values: np.ndarray, exact) -> list[float]:
     return found
 
 
-def joint_margins(loop: linear_arm.ArmSampledLoop, joint: int) -> dict[str, float]:
+def joint_margins(loop: linear_mechanism.MechanismSampledLoop, joint: int) -> dict[str, float]:
     """Gain and phase margins of the loop opened at one joint's command (L = -u_law / u_applied),
     from every crossing of its exact frequency response, not only the first a search finds.
 
@@ -53,7 +54,7 @@ def joint_margins(loop: linear_arm.ArmSampledLoop, joint: int) -> dict[str, floa
     |L| = 1, ``gain_reduction_margin_db`` the smallest fall (negative; -inf if none), and
     ``phase_margin_deg`` the gain crossover nearest to -180 deg, signed (negative: a phase lead of
     that size, not a lag, puts the locus through -1)."""
-    a, b, c = linear_arm.broken_at(loop, joint)
+    a, b, c = linear_mechanism.broken_at(loop, joint)
     dt = loop.dt
     f = np.geomspace(MIN_FREQUENCY_HZ, 0.5 / dt, FREQUENCY_POINTS)[:-1]  # Nyquist itself is real-valued
     response = loop_response(a, b, c, dt, f)
@@ -84,7 +85,7 @@ def joint_margins(loop: linear_arm.ArmSampledLoop, joint: int) -> dict[str, floa
     }
 
 
-def _poles(summary: linear_arm.ArmLoop) -> list[dict[str, float]]:
+def _poles(summary: linear_mechanism.MechanismLoop) -> list[dict[str, float]]:
     order = np.argsort(-np.abs(summary.poles))
     shown = [p for p in summary.poles[order] if p.imag >= 0][:TOP_POLES]
     return [
@@ -102,12 +103,12 @@ def stability_map(setup_of, scenario, elbows: np.ndarray, payloads: np.ndarray) 
     grid = []
     shoulder = start_angles(scenario)[0]
     for payload in payloads:
-        compiled = setup_of(scenario.with_values({"arm.payload.mass": float(payload)}))
-        grid.append([linear_arm.closed_loop(compiled, (shoulder, float(q2))).growth_rate_per_s for q2 in elbows])
+        compiled = setup_of(scenario.with_values({"mechanism.payload.mass": float(payload)}))
+        grid.append([linear_mechanism.closed_loop(compiled, (shoulder, float(q2))).growth_rate_per_s for q2 in elbows])
     return grid
 
 
-def design_range_check(setup: ArmSetup) -> dict[str, list[dict[str, float]]]:
+def design_range_check(setup) -> dict[str, list[dict[str, float]]]:
     """Each joint's own one-joint loop (its law, its Q) at the ends of its design range: is the
     per-joint design stable on the joint alone over the loads it was designed for?"""
     from jtfsim.linear import sampled
@@ -115,26 +116,31 @@ def design_range_check(setup: ArmSetup) -> dict[str, list[dict[str, float]]]:
     out = {}
     for j, joint in enumerate(setup.joints, start=1):
         rows = []
-        for load in setup.scenario.arm.load_inertias[j - 1]:
+        for load in setup.scenario.chain.load_inertias[j - 1]:
             loop = sampled.closed_loop(joint.scenario, joint.torque_filter, load)
             rows.append({"load_inertia": load, "stable": loop.stable, "growth_rate_per_s": loop.growth_rate_per_s})
         out[f"joint_{j}"] = rows
     return out
 
 
-def analyze(setup: ArmSetup, setup_of) -> dict[str, Any]:
+def analyze(setup, setup_of) -> dict[str, Any]:
     """The arm's linear report; `setup_of(scenario)` compiles a variant (jtfsim.setup.compile)."""
     scenario = setup.scenario
+    if scenario.n_joints != 2:
+        raise JtfsimError(
+            f"analyze: the chain's report (its map over the elbow and the payload) is for two links, not "
+            f"{scenario.n_joints}; jtfsim.linearize gives any chain's loop"
+        )
     configuration = start_angles(scenario)
-    loop = linear_arm.sampled_loop(setup, configuration)
-    summary = linear_arm.closed_loop(setup, configuration)
-    elbows = np.linspace(*scenario.arm.elbow_range_rad, ELBOW_POINTS)
-    payloads = np.linspace(0.0, scenario.arm.payload.capacity, PAYLOAD_POINTS)
+    loop = linear_mechanism.sampled_loop(setup, configuration)
+    summary = linear_mechanism.closed_loop(setup, configuration)
+    elbows = np.linspace(*scenario.chain.links[1].range_rad, ELBOW_POINTS)
+    payloads = np.linspace(0.0, scenario.chain.payload.capacity, PAYLOAD_POINTS)
     grid = stability_map(setup_of, scenario, elbows, payloads)
     return {
         "configuration_rad": list(configuration),
-        "payload_kg": scenario.arm.payload.mass,
-        "load_inertias": scenario.arm.load_inertias,
+        "payload_kg": scenario.chain.payload.mass,
+        "load_inertias": scenario.chain.load_inertias,
         "stable": summary.stable,
         "max_pole_magnitude": summary.max_pole_magnitude,
         "dominant_frequency_hz": summary.dominant_frequency_hz,

@@ -32,13 +32,12 @@ def refuse_arm(scenario: Scenario) -> None:
     """Refuse an arm scenario where the one-joint model would be built from it: that model is
     the one-joint link the arm does not use, so its answer would silently be about another
     plant. An arm's own per-joint models come from its one-joint scenarios
-    (`jtfsim.arm_setup.joint_scenario`), which have no arm. The one place to lift once an
+    (`Scenario.joint`), which have none. The one place to lift once an
     entry point answers for the arm itself."""
-    if scenario.arm is not None:
+    if scenario.chain is not None:
         raise JtfsimError(
-            f"arm: scenario {scenario.name!r} is a two-link arm, and this computes the one-joint "
-            "model only; give a one-joint scenario (an arm runs with run, sweep and simulate, and "
-            "`jtfsim analyze` analyses it)"
+            f"mechanism: scenario {scenario.name!r} is a chain, and this computes the one-joint "
+            "model only; give one joint's scenario (scenario.joint(i), or joint=i where offered)"
         )
 
 

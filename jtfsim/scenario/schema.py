@@ -16,13 +16,14 @@ import unicodedata
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, PrivateAttr, ValidationError, field_validator, model_validator
 
 from jtfsim.errors import JtfsimError, expect, one_line
 from jtfsim.scenario import effects, sections, suggest, unions
-from jtfsim.scenario.arm import Arm
+from jtfsim.scenario import mechanism as mech
 from jtfsim.scenario.effects import Friction
 from jtfsim.scenario.expectations import Expect, check_against
+from jtfsim.scenario.joints import JOINT_KEYS, joint_value, joint_view
 from jtfsim.scenario.paths import set_path
 from jtfsim.scenario.sections import (
     Actuator,
@@ -70,7 +71,15 @@ class Scenario(Strict):
     disturbance: Disturbance = NoDisturbance(type="none")
     stability: Stability = Stability()
     simulation: Simulation = Simulation()
-    arm: Arm | None = Field(None, description="a two-link arm of two such joints (scenario/arm.py); None: one joint")
+    mechanism: mech.Mechanism = Field(
+        mech.LINK, description="what the joints are mounted on: the one-joint link, or a planar chain (scenario/mechanism.py)"
+    )
+    joints: list[dict[str, Any]] = Field(
+        default_factory=list,
+        max_length=mech.MAX_LINKS,
+        description="per joint, in order, a partial mapping of plant, actuator, controller and reference "
+        "overriding the shared sections for that joint ({}: the shared ones); [] : every joint shares them",
+    )
     expect: Expect | None = Field(
         None, description="what the run and its linear loop are expected to show (`jtfsim check`); not in the digest"
     )
@@ -79,6 +88,14 @@ class Scenario(Strict):
         description="joint starts at the reference's angle and rate (no start-up jolt); "
         "false: starts at rest, hanging straight down",
     )
+
+    _views: tuple = PrivateAttr(())  # each joint's own scenario (`joint`), made once at validation; (): itself
+
+    @model_validator(mode="before")
+    @classmethod
+    def _arm_as_chain(cls, data: Any) -> Any:
+        """A file of the two-link `arm:` section loads as a two-link chain (the same model and results)."""
+        return mech.migrated_arm(data) if isinstance(data, dict) and "arm" in data else data
 
     @field_validator("name")
     @classmethod
@@ -156,33 +173,78 @@ class Scenario(Strict):
         return self
 
     @model_validator(mode="after")
-    def _arm_resolved(self) -> Scenario:
-        if self.arm is None:
-            return self
-        if self.plant.effects:
-            raise ValueError("plant.effects: the arm takes no plant effects yet (give an empty list)")
-        if not isinstance(self.disturbance, NoDisturbance):
-            raise ValueError("disturbance: the arm takes no external disturbance yet (type: none)")
-        if self.actuator.unmodelled is not None:
-            raise ValueError("actuator.unmodelled: the arm's actuators take no unmodelled dynamics yet (leave it out)")
-        if self.controller.law != "pid_jtf":
-            raise ValueError(f"controller.law: the arm runs pid_jtf on each joint, not {self.controller.law}")
-        pick_up = self.arm.payload.pick_up_s
-        if pick_up is not None and not 0.0 < pick_up < self.duration_s:
-            raise ValueError(f"arm.payload.pick_up_s = {pick_up:g} s must lie inside the run (0, duration_s = {self.duration_s:g} s)")
-        object.__setattr__(self, "arm", self.arm.resolved(self.plant.rotor.inertia))  # frozen: resolved once, here
+    def _joints_resolved(self) -> Scenario:
+        chain = self.chain
+        n = 1 if chain is None else len(chain.links)
+        if self.joints and len(self.joints) != n:
+            raise ValueError(f"joints: {len(self.joints)} entries for a mechanism of {n} joints (one per joint, or none)")
+        target = self.disturbance.joint
+        if target != "all" and target > n:
+            raise ValueError(f"disturbance.joint = {target} names no joint of a mechanism of {n} joints")
+        for i, override in enumerate(self.joints):
+            bad = next((key for key in override if key not in JOINT_KEYS), None)
+            if bad is not None:
+                raise ValueError(f"joints.{i}.{bad}: not a per-joint section (one of {', '.join(JOINT_KEYS)})")
+            if chain is not None and isinstance(override.get("plant"), dict) and "link" in override["plant"]:
+                raise ValueError(f"joints.{i}.plant.link: a chain's links are mechanism.links")
+        if chain is not None:
+            pick_up = chain.payload.pick_up_s
+            if pick_up is not None and not 0.0 < pick_up < self.duration_s:
+                raise ValueError(
+                    f"mechanism.payload.pick_up_s = {pick_up:g} s must lie inside the run (0, duration_s = {self.duration_s:g} s)"
+                )
+            rotors = [joint_value(self, o, ("plant", "rotor", "inertia")) for o in self.joints or [{}] * n]
+            object.__setattr__(self, "mechanism", chain.resolved(rotors))  # frozen: resolved once, here
+        if chain is not None or self.joints:  # else the one joint is this scenario (no view kept: no cycle)
+            self._views = tuple(joint_view(self, i, describe_validation_error) for i in range(1, n + 1))
         return self
 
     @model_validator(mode="after")
     def _expectations_fit(self) -> Scenario:
         if self.expect is not None:
-            check_against(self.expect, self.arm is not None, isinstance(self.controller.torque_feedback, Hinf))
+            check_against(self.expect, self.chain is not None, isinstance(self.controller.torque_feedback, Hinf))
         return self
 
     @model_validator(mode="after")
     def _time_grid_nests(self) -> Scenario:
         check_time_grid(self.simulation.timestep_s, self.control_period_s, self.actuator.delay_s)
         return self
+
+    @property
+    def chain(self) -> mech.Chain | None:
+        """The chain this scenario's joints are on, or None for the one-joint link."""
+        return self.mechanism if isinstance(self.mechanism, mech.Chain) else None
+
+    @property
+    def n_joints(self) -> int:
+        """The joint units of the mechanism (1 for the link)."""
+        return len(self._views) or 1
+
+    def joint(self, i: int) -> Scenario:
+        """One joint's own scenario: what its law, filters, plant effects, sensor errors and design are built from.
+
+        Parameters
+        ----------
+        i : int
+            The joint, from 1 (the mechanism's root) to `n_joints`.
+
+        Returns
+        -------
+        Scenario
+            The shared sections with the joint's `joints` entry over them, as the one joint of
+            a link whose load is what the mechanism puts behind its sensor (a chain's: at its
+            start configuration, gravity off; an H-infinity Q designed over the chain's
+            resolved range for the joint). For the link without `joints`, this scenario itself.
+
+        Examples
+        --------
+        >>> s = Scenario.model_validate({"mechanism": {"type": "chain"}, "joints": [{}, {"controller": {"law": "pid_dob"}}]})
+        >>> s.n_joints, s.joint(2).controller.law
+        (2, 'pid_dob')
+        """
+        if not self._views and i == 1:
+            return self
+        return self._views[i - 1]
 
     @property
     def control_period_s(self) -> float:
@@ -196,9 +258,16 @@ class Scenario(Strict):
 
     def to_dict(self) -> dict[str, Any]:
         """Fully resolved scenario as plain data (every default written out; a one-joint
-        scenario has no `arm` key, an ideal actuator no `unmodelled` key and a scenario without
-        expectations no `expect` key, so their files and digests are those from before these keys)."""
-        absent = {"arm": True} if self.arm is None else {}
+        scenario has no `mechanism` or `joints` key, a disturbance on joint 1 no `joint`, an ideal actuator
+        no `unmodelled` key and a scenario without expectations no `expect` key, so their files and
+        digests are those from before these keys)."""
+        absent: dict[str, Any] = {}
+        if self.chain is None:  # the link: the resolved file and digest from before `mechanism`
+            absent["mechanism"] = True
+        if not self.joints:
+            absent["joints"] = True
+        if self.disturbance.joint == 1:
+            absent["disturbance"] = {"joint"}
         if self.expect is None:
             absent["expect"] = True
         if self.actuator.unmodelled is None:  # off: the resolved file and digest from before the key

@@ -48,10 +48,10 @@ def channel_of(column: str) -> tuple[str, int | None]:
 
 
 def joint_view(timeseries: dict[str, np.ndarray], joint: int) -> dict[str, np.ndarray]:
-    """One joint's columns under the one-joint channel names (no disturbance: zeros)."""
+    """One joint's columns under the one-joint channel names (no disturbance logged: zeros)."""
     view = {name: timeseries[f"{name}_{joint}"] for name in JOINT_CHANNELS}
     view["t"] = timeseries["t"]
-    view["disturbance"] = np.zeros_like(timeseries["t"])
+    view["disturbance"] = timeseries.get(f"disturbance_{joint}", np.zeros_like(timeseries["t"]))
     return {name: view[name] for name in CHANNELS}
 
 

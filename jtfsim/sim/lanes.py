@@ -1,8 +1,8 @@
-"""What the lockstep engines share: threads, pipelines, padded lane signals and the Batch call.
+"""The lockstep engine's machinery: threads, pipelines, padded lane signals and the Batch call.
 
-`jtfsim.sim.lockstep` (one-joint setups) and `jtfsim.sim.arm_lockstep` (arm setups) each step
-their lanes through a persistent `mujoco.batch.Batch`; both report a lane MuJoCo raised for as
-a `CaseFailure` and stop at the next block end once `cancel` is set.
+`jtfsim.sim.lockstep` steps its lanes through a persistent `mujoco.batch.Batch`; a lane MuJoCo
+raised for is reported as a `CaseFailure`, and a run stops at the next block end once `cancel`
+is set.
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ class LaneRun:
 
     def _law_failure(self, i: int) -> CaseFailure | None:
         """Lane i as a CaseFailure if its law failed (a user's law raised: its NaN command ended it)."""
-        reason = getattr(self.controller, "failures", {}).get(i)
+        reason = getattr(self.law, "failures", {}).get(i)
         return None if reason is None else CaseFailure(self.setups[i].scenario, reason)
 
     def _report_failures(self) -> None:

@@ -2,7 +2,7 @@
 the reference drawn into a rendered scene.
 
 A one-joint scenario is shown in `models/joint.xml` from its tracking camera; an arm scenario
-(`arm` set) in `models/arm2.xml` from its front camera. Either way a pose is the (rotor, sensor
+(a chain) in `models/chain.xml` from its front camera. Either way a pose is the (rotor, sensor
 hinge) angles joint after joint, and the reference is a translucent green pointer: along the
 reference angle to the payload for the joint, the arm's two links at their reference angles
 for the arm. The renderer (`frames`) and the viewer (`viewer`) both set poses through here.
@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from jtfsim.plant import arm, mjcf
+from jtfsim.plant import mjcf
 from jtfsim.scenario import Scenario
 from jtfsim.viz import ARM_CAMERA, CAMERA
 
@@ -27,17 +27,17 @@ _ARM_REFERENCE_Y = -0.2  # in front of the arm's forearm, elbow rotor and payloa
 
 def is_arm(scenario: Scenario) -> bool:
     """True for an arm scenario."""
-    return scenario.arm is not None
+    return scenario.chain is not None
 
 
 def joint_count(scenario: Scenario) -> int:
     """How many joints the scenario's model has."""
-    return len(arm.JOINTS) if is_arm(scenario) else 1
+    return scenario.n_joints
 
 
 def build_spec(scenario: Scenario) -> mujoco.MjSpec:
     """The model a scenario's runs are shown in."""
-    return arm.build_spec(scenario) if is_arm(scenario) else mjcf.build_spec(scenario)
+    return mjcf.build_spec(scenario)
 
 
 def camera(scenario: Scenario) -> str:
@@ -47,7 +47,7 @@ def camera(scenario: Scenario) -> str:
 
 def hinges(model: mujoco.MjModel, scenario: Scenario) -> tuple[int, ...]:
     """qpos addresses of the (rotor, sensor hinge) of each joint, joint after joint."""
-    names = [(f"rotor_{i}", f"sensor_{i}") for i in arm.JOINTS] if is_arm(scenario) else [("rotor", "sensor")]
+    names = [(unit.rotor, unit.sensor) for unit in mjcf.unit_names(scenario)]
     return tuple(int(model.joint(name).qposadr[0]) for pair in names for name in pair)
 
 
@@ -64,7 +64,7 @@ def draw_reference(scene: mujoco.MjvScene, scenario: Scenario, references: Seque
     """Add the reference pointer (one bar per joint) to a scene filled by `update_scene`."""
     if is_arm(scenario):
         # the hinges turn about -y: angle a points along (cos a, 0, sin a) in the x-z plane
-        lengths = (scenario.arm.upper.length, scenario.arm.fore.length)
+        lengths = tuple(link.length for link in scenario.chain.links)
         start, heading = np.array([0.0, _ARM_REFERENCE_Y, 0.0]), 0.0
         for length, angle in zip(lengths, references, strict=True):
             heading += angle  # joint 2's reference is against link 1
