@@ -63,7 +63,8 @@ def test_the_stated_smallest_resolvable_rotor_torque_moves_the_rotor_by_one_quan
     run = numbers.law_scenarios(s)[law].with_values({"duration_s": 1.6, "controller.encoder_resolution_rad": 0.0})
     compiled = setup.compile(run)
     torque = RotorSine(amplitude, frequency_hz, run.simulation.timestep_s)
-    compiled = dataclasses.replace(compiled, joint=dataclasses.replace(compiled.joint, effects=(torque,)))
+    unit = dataclasses.replace(compiled.mechanism.joints[0], effects=(torque,))
+    compiled = dataclasses.replace(compiled, mechanism=dataclasses.replace(compiled.mechanism, joints=(unit,)))
     theta = single.run(compiled)["theta"]
     periods = int(0.6 * frequency_hz)  # the last 0.6 s, after the start's transient has decayed (e^-4)
     found = amplitude_at(theta, frequency_hz, run.controller.rate_hz, periods)

@@ -227,6 +227,29 @@ def _commands(value: Any, name: str, joints: int) -> list[float]:
     return [float(x) for x in found.reshape(-1)]
 
 
+class KernelLanes:
+    """One joint's per-tick kernels run lane after lane: the lockstep form of a joint law that
+    has no vectorised one (the mechanism's `JointLaws` puts the joints side by side)."""
+
+    def __init__(self, kernels: list):
+        self._kernels = kernels
+        self._limit = np.array([k.limit for k in kernels]) if kernels else np.zeros(0)
+        self.at_limit = np.zeros(len(kernels), bool)
+
+    def preset(self, lane: int, *state: float) -> None:
+        self._kernels[lane].preset(*state)
+
+    def update(self, reference: np.ndarray, theta: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
+        u = np.array(
+            [
+                k.update(r, th, ts)
+                for k, r, th, ts in zip(self._kernels, reference.tolist(), theta.tolist(), tau_s.tolist(), strict=True)
+            ]
+        )
+        self.at_limit = np.abs(u) >= self._limit
+        return u
+
+
 class LoopedLanes:
     """Lanes of per-tick kernels run one after the other: for laws without a vectorised form.
 

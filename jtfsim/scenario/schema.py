@@ -319,7 +319,7 @@ _SHOWN.maxstring, _SHOWN.maxother, _SHOWN.maxlist, _SHOWN.maxdict, _SHOWN.maxlev
 def describe_validation_error(err: ValidationError) -> str:
     """The first error of a pydantic validation as one line: ``field: rule (found value)``."""
     first = err.errors(include_url=False)[0]
-    location = ".".join(str(p) for p in first["loc"] if not _is_union_tag(p))
+    location = ".".join(str(p) for i, p in enumerate(first["loc"]) if not _is_union_tag(p, first["loc"][:i]))
     kind = first["type"]
     value = first.get("input")
     if kind == "extra_forbidden":
@@ -344,8 +344,14 @@ def describe_validation_error(err: ValidationError) -> str:
 _UNION_TAGS = frozenset(sections.__all__) | frozenset(effects.__all__) | {"Named"}
 
 
-def _is_union_tag(part: Any) -> bool:
+# the mechanism's members are told apart by their `type`, which pydantic puts after "mechanism"
+_MECHANISM_TAGS = frozenset(m.model_fields["type"].annotation.__args__[0] for m in (mech.LinkMechanism, mech.Chain))
+
+
+def _is_union_tag(part: Any, before: tuple = ()) -> bool:
     # and pydantic's own member names ("function-after[...]", "literal['none','unity']")
+    if before == ("mechanism",) and part in _MECHANISM_TAGS:
+        return True
     return isinstance(part, str) and (part in _UNION_TAGS or "[" in part)
 
 
