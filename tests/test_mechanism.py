@@ -36,7 +36,7 @@ def test_a_joints_entry_overrides_the_shared_sections_for_its_joint_only():
         (_chain(joints=[{"plant": {"link": {"mass": 1.0}}}, {}]), r"^joints.0.plant.link: a chain's links"),
         (_chain(disturbance={"type": "step", "joint": 3}), r"^disturbance.joint = 3 names no joint"),
         ({"disturbance": {"type": "step", "joint": 2}}, r"^disturbance.joint = 2 names no joint of a mechanism of 1"),
-        (_chain(mechanism={"type": "chain", "links": []}), r"^mechanism.chain.links"),
+        (_chain(mechanism={"type": "chain", "links": []}), r"^mechanism\.links: "),
     ],
 )
 def test_a_bad_joint_entry_is_one_line_naming_the_field(data, message):
