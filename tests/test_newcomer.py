@@ -487,7 +487,8 @@ def test_the_suite_leaves_nothing_in_the_temporary_directory(tmp_path):
     ]
     env = {k: v for k, v in os.environ.items() if k not in ("JTFSIM_CACHE_DIR", "DASK_TEMPORARY_DIRECTORY")}
     proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *chosen],
+        # whatever their markers (tests/repeats.py moves one of them to the slow run)
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-m", "slow or not slow", *chosen],
         cwd=ROOT,
         env={**env, "TMPDIR": str(scratch)},
         capture_output=True,
