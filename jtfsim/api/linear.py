@@ -23,6 +23,12 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
     state augmentation, no Padé), rotor, sensor spring and link sampled exactly. The torque
     limit and the encoder quantum are left out.
 
+    On a chain (``mechanism: {type: chain}``) it is the mechanism's loop at its start
+    configuration (`jtfsim.linear.mechanism`: MuJoCo's linearised physics step, each joint's
+    delay restored exactly, closed through every joint's law or `law` over all joints), with
+    inputs ``r_1`` .. ``r_N`` and outputs ``theta_1`` .. ``theta_N``: the loop `jtfsim analyze`
+    reports; `q` and `load_inertia` do not apply.
+
     Parameters
     ----------
     scenario : Scenario, str, pathlib.Path or dict
@@ -38,12 +44,6 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
     law : object, optional
         A user's control law (see `simulate`) instead of the scenario's: its
         ``realisation(dt)`` is closed with the plant (then `q` is not used).
-
-    On a chain (``mechanism: {type: chain}``) it is the mechanism's loop at its start
-    configuration (`jtfsim.linear.mechanism`: MuJoCo's linearised physics step, each joint's
-    delay restored exactly, closed through every joint's law or `law` over all joints), with
-    inputs ``r_1`` .. ``r_N`` and outputs ``theta_1`` .. ``theta_N``: the loop `jtfsim analyze`
-    reports; `q` and `load_inertia` do not apply.
 
     Returns
     -------
