@@ -10,13 +10,18 @@ import control
 import mujoco
 import numpy as np
 import pytest
+import yaml
 from numpy.testing import assert_array_equal
+from scipy.optimize import linear_sum_assignment
 
 import jtfsim
 from jtfsim import assembly
 from jtfsim.controller import Realisation
-from jtfsim.linear import mechanism
+from jtfsim.files import resources
+from jtfsim.linear import loop, mechanism, sampled
 from jtfsim.plant import mjcf
+from jtfsim.plant.parameters import joint_parameters
+from jtfsim.plant.stepped import stepped_plant
 from jtfsim.scenario import from_dict
 from jtfsim.scenario.mechanism import load_behind
 from jtfsim.sim import lockstep, single
@@ -196,9 +201,61 @@ def test_every_entry_point_answers_for_a_chains_joint_or_refuses_in_one_line():
     assert tf.Lambda.dcgain() == pytest.approx(jtfsim.transfer_functions(own).Lambda.dcgain(), rel=1e-12)
 
 
-def test_on_the_link_the_n_joint_loop_agrees_with_the_analytic_one():
-    from jtfsim.linear import sampled
+def _one_joint_shipped() -> list[str]:
+    """The shipped scenarios on the one-joint link (no ``mechanism``, or ``type: link``), read from their files."""
+    names = []
+    for name in jtfsim.shipped_scenarios():
+        data = yaml.safe_load(resources.scenario_file(name).read_text())
+        if (data.get("mechanism") or {}).get("type", "link") == "link":
+            names.append(name)
+    return names
 
+
+# the link starts on the wall's edge: the contact is on for one side of the centred difference and
+# off for the other, so MuJoCo's linearisation holds half the wall's stiffness (measured: the oracle
+# with k_e / 2 on the link matches it to 1.1e-5, the free link's misses by 0.22); no linear model holds there
+AT_A_CONTACT_EDGE = {"contact_wall"}
+
+
+def _cogging_stiffness(scenario, angle: float) -> float:
+    """-d/dtheta of the cogging torque sum A sin(n theta + phi) at `angle`, in closed form [N m/rad]:
+    the stiffness MuJoCo's passive dcmotor cogging puts on the rotor, which the linear model leaves out."""
+    return -sum(
+        h.amplitude * h.periods_per_rev * math.cos(h.periods_per_rev * angle + h.phase_rad)
+        for effect in scenario.plant.effects or ()
+        if effect.type == "cogging"
+        for h in effect.harmonics
+    )
+
+
+def _worst_matched(poles: np.ndarray, oracle: np.ndarray) -> float:
+    """max |z - z_oracle| / |z_oracle| over the pairing of the two sets that minimises the total distance."""
+    assert poles.size == oracle.size
+    cost = np.abs(poles[:, None] - oracle[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    return float(np.max(cost[rows, cols] / np.abs(oracle[cols])))
+
+
+@pytest.mark.parametrize("name", sorted(set(_one_joint_shipped()) - AT_A_CONTACT_EDGE))
+def test_on_every_one_joint_scenario_the_n_joint_loop_has_the_stepped_analytic_loops_poles(name):
+    """The N-joint loop (MuJoCo's step by finite differences, the delay restored on the step grid)
+    against the analytic one-joint loop on the stepped plant (MuJoCo's implicit step in closed form,
+    jtfsim.plant.stepped), each pole against its partner."""
+    s = jtfsim.load_scenario(name)
+    compiled = assembly.assemble(s)
+    fd = mechanism.closed_loop(compiled).poles
+    p = joint_parameters(s)
+    plant = stepped_plant(p, s.simulation.timestep_s, rotor_stiffness=_cogging_stiffness(s, mechanism.start_angles(s)[0]))
+    realisation = sampled.law_realisation(s, compiled.torque_filter, compiled.law)
+    oracle = np.linalg.eigvals(loop.sampled_loop(p, realisation, inputs=False, plant=plant).a)
+    # measured worst: 7.5e-13 without cogging; 1.3e-10 with it (the centred difference's truncation,
+    # (n eps)^2 / 6 on the slope of a 288-per-revolution harmonic at eps = 1e-6)
+    assert _worst_matched(fd, oracle) < 1e-9
+
+
+def test_on_the_link_the_exactly_sampled_model_differs_from_the_n_joint_loop_by_the_integrator():
+    """H-infinity's nominal plant samples the continuous plant exactly: it misses MuJoCo's step by
+    the integrator's own error, which the stepped model above does not have."""
     s = jtfsim.load_scenario("dynamic_load_0.7_unity")
     compiled = assembly.assemble(s)
     fd = mechanism.closed_loop(compiled)  # MuJoCo's step, linearised

@@ -37,7 +37,7 @@ from jtfsim.scenario.timing import is_whole
 _WHOLE = 1e-9  # relative: a delay this close to a whole number of steps is that number
 
 
-def _step_matrices(p: JointParameters, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _step_matrices(p: JointParameters, h: float, rotor_stiffness: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One physics step x_{n+1} = phi x_n + g_old u_old + g_new u_new on x = [theta, w, theta_l, w_l, a]
     for a step whose delayed input switches at its start (g_old unused then: the caller splits)."""
     jr, jl, k, c, b, kg = (
@@ -48,7 +48,7 @@ def _step_matrices(p: JointParameters, h: float) -> tuple[np.ndarray, np.ndarray
     # f in hinge coordinates as a linear map of (theta, phi, w, phi', a)
     force = np.array(
         [
-            [-kg, -kg, -b, 0.0, 1.0],
+            [-kg - rotor_stiffness, -kg, -b, 0.0, 1.0],
             [-kg, -k - kg, 0.0, -c, 0.0],
         ]
     )
@@ -75,11 +75,17 @@ def _step_matrices(p: JointParameters, h: float) -> tuple[np.ndarray, np.ndarray
     return phi, decay, to_x
 
 
-def stepped_plant(p: JointParameters, timestep_s: float, link_torque: bool = False) -> DelayedPlant:
+def stepped_plant(
+    p: JointParameters, timestep_s: float, link_torque: bool = False, *, rotor_stiffness: float = 0.0
+) -> DelayedPlant:
     """The plant over one control tick as the engine integrates it (module doc), with its delay line.
 
     ``z = [x; u_{k-1} .. u_{k-L}]``, x the states of `jtfsim.plant.discrete.PLANT_STATES`; rows of
     ``c`` theta and tau_s. No current loop and no link torque input (the identification's model).
+    ``rotor_stiffness``: a position-dependent torque's slope on the rotor at the operating point
+    [N m/rad] (cogging's ``sum A n cos(n theta_0 + phi)``, which MuJoCo's dcmotor applies from the
+    step's start position: explicit, as the gravity term), so the model is the engine's linearised
+    step with it too; `JointParameters` leaves cogging out as nonlinear.
     """
     if p.current_loop_hz > 0:
         raise JtfsimError("the stepped plant has no current loop (actuator.unmodelled): use the sampled plant")
@@ -91,7 +97,7 @@ def stepped_plant(p: JointParameters, timestep_s: float, link_torque: bool = Fal
     n_steps = round(p.dt / h)
     if p.delay < 0:
         raise JtfsimError(f"actuator delay = {p.delay} s must be >= 0")
-    phi, decay, _ = _step_matrices(p, h)
+    phi, decay, _ = _step_matrices(p, h, rotor_stiffness)
     whole = math.floor(p.delay / h + _WHOLE)
     frac = max(p.delay / h - whole, 0.0) if p.delay / h - whole > _WHOLE else 0.0
     # the filter's input over a step whose delayed command switches a fraction frac into it:
