@@ -59,6 +59,8 @@ def design_key(scenario: Scenario) -> str:
     data["plant"].pop("link")
     if not names_load_range(spec):  # but a design checked at the scenario's own load (hinf/check.py) depends on it
         data["checked_at_load"] = scenario.plant.link.inertia
+    if spec.nominal_plant is None:  # the scenario's own plant: the key every earlier design was stored under
+        data["spec"].pop("nominal_plant")
     if scenario.plant.gear_ratio == 1.0:  # direct drive: the key every earlier design was stored under
         data["plant"].pop("gear_ratio")
     # the design's actuator model is the nominal one: the unmodelled current loop is what it lacks

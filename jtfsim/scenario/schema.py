@@ -273,7 +273,8 @@ class Scenario(Strict):
     def to_dict(self) -> dict[str, Any]:
         """Fully resolved scenario as plain data (every default written out; a one-joint
         scenario has no `mechanism` or `joints` key, a disturbance on joint 1 no `joint`, an ideal actuator
-        no `unmodelled` key, a direct drive no `gear_ratio` and a scenario without expectations no `expect` key, so their files and
+        no `unmodelled` key, a direct drive no `gear_ratio`, an H-infinity design on the scenario's own plant no
+        `nominal_plant` and a scenario without expectations no `expect` key, so their files and
         digests are those from before these keys)."""
         absent: dict[str, Any] = {}
         if self.chain is None:  # the link: the resolved file and digest from before `mechanism`
@@ -290,8 +291,14 @@ class Scenario(Strict):
             absent["actuator"] = {"unmodelled"}
         if self.plant.gear_ratio == 1.0:  # direct drive: the resolved file and digest from before the key
             absent["plant"] = {"gear_ratio"}
+        controller: dict[str, Any] = {}
         if self.controller.impedance is None:  # no impedance law: the resolved file and digest from before the key
-            absent["controller"] = {"impedance"}
+            controller["impedance"] = True
+        feedback = self.controller.torque_feedback
+        if isinstance(feedback, Hinf) and feedback.hinf.nominal_plant is None:  # the scenario's plant: as before the key
+            controller["torque_feedback"] = {"hinf": {"nominal_plant"}}
+        if controller:
+            absent["controller"] = controller
         data = self.model_dump(mode="json", exclude=absent or None)
         if self.expect is not None:  # only the keys given: a resolved file states what its author expected
             data["expect"] = self.expect.model_dump(mode="json", exclude_none=True)
