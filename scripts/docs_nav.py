@@ -22,6 +22,7 @@ ORDER = [
     "logs.md",
     "arm.md",
     "mechanisms.md",
+    "engine-equivalence.md",
     "interaction.md",
     "robots.md",
     "python-api.md",

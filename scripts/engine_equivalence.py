@@ -14,6 +14,12 @@ reproductions are CPU-heavy), runs ``jtfsim reproduce --quick --no-cache`` in ea
 compares: every array with `np.array_equal` (NaN equal to NaN), every metric and the
 reproduction's summary.json key by key, the report line by line. docs/engine-equivalence.md
 reads its output.
+
+Each tree needs an interpreter of its own with that tree installed editable (its ``models/``
+and ``scenarios/`` are mapped into the package by the install), e.g. for an older commit::
+
+    git worktree add --detach /tmp/old COMMIT
+    python -m venv --system-site-packages /tmp/old-venv && /tmp/old-venv/bin/pip install --no-deps -e /tmp/old
 """
 
 from __future__ import annotations
@@ -52,9 +58,13 @@ def _plain(value):
 def capture(tree: Path, out: Path) -> None:
     sys.path.insert(0, str(tree))
     os.environ["JTFSIM_CACHE_DIR"] = str(out / "design-cache")  # designs afresh, nothing outside `out`
+    from importlib import resources
+
     import jtfsim
 
-    assert Path(jtfsim.__file__).resolve().is_relative_to(tree.resolve()), jtfsim.__file__
+    for package in (jtfsim.__file__, resources.files("jtfsim.models")):  # models/ is mapped in by the install
+        if not Path(str(package)).resolve().is_relative_to(tree.resolve()):
+            raise SystemExit(f"{package} is not in {tree}: give the interpreter of an editable install of that tree")
     out.mkdir(parents=True, exist_ok=True)
     for path in sorted((tree / "scenarios").glob("*.yaml")):
         if path.stem.startswith("sweep"):
@@ -138,10 +148,10 @@ def compare_reproductions(old: Path, new: Path) -> list[str]:
     diff = [d for d in difflib.unified_diff(ra, rb, lineterm="", n=0) if d[:1] in "+-" and d[:3] not in ("+++", "---")]
     lines.append(f"report.md: {len(diff)} changed lines" if diff else "report.md: identical")
     lines += [f"  {d}" for d in diff]
-    for csv in sorted(old.glob("*.csv")):
-        other = new / csv.name
-        same = other.exists() and csv.read_bytes() == other.read_bytes()
-        lines.append(f"{csv.name}: {'identical' if same else 'differs'}")
+    for written in sorted([*old.glob("*.csv"), *old.glob("scenarios/*.yaml")]):
+        other = new / written.relative_to(old)
+        same = other.exists() and written.read_bytes() == other.read_bytes()
+        lines.append(f"{written.relative_to(old)}: {'identical' if same else 'differs'}")
     return lines
 
 
