@@ -13,6 +13,8 @@ starts in (the reference angles at t = 0). numpy only (python-control for margin
 For the one-joint link this is the same loop as the analytic model (`jtfsim.linear.loop`,
 the exactly sampled continuous plant), up to MuJoCo's integrator: the analytic one stays the
 link's reference (the H-infinity design's nominal plant and `linearize`'s answer for a link).
+The analytic loop on the stepped plant (`jtfsim.plant.stepped`, MuJoCo's step in closed form)
+is this loop to round-off, pole by pole (docs/mechanisms.md).
 """
 
 from __future__ import annotations
