@@ -41,3 +41,31 @@ def test_every_one_joint_shipped_file_resolves_to_its_digest_from_before(name):
 @pytest.mark.parametrize("name", ["dynamic_load_0.7_hinf", "dynamic_load_1.9_hinf"])
 def test_the_load_designs_keep_their_cache_key_from_before(name):
     assert cache.design_key(jtfsim.load_scenario(name)) == LOAD_DESIGN_KEY_BEFORE
+
+
+def _script():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "scripts" / "engine_equivalence.py"
+    spec = importlib.util.spec_from_file_location("engine_equivalence", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_comparison_script_tells_an_identical_run_from_one_bit_off(tmp_path):
+    import json
+
+    import numpy as np
+
+    script = _script()
+    theta = np.linspace(0.0, 1.0, 11)
+    record = {"digest": "d", "one_joint": True, "metrics": {"rms": repr(0.1)}, "joint_metrics": None}
+    for tree, last in (("old", theta[-1]), ("same", theta[-1]), ("new", np.nextafter(theta[-1], 2.0))):
+        (tmp_path / tree).mkdir()
+        np.savez(tmp_path / tree / "run.npz", ts_theta=np.r_[theta[:-1], last], poles=np.array([0.5 + 0.1j]))
+        (tmp_path / tree / "run.json").write_text(json.dumps(record))
+    assert script.compare_runs(tmp_path / "old", tmp_path / "same") == ["run: identical (2 arrays equal)"]
+    (line,) = script.compare_runs(tmp_path / "old", tmp_path / "new")
+    assert "ts_theta differs" in line and "(1 arrays equal)" in line
