@@ -385,8 +385,9 @@ class Stability(Strict):
     )
     growth_threshold_per_s: q.between(1e-6, 1e6) = Field(
         0.05,
-        description="tolerance [1/s] on the dominant free mode's growth rate: stable when growth + "
-        "its uncertainty is within it, unstable when growth - uncertainty exceeds it, else undetermined",
+        description="tolerance [1/s]: the dominant free mode or the envelope overrules a stable "
+        "slowest mode when its growth - uncertainty exceeds it. Never makes a growth stable: an "
+        "estimate decides alone by its interval against zero",
     )
     max_saturated_s: q.between(1e-3, 1e6) = Field(
         1.0,

@@ -215,11 +215,11 @@ class Monitor:
             return ""
         if found.growth_uncertainty_per_s is not None:
             sigma, u = found.growth_rate_per_s, found.growth_uncertainty_per_s
-            if self._decide(sigma, u) is False:
+            if self._beyond_tolerance(sigma, u):
                 said.append(f"the dominant mode ({found.frequency_hz:.2f} Hz) grows at {sigma:+.3g} ± {u:.2g} /s")
         # the envelope mixes every mode (two decaying ones beat): it counts where the dominant mode grows too
         growing_mode = found.growth_rate_per_s > self.growth_threshold_per_s
-        if growing_mode and growth is not None and spread is not None and self._decide(growth, spread) is False:
+        if growing_mode and growth is not None and spread is not None and self._beyond_tolerance(growth, spread):
             said.append(f"the error envelope grows at {growth:+.3g} ± {spread:.2g} /s")
         if not said:
             return ""
@@ -242,10 +242,10 @@ class Monitor:
     def _verdict(
         self, ending: Ending, found: DominantMode | str, growth: float | None, spread: float | None
     ) -> tuple[bool | None, str]:
-        """Ended early: unstable. Else the best growth estimate with its uncertainty u decides:
-        stable if growth + u is within the tolerance, unstable if growth - u exceeds it. The
-        dominant free mode first; if it cannot tell (or there is none), the envelope; with no
-        free mode left above the forcing, stable; otherwise undetermined."""
+        """Ended early: unstable. Else the best growth estimate with its uncertainty u decides by
+        its interval against zero (`_decide_by_sign`): stable if growth + u < 0, unstable if
+        growth - u > 0. The dominant free mode first; if it cannot tell (or there is none), the
+        envelope; with no free mode left above the forcing, stable; otherwise undetermined."""
         if ending.reason:
             return False, ""
         estimates = []
@@ -257,26 +257,31 @@ class Monitor:
         notes = []
         for what, sigma, u in estimates:
             u = math.inf if u is None else u
-            decided = self._decide(sigma, u)
+            decided = self._decide_by_sign(sigma, u)
+            if decided is False:  # say what grew: it may be slower than the tolerance
+                notes.append(f"{what} grows at {sigma:+.3g} ± {u:.2g} /s")
             if decided is not None:
                 return decided, "; ".join(notes)
             notes.append(f"{what} grows at {sigma:+.3g} ± {u:.2g} /s, not decided")
         if found == "decayed":
             return True, "no free mode left above the forcing: every mode of the loop decayed"
         if notes:
-            return None, (
-                "; ".join(notes) + f" against the tolerance {self.growth_threshold_per_s:g} /s (a longer run narrows it)"
-            )
+            return None, "; ".join(notes) + ": the interval holds zero (a longer run narrows it)"
         return None, "growth not measurable: too little of the log is off the torque limit, or nothing oscillates"
 
-    def _decide(self, sigma: float, u: float) -> bool | None:
-        """Stable if sigma + u is within the tolerance, unstable if sigma - u exceeds it, else None."""
-        tolerance = self.growth_threshold_per_s
-        if sigma - u > tolerance:
+    @staticmethod
+    def _decide_by_sign(sigma: float, u: float) -> bool | None:
+        """Stable if sigma + u < 0 (it decays), unstable if sigma - u > 0 (it grows, however
+        slowly), else None: the tolerance never makes a measured growth stable."""
+        if sigma - u > 0:
             return False
-        if sigma + u <= tolerance:
+        if sigma + u < 0:
             return True
         return None
+
+    def _beyond_tolerance(self, sigma: float, u: float) -> bool:
+        """sigma - u exceeds the tolerance: another estimate's growth that overrules the slowest mode."""
+        return sigma - u > self.growth_threshold_per_s
 
 
 def noise_driven(scenario: Scenario) -> bool:
