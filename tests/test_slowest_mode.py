@@ -2,6 +2,7 @@
 closed-form processes whose poles are known, and against the sampled linear loop of stable and
 unstable variants of the joint and the arm (tests/verdict_cases.py)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -97,6 +98,34 @@ def test_the_interval_covers_the_pole_over_seeds(growth, frequency):
     assert all(s.high_per_s < 0 for s in found)
 
 
+def _ar1(growth_per_s: float, seconds: float, seed: int) -> np.ndarray:
+    """White noise through the real pole exp(growth / RATE): an AR(1)."""
+    rng = np.random.default_rng(seed)
+    return signal.lfilter([1.0], [1.0, -math.exp(growth_per_s / RATE)], rng.standard_normal(round(seconds * RATE)))
+
+
+def test_an_integrators_mode_is_found_in_the_laws_integral():
+    # as a PID loop's integrator mode: the integral of the error is a real mode at -6 /s with a
+    # 5 Hz mode at -20 /s a fifth of it, so the error (its rate) shows the slow mode 1/|s| weaker,
+    # below the 5 Hz one (measured: the channels alone give -22 to -6556 /s over these seeds). With the law's integral, measured over 8 seeds: mean
+    # -6.86 /s (its standard deviation about 0.7 /s), 7 of 8 intervals hold the pole
+    integrating = dataclasses.replace(NOISY, integrates_error=True)
+    found, alone = [], []
+    for seed in range(8):
+        x = _ar1(-6.0, 12.0, seed)
+        fast = _mode(-20.0, 5.0, 12.0, seed + 50)
+        x = x / x.std() + 0.2 * fast / fast.std()
+        error = np.diff(x, prepend=x[0]) * RATE
+        t = np.arange(error.size) / RATE
+        ts = _log(error, _forcing(t, 30 * error.std()))
+        found.append(_metrics(integrating, ts).slowest_mode)
+        alone.append(_metrics(NOISY, ts).slowest_mode)
+    assert np.mean([s.growth_rate_per_s for s in found]) == pytest.approx(-6.0, rel=WITHIN)
+    assert sum(s.low_per_s < -6.0 < s.high_per_s for s in found) >= 6
+    assert all(s.high_per_s < 0 for s in found)
+    assert sum(s.growth_rate_per_s < -12.0 for s in alone) >= 5  # what the integral is for
+
+
 def test_a_noise_driven_growth_is_unstable():
     free = _mode(0.5, 13.0, 12.0, seed=5)
     m = _metrics(NOISY, _log(free, 0 * free))
@@ -155,10 +184,6 @@ def test_the_common_period_is_whole_ticks_or_none():
 
 # the sampled-linear-loop cases: cheap ones in the default run, the rest with --runslow
 DEFAULT_CASES = ["unity 1.1, sine (just past it)"]
-# noise-driven runs whose slowest pole is the PID integrator's, nearly real: its residue in the
-# error and the sensor torque is small and the error has a zero at DC, so the slowest pole the
-# log shows is a faster one. The verdict still matches; the decay rate does not
-NOT_RESOLVED = {"unity 0.7, rotor 0.3, sensor noise", "hinf 1.9, noise", "none 0.7, noise"}
 # where only the interval is asked to hold the pole: a decay this close to zero from 11 s of
 # noise (the interval's half-width, about 0.4 /s, is more than 20 % of the pole)
 INTERVAL_ONLY = {"unity 1.0, noise (near the boundary)"}
@@ -182,8 +207,6 @@ def _check_case(name: str) -> None:
     if name in INTERVAL_ONLY:
         assert slowest.low_per_s < growth < slowest.high_per_s
         return
-    if name in NOT_RESOLVED:
-        pytest.xfail(f"the slowest pole ({growth:.2f} /s at {frequency:.2f} Hz) is not resolved in the log")
     assert slowest.growth_rate_per_s == pytest.approx(growth, rel=WITHIN), (name, frequency, slowest)
 
 
@@ -204,6 +227,36 @@ def test_both_engines_identify_the_same_slowest_mode():
     alone = jtfsim.simulate(runs[0]).metrics
     assert alone.slowest_mode is not None and alone.slowest_mode.method == "stochastic"
     assert together[0].metrics == alone
+
+
+@pytest.mark.slow  # two 12 s runs and a lockstep pair (about 6 s)
+def test_both_engines_agree_where_the_laws_integral_decides():
+    runs = [scenario("hinf 1.9, noise").with_values({"seed": seed}) for seed in (0, 1)]
+    together = jtfsim.simulate_many(runs)
+    alone = jtfsim.simulate(runs[0]).metrics
+    assert alone.slowest_mode.method == "stochastic integral"
+    assert together[0].metrics == alone
+
+
+def test_only_the_built_in_laws_integral_is_used():
+    # the verdict may use what the controller holds: a built-in PID's integral (ki > 0), not one
+    # a law without an integrator never forms (it would be a random walk), nor a user's law's
+    from jtfsim import assembly
+    from jtfsim.sim.per_joint import integrates_error
+
+    def integrates(values, law=None):
+        setup = assembly.assemble(scenarios.from_dict(values))
+        setup = setup.with_law(law) if law is not None else setup
+        return integrates_error(setup, setup.joints[0])
+
+    class Hold:
+        def update(self, m):
+            return 0.0
+
+    assert integrates({})
+    assert not integrates({"controller": {"pid": {"kp": 200.0, "ki": 0.0, "kd": 0.0}}})
+    assert not integrates({"controller": {"law": "impedance", "impedance": {"stiffness": 2000.0, "damping": 5.0}}})
+    assert not integrates({}, Hold())
 
 
 def test_a_log_that_never_moves_has_no_free_mode_and_says_so():

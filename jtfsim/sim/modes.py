@@ -38,6 +38,7 @@ not the band split or a common model over channels, and costs far more per run).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from scipy import linalg
@@ -49,6 +50,9 @@ HARMONICS = 20  # harmonics of each excitation frequency removed with it (no who
 MIN_PERIODS = 3  # whole excitation periods needed to remove the mean period
 MAX_CYCLES = 20  # an excitation's common period holds at most this many of its cycles
 BANDS = (1, 4, 20)  # decimation factors: the full band, a quarter, a twentieth of it
+# the law's integral of the error is fitted in slow bands only (a twentieth and a fortieth of the
+# full band): there the integrator's slow mode stands out, and its faster modes are filtered off
+INTEGRAL_BANDS = (20, 40)
 BAND_EDGE = 0.8  # a decimated band's poles above this share of its Nyquist frequency are the filter's
 MAX_ORDER = 40  # the AR orders tried, 1 .. MAX_ORDER (fewer on short bands)
 MIN_SAMPLES = 200  # per channel and band: fewer, and the band is not fitted
@@ -190,25 +194,55 @@ def _slowest_pole(coefficients: np.ndarray, covariance: np.ndarray, rate_hz: flo
     return float(abs(np.angle(z)) * rate_hz / (2 * math.pi)), float(math.log(abs(z)) * rate_hz), error
 
 
-def stochastic(
-    t: np.ndarray, channels: list[np.ndarray], rate_hz: float, excitation_hz: tuple[float, ...] = ()
-) -> SlowestMode | str:
-    """The slowest mode of a noise-driven stretch's channels (equal lengths), or why there is none."""
-    if t.size < MIN_SAMPLES:
-        return "the stretch is too short to fit a model"
+def _unit_residuals(t: np.ndarray, channels: list[np.ndarray], rate_hz: float, excitation_hz: tuple[float, ...]) -> list[np.ndarray]:
+    """Each channel less its deterministic part, scaled to unit RMS (channels with nothing left dropped)."""
     rows = []
     for y in channels:
         residual = remove_deterministic(t, y, excitation_hz, rate_hz)
         rms = float(np.sqrt(np.mean(residual**2)))
         if math.isfinite(rms) and rms > 0:
             rows.append(residual / rms)
+    return rows
+
+
+def stochastic(
+    t: np.ndarray,
+    channels: list[np.ndarray],
+    rate_hz: float,
+    excitation_hz: tuple[float, ...] = (),
+    integral: np.ndarray | None = None,
+) -> SlowestMode | str:
+    """The slowest mode of a noise-driven stretch's channels (equal lengths), or why there is none.
+
+    `integral`, if given, is the law's own integral of the error over the stretch (a PID's
+    integrator state, known to whoever runs the controller): the integrator's mode, nearly
+    cancelled in the error and the sensor torque, is 1/|s| stronger there than the faster
+    modes. It is fitted alone in `INTEGRAL_BANDS`, and its slowest pole, where its interval
+    lies below zero, competes with the channels'."""
+    if t.size < MIN_SAMPLES:
+        return "the stretch is too short to fit a model"
+    rows = _unit_residuals(t, channels, rate_hz, excitation_hz)
     if not rows:
         return "nothing is left once the deterministic part is removed"
     if _grows(np.asarray(channels[0], float) - np.mean(channels[0])):
         # not stationary: a growing mode dominates the noise, and the mean period would carry it
         return transient(channels, rate_hz, excitation_hz)
+    best = _slowest_over_bands(rows, BANDS, rate_hz)
+    if integral is not None:
+        integrated = _unit_residuals(t, [integral], rate_hz, excitation_hz)
+        slow = _slowest_over_bands(integrated, INTEGRAL_BANDS, rate_hz) if integrated else None
+        # a decay only: an integral also sums what is no mode (a start transient's share in the
+        # mean period, an encoder's quantum), which reads as a pole near zero; growth shows in the error
+        decays = slow is not None and slow.high_per_s < 0
+        if decays and (best is None or slow.growth_rate_per_s > best.growth_rate_per_s):
+            best = replace(slow, method="stochastic integral")
+    return best if best is not None else "the stretch is too short to fit a model"
+
+
+def _slowest_over_bands(rows: list[np.ndarray], bands: tuple[int, ...], rate_hz: float) -> SlowestMode | None:
+    """The slowest pole of one AR model common to `rows` fitted in each band of `bands`, over the bands."""
     best = None
-    for decimation in BANDS:
+    for decimation in bands:
         band = [_band(y, decimation) for y in rows]
         max_order = min(MAX_ORDER, band[0].size // 10)
         if band[0].size < MIN_SAMPLES or max_order < 2:
@@ -222,7 +256,7 @@ def stochastic(
         frequency, growth, error = pole
         if best is None or growth > best.growth_rate_per_s:
             best = SlowestMode(frequency, growth, growth - Z95 * error, growth + Z95 * error, "stochastic")
-    return best if best is not None else "the stretch is too short to fit a model"
+    return best
 
 
 def _window_rms(free: np.ndarray, rate_hz: float) -> np.ndarray:

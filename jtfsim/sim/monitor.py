@@ -64,6 +64,7 @@ class Monitor:
     excitation_hz: tuple[float, ...] = ()  # the reference's and disturbance's sine frequencies
     noise_driven: bool = False  # a random input drives the loop (noise disturbance, sensor noise)
     settle_s: float = 0.0  # the references' fade-in: the log before it is not the steady response
+    integrates_error: bool = False  # the law sums the tracking error (a PID with ki > 0): its integral is known
 
     @classmethod
     def for_scenario(cls, scenario: Scenario) -> Monitor:
@@ -192,7 +193,9 @@ class Monitor:
         channels = [error[span], tau_s[span]]
         with blas.one_thread():  # products of a few dozen columns (jtfsim.estimation.blas)
             if self.noise_driven:
-                return modes.stochastic(t[span], channels, self.rate_hz, self.excitation_hz)
+                # the law's integrator state, up to its start value (a constant the trend fit removes)
+                integral = (np.cumsum(error) / self.rate_hz)[span] if self.integrates_error else None
+                return modes.stochastic(t[span], channels, self.rate_hz, self.excitation_hz, integral)
             return modes.transient(channels, self.rate_hz, self.excitation_hz)
 
     def _envelope_spans_periods(self, u: np.ndarray) -> bool:
@@ -291,11 +294,13 @@ def noise_driven(scenario: Scenario) -> bool:
 
 
 def excitation_frequencies(scenario: Scenario) -> tuple[float, ...]:
-    """The sine frequencies the scenario drives the loop with (references, the elbow's too, and disturbance) [Hz]."""
+    """The sine frequencies the scenario drives the loop with (references, the elbow's too, and
+    disturbance) [Hz]; a multisine's fundamental, 1 / its period (every line is a harmonic of it)."""
     refs = [scenario.joint(i).reference for i in range(1, scenario.n_joints + 1)]
     terms = [t for ref in refs for t in (ref.terms if getattr(ref, "type", None) == "sum" else [ref])]
     # a sine of no amplitude is a constant (an arm's held joint), not a forcing
     found = [t.frequency_hz for t in terms if getattr(t, "type", None) == "sine" and t.amplitude != 0]
+    found += [1.0 / t.period_s for t in terms if getattr(t, "type", None) == "multisine" and t.rms != 0]
     if getattr(scenario.disturbance, "type", None) == "sine":
         found.append(scenario.disturbance.frequency_hz)
     return tuple(found)

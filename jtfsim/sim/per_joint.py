@@ -14,6 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from jtfsim.controller import UserLaw
 from jtfsim.sim.channels import CHANNELS, JOINT_CHANNELS, joint_view
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import VERDICT_OF, RunMetrics, RunResult
@@ -31,6 +32,7 @@ def result(setup, monitor: Monitor, ending: Ending, logged: list[dict[str, np.nd
     scenario, xml = setup.scenario, setup.mechanism.xml
     if scenario.chain is None:  # the one-joint link: today's columns and metrics
         (own,) = logged
+        monitor = replace(monitor, integrates_error=integrates_error(setup, setup.joints[0]))
         timeseries = monitor.timeseries(ticks, **{name: own[name] for name in CHANNELS if name != "t"})
         timeseries.update({name: np.array(own[name][:ticks], dtype=float) for name in own if name not in CHANNELS})
         metrics = monitor.metrics(timeseries, ending)
@@ -42,7 +44,9 @@ def result(setup, monitor: Monitor, ending: Ending, logged: list[dict[str, np.nd
         for name in (*JOINT_CHANNELS, *(("disturbance",) if disturbed else ()), *effects):
             timeseries[f"{name}_{joint}"] = np.array(own[name][:ticks], dtype=float)
     per_joint = tuple(
-        replace(monitor, torque_limit=j.scenario.joint_torque_limit).metrics(joint_view(timeseries, i), ending)
+        replace(monitor, torque_limit=j.scenario.joint_torque_limit, integrates_error=integrates_error(setup, j)).metrics(
+            joint_view(timeseries, i), ending
+        )
         for i, j in enumerate(setup.joints, start=1)
     )
     kept = timeseries if keep_timeseries else {}
@@ -82,3 +86,9 @@ def error_rms(result: RunResult, joint: int, start_s: float = 0.0) -> float:
     keep = ts["t"] >= start_s
     error = ts[f"reference_{joint}"][keep] - ts[f"theta_{joint}"][keep]
     return float(np.sqrt(np.mean(error**2))) if error.size else math.nan
+
+
+def integrates_error(setup, joint) -> bool:
+    """The joint's own law sums its tracking error (its PID's ki > 0), so the verdict may use that
+    integral as the controller holds it; a user's law's internals are its own."""
+    return joint.pid.ki > 0 and not isinstance(setup.law, UserLaw)

@@ -30,7 +30,8 @@ class SlowestMode:
     growth_rate_per_s: float  # > 0 grows, < 0 decays
     low_per_s: float  # the interval's ends [1/s]
     high_per_s: float
-    # "stochastic" (AR on the noise-driven response), "transient" (subspace fit of the free
+    # "stochastic" (AR on the noise-driven response), "stochastic integral" (AR on the law's
+    # integral of the error, where a PID integrator's mode shows), "transient" (subspace fit of the free
     # response) or "transient envelope" (the slope of its log RMS)
     method: str
 
