@@ -295,3 +295,18 @@ def test_a_light_burst_whose_halves_disagree_does_not_displace_the_slowest_mode(
     found = modes.transient([free], RATE)
     assert found.frequency_hz == pytest.approx(0.5, abs=1e-3), found
     assert found.low_per_s >= -0.931 and found.high_per_s <= -0.929, found
+
+
+def test_a_multisine_is_a_periodic_forcing_of_its_period():
+    # a 0.75 s multisine (lines 1.33-50 Hz) 30 x a 13 Hz mode decaying at -3 /s, no noise: its period
+    # removes the forcing exactly (a 1 s lag would leave every line in), so the decay is exact
+    from jtfsim.scenario.multisine import multisine
+
+    spec = {"type": "multisine", "rms": 1e-3, "f_min_hz": 1.0, "f_max_hz": 50.0, "period_s": 0.75}
+    monitor = Monitor.for_scenario(scenarios.from_dict({"reference": spec}))
+    t = np.arange(round(6.0 * RATE)) / RATE
+    x = 1e-3 * np.exp(-3.0 * t) * np.sin(2 * math.pi * 13.0 * t) + 30 * multisine(t, 1e-3, 1.0, 50.0, 0.75)
+    zero = np.zeros_like(t)
+    m = monitor.metrics({"t": t, "reference": zero, "theta": -x, "tau_s": 50 * x, "u": zero, "tau_d": zero}, Ending("", t.size))
+    assert m.verdict == "stable", m.stability_note
+    assert m.slowest_mode.growth_rate_per_s == pytest.approx(-3.0, rel=0.01)
