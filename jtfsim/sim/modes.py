@@ -18,7 +18,9 @@ part, then identify the modes from what is left, output-only (no input is used):
   least-squares covariance of the AR coefficients carried to the pole's growth rate (the
   delta method, dz/dc_i = z^(p-i) / A'(z)). A response whose RMS over its last quarter is
   `GROWING` x that over its first is not stationary (a growing mode dominates the noise):
-  it is identified as a free response, below.
+  it is identified as a free response, below. Where the law integrates the error (a PID),
+  that integral, in which the integrator's nearly cancelled mode stands out, is fitted alone
+  in `INTEGRAL_BANDS`, and its slowest decaying pole competes with the channels'.
 - **deterministic** (`transient`; no random input): the steady state is periodic with the
   excitation's period P (constant with no excitation), so the difference x(t) - x(t - P)
   removes it exactly, forced harmonics and all, and leaves the free response, the modes

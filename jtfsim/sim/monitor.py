@@ -147,8 +147,8 @@ class Monitor:
             stable, note = self._interval_verdict(slowest)
         else:
             stable, note = self._verdict(ending, found, growth, spread)
-            if stable is None:  # say why the slowest mode could not tell either
-                note = f"slowest mode not identified ({slowest}); {note}"
+            if not ending.reason:  # say that the older estimates decided, and why
+                note = "; ".join(part for part in (f"slowest mode not identified ({slowest})", note) if part)
         # their uncertainties are the fits' own error: an interval only where no noise drives the log
         envelope = (growth, spread) if self._envelope_spans_periods(u) else (None, None)
         growing = self._growing(found, *envelope) if stable is not False and not self.noise_driven else ""
@@ -261,9 +261,8 @@ class Monitor:
         for what, sigma, u in estimates:
             u = math.inf if u is None else u
             decided = self._decide_by_sign(sigma, u)
-            if decided is False:  # say what grew: it may be slower than the tolerance
-                notes.append(f"{what} grows at {sigma:+.3g} ± {u:.2g} /s")
-            if decided is not None:
+            if decided is not None:  # say what decided, however slow its growth or decay
+                notes.append(f"{what} {'decays' if decided else 'grows'} at {sigma:+.3g} ± {u:.2g} /s")
                 return decided, "; ".join(notes)
             notes.append(f"{what} grows at {sigma:+.3g} ± {u:.2g} /s, not decided")
         if found == "decayed":
