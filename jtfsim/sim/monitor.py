@@ -64,6 +64,7 @@ class Monitor:
     excitation_hz: tuple[float, ...] = ()  # the reference's and disturbance's sine frequencies
     noise_driven: bool = False  # a random input drives the loop (noise disturbance, sensor noise)
     settle_s: float = 0.0  # the references' fade-in: the log before it is not the steady response
+    integrates_error: bool = False  # the law sums the tracking error (a PID with ki > 0): its integral is known
 
     @classmethod
     def for_scenario(cls, scenario: Scenario) -> Monitor:
@@ -146,8 +147,8 @@ class Monitor:
             stable, note = self._interval_verdict(slowest)
         else:
             stable, note = self._verdict(ending, found, growth, spread)
-            if stable is None:  # say why the slowest mode could not tell either
-                note = f"slowest mode not identified ({slowest}); {note}"
+            if not ending.reason:  # say that the older estimates decided, and why
+                note = "; ".join(part for part in (f"slowest mode not identified ({slowest})", note) if part)
         # their uncertainties are the fits' own error: an interval only where no noise drives the log
         envelope = (growth, spread) if self._envelope_spans_periods(u) else (None, None)
         growing = self._growing(found, *envelope) if stable is not False and not self.noise_driven else ""
@@ -192,7 +193,9 @@ class Monitor:
         channels = [error[span], tau_s[span]]
         with blas.one_thread():  # products of a few dozen columns (jtfsim.estimation.blas)
             if self.noise_driven:
-                return modes.stochastic(t[span], channels, self.rate_hz, self.excitation_hz)
+                # the law's integrator state, up to its start value (a constant the trend fit removes)
+                integral = (np.cumsum(error) / self.rate_hz)[span] if self.integrates_error else None
+                return modes.stochastic(t[span], channels, self.rate_hz, self.excitation_hz, integral)
             return modes.transient(channels, self.rate_hz, self.excitation_hz)
 
     def _envelope_spans_periods(self, u: np.ndarray) -> bool:
@@ -215,11 +218,11 @@ class Monitor:
             return ""
         if found.growth_uncertainty_per_s is not None:
             sigma, u = found.growth_rate_per_s, found.growth_uncertainty_per_s
-            if self._decide(sigma, u) is False:
+            if self._beyond_tolerance(sigma, u):
                 said.append(f"the dominant mode ({found.frequency_hz:.2f} Hz) grows at {sigma:+.3g} ± {u:.2g} /s")
         # the envelope mixes every mode (two decaying ones beat): it counts where the dominant mode grows too
         growing_mode = found.growth_rate_per_s > self.growth_threshold_per_s
-        if growing_mode and growth is not None and spread is not None and self._decide(growth, spread) is False:
+        if growing_mode and growth is not None and spread is not None and self._beyond_tolerance(growth, spread):
             said.append(f"the error envelope grows at {growth:+.3g} ± {spread:.2g} /s")
         if not said:
             return ""
@@ -242,10 +245,10 @@ class Monitor:
     def _verdict(
         self, ending: Ending, found: DominantMode | str, growth: float | None, spread: float | None
     ) -> tuple[bool | None, str]:
-        """Ended early: unstable. Else the best growth estimate with its uncertainty u decides:
-        stable if growth + u is within the tolerance, unstable if growth - u exceeds it. The
-        dominant free mode first; if it cannot tell (or there is none), the envelope; with no
-        free mode left above the forcing, stable; otherwise undetermined."""
+        """Ended early: unstable. Else the best growth estimate with its uncertainty u decides by
+        its interval against zero (`_decide_by_sign`): stable if growth + u < 0, unstable if
+        growth - u > 0. The dominant free mode first; if it cannot tell (or there is none), the
+        envelope; with no free mode left above the forcing, stable; otherwise undetermined."""
         if ending.reason:
             return False, ""
         estimates = []
@@ -257,26 +260,30 @@ class Monitor:
         notes = []
         for what, sigma, u in estimates:
             u = math.inf if u is None else u
-            decided = self._decide(sigma, u)
-            if decided is not None:
+            decided = self._decide_by_sign(sigma, u)
+            if decided is not None:  # say what decided, however slow its growth or decay
+                notes.append(f"{what} {'decays' if decided else 'grows'} at {sigma:+.3g} ± {u:.2g} /s")
                 return decided, "; ".join(notes)
             notes.append(f"{what} grows at {sigma:+.3g} ± {u:.2g} /s, not decided")
         if found == "decayed":
             return True, "no free mode left above the forcing: every mode of the loop decayed"
         if notes:
-            return None, (
-                "; ".join(notes) + f" against the tolerance {self.growth_threshold_per_s:g} /s (a longer run narrows it)"
-            )
+            return None, "; ".join(notes) + ": the interval holds zero (a longer run narrows it)"
         return None, "growth not measurable: too little of the log is off the torque limit, or nothing oscillates"
 
-    def _decide(self, sigma: float, u: float) -> bool | None:
-        """Stable if sigma + u is within the tolerance, unstable if sigma - u exceeds it, else None."""
-        tolerance = self.growth_threshold_per_s
-        if sigma - u > tolerance:
+    @staticmethod
+    def _decide_by_sign(sigma: float, u: float) -> bool | None:
+        """Stable if sigma + u < 0 (it decays), unstable if sigma - u > 0 (it grows, however
+        slowly), else None: the tolerance never makes a measured growth stable."""
+        if sigma - u > 0:
             return False
-        if sigma + u <= tolerance:
+        if sigma + u < 0:
             return True
         return None
+
+    def _beyond_tolerance(self, sigma: float, u: float) -> bool:
+        """sigma - u exceeds the tolerance: another estimate's growth that overrules the slowest mode."""
+        return sigma - u > self.growth_threshold_per_s
 
 
 def noise_driven(scenario: Scenario) -> bool:
@@ -286,11 +293,13 @@ def noise_driven(scenario: Scenario) -> bool:
 
 
 def excitation_frequencies(scenario: Scenario) -> tuple[float, ...]:
-    """The sine frequencies the scenario drives the loop with (references, the elbow's too, and disturbance) [Hz]."""
+    """The sine frequencies the scenario drives the loop with (references, the elbow's too, and
+    disturbance) [Hz]; a multisine's fundamental, 1 / its period (every line is a harmonic of it)."""
     refs = [scenario.joint(i).reference for i in range(1, scenario.n_joints + 1)]
     terms = [t for ref in refs for t in (ref.terms if getattr(ref, "type", None) == "sum" else [ref])]
     # a sine of no amplitude is a constant (an arm's held joint), not a forcing
     found = [t.frequency_hz for t in terms if getattr(t, "type", None) == "sine" and t.amplitude != 0]
+    found += [1.0 / t.period_s for t in terms if getattr(t, "type", None) == "multisine" and t.rms != 0]
     if getattr(scenario.disturbance, "type", None) == "sine":
         found.append(scenario.disturbance.frequency_hz)
     return tuple(found)
