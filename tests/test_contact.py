@@ -10,7 +10,8 @@ from numpy.testing import assert_array_equal
 
 from jtfsim import assembly
 from jtfsim.errors import JtfsimError
-from jtfsim.experiments.contact_cases import StiffnessSearch, pressed, refine
+from jtfsim.experiments.bisection import Bracket
+from jtfsim.experiments.contact_cases import pressed, refine
 from jtfsim.linear.contact import contact_loop, stiffness_boundaries, with_stiffness
 from jtfsim.plant.mjcf import build
 from jtfsim.scenario import from_dict
@@ -152,8 +153,8 @@ def test_every_boundary_in_k_e_agrees_within_5_percent(law):
     linear loop's, and every probe's verdict the linear loop's (its dominant pole's sign)."""
     base = wall(controller=LAWS[law], environment={"type": "wall", "stiffness": 1e4})
     found = stiffness_boundaries(assembly.assemble(base), 1e2, 1e8, 49)
-    searches = [StiffnessSearch(law, base, t.stiffness, t.becomes, t.dominant_frequency_hz,
-                                0.95 * t.stiffness, 1.05 * t.stiffness) for t in found]
+    searches = [Bracket(law, base, t.stiffness, t.becomes, t.dominant_frequency_hz,
+                        0.95 * t.stiffness, 1.05 * t.stiffness) for t in found]
     refine(searches, 0.005, 3.0)
     for search in searches:
         assert not search.note

@@ -12,13 +12,9 @@ that speed and is then held against it.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
-from typing import Any
-
 from jtfsim import assembly
+from jtfsim.experiments.bisection import Bracket, halve
 from jtfsim.scenario import Scenario
-from jtfsim.sim import lockstep
 
 PRELOAD_NM = 40.0  # the contact force the pressed run holds (well inside the 150 N m limit)
 RISE_S = 0.3
@@ -73,39 +69,6 @@ def driven(base: Scenario, stiffness: float, speed_rad_s: float, approach_rad: f
     })
 
 
-@dataclass
-class StiffnessSearch:
-    """One boundary in k_e: the linear prediction and its bracket in simulation."""
-
-    law: str
-    scenario: Scenario
-    linear: float
-    becomes: str
-    frequency_hz: float
-    lo: float
-    hi: float
-    below: bool | None = None  # the simulated verdict below the boundary, once both ends disagree
-    note: str = ""
-    runs: int = 0
-    verdicts: dict[float, bool | None] = field(default_factory=dict)  # the runs' verdicts that decide
-    run_verdicts: dict[float, str | None] = field(default_factory=dict)  # the runs' own verdicts, beside them
-
-    @property
-    def simulation(self) -> float | None:
-        return math.sqrt(self.lo * self.hi) if self.below is not None and not self.note else None
-
-    def to_json(self) -> dict[str, Any]:
-        sim = self.simulation
-        return {
-            "becomes": self.becomes, "linear": self.linear, "dominant_frequency_hz": self.frequency_hz,
-            "simulation": sim, "bracket": [self.lo, self.hi],
-            "relative_difference": None if sim is None else sim / self.linear - 1,
-            "runs": self.runs, "note": self.note,
-            "verdicts": [[k, v] for k, v in sorted(self.verdicts.items())],
-            "run_verdicts": [[k, v] for k, v in sorted(self.run_verdicts.items())],
-        }
-
-
 def growth_verdict(metrics) -> bool | None:
     """Stable (True), unstable (False) or undetermined (None): the run's own verdict, whose worst
     estimate decides (the slowest mode of the free response after the step, the dominant free
@@ -113,45 +76,8 @@ def growth_verdict(metrics) -> bool | None:
     return None if metrics is None else metrics.stable
 
 
-def _verdicts(searches_points: list[tuple[StiffnessSearch, float]], duration_s: float) -> list[bool | None]:
-    setups = [assembly.assemble(pressed(s.scenario, k, duration_s)) for s, k in searches_points]
-    results = lockstep.run_batch(setups, keep_timeseries=False)
-    out = []
-    for (s, k), r in zip(searches_points, results, strict=True):
-        metrics = getattr(r, "metrics", None)
-        out.append(growth_verdict(metrics))
-        s.run_verdicts[k] = None if metrics is None else metrics.verdict
-    return out
-
-
-def refine(searches: list[StiffnessSearch], resolution: float, duration_s: float) -> None:
-    """Bisect every search's bracket in simulation (log k_e) until it is `resolution` wide (relative).
-
-    The first round runs both ends; a search whose ends do not disagree as the linear loop says
-    is closed with a note. Every round runs all open searches together on the lockstep engine.
-    """
-    ends = [(s, k) for s in searches for k in (s.lo, s.hi)]
-    for (s, k), stable in zip(ends, _verdicts(ends, duration_s), strict=True):
-        s.runs += 1
-        s.verdicts[k] = stable
-    for s in searches:
-        a, b = s.verdicts[s.lo], s.verdicts[s.hi]
-        expected = (True, False) if s.becomes == "unstable" else (False, True)
-        if (a, b) != expected:
-            s.note = f"bracket ends in simulation {a}, {b}; the linear loop says {expected[0]}, {expected[1]}"
-        else:
-            s.below = a
-    while True:
-        active = [s for s in searches if s.below is not None and not s.note and s.hi / s.lo - 1 > resolution]
-        if not active:
-            return
-        mids = [(s, math.sqrt(s.lo * s.hi)) for s in active]
-        for (s, k), stable in zip(mids, _verdicts(mids, duration_s), strict=True):
-            s.runs += 1
-            s.verdicts[k] = stable
-            if stable is None:
-                s.note = f"undetermined verdict at k_e = {k:.6g} N m/rad"
-            elif stable == s.below:
-                s.lo = k
-            else:
-                s.hi = k
+def refine(searches: list[Bracket], resolution: float, duration_s: float) -> None:
+    """Bisect every search's bracket in k_e on the pressed run until it is `resolution` wide
+    (relative); a search whose ends do not disagree as the linear loop says is closed with a note."""
+    halve(searches, lambda s, k: assembly.assemble(pressed(s.scenario, k, duration_s)), resolution,
+          "k_e = {:.6g} N m/rad", directed=True)

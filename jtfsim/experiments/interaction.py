@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from jtfsim import assembly
-from jtfsim.experiments import contact_cases, interaction_zwidth
+from jtfsim.experiments import bisection, contact_cases, interaction_zwidth
 from jtfsim.experiments.cases import QUICK, Case, load_case
 from jtfsim.experiments.interaction_claims import interaction_claims
 from jtfsim.experiments.interaction_comparison import comparison
@@ -127,8 +127,8 @@ class InteractionExperiment:
         context.done(self.steps[0])
         bases = {**laws, "impedance": impedance}
         searches = [
-            contact_cases.StiffnessSearch(law, bases[law], t.stiffness, t.becomes, t.dominant_frequency_hz,
-                                          (1 - AGREEMENT) * t.stiffness, (1 + AGREEMENT) * t.stiffness)
+            bisection.Bracket(law, bases[law], t.stiffness, t.becomes, t.dominant_frequency_hz,
+                              (1 - AGREEMENT) * t.stiffness, (1 + AGREEMENT) * t.stiffness)
             for law in (*LAWS, "impedance") for t in found[law]
         ]
         contact_cases.refine(searches, QUICK_RESOLUTION if quick else RESOLUTION, PROBE_S)
@@ -158,7 +158,7 @@ class InteractionExperiment:
                 "probe_s": PROBE_S,
                 "grid": grid.tolist(),
                 "growth_per_s": curves,
-                "boundaries": {law: [s.to_json() for s in searches if s.law == law] for law in LAWS},
+                "boundaries": {law: [s.to_json(verdicts=True) for s in searches if s.law == law] for law in LAWS},
                 "checks": {law: [[k, _said(contact_cases.growth_verdict(getattr(r, "metrics", None)))]
                                  for (other, k), r in zip(checks, checked, strict=True) if other == law]
                            for law in free},
@@ -178,7 +178,7 @@ class InteractionExperiment:
                 },
                 "comparison": compared,
                 "impedance_law": {"values": interaction_zwidth.IMPEDANCE_LAW,
-                                  "boundaries": [s.to_json() for s in searches if s.law == "impedance"]},
+                                  "boundaries": [s.to_json(verdicts=True) for s in searches if s.law == "impedance"]},
                 "z_width": maps,
             }
         }
