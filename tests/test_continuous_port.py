@@ -216,3 +216,29 @@ def test_a_loop_that_grows_unseen_by_the_frequency_response_is_not_passive(devic
     assert seen.passive and hidden.margin == pytest.approx(seen.margin, rel=1e-9, abs=1e-12)
     assert np.abs(continuous_port.clamped_loop_poles(p, grown) - 2.0).min() < 1e-9
     assert not hidden.stable and not hidden.passive
+
+
+@pytest.mark.parametrize("stiffness", [-100.0, -1.0, 300.0])
+def test_a_negative_spring_is_not_passive_though_its_real_part_is_zero(device, stiffness):
+    # Re Z of K/s is zero for either sign, so the margin alone passes a negative spring; its static
+    # stiffness, K in series with the 1e9 sensor, decides. Measured within 7e-8 N m/rad of the closed
+    # form (the 1e9 sensor's roundoff); held to 1e-6
+    p, laws = device
+    found = continuous_port.continuous_passivity(p, laws(stiffness, 0.2))
+    assert found.min_margin > 0 and found.stable  # the frequency test and the clamped loop pass
+    assert found.static_stiffness == pytest.approx(stiffness * 1e9 / (stiffness + 1e9), abs=1e-6)
+    assert found.passive is (stiffness >= 0)
+
+
+@pytest.mark.parametrize(("inner", "stiffness"), [("none", -100.0), ("none", 500.0), ("none", 5e4), ("unity", 500.0)])
+def test_the_static_stiffness_of_a_joint_with_a_soft_sensor(inner, stiffness):
+    # the link clamped one radian off, settled: without torque feedback K at the rotor in series with the
+    # sensor, beside the link's gravity spring; with unity feedback (Q(1) = 1) the command cancels the
+    # sensor's torque, so the rotor settles where K holds nothing and the link meets k_s alone.
+    # Measured within 2e-12 relative of the closed forms; held to 1e-9
+    s = jtfsim.load_scenario(f"dynamic_load_0.7_{inner}")
+    p = joint_parameters(s)
+    k_s, g = p.sensor_stiffness, p.gravity_stiffness
+    expected = (stiffness * k_s / (stiffness + k_s) if inner == "none" else k_s) + g
+    law = link_port.impedance_laws(s)(stiffness, 1.0)
+    assert continuous_port.static_stiffness(p, law) == pytest.approx(expected, rel=1e-9)

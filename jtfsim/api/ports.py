@@ -160,7 +160,8 @@ def continuous_passivity(
     jtfsim.linear.continuous_port.ContinuousPassivity
         ``passive``, ``stable`` (the loop with the link clamped), ``min_margin`` (the least
         fraction of the joint's own dissipation left, >= 0 passive) at ``at_hz``, ``margin``
-        and ``fundamental`` (the describing impedance) on ``frequency_hz``.
+        and ``fundamental`` (the describing impedance) on ``frequency_hz``, and
+        ``static_stiffness`` [N m/rad] at DC (negative: not passive, whatever the margin).
 
     Examples
     --------

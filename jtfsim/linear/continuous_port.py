@@ -17,7 +17,9 @@ link at alias m (delay and lag included: e^{-s_m T} (1 - e^{-j w dt})/(s_m dt)),
 command per unit alias velocity through the sampled closed loop (the law's C(z) over
 1 - C(z) G(z), G the exactly sampled plant with the link clamped). The joint is passive
 against every continuous velocity iff that loop is stable and the Hermitian part
-diag(Re D_m) + (a c^T + conj(c) a^H)/2 is positive semidefinite at every w up to Nyquist.
+diag(Re D_m) + (a c^T + conj(c) a^H)/2 is positive semidefinite at every w up to Nyquist,
+and the joint's stiffness at DC, the residue of Z's pole at s = 0, is not negative (Re Z is
+blind to it: a spring K/s has Re Z = 0 whatever the sign of K).
 It is a diagonal plus rank two: with D_m > 0 it is positive iff 1 + min eig(S G) >= 0 for
 the 2 x 2 Gram G = U^H diag(Re D)^{-1} U, U = [a, conj(c)], S = [[0, 1/2], [1/2, 0]].
 
@@ -33,6 +35,7 @@ torque feedback through c_s non-passive). numpy/scipy only.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +49,7 @@ from jtfsim.plant.parameters import JointParameters
 ALIASES = 200  # |m| <= 200: the environment's velocity below 200.5 sampling frequencies
 LINK = (2, 3)  # theta_link, omega_link in `continuous_plant`'s state
 LINK_ACCELERATION_ROW = 3
+STATIC_ROUNDOFF = 1e-9  # relative to the sensor's stiffness: a static stiffness below -that is negative
 
 
 @dataclass(frozen=True)
@@ -56,7 +60,10 @@ class ContinuousPassivity:
     left after the sampled loop's worst alias combination (>= 0 passive; 1: the loop takes
     nothing); ``min_margin`` its least value, at ``at_hz``; ``stable``: the loop with the
     link clamped (a velocity source holds it) has every pole inside the unit circle;
-    ``dissipative``: Re D_m > 0 at every alias (the joint with its command held dissipates).
+    ``dissipative``: Re D_m > 0 at every alias (the joint with its command held dissipates);
+    ``static_stiffness``: the joint's stiffness at the link at DC (`static_stiffness`; nan when the
+    clamped loop is unstable), which must not be negative: Re Z of a spring is zero at every
+    frequency whatever its sign, and a negative one returns more energy than it was given.
     """
 
     passive: bool
@@ -67,6 +74,7 @@ class ContinuousPassivity:
     frequency_hz: np.ndarray
     margin: np.ndarray
     fundamental: np.ndarray  # F_0 / V_0 with V at w alone: the describing impedance [N m s/rad]
+    static_stiffness: float = math.nan  # [N m/rad]
 
 
 def _split(p: JointParameters):
@@ -152,6 +160,29 @@ def _alias_terms(p: JointParameters, frequencies: tuple[float, ...], aliases: in
     return d_m.reshape(shape), torque.reshape(shape), y_v.reshape(*shape, 2)
 
 
+def static_stiffness(p: JointParameters, law: Realisation) -> float:
+    """The joint's stiffness at its link at DC [N m/rad]: the torque it holds, the loop settled, on a
+    link clamped one radian off; the residue of the port impedance's pole at s = 0 (Z ~ K/s).
+
+    The loop with the link clamped must be stable (no pole at z = 1): in the steady state the
+    command is constant, so the hold and the delay drop out and the rotor, the law's states and the
+    command solve one linear system."""
+    m = _split(p)
+    nr, nl = m["a_rr"].shape[0], law.a.shape[0]
+    c_y, d_y, b_y = m["c_r"], law.d[:, 1:3], law.b[:, 1:3]
+    clamp = np.array([1.0, 0.0])  # theta_l, omega_l
+    y_link = m["c_l"] @ clamp  # the link's part of [theta, tau_s]
+    # unknowns [rotor states, law states, command]
+    lhs = np.block([
+        [m["a_rr"], np.zeros((nr, nl)), m["b_r"]],
+        [-b_y @ c_y, np.eye(nl) - law.a, np.zeros((nl, 1))],
+        [-d_y @ c_y, -law.c, np.ones((1, 1))],
+    ])
+    rhs = np.concatenate([-m["a_rl"] @ clamp, b_y @ y_link, d_y @ y_link])
+    x_r = np.linalg.solve(lhs, rhs)[:nr]
+    return float(-p.load_inertia * (m["acc_r"] @ x_r + m["acc_l"] @ clamp))
+
+
 def passivity_margin(d_m: np.ndarray, a_m: np.ndarray, c_m: np.ndarray) -> np.ndarray:
     """1 + min eig(S G) per frequency (rows): >= 0 iff diag(Re D) + (a c^T + conj(c) a^H)/2 >= 0 (Re D > 0)."""
     u = np.stack([a_m, np.conj(c_m)], axis=-1)  # (F, aliases, 2)
@@ -178,5 +209,9 @@ def continuous_passivity(
     fundamental = d_m[:, aliases] + a_m[:, aliases] * c_m[:, aliases]
     stable = bool(np.abs(clamped_loop_poles(p, law)).max() < 1.0)
     at = int(np.argmin(margin))
-    passive = stable and dissipative and bool(margin.min() >= 0.0)
-    return ContinuousPassivity(passive, stable, dissipative, float(margin[at]), float(f[at]), f, margin, fundamental)
+    static = static_stiffness(p, law) if stable else math.nan
+    # a spring that holds nothing reads zero only to the roundoff of the sensor's stiffness
+    spring = stable and static >= -STATIC_ROUNDOFF * p.sensor_stiffness
+    passive = spring and dissipative and bool(margin.min() >= 0.0)
+    return ContinuousPassivity(passive, stable, dissipative, float(margin[at]), float(f[at]), f, margin, fundamental,
+                               static)
