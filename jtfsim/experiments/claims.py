@@ -10,6 +10,7 @@ gives a number (25 dB) and otherwise a stated reading of its words.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 from jtfsim.experiments.cases import COHERENCE_MIN
@@ -28,6 +29,7 @@ DECOUPLING_MAX_RATIO = 1.5  # H-inf "still has satisfactory performance" at the 
 WIDEST_SHOWN = 3  # claim (b3) names the widest stretches where H-inf lies below, not every one-bin band
 UPPER_EDGES_HZ = (15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 60.0)  # claim (a)'s band, 5 Hz to each of these
 IDENTIFICATION_TOLERANCE = 0.05  # identified actuator within 5 % of the simulated hardware
+HINF_RAMP_CLAIMS = ("a", "b3", "c")  # the ramp claims computed on the H-inf run
 
 
 def _stable(case: dict[str, Any]) -> str:
@@ -108,7 +110,7 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
     att = improvement["5-30"]["hinf"]
     unity_low, unity_high = improvement["1-5"]["unity"], improvement["30-60"]["unity"]
     rms = ramp["rms_error_rad"]
-    mrad = {case: 1e3 * value for case, value in rms.items()}
+    refused = ramp.get("refused_designs", {}).get("hinf")  # no H-inf run: its claims fail, saying why
     tau_error, delay_error = act["time_constant_error"], act["delay_error"]
     none_, unity_ = ramp["hinf_below_none"], ramp["hinf_below_unity"]
     resolved = none_["resolved_hz"]
@@ -117,7 +119,7 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
         and none_["fraction_below"] == 1.0
         and unity_["fraction_below"] == 1.0
     )
-    ratio = rms["hinf"] / rms["unity"]
+    ratio = None if refused else rms["hinf"] / rms["unity"]
     ended = ramp.get("diverged_at_s", {})
     attenuation = (
         f"no attenuation: the H∞ run diverged (ended at {ended['hinf']:.3g} s), and a diverged run's log "
@@ -127,7 +129,7 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
         "the testbed's band: the paper names no band); with the band's upper edge at "
         + _by_upper_edge(ramp.get("hinf_improvement_by_upper_edge_db"))
     )
-    return [
+    found = [
         Claim(
             "a",
             "abstract, §6, Fig. 6",
@@ -190,10 +192,10 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
             "c",
             "§5.1, Fig. 5",
             "the tracking error is substantially reduced by H∞ torque feedback",
-            f"ramp RMS error none {mrad['none']:.3f} / unity {mrad['unity']:.3f} / H∞ {mrad['hinf']:.3f} mrad "
-            f"(H∞ / unity = {ratio:.2f})",
+            "" if refused else f"ramp RMS error none {1e3 * rms['none']:.3f} / unity {1e3 * rms['unity']:.3f} / "
+            f"H∞ {1e3 * rms['hinf']:.3f} mrad (H∞ / unity = {ratio:.2f})",
             f"none > unity > H∞ and H∞ ≤ {SUBSTANTIAL_MAX_RATIO:g} × unity",
-            rms["none"] > rms["unity"] > rms["hinf"] and ratio <= SUBSTANTIAL_MAX_RATIO,
+            not refused and rms["none"] > rms["unity"] > rms["hinf"] and ratio <= SUBSTANTIAL_MAX_RATIO,
             {"rms_error_rad": dict(rms), "hinf_over_unity": ratio, "max_ratio": SUBSTANTIAL_MAX_RATIO},
             basis="calibrated",
         ),
@@ -216,6 +218,10 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
             "structural",  # the stand-in actuator has the fitted model's structure (first order plus delay)
         ),
     ]
+    if refused:
+        return [replace(c, quantity=f"the H∞ design was refused ({refused})", holds=False) if c.id in HINF_RAMP_CLAIMS else c
+                for c in found]
+    return found
 
 
 def dynamic_claims(summary: dict[str, Any]) -> list[Claim]:

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from jtfsim import assembly
 from jtfsim.errors import JtfsimError
 from jtfsim.estimation import spectral
 from jtfsim.experiments import bands, claims
@@ -53,7 +54,11 @@ IDENTIFICATION_REFERENCE = {
 def ramp_case(case: str, durations, overrides: dict | None = None, values: dict | None = None) -> Case:
     """One ramp case with S_t estimated from its log and modelled; `values` set in its scenario (an
     H-inf design's nominal joint, `jtfsim.experiments.identified_design.design_values`)."""
-    scen = load_case(f"ramp_disturbance_{case}", durations.ramp_s, overrides, **(values or {}))
+    return estimated_case(load_case(f"ramp_disturbance_{case}", durations.ramp_s, overrides, **(values or {})))
+
+
+def estimated_case(scen: Scenario) -> Case:
+    """`scen` run, with S_t estimated from its log and modelled."""
     c = run_case(scen)
     ts = c.result.timeseries
     # S_t = theta / tau_s (eq. 8); the ramp part is removed with the reference
@@ -61,6 +66,16 @@ def ramp_case(case: str, durations, overrides: dict | None = None, values: dict 
     c.estimates["st"] = est
     c.models["st"] = transfer.sensitivities(scen, est.frequency_hz, c.q).torque
     return c
+
+
+def design_refusal(scen: Scenario) -> str | None:
+    """Why `scen`'s torque filter cannot be had: its H-inf design refused (by the design's own check
+    of its loads, or infeasible), the refusal's one line; None when it is designed or fixed."""
+    try:
+        assembly.torque_filter(scen)
+    except JtfsimError as err:
+        return str(err)
+    return None
 
 
 def _estimate(case: Case, x: np.ndarray, y: np.ndarray) -> spectral.FrequencyResponseEstimate:
@@ -172,10 +187,14 @@ class RampExperiment:
         context.done(self.steps[1])
         # designed from the identified actuator and rotor if asked (jtfsim.experiments.identified_design)
         joint = identified_joint(fit, identification.models["rotor"]) if context.design_from_identified else None
-        ramp["hinf"] = ramp_case("hinf", durations, overrides, design_values(joint))
+        hinf = load_case("ramp_disturbance_hinf", durations.ramp_s, overrides, **design_values(joint))
+        # a design refused for this case fails its claims (and says why); the reproduction goes on
+        refused = {"hinf": why} if (why := design_refusal(hinf)) else {}
+        if not refused:
+            ramp["hinf"] = estimated_case(hinf)
         context.done(self.steps[2])
         summary = {
-            "ramp": _ramp_summary(ramp),
+            "ramp": _ramp_summary(ramp, refused),
             "actuator_identification": _actuator_summary(identification, fit),
         }
         extra = {"actuator_fit": fit, "identification": identification}
@@ -204,7 +223,7 @@ class RampExperiment:
     def figures(self, section: Section, sections: dict[str, Section]) -> dict:
         from jtfsim.plots import reproduction as plots
 
-        ramp = {case: section.cases[case] for case in CASES}
+        ramp = {case: section.cases[case] for case in CASES if case in section.cases}
         none, identified = ramp["none"], section.extra["identification"]
         grid = model_grid(none.scenario)  # models on their own log grid: smooth below the estimates' first bins
         st_models = st_model_curves(ramp, grid)
@@ -227,7 +246,8 @@ class RampExperiment:
     def write_files(self, section: Section, directory) -> None:
         """The S_t estimate of each case: st_none.csv, st_unity.csv, st_hinf.csv."""
         for case in CASES:
-            section.cases[case].estimates["st"].write_csv(directory / f"st_{case}.csv")
+            if case in section.cases:  # not a case whose design was refused
+                section.cases[case].estimates["st"].write_csv(directory / f"st_{case}.csv")
 
 
 def fig5_runs(ramp: dict[str, Case], hardware_like: Section | None) -> tuple[dict, dict, dict]:
@@ -253,31 +273,34 @@ def diverged(ramp: dict[str, Case]) -> dict[str, float]:
     return {case: c.result.metrics.final_time_s for case, c in ramp.items() if c.result.metrics.divergence}
 
 
-def _band_mean_db(st, case: str, band, ended: dict[str, float]) -> dict[str, Any]:
-    """`bands.band_mean_db` of `case` against no JTF; none for a run that diverged (or against one)."""
-    if case in ended or "none" in ended:
+def _band_mean_db(st, case: str, band, absent: dict) -> dict[str, Any]:
+    """`bands.band_mean_db` of `case` against no JTF; none for a run that diverged or was not made
+    (`absent`), or against one."""
+    if case in absent or "none" in absent:
         return {"mean_db": None, "bins": 0}
     return bands.band_mean_db(st[case], st["none"], band)
 
 
-def _below(st, case: str, other: str, ended: dict[str, float]) -> dict[str, Any]:
-    if {case, other} & set(ended):
+def _below(st, case: str, other: str, absent: dict) -> dict[str, Any]:
+    if {case, other} & set(absent):
         return {"resolved_hz": None, "bands_hz": [], "crossings_hz": [], "fraction_below": None, "worst_excess_db": None}
     return bands.below(st[case], st[other])
 
 
-def _ramp_summary(ramp: dict[str, Case]) -> dict[str, Any]:
-    st = {case: ramp[case].estimates["st"] for case in CASES}
+def _ramp_summary(ramp: dict[str, Case], refused: dict[str, str]) -> dict[str, Any]:
+    """The ramp's numbers; a case in `refused` (its design refused: no run) has none."""
+    st = {case: c.estimates["st"] for case, c in ramp.items()}
     ended = diverged(ramp)
+    absent = {**ended, **refused}  # no stationary response to estimate from
     # improvement on no JTF, averaged over the bins where both estimates are coherent
     means = {
-        name: {case: _band_mean_db(st, case, band, ended) for case in ("unity", "hinf")}
+        name: {case: _band_mean_db(st, case, band, absent) for case in ("unity", "hinf")}
         for name, band in IMPROVEMENT_BANDS_HZ.items()
     }
     improvement = {name: {case: v["mean_db"] for case, v in row.items()} for name, row in means.items()}
     coherent_bins = {name: {case: v["bins"] for case, v in row.items()} for name, row in means.items()}
     agreement = {}
-    for case in CASES:
+    for case in ramp:
         cmp = spectral.compare_magnitude_db(ramp[case].estimates["st"], ramp[case].models["st"], COHERENCE_MIN)
         agreement[case] = {
             "max_abs_difference_db": finite(cmp.max_abs_difference_db),
@@ -285,19 +308,20 @@ def _ramp_summary(ramp: dict[str, Case]) -> dict[str, Any]:
             "within_2db": cmp.within(AGREEMENT_DB),
         }
     return {
-        "rms_error_rad": {case: ramp[case].result.metrics.rms_error_rad for case in CASES},
+        "rms_error_rad": {case: ramp[case].result.metrics.rms_error_rad if case in ramp else None for case in CASES},
         "improvement_db": improvement,
         "improvement_coherent_bins": coherent_bins,
         "improvement_bands_hz": {name: list(band) for name, band in IMPROVEMENT_BANDS_HZ.items()},
         # claim (a)'s band is the testbed's: its attenuation with the band's upper edge moved
         "hinf_improvement_by_upper_edge_db": {
-            f"{edge:g}": _band_mean_db(st, "hinf", (claims.ATTENUATION_BAND_HZ[0], edge), ended)["mean_db"]
+            f"{edge:g}": _band_mean_db(st, "hinf", (claims.ATTENUATION_BAND_HZ[0], edge), absent)["mean_db"]
             for edge in claims.UPPER_EDGES_HZ
         },
         # the whole band the experiment resolves: where H-inf lies below no JTF and below unity
-        "hinf_below_none": _below(st, "hinf", "none", ended),
-        "hinf_below_unity": _below(st, "hinf", "unity", ended),
+        "hinf_below_none": _below(st, "hinf", "none", absent),
+        "hinf_below_unity": _below(st, "hinf", "unity", absent),
         "diverged_at_s": ended,
+        "refused_designs": refused,
         "st_model_agreement": agreement,
         "coherence_min": COHERENCE_MIN,
         "agreement_db": AGREEMENT_DB,

@@ -69,8 +69,9 @@ class Reproduction:
 
     @property
     def ramp(self) -> dict[str, Case]:
-        """The three ramp cases (none, unity, hinf)."""
-        return {case: self.sections["ramp"].cases[case] for case in CASES}
+        """The ramp cases that ran (none, unity, hinf; not one whose design was refused)."""
+        cases = self.sections["ramp"].cases
+        return {case: cases[case] for case in CASES if case in cases}
 
     @property
     def dynamic(self) -> dict[tuple[float, str], Case]:
