@@ -37,6 +37,8 @@ def test_the_run_estimate_covers_a_single_run():
 def test_the_run_estimate_covers_a_run_with_logged_effects():
     # the current loop logs tau_delivered at every tick beside the run's channels
     s = scenario.from_dict({**BUSY, "actuator": {"unmodelled": {"bandwidth_hz": 500.0, "damping": 0.7}}})
+    # the process's first current loop imports its compiled kernel (14 MB once, measured): not the run's
+    single.run(assembly.assemble(s.with_values({"duration_s": 0.01})))
     compiled = assembly.assemble(s)
     measured = peak_bytes(lambda: single.run(compiled))
     assert measured <= limits.run_bytes(s), (measured, limits.run_bytes(s))
@@ -72,3 +74,22 @@ def test_lockstep_batches_shrink_to_stay_within_the_run_limit():
     fit = limits.lanes_within([six_s, long], limits.DEFAULT, 128)
     assert 1 <= fit < 128 and fit * limits.run_bytes(long, lanes=1) <= limits.DEFAULT.run_bytes
     assert limits.lanes_within([long], limits.Limits.of(allow_large=True), 128) == 128
+
+
+def test_the_run_limits_length_in_the_docs_is_the_estimates():
+    # docs/usage.md: "2 GiB (about N min at 1 kHz)" and "reaches 2 GiB at M min": the estimate's own
+    # crossing, from the per-tick cost the docs state (log and the verdict's fit, 9 channels)
+    import re
+
+    from conftest import ROOT
+
+    text = (ROOT / "docs" / "usage.md").read_text()
+    about = float(re.search(r"2 GiB \(about (\d+(?:\.\d+)?) min at 1 kHz\)", text).group(1))
+    exact = float(re.search(r"reaches 2 GiB at (\d+\.\d+) min of a 1 kHz run", text).group(1))
+    per_tick = 9 * limits.BYTES_PER_TICK_CHANNEL + limits.VERDICT_MARGIN * 2 * 41 * 8  # doubles, 2 channels, 41 lags
+    assert exact == pytest.approx(2 * limits.GIB / per_tick / 60e3, abs=0.005)
+    assert round(exact) == about
+    run = scenario.from_dict({"controller": {"rate_hz": 1000.0}})
+    assert limits.logged_channels(run) == 9
+    below, above = (run.with_values({"duration_s": 60 * (exact + d)}) for d in (-0.01, 0.01))
+    assert limits.run_bytes(below) <= limits.DEFAULT.run_bytes < limits.run_bytes(above)
