@@ -242,3 +242,15 @@ def test_the_static_stiffness_of_a_joint_with_a_soft_sensor(inner, stiffness):
     expected = (stiffness * k_s / (stiffness + k_s) if inner == "none" else k_s) + g
     law = link_port.impedance_laws(s)(stiffness, 1.0)
     assert continuous_port.static_stiffness(p, law) == pytest.approx(expected, rel=1e-9)
+
+
+def test_a_pole_at_one_leaves_the_static_stiffness_undetermined():
+    # the DOB around the impedance law at K = 0: its clamped loop has a pole at z = 1 within 1e-15
+    # (no steady state to read); at K = 0.01 the pole moves 1.5e-9 inside and the link meets k_s
+    from jtfsim.experiments.interaction import law_scenario
+
+    s = law_scenario("dob", {})
+    p, laws = joint_parameters(s), link_port.impedance_laws(s)
+    assert np.abs(continuous_port.clamped_loop_poles(p, laws(0.0, 1.0)) - 1).min() < 1e-12
+    assert math.isnan(continuous_port.static_stiffness(p, laws(0.0, 1.0)))
+    assert continuous_port.static_stiffness(p, laws(0.01, 1.0)) == pytest.approx(p.sensor_stiffness, rel=1e-6)

@@ -50,6 +50,7 @@ ALIASES = 200  # |m| <= 200: the environment's velocity below 200.5 sampling fre
 LINK = (2, 3)  # theta_link, omega_link in `continuous_plant`'s state
 LINK_ACCELERATION_ROW = 3
 STATIC_ROUNDOFF = 1e-9  # relative to the sensor's stiffness: a static stiffness below -that is negative
+MARGINAL_POLE = 1e-12  # a clamped-loop pole this close to z = 1 leaves the stiffness at DC undetermined
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ class ContinuousPassivity:
     link clamped (a velocity source holds it) has every pole inside the unit circle;
     ``dissipative``: Re D_m > 0 at every alias (the joint with its command held dissipates);
     ``static_stiffness``: the joint's stiffness at the link at DC (`static_stiffness`; nan when the
-    clamped loop is unstable), which must not be negative: Re Z of a spring is zero at every
+    clamped loop is unstable or has a pole at z = 1), which must not be negative: Re Z of a spring is zero at every
     frequency whatever its sign, and a negative one returns more energy than it was given.
     """
 
@@ -164,9 +165,9 @@ def static_stiffness(p: JointParameters, law: Realisation) -> float:
     """The joint's stiffness at its link at DC [N m/rad]: the torque it holds, the loop settled, on a
     link clamped one radian off; the residue of the port impedance's pole at s = 0 (Z ~ K/s).
 
-    The loop with the link clamped must be stable (no pole at z = 1): in the steady state the
-    command is constant, so the hold and the delay drop out and the rotor, the law's states and the
-    command solve one linear system."""
+    The loop with the link clamped must be stable: in the steady state the command is constant, so
+    the hold and the delay drop out and the rotor, the law's states and the command solve one linear
+    system. nan when the loop has a pole within `MARGINAL_POLE` of z = 1 (no steady state)."""
     m = _split(p)
     nr, nl = m["a_rr"].shape[0], law.a.shape[0]
     c_y, d_y, b_y = m["c_r"], law.d[:, 1:3], law.b[:, 1:3]
@@ -179,6 +180,8 @@ def static_stiffness(p: JointParameters, law: Realisation) -> float:
         [-d_y @ c_y, -law.c, np.ones((1, 1))],
     ])
     rhs = np.concatenate([-m["a_rl"] @ clamp, b_y @ y_link, d_y @ y_link])
+    if np.abs(clamped_loop_poles(p, law) - 1.0).min() < MARGINAL_POLE:
+        return math.nan  # a pole at z = 1 within roundoff: no steady state, no stiffness to read
     x_r = np.linalg.solve(lhs, rhs)[:nr]
     return float(-p.load_inertia * (m["acc_r"] @ x_r + m["acc_l"] @ clamp))
 
@@ -210,8 +213,9 @@ def continuous_passivity(
     stable = bool(np.abs(clamped_loop_poles(p, law)).max() < 1.0)
     at = int(np.argmin(margin))
     static = static_stiffness(p, law) if stable else math.nan
-    # a spring that holds nothing reads zero only to the roundoff of the sensor's stiffness
-    spring = stable and static >= -STATIC_ROUNDOFF * p.sensor_stiffness
+    # a spring that holds nothing reads zero only to the roundoff of the sensor's stiffness; with a
+    # pole at z = 1 (an observer law at K = 0) there is no steady state to read, and the rest decides
+    spring = stable and (math.isnan(static) or static >= -STATIC_ROUNDOFF * p.sensor_stiffness)
     passive = spring and dissipative and bool(margin.min() >= 0.0)
     return ContinuousPassivity(passive, stable, dissipative, float(margin[at]), float(f[at]), f, margin, fundamental,
                                static)
