@@ -10,7 +10,7 @@ from jtfsim.api.chains import built_law
 from jtfsim.api.designs import continuous_q, torque_filter_of
 from jtfsim.api.scenarios import ScenarioLike, check_arguments, load_scenario, one_joint
 from jtfsim.errors import JtfsimError
-from jtfsim.linear import analysis, models
+from jtfsim.linear import analysis, contact_edge, models
 from jtfsim.plant import transfer
 
 
@@ -58,8 +58,9 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
     Raises
     ------
     JtfsimError
-        A scenario that cannot be built, a `q` of the wrong kind or sample period, or a `law`
-        with no linear realisation.
+        A scenario that cannot be built, a `q` of the wrong kind or sample period, a `law`
+        with no linear realisation, or a link that starts on its wall's edge (there the loop is
+        piecewise linear: `analyze` reports both sides, docs/contact.md).
 
     Examples
     --------
@@ -72,6 +73,7 @@ def linearize(scenario: ScenarioLike, q: Any = None, *, load_inertia: float | No
     s = load_scenario(scenario)
     if s.chain is not None:
         return chains.chain_system(s, q, load_inertia, law)
+    contact_edge.refuse_edge(s, "linearize")
     built = built_law(s, law)
     return models.closed_loop_system(s, None if built else torque_filter_of(s, q), load_inertia, law=built)
 
@@ -148,6 +150,7 @@ def sampled_loop(scenario: ScenarioLike, q: Any = None, *, load_inertia: float |
 
     check_arguments(load_inertia=load_inertia)
     s = load_scenario(scenario)
+    contact_edge.refuse_edge(s, "sampled_loop")
     built = built_law(s, law)
     return discrete_models.sampled_models(s, None if built else torque_filter_of(s, q), load_inertia, law=built)
 
@@ -238,7 +241,8 @@ def transfer_functions(
     Raises
     ------
     JtfsimError
-        A scenario that cannot be built, or a discrete `q`.
+        A scenario that cannot be built, a discrete `q`, or a link that starts on its wall's edge
+        (Lambda is the free link's one way and has k_e the other: docs/contact.md).
 
     Examples
     --------
@@ -251,6 +255,7 @@ def transfer_functions(
 
     check_arguments(load_inertia=load_inertia, pade_order=pade_order)
     s = one_joint(load_scenario(scenario), joint, "transfer_functions")
+    contact_edge.refuse_edge(s, "transfer_functions")  # Lambda: the free link one way, k_e on it the other
     num, den = continuous_q(s, q)
     h = transfer.actuator_tf(s, pade_order)
     qs = control.tf(num, den)
@@ -372,6 +377,10 @@ def analyze(
     ------
     JtfsimError
         A scenario that cannot be built or an empty inertia range.
+
+    A link that starts on its wall's edge gets both sides, the free link and the link with the
+    wall's k_e and b_e on it, in ``contact_edge``; ``stable`` only if both are, the dominant mode
+    the worse side's (docs/contact.md).
 
     Examples
     --------

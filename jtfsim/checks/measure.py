@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from jtfsim.assembly import Setup
-from jtfsim.linear import sampled
+from jtfsim.linear import contact_edge, sampled
 from jtfsim.scenario.expectations import JointExpect
 from jtfsim.sim.result import RunMetrics, RunResult
 
@@ -61,8 +61,14 @@ def measure_joint(compiled: Setup, result: RunResult, wanted: JointExpect) -> Me
     scen = compiled.scenario
     out = Measured()
     _from_metrics(result.metrics, out)
-    loop = sampled.closed_loop(scen, compiled.torque_filter)
-    out.values["linear"], out.notes["linear"] = _linear_words(loop.stable, loop.growth_rate_per_s)
+    realisation = sampled.law_realisation(scen, compiled.torque_filter)
+    loop = sampled.closed_loop(scen, compiled.torque_filter, realisation=realisation)
+    edge = contact_edge.edge_sides(scen, realisation)  # on a wall's edge: stable only if both sides are
+    stable, growth = (loop.stable, loop.growth_rate_per_s) if edge is None else (edge.stable, edge.loop().growth_rate_per_s)
+    out.values["linear"], out.notes["linear"] = _linear_words(stable, growth)
+    if edge is not None:
+        out.notes["linear"] += (f"; on the wall's edge, the {edge.deciding.replace('_', '-')} side's: free "
+                                f"{edge.free.growth_rate_per_s:+.3g} /s, in contact {edge.in_contact.growth_rate_per_s:+.3g} /s")
     if wanted.gain_margin_db is not None or wanted.phase_margin_deg is not None:
         margins = sampled.pid_margins(scen)
         out.values["gain_margin_db"] = _finite(margins.gain_margin_db)

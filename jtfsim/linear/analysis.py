@@ -7,7 +7,7 @@ from typing import Any
 
 from jtfsim import assembly, limits
 from jtfsim.controller import DiscreteFilter
-from jtfsim.linear import sampled
+from jtfsim.linear import contact_edge, sampled
 from jtfsim.linear.harmonics import harmonic_predictions
 from jtfsim.plant.parameters import nonlinear_effects
 from jtfsim.scenario import Scenario
@@ -49,13 +49,17 @@ def analyze(
     c = scenario.controller
     if c.sensor_resolution_nm or c.sensor_offset_nm or c.sensor_drift_nm_per_s:
         messages.append("the linear model leaves out the torque sensor's resolution, offset and drift")
-    if scenario.environment.type != "none":  # the loop in contact is jtfsim.linear.contact's (docs/contact.md)
+    edge = contact_edge.edge_sides(scenario, realisation)  # on a wall's edge: both sides, the worse decides
+    if edge is not None:
+        loop = edge.loop()
+        messages.append(edge.message())
+    elif scenario.environment.type != "none":  # the loop in contact is jtfsim.linear.contact's (docs/contact.md)
         messages.append(f"this is the free link's loop: the {scenario.environment.type} is left out")
     # cogging and ripple harmonics at the reference's constant speed (only with those effects)
     harmonics = harmonic_predictions(scenario, torque_filter) if law is None else []
     report = {
         "load_inertia": scenario.plant.link.inertia,
-        "stable": loop.stable,
+        "stable": loop.stable if edge is None else edge.stable,
         "max_pole_magnitude": loop.max_pole_magnitude,
         "dominant_frequency_hz": loop.dominant_frequency_hz,
         "growth_rate_per_s": loop.growth_rate_per_s,
@@ -85,4 +89,6 @@ def analyze(
     }
     if harmonics:
         report["harmonics"] = harmonics
+    if edge is not None:
+        report["contact_edge"] = edge.to_json()
     return report

@@ -23,10 +23,15 @@ PRESS_RAD = 1e-3  # how far the linearisation presses the link into the wall (an
 AXIS = "environment.stiffness"
 
 
-def with_stiffness(setup, stiffness: float):
-    """The compiled setup with its wall's k_e replaced (the law, filters and start state kept)."""
-    scenario = setup.scenario.with_values({AXIS: float(stiffness)})
+def _with_values(setup, values: dict):
+    """The compiled setup with scenario `values` set and its model rebuilt (the law, filters and start state kept)."""
+    scenario = setup.scenario.with_values(values)
     return replace(setup, scenario=scenario, mechanism=build(scenario))
+
+
+def with_stiffness(setup, stiffness: float):
+    """The compiled setup with its wall's k_e replaced."""
+    return _with_values(setup, {AXIS: float(stiffness)})
 
 
 def in_contact(setup) -> tuple[float, ...]:
@@ -43,9 +48,15 @@ def contact_loop(setup) -> MechanismLoop:
     return closed_loop(setup, in_contact(setup))
 
 
+def without_wall(setup):
+    """The compiled setup with its environment removed."""
+    return _with_values(setup, {"environment": {"type": "none"}})
+
+
 def free_loop(setup) -> MechanismLoop:
-    """The same loop away from the wall (the link at its start angle, untouched)."""
-    return closed_loop(setup, start_angles(setup.scenario))
+    """The same loop off the wall: the link at its start angle with the wall taken away, exactly the
+    free side even where the link starts on the wall's edge (which the N-joint loop refuses)."""
+    return closed_loop(without_wall(setup), start_angles(setup.scenario))
 
 
 @dataclass(frozen=True)

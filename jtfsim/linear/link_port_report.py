@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from jtfsim.controller import DiscreteFilter
-from jtfsim.linear import link_port, sampled
+from jtfsim.linear import contact_edge, link_port, sampled
 from jtfsim.plant.parameters import joint_parameters
 from jtfsim.scenario import Scenario
 
@@ -64,7 +64,8 @@ def interaction_report(
         environment_stiffness, environment_damping,
     )
     colgate = colgate_brown_limit(p.rotor_damping, width.damping, p.dt)
-    return {
+    edge = contact_edge.edge_sides(scenario, realisation)  # the scenario's own wall, where the link starts on it
+    return ({} if edge is None else {"contact_edge": edge.to_json()}) | {
         "law": scenario.controller.law,
         "passivity": {
             "passive": own.passive,
@@ -109,12 +110,24 @@ def report_lines(name: str, report: dict[str, Any]) -> list[str]:
         f"against the environment k_e = {env['stiffness']:g} N m/rad, b_e = {env['damping']:g} N m s/rad: "
         + ("stable" if c["stable"] else "UNSTABLE")
         + f", dominant {c['dominant_frequency_hz']:.2f} Hz, growth {c['growth_rate_per_s']:+.4g} /s",
+        *([] if "contact_edge" not in report else [_edge_line(report["contact_edge"])]),
         f"Z-width of the impedance law around {w['inner_loop']}: the largest K [N m/rad] for each B [N m s/rad]",
         f"  {'B':>10} {'passive':>12} {'stable (env)':>13} {'Colgate-Brown':>14}",
     ]
     for b, kp, ks, kc in zip(w["damping"], w["passive_limit"], w["stable_limit"], w["colgate_brown_limit"], strict=True):
         lines.append(f"  {b:>10.4g} {_text(kp, w):>12} {_text(ks, w):>13} {_text(kc, None):>14}")
     return lines
+
+
+def _edge_line(edge: dict[str, Any]) -> str:
+    def said(side: dict[str, Any]) -> str:
+        return f"{'stable' if side['stable'] else 'UNSTABLE'} ({side['growth_rate_per_s']:+.4g} /s)"
+
+    return (
+        f"the link starts on its wall's edge ({edge['position_rad']:g} rad): free {said(edge['free'])}, in contact "
+        f"(k_e = {edge['stiffness']:g} N m/rad, b_e = {edge['damping']:g} N m s/rad) {said(edge['in_contact'])}; "
+        + ("stable on both sides" if edge["stable"] else "NOT stable on both sides")
+    )
 
 
 def _text(k: float | None, width: dict | None) -> str:

@@ -8,7 +8,8 @@ physics step j of control tick k applies joint i's command of tick ``k + floor((
 control period's map is the product of the steps' maps; the mechanism's law (every joint's,
 or a user's over all joints) closes the loop through its `Realisation` on the joints' rotor
 angles and sensor torques. Its poles decide stability, at the configuration the mechanism
-starts in (the reference angles at t = 0). numpy only (python-control for margins).
+starts in (the reference angles at t = 0). A link on its wall's edge is refused: the centred
+difference would straddle the contact (`jtfsim.linear.contact_edge`). numpy only (python-control for margins).
 
 For the one-joint link this is the same loop as the analytic model (`jtfsim.linear.loop`,
 the exactly sampled continuous plant), up to MuJoCo's integrator: the analytic one stays the
@@ -26,11 +27,13 @@ import mujoco
 import numpy as np
 
 from jtfsim.controller import realisation_of
+from jtfsim.errors import JtfsimError
+from jtfsim.linear import contact_edge
 from jtfsim.linear.equilibrium import hold_still
 from jtfsim.plant.mjcf import build_spec, unit_names
 from jtfsim.scenario import Scenario, signals
 
-FD_EPSILON = 1e-6  # mjd_transitionFD's perturbation (centred): the step is smooth in the state
+FD_EPSILON = 1e-6  # mjd_transitionFD's perturbation (centred): the step is smooth in the state off a wall's edge
 
 
 @dataclass(frozen=True)
@@ -72,6 +75,7 @@ def step_jacobians(scenario: Scenario, configuration: tuple[float, ...] | None =
     sensors = [int(m.joint(unit.sensor).dofadr[0]) for unit in names]
     motors = [m.actuator(unit.motor).id for unit in names]
     holding = hold_still(m, d, rotors, sensors)
+    _refuse_an_edge(scenario, m, d, names)
     d.ctrl[motors] = holding  # a joint torque, as the actuator's state (filterexact, gain 1/N, gear N)
     d.act[m.actuator_actadr[motors]] = holding
     mujoco.mj_forward(m, d)
@@ -79,6 +83,19 @@ def step_jacobians(scenario: Scenario, configuration: tuple[float, ...] | None =
     a, b = np.zeros((n, n)), np.zeros((n, m.nu))
     mujoco.mjd_transitionFD(m, d, FD_EPSILON, True, a, b, None, None)
     return a, b[:, motors], m
+
+
+def _refuse_an_edge(scenario: Scenario, m, d, names) -> None:
+    """Refuse a link on its wall's edge: the centred difference would straddle it and hold half the
+    wall (docs/contact.md); `jtfsim.linear.contact` linearises each side."""
+    if scenario.environment.type == "none":
+        return
+    unit = names[0]  # an environment is the one-joint link's
+    link = float(d.qpos[m.joint(unit.rotor).qposadr[0]] + d.qpos[m.joint(unit.sensor).qposadr[0]])
+    if contact_edge.on_edge(scenario.environment, link, FD_EPSILON):
+        raise JtfsimError(contact_edge.refusal(
+            "the N-joint loop", scenario.environment, link, "jtfsim.linear.contact's free_loop and contact_loop are its sides"
+        ))
 
 
 def tick_map(a: np.ndarray, b: np.ndarray, steps: int, delay_steps):
