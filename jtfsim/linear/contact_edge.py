@@ -5,7 +5,7 @@ exactly at the wall, no one linear model is right: a small motion one way is the
 the other way the link on the spring k_e (and damper b_e). A centred difference across the edge
 averages the two, a loop holding half the wall's stiffness that neither side has (MuJoCo's
 `mjd_transitionFD` on `contact_wall`: k_e / 2 to 1e-5). So an operating point within
-`REACH_RAD` of the wall is an edge: the MuJoCo loop (`jtfsim.linear.mechanism`) refuses it in
+`wall_edge.REACH_RAD` of the wall is an edge: the MuJoCo loop (`jtfsim.linear.mechanism`) refuses it in
 one line, and the analytic answers (`edge_sides`) give both sides, each linear: the free link
 and the link with (k_e, b_e) on it (`jtfsim.linear.link_port.coupled_loop`). Stable only if
 both sides are.
@@ -18,41 +18,15 @@ from typing import Any
 
 from jtfsim.controller import Realisation
 from jtfsim.linear.link_port import coupled_loop
+from jtfsim.linear.mechanism import start_angles
 from jtfsim.linear.sampled import ClosedLoop
+from jtfsim.linear.wall_edge import on_edge, refusal
 from jtfsim.plant.parameters import joint_parameters
 from jtfsim.scenario import Scenario
-
-REACH_RAD = 1e-6  # a point this close to the wall is its edge: mechanism.FD_EPSILON's difference crosses it
-
-
-def penetration(environment, link_angle: float) -> float | None:
-    """How far the link at `link_angle` is past its wall [rad] (negative: clear of it); None without a wall."""
-    if environment.type != "wall":
-        return None
-    past = link_angle - environment.position_rad
-    return past if environment.side == "positive" else -past
-
-
-def on_edge(environment, link_angle: float, reach: float = REACH_RAD) -> bool:
-    """Whether the link at `link_angle` is within `reach` of its wall, where the loop is two loops."""
-    depth = penetration(environment, link_angle)
-    return depth is not None and abs(depth) <= reach
-
-
-def refusal(entry: str, environment, link_angle: float, instead: str = "`jtfsim analyze` reports both sides") -> str:
-    """The one-line reason `entry` gives no linear model at the wall's edge, and what does (`instead`)."""
-    return (
-        f"{entry}: the link starts on its wall's edge (link angle {link_angle:.6g} rad, environment.position_rad "
-        f"{environment.position_rad:g} rad), where the loop is piecewise linear (free one way, k_e = "
-        f"{environment.stiffness:g} N m/rad the other) and no one linear model holds; {instead}, "
-        "or start the link off the wall (reference) or into it"
-    )
 
 
 def start_angle(scenario: Scenario) -> float:
     """The link's angle at t = 0 in the analytic model: its reference then (the link undeflected)."""
-    from jtfsim.linear.mechanism import start_angles  # here: mechanism imports this module
-
     return start_angles(scenario)[0]
 
 

@@ -9,7 +9,7 @@ control period's map is the product of the steps' maps; the mechanism's law (eve
 or a user's over all joints) closes the loop through its `Realisation` on the joints' rotor
 angles and sensor torques. Its poles decide stability, at the configuration the mechanism
 starts in (the reference angles at t = 0). A link on its wall's edge is refused: the centred
-difference would straddle the contact (`jtfsim.linear.contact_edge`). numpy only (python-control for margins).
+difference would straddle the contact (`jtfsim.linear.wall_edge`). numpy only (python-control for margins).
 
 For the one-joint link this is the same loop as the analytic model (`jtfsim.linear.loop`,
 the exactly sampled continuous plant), up to MuJoCo's integrator: the analytic one stays the
@@ -28,7 +28,7 @@ import numpy as np
 
 from jtfsim.controller import realisation_of
 from jtfsim.errors import JtfsimError
-from jtfsim.linear import contact_edge
+from jtfsim.linear import wall_edge
 from jtfsim.linear.equilibrium import hold_still
 from jtfsim.plant.mjcf import build_spec, unit_names
 from jtfsim.scenario import Scenario, signals
@@ -92,8 +92,8 @@ def _refuse_an_edge(scenario: Scenario, m, d, names) -> None:
         return
     unit = names[0]  # an environment is the one-joint link's
     link = float(d.qpos[m.joint(unit.rotor).qposadr[0]] + d.qpos[m.joint(unit.sensor).qposadr[0]])
-    if contact_edge.on_edge(scenario.environment, link, FD_EPSILON):
-        raise JtfsimError(contact_edge.refusal(
+    if wall_edge.on_edge(scenario.environment, link, FD_EPSILON):
+        raise JtfsimError(wall_edge.refusal(
             "the N-joint loop", scenario.environment, link, "jtfsim.linear.contact's free_loop and contact_loop are its sides"
         ))
 
