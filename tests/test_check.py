@@ -128,7 +128,10 @@ def test_check_passes_fails_on_a_flipped_expectation_and_writes_junit(tmp_path, 
     code, out, _ = run_cli("check", "ci/short.yaml", "--json")
     report = json.loads(out)
     assert code == 1 and (report["passed"], report["failed"]) == (0, 1)
-    assert report["results"][0]["checks"][0] == {"key": "verdict", "expected": "unstable", "measured": "stable", "holds": False}
+    check = report["results"][0]["checks"][0]
+    assert (check["key"], check["expected"], check["holds"]) == ("verdict", "unstable", False)
+    # a failed expectation shows the run's own note: this 0.5 s run's verdict comes from its dominant mode
+    assert check["measured"].startswith("stable (slowest mode not identified") and "dominant mode" in check["measured"]
 
 
 def test_the_linear_loop_is_the_scenarios_own_not_its_runs(tmp_path, monkeypatch):
