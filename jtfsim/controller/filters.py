@@ -144,6 +144,15 @@ class SosRunner:
         for section in self._sections:
             section[5] = section[6] = 0.0
 
+    @property
+    def gain(self) -> float:
+        """The input's gain (1 for a filter with sections)."""
+        return self._gain
+
+    def sections(self) -> tuple[tuple[float, ...], ...]:
+        """The sections' coefficients (b0, b1, b2, a1, a2), in cascade order."""
+        return tuple(tuple(s[:5]) for s in self._sections)
+
     def update(self, x: float) -> float:
         """Feed one sample, return one output sample."""
         x *= self._gain

@@ -76,6 +76,20 @@ class JointController:
         )
         self._integral, self._derivative = integral, derivative
 
+    def coefficients(self) -> tuple[tuple[float, ...], tuple[tuple[float, ...], ...]]:
+        """What a compiled tick needs to run this controller's arithmetic: (kp, p_weight,
+        d_weight, half_ki_dt, a, g, Q's input gain, limit) and Q's sections as (b0, b1, b2,
+        a1, a2) rows (none for a constant Q, which is its input gain alone)."""
+        constant = self._q_gain is not None
+        gain = self._q_gain if constant else self._q.gain
+        return (self.kp, self._p_weight, self._d_weight, self._half_ki_dt, self._a, self._g, gain, self.limit), (
+            () if constant else self._q.sections()
+        )
+
+    def state(self) -> tuple[float, float, float, float, bool]:
+        """(integral, derivative, last error, last v, started): where the next `update` starts from."""
+        return self._integral, self._derivative, self._last_error, self._last_v, self._started
+
     def update(self, reference: float, theta: float, tau_s: float) -> float:
         """One control tick from the measured rotor angle and sensor torque."""
         error = reference - theta

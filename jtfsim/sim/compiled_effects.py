@@ -28,7 +28,7 @@ import numpy as np
 from jtfsim.plant.rotor_effects import FRICTION_KERNEL as FRICTION
 from jtfsim.plant.rotor_effects import RIPPLE_KERNEL as RIPPLE
 
-__all__ = ["FRICTION", "RIPPLE", "SerialPeriod", "enabled", "lane_kernel", "tables"]
+__all__ = ["FRICTION", "RIPPLE", "SerialPeriod", "enabled", "forced_python", "lane_kernel", "tables", "torque_kernel"]
 _ENV = "JTFSIM_PYTHON_EFFECTS"
 # pow's exponent comes from the table at run time: a constant 2.0 would let LLVM turn pow into x * x
 _SQUARE = 2.0
@@ -56,12 +56,24 @@ def tables(per_run: Sequence[Sequence]) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 def enabled() -> bool:
     """Whether the compiled path may be used: numba imports and the Python path is not forced."""
-    return os.environ.get(_ENV, "") in ("", "0") and _kernels() is not None
+    return not forced_python() and _kernels() is not None
+
+
+def forced_python(switch: str = _ENV) -> bool:
+    """Whether the environment variable `switch` forces the Python path (set, and not "0")."""
+    return os.environ.get(switch, "") not in ("", "0")
+
+
+def torque_kernel():
+    """The compiled summed torque `summed(rows, params, first, count, theta, omega, tau_a)` over
+    `tables`' rows, for other kernels to call (MuJoCo's library loaded), or None without numba."""
+    kernels = _kernels()
+    return None if kernels is None else kernels[2]
 
 
 @functools.cache
 def _kernels():
-    """The compiled functions (period, lane_torques), or None without numba."""
+    """The compiled functions (period, lane_torques, summed), or None without numba."""
     try:
         import llvmlite.binding as llvm
         import mujoco
@@ -111,7 +123,7 @@ def _kernels():
         for i in range(force.shape[0]):
             force[i] = summed(rows, params, spans[i, 0], spans[i, 1], angle[i], rate[i], actuator[i])
 
-    return period, lane_torques
+    return period, lane_torques, summed
 
 
 class SerialPeriod:

@@ -7,6 +7,7 @@ policy is the `Monitor`'s; the columns and metrics `jtfsim.sim.per_joint`'s.
 from __future__ import annotations
 
 import copy
+import functools
 from collections.abc import Callable
 
 import mujoco
@@ -16,6 +17,7 @@ from jtfsim.assembly import Setup
 from jtfsim.plant import mjwarnings
 from jtfsim.sim import per_joint, tick
 from jtfsim.sim.compiled_effects import SerialPeriod
+from jtfsim.sim.compiled_tick import WholeRun
 from jtfsim.sim.effect_steps import channel_columns, channel_values, summed_torque
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import RunResult
@@ -84,6 +86,16 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
     block, blocks_to_limit_cycle = monitor.block_ticks, monitor.blocks_to_limit_cycle
     saturated_in_block, saturated_blocks, until_block_end = False, 0, block
     step, update = mujoco.mj_step, law.update
+    whole = None
+    if observe is None and pick_up is None:  # the whole run compiled, where it is exactly this loop
+        whole = WholeRun.for_run(setup, m, d, monitor, stepped, identity_sampling=not any(samples))
+    if whole is not None:
+        ending, logged, rates = whole()
+        for at, own, out, _, _ in logging:  # the channels from the logged tick values, as the loop forms them
+            i = at // 4
+            out += map(functools.partial(channel_values, own), logged[:, at].tolist(), rates[:, i].tolist(),
+                       logged[:, 5 * n + i].tolist())
+        return _result(setup, monitor, d, ending, logged, logged_effects, effect_logs)
     log: list[tuple[float, ...]] = []
     ending = Ending("", n_ticks)
     for k in range(n_ticks):
@@ -150,11 +162,17 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
                 ending = monitor.limit_cycle_exit(k)
                 break
 
+    logged = np.array(log[: ending.ticks], dtype=float).reshape(-1, _WIDTH * n)
+    return _result(setup, monitor, d, ending, logged, logged_effects, effect_logs)
+
+
+def _result(setup: Setup, monitor: Monitor, d, ending: Ending, logged: np.ndarray, logged_effects, effect_logs) -> RunResult:
+    """The run's result from its log (a row of `_WIDTH` values per joint and tick) and its effects' channels."""
     # the warnings MuJoCo counted up to the run's last physics step (the state's non-finite
     # values are caught by the tests above; autoreset is off, jtfsim.plant.mjwarnings)
     ending = monitor.numerical(ending, mjwarnings.counts(d))
-    n = len(units)
-    logged = np.array(log[: ending.ticks], dtype=float).reshape(-1, _WIDTH * n)
+    joints = setup.joints
+    n = len(joints)
     out = []
     for i, joint in enumerate(joints):
         samples_at = 4 * i

@@ -1,0 +1,144 @@
+"""The serial engine's compiled whole run (numba) against its Python loop, bit for bit, over every family it covers."""
+
+import warnings
+from importlib import metadata
+
+import numpy as np
+import pytest
+from conftest import ROOT
+from numpy.testing import assert_array_equal
+
+from jtfsim import assembly, scenario
+from jtfsim.sim import compiled_tick, single
+
+pytest.importorskip("numba")
+
+# a fourth-order low-pass Q at 200 Hz (two second-order sections), designed by no cache
+W = 2 * np.pi * 200
+LOW_PASS = {"num": [W**4], "den": [1.0, 4 * W, 6 * W**2, 4 * W**3, W**4]}
+
+# (scenario, overrides, with_values): short runs of each shipped family, and runs that end early
+CASES = {
+    "link none": ("dynamic_load_0.7_none", ["duration_s=0.2"], {}),
+    "link unity": ("dynamic_load_0.7_unity", ["duration_s=0.2"], {}),
+    "link H-inf": ("dynamic_load_0.7_hinf", ["duration_s=0.2"], {}),
+    "link low-pass Q, setpoint weights": (
+        "dynamic_load_0.7_unity", ["duration_s=0.2", "controller.pid.setpoint_weight.p=0.5",
+                                   "controller.pid.setpoint_weight.d=0.0"], {"controller.torque_feedback": LOW_PASS},
+    ),
+    # unity at 1.9 kg m^2 grows into the torque limit: the anti-windup holds the integrator,
+    # and saturated blocks end the run in a limit cycle
+    "link unity 1.9, limit cycle": ("dynamic_load_1.9_unity", ["actuator.torque_limit=20", "stability.max_saturated_s=0.3"], {}),
+    "link unity 1.9, error bound": ("dynamic_load_1.9_unity", ["stability.max_error_rad=0.002"], {}),
+    "disturbance push": ("ramp_disturbance_unity", ["duration_s=0.3"], {}),
+    "chain unity, saturating": ("arm2_vertical_unity", ["duration_s=0.3", "actuator.torque_limit=30"], {}),
+    "chain H-inf": ("arm2_horizontal_hinf", ["duration_s=0.2"], {}),
+    "friction": ("friction_unity", ["duration_s=0.2"], {}),
+    "ripple and cogging": ("ripple_unity", ["duration_s=0.2"], {}),
+}
+
+
+def load(name, overrides=(), values=None):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a robot description's dropped meshes
+        s = scenario.load(ROOT / "scenarios" / f"{name}.yaml", list(overrides))
+    return s.with_values(values) if values else s
+
+
+@pytest.fixture
+def compiled_calls(monkeypatch):
+    """The number of compiled whole runs so far (a spy on `WholeRun.__call__`)."""
+    calls = []
+    original = compiled_tick.WholeRun.__call__
+
+    def spy(self):
+        calls.append(self)
+        return original(self)
+
+    monkeypatch.setattr(compiled_tick.WholeRun, "__call__", spy)
+    return calls
+
+
+def both_paths(s, monkeypatch, compiled_calls):
+    """The run through the Python loop (everything Python), then through the compiled whole run."""
+    setup = assembly.assemble(s)
+    monkeypatch.setenv("JTFSIM_PYTHON_EFFECTS", "1")
+    python = single.run(setup)
+    monkeypatch.setenv("JTFSIM_PYTHON_EFFECTS", "0")
+    before = len(compiled_calls)
+    fast = single.run(setup)
+    assert len(compiled_calls) == before + 1, "the compiled whole run was not used"
+    return python, fast
+
+
+def assert_identical(python, fast):
+    assert fast.timeseries.keys() == python.timeseries.keys()
+    for key, column in python.timeseries.items():
+        assert_array_equal(fast.timeseries[key], column, err_msg=key, strict=True)
+        # bit for bit: the signs of zeros too
+        assert_array_equal(np.signbit(fast.timeseries[key]), np.signbit(column), err_msg=key)
+    assert fast.metrics == python.metrics
+    assert fast.joint_metrics == python.joint_metrics
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_the_compiled_run_equals_the_python_loop(case, monkeypatch, compiled_calls):
+    python, fast = both_paths(load(*CASES[case]), monkeypatch, compiled_calls)
+    assert_identical(python, fast)
+    if "limit cycle" in case:
+        assert python.metrics.divergence.startswith("torque limit cycle")
+        assert python.metrics.saturated_fraction > 0.05
+    if "error bound" in case:
+        assert python.metrics.divergence.startswith("tracking error beyond")
+    if "saturating" in case:
+        assert python.metrics.saturated_fraction > 0.05
+
+
+def test_the_robot_with_a_filter_per_joint_equals_the_python_loop(monkeypatch, compiled_calls):
+    try:
+        metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed (the robots extra)")
+    s = load("robot_panda_hinf", ["duration_s=0.1"], {"controller.torque_feedback": LOW_PASS})
+    bent = [0.0, 0.3, 0.0, -1.8, 0.0, 1.8, 0.0]  # the shipped pose; unity Q on joints 1, 4 and 7
+    s = s.with_values({"joints": [
+        {"reference": {"type": "sine", "amplitude": 0.0, "offset": a}, **({"controller": {"torque_feedback": "unity"}} if i % 3 == 0 else {})}
+        for i, a in enumerate(bent)
+    ]})
+    assert {j.torque_filter.order for j in assembly.assemble(s).joints} == {0, 4}
+    python, fast = both_paths(s, monkeypatch, compiled_calls)
+    assert_identical(python, fast)
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["controller.sensor_noise_rms=0.01"],
+        ["controller.encoder_resolution_rad=1e-5"],
+        ["controller.sensor_offset_nm=0.1"],
+        ["controller.law=pid_dob"],
+    ],
+)
+def test_runs_the_kernel_cannot_represent_take_the_python_loop(overrides, monkeypatch, compiled_calls):
+    monkeypatch.setenv("JTFSIM_PYTHON_EFFECTS", "0")
+    single.run(assembly.assemble(load("dynamic_load_0.7_unity", ["duration_s=0.05", *overrides])))
+    assert compiled_calls == []
+
+
+def test_a_users_law_an_observer_a_pick_up_and_the_switch_take_the_python_loop(monkeypatch, compiled_calls):
+    monkeypatch.setenv("JTFSIM_PYTHON_EFFECTS", "0")
+    setup = assembly.assemble(load("dynamic_load_0.7_unity", ["duration_s=0.05"]))
+
+    class Proportional:
+        def update(self, m):
+            return 100.0 * (m.r - m.theta)
+
+    single.run(setup.with_law(Proportional()))
+    single.run(setup, observe=lambda k, m, d: None)
+    single.run(assembly.assemble(load("arm2_vertical_unity", ["duration_s=0.05", "mechanism.payload.pick_up_s=0.02"])))
+    monkeypatch.setenv("JTFSIM_PYTHON_TICKS", "1")
+    single.run(setup)
+    assert compiled_calls == []
+    monkeypatch.setenv("JTFSIM_PYTHON_TICKS", "0")
+    single.run(setup)
+    assert len(compiled_calls) == 1
