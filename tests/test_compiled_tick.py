@@ -142,3 +142,15 @@ def test_a_users_law_an_observer_a_pick_up_and_the_switch_take_the_python_loop(m
     monkeypatch.setenv("JTFSIM_PYTHON_TICKS", "0")
     single.run(setup)
     assert len(compiled_calls) == 1
+
+
+def test_an_effect_subclass_keeps_its_channels_in_python():
+    from jtfsim.plant.rotor_effects import CoggingEffect
+
+    class Shifted(CoggingEffect):  # a subclass may change what it logs
+        def torque(self, theta):
+            return super().torque(theta) + 1.0
+
+    section = scenario.load(ROOT / "scenarios" / "ripple_unity.yaml").plant.effects[0]
+    assert CoggingEffect(section).channel_terms() is not None
+    assert Shifted(section).channel_terms() is None

@@ -67,6 +67,11 @@ class Effect:
         """How the compiled per-step path evaluates `torque_at` (jtfsim.sim.compiled_effects), or None."""
         return None
 
+    def channel_terms(self) -> tuple[int, tuple[float, ...]] | None:
+        """How the compiled serial run evaluates `log_at` of an effect with one channel
+        (jtfsim.sim.compiled_effects), or None."""
+        return None
+
     def log(self, theta: float, omega: float) -> tuple[float, ...]:
         """The values of `channels` at the tick."""
         return ()

@@ -30,8 +30,8 @@ from jtfsim.plant.effect_base import Effect, UnitNames
 from jtfsim.registry import EFFECTS
 from jtfsim.scenario.effects import Cogging, Friction, Ripple
 
-# the kinds of jtfsim.sim.compiled_effects' kernel (its FRICTION and RIPPLE)
-FRICTION_KERNEL, RIPPLE_KERNEL = 1, 2
+# the kinds of jtfsim.sim.compiled_effects' kernel (its FRICTION, RIPPLE and COGGING)
+FRICTION_KERNEL, RIPPLE_KERNEL, COGGING_KERNEL = 1, 2, 3
 
 
 def _harmonic_sum(harmonics: tuple[tuple[int, float, float], ...], theta: float) -> float:
@@ -68,6 +68,11 @@ class CoggingEffect(Effect):
     def log(self, theta: float, omega: float) -> tuple[float, ...]:
         return (self.torque(theta),)
 
+    def channel_terms(self) -> tuple[int, tuple[float, ...]] | None:
+        if type(self) is not CoggingEffect:  # a subclass may change the channel: the Python path
+            return None
+        return COGGING_KERNEL, tuple(x for harmonic in self.harmonics for x in harmonic)
+
 
 @EFFECTS.add("ripple", section=Ripple)
 class RippleEffect(Effect):
@@ -91,6 +96,9 @@ class RippleEffect(Effect):
 
     def log_at(self, theta: float, omega: float, tau_a: float) -> tuple[float, ...]:
         return (self.torque_at(theta, omega, tau_a),)
+
+    def channel_terms(self) -> tuple[int, tuple[float, ...]] | None:
+        return self.kernel_terms()  # its channel is its torque
 
 
 @EFFECTS.add("friction", section=Friction)
@@ -122,3 +130,6 @@ class FrictionEffect(Effect):
 
     def log(self, theta: float, omega: float) -> tuple[float, ...]:
         return (self.rotor_torque(theta, omega),)
+
+    def channel_terms(self) -> tuple[int, tuple[float, ...]] | None:
+        return self.kernel_terms()  # its channel is its torque

@@ -25,29 +25,31 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from jtfsim.plant.rotor_effects import COGGING_KERNEL as COGGING
 from jtfsim.plant.rotor_effects import FRICTION_KERNEL as FRICTION
 from jtfsim.plant.rotor_effects import RIPPLE_KERNEL as RIPPLE
 
-__all__ = ["FRICTION", "RIPPLE", "SerialPeriod", "enabled", "forced_python", "lane_kernel", "tables", "torque_kernel"]
+__all__ = ["COGGING", "FRICTION", "RIPPLE", "channel_log", "SerialPeriod", "enabled", "forced_python", "lane_kernel", "tables", "torque_kernel"]
 _ENV = "JTFSIM_PYTHON_EFFECTS"
 # pow's exponent comes from the table at run time: a constant 2.0 would let LLVM turn pow into x * x
 _SQUARE = 2.0
 
 
-def tables(per_run: Sequence[Sequence]) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def tables(per_run: Sequence[Sequence], terms: str = "kernel_terms") -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The kernel tables of several runs' (or joints') effect lists, or None if one cannot be compiled.
 
     Returns (spans, rows, params): spans[i] = (first row, rows) of list i; rows[r] = (kind,
-    first parameter, parameters); params the parameters, flat.
+    first parameter, parameters); params the parameters, flat. `terms`: the effects' method
+    that says how (``kernel_terms``: their per-step torques; ``channel_terms``: their channels).
     """
     spans, rows, params = [], [], [_SQUARE]
     for effects in per_run:
         spans.append((len(rows), len(effects)))
         for effect in effects:
-            terms = getattr(effect, "kernel_terms", lambda: None)()
-            if terms is None:
+            found = getattr(effect, terms, lambda: None)()
+            if found is None:
                 return None
-            kind, values = terms
+            kind, values = found
             rows.append((kind, len(params), len(values)))
             params.extend(float(v) for v in values)
     as_rows = np.array(rows, dtype=np.int64).reshape(-1, 3)
@@ -71,9 +73,21 @@ def torque_kernel():
     return None if kernels is None else kernels[2]
 
 
+def channel_log(effects, theta: np.ndarray, omega: np.ndarray, tau_a: np.ndarray) -> np.ndarray | None:
+    """One joint's effects' logged channels at every tick (ticks x channels), compiled from the
+    logged rotor angle, rate and delivered torque; None if an effect's channels cannot be."""
+    found = tables([effects], "channel_terms")
+    if found is None or _kernels() is None:
+        return None
+    _, rows, params = found
+    out = np.empty((theta.size, rows.shape[0]))
+    _kernels()[3](rows, params, np.ascontiguousarray(theta), np.ascontiguousarray(omega), np.ascontiguousarray(tau_a), out)
+    return out
+
+
 @functools.cache
 def _kernels():
-    """The compiled functions (period, lane_torques, summed), or None without numba."""
+    """The compiled functions (period, lane_torques, summed, channels), or None without numba."""
     try:
         import llvmlite.binding as llvm
         import mujoco
@@ -91,23 +105,36 @@ def _kernels():
     mj_step = types.ExternalFunction("mj_step", types.void(types.uint64, types.uint64))
 
     @njit(nogil=True, cache=True)
+    def one(rows, params, r, theta, omega, tau_a):
+        # row r's effect, operation for operation
+        kind, at, n = rows[r, 0], rows[r, 1], rows[r, 2]
+        if kind == 1:  # FrictionEffect.rotor_torque
+            slide = omega / params[at + 3]
+            slide = 1.0 if slide > 1.0 else (-1.0 if slide < -1.0 else slide)
+            coulomb = params[at]
+            level = coulomb + (params[at + 1] - coulomb) * c_exp(-c_pow(omega / params[at + 2], params[0]))
+            return -level * slide
+        harmonic = 0.0  # rotor_effects._harmonic_sum
+        for h in range(at, at + n, 3):
+            harmonic += params[h + 1] * c_sin(params[h] * theta + params[h + 2])
+        if kind == 3:  # CoggingEffect.torque: the harmonic sum
+            return harmonic
+        return tau_a * harmonic  # RippleEffect.torque_at: tau_a times the harmonic sum
+
+    @njit(nogil=True, cache=True)
     def summed(rows, params, first, count, theta, omega, tau_a):
         # jtfsim.sim.effect_steps.summed_torque over each effect's torque_at, operation for operation
         total = 0.0
         for r in range(first, first + count):
-            kind, at, n = rows[r, 0], rows[r, 1], rows[r, 2]
-            if kind == 1:  # FrictionEffect.rotor_torque
-                slide = omega / params[at + 3]
-                slide = 1.0 if slide > 1.0 else (-1.0 if slide < -1.0 else slide)
-                coulomb = params[at]
-                level = coulomb + (params[at + 1] - coulomb) * c_exp(-c_pow(omega / params[at + 2], params[0]))
-                total += -level * slide
-            else:  # RippleEffect.torque_at: tau_a times the harmonic sum
-                harmonic = 0.0
-                for h in range(at, at + n, 3):
-                    harmonic += params[h + 1] * c_sin(params[h] * theta + params[h + 2])
-                total += tau_a * harmonic
+            total += one(rows, params, r, theta, omega, tau_a)
         return total
+
+    @njit(nogil=True, cache=True)
+    def channels(rows, params, theta, omega, tau_a, out):
+        # out[k, r]: row r's effect's one channel at tick k (effect_steps.channel_values)
+        for k in range(out.shape[0]):
+            for r in range(rows.shape[0]):
+                out[k, r] = one(rows, params, r, theta[k], omega[k], tau_a[k])
 
     @njit(nogil=True, cache=True)
     def period(model, data, steps, qpos, qvel, act, qfrc, joints, spans, rows, params):
@@ -123,7 +150,7 @@ def _kernels():
         for i in range(force.shape[0]):
             force[i] = summed(rows, params, spans[i, 0], spans[i, 1], angle[i], rate[i], actuator[i])
 
-    return period, lane_torques, summed
+    return period, lane_torques, summed, channels
 
 
 class SerialPeriod:

@@ -16,7 +16,7 @@ import numpy as np
 from jtfsim.assembly import Setup
 from jtfsim.plant import mjwarnings
 from jtfsim.sim import per_joint, tick
-from jtfsim.sim.compiled_effects import SerialPeriod
+from jtfsim.sim.compiled_effects import SerialPeriod, channel_log
 from jtfsim.sim.compiled_tick import WholeRun
 from jtfsim.sim.effect_steps import channel_columns, channel_values, summed_torque
 from jtfsim.sim.monitor import Ending, Monitor
@@ -92,9 +92,9 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
     if whole is not None:
         ending, logged, rates = whole()
         for at, own, out, _, _ in logging:  # the channels from the logged tick values, as the loop forms them
-            i = at // 4
-            out += map(functools.partial(channel_values, own), logged[:, at].tolist(), rates[:, i].tolist(),
-                       logged[:, 5 * n + i].tolist())
+            tick_values = logged[:, at], rates[:, at // 4], logged[:, 5 * n + at // 4]
+            channels = channel_log(own, *tick_values)
+            out.extend(map(functools.partial(channel_values, own), *(x.tolist() for x in tick_values)) if channels is None else channels)
         return _result(setup, monitor, d, ending, logged, logged_effects, effect_logs)
     log: list[tuple[float, ...]] = []
     ending = Ending("", n_ticks)
