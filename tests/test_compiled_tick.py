@@ -22,6 +22,8 @@ CASES = {
     "link none": ("dynamic_load_0.7_none", ["duration_s=0.2"], {}),
     "link unity": ("dynamic_load_0.7_unity", ["duration_s=0.2"], {}),
     "link H-inf": ("dynamic_load_0.7_hinf", ["duration_s=0.2"], {}),
+    # from rest, not placed on the reference: the first sample starts the derivative and the integral
+    "link unity from rest": ("dynamic_load_0.7_unity", ["duration_s=0.2", "start_on_reference=false"], {}),
     "link low-pass Q, setpoint weights": (
         "dynamic_load_0.7_unity", ["duration_s=0.2", "controller.pid.setpoint_weight.p=0.5",
                                    "controller.pid.setpoint_weight.d=0.0"], {"controller.torque_feedback": LOW_PASS},
@@ -30,6 +32,15 @@ CASES = {
     # and saturated blocks end the run in a limit cycle
     "link unity 1.9, limit cycle": ("dynamic_load_1.9_unity", ["actuator.torque_limit=20", "stability.max_saturated_s=0.3"], {}),
     "link unity 1.9, error bound": ("dynamic_load_1.9_unity", ["stability.max_error_rad=0.002"], {}),
+    # the sampler: seeded noise, encoder and torque quantisation, the sensor's offset and its drift
+    "link sensor errors": (
+        "dynamic_load_0.7_unity", ["duration_s=0.2", "controller.sensor_noise_rms=0.5", "controller.encoder_resolution_rad=1e-5",
+                                   "controller.sensor_resolution_nm=0.05", "controller.sensor_offset_nm=0.3",
+                                   "controller.sensor_drift_nm_per_s=2.0"], {},
+    ),
+    "chain, noise on joint 2": ("arm2_vertical_unity", ["duration_s=0.2"],
+                                {"joints": [{}, {"reference": {"type": "sine", "amplitude": 0.0, "offset": 0.5},
+                                                 "controller": {"sensor_noise_rms": 0.2}}]}),
     "disturbance push": ("ramp_disturbance_unity", ["duration_s=0.3"], {}),
     "chain unity, saturating": ("arm2_vertical_unity", ["duration_s=0.3", "actuator.torque_limit=30"], {}),
     "chain H-inf": ("arm2_horizontal_hinf", ["duration_s=0.2"], {}),
@@ -110,16 +121,8 @@ def test_the_robot_with_a_filter_per_joint_equals_the_python_loop(monkeypatch, c
     assert_identical(python, fast)
 
 
-@pytest.mark.parametrize(
-    "overrides",
-    [
-        ["controller.sensor_noise_rms=0.01"],
-        ["controller.encoder_resolution_rad=1e-5"],
-        ["controller.sensor_offset_nm=0.1"],
-        ["controller.law=pid_dob"],
-    ],
-)
-def test_runs_the_kernel_cannot_represent_take_the_python_loop(overrides, monkeypatch, compiled_calls):
+@pytest.mark.parametrize("overrides", [["controller.law=pid_dob"], ["controller.law=pid_kalman"]])
+def test_other_built_in_laws_take_the_python_loop(overrides, monkeypatch, compiled_calls):
     monkeypatch.setenv("JTFSIM_PYTHON_EFFECTS", "0")
     single.run(assembly.assemble(load("dynamic_load_0.7_unity", ["duration_s=0.05", *overrides])))
     assert compiled_calls == []

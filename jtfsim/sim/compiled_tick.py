@@ -12,11 +12,14 @@ period's physics steps (`mj_step` by name from MuJoCo's own library on the run's
 logged channels are formed afterwards by the same Python functions from the logged
 angle, rotor rate and delivered torque of each tick.
 
+The sampling is `jtfsim.sim.sensing.Sampler`'s, operation for operation: the encoder's
+quantisation, the seeded sensor noise (the setup's precomputed array), the offset and its
+drift, the torque sensor's quantisation (``round`` as `numpy.rint`: both round half to even;
+plus 0.0, since Python's ``round`` returns an int, which has no negative zero).
 A run the kernel cannot represent exactly takes the Python loop unchanged (`WholeRun.for_run`
-says None): a law other than the built-in `pid_jtf` (a user's, an observer's, an
-impedance law), a sampler that is not the identity (encoder or torque quantisation, sensor
-noise, offset or drift), a payload picked up mid-run, an ``observe`` callback, a per-step
-effect without compiled terms. numba absent: nothing changes. ``JTFSIM_PYTHON_TICKS=1``
+says None): a law other than the built-in `pid_jtf` (a user's, an observer's, an impedance
+law), a payload picked up mid-run, an ``observe`` callback, a per-step effect without
+compiled terms. numba absent: nothing changes. ``JTFSIM_PYTHON_TICKS=1``
 forces the Python loop (per-step effects still compiled), ``JTFSIM_PYTHON_EFFECTS=1``
 forces Python everywhere. Tests compare both paths over every family the kernel covers
 (tests/test_compiled_tick.py).
@@ -50,10 +53,11 @@ def _kernel():
     mj_step = types.ExternalFunction("mj_step", types.void(types.uint64, types.uint64))
 
     @njit(nogil=True, cache=True)
-    def run(model, data, steps, qpos, qvel, act, ctrl, xfrc, qfrc, at, sensing, gains, sections, n_sections,
-            state, refs, pushes, push_axis, dists, limits, bound, block, blocks_to_limit_cycle,
+    def run(model, data, steps, qpos, qvel, act, ctrl, xfrc, qfrc, at, sensing, sampling, noise, gains, sections,
+            n_sections, state, refs, pushes, push_axis, dists, limits, bound, block, blocks_to_limit_cycle,
             stepped, spans, rows, params, log, rates):
         # at[j] = (rotor qpos, deflection qpos, sensor dof, motor, actuator state, rotor dof)
+        # sampling[j] = (encoder quantum, noisy, biased, offset, drift, dt, torque quantum); noise[k, j]
         # state[j] = (integral, derivative, last error, last v, started); z[j, s] each section's two states
         n_ticks, n = refs.shape
         us = np.empty(n)
@@ -61,15 +65,30 @@ def _kernel():
         saturated_in_block, saturated_blocks, until_block_end = False, 0, block
         for k in range(n_ticks):
             for j in range(n):
-                # the sample at the tick: the identity sampler (theta, tau_s as formed)
-                theta = qpos[at[j, 0]]
+                true_theta = qpos[at[j, 0]]
                 deflection = qpos[at[j, 1]]
                 tau_s = sensing[j, 0] * deflection - sensing[j, 1] * qvel[at[j, 2]]
-                log[k, 4 * j] = theta
+                log[k, 4 * j] = true_theta
                 log[k, 4 * j + 1] = deflection
                 log[k, 4 * j + 2] = tau_s
-                log[k, 4 * j + 3] = tau_s
                 rates[k, j] = qvel[at[j, 5]]
+                theta = true_theta  # Sampler.sample: what the controller measures
+                quantum = sampling[j, 0]
+                if quantum > 0:
+                    steps_of = theta / quantum
+                    if steps_of - steps_of == 0:  # finite
+                        # Python's round: half to even, and an int, so -0.5 rounds to +0 (x + 0.0 makes -0.0 +0.0)
+                        theta = quantum * (np.rint(steps_of) + 0.0)
+                if sampling[j, 1] != 0.0:
+                    tau_s = tau_s + noise[k, j]
+                if sampling[j, 2] != 0.0:
+                    tau_s = tau_s + (sampling[j, 3] + sampling[j, 4] * (k * sampling[j, 5]))
+                quantum = sampling[j, 6]
+                if quantum > 0:
+                    steps_of = tau_s / quantum
+                    if steps_of - steps_of == 0:
+                        tau_s = quantum * (np.rint(steps_of) + 0.0)
+                log[k, 4 * j + 3] = tau_s
                 # JointController.update
                 kp, p_weight, d_weight, half_ki_dt = gains[j, 0], gains[j, 1], gains[j, 2], gains[j, 3]
                 reference = refs[k, j]
@@ -149,17 +168,27 @@ def _pid_jtf_kernels(law) -> list | None:
 class WholeRun:
     """One serial run's ticks in one compiled call (`__call__`), from the arrays `for_run` builds."""
 
-    def __init__(self, setup, model, data, monitor: Monitor, controllers: list, stepped: list, samplers_identity: bool):
+    def __init__(self, setup, model, data, monitor: Monitor, controllers: list, stepped: list):
         units, joints = setup.mechanism.joints, setup.joints
         n, n_ticks = len(units), len(joints[0].reference)
         self.n_ticks, self.steps = n_ticks, setup.mechanism.steps_per_tick
-        from jtfsim.sim.sensing import SensorTorque
+        from jtfsim.sim.sensing import SensorErrors, SensorTorque
 
         sensors = [SensorTorque.at(model, u.sensor_dof) for u in units]
         self.at = np.array(
             [(u.rotor_qpos, u.link_qpos, u.sensor_dof, u.motor, u.motor_state, u.rotor_dof) for u in units], dtype=np.int64
         )
         self.sensing = np.array([(s.neg_stiffness, s.damping) for s in sensors], dtype=float)
+        # the samplers' operations, from what `single.run` builds its `Sampler`s of
+        errors = [SensorErrors.of(j.scenario) for j in joints]
+        self.sampling = np.array([
+            (j.scenario.controller.encoder_resolution_rad, j.sensor_noise is not None, e.biased, e.offset, e.drift, e.dt, e.quantum)
+            for j, e in zip(joints, errors, strict=True)
+        ], dtype=float)
+        self.noise = np.zeros((n_ticks, n))
+        for i, j in enumerate(joints):
+            if j.sensor_noise is not None:
+                self.noise[:, i] = j.sensor_noise
         for j, joint in enumerate(joints):
             if joint.preset is not None:
                 controllers[j].preset(*joint.preset)
@@ -190,21 +219,21 @@ class WholeRun:
         self.kernel = _kernel()
 
     @classmethod
-    def for_run(cls, setup, model, data, monitor: Monitor, stepped: list, identity_sampling: bool) -> WholeRun | None:
+    def for_run(cls, setup, model, data, monitor: Monitor, stepped: list) -> WholeRun | None:
         """The compiled run of a serial run, or None for a run it cannot represent exactly.
 
         `stepped`: (rotor qpos, rotor dof, actuator state, effects) of each joint with per-step
-        effects, as `single.run` builds it; `identity_sampling`: every joint's sampler is the
-        identity. The caller has ruled out an ``observe`` callback and a pick-up.
+        effects, as `single.run` builds it. The caller has ruled out an ``observe`` callback and
+        a pick-up.
         """
-        if compiled_effects.forced_python() or compiled_effects.forced_python(_ENV) or not identity_sampling:
+        if compiled_effects.forced_python() or compiled_effects.forced_python(_ENV):
             return None
         if stepped and compiled_effects.tables([own for *_, own in stepped]) is None:
             return None
         controllers = _pid_jtf_kernels(setup.law)
         if controllers is None or _kernel() is None:
             return None
-        return cls(setup, model, data, monitor, controllers, stepped, identity_sampling)
+        return cls(setup, model, data, monitor, controllers, stepped)
 
     def __call__(self) -> tuple[Ending, np.ndarray, np.ndarray]:
         """Run every tick: (how it ended, the log as `single.run` lays it out, each tick's rotor rates)."""
@@ -212,7 +241,7 @@ class WholeRun:
         log = np.empty((self.n_ticks, 6 * n))
         rates = np.empty((self.n_ticks, n))
         k, code, theta, u = self.kernel(
-            *self.addresses, self.steps, *self.views, self.at, self.sensing, self.gains, self.sections, self.n_sections,
+            *self.addresses, self.steps, *self.views, self.at, self.sensing, self.sampling, self.noise, self.gains, self.sections, self.n_sections,
             self.state, self.refs, self.pushes, self.push_axis, self.dists, self.limits, self.bound, self.block,
             self.blocks, self.stepped, self.spans, self.rows, self.params, log, rates,
         )

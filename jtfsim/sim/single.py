@@ -88,7 +88,7 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
     step, update = mujoco.mj_step, law.update
     whole = None
     if observe is None and pick_up is None:  # the whole run compiled, where it is exactly this loop
-        whole = WholeRun.for_run(setup, m, d, monitor, stepped, identity_sampling=not any(samples))
+        whole = WholeRun.for_run(setup, m, d, monitor, stepped)
     if whole is not None:
         ending, logged, rates = whole()
         for at, own, out, _, _ in logging:  # the channels from the logged tick values, as the loop forms them
