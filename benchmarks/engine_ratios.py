@@ -1,6 +1,7 @@
 """Both engines against bare MuJoCo stepping of the same models, in one sitting: eight ratios.
 
     python benchmarks/engine_ratios.py [--repeats 3] [--threads 2] [--single-s 2] [--lockstep-s 1]
+                                       [--only link arm friction ripple] [--engines single lockstep]
 
 Four families, each a shipped scenario: the one-joint link (`dynamic_load_0.7_unity`), the
 two-link arm (`arm2_vertical_unity`, a chain), and the plant effects (`friction_unity`:
@@ -16,7 +17,9 @@ For each family:
   same start states, one `step(nstep=steps_per_tick)` per tick, no controller (targets:
   0.85 link, 0.8 arm, 0.8 effects).
 
-Engine runs start from compiled setups (compilation is not timed). Every timing is
+Engine runs start from compiled setups (compilation is not timed). With numba installed (the
+`fast` extra) the single runs take the compiled whole run (jtfsim.sim.compiled_tick);
+``JTFSIM_PYTHON_EFFECTS=1`` measures the Python path instead. Every timing is
 interleaved with its bare counterpart and repeated; a ratio is best bare / best engine (the
 least disturbed of each), the median of the per-repeat ratios beside it; each is given on
 wall-clock time and on the process's CPU time (both threads of a lockstep or Batch run
@@ -101,34 +104,39 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--single-s", type=float, default=2.0, help="seconds simulated by a single run")
     parser.add_argument("--lockstep-s", type=float, default=1.0, help="seconds simulated by each lockstep case")
     parser.add_argument("--only", nargs="*", choices=list(FAMILIES), help="families to measure (default all)")
+    parser.add_argument("--engines", nargs="*", choices=["single", "lockstep"], help="engines to measure (default both)")
     args = parser.parse_args(argv)
     load_before = os.getloadavg()
     rows = []
+    engines = args.engines or ["single", "lockstep"]
     for family in args.only or list(FAMILIES):
         name, key, grid, single_target, lockstep_target = FAMILIES[family]
         one = compiled(name, args.single_s)
         probe = single.run(one)
         assert probe.metrics.final_time_s == args.single_s, f"{name} must run its full {args.single_s} s"
         n_steps = probe.timeseries["t"].size * one.mechanism.steps_per_tick
-        cases = [
-            compiled(name, args.lockstep_s, {key: float(v), "controller.torque_feedback": fb})
-            for v in grid
-            for fb in ("none", "unity")
-        ]
-        n_ticks = round(args.lockstep_s * cases[0].scenario.controller.rate_hz)
-        lockstep.run_batch(cases[:2], nthread=args.threads, keep_timeseries=False)  # warm: lazy imports, kernels
+        if "lockstep" in engines:
+            cases = [
+                compiled(name, args.lockstep_s, {key: float(v), "controller.torque_feedback": fb})
+                for v in grid
+                for fb in ("none", "unity")
+            ]
+            n_ticks = round(args.lockstep_s * cases[0].scenario.controller.rate_hz)
+            lockstep.run_batch(cases[:2], nthread=args.threads, keep_timeseries=False)  # warm: lazy imports, kernels
         t = {k: [] for k in ("bare mj_step", "single", "bare Batch", "lockstep")}
         for _ in range(args.repeats):
-            t["bare mj_step"].append(bare_single(one, n_steps))
-            t["single"].append(timed(lambda one=one: single.run(one)))
-            t["bare Batch"].append(bare_batch(cases, n_ticks, args.threads))
-            t["lockstep"].append(
-                timed(lambda cases=cases: lockstep.run_batch(cases, nthread=args.threads, keep_timeseries=False))
-            )
-        for engine, bare, target, steps in (
-            ("single", "bare mj_step", single_target, n_steps),
-            ("lockstep", "bare Batch", lockstep_target, n_ticks * cases[0].mechanism.steps_per_tick * N_CASES),
-        ):
+            if "single" in engines:
+                t["bare mj_step"].append(bare_single(one, n_steps))
+                t["single"].append(timed(lambda one=one: single.run(one)))
+            if "lockstep" in engines:
+                t["bare Batch"].append(bare_batch(cases, n_ticks, args.threads))
+                t["lockstep"].append(
+                    timed(lambda cases=cases: lockstep.run_batch(cases, nthread=args.threads, keep_timeseries=False))
+                )
+        measured = [("single", "bare mj_step", single_target, n_steps)] if "single" in engines else []
+        if "lockstep" in engines:
+            measured.append(("lockstep", "bare Batch", lockstep_target, n_ticks * cases[0].mechanism.steps_per_tick * N_CASES))
+        for engine, bare, target, steps in measured:
             ratios = []
             for clock in (0, 1):  # wall, CPU
                 b, e = [x[clock] for x in t[bare]], [x[clock] for x in t[engine]]
@@ -138,7 +146,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{family} done", file=sys.stderr, flush=True)
     load_after = os.getloadavg()
     print(f"machine: {os.cpu_count()} CPUs; threads {args.threads}; {args.repeats} repeats; "
-          f"single runs {args.single_s:g} s, lockstep {N_CASES} cases x {args.lockstep_s:g} s")
+          f"single runs {args.single_s:g} s, lockstep {N_CASES} cases x {args.lockstep_s:g} s; "
+          f"JTFSIM_PYTHON_EFFECTS={os.environ.get('JTFSIM_PYTHON_EFFECTS', '')!r}")
     print(f"{'':9s} {'':24s} {'M steps/s (wall)':>17s} {'wall ratio':>15s} {'CPU ratio':>15s}")
     print(f"{'family':9s} {'engine / bare':24s} {'bare':>8s} {'engine':>8s} {'best':>7s} {'median':>7s} "
           f"{'best':>7s} {'median':>7s}  target (on the best CPU ratio)")
