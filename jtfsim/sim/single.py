@@ -42,30 +42,8 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
         m = copy.copy(m)  # the payload changes mid-run: never in the setup's own model
     d = mujoco.MjData(m)
     mujoco.mj_setState(m, d, setup.state, _INTEGRATION)
-    law = setup.law.kernel()
-    for j, joint in enumerate(setup.joints):
-        if joint.preset is not None:
-            law.preset(j, *joint.preset)
     units, joints = mechanism.joints, setup.joints
-    samplers = [
-        Sampler(j.sensor_noise, j.scenario.controller.encoder_resolution_rad, SensorErrors.of(j.scenario)) for j in joints
-    ]
-    samples = [s.sample if s.active else None for s in samplers]
-    refs = [j.reference.tolist() for j in joints]
-    dists = [j.disturbance.tolist() if j.disturbance.any() else None for j in joints]
-    limits = [j.scenario.joint_torque_limit for j in joints]
-    n_ticks = len(refs[0])
-    qpos, qvel, act, ctrl, xfrc, qfrc = d.qpos, d.qvel, d.act, d.ctrl, d.xfrc_applied, d.qfrc_applied
-    sensors = [SensorTorque.at(m, u.sensor_dof) for u in units]
-    # per joint: (rotor angle, deflection, sensor rate, -k_s, c_s, sample) addresses and values
-    reads = [
-        (u.rotor_qpos, u.link_qpos, u.sensor_dof, s.neg_stiffness, s.damping, sample)
-        for u, s, sample in zip(units, sensors, samples, strict=True)
-    ]
     n = len(units)
-    motors, motor_states = [u.motor for u in units], [u.motor_state for u in units]
-    pushes = [(u.link_body, u.axis, dist) for u, dist in zip(units, dists, strict=True) if dist is not None]
-    on_limit = [(i, limit, -limit) for i, limit in enumerate(limits)]
     # plant effects: torques evaluated at every physics step, channels logged at the tick
     effects = [[e.for_run() for e in u.effects] for u in units]  # an effect with state gets this run's own
     stepped = [
@@ -73,7 +51,6 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
         for u, own in ((u, [e for e in own if e.steps_torque]) for u, own in zip(units, effects, strict=True))
         if own
     ]
-    compiled = SerialPeriod.for_run(m, d, stepped)
     logged_effects = [[e for e in own if e.channels] for own in effects]
     effect_logs: list[list[tuple[float, ...]]] = [[] for _ in units]
     logging = [
@@ -81,11 +58,6 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
         for i, (own, out, u) in enumerate(zip(logged_effects, effect_logs, units, strict=True))
         if own
     ]
-    steps = mechanism.steps_per_tick
-    bound = monitor.max_error_rad
-    block, blocks_to_limit_cycle = monitor.block_ticks, monitor.blocks_to_limit_cycle
-    saturated_in_block, saturated_blocks, until_block_end = False, 0, block
-    step, update = mujoco.mj_step, law.update
     whole = None
     if observe is None and pick_up is None:  # the whole run compiled, where it is exactly this loop
         whole = WholeRun.for_run(setup, m, d, monitor, stepped)
@@ -96,6 +68,34 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
             channels = channel_log(own, *tick_values)
             out.extend(map(functools.partial(channel_values, own), *(x.tolist() for x in tick_values)) if channels is None else channels)
         return _result(setup, monitor, d, ending, logged, logged_effects, effect_logs)
+    law = setup.law.kernel()
+    for j, joint in enumerate(setup.joints):
+        if joint.preset is not None:
+            law.preset(j, *joint.preset)
+    samplers = [
+        Sampler(j.sensor_noise, j.scenario.controller.encoder_resolution_rad, SensorErrors.of(j.scenario)) for j in joints
+    ]
+    samples = [s.sample if s.active else None for s in samplers]
+    refs = [j.reference.tolist() for j in joints]
+    dists = [j.disturbance.tolist() if j.disturbance.any() else None for j in joints]
+    limits = [j.scenario.joint_torque_limit for j in joints]
+    n_ticks = len(refs[0])
+    qpos, qvel, act, ctrl, xfrc, qfrc = d.qpos, d.qvel, d.act, d.ctrl, d.xfrc_applied, d.qfrc_applied
+    sensors = [SensorTorque.at(m, u.sensor_dof) for u in units]
+    compiled = SerialPeriod.for_run(m, d, stepped)
+    # per joint: (rotor angle, deflection, sensor rate, -k_s, c_s, sample) addresses and values
+    reads = [
+        (u.rotor_qpos, u.link_qpos, u.sensor_dof, s.neg_stiffness, s.damping, sample)
+        for u, s, sample in zip(units, sensors, samples, strict=True)
+    ]
+    motors, motor_states = [u.motor for u in units], [u.motor_state for u in units]
+    pushes = [(u.link_body, u.axis, dist) for u, dist in zip(units, dists, strict=True) if dist is not None]
+    on_limit = [(i, limit, -limit) for i, limit in enumerate(limits)]
+    steps = mechanism.steps_per_tick
+    bound = monitor.max_error_rad
+    block, blocks_to_limit_cycle = monitor.block_ticks, monitor.blocks_to_limit_cycle
+    saturated_in_block, saturated_blocks, until_block_end = False, 0, block
+    step, update = mujoco.mj_step, law.update
     log: list[tuple[float, ...]] = []
     ending = Ending("", n_ticks)
     for k in range(n_ticks):
