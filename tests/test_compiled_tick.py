@@ -22,8 +22,8 @@ CASES = {
     "link none": ("dynamic_load_0.7_none", ["duration_s=0.2"], {}),
     "link unity": ("dynamic_load_0.7_unity", ["duration_s=0.2"], {}),
     "link H-inf": ("dynamic_load_0.7_hinf", ["duration_s=0.2"], {}),
-    # from rest, not placed on the reference: the first sample starts the derivative and the integral
-    "link unity from rest": ("dynamic_load_0.7_unity", ["duration_s=0.2", "start_on_reference=false"], {}),
+    # from rest, 20 mrad off its reference: the first sample starts the derivative and the integral
+    "link unity from rest": ("dynamic_load_0.7_unity", ["duration_s=0.2", "start_on_reference=false", "reference.offset=0.02"], {}),
     "link low-pass Q, setpoint weights": (
         "dynamic_load_0.7_unity", ["duration_s=0.2", "controller.pid.setpoint_weight.p=0.5",
                                    "controller.pid.setpoint_weight.d=0.0"], {"controller.torque_feedback": LOW_PASS},

@@ -77,6 +77,7 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
     ]
     samples = [s.sample if s.active else None for s in samplers]
     refs = [j.reference.tolist() for j in joints]
+    references = list(zip(*refs, strict=True))  # each tick's references of every joint, in one tuple
     dists = [j.disturbance.tolist() if j.disturbance.any() else None for j in joints]
     limits = [j.scenario.joint_torque_limit for j in joints]
     n_ticks = len(refs[0])
@@ -118,7 +119,8 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
                 measured_theta.append(theta)
                 measured_tau.append(tau_s)
                 row += (theta, deflection, tau_s, tau_s)
-        us = update([ref[k] for ref in refs], measured_theta, measured_tau)
+        reference = references[k]
+        us = update(reference, measured_theta, measured_tau)
         row += us
         for adr in motor_states:
             row.append(act.item(adr))
@@ -128,7 +130,7 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
         failed = None
         for i in range(n):
             theta, u = row[4 * i], us[i]
-            if not abs(refs[i][k] - theta) <= bound or u != u:  # a NaN angle or command fails too
+            if not abs(reference[i] - theta) <= bound or u != u:  # a NaN angle or command fails too
                 failed = (theta, u)
                 break
         if failed is not None:
