@@ -157,3 +157,24 @@ def test_an_effect_subclass_keeps_its_channels_in_python():
     section = scenario.load(ROOT / "scenarios" / "ripple_unity.yaml").plant.effects[0]
     assert CoggingEffect(section).channel_terms() is not None
     assert Shifted(section).channel_terms() is None
+
+
+def test_the_compiled_channels_equal_each_effects_log_bit_for_bit():
+    # at rest (rate 0, no delivered torque) friction logs -0.0 and ripple 0 times its harmonic
+    # sum, -0.0 where that sum is negative: the signs of zeros too; then random states
+    from jtfsim.plant.rotor_effects import CoggingEffect, FrictionEffect, RippleEffect
+    from jtfsim.sim.compiled_effects import channel_log
+    from jtfsim.sim.effect_steps import channel_values
+
+    effects = scenario.load(ROOT / "scenarios" / "ripple_unity.yaml").plant.effects
+    own = [CoggingEffect(effects[0]), RippleEffect(effects[1]),
+           FrictionEffect(scenario.load(ROOT / "scenarios" / "friction_unity.yaml").plant.effects[0])]
+    rng = np.random.default_rng(3)
+    theta = np.concatenate([[0.0, 3.0, -0.0], rng.uniform(-20, 20, 500)])
+    omega = np.concatenate([[0.0, -0.0, 0.0], rng.normal(0, 0.1, 500)])
+    tau_a = np.concatenate([[0.0, 0.0, -0.0], rng.normal(0, 50, 500)])
+    expected = np.array([channel_values(own, *x) for x in zip(theta.tolist(), omega.tolist(), tau_a.tolist(), strict=True)])
+    assert np.signbit(expected[:3]).any() and not np.signbit(expected[:3]).all()
+    found = channel_log(own, theta, omega, tau_a)
+    assert_array_equal(found, expected, strict=True)
+    assert_array_equal(np.signbit(found), np.signbit(expected))

@@ -89,68 +89,10 @@ def channel_log(effects, theta: np.ndarray, omega: np.ndarray, tau_a: np.ndarray
 def _kernels():
     """The compiled functions (period, lane_torques, summed, channels), or None without numba."""
     try:
-        import llvmlite.binding as llvm
-        import mujoco
-        from numba import njit, types
-    except ImportError:
+        from jtfsim.sim import kernels
+    except ImportError:  # numba absent, or MuJoCo's library not found
         return None
-    library = [f for f in os.listdir(os.path.dirname(mujoco.__file__)) if f.startswith("libmujoco.so")]
-    if not library:
-        return None
-    llvm.load_library_permanently(os.path.join(os.path.dirname(mujoco.__file__), sorted(library)[0]))
-    c_sin = types.ExternalFunction("sin", types.float64(types.float64))
-    c_exp = types.ExternalFunction("exp", types.float64(types.float64))
-    c_pow = types.ExternalFunction("pow", types.float64(types.float64, types.float64))
-    # mj_step(const mjModel*, mjData*): addresses as integers (the same registers on LP64)
-    mj_step = types.ExternalFunction("mj_step", types.void(types.uint64, types.uint64))
-
-    @njit(nogil=True, cache=True)
-    def one(rows, params, r, theta, omega, tau_a):
-        # row r's effect, operation for operation
-        kind, at, n = rows[r, 0], rows[r, 1], rows[r, 2]
-        if kind == 1:  # FrictionEffect.rotor_torque
-            slide = omega / params[at + 3]
-            slide = 1.0 if slide > 1.0 else (-1.0 if slide < -1.0 else slide)
-            coulomb = params[at]
-            level = coulomb + (params[at + 1] - coulomb) * c_exp(-c_pow(omega / params[at + 2], params[0]))
-            return -level * slide
-        harmonic = 0.0  # rotor_effects._harmonic_sum
-        for h in range(at, at + n, 3):
-            harmonic += params[h + 1] * c_sin(params[h] * theta + params[h + 2])
-        if kind == 3:  # CoggingEffect.torque: the harmonic sum
-            return harmonic
-        return tau_a * harmonic  # RippleEffect.torque_at: tau_a times the harmonic sum
-
-    @njit(nogil=True, cache=True)
-    def summed(rows, params, first, count, theta, omega, tau_a):
-        # jtfsim.sim.effect_steps.summed_torque over each effect's torque_at, operation for operation
-        total = 0.0
-        for r in range(first, first + count):
-            total += one(rows, params, r, theta, omega, tau_a)
-        return total
-
-    @njit(nogil=True, cache=True)
-    def channels(rows, params, theta, omega, tau_a, out):
-        # out[k, r]: row r's effect's one channel at tick k (effect_steps.channel_values)
-        for k in range(out.shape[0]):
-            for r in range(rows.shape[0]):
-                out[k, r] = one(rows, params, r, theta[k], omega[k], tau_a[k])
-
-    @njit(nogil=True, cache=True)
-    def period(model, data, steps, qpos, qvel, act, qfrc, joints, spans, rows, params):
-        # joints[j] = (rotor qpos, rotor dof, actuator state); spans[j] its effects' rows
-        for _ in range(steps):
-            for j in range(joints.shape[0]):
-                dof = joints[j, 1]
-                qfrc[dof] = summed(rows, params, spans[j, 0], spans[j, 1], qpos[joints[j, 0]], qvel[dof], act[joints[j, 2]])
-            mj_step(model, data)
-
-    @njit(nogil=True, cache=True)
-    def lane_torques(angle, rate, actuator, force, spans, rows, params):
-        for i in range(force.shape[0]):
-            force[i] = summed(rows, params, spans[i, 0], spans[i, 1], angle[i], rate[i], actuator[i])
-
-    return period, lane_torques, summed, channels
+    return kernels.period, kernels.lane_torques, kernels.summed, kernels.channels
 
 
 class SerialPeriod:

@@ -39,118 +39,16 @@ from jtfsim.sim.monitor import Ending, Monitor
 
 __all__ = ["WholeRun"]
 _ENV = "JTFSIM_PYTHON_TICKS"
-_FULL, _ERROR, _LIMIT_CYCLE = 0, 1, 2  # how the kernel's run ended
 
 
 @functools.cache
 def _kernel():
-    """The compiled whole run, or None without numba."""
-    summed = compiled_effects.torque_kernel()  # also loads MuJoCo's library for mj_step by name
-    if summed is None:
+    """The module of the compiled whole run (`jtfsim.sim.kernels`), or None without numba."""
+    if compiled_effects.torque_kernel() is None:
         return None
-    from numba import njit, types
+    from jtfsim.sim import kernels
 
-    mj_step = types.ExternalFunction("mj_step", types.void(types.uint64, types.uint64))
-
-    @njit(nogil=True, cache=True)
-    def run(model, data, steps, qpos, qvel, act, ctrl, xfrc, qfrc, at, sensing, sampling, noise, gains, sections,
-            n_sections, state, refs, pushes, push_axis, dists, limits, bound, block, blocks_to_limit_cycle,
-            stepped, spans, rows, params, log, rates):
-        # at[j] = (rotor qpos, deflection qpos, sensor dof, motor, actuator state, rotor dof)
-        # sampling[j] = (encoder quantum, noisy, biased, offset, drift, dt, torque quantum); noise[k, j]
-        # state[j] = (integral, derivative, last error, last v, started); z[j, s] each section's two states
-        n_ticks, n = refs.shape
-        us = np.empty(n)
-        z = np.zeros((n, sections.shape[1], 2))
-        saturated_in_block, saturated_blocks, until_block_end = False, 0, block
-        for k in range(n_ticks):
-            for j in range(n):
-                true_theta = qpos[at[j, 0]]
-                deflection = qpos[at[j, 1]]
-                tau_s = sensing[j, 0] * deflection - sensing[j, 1] * qvel[at[j, 2]]
-                log[k, 4 * j] = true_theta
-                log[k, 4 * j + 1] = deflection
-                log[k, 4 * j + 2] = tau_s
-                rates[k, j] = qvel[at[j, 5]]
-                theta = true_theta  # Sampler.sample: what the controller measures
-                quantum = sampling[j, 0]
-                if quantum > 0:
-                    steps_of = theta / quantum
-                    if steps_of - steps_of == 0:  # finite
-                        # Python's round: half to even, and an int, so -0.5 rounds to +0 (x + 0.0 makes -0.0 +0.0)
-                        theta = quantum * (np.rint(steps_of) + 0.0)
-                if sampling[j, 1] != 0.0:
-                    tau_s = tau_s + noise[k, j]
-                if sampling[j, 2] != 0.0:
-                    tau_s = tau_s + (sampling[j, 3] + sampling[j, 4] * (k * sampling[j, 5]))
-                quantum = sampling[j, 6]
-                if quantum > 0:
-                    steps_of = tau_s / quantum
-                    if steps_of - steps_of == 0:
-                        tau_s = quantum * (np.rint(steps_of) + 0.0)
-                log[k, 4 * j + 3] = tau_s
-                # JointController.update
-                kp, p_weight, d_weight, half_ki_dt = gains[j, 0], gains[j, 1], gains[j, 2], gains[j, 3]
-                reference = refs[k, j]
-                error = reference - theta
-                v = d_weight * reference - theta
-                if state[j, 4] == 0.0:  # no derivative kick on the first sample
-                    state[j, 3], state[j, 2], state[j, 4] = v, error, 1.0
-                derivative = gains[j, 4] * state[j, 1] + gains[j, 5] * (v - state[j, 3])
-                state[j, 1] = derivative
-                state[j, 3] = v
-                step = half_ki_dt * (error + state[j, 2])
-                state[j, 2] = error
-                u = kp * (p_weight * reference - theta) + state[j, 0] + step + derivative
-                x = tau_s * gains[j, 6]
-                for s in range(n_sections[j]):  # SosRunner.update: transposed direct form II
-                    out = sections[j, s, 0] * x + z[j, s, 0]
-                    z[j, s, 0] = sections[j, s, 1] * x - sections[j, s, 3] * out + z[j, s, 1]
-                    z[j, s, 1] = sections[j, s, 2] * x - sections[j, s, 4] * out
-                    x = out
-                u += x
-                limit = gains[j, 7]
-                if u > limit:
-                    if step < 0:
-                        state[j, 0] += step
-                    u = limit
-                elif u < -limit:
-                    if step > 0:
-                        state[j, 0] += step
-                    u = -limit
-                else:
-                    state[j, 0] += step
-                us[j] = u
-                log[k, 4 * n + j] = u
-                log[k, 5 * n + j] = act[at[j, 4]]
-            for j in range(n):  # the error test, joint after joint (a NaN angle or command fails too)
-                theta = log[k, 4 * j]
-                if not abs(refs[k, j] - theta) <= bound or us[j] != us[j]:
-                    return k, _ERROR, theta, us[j]
-            for j in range(n):
-                ctrl[at[j, 3]] = us[j]
-            for p in range(pushes.shape[0]):
-                xfrc[pushes[p, 0], 4] = push_axis[p] * dists[k, pushes[p, 1]]
-            for _ in range(steps):
-                for e in range(stepped.shape[0]):  # each effect's torque from the state at the physics step
-                    dof = stepped[e, 1]
-                    qfrc[dof] = summed(rows, params, spans[e, 0], spans[e, 1], qpos[stepped[e, 0]], qvel[dof],
-                                       act[stepped[e, 2]])
-                mj_step(model, data)
-            for j in range(n):
-                if us[j] == limits[j] or us[j] == -limits[j]:
-                    saturated_in_block = True
-                    break
-            until_block_end -= 1
-            if until_block_end == 0:
-                until_block_end = block
-                saturated_blocks = saturated_blocks + 1 if saturated_in_block else 0
-                saturated_in_block = False
-                if saturated_blocks >= blocks_to_limit_cycle:
-                    return k, _LIMIT_CYCLE, 0.0, 0.0
-        return n_ticks, _FULL, 0.0, 0.0
-
-    return run
+    return kernels
 
 
 def _pid_jtf_kernels(law) -> list | None:
@@ -216,7 +114,7 @@ class WholeRun:
         self.monitor = monitor
         self.addresses = (np.uint64(model._address), np.uint64(data._address))
         self.views = (data.qpos, data.qvel, data.act, data.ctrl, data.xfrc_applied, data.qfrc_applied)
-        self.kernel = _kernel()
+        self.kernels = _kernel()
 
     @classmethod
     def for_run(cls, setup, model, data, monitor: Monitor, stepped: list) -> WholeRun | None:
@@ -240,14 +138,14 @@ class WholeRun:
         n = self.refs.shape[1]
         log = np.empty((self.n_ticks, 6 * n))
         rates = np.empty((self.n_ticks, n))
-        k, code, theta, u = self.kernel(
+        k, code, theta, u = self.kernels.whole_run(
             *self.addresses, self.steps, *self.views, self.at, self.sensing, self.sampling, self.noise, self.gains, self.sections, self.n_sections,
             self.state, self.refs, self.pushes, self.push_axis, self.dists, self.limits, self.bound, self.block,
             self.blocks, self.stepped, self.spans, self.rows, self.params, log, rates,
         )
-        if code == _ERROR:
+        if code == self.kernels.ERROR:
             ending = self.monitor.error_exit(k, theta, u)
-        elif code == _LIMIT_CYCLE:
+        elif code == self.kernels.LIMIT_CYCLE:
             ending = self.monitor.limit_cycle_exit(k)
         else:
             ending = Ending("", self.n_ticks)
