@@ -1,7 +1,8 @@
 """The serial engine's whole run compiled with numba (optional): the same ticks, bit for bit, without Python per tick.
 
-The reference is the Python loop of `jtfsim.sim.single.run`; this module runs the same tick
-(`jtfsim.sim.tick`'s rules) in one compiled call over the whole run: each joint's rotor angle
+The reference is the Python loop of `jtfsim.sim.single.run`; this module prepares the arrays
+and `jtfsim.sim.kernels.whole_run` runs the same tick (`jtfsim.sim.tick`'s rules) in one
+compiled call over the whole run: each joint's rotor angle
 and sensor torque from the state, the law `pid_jtf` (`JointController.update`, operation for
 operation: first-sample handling, the derivative filter, the Tustin integral with clamping
 anti-windup, Q as a gain or its cascade of second-order sections, the clip), the log into a
@@ -9,8 +10,9 @@ preallocated array, the error test, the commands and the disturbances' pushes, t
 period's physics steps (`mj_step` by name from MuJoCo's own library on the run's own
 ``mjModel``/``mjData``, each compiled per-step effect torque written before each step:
 `jtfsim.sim.compiled_effects`) and the saturation-block limit-cycle rule. The effects'
-logged channels are formed afterwards by the same Python functions from the logged
-angle, rotor rate and delivered torque of each tick.
+logged channels are formed afterwards from the logged angle, rotor rate and delivered torque
+of each tick (compiled where the effects say how, `compiled_effects.channel_log`; else by
+their own Python ``log_at``).
 
 The sampling is `jtfsim.sim.sensing.Sampler`'s, operation for operation: the encoder's
 quantisation, the seeded sensor noise (the setup's precomputed array), the offset and its
