@@ -25,29 +25,31 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from jtfsim.plant.rotor_effects import COGGING_KERNEL as COGGING
 from jtfsim.plant.rotor_effects import FRICTION_KERNEL as FRICTION
 from jtfsim.plant.rotor_effects import RIPPLE_KERNEL as RIPPLE
 
-__all__ = ["FRICTION", "RIPPLE", "SerialPeriod", "enabled", "lane_kernel", "tables"]
+__all__ = ["COGGING", "FRICTION", "RIPPLE", "channel_log", "SerialPeriod", "enabled", "forced_python", "lane_kernel", "tables", "torque_kernel"]
 _ENV = "JTFSIM_PYTHON_EFFECTS"
 # pow's exponent comes from the table at run time: a constant 2.0 would let LLVM turn pow into x * x
 _SQUARE = 2.0
 
 
-def tables(per_run: Sequence[Sequence]) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def tables(per_run: Sequence[Sequence], terms: str = "kernel_terms") -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The kernel tables of several runs' (or joints') effect lists, or None if one cannot be compiled.
 
     Returns (spans, rows, params): spans[i] = (first row, rows) of list i; rows[r] = (kind,
-    first parameter, parameters); params the parameters, flat.
+    first parameter, parameters); params the parameters, flat. `terms`: the effects' method
+    that says how (``kernel_terms``: their per-step torques; ``channel_terms``: their channels).
     """
     spans, rows, params = [], [], [_SQUARE]
     for effects in per_run:
         spans.append((len(rows), len(effects)))
         for effect in effects:
-            terms = getattr(effect, "kernel_terms", lambda: None)()
-            if terms is None:
+            found = getattr(effect, terms, lambda: None)()
+            if found is None:
                 return None
-            kind, values = terms
+            kind, values = found
             rows.append((kind, len(params), len(values)))
             params.extend(float(v) for v in values)
     as_rows = np.array(rows, dtype=np.int64).reshape(-1, 3)
@@ -56,62 +58,41 @@ def tables(per_run: Sequence[Sequence]) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 def enabled() -> bool:
     """Whether the compiled path may be used: numba imports and the Python path is not forced."""
-    return os.environ.get(_ENV, "") in ("", "0") and _kernels() is not None
+    return not forced_python() and _kernels() is not None
+
+
+def forced_python(switch: str = _ENV) -> bool:
+    """Whether the environment variable `switch` forces the Python path (set, and not "0")."""
+    return os.environ.get(switch, "") not in ("", "0")
+
+
+def torque_kernel():
+    """The compiled summed torque `summed(rows, params, first, count, theta, omega, tau_a)` over
+    `tables`' rows, for other kernels to call (MuJoCo's library loaded), or None without numba."""
+    kernels = _kernels()
+    return None if kernels is None else kernels[2]
+
+
+def channel_log(effects, theta: np.ndarray, omega: np.ndarray, tau_a: np.ndarray) -> np.ndarray | None:
+    """One joint's effects' logged channels at every tick (ticks x channels), compiled from the
+    logged rotor angle, rate and delivered torque; None if an effect's channels cannot be."""
+    found = tables([effects], "channel_terms")
+    if found is None or _kernels() is None:
+        return None
+    _, rows, params = found
+    out = np.empty((theta.size, rows.shape[0]))
+    _kernels()[3](rows, params, np.ascontiguousarray(theta), np.ascontiguousarray(omega), np.ascontiguousarray(tau_a), out)
+    return out
 
 
 @functools.cache
 def _kernels():
-    """The compiled functions (period, lane_torques), or None without numba."""
+    """The compiled functions (period, lane_torques, summed, channels), or None without numba."""
     try:
-        import llvmlite.binding as llvm
-        import mujoco
-        from numba import njit, types
-    except ImportError:
+        from jtfsim.sim import kernels
+    except ImportError:  # numba absent, or MuJoCo's library not found
         return None
-    library = [f for f in os.listdir(os.path.dirname(mujoco.__file__)) if f.startswith("libmujoco.so")]
-    if not library:
-        return None
-    llvm.load_library_permanently(os.path.join(os.path.dirname(mujoco.__file__), sorted(library)[0]))
-    c_sin = types.ExternalFunction("sin", types.float64(types.float64))
-    c_exp = types.ExternalFunction("exp", types.float64(types.float64))
-    c_pow = types.ExternalFunction("pow", types.float64(types.float64, types.float64))
-    # mj_step(const mjModel*, mjData*): addresses as integers (the same registers on LP64)
-    mj_step = types.ExternalFunction("mj_step", types.void(types.uint64, types.uint64))
-
-    @njit(nogil=True, cache=True)
-    def summed(rows, params, first, count, theta, omega, tau_a):
-        # jtfsim.sim.effect_steps.summed_torque over each effect's torque_at, operation for operation
-        total = 0.0
-        for r in range(first, first + count):
-            kind, at, n = rows[r, 0], rows[r, 1], rows[r, 2]
-            if kind == 1:  # FrictionEffect.rotor_torque
-                slide = omega / params[at + 3]
-                slide = 1.0 if slide > 1.0 else (-1.0 if slide < -1.0 else slide)
-                coulomb = params[at]
-                level = coulomb + (params[at + 1] - coulomb) * c_exp(-c_pow(omega / params[at + 2], params[0]))
-                total += -level * slide
-            else:  # RippleEffect.torque_at: tau_a times the harmonic sum
-                harmonic = 0.0
-                for h in range(at, at + n, 3):
-                    harmonic += params[h + 1] * c_sin(params[h] * theta + params[h + 2])
-                total += tau_a * harmonic
-        return total
-
-    @njit(nogil=True, cache=True)
-    def period(model, data, steps, qpos, qvel, act, qfrc, joints, spans, rows, params):
-        # joints[j] = (rotor qpos, rotor dof, actuator state); spans[j] its effects' rows
-        for _ in range(steps):
-            for j in range(joints.shape[0]):
-                dof = joints[j, 1]
-                qfrc[dof] = summed(rows, params, spans[j, 0], spans[j, 1], qpos[joints[j, 0]], qvel[dof], act[joints[j, 2]])
-            mj_step(model, data)
-
-    @njit(nogil=True, cache=True)
-    def lane_torques(angle, rate, actuator, force, spans, rows, params):
-        for i in range(force.shape[0]):
-            force[i] = summed(rows, params, spans[i, 0], spans[i, 1], angle[i], rate[i], actuator[i])
-
-    return period, lane_torques
+    return kernels.period, kernels.lane_torques, kernels.summed, kernels.channels
 
 
 class SerialPeriod:

@@ -7,6 +7,7 @@ policy is the `Monitor`'s; the columns and metrics `jtfsim.sim.per_joint`'s.
 from __future__ import annotations
 
 import copy
+import functools
 from collections.abc import Callable
 
 import mujoco
@@ -15,7 +16,8 @@ import numpy as np
 from jtfsim.assembly import Setup
 from jtfsim.plant import mjwarnings
 from jtfsim.sim import per_joint, tick
-from jtfsim.sim.compiled_effects import SerialPeriod
+from jtfsim.sim.compiled_effects import SerialPeriod, channel_log
+from jtfsim.sim.compiled_tick import WholeRun
 from jtfsim.sim.effect_steps import channel_columns, channel_values, summed_torque
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import RunResult
@@ -40,30 +42,8 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
         m = copy.copy(m)  # the payload changes mid-run: never in the setup's own model
     d = mujoco.MjData(m)
     mujoco.mj_setState(m, d, setup.state, _INTEGRATION)
-    law = setup.law.kernel()
-    for j, joint in enumerate(setup.joints):
-        if joint.preset is not None:
-            law.preset(j, *joint.preset)
     units, joints = mechanism.joints, setup.joints
-    samplers = [
-        Sampler(j.sensor_noise, j.scenario.controller.encoder_resolution_rad, SensorErrors.of(j.scenario)) for j in joints
-    ]
-    samples = [s.sample if s.active else None for s in samplers]
-    refs = [j.reference.tolist() for j in joints]
-    dists = [j.disturbance.tolist() if j.disturbance.any() else None for j in joints]
-    limits = [j.scenario.joint_torque_limit for j in joints]
-    n_ticks = len(refs[0])
-    qpos, qvel, act, ctrl, xfrc, qfrc = d.qpos, d.qvel, d.act, d.ctrl, d.xfrc_applied, d.qfrc_applied
-    sensors = [SensorTorque.at(m, u.sensor_dof) for u in units]
-    # per joint: (rotor angle, deflection, sensor rate, -k_s, c_s, sample) addresses and values
-    reads = [
-        (u.rotor_qpos, u.link_qpos, u.sensor_dof, s.neg_stiffness, s.damping, sample)
-        for u, s, sample in zip(units, sensors, samples, strict=True)
-    ]
     n = len(units)
-    motors, motor_states = [u.motor for u in units], [u.motor_state for u in units]
-    pushes = [(u.link_body, u.axis, dist) for u, dist in zip(units, dists, strict=True) if dist is not None]
-    on_limit = [(i, limit, -limit) for i, limit in enumerate(limits)]
     # plant effects: torques evaluated at every physics step, channels logged at the tick
     effects = [[e.for_run() for e in u.effects] for u in units]  # an effect with state gets this run's own
     stepped = [
@@ -71,7 +51,6 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
         for u, own in ((u, [e for e in own if e.steps_torque]) for u, own in zip(units, effects, strict=True))
         if own
     ]
-    compiled = SerialPeriod.for_run(m, d, stepped)
     logged_effects = [[e for e in own if e.channels] for own in effects]
     effect_logs: list[list[tuple[float, ...]]] = [[] for _ in units]
     logging = [
@@ -79,6 +58,40 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
         for i, (own, out, u) in enumerate(zip(logged_effects, effect_logs, units, strict=True))
         if own
     ]
+    whole = None
+    if observe is None and pick_up is None:  # the whole run compiled, where it is exactly this loop
+        whole = WholeRun.for_run(setup, m, d, monitor, stepped)
+    if whole is not None:
+        ending, logged, rates = whole()
+        for at, own, out, _, _ in logging:  # the channels from the logged tick values, as the loop forms them
+            tick_values = logged[:, at], rates[:, at // 4], logged[:, 5 * n + at // 4]
+            channels = channel_log(own, *tick_values)
+            out.extend(map(functools.partial(channel_values, own), *(x.tolist() for x in tick_values)) if channels is None else channels)
+        return _result(setup, monitor, d, ending, logged, logged_effects, effect_logs)
+    law = setup.law.kernel()
+    for j, joint in enumerate(setup.joints):
+        if joint.preset is not None:
+            law.preset(j, *joint.preset)
+    samplers = [
+        Sampler(j.sensor_noise, j.scenario.controller.encoder_resolution_rad, SensorErrors.of(j.scenario)) for j in joints
+    ]
+    samples = [s.sample if s.active else None for s in samplers]
+    refs = [j.reference.tolist() for j in joints]
+    references = list(zip(*refs, strict=True))  # each tick's references of every joint, in one tuple
+    dists = [j.disturbance.tolist() if j.disturbance.any() else None for j in joints]
+    limits = [j.scenario.joint_torque_limit for j in joints]
+    n_ticks = len(refs[0])
+    qpos, qvel, act, ctrl, xfrc, qfrc = d.qpos, d.qvel, d.act, d.ctrl, d.xfrc_applied, d.qfrc_applied
+    sensors = [SensorTorque.at(m, u.sensor_dof) for u in units]
+    compiled = SerialPeriod.for_run(m, d, stepped)
+    # per joint: (rotor angle, deflection, sensor rate, -k_s, c_s, sample) addresses and values
+    reads = [
+        (u.rotor_qpos, u.link_qpos, u.sensor_dof, s.neg_stiffness, s.damping, sample)
+        for u, s, sample in zip(units, sensors, samples, strict=True)
+    ]
+    motors, motor_states = [u.motor for u in units], [u.motor_state for u in units]
+    pushes = [(u.link_body, u.axis, dist) for u, dist in zip(units, dists, strict=True) if dist is not None]
+    on_limit = [(i, limit, -limit) for i, limit in enumerate(limits)]
     steps = mechanism.steps_per_tick
     bound = monitor.max_error_rad
     block, blocks_to_limit_cycle = monitor.block_ticks, monitor.blocks_to_limit_cycle
@@ -106,7 +119,8 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
                 measured_theta.append(theta)
                 measured_tau.append(tau_s)
                 row += (theta, deflection, tau_s, tau_s)
-        us = update([ref[k] for ref in refs], measured_theta, measured_tau)
+        reference = references[k]
+        us = update(reference, measured_theta, measured_tau)
         row += us
         for adr in motor_states:
             row.append(act.item(adr))
@@ -116,7 +130,7 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
         failed = None
         for i in range(n):
             theta, u = row[4 * i], us[i]
-            if not abs(refs[i][k] - theta) <= bound or u != u:  # a NaN angle or command fails too
+            if not abs(reference[i] - theta) <= bound or u != u:  # a NaN angle or command fails too
                 failed = (theta, u)
                 break
         if failed is not None:
@@ -150,11 +164,17 @@ def run(setup: Setup, observe: Callable[[int, mujoco.MjModel, mujoco.MjData], No
                 ending = monitor.limit_cycle_exit(k)
                 break
 
+    logged = np.array(log[: ending.ticks], dtype=float).reshape(-1, _WIDTH * n)
+    return _result(setup, monitor, d, ending, logged, logged_effects, effect_logs)
+
+
+def _result(setup: Setup, monitor: Monitor, d, ending: Ending, logged: np.ndarray, logged_effects, effect_logs) -> RunResult:
+    """The run's result from its log (a row of `_WIDTH` values per joint and tick) and its effects' channels."""
     # the warnings MuJoCo counted up to the run's last physics step (the state's non-finite
     # values are caught by the tests above; autoreset is off, jtfsim.plant.mjwarnings)
     ending = monitor.numerical(ending, mjwarnings.counts(d))
-    n = len(units)
-    logged = np.array(log[: ending.ticks], dtype=float).reshape(-1, _WIDTH * n)
+    joints = setup.joints
+    n = len(joints)
     out = []
     for i, joint in enumerate(joints):
         samples_at = 4 * i
