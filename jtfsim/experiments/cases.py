@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 
 from jtfsim import assembly, scenario
 from jtfsim.controller import DiscreteFilter
+from jtfsim.errors import JtfsimError
 from jtfsim.estimation import spectral
 from jtfsim.files import resources
 from jtfsim.limits import Limits, check_scenario
@@ -17,6 +20,7 @@ from jtfsim.sim import single
 from jtfsim.sim.result import RunResult
 
 COHERENCE_MIN = 0.9  # estimates are compared with models only where the coherence exceeds this
+Key = TypeVar("Key", bound=Hashable)
 
 
 @dataclass
@@ -69,6 +73,31 @@ def run_case(scen: Scenario) -> Case:
     """Compile and simulate one scenario."""
     compiled = assembly.assemble(scen)
     return Case(scen, compiled.torque_filter, single.run(compiled))
+
+
+def design_refusal(scen: Scenario) -> str | None:
+    """Why `scen`'s torque filter cannot be had: its H-inf design refused (by the design's own check
+    of its loads, or infeasible), the refusal's one line; None when it is designed or fixed."""
+    try:
+        assembly.torque_filter(scen)
+    except JtfsimError as err:
+        return str(err)
+    return None
+
+
+def run_designed(
+    scenarios: dict[Key, Scenario], run: Callable[[Scenario], Case] = run_case
+) -> tuple[dict[Key, Case], dict[Key, str]]:
+    """Each scenario run (`run`) but those whose H-inf design is refused: the cases, and the
+    refused ones' reasons (`design_refusal`). A refused design fails the claims computed on its
+    case (`jtfsim.experiments.claims.with_refusals`) and the reproduction goes on."""
+    cases, refused = {}, {}
+    for key, scen in scenarios.items():
+        if (why := design_refusal(scen)) is not None:
+            refused[key] = why
+        else:
+            cases[key] = run(scen)
+    return cases, refused
 
 
 def finite(x: float) -> float | None:

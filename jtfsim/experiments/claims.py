@@ -30,6 +30,14 @@ WIDEST_SHOWN = 3  # claim (b3) names the widest stretches where H-inf lies below
 UPPER_EDGES_HZ = (15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 60.0)  # claim (a)'s band, 5 Hz to each of these
 IDENTIFICATION_TOLERANCE = 0.05  # identified actuator within 5 % of the simulated hardware
 HINF_RAMP_CLAIMS = ("a", "b3", "c")  # the ramp claims computed on the H-inf run
+# the dynamic-load claims and the runs each is computed on (a refused design fails those on its run)
+DYNAMIC_CLAIM_CASES = {
+    "d": ("0.7/none", "0.7/unity", "0.7/hinf"),
+    "e": ("0.7/unity", "1.9/unity"),
+    "f": ("0.7/hinf", "1.9/hinf"),
+    "h": ("0.7/none", "1.9/none", "0.7/hinf"),
+}
+NOT_RUN = {"stable": None, "rms_error_rad": None, "diverged": False}  # a run its refused design kept from being made
 
 
 def _stable(case: dict[str, Any]) -> str:
@@ -74,8 +82,11 @@ def _db(x: float | None) -> str:
 
 
 def _ratio(numerator: dict[str, Any], denominator: dict[str, Any]) -> float | None:
-    """The ratio of two runs' RMS errors; none if either diverged (its error is of the divergence)."""
+    """The ratio of two runs' RMS errors; none if either diverged (its error is of the divergence)
+    or was not made."""
     if numerator.get("diverged") or denominator.get("diverged"):
+        return None
+    if numerator["rms_error_rad"] is None or denominator["rms_error_rad"] is None:
         return None
     return numerator["rms_error_rad"] / denominator["rms_error_rad"]
 
@@ -96,6 +107,17 @@ def _at_least(x: float | None, bound: float) -> bool:
 
 def _at_most(x: float | None, bound: float) -> bool:
     return x is not None and x <= bound
+
+
+def with_refusals(found: list[Claim], computed_on: dict[str, tuple[str, ...]], designs: dict[str, str]) -> list[Claim]:
+    """`found` with each claim computed on a run whose H-inf design was refused failed, saying why.
+
+    `computed_on`: claim id -> the runs it is computed on; `designs`: run -> its refusal's line."""
+    out = []
+    for claim in found:
+        why = list(dict.fromkeys(designs[run] for run in computed_on.get(claim.id, ()) if run in designs))
+        out.append(replace(claim, quantity=f"the H∞ design was refused ({'; '.join(why)})", holds=False) if why else claim)
+    return out
 
 
 def evaluate(summary: dict[str, Any]) -> list[Claim]:
@@ -218,15 +240,13 @@ def ramp_claims(summary: dict[str, Any]) -> list[Claim]:
             "structural",  # the stand-in actuator has the fitted model's structure (first order plus delay)
         ),
     ]
-    if refused:
-        return [replace(c, quantity=f"the H∞ design was refused ({refused})", holds=False) if c.id in HINF_RAMP_CLAIMS else c
-                for c in found]
-    return found
+    return with_refusals(found, dict.fromkeys(HINF_RAMP_CLAIMS, ("hinf",)), ramp.get("refused_designs", {}))
 
 
 def dynamic_claims(summary: dict[str, Any]) -> list[Claim]:
     """The dynamic-load experiment's claims (d, e, f, h), from its summary key ``dynamic_load``."""
-    dyn = summary["dynamic_load"]["cases"]
+    designs = summary["dynamic_load"].get("refused_designs", {})  # runs not made: their claims fail, saying why
+    dyn = {**dict.fromkeys(designs, NOT_RUN), **summary["dynamic_load"]["cases"]}
     none07, unity07, hinf07 = (dyn[f"0.7/{c}"] for c in ("none", "unity", "hinf"))
     none19, unity19, hinf19 = (dyn[f"1.9/{c}"] for c in ("none", "unity", "hinf"))
     # a run that diverged has no tracking error to compare: its ratios are none (the claims fail and say why)
@@ -238,7 +258,7 @@ def dynamic_claims(summary: dict[str, Any]) -> list[Claim]:
 
     def ended(*keys: str) -> str:
         return _ended({key: dyn[key] for key in keys})
-    return [
+    found = [
         Claim(
             "d",
             "§5.2, Fig. 8",
@@ -282,3 +302,4 @@ def dynamic_claims(summary: dict[str, Any]) -> list[Claim]:
             basis="calibrated",
         ),
     ]
+    return with_refusals(found, DYNAMIC_CLAIM_CASES, designs)

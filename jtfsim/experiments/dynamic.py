@@ -12,7 +12,7 @@ import numpy as np
 
 from jtfsim.errors import JtfsimError
 from jtfsim.experiments import claims
-from jtfsim.experiments.cases import Case, load_case, run_case
+from jtfsim.experiments.cases import Case, load_case, run_designed
 from jtfsim.experiments.identified_design import context_joint, design_values
 from jtfsim.experiments.section import Context, Section
 from jtfsim.linear import theorem1
@@ -24,16 +24,22 @@ CASES = ("none", "unity", "hinf")
 LOADS = (0.7, 1.9)
 
 
-def dynamic_cases(durations, overrides: dict | None = None, hinf_values: dict | None = None) -> dict[tuple[float, str], Case]:
+def dynamic_cases(
+    durations, overrides: dict | None = None, hinf_values: dict | None = None
+) -> tuple[dict[tuple[float, str], Case], dict[str, str]]:
     """The 0.7 / 1.9 kg m^2 loads with each torque feedback; `hinf_values` set in the H-inf cases
-    (the identified joint their design assumes, `jtfsim.experiments.identified_design`)."""
-    return {
-        (load, case): run_case(
-            load_case(f"dynamic_load_{load}_{case}", durations.dynamic_s, overrides, **(hinf_values if case == "hinf" else {}))
-        )
-        for load in LOADS
-        for case in CASES
-    }
+    (the identified joint their design assumes, `jtfsim.experiments.identified_design`). Beside
+    the cases, "load/case" -> why its H-inf design was refused, for the cases not run."""
+    cases, refused = run_designed(
+        {
+            (load, case): load_case(
+                f"dynamic_load_{load}_{case}", durations.dynamic_s, overrides, **(hinf_values if case == "hinf" else {})
+            )
+            for load in LOADS
+            for case in CASES
+        }
+    )
+    return cases, {f"{load}/{case}": why for (load, case), why in refused.items()}
 
 
 def derivative_lag_rms(scen: Scenario) -> float:
@@ -102,7 +108,8 @@ class DynamicLoadExperiment:
 
     def run(self, context: Context) -> Section:
         joint = context_joint(context)  # --design-from-identified: the H-inf design knows only the identified joint
-        dynamic = dynamic_cases(context.durations, context.overrides, design_values(joint))
+        # a design refused for a case fails the claims computed on it (and says why); the rest go on
+        dynamic, refused = dynamic_cases(context.durations, context.overrides, design_values(joint))
         context.done(self.steps[0])
         verdicts = {
             f"{load}/{case}": {
@@ -132,6 +139,8 @@ class DynamicLoadExperiment:
                 "hinf_designed_for": _designed_for(joint),
             }
         }
+        if refused:
+            summary["dynamic_load"]["refused_designs"] = refused
         return Section(self.name, dynamic, summary, claims.dynamic_claims(summary))
 
     def report_lines(self, summary: dict[str, Any]) -> list[str]:
@@ -152,6 +161,8 @@ class DynamicLoadExperiment:
                 f"| {key} | {VERDICT_OF[c['stable']]} | {1e3 * c['rms_error_rad']:.2f} mrad | {growth} | {shown} | "
                 f"{c['final_time_s']:g} s |"
             )
+        for key, why in dyn.get("refused_designs", {}).items():
+            lines.append(f"| {key} | not run: the H∞ design was refused ({why}) | | | | |")
         joint = dyn.get("hinf_designed_for")
         if joint is not None:
             lam = joint.get("lambda_fit") or {}

@@ -12,11 +12,19 @@ from typing import Any
 
 import numpy as np
 
-from jtfsim import assembly
 from jtfsim.errors import JtfsimError
 from jtfsim.estimation import spectral
 from jtfsim.experiments import bands, claims
-from jtfsim.experiments.cases import COHERENCE_MIN, Case, finite, load_case, model_grid, run_case, yes
+from jtfsim.experiments.cases import (
+    COHERENCE_MIN,
+    Case,
+    finite,
+    load_case,
+    model_grid,
+    run_case,
+    run_designed,
+    yes,
+)
 from jtfsim.experiments.identified_design import design_values, identified_joint
 from jtfsim.experiments.section import Context, Section
 from jtfsim.plant import actuator, transfer
@@ -66,16 +74,6 @@ def estimated_case(scen: Scenario) -> Case:
     c.estimates["st"] = est
     c.models["st"] = transfer.sensitivities(scen, est.frequency_hz, c.q).torque
     return c
-
-
-def design_refusal(scen: Scenario) -> str | None:
-    """Why `scen`'s torque filter cannot be had: its H-inf design refused (by the design's own check
-    of its loads, or infeasible), the refusal's one line; None when it is designed or fixed."""
-    try:
-        assembly.torque_filter(scen)
-    except JtfsimError as err:
-        return str(err)
-    return None
 
 
 def _estimate(case: Case, x: np.ndarray, y: np.ndarray) -> spectral.FrequencyResponseEstimate:
@@ -189,9 +187,8 @@ class RampExperiment:
         joint = identified_joint(fit, identification.models["rotor"]) if context.design_from_identified else None
         hinf = load_case("ramp_disturbance_hinf", durations.ramp_s, overrides, **design_values(joint))
         # a design refused for this case fails its claims (and says why); the reproduction goes on
-        refused = {"hinf": why} if (why := design_refusal(hinf)) else {}
-        if not refused:
-            ramp["hinf"] = estimated_case(hinf)
+        ran, refused = run_designed({"hinf": hinf}, estimated_case)
+        ramp.update(ran)
         context.done(self.steps[2])
         summary = {
             "ramp": _ramp_summary(ramp, refused),

@@ -223,7 +223,8 @@ def fig8_dynamic_errors(runs: dict, verdicts: dict) -> Figure:
     """Fig. 8: tracking errors, rows = loads (one y-scale per row), columns = no / unity / H∞ JTF.
 
     A row's scale fits its stable runs; an unstable run beyond it is clipped, with a marker
-    where it leaves the scale. Every panel states its RMS error.
+    where it leaves the scale. Every panel states its RMS error; a run not made (its design
+    refused) leaves its panel empty, saying so.
     """
     loads = sorted({load for load, _ in runs})
     cases = [c for c in LABELS if any(c == k for _, k in runs)]
@@ -231,12 +232,18 @@ def fig8_dynamic_errors(runs: dict, verdicts: dict) -> Figure:
     axes = fig.subplots(len(loads), len(cases), sharex=True, squeeze=False)
     for i, load in enumerate(loads):
         errors = {
-            case: 1e3 * (runs[(load, case)]["reference"] - runs[(load, case)]["theta"]) for case in cases
+            case: 1e3 * (runs[(load, case)]["reference"] - runs[(load, case)]["theta"])
+            for case in cases
+            if (load, case) in runs
         }
-        stable = [c for c in cases if verdicts[(load, c)] == "stable"] or cases
+        stable = [c for c in errors if verdicts[(load, c)] == "stable"] or list(errors)
         peak = max(float(np.max(np.abs(errors[c]))) if errors[c].size else 0.0 for c in stable)
         limit = CLIP_MARGIN * peak if peak > 0 else 1.0
         for j, case in enumerate(cases):
+            if case not in errors:
+                axes[i][j].set_title(f"{LABELS[case]}, {load} {KG_M2}: not run")
+                axes[i][j].text(0.5, 0.5, "design refused", transform=axes[i][j].transAxes, ha="center", va="center")
+                continue
             ts, e, ax = runs[(load, case)], errors[case], axes[i][j]
             ax.plot(ts["t"], np.clip(e, -limit, limit), lw=0.7, color=colour(case))
             ax.set_ylim(-limit, limit)
