@@ -11,7 +11,7 @@ from jtfsim.experiments import claims
 from jtfsim.experiments.cases import Durations
 from jtfsim.experiments.dynamic import DynamicLoadExperiment
 from jtfsim.experiments.ramp import RampExperiment
-from jtfsim.experiments.section import Context
+from jtfsim.experiments.section import Claim, Context
 from jtfsim.plots import reproduction
 
 REASON = "controller.torque_feedback.hinf: the designed Q makes the sampled loop unstable at design loads 0.7 kg m^2"
@@ -102,3 +102,11 @@ def test_fig8_leaves_the_panel_of_a_run_not_made_empty():
     assert axes[1][1].get_title().endswith(": not run") and not axes[1][1].lines
     # the row's scale fits the runs it has (a 5 Hz sine sampled at 1 kHz reaches its peak)
     assert axes[1][0].get_ylim()[1] == pytest.approx(reproduction.CLIP_MARGIN * 3.0, rel=1e-3)
+
+
+def test_a_claim_on_a_refused_run_fails_whatever_its_own_numbers_say():
+    holding = Claim("x", "", "", "computed", "", True, {})
+    other = Claim("y", "", "", "computed", "", True, {})
+    out = claims.with_refusals([holding, other], {"x": ("0.7/hinf",), "y": ("0.7/none",)}, {"0.7/hinf": "why"})
+    assert (out[0].holds, out[0].quantity) == (False, "the H∞ design was refused (why)")
+    assert out[1] == other
