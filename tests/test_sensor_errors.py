@@ -58,3 +58,25 @@ def test_lockstep_equals_single_runs_with_sensor_errors():
 def test_negative_resolution_is_refused_in_one_line():
     with pytest.raises(JtfsimError, match=r"^controller\.sensor_resolution_nm: .*greater than or equal to 0"):
         scenario.from_dict({"controller": {"sensor_resolution_nm": -0.1}})
+
+
+def test_the_lane_sampler_gives_the_serial_samplers_signed_zeros():
+    """Values quantised to zero from below: Python's round gives +0.0 (an int 0), numpy's rint -0.0.
+
+    The two samplers must agree bit for bit, the sign of zero included (assert_array_equal would not see it).
+    """
+    import numpy as np
+
+    from jtfsim.sim.sensing import LaneSampler, Sampler, SensorErrors
+
+    errors = SensorErrors(quantum=0.01, dt=0.001)
+    theta = np.array([-4e-5, -1e-9, 3e-5, -0.0, 0.25])  # encoder quantum 1e-4 rad
+    tau = np.array([-0.004, -1e-12, 0.004, -0.0, 0.3])
+    lanes = LaneSampler(np.full(theta.size, 1e-4), np.zeros((1, theta.size)), np.zeros(theta.size, bool), [errors] * theta.size)
+    lane_theta, lane_tau = lanes.sample(0, theta, tau)
+    serial = [Sampler(None, 1e-4, errors).sample(float(a), float(b)) for a, b in zip(theta, tau, strict=True)]
+    expected_theta, expected_tau = (np.array(column) for column in zip(*serial, strict=True))
+    assert np.array_equal(np.signbit(lane_theta), np.signbit(expected_theta)), (lane_theta, expected_theta)
+    assert np.array_equal(np.signbit(lane_tau), np.signbit(expected_tau)), (lane_tau, expected_tau)
+    np.testing.assert_array_equal(lane_theta, expected_theta)
+    np.testing.assert_array_equal(lane_tau, expected_tau)

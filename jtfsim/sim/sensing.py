@@ -110,7 +110,8 @@ class LaneSampler:
         """Measured (theta, tau_s) of every lane at tick k."""
         if self.any_quantised:
             steps = theta / self.quantum
-            rounded = np.where(np.isfinite(steps), self.quantum * np.rint(steps), theta)
+            # + 0.0: Python's round gives the int 0 where rint gives -0.0; the same zero as `Sampler`
+            rounded = np.where(np.isfinite(steps), self.quantum * (np.rint(steps) + 0.0), theta)
             theta = rounded if self.all_quantised else np.where(self.quantised, rounded, theta)
         if self.any_noisy:
             noisy = tau_s + self.noise[k]
@@ -127,7 +128,7 @@ class LaneSampler:
             tau_s = np.where(biased, tau_s + (offset + drift * (k * dt)), tau_s)
         if np.any(quantised):
             steps = tau_s / quantum
-            tau_s = np.where(quantised & np.isfinite(steps), quantum * np.rint(steps), tau_s)
+            tau_s = np.where(quantised & np.isfinite(steps), quantum * (np.rint(steps) + 0.0), tau_s)
         return tau_s
 
     def measured_torque(self, lane: int, tau_s: np.ndarray) -> np.ndarray:
