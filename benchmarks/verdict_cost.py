@@ -38,7 +38,8 @@ def main() -> None:
             monitor = Monitor.for_scenario(result.scenario)
             ts = result.timeseries
             start = time.process_time()
-            monitor._slowest(ts["t"], ts["reference"] - ts["theta"], ts["tau_s"], ts["u"], (ts["reference"], ts["disturbance"]))
+            span = monitor._span(ts["u"], (ts["reference"], ts["disturbance"]))
+            monitor._slowest(ts["t"], ts["reference"] - ts["theta"], ts["tau_s"], span)
             identify.append(time.process_time() - start)
         print(f"| {name} | {min(runs):.3f} | {1000 * min(identify):.1f} | {min(identify) / min(runs):.1%} |")
 

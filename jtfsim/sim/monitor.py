@@ -21,7 +21,7 @@ from jtfsim.estimation import blas
 from jtfsim.estimation.growth import DominantMode, measure, unsaturated_stretch
 from jtfsim.plant import mjwarnings
 from jtfsim.scenario import Scenario
-from jtfsim.sim import modes
+from jtfsim.sim import limit_cycle, modes
 from jtfsim.sim.channels import CHANNELS
 from jtfsim.sim.result import VERDICT_OF, RunMetrics, SlowestMode
 
@@ -65,6 +65,7 @@ class Monitor:
     noise_driven: bool = False  # a random input drives the loop (noise disturbance, sensor noise)
     settle_s: float = 0.0  # the references' fade-in: the log before it is not the steady response
     integrates_error: bool = False  # the law sums the tracking error (a PID with ki > 0): its integral is known
+    unknown_forcing: bool = False  # an input drives the loop that is no periodic forcing of `excitation_hz`
 
     @classmethod
     def for_scenario(cls, scenario: Scenario) -> Monitor:
@@ -80,6 +81,7 @@ class Monitor:
             blocks_to_limit_cycle=_blocks(rules.max_saturated_s),
             excitation_hz=excitation_frequencies(scenario),
             noise_driven=noise_driven(scenario),
+            unknown_forcing=unknown_forcing(scenario),
             settle_s=max(getattr(scenario.joint(i).reference, "fade_in_s", 0.0) for i in range(1, scenario.n_joints + 1)),
         )
 
@@ -140,9 +142,11 @@ class Monitor:
             growth, spread, found = None, None, "none"
         mode = found if isinstance(found, DominantMode) else None
         slowest: SlowestMode | str = "the run ended early"  # unstable by rule: `divergence` says why
+        span: slice | str = slowest
         if not ending.reason:
             inputs = tuple(ts[name] for name in ("reference", "disturbance") if name in ts)
-            slowest = self._slowest(ts["t"], error, ts["tau_s"], u, inputs) if measurable else "the log is not finite"
+            span = self._span(u, inputs) if measurable else "the log is not finite"
+            slowest = self._slowest(ts["t"], error, ts["tau_s"], span)
         if isinstance(slowest, SlowestMode):
             stable, note = self._interval_verdict(slowest)
         else:
@@ -154,6 +158,11 @@ class Monitor:
         growing = self._growing(found, *envelope) if stable is not False and not self.noise_driven else ""
         if growing:  # the worst estimate decides: a response that another estimate sees grow is not stable
             stable, note = False, growing + (f"; {note}" if note else "")
+        cycle = None
+        if stable is not False and not (self.noise_driven or self.unknown_forcing or isinstance(span, str)):
+            cycle = limit_cycle.sustained(ts["t"][span], error[span], self.rate_hz, self.growth_threshold_per_s, self.excitation_hz)
+        if cycle is not None:  # an oscillation that holds its amplitude: a grown mode capped, not a decayed one
+            stable, note = (False if cycle.undamped else None), cycle.describe() + (f"; {note}" if note else "")
         n = error.size
         return RunMetrics(
             stable=stable,
@@ -171,13 +180,11 @@ class Monitor:
             slowest_mode=slowest if isinstance(slowest, SlowestMode) else None,
         )
 
-    def _slowest(
-        self, t: np.ndarray, error: np.ndarray, tau_s: np.ndarray, u: np.ndarray, inputs: tuple[np.ndarray, ...] = ()
-    ) -> SlowestMode | str:
-        """The loop's slowest mode on the longest unsaturated stretch after the fade-in (and,
-        noise-driven, `modes.SETTLE_S` more where the stretch allows; deterministic, after the
-        last change of the `inputs`, the reference and disturbance, that is not periodic), or
-        why there is none."""
+    def _span(self, u: np.ndarray, inputs: tuple[np.ndarray, ...] = ()) -> slice | str:
+        """The stretch the slowest mode is identified on: the longest unsaturated one after the
+        fade-in (and, noise-driven, `modes.SETTLE_S` more where the stretch allows; deterministic,
+        after the last change of the `inputs`, the reference and disturbance, that is not
+        periodic), or why there is none."""
         stretch = unsaturated_stretch(u, self.torque_limit)
         settle = self.settle_s + (modes.SETTLE_S if self.noise_driven else 0.0)
         start = max(stretch.start, round(settle * self.rate_hz))
@@ -190,6 +197,12 @@ class Monitor:
             period = modes.common_period(self.excitation_hz, self.rate_hz)
             if period is not None:
                 span = slice(span.start + modes.steady_from([x[span] for x in inputs], period), span.stop)
+        return span
+
+    def _slowest(self, t: np.ndarray, error: np.ndarray, tau_s: np.ndarray, span: slice | str) -> SlowestMode | str:
+        """The loop's slowest mode on `span` (`_span`), or why there is none."""
+        if isinstance(span, str):
+            return span
         channels = [error[span], tau_s[span]]
         with blas.one_thread():  # products of a few dozen columns (jtfsim.estimation.blas)
             if self.noise_driven:
@@ -290,6 +303,21 @@ def noise_driven(scenario: Scenario) -> bool:
     """A random input drives the loop: a noise disturbance or sensor noise on any joint."""
     joints = [scenario.joint(i) for i in range(1, scenario.n_joints + 1)]
     return any(getattr(j.disturbance, "type", None) == "noise" or j.controller.sensor_noise_rms > 0 for j in joints)
+
+
+def unknown_forcing(scenario: Scenario) -> bool:
+    """An input drives the loop whose forced response is no periodic one of the excitation: a
+    noise reference, or a position-periodic torque (cogging, ripple) on a joint whose reference
+    moves on (a ramp), at a frequency that follows the motion. A sustained oscillation there may
+    be forced, so it is not called a limit cycle."""
+    for i in range(1, scenario.n_joints + 1):
+        joint = scenario.joint(i)
+        ref = joint.reference
+        terms = [getattr(t, "type", None) for t in (ref.terms if getattr(ref, "type", None) == "sum" else [ref])]
+        periodic_in_position = any(e.type in ("cogging", "ripple") for e in joint.plant.effects)
+        if "noise" in terms or (periodic_in_position and "ramp" in terms):
+            return True
+    return False
 
 
 def excitation_frequencies(scenario: Scenario) -> tuple[float, ...]:
