@@ -13,7 +13,8 @@ ticks, the difference over P (a limit cycle at f survives it as a sine of the sa
 (`modes.remove_deterministic`). What is left is a limit cycle if, over the later half of the stretch, the slope
 of its log RMS (in windows of whole cycles of its largest line, at least 0.1 s) is measured to within the tolerance (half its 95 % interval at
 most `tolerance_per_s`: an envelope too ragged to fit, a slow decay among other modes, tells
-nothing) and does not lie below zero by that interval (it does not decay), it still holds
+nothing) and does not lie below zero by that interval (it does not decay; within `RESOLUTION`, what the
+measurement itself makes of a held sine), it still holds
 `HELD_SHARE` of its largest RMS in the stretch (a decayed transient at round-off or at a
 sensor's quantum does not), and it stands above `FLOOR_RAD`.
 """
@@ -29,35 +30,31 @@ from jtfsim.sim import modes
 
 MIN_LATER_S = 1.0  # the later half of the stretch must hold at least this much
 WINDOW_S = 0.1  # the envelope's windows: the fewest whole cycles of the oscillation that last this long
-HELD_CHANGE = 0.01  # an envelope that changes by less than this share over the later half is held
+# the envelope's change over the later half below which it reads as none: twice the largest the
+# measurement itself makes of a held sine (measured 1.1e-3 over 4 s at 5-40 Hz: the trend's and
+# the windows' leakage), whatever its interval says
+RESOLUTION = 2e-3  # an envelope that changes by less than this share over the later half is held
 HELD_SHARE = 1e-3  # the oscillation at the end holds at least this share of its largest 0.1 s RMS
 FLOOR_RAD = 1e-10  # below any encoder's quantum (a 32-bit one is 1.5e-9 rad): round-off, not motion
 
 
 @dataclass(frozen=True)
 class LimitCycle:
-    """The sustained oscillation at the end of a run: its amplitude [rad] and frequency [Hz],
+    """The sustained oscillation at the end of a run: its amplitude [rad] (that of a sine of its
+    RMS over the last window) and frequency [Hz],
     and the growth rate of its envelope over the later half of the stretch with half its 95 % interval."""
 
     amplitude_rad: float
     frequency_hz: float
     growth_rate_per_s: float
     half_interval_per_s: float
-    # its envelope's interval does not lie below zero; False: it decays, too slowly for the run to
-    # show (by less than HELD_CHANGE over the later half), and the run cannot tell it from a limit cycle
-    undamped: bool = True
 
     def describe(self) -> str:
-        held = (
-            "it does not decay"
-            if self.undamped
-            else f"a decay by less than {HELD_CHANGE:.0%} over the later half, which the run cannot tell from none: a longer run narrows it"
-        )
         return (
-            f"{'a limit cycle' if self.undamped else 'a limit cycle or a decay too slow to show'}: the tracking "
-            f"error oscillates at {self.frequency_hz:.3g} Hz with an amplitude of {self.amplitude_rad:.3g} rad "
-            f"to the end of the run, which no periodic forcing explains (its envelope over the later half "
-            f"changes at {self.growth_rate_per_s:+.3g} ± {self.half_interval_per_s:.2g} /s: {held})"
+            f"a limit cycle: the tracking error oscillates at {self.frequency_hz:.4g} Hz with an amplitude "
+            f"of {self.amplitude_rad:.3g} rad to the end of the run, which no periodic forcing explains "
+            f"(its envelope over the later half changes at {self.growth_rate_per_s:+.3g} "
+            f"± {self.half_interval_per_s:.2g} /s: it does not decay)"
         )
 
 
@@ -83,10 +80,12 @@ def sustained(
     end = float(held[-1])
     if half > tolerance_per_s or end < HELD_SHARE * float(whole.max()) or end < FLOOR_RAD:
         return None
-    undamped = growth + half >= 0
-    if not undamped and abs(growth) * later.size / rate_hz > HELD_CHANGE:
-        return None  # it decays, by more than a round-off of the envelope
-    return LimitCycle(float(np.max(np.abs(later[-later.size // 2 :]))), frequency, growth, half, undamped)
+    if growth + half < -RESOLUTION / (later.size / rate_hz):
+        return None  # it decays
+    # the amplitude of a sine of the last window's RMS (the windows hold whole cycles), and, where
+    # the difference over the forcing's period P removed the forced part, of the sine it came from
+    gain = 1.0 if left.size == t.size else 2 * abs(math.sin(math.pi * frequency * (t.size - left.size) / rate_hz))
+    return LimitCycle(math.sqrt(2) * end / gain if gain > 0 else math.inf, frequency, growth, half)
 
 
 def _window_rms(y: np.ndarray, window: float) -> np.ndarray:
