@@ -89,6 +89,18 @@ def test_a_decay_twice_the_measurements_resolution_is_stable():
     assert m.verdict == "stable", m.stability_note
 
 
+def test_a_held_oscillation_beside_a_decaying_mode_is_at_least_not_stable():
+    # the capped 13 Hz mode with a 13.7 Hz one of 5 % of its amplitude decaying at -0.3 /s: their beat
+    # widens the envelope's interval (measured -0.0013 +- 0.0023 /s) over decays the run could
+    # tell (0.2 % over the later half, -0.0005 /s): perhaps a limit cycle, undetermined
+    ts, beside = _log(13.0), _log(13.7, growth_per_s=-0.3, cap_s=math.inf)
+    for name in ("theta", "tau_s"):
+        ts[name] = ts[name] + 0.05 * math.exp(GROWTH * CAP_S) * beside[name]
+    m = _metrics(UNFORCED, ts)
+    assert m.stable is None and m.verdict == "undetermined", m.stability_note
+    assert m.stability_note.startswith("perhaps a limit cycle")
+
+
 def test_two_decaying_modes_that_beat_are_stable():
     # 13 and 14 Hz decaying at -0.3 and -0.35 /s: their envelope beats at 1 Hz, a ragged line whose
     # interval says nothing, not a held oscillation
@@ -101,9 +113,10 @@ def test_two_decaying_modes_that_beat_are_stable():
 
 
 def test_a_ripple_left_at_a_sensors_quantum_after_the_transient_decayed_is_stable():
-    # the start transient decays at -3 /s from 1e-2 rad; what holds is a 30 Hz ripple of 1e-7 rad,
-    # 1e-5 of the transient (a quantum's chatter about a stable loop), not a grown mode
-    ts = _log(13.0, growth_per_s=-3.0, cap_s=math.inf)
+    # the start transient decays at -6 /s from 1e-2 rad (to 4e-13 rad over the later half); what
+    # holds is a 30 Hz ripple of 1e-7 rad, 1e-5 of the transient (a quantum's chatter about a
+    # stable loop), not a grown mode
+    ts = _log(13.0, growth_per_s=-6.0, cap_s=math.inf)
     t = ts["t"]
     error = 100 * (ts["reference"] - ts["theta"]) + 1e-7 * np.sin(2 * math.pi * 30.0 * t)
     ts["theta"], ts["tau_s"] = -error, 50 * error

@@ -10,13 +10,16 @@ known of it: with no forcing the steady state is constant (or a ramp's settled t
 a quadratic trend is removed; under a periodic forcing whose period P is a whole number of
 ticks, the difference over P (a limit cycle at f survives it as a sine of the same f and
 2 |sin(pi f P)| times its amplitude); otherwise the forcing's fitted harmonics and the trend
-(`modes.remove_deterministic`). What is left is a limit cycle if, over the later half of the stretch, the slope
-of its log RMS (in windows of whole cycles of its largest line, at least 0.1 s) is measured to within the tolerance (half its 95 % interval at
-most `tolerance_per_s`: an envelope too ragged to fit, a slow decay among other modes, tells
-nothing) and does not lie below zero by that interval (it does not decay; within `RESOLUTION`, what the
-measurement itself makes of a held sine), it still holds
-`HELD_SHARE` of its largest RMS in the stretch (a decayed transient at round-off or at a
-sensor's quantum does not), and it stands above `FLOOR_RAD`.
+(`modes.remove_deterministic`).
+
+What is left counts only where, over the later half of the stretch, the slope of its log RMS
+(in windows of whole cycles of its largest line, at least 0.1 s) is measured to within the
+tolerance (half its 95 % interval at most `tolerance_per_s`: a ragged envelope, modes that
+beat, tells nothing), its RMS at the end holds `HELD_SHARE` of its largest in the stretch (a
+transient decayed to round-off or to a sensor's quantum does not) and stands above
+`FLOOR_RAD`. Set against the slowest decay the measurement tells from none (`RESOLUTION` over
+the later half), its interval then says: a limit cycle if it lies wholly above (held, or
+growing), perhaps one if it holds that decay (the run cannot tell), none if it lies below.
 """
 
 from __future__ import annotations
@@ -48,13 +51,17 @@ class LimitCycle:
     frequency_hz: float
     growth_rate_per_s: float
     half_interval_per_s: float
+    # the envelope's whole interval lies above the slowest decay the measurement tells from none
+    # (it is held or grows); False: the interval holds such a decay too, and the run cannot tell
+    shown: bool = True
 
     def describe(self) -> str:
+        held = "it does not decay" if self.shown else "the run cannot tell whether it decays: a longer run narrows it"
         return (
-            f"a limit cycle: the tracking error oscillates at {self.frequency_hz:.4g} Hz with an amplitude "
-            f"of {self.amplitude_rad:.3g} rad to the end of the run, which no periodic forcing explains "
-            f"(its envelope over the later half changes at {self.growth_rate_per_s:+.3g} "
-            f"± {self.half_interval_per_s:.2g} /s: it does not decay)"
+            f"{'a limit cycle' if self.shown else 'perhaps a limit cycle'}: the tracking error oscillates at "
+            f"{self.frequency_hz:.4g} Hz with an amplitude of {self.amplitude_rad:.3g} rad to the end of the run, "
+            f"which no periodic forcing explains (its envelope over the later half changes at "
+            f"{self.growth_rate_per_s:+.3g} ± {self.half_interval_per_s:.2g} /s: {held})"
         )
 
 
@@ -80,12 +87,15 @@ def sustained(
     end = float(held[-1])
     if half > tolerance_per_s or end < HELD_SHARE * float(whole.max()) or end < FLOOR_RAD:
         return None
-    if growth + half < -RESOLUTION / (later.size / rate_hz):
+    decay = -RESOLUTION / (later.size / rate_hz)  # the slowest decay the measurement tells from none
+    if growth + half < decay:
         return None  # it decays
+    # held or growing by its whole interval; else the interval holds a decay too: the run cannot tell
+    shown = growth - half >= decay
     # the amplitude of a sine of the last window's RMS (the windows hold whole cycles), and, where
     # the difference over the forcing's period P removed the forced part, of the sine it came from
     gain = 1.0 if left.size == t.size else 2 * abs(math.sin(math.pi * frequency * (t.size - left.size) / rate_hz))
-    return LimitCycle(math.sqrt(2) * end / gain if gain > 0 else math.inf, frequency, growth, half)
+    return LimitCycle(math.sqrt(2) * end / gain if gain > 0 else math.inf, frequency, growth, half, shown)
 
 
 def _window_rms(y: np.ndarray, window: float) -> np.ndarray:

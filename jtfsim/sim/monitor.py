@@ -162,7 +162,7 @@ class Monitor:
         if stable is not False and not (self.noise_driven or self.unknown_forcing or isinstance(span, str)):
             cycle = limit_cycle.sustained(ts["t"][span], error[span], self.rate_hz, self.growth_threshold_per_s, self.excitation_hz)
         if cycle is not None:  # an oscillation that holds its amplitude: a grown mode capped, not a decayed one
-            stable, note = False, cycle.describe() + (f"; {note}" if note else "")
+            stable, note = (False if cycle.shown else None), cycle.describe() + (f"; {note}" if note else "")
         n = error.size
         return RunMetrics(
             stable=stable,
