@@ -102,12 +102,12 @@ def test_a_held_oscillation_beside_a_decaying_mode_is_at_least_not_stable():
 
 
 def test_two_decaying_modes_that_beat_are_stable():
-    # 13 and 14 Hz decaying at -0.3 and -0.35 /s: their envelope beats at 1 Hz, a ragged line whose
-    # interval says nothing, not a held oscillation
-    ts = _log(13.0, growth_per_s=-0.3, cap_s=math.inf)
-    second = _log(14.0, growth_per_s=-0.35, cap_s=math.inf)
+    # 13 and 13.5 Hz of equal amplitude, both decaying at -0.2 /s: their envelope beats to zero at
+    # 0.5 Hz, a ragged line (measured -0.21 +- 0.25 /s over the later half) that tells nothing, not
+    # a held oscillation
+    ts, beside = _log(13.0, growth_per_s=-0.2, cap_s=math.inf), _log(13.5, growth_per_s=-0.2, cap_s=math.inf)
     for name in ("theta", "tau_s"):
-        ts[name] = ts[name] + second[name]
+        ts[name] = ts[name] + beside[name]
     m = _metrics(UNFORCED, ts)
     assert m.verdict == "stable", m.stability_note
 

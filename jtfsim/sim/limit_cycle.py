@@ -72,10 +72,15 @@ def sustained(
     part decays (or is round-off, or its envelope or the stretch cannot tell)."""
     if t.size < 2 * MIN_LATER_S * rate_hz:
         return None
-    left = _unforced(t, np.asarray(error, float), rate_hz, excitation_hz)
+    error = np.asarray(error, float)
+    left = _unforced(t, error, rate_hz, excitation_hz)
     later = left[left.size // 2 :]
     if later.size < MIN_LATER_S * rate_hz:
         return None
+    if left.size == t.size:  # a fitted trend (and harmonics): fitted again on the later half alone, where
+        # the start transient's share in it (a decaying sine's mean) leaves no smooth residue
+        half = slice(t.size - later.size, t.size)
+        later = modes.remove_deterministic(t[half], error[half], excitation_hz, rate_hz)
     frequency = _peak_hz(later, rate_hz)
     # windows of whole cycles of the oscillation: a window's RMS then does not ripple with its phase
     window = max(1, math.ceil(WINDOW_S * frequency)) * rate_hz / frequency if frequency > 0 else WINDOW_S * rate_hz
