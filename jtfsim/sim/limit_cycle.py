@@ -79,8 +79,8 @@ def sustained(
         return None
     if left.size == t.size:  # a fitted trend (and harmonics): fitted again on the later half alone, where
         # the start transient's share in it (a decaying sine's mean) leaves no smooth residue
-        half = slice(t.size - later.size, t.size)
-        later = modes.remove_deterministic(t[half], error[half], excitation_hz, rate_hz)
+        second = slice(t.size - later.size, t.size)
+        later = modes.remove_deterministic(t[second], error[second], excitation_hz, rate_hz)
     frequency = _peak_hz(later, rate_hz)
     # windows of whole cycles of the oscillation: a window's RMS then does not ripple with its phase
     window = max(1, math.ceil(WINDOW_S * frequency)) * rate_hz / frequency if frequency > 0 else WINDOW_S * rate_hz
