@@ -144,3 +144,14 @@ def test_where_the_forcing_is_unknown_the_rule_does_not_apply():
 
     m = _metrics(dataclasses.replace(UNFORCED, unknown_forcing=True), _log(13.0))
     assert "limit cycle" not in m.stability_note
+
+
+def test_a_limit_cycle_after_a_large_start_transient_is_seen():
+    # a 1e-2 rad transient decaying at -6 /s (a step's), then the capped 13 Hz growth holding
+    # 2.7e-4 rad: the transient's share in a trend fitted over the whole stretch would leave a
+    # smooth residue of 4.5e-5 rad over the later half; the trend refitted there leaves the cycle
+    ts, transient = _log(13.0), _log(13.0, growth_per_s=-6.0, cap_s=math.inf)
+    for name in ("theta", "tau_s"):
+        ts[name] = ts[name] + 100 * transient[name]
+    m = _metrics(UNFORCED, ts)
+    assert m.stable is False and m.stability_note.startswith("a limit cycle"), m.stability_note
