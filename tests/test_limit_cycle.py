@@ -52,12 +52,10 @@ def test_a_capped_growth_at_a_whole_number_of_cycles_per_second_is_not_stable():
     assert abs(cycle.growth_rate_per_s) <= cycle.half_interval_per_s + limit_cycle.RESOLUTION / 4.0
 
 
-@pytest.mark.parametrize("frequency_hz", [13.0, 13.31, 41.0])
+@pytest.mark.parametrize("frequency_hz", [13.25, 13.31, 41.25])
 def test_a_capped_growth_under_a_periodic_forcing_is_not_stable(frequency_hz):
-    # none of them at a harmonic of the 0.5 Hz forcing (its 2 s period holds 26, 26.62, 82 + 0 cycles: 13 Hz
-    # and 41 Hz are; see the next test), so the difference over the period keeps them
-    if frequency_hz * 2 == round(frequency_hz * 2):
-        frequency_hz += 0.25  # half a cycle off a harmonic per period
+    # off the 0.5 Hz forcing's harmonics (its 2 s period holds 26.5, 26.62 and 82.5 cycles), so
+    # the difference over the period keeps them, scaled by 2 |sin(pi f P)|
     ts = _log(frequency_hz, forced=2e-3)
     m = _metrics(HALF_HZ, ts)
     assert m.stable is False, m.stability_note
