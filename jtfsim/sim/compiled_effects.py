@@ -25,10 +25,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from jtfsim.plant import mjwarnings
 from jtfsim.plant.rotor_effects import FRICTION_KERNEL as FRICTION
 from jtfsim.plant.rotor_effects import RIPPLE_KERNEL as RIPPLE
+from jtfsim.plant.rotor_effects import CoggingEffect, FrictionEffect, RippleEffect
 
-__all__ = ["FRICTION", "RIPPLE", "SerialPeriod", "enabled", "lane_kernel", "tables"]
+__all__ = ["FRICTION", "RIPPLE", "LanePeriods", "SerialPeriod", "enabled", "lane_kernel", "log_kernel", "tables"]
 _ENV = "JTFSIM_PYTHON_EFFECTS"
 # pow's exponent comes from the table at run time: a constant 2.0 would let LLVM turn pow into x * x
 _SQUARE = 2.0
@@ -77,24 +79,32 @@ def _kernels():
     c_pow = types.ExternalFunction("pow", types.float64(types.float64, types.float64))
     # mj_step(const mjModel*, mjData*): addresses as integers (the same registers on LP64)
     mj_step = types.ExternalFunction("mj_step", types.void(types.uint64, types.uint64))
+    # mj_setState / mj_getState(m, d, state, sig): a simulation's state row in and out of its MjData
+    mj_set_state = types.ExternalFunction("mj_setState", types.void(types.uint64, types.uint64, types.uint64, types.int32))
+    mj_get_state = types.ExternalFunction("mj_getState", types.void(types.uint64, types.uint64, types.uint64, types.int32))
+
+    @njit(nogil=True, cache=True)
+    def term(rows, params, r, theta, omega, tau_a):
+        # one effect's torque_at, operation for operation
+        kind, at, n = rows[r, 0], rows[r, 1], rows[r, 2]
+        if kind == 1:  # FrictionEffect.rotor_torque
+            slide = omega / params[at + 3]
+            slide = 1.0 if slide > 1.0 else (-1.0 if slide < -1.0 else slide)
+            coulomb = params[at]
+            level = coulomb + (params[at + 1] - coulomb) * c_exp(-c_pow(omega / params[at + 2], params[0]))
+            return -level * slide
+        # RippleEffect.torque_at: tau_a times the harmonic sum
+        harmonic = 0.0
+        for h in range(at, at + n, 3):
+            harmonic += params[h + 1] * c_sin(params[h] * theta + params[h + 2])
+        return tau_a * harmonic
 
     @njit(nogil=True, cache=True)
     def summed(rows, params, first, count, theta, omega, tau_a):
-        # jtfsim.sim.effect_steps.summed_torque over each effect's torque_at, operation for operation
+        # jtfsim.sim.effect_steps.summed_torque over each effect's torque_at
         total = 0.0
         for r in range(first, first + count):
-            kind, at, n = rows[r, 0], rows[r, 1], rows[r, 2]
-            if kind == 1:  # FrictionEffect.rotor_torque
-                slide = omega / params[at + 3]
-                slide = 1.0 if slide > 1.0 else (-1.0 if slide < -1.0 else slide)
-                coulomb = params[at]
-                level = coulomb + (params[at + 1] - coulomb) * c_exp(-c_pow(omega / params[at + 2], params[0]))
-                total += -level * slide
-            else:  # RippleEffect.torque_at: tau_a times the harmonic sum
-                harmonic = 0.0
-                for h in range(at, at + n, 3):
-                    harmonic += params[h + 1] * c_sin(params[h] * theta + params[h + 2])
-                total += tau_a * harmonic
+            total += term(rows, params, r, theta, omega, tau_a)
         return total
 
     @njit(nogil=True, cache=True)
@@ -111,7 +121,36 @@ def _kernels():
         for i in range(force.shape[0]):
             force[i] = summed(rows, params, spans[i, 0], spans[i, 1], angle[i], rate[i], actuator[i])
 
-    return period, lane_torques
+    @njit(nogil=True, cache=True)
+    def lane_periods(models, datas, state, ids, steps, sig, columns, spans, rows, params):
+        # state[i]: lane i's integration-state row (mujoco.batch.Batch.state); columns[j] = the
+        # row's (rotor angle, rotor rate, actuator state, rotor applied force) of joint j; spans
+        # lane-major (lane i, joint j at i * joints + j). Per lane and physics step: each joint's
+        # torque from the row, then the row through its MjData and mj_step, as Batch.step(nstep=1)
+        joints = columns.shape[0]
+        width = state.shape[1] * 8  # bytes per row (float64)
+        base = state.ctypes.data
+        for at in range(ids.shape[0]):
+            i = ids[at]
+            row = state[i]
+            address = np.uint64(base + i * width)
+            for _ in range(steps):
+                for j in range(joints):
+                    span = i * joints + j
+                    row[columns[j, 3]] = summed(
+                        rows, params, spans[span, 0], spans[span, 1], row[columns[j, 0]], row[columns[j, 1]], row[columns[j, 2]]
+                    )
+                mj_set_state(models[i], datas[i], address, sig)
+                mj_step(models[i], datas[i])
+                mj_get_state(models[i], datas[i], address, sig)
+
+    @njit(nogil=True, cache=True)
+    def lane_terms(angle, rate, actuator, out, spans, rows, params):
+        # each lane's one effect's value, unsummed (a logged channel, as its log_at returns it)
+        for i in range(out.shape[0]):
+            out[i] = term(rows, params, spans[i, 0], angle[i], rate[i], actuator[i])
+
+    return period, lane_torques, lane_periods, lane_terms
 
 
 class SerialPeriod:
@@ -154,3 +193,110 @@ def lane_kernel(stepped: list[list]):
         kernel(angle, rate, actuator, force, spans, rows, params)
 
     return torques
+
+
+class LanePeriods:
+    """Every lane's control period in one compiled call: per physics step, each joint's effect
+    torques from the lane's state row, then that row through the lane's own MjData and mj_step.
+
+    What `jtfsim.sim.effect_steps.lane_period` does with one `Batch.step(nstep=1)` call per
+    physics step (a Batch call loads each simulation's row into an MjData, steps it and saves
+    the row back), without a Python call or a Batch call per physics step; the lanes step on
+    the model the serial engine steps (the setup's own). The Batch keeps the rows and the
+    engine's views of them; MuJoCo's warnings are counted in each lane's MjData (`warnings`).
+    A MuJoCo error inside a step is not caught (as in the serial engine's `SerialPeriod`).
+    """
+
+    def __init__(self, models: Sequence, state: np.ndarray, units: Sequence, per_lane: list[list[list]]):
+        import mujoco
+
+        found = tables([own for joints in per_lane for own in joints])
+        if found is None:
+            raise ValueError("an effect without kernel_terms")  # callers check `for_lanes` first
+        self.spans, self.rows, self.params = found
+        m = models[0]
+        sig = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+
+        def offset(component) -> int:  # the row's components are in the order of their bits
+            return mujoco.mj_stateSize(m, sig & (int(component) - 1))
+
+        if state.shape[1] != mujoco.mj_stateSize(m, sig) or not state.flags.c_contiguous or state.dtype != np.float64:
+            raise ValueError("the state rows are not the models' integration states")
+        qpos, qvel = offset(mujoco.mjtState.mjSTATE_QPOS), offset(mujoco.mjtState.mjSTATE_QVEL)
+        act, force = offset(mujoco.mjtState.mjSTATE_ACT), offset(mujoco.mjtState.mjSTATE_QFRC_APPLIED)
+        self.columns = np.array(
+            [(qpos + u.rotor_qpos, qvel + u.rotor_dof, act + u.motor_state, force + u.rotor_dof) for u in units],
+            dtype=np.int64,
+        ).reshape(-1, 4)
+        self.models = list(models)
+        self.datas = [mujoco.MjData(model) for model in self.models]
+        self.state, self.sig = state, sig
+        self._addresses()
+        self.kernel = _kernels()[2]
+
+    def _addresses(self) -> None:
+        self.model_addresses = np.array([model._address for model in self.models], dtype=np.uint64)
+        self.data_addresses = np.array([data._address for data in self.datas], dtype=np.uint64)
+
+    @classmethod
+    def for_lanes(cls, models: Sequence, state: np.ndarray, units: Sequence, per_lane: list[list[list]]) -> LanePeriods | None:
+        """The compiled periods of a batch's lanes (per_lane[i][j]: lane i's per-step effects on
+        units[j]), or None (numba absent, forced off, or an effect that cannot be compiled)."""
+        if not enabled() or tables([own for joints in per_lane for own in joints]) is None:
+            return None
+        return cls(models, state, units, per_lane)
+
+    def set_model(self, lane: int, model) -> None:
+        """Step lane `lane` on `model` from now on (its payload picked up)."""
+        self.models[lane] = model
+        self._addresses()
+
+    def __call__(self, ids: np.ndarray, steps: int) -> None:
+        """One control period of the lanes `ids`."""
+        self.kernel(
+            self.model_addresses, self.data_addresses, self.state, ids, steps, self.sig,
+            self.columns, self.spans, self.rows, self.params,
+        )
+
+    def warnings(self, lane: int) -> np.ndarray:
+        """MuJoCo's warning counts of lane `lane` (the layout of `Batch.warning[i]`)."""
+        return mjwarnings.counts(self.datas[lane])
+
+
+class _Logged:
+    """An effect whose one logged channel the kernel evaluates: friction and ripple log their own
+    torque (`torque_at`), cogging its harmonic sum, which is the ripple term's with tau_a = 1
+    (``1.0 * h`` is h, bit for bit)."""
+
+    def __init__(self, effect):
+        self.per_unit_torque = type(effect) is CoggingEffect
+        self.terms = (RIPPLE, tuple(x for harmonic in effect.harmonics for x in harmonic)) if self.per_unit_torque else effect.kernel_terms()
+
+    def kernel_terms(self):
+        return self.terms
+
+
+def log_kernel(logged: list[list]):
+    """A function writing every lane's logged effect channels at a tick, or None.
+
+    logged[i]: lane i's effects with channels (the lanes' channels alike). The function takes
+    (angle, rate, tau_a, outputs): lane arrays, and one output row per channel, in channel order.
+    """
+    if not enabled() or not logged or not logged[0]:
+        return None
+    kinds = (FrictionEffect, RippleEffect, CoggingEffect)
+    if any(type(e) not in kinds or len(e.channels) != 1 for effects in logged for e in effects):
+        return None
+    per_channel = list(zip(*[[_Logged(e) for e in effects] for effects in logged], strict=True))
+    found = [tables([[e] for e in lanes]) for lanes in per_channel]
+    if any(f is None for f in found):
+        return None
+    unit = [lanes[0].per_unit_torque for lanes in per_channel]  # a channel's kind is the same on every lane
+    kernel = _kernels()[3]
+    ones = np.ones(len(logged))
+
+    def record(angle, rate, tau_a, outputs) -> None:
+        for (spans, rows, params), per_unit, out in zip(found, unit, outputs, strict=True):
+            kernel(angle, rate, ones if per_unit else tau_a, out, spans, rows, params)
+
+    return record

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from jtfsim.sim.compiled_effects import lane_kernel
+from jtfsim.sim.compiled_effects import lane_kernel, log_kernel
 
 
 def summed_torque(effects, theta: float, omega: float, tau_a: float) -> float:
@@ -50,9 +50,13 @@ class LaneEffects:
         self._compiled = lane_kernel(self.stepped) if self.stepping else None
         names = [name for e in self.logged[0] for name in e.channels] if per_lane else []
         self.log = {name: np.zeros((horizon, len(per_lane))) for name in names}
+        self._compiled_log = log_kernel(self.logged) if names else None
 
     def record(self, k: int, theta: np.ndarray, rate: np.ndarray, tau_a: np.ndarray) -> None:
         """Tick k's logged values of every lane."""
+        if self._compiled_log is not None:  # the same values, compiled (jtfsim.sim.compiled_effects)
+            self._compiled_log(theta, rate, tau_a, [values[k] for values in self.log.values()])
+            return
         rows = zip(self.logged, theta.tolist(), rate.tolist(), tau_a.tolist(), strict=True)
         for lane, (effects, th, om, ta) in enumerate(rows):
             for name, value in zip(self.log, channel_values(effects, th, om, ta), strict=True):

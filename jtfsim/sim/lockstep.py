@@ -36,6 +36,7 @@ from jtfsim.assembly import Setup
 from jtfsim.scenario.mechanism import payload_inertia
 from jtfsim.sim import per_joint, tick
 from jtfsim.sim.batch_models import layout, per_simulation_models
+from jtfsim.sim.compiled_effects import LanePeriods
 from jtfsim.sim.effect_steps import LaneEffects, lane_period
 from jtfsim.sim.lanes import LaneRun, Lanes, default_threads, padded, pipelines, run_concurrently
 from jtfsim.sim.monitor import Ending, Monitor
@@ -134,6 +135,15 @@ class _LockstepRun(LaneRun):
             at = tick.pick_up_tick(s.scenario)
             if at is not None:
                 self.pick_ups.setdefault(at, []).append(lane)
+        # per-step effects compiled: every lane's control period in one native call, on its own model
+        stepping = [(u, e) for u, e in zip(mechanism.joints, self.effects, strict=True) if e.stepping]
+        picking = {lane for lanes in self.pick_ups.values() for lane in lanes}
+        self.native = LanePeriods.for_lanes(
+            [copy.copy(s.mechanism.model) if i in picking else s.mechanism.model for i, s in enumerate(setups)],
+            self.batch.state,
+            [u for u, _ in stepping],
+            [[e.stepped[i] for _, e in stepping] for i in range(n)],
+        ) if stepping else None
         if self.pick_ups and self.batch.models is not None:  # a model per simulation: edit copies
             models = self.batch.models
             models = [models] * n if isinstance(models, mujoco.MjModel) else models
@@ -143,6 +153,10 @@ class _LockstepRun(LaneRun):
     def _pick_up(self, lanes: list[int]) -> None:
         """The lanes whose chain picks up its payload at this tick: `set_payload` on their own model."""
         body = self.mechanism.payload_body
+        if self.native is not None:  # the lanes step on their own models, not the batch's
+            for i in lanes:
+                tick.set_payload(self.native.models[i].body(body), self.setups[i].scenario.chain.payload.mass)
+            return
         if self.batch.models is not None:
             for i in lanes:
                 tick.set_payload(self.models[i].body(body), self.setups[i].scenario.chain.payload.mass)
@@ -182,7 +196,8 @@ class _LockstepRun(LaneRun):
         steps, bound, block = self.mechanism.steps_per_tick, self.bound, self.block
         last_ticks = set((self.n_ticks - 1).tolist())
         state = Lanes(self.n, self.blocks_to_limit_cycle)
-        law, step, call, pick_ups = self.law, batch.step, self._call, self.pick_ups
+        law, step, call, pick_ups, native = self.law, batch.step, self._call, self.pick_ups, self.native
+        every_lane = np.arange(self.n, dtype=np.int32)
         with np.errstate(all="ignore"):  # lanes that ended compute on stale values, unused
             for k in range(self.ref[0].shape[0]):
                 if k in pick_ups:
@@ -225,7 +240,9 @@ class _LockstepRun(LaneRun):
                     if pushed:
                         column[:] = axis * dist[k]
                 # the whole control period: one call (or one per physics step, with effects' torques)
-                if (
+                if native is not None:
+                    native(every_lane if state.ids is None else state.ids, steps)
+                elif (
                     lane_period(call, step, state.ids, steps, stepping, self.failed)
                     if stepping
                     else call(step, state.ids, nstep=steps)
@@ -247,7 +264,8 @@ class _LockstepRun(LaneRun):
 
     def _result(self, i: int, ending: Ending) -> RunResult:
         monitor = self.monitors[i]
-        ending = monitor.numerical(ending, self.batch.warning[i])
+        warnings = self.batch.warning[i] if self.native is None else self.native.warnings(i)
+        ending = monitor.numerical(ending, warnings)
         ticks = ending.ticks
         logged = []
         for j in range(len(self.log)):
