@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from jtfsim.controller import compiled_lanes
 from jtfsim.controller.filters import DiscreteFilter, SosRunner
 from jtfsim.controller.pid import PidGains
 
@@ -132,7 +133,17 @@ class VectorController:
         padded[:, :, 0] = 1.0
         for lane, sos in enumerate(sections):
             padded[: sos.shape[0], lane] = sos
-        self._sections = [tuple(padded[s, :, c].copy() for c in (0, 1, 2, 4, 5)) for s in range(n_sections)]
+        # (section, coefficient b0 b1 b2 a1 a2, SOS lane); the numpy path reads rows of it
+        self._coefficients = np.ascontiguousarray(padded[:, :, [0, 1, 2, 4, 5]].transpose(0, 2, 1))
+        self._sections = [tuple(self._coefficients[s]) for s in range(n_sections)]
+        # the compiled path (jtfsim.controller.compiled_lanes): per-lane constants, each lane's SOS lane or -1
+        self._kernel = compiled_lanes.kernel()
+        self._gains = np.column_stack(
+            [self.kp, self._p_weight, self._d_weight, self._half_ki_dt, self._a, self._g, self._q_gain,
+             self.limit, self._negative_limit]
+        )
+        self._sos_of = np.full(n, -1, np.int64)
+        self._sos_of[self._sos_lanes] = np.arange(self._sos_lanes.size)
         self.reset()
 
     def reset(self) -> None:
@@ -141,9 +152,8 @@ class VectorController:
         self._derivative = np.zeros(n)
         self._last_error = np.zeros(n)
         self._last_v = np.zeros(n)
-        self._state = [
-            (np.zeros(self._sos_lanes.size), np.zeros(self._sos_lanes.size)) for _ in self._sections
-        ]
+        self._filter_state = np.zeros((len(self._sections), 2, self._sos_lanes.size))  # (z1, z2) per section
+        self._state = [tuple(z) for z in self._filter_state]
         self._fresh = np.ones(n, bool)  # lanes whose first sample is still to come
         self.at_limit = np.zeros(n, bool)  # lanes whose last output reached +-limit
         self._any_fresh = True
@@ -162,6 +172,13 @@ class VectorController:
 
     def update(self, reference: np.ndarray, theta: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
         """One control tick for every lane: u = PID(r - theta) + Q tau_s, clipped."""
+        if self._kernel is not None:  # the same operations, compiled; the state updated in place
+            u = np.empty(self.kp.size)
+            self._kernel(
+                reference, theta, tau_s, self._gains, self._sos_of, self._coefficients, self._filter_state,
+                self._integral, self._derivative, self._last_error, self._last_v, self._fresh, self.at_limit, u,
+            )
+            return u
         error = reference - theta
         v = self._d_weight * reference - theta  # what the derivative acts on
         if self._any_fresh:  # no derivative kick on the first sample
