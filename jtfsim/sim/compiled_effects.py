@@ -231,12 +231,10 @@ class LanePeriods:
         self.models = list(models)
         self.datas = [mujoco.MjData(model) for model in self.models]
         self.state, self.sig = state, sig
-        self._addresses()
-        self.kernel = _kernels()[2]
-
-    def _addresses(self) -> None:
+        # a lane's model is edited in place (a payload picked up): its address stays
         self.model_addresses = np.array([model._address for model in self.models], dtype=np.uint64)
         self.data_addresses = np.array([data._address for data in self.datas], dtype=np.uint64)
+        self.kernel = _kernels()[2]
 
     @classmethod
     def for_lanes(cls, models: Sequence, state: np.ndarray, units: Sequence, per_lane: list[list[list]]) -> LanePeriods | None:
@@ -245,11 +243,6 @@ class LanePeriods:
         if not enabled() or tables([own for joints in per_lane for own in joints]) is None:
             return None
         return cls(models, state, units, per_lane)
-
-    def set_model(self, lane: int, model) -> None:
-        """Step lane `lane` on `model` from now on (its payload picked up)."""
-        self.models[lane] = model
-        self._addresses()
 
     def __call__(self, ids: np.ndarray, steps: int) -> None:
         """One control period of the lanes `ids`."""
