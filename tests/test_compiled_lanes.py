@@ -35,18 +35,23 @@ def test_the_kernel_equals_the_numpy_lanes_and_the_scalar_controller(monkeypatch
                low_pass, second, fourth]
     filters = [choices[i % len(choices)] for i in range(n)]
     limits = [float(rng.uniform(5, 40)) for _ in range(n)]
+    # a lane whose command is its sensor torque (no PID, unity Q): exactly on its limit at times
+    gains[-1] = PidGains(kp=0.0, ki=0.0, kd=0.0, derivative_filter_hz=100.0, dt=dt)
+    filters[-1] = DiscreteFilter((1.0,), (1.0,), dt)
     compiled, numpy_lanes = (lanes(monkeypatch, python, gains, filters, limits) for python in (False, True))
     scalars = [JointController(g, f, lim) for g, f, lim in zip(gains, filters, limits, strict=True)]
     for c in (compiled, numpy_lanes):
         c.preset(3, 0.1, 0.05, 0.4, -0.2)
     scalars[3].preset(0.1, 0.05, 0.4, -0.2)
-    saturated = 0
+    saturated = exactly_on_limit = 0
     for k in range(400):
         r = np.full(n, 0.3 * np.sin(0.02 * k))
         theta = rng.normal(0, 0.2, n)
         tau = rng.normal(0, 30, n)
         if k == 200:
             tau[5] = np.nan
+        if k % 3 == 0:
+            tau[-1] = limits[-1] * (-1) ** k  # u == +-limit: on the limit, the output unclipped
         u = compiled.update(r, theta, tau)
         assert_array_equal(u, numpy_lanes.update(r, theta, tau))
         assert_array_equal(compiled.at_limit, numpy_lanes.at_limit)
@@ -54,8 +59,10 @@ def test_the_kernel_equals_the_numpy_lanes_and_the_scalar_controller(monkeypatch
         if k < 200:  # the scalar controller on every lane until the NaN
             assert_array_equal(u, [s.update(*x) for s, x in zip(scalars, zip(r, theta, tau, strict=True), strict=True)])
         saturated += int(compiled.at_limit.sum())
+        exactly_on_limit += int(compiled.at_limit[-1] and abs(u[-1]) == limits[-1])
     assert np.isnan(compiled.update(r, theta, tau)[5])
     assert 0 < saturated < 400 * n  # the limits were hit, not always
+    assert exactly_on_limit > 0
 
 
 def test_forcing_the_numpy_path(monkeypatch):
