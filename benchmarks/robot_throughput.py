@@ -10,6 +10,9 @@ best time of each is compared (the machine is shared: the ratio of one sitting i
 - single run (jtfsim.sim.single.run) / bare mj_step(m, d, n) (target >= 0.7);
 - lockstep (jtfsim.sim.lockstep.run_batch over `--lanes` copies) / bare Batch stepping of the
   same lanes, one call per control tick, no controller (target >= 0.8).
+
+Each ratio is given on wall-clock time and on the process's CPU time (both threads summed),
+which a busy machine inflates far less.
 """
 
 from __future__ import annotations
@@ -33,13 +36,14 @@ DEFAULT = ROOT / "scenarios" / "robot_panda_hinf.yaml"
 _VEL = mujoco.mjtStage.mjSTAGE_VEL.value
 
 
-def timed(fn) -> float:
-    start = time.perf_counter()
+def timed(fn) -> tuple[float, float]:
+    """(wall-clock s, process CPU s) of fn()."""
+    start, cpu = time.perf_counter(), time.process_time()
     fn()
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
-def bare_steps(compiled: assembly.Setup, n_steps: int) -> float:
+def bare_steps(compiled: assembly.Setup, n_steps: int) -> tuple[float, float]:
     m = compiled.mechanism.model
     d = mujoco.MjData(m)
     mujoco.mj_setState(m, d, compiled.state, mujoco.mjtState.mjSTATE_INTEGRATION)
@@ -47,7 +51,7 @@ def bare_steps(compiled: assembly.Setup, n_steps: int) -> float:
     return timed(lambda: mujoco.mj_step(m, d, n_steps))
 
 
-def bare_batch(compiled: assembly.Setup, lanes: int, n_ticks: int, threads: int) -> float:
+def bare_batch(compiled: assembly.Setup, lanes: int, n_ticks: int, threads: int) -> tuple[float, float]:
     mechanism = compiled.mechanism
     b = mujoco.batch.Batch(mechanism.model, lanes, nthread=threads, persistent=True)
     batch_models.per_simulation_models(b, [mechanism] * lanes)
@@ -76,19 +80,24 @@ def main(argv: list[str] | None = None) -> int:
     probe = single.run(compiled)
     assert probe.metrics.final_time_s == scen.duration_s, "the benchmark's run must be stable for its whole length"
     steps = scen.n_ticks * compiled.mechanism.steps_per_tick
-    best = {"single": float("inf"), "mj_step": float("inf"), "lockstep": float("inf"), "Batch": float("inf")}
+    best = {name: [float("inf"), float("inf")] for name in ("single", "mj_step", "lockstep", "Batch")}
+    lockstep.run_batch([compiled] * 2, nthread=args.threads)  # warm: lazy imports, kernels
     for _ in range(args.repeats):
-        best["single"] = min(best["single"], timed(lambda: single.run(compiled)))
-        best["mj_step"] = min(best["mj_step"], bare_steps(compiled, steps))
-        best["lockstep"] = min(best["lockstep"], timed(lambda: lockstep.run_batch([compiled] * args.lanes, nthread=args.threads)))
-        best["Batch"] = min(best["Batch"], bare_batch(compiled, args.lanes, scen.n_ticks, args.threads))
+        for name, fn in (
+            ("single", lambda: timed(lambda: single.run(compiled))),
+            ("mj_step", lambda: bare_steps(compiled, steps)),
+            ("lockstep", lambda: timed(lambda: lockstep.run_batch([compiled] * args.lanes, nthread=args.threads))),
+            ("Batch", lambda: bare_batch(compiled, args.lanes, scen.n_ticks, args.threads)),
+        ):
+            best[name] = [min(b, t) for b, t in zip(best[name], fn(), strict=True)]
     print(f"scenario              {scen.name} ({scen.n_joints} joints, nv = {compiled.mechanism.model.nv})")
     print(f"physics steps         {steps} per run; {args.lanes} lanes on {args.threads} threads")
     for name in best:
         lanes = args.lanes if name in ("lockstep", "Batch") else 1
-        print(f"{name:<21} {lanes * steps / best[name] / 1e6:.4f} M steps/s")
-    print(f"single / mj_step      {best['mj_step'] / best['single']:.3f}  (target >= 0.7)")
-    print(f"lockstep / Batch      {best['Batch'] / best['lockstep']:.3f}  (target >= 0.8)")
+        print(f"{name:<21} {lanes * steps / best[name][0] / 1e6:.4f} M steps/s (wall)")
+    for engine, bare, target in (("single", "mj_step", 0.7), ("lockstep", "Batch", 0.8)):
+        wall, cpu = (best[bare][c] / best[engine][c] for c in (0, 1))
+        print(f"{engine + ' / ' + bare:<21} {wall:.3f} wall, {cpu:.3f} CPU  (target >= {target})")
     return 0
 
 

@@ -113,7 +113,9 @@ class _LockstepRun(LaneRun):
                     self.law.preset(lane, j, *s.joints[j].preset)
         self.n_ticks = np.array([s.joints[0].reference.size for s in setups])
         horizon = int(self.n_ticks.max())
-        self.ref = [padded([s.joints[j].reference for s in setups], horizon) for j in joints]
+        # (tick, joint, lane): one array operation a tick samples, logs and tests every joint
+        self.refs = np.stack([padded([s.joints[j].reference for s in setups], horizon) for j in joints], axis=1)
+        self.ref = [self.refs[:, j] for j in joints]
         self.dist = [padded([s.joints[j].disturbance for s in setups], horizon) for j in joints]
         self.samplers = [
             LaneSampler(
@@ -128,7 +130,8 @@ class _LockstepRun(LaneRun):
         self.bound = np.array([m.max_error_rad for m in self.monitors])
         self.block = self.monitors[0].block_ticks  # one rate per group
         self.blocks_to_limit_cycle = np.array([m.blocks_to_limit_cycle for m in self.monitors])
-        self.log = [{name: np.zeros((horizon, n)) for name in _LOGGED} for _ in joints]
+        self.logs = {name: np.zeros((horizon, len(joints), n)) for name in _LOGGED}
+        self.log = [{name: self.logs[name][:, j] for name in _LOGGED} for j in joints]
         self.effects = [LaneEffects([s.mechanism.joints[j].effects for s in setups], horizon) for j in joints]
         self.pick_ups: dict[int, list[int]] = {}
         for lane, s in enumerate(setups):
@@ -175,24 +178,26 @@ class _LockstepRun(LaneRun):
         xfrc, qfrc = batch.bind("xfrc_applied"), batch.bind("qfrc_applied")
         # live views, made once: state fields are views of the state rows
         rotor = [qpos[:, u.rotor_qpos] for u in units]
-        deflection = [qpos[:, u.link_qpos] for u in units]
-        sensor_rate = [qvel[:, u.sensor_dof] for u in units]
         rotor_rate = [qvel[:, u.rotor_dof] for u in units]
         rotor_force = [qfrc[:, u.rotor_dof] for u in units]
         motor_state = [act[:, u.motor_state] for u in units]
-        command = [ctrl[:, u.motor] for u in units]
         link_torque = [xfrc[:, u.link_body, 4] for u in units]
         axes = [u.axis for u in units]
+        # every joint's columns of the state: (lane, joint) gathers, transposed to (joint, lane)
+        rotor_at, link_at = [u.rotor_qpos for u in units], [u.link_qpos for u in units]
+        sensor_at, motor_at = [u.sensor_dof for u in units], [u.motor_state for u in units]
+        commands = [u.motor for u in units]
         sensors = [[SensorTorque.at(s.mechanism.model, u.sensor_dof) for u in units] for s in self.setups]
-        neg_stiffness = [np.array([x[j].neg_stiffness for x in sensors]) for j in range(len(units))]
-        damping = [np.array([x[j].damping for x in sensors]) for j in range(len(units))]
+        neg_stiffness = np.array([[x[j].neg_stiffness for x in sensors] for j in range(len(units))])
+        damping = np.array([[x[j].damping for x in sensors] for j in range(len(units))])
         sampling = [s.any_quantised or s.any_noisy or s.any_torque_error for s in self.samplers]
+        sampled = [(j, sampler) for j, (sampler, on) in enumerate(zip(self.samplers, sampling, strict=True)) if on]
+        logs, refs = self.logs, self.refs
         pushing = [bool(np.any(dist != 0)) for dist in self.dist]  # the applied force starts at zero
         stepping = [(e, (angle, rate, force, motor)) for e, angle, rate, force, motor in zip(
             self.effects, rotor, rotor_rate, rotor_force, motor_state, strict=True) if e.stepping]
-        logging = [bool(e.log) for e in self.effects]
-        reads = list(zip(rotor, deflection, sensor_rate, motor_state, neg_stiffness, damping, sampling,
-                         self.samplers, self.ref, self.log, self.effects, logging, rotor_rate, strict=True))
+        logging = [(j, e, rate, motor) for j, (e, rate, motor) in enumerate(zip(
+            self.effects, rotor_rate, motor_state, strict=True)) if e.log]
         steps, bound, block = self.mechanism.steps_per_tick, self.bound, self.block
         last_ticks = set((self.n_ticks - 1).tolist())
         state = Lanes(self.n, self.blocks_to_limit_cycle)
@@ -202,27 +207,25 @@ class _LockstepRun(LaneRun):
             for k in range(self.ref[0].shape[0]):
                 if k in pick_ups:
                     self._pick_up(pick_ups[k])
-                thetas, measured_theta, measured_tau, refs = [], [], [], []
-                for angle, bent, rate, _, stiff, damp, sampled, sampler, ref, log, _, _, _ in reads:
-                    # sample at the tick, from the state, joint after joint
-                    theta = log["theta"][k]
-                    theta[:] = angle
-                    np.add(theta, bent, out=log["theta_link"][k])
-                    tau_s = log["tau_s"][k]
-                    np.subtract(stiff * bent, damp * rate, out=tau_s)
-                    theta_m, tau_m = sampler.sample(k, theta, tau_s) if sampled else (theta, tau_s)
-                    thetas.append(theta)
-                    measured_theta.append(theta_m)
-                    measured_tau.append(tau_m)
-                    refs.append(ref[k])
-                us = law.update(refs, measured_theta, measured_tau)
-                ok = True
-                for (_, _, _, motor, _, _, _, _, ref, log, effects, logged, omega), theta, u in zip(reads, thetas, us, strict=True):
-                    log["u"][k] = u
-                    log["tau_d"][k] = motor
-                    if logged:
-                        effects.record(k, theta, omega, motor)
-                    ok = ok & (np.abs(ref[k] - theta) <= bound) & (u == u)  # a NaN angle or command fails too
+                # sample every joint at the tick, from the state
+                theta = logs["theta"][k]
+                theta[:] = qpos[:, rotor_at].T
+                bent = qpos[:, link_at].T
+                np.add(theta, bent, out=logs["theta_link"][k])
+                tau_s = logs["tau_s"][k]
+                np.subtract(neg_stiffness * bent, damping * qvel[:, sensor_at].T, out=tau_s)
+                thetas = list(theta)
+                measured_theta, measured_tau = list(theta), list(tau_s)
+                for j, sampler in sampled:  # the sensors' errors, joint after joint
+                    measured_theta[j], measured_tau[j] = sampler.sample(k, thetas[j], measured_tau[j])
+                us = law.update(list(refs[k]), measured_theta, measured_tau)
+                u = logs["u"][k]
+                u[:] = us
+                logs["tau_d"][k] = act[:, motor_at].T
+                for j, effects, omega, motor in logging:
+                    effects.record(k, thetas[j], omega, motor)
+                # a NaN angle or command fails too
+                ok = ((np.abs(refs[k] - theta) <= bound) & (u == u)).all(axis=0)
                 if law.at_limit.any():
                     state.saturated_in_block |= law.at_limit
                 block_end = k % block == block - 1
@@ -234,8 +237,7 @@ class _LockstepRun(LaneRun):
                     stop = [i for i in state.running() if self._error_ends(i, k, thetas, us)]
                     if stop and state.end(stop):
                         break
-                for column, u in zip(command, us, strict=True):
-                    column[:] = u
+                ctrl[:, commands] = u.T
                 for column, dist, axis, pushed in zip(link_torque, self.dist, axes, pushing, strict=True):
                     if pushed:
                         column[:] = axis * dist[k]
