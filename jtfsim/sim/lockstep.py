@@ -103,7 +103,6 @@ class _LockstepRun(LaneRun):
         self.monitors = [Monitor.for_scenario(s.scenario) for s in setups]
         self.mechanism = mechanism = setups[0].mechanism
         self.batch = mujoco.batch.Batch(mechanism.model, n, nthread=max(1, min(self.nthread, n)), persistent=True)
-        per_simulation_models(self.batch, [s.mechanism for s in setups])
         self.batch.state[:] = np.stack([s.state for s in setups])
         self.law = type(setups[0].law).lanes([s.law for s in setups])
         joints = range(len(mechanism.joints))
@@ -147,6 +146,8 @@ class _LockstepRun(LaneRun):
             [u for u, _ in stepping],
             [[e.stepped[i] for _, e in stepping] for i in range(n)],
         ) if stepping else None
+        if self.native is None:  # the Batch steps the lanes: on their own models' fields
+            per_simulation_models(self.batch, [s.mechanism for s in setups])
         if self.pick_ups and self.batch.models is not None:  # a model per simulation: edit copies
             models = self.batch.models
             models = [models] * n if isinstance(models, mujoco.MjModel) else models
