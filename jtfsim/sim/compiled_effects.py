@@ -122,27 +122,28 @@ def _kernels():
             force[i] = summed(rows, params, spans[i, 0], spans[i, 1], angle[i], rate[i], actuator[i])
 
     @njit(nogil=True, cache=True)
-    def lane_periods(models, datas, state, ids, steps, sig, columns, spans, rows, params):
-        # state[i]: lane i's integration-state row (mujoco.batch.Batch.state); columns[j] = the
-        # row's (rotor angle, rotor rate, actuator state, rotor applied force) of joint j; spans
-        # lane-major (lane i, joint j at i * joints + j). Per lane and physics step: each joint's
-        # torque from the row, then the row through its MjData and mj_step, as Batch.step(nstep=1)
-        joints = columns.shape[0]
+    def lane_periods(models, datas, state, ids, steps, sig, joints, spans, rows, params, qpos, qvel, act, qfrc):
+        # state[i]: lane i's integration-state row (mujoco.batch.Batch.state), loaded into its
+        # MjData for the period and saved back after it (as a Batch call does); joints[j] =
+        # (rotor qpos, rotor dof, actuator state) of joint j; qpos[i]... lane i's MjData fields;
+        # spans lane-major (lane i, joint j at i * joints + j)
+        n = joints.shape[0]
         width = state.shape[1] * 8  # bytes per row (float64)
         base = state.ctypes.data
         for at in range(ids.shape[0]):
             i = ids[at]
-            row = state[i]
             address = np.uint64(base + i * width)
+            mj_set_state(models[i], datas[i], address, sig)
+            position, velocity, actuator, force = qpos[i], qvel[i], act[i], qfrc[i]
             for _ in range(steps):
-                for j in range(joints):
-                    span = i * joints + j
-                    row[columns[j, 3]] = summed(
-                        rows, params, spans[span, 0], spans[span, 1], row[columns[j, 0]], row[columns[j, 1]], row[columns[j, 2]]
+                for j in range(n):
+                    span = i * n + j
+                    dof = joints[j, 1]
+                    force[dof] = summed(
+                        rows, params, spans[span, 0], spans[span, 1], position[joints[j, 0]], velocity[dof], actuator[joints[j, 2]]
                     )
-                mj_set_state(models[i], datas[i], address, sig)
                 mj_step(models[i], datas[i])
-                mj_get_state(models[i], datas[i], address, sig)
+            mj_get_state(models[i], datas[i], address, sig)
 
     @njit(nogil=True, cache=True)
     def lane_terms(angle, rate, actuator, out, spans, rows, params):
@@ -196,8 +197,8 @@ def lane_kernel(stepped: list[list]):
 
 
 class LanePeriods:
-    """Every lane's control period in one compiled call: per physics step, each joint's effect
-    torques from the lane's state row, then that row through the lane's own MjData and mj_step.
+    """Every lane's control period in one compiled call: the lane's state row into its own MjData,
+    per physics step each joint's effect torques from that state and mj_step, the row saved back.
 
     What `jtfsim.sim.effect_steps.lane_period` does with one `Batch.step(nstep=1)` call per
     physics step (a Batch call loads each simulation's row into an MjData, steps it and saves
@@ -216,24 +217,19 @@ class LanePeriods:
         self.spans, self.rows, self.params = found
         m = models[0]
         sig = int(mujoco.mjtState.mjSTATE_INTEGRATION)
-
-        def offset(component) -> int:  # the row's components are in the order of their bits
-            return mujoco.mj_stateSize(m, sig & (int(component) - 1))
-
         if state.shape[1] != mujoco.mj_stateSize(m, sig) or not state.flags.c_contiguous or state.dtype != np.float64:
             raise ValueError("the state rows are not the models' integration states")
-        qpos, qvel = offset(mujoco.mjtState.mjSTATE_QPOS), offset(mujoco.mjtState.mjSTATE_QVEL)
-        act, force = offset(mujoco.mjtState.mjSTATE_ACT), offset(mujoco.mjtState.mjSTATE_QFRC_APPLIED)
-        self.columns = np.array(
-            [(qpos + u.rotor_qpos, qvel + u.rotor_dof, act + u.motor_state, force + u.rotor_dof) for u in units],
-            dtype=np.int64,
-        ).reshape(-1, 4)
+        self.joints = np.array([(u.rotor_qpos, u.rotor_dof, u.motor_state) for u in units], dtype=np.int64).reshape(-1, 3)
         self.models = list(models)
         self.datas = [mujoco.MjData(model) for model in self.models]
         self.state, self.sig = state, sig
         # a lane's model is edited in place (a payload picked up): its address stays
         self.model_addresses = np.array([model._address for model in self.models], dtype=np.uint64)
         self.data_addresses = np.array([data._address for data in self.datas], dtype=np.uint64)
+        from numba.typed import List
+
+        # each lane's MjData fields the torques read and write, as the kernel's arrays
+        self.fields = tuple(List([getattr(d, name) for d in self.datas]) for name in ("qpos", "qvel", "act", "qfrc_applied"))
         self.kernel = _kernels()[2]
 
     @classmethod
@@ -248,7 +244,7 @@ class LanePeriods:
         """One control period of the lanes `ids`."""
         self.kernel(
             self.model_addresses, self.data_addresses, self.state, ids, steps, self.sig,
-            self.columns, self.spans, self.rows, self.params,
+            self.joints, self.spans, self.rows, self.params, *self.fields,
         )
 
     def warnings(self, lane: int) -> np.ndarray:
