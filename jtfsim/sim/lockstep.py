@@ -33,6 +33,7 @@ import mujoco.batch
 import numpy as np
 
 from jtfsim.assembly import Setup
+from jtfsim.estimation import blas
 from jtfsim.scenario.mechanism import payload_inertia
 from jtfsim.sim import per_joint, tick
 from jtfsim.sim.batch_models import layout, per_simulation_models
@@ -73,14 +74,18 @@ def run_batch(
             if on_result is not None:
                 on_result(i, result)
 
-    for members in groups.values():
-        runs = [
-            _LockstepRun(
-                [setups[i] for i in part], threads, keep_timeseries, lambda j, result, part=part: finish(part[j], result)
-            )
-            for part, threads in pipelines(members, nthread)
-        ]
-        run_concurrently(runs)
+    # one BLAS thread for the whole batch, not set and restored around each lane's verdict:
+    # each restore woke OpenBLAS's second thread, which then spun for work (on the busy 2-core
+    # machine a Panda batch of 8 lanes on two threads took 3 times the CPU); the same numbers
+    with blas.one_thread():
+        for members in groups.values():
+            runs = [
+                _LockstepRun(
+                    [setups[i] for i in part], threads, keep_timeseries, lambda j, result, part=part: finish(part[j], result)
+                )
+                for part, threads in pipelines(members, nthread)
+            ]
+            run_concurrently(runs)
     return out  # type: ignore[return-value]
 
 
