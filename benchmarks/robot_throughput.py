@@ -14,6 +14,9 @@ measures the Python path instead:
 - single run (jtfsim.sim.single.run) / bare mj_step(m, d, n) (target >= 0.7);
 - lockstep (jtfsim.sim.lockstep.run_batch over `--lanes` copies) / bare Batch stepping of the
   same lanes, one call per control tick, no controller (target >= 0.8).
+
+Each ratio is given on wall-clock time and on the process's CPU time (both threads summed),
+which a busy machine inflates far less.
 """
 
 from __future__ import annotations
@@ -88,6 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     def keep(name, times):
         best[name] = [min(b, t) for b, t in zip(best[name], times, strict=True)]
 
+    lockstep.run_batch([compiled] * 2, nthread=args.threads)  # warm: lazy imports, kernels
     for _ in range(args.repeats):
         keep("single", timed(lambda: single.run(compiled)))
         keep("mj_step", bare_steps(compiled, steps))

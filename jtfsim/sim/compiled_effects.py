@@ -25,11 +25,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from jtfsim.plant import mjwarnings
 from jtfsim.plant.rotor_effects import COGGING_KERNEL as COGGING
 from jtfsim.plant.rotor_effects import FRICTION_KERNEL as FRICTION
 from jtfsim.plant.rotor_effects import RIPPLE_KERNEL as RIPPLE
+from jtfsim.plant.rotor_effects import CoggingEffect, FrictionEffect, RippleEffect
 
-__all__ = ["COGGING", "FRICTION", "RIPPLE", "channel_log", "SerialPeriod", "enabled", "forced_python", "lane_kernel", "tables", "torque_kernel"]
+__all__ = [
+    "COGGING", "FRICTION", "RIPPLE", "LanePeriods", "SerialPeriod", "channel_log", "enabled", "forced_python",
+    "lane_kernel", "log_kernel", "tables", "torque_kernel",
+]
 _ENV = "JTFSIM_PYTHON_EFFECTS"
 # pow's exponent comes from the table at run time: a constant 2.0 would let LLVM turn pow into x * x
 _SQUARE = 2.0
@@ -70,7 +75,7 @@ def torque_kernel():
     """The compiled summed torque `summed(rows, params, first, count, theta, omega, tau_a)` over
     `tables`' rows, for other kernels to call (MuJoCo's library loaded), or None without numba."""
     kernels = _kernels()
-    return None if kernels is None else kernels[2]
+    return None if kernels is None else kernels.summed
 
 
 def channel_log(effects, theta: np.ndarray, omega: np.ndarray, tau_a: np.ndarray) -> np.ndarray | None:
@@ -81,18 +86,18 @@ def channel_log(effects, theta: np.ndarray, omega: np.ndarray, tau_a: np.ndarray
         return None
     _, rows, params = found
     out = np.empty((theta.size, rows.shape[0]))
-    _kernels()[3](rows, params, np.ascontiguousarray(theta), np.ascontiguousarray(omega), np.ascontiguousarray(tau_a), out)
+    _kernels().channels(rows, params, np.ascontiguousarray(theta), np.ascontiguousarray(omega), np.ascontiguousarray(tau_a), out)
     return out
 
 
 @functools.cache
 def _kernels():
-    """The compiled functions (period, lane_torques, summed, channels), or None without numba."""
+    """The kernels module (jtfsim.sim.kernels), or None without numba."""
     try:
         from jtfsim.sim import kernels
     except ImportError:  # numba absent, or MuJoCo's library not found
         return None
-    return kernels.period, kernels.lane_torques, kernels.summed, kernels.channels
+    return kernels
 
 
 class SerialPeriod:
@@ -107,7 +112,7 @@ class SerialPeriod:
         self.model, self.data = model, data
         self.addresses = (np.uint64(model._address), np.uint64(data._address))
         self.views = (data.qpos, data.qvel, data.act, data.qfrc_applied)
-        self.kernel = _kernels()[0]
+        self.kernel = _kernels().period
 
     @classmethod
     def for_run(cls, model, data, stepped) -> SerialPeriod | None:
@@ -128,10 +133,105 @@ def lane_kernel(stepped: list[list]):
     if found is None:
         return None
     spans, rows, params = found
-    kernel = _kernels()[1]
+    kernel = _kernels().lane_torques
 
     def torques(rotor) -> None:
         angle, rate, force, actuator = rotor
         kernel(angle, rate, actuator, force, spans, rows, params)
 
     return torques
+
+
+class LanePeriods:
+    """Every lane's control period in one compiled call: the lane's state row into its own MjData,
+    per physics step each joint's effect torques from that state and mj_step, the row saved back.
+
+    What `jtfsim.sim.effect_steps.lane_period` does with one `Batch.step(nstep=1)` call per
+    physics step (a Batch call loads each simulation's row into an MjData, steps it and saves
+    the row back), without a Python call or a Batch call per physics step; the lanes step on
+    the model the serial engine steps (the setup's own). The Batch keeps the rows and the
+    engine's views of them; MuJoCo's warnings are counted in each lane's MjData (`warnings`).
+    A MuJoCo error inside a step is not caught (as in the serial engine's `SerialPeriod`).
+    """
+
+    def __init__(self, models: Sequence, state: np.ndarray, units: Sequence, per_lane: list[list[list]]):
+        import mujoco
+
+        found = tables([own for joints in per_lane for own in joints])
+        if found is None:
+            raise ValueError("an effect without kernel_terms")  # callers check `for_lanes` first
+        self.spans, self.rows, self.params = found
+        m = models[0]
+        sig = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+        if state.shape[1] != mujoco.mj_stateSize(m, sig) or not state.flags.c_contiguous or state.dtype != np.float64:
+            raise ValueError("the state rows are not the models' integration states")
+        self.joints = np.array([(u.rotor_qpos, u.rotor_dof, u.motor_state) for u in units], dtype=np.int64).reshape(-1, 3)
+        self.models = list(models)
+        self.datas = [mujoco.MjData(model) for model in self.models]
+        self.state, self.sig = state, sig
+        # a lane's model is edited in place (a payload picked up): its address stays
+        self.model_addresses = np.array([model._address for model in self.models], dtype=np.uint64)
+        self.data_addresses = np.array([data._address for data in self.datas], dtype=np.uint64)
+        from numba.typed import List
+
+        # each lane's MjData fields the torques read and write, as the kernel's arrays
+        self.fields = tuple(List([getattr(d, name) for d in self.datas]) for name in ("qpos", "qvel", "act", "qfrc_applied"))
+        self.kernel = _kernels().lane_periods
+
+    @classmethod
+    def for_lanes(cls, models: Sequence, state: np.ndarray, units: Sequence, per_lane: list[list[list]]) -> LanePeriods | None:
+        """The compiled periods of a batch's lanes (per_lane[i][j]: lane i's per-step effects on
+        units[j]), or None (numba absent, forced off, or an effect that cannot be compiled)."""
+        if not enabled() or tables([own for joints in per_lane for own in joints]) is None:
+            return None
+        return cls(models, state, units, per_lane)
+
+    def __call__(self, ids: np.ndarray, steps: int) -> None:
+        """One control period of the lanes `ids`."""
+        self.kernel(
+            self.model_addresses, self.data_addresses, self.state, ids, steps, self.sig,
+            self.joints, self.spans, self.rows, self.params, *self.fields,
+        )
+
+    def warnings(self, lane: int) -> np.ndarray:
+        """MuJoCo's warning counts of lane `lane` (the layout of `Batch.warning[i]`)."""
+        return mjwarnings.counts(self.datas[lane])
+
+
+class _Logged:
+    """An effect whose one logged channel the kernel evaluates: friction and ripple log their own
+    torque (`torque_at`), cogging its harmonic sum, which is the ripple term's with tau_a = 1
+    (``1.0 * h`` is h, bit for bit)."""
+
+    def __init__(self, effect):
+        self.per_unit_torque = type(effect) is CoggingEffect
+        self.terms = (RIPPLE, tuple(x for harmonic in effect.harmonics for x in harmonic)) if self.per_unit_torque else effect.kernel_terms()
+
+    def kernel_terms(self):
+        return self.terms
+
+
+def log_kernel(logged: list[list]):
+    """A function writing every lane's logged effect channels at a tick, or None.
+
+    logged[i]: lane i's effects with channels (the lanes' channels alike). The function takes
+    (angle, rate, tau_a, outputs): lane arrays, and one output row per channel, in channel order.
+    """
+    if not enabled() or not logged or not logged[0]:
+        return None
+    kinds = (FrictionEffect, RippleEffect, CoggingEffect)
+    if any(type(e) not in kinds or len(e.channels) != 1 for effects in logged for e in effects):
+        return None
+    per_channel = list(zip(*[[_Logged(e) for e in effects] for effects in logged], strict=True))
+    found = [tables([[e] for e in lanes]) for lanes in per_channel]
+    if any(f is None for f in found):
+        return None
+    unit = [lanes[0].per_unit_torque for lanes in per_channel]  # a channel's kind is the same on every lane
+    kernel = _kernels().lane_terms
+    ones = np.ones(len(logged))
+
+    def record(angle, rate, tau_a, outputs) -> None:
+        for (spans, rows, params), per_unit, out in zip(found, unit, outputs, strict=True):
+            kernel(angle, rate, ones if per_unit else tau_a, out, spans, rows, params)
+
+    return record

@@ -25,6 +25,9 @@ c_exp = types.ExternalFunction("exp", types.float64(types.float64))
 c_pow = types.ExternalFunction("pow", types.float64(types.float64, types.float64))
 # mj_step(const mjModel*, mjData*): addresses as integers (the same registers on LP64)
 mj_step = types.ExternalFunction("mj_step", types.void(types.uint64, types.uint64))
+# mj_setState / mj_getState(m, d, state, sig): a simulation's state row in and out of its MjData
+mj_set_state = types.ExternalFunction("mj_setState", types.void(types.uint64, types.uint64, types.uint64, types.int32))
+mj_get_state = types.ExternalFunction("mj_getState", types.void(types.uint64, types.uint64, types.uint64, types.int32))
 FULL, ERROR, LIMIT_CYCLE = 0, 1, 2  # how a whole run ended
 
 
@@ -77,6 +80,38 @@ def period(model, data, steps, qpos, qvel, act, qfrc, joints, spans, rows, param
 def lane_torques(angle, rate, actuator, force, spans, rows, params):
     for i in range(force.shape[0]):
         force[i] = summed(rows, params, spans[i, 0], spans[i, 1], angle[i], rate[i], actuator[i])
+
+
+@njit(nogil=True, cache=True)
+def lane_periods(models, datas, state, ids, steps, sig, joints, spans, rows, params, qpos, qvel, act, qfrc):
+    # state[i]: lane i's integration-state row (mujoco.batch.Batch.state), loaded into its
+    # MjData for the period and saved back after it (as a Batch call does); joints[j] =
+    # (rotor qpos, rotor dof, actuator state) of joint j; qpos[i]... lane i's MjData fields;
+    # spans lane-major (lane i, joint j at i * joints + j)
+    n = joints.shape[0]
+    width = state.shape[1] * 8  # bytes per row (float64)
+    base = state.ctypes.data
+    for at in range(ids.shape[0]):
+        i = ids[at]
+        address = np.uint64(base + i * width)
+        mj_set_state(models[i], datas[i], address, sig)
+        position, velocity, actuator, force = qpos[i], qvel[i], act[i], qfrc[i]
+        for _ in range(steps):
+            for j in range(n):
+                span = i * n + j
+                dof = joints[j, 1]
+                force[dof] = summed(
+                    rows, params, spans[span, 0], spans[span, 1], position[joints[j, 0]], velocity[dof], actuator[joints[j, 2]]
+                )
+            mj_step(models[i], datas[i])
+        mj_get_state(models[i], datas[i], address, sig)
+
+
+@njit(nogil=True, cache=True)
+def lane_terms(angle, rate, actuator, out, spans, rows, params):
+    # each lane's one effect's value, unsummed (a logged channel, as its log_at returns it)
+    for i in range(out.shape[0]):
+        out[i] = one(rows, params, spans[i, 0], angle[i], rate[i], actuator[i])
 
 
 @njit(nogil=True, cache=True)
