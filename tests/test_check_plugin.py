@@ -34,7 +34,7 @@ def project(pytester):
 def test_one_item_per_scenario_with_expectations_and_the_checks_message(pytester, project):
     result = pytester.runpytest_inprocess("--jtfsim-scenarios", "mine", "-q", "-p", "no:cacheprovider", "--assert=plain", "--junitxml=report.xml")
     result.assert_outcomes(passed=1, failed=1)
-    result.stdout.fnmatch_lines(["FAIL mine/flipped.yaml: verdict: expected unstable, measured stable"])
+    result.stdout.fnmatch_lines(["FAIL mine/flipped.yaml: verdict: expected unstable, measured stable (*"])
     cases = list(ET.parse(pytester.path / "report.xml").getroot().iter("testcase"))
     failed = [c for c in cases if c.find("failure") is not None]
     assert len(cases) == 2 and len(failed) == 1
