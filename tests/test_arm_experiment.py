@@ -71,3 +71,20 @@ def test_experiment_video_shows_none_and_hinf_side_by_side(tmp_path):
     # two panels (none | H-inf) of 640 px: 2 s at half speed and 30 frames/s of video
     assert (width, frames) == (1280, 120)
     assert "arm2_coupling.mp4" in (out / "report.md").read_text()
+
+
+def test_the_boundary_maps_one_arm_per_payload_gives_each_elbows_own_linear_loop_bit_for_bit():
+    # the boundaries reuse one assembled arm per payload for every elbow angle: each growth must
+    # be the one of the arm assembled at that elbow, linearised there, and a repeat is not stale
+    from jtfsim import assembly
+    from jtfsim.experiments import arm2_boundaries as boundaries
+    from jtfsim.linear import mechanism
+
+    for law, payload, elbows in (("unity", 2.0, (0.3, 2.1)), ("unity", 1.0, (0.3,)), ("hinf", 1.0, (1.2,))):
+        for elbow in elbows:
+            fresh = assembly.assemble(boundaries._scenario({}, payload, elbow, 0.1, law))
+            expected = mechanism.closed_loop(fresh, (0.0, elbow)).growth_rate_per_s
+            assert boundaries.linear_growth({}, payload, elbow, law) == expected, (law, elbow)
+    assert boundaries.linear_growth({}, 2.0, 0.3) != boundaries.linear_growth({}, 2.0, 2.1)
+    boundaries._ARMS.clear()
+    boundaries._GROWTH.clear()
