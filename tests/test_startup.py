@@ -16,36 +16,57 @@ from jtfsim.estimation import growth
 
 HEAVY = ("control", "slycot", "matplotlib", "dask", "distributed", "scipy.signal")
 
-# run the CLI in a fresh interpreter and report every module it imported
+# run CLI commands one after another in a fresh interpreter and report every module imported
+# after each (a later command's new modules are its own: the earlier ones imported nothing heavy)
 PROBE = """
 import json, sys
 from jtfsim.cli import main
-code = main(sys.argv[1:])
-print(json.dumps({"code": code, "modules": sorted(sys.modules)}))
+for args in json.loads(sys.argv[1]):
+    code = main(args)
+    print(json.dumps({"code": code, "modules": sorted(sys.modules)}))
 """
+
+
+def imported_each(*commands) -> list[set[str]]:
+    """The heavy modules (and their submodules) loaded after each of `jtfsim ARGS...` in turn in
+    one fresh interpreter."""
+    argv = json.dumps([[str(a) for a in args] for args in commands])
+    proc = subprocess.run([sys.executable, "-c", PROBE, argv], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    reports = [json.loads(line) for line in proc.stdout.splitlines() if line.startswith('{"code"')]
+    assert [r["code"] for r in reports] == [0] * len(commands)
+    return [{m for m in r["modules"] for h in HEAVY if m == h or m.startswith(h + ".")} for r in reports]
 
 
 def imported(*args) -> set[str]:
     """The heavy modules (and their submodules) a fresh `jtfsim ARGS` imports."""
-    proc = subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    report = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert report["code"] == 0
-    return {m for m in report["modules"] for h in HEAVY if m == h or m.startswith(h + ".")}
+    return imported_each(args)[0]
 
 
-def test_a_unity_run_without_plots_imports_nothing_heavy(tmp_path):
-    out = tmp_path / "run"
+@pytest.fixture(scope="module")
+def unity_then_figures(tmp_path_factory):
+    """One fresh interpreter: a unity run without plots, then the same run with its figures:
+    (output directory of the first, heavy modules after the first, after the second)."""
+    out = tmp_path_factory.mktemp("startup")
     path = SCENARIOS / "dynamic_load_0.7_unity.yaml"
-    assert imported("run", str(path), "--no-plots", "--set", "duration_s=1.0", "--out", str(out)) == set()
+    bare, figures = imported_each(
+        ("run", path, "--no-plots", "--set", "duration_s=1.0", "--out", out / "bare"),
+        ("run", path, "--set", "duration_s=0.2", "--out", out / "figures"),
+    )
+    return out / "bare", bare, figures
+
+
+def test_a_unity_run_without_plots_imports_nothing_heavy(unity_then_figures):
+    out, bare, _ = unity_then_figures
+    assert bare == set()
     assert (out / "metrics.json").is_file() and not list(out.glob("*.png"))
 
 
-def test_figures_bring_matplotlib_and_nothing_else(tmp_path):
+def test_figures_bring_matplotlib_and_nothing_else(unity_then_figures):
     # the probe sees what it is meant to see: the same run with its figures loads matplotlib
-    path = SCENARIOS / "dynamic_load_0.7_unity.yaml"
-    found = imported("run", str(path), "--set", "duration_s=0.2", "--out", str(tmp_path / "run"))
-    assert {m.split(".")[0] for m in found} == {"matplotlib"}
+    out, bare, figures = unity_then_figures
+    assert bare == set() and {m.split(".")[0] for m in figures} == {"matplotlib"}
+    assert list((out.parent / "figures").glob("*.png"))
 
 
 def test_a_cached_hinf_design_needs_no_python_control(tmp_path):
