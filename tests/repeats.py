@@ -24,6 +24,7 @@ REPEATS = {
     # pip --no-deps resolves no extra: every extra's line is the [test] line's check of the project
     "test_readme.py::test_each_install_line_of_the_docs_resolves_from_the_checkout[pip install -e \".[dask]\"]": "the [test] line",
     "test_readme.py::test_each_install_line_of_the_docs_resolves_from_the_checkout[pip install -e \".[robots]\"]": "the [test] line",
+    "test_readme.py::test_each_install_line_of_the_docs_resolves_from_the_checkout[pip install -e \".[fast]\"]": "the [test] line",
     "test_frequency.py::test_matches_point_by_point_on_every_shipped_design[arm2_vertical": "the arm2_horizontal design",
     "test_frequency.py::test_matches_point_by_point_on_every_shipped_design[dynamic_load_0.7": "the 1.9 kg m^2 design (the same problem at another load)",
     "test_frequency.py::test_closed_loop_norm_agrees_with_point_by_point[dynamic_load_0.7": "the 1.9 kg m^2 design (the same problem at another load)",
