@@ -131,10 +131,12 @@ def _view_arguments(parser: argparse.ArgumentParser) -> None:
     ),
 )
 def view(args: argparse.Namespace) -> int:
+    from jtfsim.viz import display
+
+    display.require_display()  # before MuJoCo, the model and the plots are imported
     from jtfsim import assembly
     from jtfsim.viz import replay, viewer
 
-    viewer.require_display()
     if Path(args.input).is_dir():
         viewer.view(replay.load(args.input, args.overrides), speed=args.speed, magnification=args.magnify)
     else:
