@@ -246,6 +246,7 @@ def test_replacing_a_whole_section_is_said(tmp_path):
         "duration_s=0.05",
         "--set",
         "plant={rotor: {inertia: 0.3}}",
+        "--no-plots",  # the warning is the subject (figures: the mathtext test below)
     )
     assert code == 0, err
     assert "warning: --set plant: replaces the whole mapping" in err and "link" in err
