@@ -51,6 +51,7 @@ def linear_growth(overrides: dict, payload: float, elbow: float, law: str = "uni
     key = (*arm_key, float(elbow))
     if key not in _GROWTH:
         if arm_key not in _ARMS:
+            _ARMS.clear()  # the last payload's arm only: the callers sweep the elbow at one payload
             _ARMS[arm_key] = assembly.assemble(_scenario(overrides, payload, 0.0, 0.1, law))
         _GROWTH[key] = linear_mechanism.closed_loop(_ARMS[arm_key], (0.0, elbow)).growth_rate_per_s
     return _GROWTH[key]
@@ -59,8 +60,8 @@ def linear_growth(overrides: dict, payload: float, elbow: float, law: str = "uni
 # Within one `unity_boundaries` the maps, the axes and the bisections ask for the same points
 # again, and for many elbow angles at one payload: the loop is linearised at the elbow it is
 # given, and the elbow enters the scenario only through the reference, which the linearisation
-# does not read, so one assembled arm per payload serves every elbow (the same numbers, bit for
-# bit, at a third less CPU). Emptied when the boundaries are found.
+# does not read, so the arm assembled for a payload serves every elbow at it (the same numbers,
+# bit for bit, at a quarter less CPU). Emptied when the boundaries are found.
 _ARMS: dict[tuple, assembly.Setup] = {}
 _GROWTH: dict[tuple, float] = {}
 
