@@ -196,8 +196,26 @@ def _signal_order(singular: np.ndarray) -> int:
     return int(np.argmax(drops)) + 1
 
 
+def signal_subspace(data: np.ndarray, lags: int) -> tuple[np.ndarray, np.ndarray]:
+    """(singular values, descending; eigenvectors, ascending) of the channels' stacked Hankel
+    matrices (rows of `data`; lags x (channels * windows)): the decomposition `subspace_poles`
+    chooses its order and basis from, computed once where several fits share the same data."""
+    channels, span = data.shape
+    windows = span - lags + 1
+    # filled in one copy: row i holds every channel's samples i .. i + windows - 1, side by side
+    hankel = np.empty((lags, channels, windows))
+    hankel[...] = sliding_window_view(data, windows, axis=1).transpose(1, 0, 2)
+    hankel = hankel.reshape(lags, channels * windows)
+    power, vectors = np.linalg.eigh(hankel @ hankel.T)  # ascending: squared singular values
+    return np.sqrt(np.maximum(power[::-1], 0.0)), vectors
+
+
 def subspace_poles(
-    data: np.ndarray, lags: int, floor: float | None = None, max_order: int = MODE_MAX_ORDER
+    data: np.ndarray,
+    lags: int,
+    floor: float | None = None,
+    max_order: int = MODE_MAX_ORDER,
+    subspace: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """The signal poles of unit-RMS channels (rows of `data`) and each one's amplitude at the end.
 
@@ -207,12 +225,10 @@ def subspace_poles(
     above `floor` x the largest (a noise-free response: every mode above round-off), at most
     `max_order`. Each pole's amplitude comes from a
     least-squares fit of the channels, then is carried to the end of the span. None when
-    nothing can be fitted.
+    nothing can be fitted. `subspace`, if given, is `signal_subspace(data, lags)` already computed.
     """
     span = data.shape[1]
-    hankel = np.hstack([sliding_window_view(y, lags).T for y in data])  # lags x (channels * windows)
-    power, vectors = np.linalg.eigh(hankel @ hankel.T)  # ascending: squared singular values
-    singular = np.sqrt(np.maximum(power[::-1], 0.0))
+    singular, vectors = signal_subspace(data, lags) if subspace is None else subspace
     if floor is None:
         order = _signal_order(singular[: max_order + 1])
     else:
@@ -223,9 +239,7 @@ def subspace_poles(
     shift = np.linalg.lstsq(basis[:-1], basis[1:], rcond=None)[0]
     poles = np.linalg.eigvals(shift)
     poles = poles[np.abs(poles) > 0]
-    k = np.arange(span)[:, None]
-    with np.errstate(over="ignore", invalid="ignore"):
-        vandermonde = np.exp(k * np.log(poles.astype(complex))[None, :])
+    vandermonde = _powers(poles, span)
     if not np.all(np.isfinite(vandermonde)):
         return None  # a pole so far outside the unit circle that its powers overflow: no fit
     try:
@@ -237,6 +251,17 @@ def subspace_poles(
     if not np.any(final > 0) or not np.all(np.isfinite(final)):
         return None
     return poles, final
+
+
+def _powers(poles: np.ndarray, span: int) -> np.ndarray:
+    """The Vandermonde matrix z^k, k = 0 .. span - 1 (rows), of `poles` (columns), by running
+    products: a relative error of about k ulp, far below the amplitude fit's own, at a sixth
+    of the cost of exp(k log z); a pole so large that its powers overflow gives inf."""
+    vandermonde = np.empty((span, poles.size), complex)
+    vandermonde[0] = 1.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        np.cumprod(np.broadcast_to(poles.astype(complex), (span - 1, poles.size)), axis=0, out=vandermonde[1:])
+    return vandermonde
 
 
 def _continuous(pole: complex, rate_hz: float) -> tuple[float, float]:

@@ -45,7 +45,7 @@ from dataclasses import replace
 import numpy as np
 from scipy import linalg
 
-from jtfsim.estimation.growth import MODE_MAX_ORDER, subspace_poles
+from jtfsim.estimation.growth import MODE_MAX_ORDER, signal_subspace, subspace_poles
 from jtfsim.sim.result import SlowestMode
 
 HARMONICS = 20  # harmonics of each excitation frequency removed with it (no whole period)
@@ -296,14 +296,24 @@ def _envelope(free: np.ndarray, rate_hz: float) -> tuple[float, float] | None:
     return float(slope), Z95 * error
 
 
+def _free_lags(data: np.ndarray) -> int:
+    """The Hankel rows of the subspace fit of `data` (fewer on a short span; below 8, no fit)."""
+    return min(FREE_LAGS, data.shape[1] // 3)
+
+
 def _free_modes(
-    data: np.ndarray, rate_hz: float, floor: float | None = None, weight: float = FREE_WEIGHT
+    data: np.ndarray,
+    rate_hz: float,
+    floor: float | None = None,
+    weight: float = FREE_WEIGHT,
+    subspace: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """(frequencies [Hz], growth rates [1/s]) of the poles of unit-RMS rows that still carry
     `weight` (a share of the largest amplitude at the end), the fit's order where the singular
-    values drop most, or (a `floor`) all of them above it."""
-    lags = min(FREE_LAGS, data.shape[1] // 3)
-    fitted = subspace_poles(data, lags, floor, FREE_MAX_ORDER) if lags >= 8 else None
+    values drop most, or (a `floor`) all of them above it; `subspace`: the rows' decomposition
+    (`signal_subspace`), if already computed."""
+    lags = _free_lags(data)
+    fitted = subspace_poles(data, lags, floor, FREE_MAX_ORDER, subspace) if lags >= 8 else None
     if fitted is None:
         return None
     poles, final = fitted
@@ -312,31 +322,36 @@ def _free_modes(
     return np.abs(np.angle(poles)) * rate_hz / (2 * math.pi), np.log(np.abs(poles)) * rate_hz
 
 
-def _free_poles(data: np.ndarray, rate_hz: float, floor: float | None = None) -> tuple[float, float] | None:
+def _free_poles(
+    data: np.ndarray, rate_hz: float, floor: float | None = None, subspace: tuple[np.ndarray, np.ndarray] | None = None
+) -> tuple[float, float] | None:
     """(frequency [Hz], growth rate [1/s]) of the slowest pole of unit-RMS rows that still carries weight."""
-    found = _free_modes(data, rate_hz, floor)
+    found = _free_modes(data, rate_hz, floor, subspace=subspace)
     if found is None:
         return None
     i = int(np.argmax(found[1]))
     return float(found[0][i]), float(found[1][i])
 
 
-def _refitted(data: np.ndarray, rate_hz: float, frequency_hz: float) -> float | None:
-    """The growth rate [1/s] of the weighty pole of `data` nearest `frequency_hz` (None: no fit),
-    every mode above round-off fitted and kept (a half may not show the whole's mode among its
-    largest: a growing one is lighter in the first half)."""
-    found = _free_modes(data, rate_hz, FREE_ORDER_FLOOR, weight=0.0)
-    if found is None:
-        return None
-    return float(found[1][int(np.argmin(np.abs(found[0] - frequency_hz)))])
-
-
-def _halves_spread(data: np.ndarray, rate_hz: float, frequency_hz: float, growth: float) -> float:
-    """How far the same mode's growth (the pole nearest `frequency_hz`) refitted on each half of
-    the span lies from `growth` (inf if a half cannot be fitted): the fit's own error."""
+def _halves_modes(data: np.ndarray, rate_hz: float) -> list[tuple[np.ndarray, np.ndarray] | None]:
+    """Every mode above round-off of each half of the span (None: no fit), all kept (a half may
+    not show the whole's mode among its largest: a growing one is lighter in the first half):
+    fitted once, whichever of the whole's modes is then looked up in them."""
     span = data.shape[1]
-    halves = [_refitted(part, rate_hz, frequency_hz) for part in (data[:, : span // 2], data[:, span // 2 :])]
-    return max((abs(h - growth) if h is not None else math.inf) for h in halves)
+    return [_free_modes(part, rate_hz, FREE_ORDER_FLOOR, weight=0.0) for part in (data[:, : span // 2], data[:, span // 2 :])]
+
+
+def _halves_spread(halves: list[tuple[np.ndarray, np.ndarray] | None], frequency_hz: float, growth: float) -> float:
+    """How far the same mode's growth (the pole nearest `frequency_hz`) refitted on each half of
+    the span (`_halves_modes`) lies from `growth` (inf if a half cannot be fitted): the fit's own error."""
+    spread = []
+    for found in halves:
+        if found is None:
+            spread.append(math.inf)
+            continue
+        refitted = float(found[1][int(np.argmin(np.abs(found[0] - frequency_hz)))])
+        spread.append(abs(refitted - growth))
+    return max(spread)
 
 
 def steady_from(inputs: list[np.ndarray], period: int) -> int:
@@ -379,16 +394,18 @@ def transient(channels: list[np.ndarray], rate_hz: float, excitation_hz: tuple[f
         return "the free response is zero: nothing to measure"
     data = np.vstack(rows)
     span = data.shape[1]
-    whole = _free_poles(data, rate_hz)
+    subspace = signal_subspace(data, _free_lags(data))  # the span is >= 3 FREE_LAGS long: one for both fits
+    whole = _free_poles(data, rate_hz, subspace=subspace)
     if whole is None:
         return "no mode could be fitted to the free response"
     frequency, growth = whole
-    spread = _halves_spread(data, rate_hz, frequency, growth)
+    halves = _halves_modes(data, rate_hz)
+    spread = _halves_spread(halves, frequency, growth)
     # a growing mode too light to be among the largest (its singular values below the largest
     # drop) is still above round-off: fitted with every mode, it decides if its halves agree it grows
-    light = _free_poles(data, rate_hz, FREE_ORDER_FLOOR)
+    light = _free_poles(data, rate_hz, FREE_ORDER_FLOOR, subspace)
     if light is not None and light[1] > max(growth, 0.0):
-        light_spread = _halves_spread(data, rate_hz, *light)
+        light_spread = _halves_spread(halves, *light)
         if light[1] - light_spread > 0:
             (frequency, growth), spread = light, light_spread
     if growth - spread <= 0 <= growth + spread:
