@@ -216,6 +216,7 @@ def subspace_poles(
     floor: float | None = None,
     max_order: int = MODE_MAX_ORDER,
     subspace: tuple[np.ndarray, np.ndarray] | None = None,
+    weigh: bool = True,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """The signal poles of unit-RMS channels (rows of `data`) and each one's amplitude at the end.
 
@@ -226,6 +227,9 @@ def subspace_poles(
     `max_order`. Each pole's amplitude comes from a
     least-squares fit of the channels, then is carried to the end of the span. None when
     nothing can be fitted. `subspace`, if given, is `signal_subspace(data, lags)` already computed.
+    `weigh` False skips the amplitude fit, for a caller that needs the poles and not their
+    weights (a refit on half the span): each pole's "amplitude" is then 1 where its powers stay
+    finite and above zero to the span's end, else 0 (the poles the fit would weigh above 0).
     """
     span = data.shape[1]
     singular, vectors = signal_subspace(data, lags) if subspace is None else subspace
@@ -239,6 +243,13 @@ def subspace_poles(
     shift = np.linalg.lstsq(basis[:-1], basis[1:], rcond=None)[0]
     poles = np.linalg.eigvals(shift)
     poles = poles[np.abs(poles) > 0]
+    if not weigh:
+        with np.errstate(over="ignore"):
+            end = np.exp((span - 1) * np.log(np.abs(poles)))  # |z|^(span - 1), as the amplitude fit's last row
+        if not np.all(np.isfinite(end)):
+            return None  # as below: powers that overflow
+        counts = np.where((end > 0) & (poles.imag >= 0), 1.0, 0.0)
+        return (poles, counts) if np.any(counts > 0) else None
     vandermonde = _powers(poles, span)
     if not np.all(np.isfinite(vandermonde)):
         return None  # a pole so far outside the unit circle that its powers overflow: no fit
@@ -334,7 +345,7 @@ def _mode(
     spread = []
     for part in (data[:, :half], data[:, half:]):
         part_lags = min(lags, part.shape[1] // 3)
-        fitted = subspace_poles(part, part_lags) if part_lags >= 8 else None
+        fitted = subspace_poles(part, part_lags, weigh=False) if part_lags >= 8 else None  # the poles alone
         if fitted is None:
             spread.append(math.inf)
             continue

@@ -313,7 +313,8 @@ def _free_modes(
     values drop most, or (a `floor`) all of them above it; `subspace`: the rows' decomposition
     (`signal_subspace`), if already computed."""
     lags = _free_lags(data)
-    fitted = subspace_poles(data, lags, floor, FREE_MAX_ORDER, subspace) if lags >= 8 else None
+    # with no weight asked for, the poles alone (every one the fit would weigh above 0)
+    fitted = subspace_poles(data, lags, floor, FREE_MAX_ORDER, subspace, weigh=weight > 0) if lags >= 8 else None
     if fitted is None:
         return None
     poles, final = fitted
