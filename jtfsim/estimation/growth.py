@@ -86,7 +86,7 @@ def filter_biquad(b: np.ndarray, a: np.ndarray, x: np.ndarray) -> np.ndarray:
     power = np.array([[-a[1], -a[2]], [1.0, 0.0]])
     step = 1
     while step < x.size and np.max(np.abs(power)) > 1e-250:
-        z[step:] = z[step:] + z[:-step] @ power.T
+        z[step:] += z[:-step] @ power.T  # the product is a temporary: no overlap with the sum
         power = power @ power
         step *= 2
     return z[:, 0]

@@ -15,6 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from jtfsim.controller import UserLaw
+from jtfsim.estimation import blas
 from jtfsim.sim.channels import CHANNELS, JOINT_CHANNELS, joint_view
 from jtfsim.sim.monitor import Ending, Monitor
 from jtfsim.sim.result import VERDICT_OF, RunMetrics, RunResult
@@ -28,6 +29,13 @@ def columns(joint: int) -> tuple[str, ...]:
 def result(setup, monitor: Monitor, ending: Ending, logged: list[dict[str, np.ndarray]], keep_timeseries: bool = True) -> RunResult:
     """A run's result from each joint's logged columns (each at least `ending.ticks` long; the
     JOINT_CHANNELS, ``disturbance`` and the joint's effect channels): both engines end here."""
+    # every joint's verdict fits small matrices on one BLAS thread: the limit set and restored
+    # once per run (threadpoolctl's Python work), not twice per joint; the fits nest in it
+    with blas.one_thread():
+        return _result(setup, monitor, ending, logged, keep_timeseries)
+
+
+def _result(setup, monitor: Monitor, ending: Ending, logged: list[dict[str, np.ndarray]], keep_timeseries: bool) -> RunResult:
     ticks = ending.ticks
     scenario, xml = setup.scenario, setup.mechanism.xml
     if scenario.chain is None:  # the one-joint link: today's columns and metrics
