@@ -355,6 +355,18 @@ def _halves_spread(halves: list[tuple[np.ndarray, np.ndarray] | None], frequency
     return max(spread)
 
 
+def _light_growing(
+    data: np.ndarray, rate_hz: float, subspace: tuple[np.ndarray, np.ndarray], above: float
+) -> tuple[float, float] | None:
+    """The slowest weighty pole of the fit of every mode above round-off (`_free_poles` with
+    `FREE_ORDER_FLOOR`), or None where no pole of that fit, weighty or not, grows faster than
+    `above`: the weighty ones are among them, so the amplitude fit could not find one."""
+    every = _free_modes(data, rate_hz, FREE_ORDER_FLOOR, weight=0.0, subspace=subspace)
+    if every is not None and not np.any(every[1] > above):
+        return None
+    return _free_poles(data, rate_hz, FREE_ORDER_FLOOR, subspace)
+
+
 def steady_from(inputs: list[np.ndarray], period: int) -> int:
     """The first tick of a stretch from which the difference over one `period` is a free
     response: after the last change of any input (the reference, a disturbance) that is not
@@ -404,7 +416,7 @@ def transient(channels: list[np.ndarray], rate_hz: float, excitation_hz: tuple[f
     spread = _halves_spread(halves, frequency, growth)
     # a growing mode too light to be among the largest (its singular values below the largest
     # drop) is still above round-off: fitted with every mode, it decides if its halves agree it grows
-    light = _free_poles(data, rate_hz, FREE_ORDER_FLOOR, subspace)
+    light = _light_growing(data, rate_hz, subspace, max(growth, 0.0))
     if light is not None and light[1] > max(growth, 0.0):
         light_spread = _halves_spread(halves, *light)
         if light[1] - light_spread > 0:
