@@ -86,7 +86,7 @@ def filter_biquad(b: np.ndarray, a: np.ndarray, x: np.ndarray) -> np.ndarray:
     power = np.array([[-a[1], -a[2]], [1.0, 0.0]])
     step = 1
     while step < x.size and np.max(np.abs(power)) > 1e-250:
-        z[step:] = z[step:] + z[:-step] @ power.T
+        z[step:] += z[:-step] @ power.T  # the product is a temporary: no overlap with the sum
         power = power @ power
         step *= 2
     return z[:, 0]
@@ -196,8 +196,27 @@ def _signal_order(singular: np.ndarray) -> int:
     return int(np.argmax(drops)) + 1
 
 
+def signal_subspace(data: np.ndarray, lags: int) -> tuple[np.ndarray, np.ndarray]:
+    """(singular values, descending; eigenvectors, ascending) of the channels' stacked Hankel
+    matrices (rows of `data`; lags x (channels * windows)): the decomposition `subspace_poles`
+    chooses its order and basis from, computed once where several fits share the same data."""
+    channels, span = data.shape
+    windows = span - lags + 1
+    # filled in one copy: row i holds every channel's samples i .. i + windows - 1, side by side
+    hankel = np.empty((lags, channels, windows))
+    hankel[...] = sliding_window_view(data, windows, axis=1).transpose(1, 0, 2)
+    hankel = hankel.reshape(lags, channels * windows)
+    power, vectors = np.linalg.eigh(hankel @ hankel.T)  # ascending: squared singular values
+    return np.sqrt(np.maximum(power[::-1], 0.0)), vectors
+
+
 def subspace_poles(
-    data: np.ndarray, lags: int, floor: float | None = None, max_order: int = MODE_MAX_ORDER
+    data: np.ndarray,
+    lags: int,
+    floor: float | None = None,
+    max_order: int = MODE_MAX_ORDER,
+    subspace: tuple[np.ndarray, np.ndarray] | None = None,
+    weigh: bool = True,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """The signal poles of unit-RMS channels (rows of `data`) and each one's amplitude at the end.
 
@@ -207,12 +226,13 @@ def subspace_poles(
     above `floor` x the largest (a noise-free response: every mode above round-off), at most
     `max_order`. Each pole's amplitude comes from a
     least-squares fit of the channels, then is carried to the end of the span. None when
-    nothing can be fitted.
+    nothing can be fitted. `subspace`, if given, is `signal_subspace(data, lags)` already computed.
+    `weigh` False skips the amplitude fit, for a caller that needs the poles and not their
+    weights (a refit on half the span): each pole's "amplitude" is then 1 where its powers stay
+    finite and above zero to the span's end, else 0 (the poles the fit would weigh above 0).
     """
     span = data.shape[1]
-    hankel = np.hstack([sliding_window_view(y, lags).T for y in data])  # lags x (channels * windows)
-    power, vectors = np.linalg.eigh(hankel @ hankel.T)  # ascending: squared singular values
-    singular = np.sqrt(np.maximum(power[::-1], 0.0))
+    singular, vectors = signal_subspace(data, lags) if subspace is None else subspace
     if floor is None:
         order = _signal_order(singular[: max_order + 1])
     else:
@@ -223,9 +243,14 @@ def subspace_poles(
     shift = np.linalg.lstsq(basis[:-1], basis[1:], rcond=None)[0]
     poles = np.linalg.eigvals(shift)
     poles = poles[np.abs(poles) > 0]
-    k = np.arange(span)[:, None]
-    with np.errstate(over="ignore", invalid="ignore"):
-        vandermonde = np.exp(k * np.log(poles.astype(complex))[None, :])
+    if not weigh:
+        with np.errstate(over="ignore"):
+            end = np.exp((span - 1) * np.log(np.abs(poles)))  # |z|^(span - 1), as the amplitude fit's last row
+        if not np.all(np.isfinite(end)):
+            return None  # as below: powers that overflow
+        counts = np.where((end > 0) & (poles.imag >= 0), 1.0, 0.0)
+        return (poles, counts) if np.any(counts > 0) else None
+    vandermonde = _powers(poles, span)
     if not np.all(np.isfinite(vandermonde)):
         return None  # a pole so far outside the unit circle that its powers overflow: no fit
     try:
@@ -237,6 +262,17 @@ def subspace_poles(
     if not np.any(final > 0) or not np.all(np.isfinite(final)):
         return None
     return poles, final
+
+
+def _powers(poles: np.ndarray, span: int) -> np.ndarray:
+    """The Vandermonde matrix z^k, k = 0 .. span - 1 (rows), of `poles` (columns), by running
+    products: a relative error of about k ulp, far below the amplitude fit's own, at a sixth
+    of the cost of exp(k log z); a pole so large that its powers overflow gives inf."""
+    vandermonde = np.empty((span, poles.size), complex)
+    vandermonde[0] = 1.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        np.cumprod(np.broadcast_to(poles.astype(complex), (span - 1, poles.size)), axis=0, out=vandermonde[1:])
+    return vandermonde
 
 
 def _continuous(pole: complex, rate_hz: float) -> tuple[float, float]:
@@ -309,7 +345,7 @@ def _mode(
     spread = []
     for part in (data[:, :half], data[:, half:]):
         part_lags = min(lags, part.shape[1] // 3)
-        fitted = subspace_poles(part, part_lags) if part_lags >= 8 else None
+        fitted = subspace_poles(part, part_lags, weigh=False) if part_lags >= 8 else None  # the poles alone
         if fitted is None:
             spread.append(math.inf)
             continue
