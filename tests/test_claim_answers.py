@@ -117,6 +117,23 @@ def test_friction_reduction_must_hold_at_every_window_shown(main, other, holds_)
     assert held["f2"] is holds_ and held["f3"] is holds_
 
 
+@pytest.mark.parametrize(
+    ("ramp", "holds_"),
+    [
+        ({"verdict": "unstable", "limit_cycle": True, "diverged": False}, True),  # bounded, not decaying
+        ({"verdict": "unstable", "limit_cycle": False, "diverged": False}, False),  # grows
+        ({"verdict": "unstable", "limit_cycle": True, "diverged": True}, False),  # ended early
+        ({"verdict": "stable", "limit_cycle": False, "diverged": False}, True),
+    ],
+)
+def test_a_limit_cycle_is_bounded_for_f1_and_named(ramp, holds_):
+    summary = _friction(2.0, 1.0)
+    summary["friction"]["cases"]["slow_ramp/hinf"] = {"finite": True, **ramp}
+    f1 = {c.id: c for c in friction.friction_claims(summary)}["f1"]
+    assert f1.holds is holds_
+    assert ("limit cycle (slow_ramp/hinf)" in f1.quantity) is ramp["limit_cycle"]
+
+
 @pytest.mark.parametrize(("dob", "holds_"), [(12.0 - 2.9, True), (12.0 - 3.1, False), (12.0 + 3.1, False)])
 def test_about_as_good_as_unity_is_within_3_db_either_way(dob, holds_):
     """An observer 3.1 dB better than unity is not 'about as good as' unity either."""

@@ -20,6 +20,7 @@ from jtfsim.experiments.cases import load_case, run_case
 from jtfsim.experiments.section import Claim, Context, Section
 from jtfsim.registry import EXPERIMENTS
 from jtfsim.scenario import Friction
+from jtfsim.sim import limit_cycle
 
 LAWS = ("none", "unity", "hinf")
 DURATION_S = 6.0
@@ -108,6 +109,9 @@ class FrictionExperiment:
         measured = {
             f"{ref}/{law}": {
                 "verdict": c.result.metrics.verdict,
+                "diverged": c.result.metrics.diverged,
+                # bounded but not decaying: an oscillation that holds its amplitude to the end
+                "limit_cycle": limit_cycle.named_in(c.result.metrics.stability_note),
                 **reversal_measures(c.result.timeseries, _band(c.scenario)),
             }
             for (ref, law), c in cases.items()
@@ -154,7 +158,7 @@ class FrictionExperiment:
                 else "– | – | –"
             )
             lines.append(
-                f"| {key} | {c['verdict']} | {1e3 * c['rms_error_rad']:.3g} mrad | {1e3 * c['peak_error_rad']:.3g} mrad | "
+                f"| {key} | {c['verdict']}{' (limit cycle)' if c.get('limit_cycle') else ''} | {1e3 * c['rms_error_rad']:.3g} mrad | {1e3 * c['peak_error_rad']:.3g} mrad | "
                 f"{near} | {c['stick_time_s']:.3g} s |"
             )
         red = fr["reversal_error_reduction_db"]
@@ -162,10 +166,21 @@ class FrictionExperiment:
             "",
             f"RMS error near reversals against no JTF: unity {red['unity']:+.1f} dB, H∞ {red['hinf']:+.1f} dB "
             "(positive: smaller). Friction acts on the rotor, before the torque sensor, so Q does not measure it.",
-            "The sine runs' verdicts are undetermined: friction drives a periodic response that the growth "
-            "estimate cannot separate from a free mode; claim (f1) decides boundedness from the error's peaks "
-            "at successive reversals instead.",
         ]
+        undetermined = [key for key, c in fr["cases"].items() if key.startswith("sine") and c["verdict"] == "undetermined"]
+        if undetermined:
+            lines.append(
+                f"Undetermined verdicts ({', '.join(undetermined)}): friction drives a periodic response that the growth "
+                "estimate cannot separate from a free mode; claim (f1) decides boundedness from the error's peaks "
+                "at successive reversals instead."
+            )
+        cycles = [key for key, c in fr["cases"].items() if c.get("limit_cycle")]
+        if cycles:
+            lines.append(
+                f"Ending in a limit cycle ({', '.join(cycles)}): the error oscillates with a constant amplitude to the "
+                "end of the run, which no forcing explains (the run's stability note gives its frequency and amplitude). "
+                "The loop is not stable there, but the run is bounded, and claim (f1) counts it as bounded."
+            )
         return lines
 
     def figures(self, section: Section, sections: dict[str, Section]) -> dict:
@@ -192,21 +207,25 @@ def friction_claims(summary: dict[str, Any]) -> list[Claim]:
     # bounded, not growing: finite, never diverged, and through the reversals a repeating error
     # (the verdict's growth estimate cannot decide a friction-driven periodic response: it
     # says undetermined, so the periodicity of the error's peaks decides here)
+    # a limit cycle is unstable as a loop but bounded: it counts as bounded, and is named
     def sound(c: dict) -> bool:
         repeats = abs(c.get("peak_growth_ratio", 1.0) - 1.0) <= PEAK_GROWTH_TOLERANCE
-        return c["finite"] and c["verdict"] not in ("unstable", "non_finite") and repeats
+        bounded = c["verdict"] != "unstable" or (c.get("limit_cycle", False) and not c.get("diverged", True))
+        return c["finite"] and c["verdict"] != "non_finite" and bounded and repeats
 
     good = [key for key, c in cases.items() if sound(c)]
+    cycles = [key for key, c in cases.items() if c.get("limit_cycle")]
+    held = f"; {len(cycles)} of them end in a limit cycle ({', '.join(cycles)}): bounded, not decaying" if cycles else ""
     claims = [
         Claim(
             "f1",
             "friction experiment; basis: the simulated runs' verdicts and error peaks",
             "every run with Stribeck friction on stays bounded and finite at the default physics step",
             f"{len(good)} of {len(cases)} runs finite, not diverged, their error peaks at the last reversal "
-            f"within {100 * PEAK_GROWTH_TOLERANCE:g} % of the first",
+            f"within {100 * PEAK_GROWTH_TOLERANCE:g} % of the first{held}",
             "all",
             len(good) == len(cases),
-            {"sound": good, "runs": len(cases), "peak_growth_tolerance": PEAK_GROWTH_TOLERANCE},
+            {"sound": good, "runs": len(cases), "peak_growth_tolerance": PEAK_GROWTH_TOLERANCE, "limit_cycles": cycles},
             source="testbed",
         )
     ]

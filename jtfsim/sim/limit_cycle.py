@@ -65,6 +65,11 @@ class LimitCycle:
         )
 
 
+def named_in(note: str) -> bool:
+    """Whether a run's stability note gives a limit cycle (`LimitCycle.describe`, shown) as its verdict's reason."""
+    return note.startswith("a limit cycle:")
+
+
 def sustained(
     t: np.ndarray, error: np.ndarray, rate_hz: float, tolerance_per_s: float, excitation_hz: tuple[float, ...] = ()
 ) -> LimitCycle | None:
