@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 import warnings
 from pathlib import Path
 
@@ -33,26 +32,14 @@ import mujoco.batch
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+# the same timing and bare stepping as the engines' ratios (this script's directory is on sys.path)
+from engine_ratios import bare_single, timed  # noqa: E402
+
 from jtfsim import assembly, scenario  # noqa: E402
 from jtfsim.sim import batch_models, lockstep, single  # noqa: E402
 
 DEFAULT = ROOT / "scenarios" / "robot_panda_hinf.yaml"
 _VEL = mujoco.mjtStage.mjSTAGE_VEL.value
-
-
-def timed(fn) -> tuple[float, float]:
-    """(wall-clock s, process CPU s) of fn()."""
-    start, cpu = time.perf_counter(), time.process_time()
-    fn()
-    return time.perf_counter() - start, time.process_time() - cpu
-
-
-def bare_steps(compiled: assembly.Setup, n_steps: int) -> tuple[float, float]:
-    m = compiled.mechanism.model
-    d = mujoco.MjData(m)
-    mujoco.mj_setState(m, d, compiled.state, mujoco.mjtState.mjSTATE_INTEGRATION)
-    mujoco.mj_forward(m, d)
-    return timed(lambda: mujoco.mj_step(m, d, n_steps))
 
 
 def bare_batch(compiled: assembly.Setup, lanes: int, n_ticks: int, threads: int) -> tuple[float, float]:
@@ -94,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     lockstep.run_batch([compiled] * 2, nthread=args.threads)  # warm: lazy imports, kernels
     for _ in range(args.repeats):
         keep("single", timed(lambda: single.run(compiled)))
-        keep("mj_step", bare_steps(compiled, steps))
+        keep("mj_step", bare_single(compiled, steps))
         if not args.single_only:
             keep("lockstep", timed(lambda: lockstep.run_batch([compiled] * args.lanes, nthread=args.threads)))
             keep("Batch", bare_batch(compiled, args.lanes, scen.n_ticks, args.threads))
